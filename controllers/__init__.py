@@ -1,0 +1,21 @@
+"""The paper's controllers as discrete-time objects (pure Python, no FMI code).
+
+Each controller has explicit state, a sample period, a ``step`` method that takes one
+sample's inputs and returns its outputs, and ``get_state``/``set_state``.
+"""
+
+from .compliance import ComplianceController
+from .joint import WaveJointController
+from .parameters import CONTROL_PARAMETERS, DESIGNS, PLACEMENTS, delay_samples, joint_indices
+from .qbar import QbarConvergenceError, QuasiStaticEstimate
+from .reference import DelayedReference, ReferenceController, reference_law
+from .start import ConsistentStart, consistent_start
+from .wave import ChannelEnergy, effective_stiffness, from_waves, stored_energy, to_waves, wave_power
+
+__all__ = [
+    "ChannelEnergy", "ComplianceController", "CONTROL_PARAMETERS", "ConsistentStart", "DESIGNS",
+    "DelayedReference", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
+    "ReferenceController", "WaveJointController", "consistent_start", "delay_samples",
+    "effective_stiffness", "from_waves", "joint_indices", "reference_law", "stored_energy",
+    "to_waves", "wave_power",
+]

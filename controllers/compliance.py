@@ -1,0 +1,240 @@
+"""C#1: Cartesian compliance control through virtual coordinates ``q_v`` (Sections V and VI)."""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from plant import PlanarArm
+
+from .parameters import CONTROL_PARAMETERS
+from .qbar import QuasiStaticEstimate
+from .wave import effective_stiffness
+
+__all__ = ["ComplianceController", "solve_small"]
+
+
+def solve_small(A: list[list[float]], y: list[float]) -> list[float]:
+    """Solve ``A x = y`` for a small dense matrix (Gaussian elimination, partial pivoting)."""
+    n = len(y)
+    if n == 1:
+        return [y[0] / A[0][0]]
+    M = [list(row) + [y[i]] for i, row in enumerate(A)]
+    for c in range(n):
+        p = max(range(c, n), key=lambda r: abs(M[r][c]))
+        M[c], M[p] = M[p], M[c]
+        piv = M[c][c]
+        for r in range(c + 1, n):
+            f = M[r][c] / piv
+            if f:
+                Mr, Mc = M[r], M[c]
+                for k in range(c, n + 1):
+                    Mr[k] -= f * Mc[k]
+    x = [0.0] * n
+    for r in range(n - 1, -1, -1):
+        acc = M[r][n]
+        for k in range(r + 1, n):
+            acc -= M[r][k] * x[k]
+        x[r] = acc / M[r][r]
+    return x
+
+
+class ComplianceController:
+    """C#1's compliance controller, one sample at a time.
+
+    Inputs per sample: C#1's joint angles ``q1`` and velocities ``q1dot`` (measured) and the
+    received wave ``v_v``. Outputs: C#1's torques ``tau_1`` and the wave ``u_v`` to send.
+
+    Section V ("V"): ``q_v`` has the virtual inertia ``M_v``; per sample (SPEC section 4)
+    q2bar (17), (20), (11), (12), then (4) integrated semi-implicitly.
+    Section VI ("VI"): no virtual inertia; (25), (24), (23), (12), then ``q_v += dt q_v_dot``.
+
+    Parameters
+    ----------
+    model : PlanarArm
+        The controller's model of the robot (may differ from the plant's).
+    c1, c2 : tuple of int
+        0-based indices of C#1's and C#2's joints.
+    design : {"V", "VI"}
+    Kd, Dd : sequence of 3 floats
+        Diagonal Cartesian stiffness and damping.
+    r_d : sequence of 3 floats
+        Target pose ``(x, y, phi)``.
+    b, T_d, K : float
+        Wave impedance, one-way delay and C#2's PD stiffness (they set ``K_c``).
+    M_v : float
+        Virtual inertia (Section V only).
+    dt : float
+        Sample period.
+    qv0, qv_dot0 : sequence of float
+        Initial virtual coordinates and velocities (see :func:`controllers.start.consistent_start`).
+    tau0, u0 : sequence of float, optional
+        Outputs before the first sample (fill the delay line of ``u_v`` at start).
+    q2bar0 : sequence of float, optional
+        Warm start of the first q2bar iteration (default ``qv0``).
+    """
+
+    def __init__(self, model: PlanarArm, c1: Sequence[int], c2: Sequence[int], *, design: str,
+                 Kd: Sequence[float], Dd: Sequence[float], r_d: Sequence[float], b: float,
+                 T_d: float, K: float, M_v: float, dt: float, qv0: Sequence[float],
+                 qv_dot0: Sequence[float] | None = None, tau0: Sequence[float] | None = None,
+                 u0: Sequence[float] | None = None, q2bar0: Sequence[float] | None = None,
+                 qbar_tol: float = 1e-12, qbar_max_iter: int = 100):
+        P = CONTROL_PARAMETERS
+        self.design = P["design"].validate(design, "C#1")
+        self.model = model
+        self.c1, self.c2 = tuple(c1), tuple(c2)
+        n1, n2 = len(self.c1), len(self.c2)
+        self.Kd = list(P["Kd"].validate(Kd, "C#1"))
+        self.Dd = list(P["Dd"].validate(Dd, "C#1"))
+        self.r_d = [float(x) for x in r_d]
+        model.check_vector("r_d", self.r_d, 3)
+        self.b = P["b"].validate(b, "C#1")
+        self.T_d = P["T_d"].validate(T_d, "C#1")
+        self.K = P["K"].validate(K, "C#1")
+        self.M_v = P["M_v"].validate(M_v, "C#1")
+        self.dt = P["dt"].validate(dt, "C#1")
+        self.Kc = effective_stiffness(self.T_d, self.b, self.K)
+        self.qbar = QuasiStaticEstimate(model, self.c1, self.c2, self.Kc,
+                                        P["qbar_tol"].validate(qbar_tol, "C#1"),
+                                        P["qbar_max_iter"].validate(qbar_max_iter, "C#1"))
+        model.check_vector("qv0", qv0, n2)
+        self.qv = [float(x) for x in qv0]
+        self.qv_dot = [float(x) for x in qv_dot0] if qv_dot0 is not None else [0.0] * n2
+        model.check_vector("qv_dot0", self.qv_dot, n2)
+        self.q2bar = [float(x) for x in (q2bar0 if q2bar0 is not None else qv0)]
+        self._r = math.sqrt(2.0 * self.b)
+        self._q = [0.0] * model.n
+        self._qd = [0.0] * model.n
+        # outputs and diagnostics of the latest sample
+        self.tau = [float(x) for x in tau0] if tau0 is not None else [0.0] * n1
+        self.u = [float(x) for x in u0] if u0 is not None else [0.0] * n2
+        self.qv_used = list(self.qv)
+        self.qv_dot_used = list(self.qv_dot)
+        self.tau_v2 = [0.0] * n2
+        self.e_fig = [0.0, 0.0, 0.0]
+        self.e_ctrl = [0.0, 0.0, 0.0]
+        self.power = 0.0
+        self._step = self._step_v if self.design == "V" else self._step_vi
+
+    def step(self, q1: Sequence[float], q1dot: Sequence[float], v_v: Sequence[float]):
+        """One sample; returns ``(tau_1, u_v)`` and updates the diagnostics attributes."""
+        return self._step(q1, q1dot, v_v)
+
+    # -- shared part: steps 1-2 of SPEC section 4 ---------------------------------
+    def _common(self, q1, q1dot):
+        model, c1, c2 = self.model, self.c1, self.c2
+        q, qd = self._q, self._qd
+        for i, j in enumerate(c1):
+            q[j] = q1[i]
+            qd[j] = q1dot[i]
+        qv = self.qv
+        for i, j in enumerate(c2):
+            q[j] = qv[i]
+        q2bar = self.qbar.solve(q1, qv, self.q2bar)
+        self.q2bar = q2bar
+        qb = list(q)
+        for i, j in enumerate(c2):
+            qb[j] = q2bar[i]
+        gbar = model.gravity(qb)
+        fb, J = model.kinematics(q)
+        ft = model.forward_kinematics(qb)
+        r_d = self.r_d
+        e = [r_d[0] - fb[0], r_d[1] - fb[1], r_d[2] - fb[2]]
+        self.e_ctrl = e
+        self.e_fig = [r_d[0] - ft[0], r_d[1] - ft[1], r_d[2] - ft[2]]
+        self.qv_used = list(qv)
+        return q, qd, gbar, J, e
+
+    def _step_v(self, q1, q1dot, v_v):
+        c1, c2, b, r, Kd, Dd = self.c1, self.c2, self.b, self._r, self.Kd, self.Dd
+        q, qd, gbar, J, e = self._common(q1, q1dot)
+        qvd = self.qv_dot
+        for i, j in enumerate(c2):
+            qd[j] = qvd[i]
+        Jx, Jy, Jp = J
+        n = len(qd)
+        vx = vy = vp = 0.0
+        for j in range(n):
+            vx += Jx[j] * qd[j]
+            vy += Jy[j] * qd[j]
+            vp += Jp[j] * qd[j]
+        wx = Kd[0] * e[0] - Dd[0] * vx
+        wy = Kd[1] * e[1] - Dd[1] * vy
+        wp = Kd[2] * e[2] - Dd[2] * vp
+        # (20): [tau_1; tau_v1] = gbar - Jbar^T D_d Jbar [q1dot; qv_dot] + Jbar^T K_d (r_d - fbar)
+        tau_full = [gbar[j] + Jx[j] * wx + Jy[j] * wy + Jp[j] * wp for j in range(n)]
+        tau1 = [tau_full[j] for j in c1]
+        n2 = len(c2)
+        tv2 = [0.0] * n2
+        u = [0.0] * n2
+        power = 0.0
+        inv_m, dt = 1.0 / self.M_v, self.dt
+        qv = self.qv
+        self.qv_dot_used = list(qvd)
+        new_qvd = [0.0] * n2
+        for i, j in enumerate(c2):
+            t2 = b * qvd[i] - r * v_v[i]                      # (11)
+            tv2[i] = t2
+            u[i] = (b * qvd[i] + t2) / r                      # (12)
+            power += t2 * qvd[i]
+            new_qvd[i] = qvd[i] + dt * inv_m * (tau_full[j] - t2)   # (4), semi-implicit
+        for i in range(n2):
+            qv[i] += dt * new_qvd[i]
+        self.qv_dot = new_qvd
+        self.tau, self.u, self.tau_v2, self.power = tau1, u, tv2, power
+        return tau1, u
+
+    def _step_vi(self, q1, q1dot, v_v):
+        c1, c2, b, r, Kd, Dd = self.c1, self.c2, self.b, self._r, self.Kd, self.Dd
+        q, qd, gbar, J, e = self._common(q1, q1dot)
+        Jx, Jy, Jp = J
+        # task velocity produced by C#1's joints, and s = Jbar^T K_d (r_d - fbar)
+        v1x = v1y = v1p = 0.0
+        for i, j in enumerate(c1):
+            v1x += Jx[j] * q1dot[i]
+            v1y += Jy[j] * q1dot[i]
+            v1p += Jp[j] * q1dot[i]
+        kx, ky, kp = Kd[0] * e[0], Kd[1] * e[1], Kd[2] * e[2]
+        dx, dy, dp = Dd[0] * v1x, Dd[1] * v1y, Dd[2] * v1p
+        n2 = len(c2)
+        # (25): qv_dot = (b I + Dbar_22)^-1 (sqrt(2b) v_v + gbar_2 + s_2 - Dbar_21 q1dot)
+        base = [gbar[j] + Jx[j] * (kx - dx) + Jy[j] * (ky - dy) + Jp[j] * (kp - dp) for j in c2]
+        rhs = [r * v_v[i] + base[i] for i in range(n2)]
+        A = [[(b if a == c else 0.0) + Dd[0] * Jx[ja] * Jx[jc] + Dd[1] * Jy[ja] * Jy[jc]
+              + Dd[2] * Jp[ja] * Jp[jc] for c, jc in enumerate(c2)] for a, ja in enumerate(c2)]
+        qvd = solve_small(A, rhs)
+        # (24): tau_v2 = gbar_2 + s_2 - Dbar_21 q1dot - Dbar_22 qv_dot
+        w2x = w2y = w2p = 0.0
+        for i, j in enumerate(c2):
+            w2x += Jx[j] * qvd[i]
+            w2y += Jy[j] * qvd[i]
+            w2p += Jp[j] * qvd[i]
+        ex, ey, ep = Dd[0] * w2x, Dd[1] * w2y, Dd[2] * w2p
+        tv2 = [base[i] - (Jx[j] * ex + Jy[j] * ey + Jp[j] * ep) for i, j in enumerate(c2)]
+        # (23): tau_1 = gbar_1 + s_1 - Dbar_11 q1dot - Dbar_12 qv_dot
+        tau1 = [gbar[j] + Jx[j] * (kx - dx - ex) + Jy[j] * (ky - dy - ey) + Jp[j] * (kp - dp - ep)
+                for j in c1]
+        u = [(b * qvd[i] + tv2[i]) / r for i in range(n2)]       # (12)
+        power = 0.0
+        qv, dt = self.qv, self.dt
+        for i in range(n2):
+            power += tv2[i] * qvd[i]
+            qv[i] += dt * qvd[i]
+        self.qv_dot = qvd
+        self.qv_dot_used = qvd
+        self.tau, self.u, self.tau_v2, self.power = tau1, u, tv2, power
+        return tau1, u
+
+    # -- state ----------------------------------------------------------------
+    def get_state(self):
+        """The whole state, as an immutable tuple (restoring it replays bit for bit)."""
+        return (tuple(self.qv), tuple(self.qv_dot), tuple(self.q2bar), tuple(self.tau),
+                tuple(self.u), tuple(self.qv_used), tuple(self.qv_dot_used), tuple(self.tau_v2),
+                tuple(self.e_fig), tuple(self.e_ctrl), self.power)
+
+    def set_state(self, state) -> None:
+        (qv, qvd, q2bar, tau, u, qv_used, qvd_used, tv2, e_fig, e_ctrl, power) = state
+        self.qv, self.qv_dot, self.q2bar = list(qv), list(qvd), list(q2bar)
+        self.tau, self.u, self.qv_used, self.qv_dot_used = list(tau), list(u), list(qv_used), list(qvd_used)
+        self.tau_v2, self.e_fig, self.e_ctrl, self.power = list(tv2), list(e_fig), list(e_ctrl), power

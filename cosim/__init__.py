@@ -1,0 +1,1 @@
+"""Co-simulation master: components, connections with delays, stepping, observers, scenarios."""
