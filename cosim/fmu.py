@@ -1,0 +1,262 @@
+"""An FMI 2.0 co-simulation FMU as a `Component` (the one module that talks to fmpy).
+
+Variable names are resolved to value references once, at construction, from
+the model description. Each step makes one batched ``fmi2SetReal`` (all inputs)
+and one ``fmi2GetReal`` (all outputs) on preallocated ctypes arrays, plus
+``fmi2DoStep``. Messages the FMU logs are kept in a bounded list and appended
+to every error, because fmpy alone only reports e.g. "failed to instantiate".
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections import deque
+from collections.abc import Mapping
+from ctypes import byref
+from pathlib import Path
+
+import fmpy
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2True,
+    fmi2ValueReference,
+)
+
+from .component import CONTINUOUS, Component
+from .errors import ConfigurationError, CosimError, closest
+
+__all__ = ["FmuComponent", "FmuError"]
+
+_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+class FmuError(CosimError, RuntimeError):
+    """An FMI call failed; the message ends with the FMU's recent log messages."""
+
+
+class FmuComponent(Component):
+    """A co-simulation FMU (FMI 2.0) behind the `Component` interface.
+
+    Parameters
+    ----------
+    name : str
+        Instance name (also passed to fmi2Instantiate).
+    path : path-like
+        The ``.fmu`` file.
+    parameters : mapping of str to value, optional
+        Values of variables with causality "parameter", set after
+        instantiation and before initialisation mode (Real, Integer, Boolean or
+        String, according to the variable's type).
+    timing : {"continuous", "sampled"}
+        Meaning of the outputs after a step; FMI's own is "continuous".
+    log_limit : int
+        How many of the FMU's most recent log messages are kept.
+
+    Notes
+    -----
+    Inputs are the Real variables with causality "input" and outputs those
+    with causality "output", in model-description order; an input's start
+    value becomes its entry in `input_start`.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        path: str | Path,
+        *,
+        parameters: Mapping[str, object] | None = None,
+        timing: str = CONTINUOUS,
+        log_limit: int = 50,
+    ):
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise ConfigurationError(f"component {name!r}: FMU file {str(self.path)!r} does not exist")
+        md = fmpy.read_model_description(str(self.path))
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise ConfigurationError(
+                f"component {name!r}: {self.path.name} must be an FMI 2.0 co-simulation FMU "
+                f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
+        self.model_description = md
+        variables = {v.name: v for v in md.modelVariables}
+        inputs, outputs, input_start = [], [], {}
+        for v in md.modelVariables:
+            if v.causality in ("input", "output"):
+                if v.type != "Real":
+                    raise ConfigurationError(
+                        f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
+                        "inputs and outputs can be connected")
+                if v.causality == "input":
+                    inputs.append(v.name)
+                    if v.start is not None:
+                        input_start[v.name] = float(v.start)
+                else:
+                    outputs.append(v.name)
+        super().__init__(name, inputs, outputs, timing=timing, input_start=input_start)
+        self._in_vr = (fmi2ValueReference * len(inputs))(*(variables[n].valueReference for n in inputs))
+        self._out_vr = (fmi2ValueReference * len(outputs))(*(variables[n].valueReference for n in outputs))
+        self._in_values = (fmi2Real * len(inputs))()
+        self._out_values = (fmi2Real * len(outputs))()
+
+        self._parameters: list[tuple[str, str, int, object]] = []  # (name, type, vr, value)
+        for pname, value in (parameters or {}).items():
+            v = variables.get(pname)
+            if v is None:
+                raise ConfigurationError(
+                    f"component {name!r}: {self.path.name} has no variable {pname!r}"
+                    + closest(pname, [x.name for x in md.modelVariables if x.causality == "parameter"]))
+            if v.causality != "parameter":
+                raise ConfigurationError(
+                    f"component {name!r}: {pname!r} has causality {v.causality!r}, not 'parameter'")
+            self._parameters.append((pname, v.type, v.valueReference, _check_value(name, pname, v.type, value)))
+
+        self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.log: deque[str] = deque(maxlen=log_limit)
+        self._callbacks = fmi2CallbackFunctions()
+        # The ctypes callback object must stay referenced for as long as the FMU lives.
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        try:
+            from fmpy.logging import addLoggerProxy  # formats the variadic message in C
+
+            addLoggerProxy(byref(self._callbacks))
+        except Exception as exc:  # without the proxy, messages arrive unformatted
+            self.log.append(f"[master] fmpy logger proxy unavailable: {exc}")
+        self._fmu: FMU2Slave | None = None
+        self._unzipdir: str | None = None
+        self._initialized = False
+        self._states: list[object] = []
+
+    # -- logging ------------------------------------------------------------------
+
+    def _on_log(self, env, instance_name, status, category, message) -> None:
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        text = message.decode("utf-8", "replace") if message else ""
+        cat = category.decode("utf-8", "replace") if category else ""
+        self.log.append(f"[{label}] {cat}: {text}" if cat else f"[{label}] {text}")
+
+    def _error(self, what: str, exc: BaseException) -> FmuError:
+        tail = "\n  ".join(self.log) if self.log else "(none)"
+        return FmuError(f"{what} failed: {exc}\n FMU log:\n  {tail}")
+
+    # -- Component interface ----------------------------------------------------
+
+    def setup(self, start_time: float, step: float) -> None:
+        self.terminate()  # a second run starts from a fresh instance
+        md = self.model_description
+        self.log.clear()
+        stage = "extract"
+        try:
+            self._unzipdir = fmpy.extract(str(self.path))
+            stage = "load"
+            self._fmu = FMU2Slave(
+                guid=md.guid, unzipDirectory=self._unzipdir,
+                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+            stage = "fmi2Instantiate"
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+            stage = "fmi2SetupExperiment"
+            self._fmu.setupExperiment(startTime=start_time)
+            for pname, ptype, vr, value in self._parameters:
+                stage = f"setting parameter {pname!r} = {value!r}"
+                setter = "Integer" if ptype == "Enumeration" else ptype
+                getattr(self._fmu, f"set{setter}")([vr], [value])
+            stage = "fmi2EnterInitializationMode"
+            self._fmu.enterInitializationMode()
+            self._initialized = True
+            stage = "fmi2ExitInitializationMode"
+            self._fmu.exitInitializationMode()
+        except Exception as exc:
+            error = self._error(f"{self.path.name}: {stage}", exc)
+            self._release()
+            raise error from exc
+
+    def set_inputs(self, values: list[float]) -> None:
+        self._in_values[:] = values
+        try:
+            self._fmu.fmi2SetReal(self._fmu.component, self._in_vr, len(self._in_vr), self._in_values)
+        except Exception as exc:
+            raise self._error("fmi2SetReal", exc) from exc
+
+    def do_step(self, t: float, h: float) -> None:
+        try:
+            self._fmu.fmi2DoStep(self._fmu.component, t, h, fmi2True)
+        except Exception as exc:
+            raise self._error(f"fmi2DoStep(t={t:.10g}, h={h!r})", exc) from exc
+
+    def get_outputs(self) -> list[float]:
+        try:
+            self._fmu.fmi2GetReal(self._fmu.component, self._out_vr, len(self._out_vr), self._out_values)
+        except Exception as exc:
+            raise self._error("fmi2GetReal", exc) from exc
+        return self._out_values[:]
+
+    def get_state(self) -> object:
+        if not self.can_get_set_state:
+            raise NotImplementedError(
+                f"component {self.name!r}: {self.path.name} has canGetAndSetFMUstate = false")
+        try:
+            state = self._fmu.getFMUstate()
+        except Exception as exc:
+            raise self._error("fmi2GetFMUstate", exc) from exc
+        self._states.append(state)  # freed in terminate()
+        return state
+
+    def set_state(self, state: object) -> None:
+        if not self.can_get_set_state:
+            raise NotImplementedError(
+                f"component {self.name!r}: {self.path.name} has canGetAndSetFMUstate = false")
+        try:
+            self._fmu.setFMUstate(state)
+        except Exception as exc:
+            raise self._error("fmi2SetFMUstate", exc) from exc
+
+    def terminate(self) -> None:
+        """fmi2Terminate, free states and instance, delete the extracted folder (idempotent)."""
+        error = None
+        if self._fmu is not None and self._initialized:
+            try:
+                self._fmu.terminate()
+            except Exception as exc:
+                error = self._error("fmi2Terminate", exc)
+        self._release()
+        if error is not None:
+            raise error
+
+    def _release(self) -> None:
+        """Free whatever exists, never raising: used on every exit path."""
+        fmu, self._fmu = self._fmu, None
+        self._initialized = False
+        if fmu is not None:
+            for state in self._states:
+                try:
+                    fmu.freeFMUstate(state)
+                except Exception as exc:
+                    self.log.append(f"[master] fmi2FreeFMUstate failed: {exc}")
+            if fmu.component is not None:
+                fmu.freeInstance()  # also unloads the library
+            else:
+                fmu.freeLibrary()
+        self._states = []
+        if self._unzipdir is not None:
+            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            self._unzipdir = None
+
+
+def _check_value(component: str, name: str, vtype: str, value: object) -> object:
+    """Check a parameter value against its FMI type (ConfigurationError naming both)."""
+    ok = {
+        "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
+        "Integer": isinstance(value, int) and not isinstance(value, bool),
+        "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+        "Boolean": isinstance(value, bool),
+        "String": isinstance(value, str),
+    }.get(vtype, False)
+    if not ok:
+        raise ConfigurationError(
+            f"component {component!r}: parameter {name!r} is {vtype}, got {type(value).__name__} {value!r}")
+    return float(value) if vtype == "Real" else value

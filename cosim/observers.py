@@ -1,0 +1,210 @@
+"""Observers (read-only watchers of a run) and derived signals.
+
+Signals
+-------
+An observer declares the names it reads in ``signals``: ``"component.variable"``
+for a component output, or the name (without a dot) of a derived signal. The
+execution resolves them to indices once. After each completed macro step k it
+calls ``observe(k, t_k, values)`` with sample k of each signal, in the
+observer's own order (for a continuous component that is its output at t_k, for
+a sampled one its output after step k; see `cosim.algorithm`). Returning a
+non-empty string stops the run as ``"unstable"`` with that reason; all observers
+still see that sample.
+
+Derived signals
+---------------
+A derived signal computes named values from other signals, per sample, before
+the observers run; it may keep state (an accumulator) and is reset at the start
+of each run. Derived signals are evaluated in the order given, so one may read
+the outputs of an earlier one.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigurationError
+
+__all__ = ["RunInfo", "Observer", "Recorder", "DivergenceStop", "DerivedSignal"]
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What an observer learns at the start of a run.
+
+    Attributes
+    ----------
+    start, step, stop : float
+        t_0, h and the end time, s.
+    n_steps : int
+        Number of macro steps; samples 0 .. n_steps-1 are observed.
+    algorithm : str
+        ``"gauss-seidel"`` or ``"jacobi"``.
+    parameters : dict
+        The system's free-form parameters.
+    """
+
+    start: float
+    step: float
+    stop: float
+    n_steps: int
+    algorithm: str
+    parameters: dict = field(default_factory=dict)
+
+
+class Observer(ABC):
+    """Base class of observers; only `signals` and `observe` are required."""
+
+    signals: tuple[str, ...] = ()
+
+    def start(self, info: RunInfo) -> None:
+        """Called once before sample 0."""
+
+    @abstractmethod
+    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
+        """See sample k (time t_k); return a non-empty reason to stop the run."""
+
+    def finish(self) -> None:
+        """Called once after the last sample, also when the run stopped or failed."""
+
+
+class Recorder(Observer):
+    """Record signals every `every` samples into a preallocated array.
+
+    Parameters
+    ----------
+    columns : mapping of column name to signal name, or sequence of signal names
+        A plain sequence uses the signal names as column names. ``"time"`` is
+        always the first column and may not be given.
+    every : int
+        Record sample k when ``k % every == 0``.
+
+    Notes
+    -----
+    Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated once
+    in `start`.
+    """
+
+    def __init__(self, columns: Mapping[str, str] | Sequence[str], every: int = 1):
+        if isinstance(columns, Mapping):
+            names, signals = list(columns), list(columns.values())
+        else:
+            names = signals = list(columns)
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigurationError(f"Recorder: every must be an integer >= 1, not {every!r}")
+        seen = set()
+        for name in names:
+            if name == "time" or name in seen:
+                raise ConfigurationError(
+                    f"Recorder: column {name!r} is " + ("reserved" if name == "time" else "given twice"))
+            seen.add(name)
+        self.columns: tuple[str, ...] = ("time", *names)
+        self.signals = tuple(signals)
+        self.every = every
+        self._data = np.empty((0, len(self.columns)))
+        self._rows = 0
+
+    def start(self, info: RunInfo) -> None:
+        rows = -(-info.n_steps // self.every)  # ceil
+        self._data = np.empty((rows, len(self.columns)), dtype=np.float64)
+        self._rows = 0
+
+    def observe(self, k: int, t: float, values: Sequence[float]) -> None:
+        if k % self.every == 0:
+            row = self._rows
+            self._data[row, 0] = t
+            self._data[row, 1:] = values
+            self._rows = row + 1
+        return None
+
+    @property
+    def data(self) -> np.ndarray:
+        """The recorded rows (a view), shape (rows, 1 + ncolumns)."""
+        return self._data[: self._rows]
+
+    @property
+    def capacity(self) -> int:
+        """Rows allocated for the run."""
+        return self._data.shape[0]
+
+
+class DivergenceStop(Observer):
+    """Stop the run at the first sample where a watched signal diverges.
+
+    Parameters
+    ----------
+    limits : mapping of signal name to float
+        Stop when ``|value| > limit`` (or the value is not finite).
+    check_finite : sequence of str
+        Further signals that stop the run when not finite.
+    """
+
+    def __init__(self, limits: Mapping[str, float], check_finite: Sequence[str] = ()):
+        bounds: dict[str, float] = {}
+        for name, limit in limits.items():
+            if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit >= 0:
+                raise ConfigurationError(f"DivergenceStop: limit of {name!r} must be a number >= 0, not {limit!r}")
+            bounds[name] = float(limit)
+        for name in check_finite:
+            bounds.setdefault(name, math.inf)
+        self.signals = tuple(bounds)
+        self._limits = list(bounds.values())
+
+    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
+        limits = self._limits
+        for i in range(len(limits)):
+            v = values[i]
+            if not math.isfinite(v):
+                return f"{self.signals[i]} = {v} is not finite at t = {t:.10g} s"
+            if abs(v) > limits[i]:
+                return f"{self.signals[i]} = {v:.6g} exceeds the limit {limits[i]:g} at t = {t:.10g} s"
+        return None
+
+
+class DerivedSignal:
+    """A named computation on other signals, evaluated per sample before observers.
+
+    Subclass and override `compute` (and `reset` if it keeps state), or use
+    `from_function`. Any object with the same four members is accepted.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Names of the values produced (no dots).
+    signals : sequence of str
+        Names of the values read (component outputs or earlier derived names).
+    """
+
+    def __init__(self, names: Sequence[str], signals: Sequence[str]):
+        self.names = tuple(names)
+        self.signals = tuple(signals)
+
+    def reset(self) -> None:
+        """Forget any state; called at the start of each run."""
+
+    def compute(self, values: Sequence[float]) -> Sequence[float]:
+        """Return one value per name from the current values of `signals`."""
+        raise NotImplementedError(f"{type(self).__name__} {self.names} does not implement compute")
+
+    @classmethod
+    def from_function(
+        cls,
+        names: Sequence[str],
+        signals: Sequence[str],
+        fn: Callable[[Sequence[float]], Sequence[float]],
+        reset: Callable[[], None] | None = None,
+    ) -> "DerivedSignal":
+        """Wrap ``fn(values) -> outputs`` (and an optional ``reset()``) as a derived signal."""
+        signal = cls(names, signals)
+        signal.compute = fn
+        if reset is not None:
+            signal.reset = reset
+        return signal
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {', '.join(self.names)} <- {', '.join(self.signals)}>"

@@ -1,0 +1,156 @@
+"""The result of one run: recorded columns, how it ended, and metadata.
+
+Files are written atomically (a temporary file in the same directory, then
+`os.replace`), so a reader never sees a half-written CSV or JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from .errors import closest
+
+__all__ = ["Result", "COMPLETE", "UNSTABLE", "FAILED", "atomic_write"]
+
+COMPLETE = "complete"
+UNSTABLE = "unstable"
+FAILED = "failed"
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[IO[str]], None]) -> Path:
+    """Write a text file atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination; its directory must exist.
+    write : callable
+        Called with the open temporary file.
+
+    Returns
+    -------
+    Path
+        `path`.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        # Never leave a partial temporary file behind, whatever interrupted us.
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"result metadata value {value!r} of type {type(value).__name__} is not JSON serialisable")
+
+
+@dataclass
+class Result:
+    """Outcome of `Execution.run`.
+
+    Attributes
+    ----------
+    columns : tuple of str
+        ``"time"`` first, then the recorded signals.
+    data : numpy.ndarray
+        float64, shape (rows, len(columns)): only the rows actually recorded.
+    status : {"complete", "unstable", "failed"}
+    message : str
+        Why the run stopped early; empty when complete.
+    t_end : float
+        Simulated time reached, t_k+1 after the last completed step k, s.
+    steps : int
+        Number of completed macro steps.
+    latencies : dict of str to int
+        ``"src.var -> dst.var"`` -> effective latency in steps.
+    meta : dict
+        Time grid, algorithm, order, system parameters.
+    """
+
+    columns: tuple[str, ...]
+    data: np.ndarray
+    status: str
+    message: str
+    t_end: float
+    steps: int
+    latencies: dict[str, int] = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def stable(self) -> bool:
+        """True when the run completed (neither diverged nor failed)."""
+        return self.status == COMPLETE
+
+    @property
+    def complete(self) -> bool:
+        """True when the run reached its stop time."""
+        return self.status == COMPLETE
+
+    def column(self, name: str) -> np.ndarray:
+        """The recorded values of column `name` (KeyError naming the closest columns)."""
+        try:
+            index = self.columns.index(name)
+        except ValueError:
+            raise KeyError(f"no column {name!r} in the result" + closest(name, self.columns)) from None
+        return self.data[:, index]
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    def to_csv(self, path: str | os.PathLike) -> Path:
+        """Write the columns as CSV (header row, floats exact to the bit via %.17g)."""
+        def write(f: IO[str]) -> None:
+            f.write(",".join(self.columns) + "\n")
+            np.savetxt(f, self.data, fmt="%.17g", delimiter=",")
+        return atomic_write(path, write)
+
+    def summary(self) -> dict:
+        """Everything but the data, as JSON-ready values."""
+        return {
+            "status": self.status,
+            "stable": self.stable,
+            "complete": self.complete,
+            "message": self.message,
+            "t_end": self.t_end,
+            "steps": self.steps,
+            "rows": len(self),
+            "columns": list(self.columns),
+            "latencies": dict(self.latencies),
+            "meta": self.meta,
+        }
+
+    def to_json(self, path: str | os.PathLike, extra: dict | None = None) -> Path:
+        """Write `summary()` (plus `extra`, whose keys win) as JSON."""
+        content = self.summary()
+        content.update(extra or {})
+        text = json.dumps(content, indent=2, default=_json_default)
+        return atomic_write(path, lambda f: f.write(text + "\n"))
+
+    def __repr__(self) -> str:
+        tail = f": {self.message}" if self.message else ""
+        return (f"<Result {self.status} at t={self.t_end:.10g} s after {self.steps} steps, "
+                f"{len(self)} rows x {len(self.columns)} columns{tail}>")

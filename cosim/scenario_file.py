@@ -1,0 +1,297 @@
+"""Load a system from a TOML scenario file, through a registry of component types.
+
+Format
+------
+::
+
+    [scenario]               # optional, passed through untouched (LoadedFile.scenario)
+    base = "fig13"
+    name = "fig13-long-delay"
+
+    [system]
+    step = 1e-4              # s, > 0 (required)
+    start = 0.0              # s (default 0)
+    stop = 0.5               # s (required); (stop - start) / step must be whole
+    algorithm = "gauss-seidel"   # or "jacobi" (aliases "sequential", "parallel")
+    order = ["src", "id"]    # stepping order (default: order of [components.*])
+
+    [parameters]             # named values, referenced by name below
+    T_d = 0.006
+
+    [components.src]
+    type = "counter"         # a registered component type (register_component_type)
+    [components.src.parameters]
+    gain = 2.0               # number, bool, string or list: passed literally
+    delay = { param = "T_d" }    # the value of [parameters].T_d
+
+    [[connections]]
+    from = "src.y"           # "component.output" (split at the first dot)
+    to = "id.u"              # "component.input"
+    delay = "T_d"            # s: a number, or the name of an entry of [parameters]
+
+Allowed top-level tables: ``scenario``, ``system``, ``parameters``,
+``components``, ``connections``. Strings are never interpreted, except
+``connections[i].delay`` (a parameter name) and the inline table
+``{ param = "name" }``. Without a ``[components]`` table the file only carries
+settings and parameters (``LoadedFile.system`` is None).
+
+Errors are `ScenarioFileError`, naming the file, the key path (e.g.
+``connections[2].delay``, 0-based) and, for TOML syntax errors, the line.
+Unknown keys are refused with the closest valid ones.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .component import Component
+from .connection import Connection
+from .errors import ConfigurationError, ScenarioFileError, WiringError, closest
+from .system import System
+
+__all__ = [
+    "LoadedFile",
+    "load_scenario_file",
+    "register_component_type",
+    "component_factory",
+    "registered_component_types",
+]
+
+ComponentFactory = Callable[[str, dict], Component]
+
+_registry: dict[str, ComponentFactory] = {}
+
+_TOP_KEYS = ("scenario", "system", "parameters", "components", "connections")
+_SYSTEM_KEYS = ("step", "start", "stop", "algorithm", "order")
+_COMPONENT_KEYS = ("type", "parameters")
+_CONNECTION_KEYS = ("from", "to", "delay")
+
+
+def register_component_type(type_name: str, factory: ComponentFactory, *, replace: bool = False) -> None:
+    """Make ``type = "<type_name>"`` build components with ``factory(name, parameters)``.
+
+    Registering the same factory again is a no-op; a different one needs
+    ``replace=True``.
+    """
+    if not isinstance(type_name, str) or not type_name:
+        raise ConfigurationError(f"component type name must be a non-empty string, not {type_name!r}")
+    if not callable(factory):
+        raise ConfigurationError(f"factory for component type {type_name!r} is not callable")
+    known = _registry.get(type_name)
+    if known is not None and known is not factory and not replace:
+        raise ConfigurationError(f"component type {type_name!r} is already registered to {known!r}")
+    _registry[type_name] = factory
+
+
+def registered_component_types() -> tuple[str, ...]:
+    """Names of the registered component types, sorted."""
+    return tuple(sorted(_registry))
+
+
+def component_factory(type_name: str, types: Mapping[str, ComponentFactory] | None = None) -> ComponentFactory:
+    """The factory of `type_name` (ConfigurationError naming the closest types)."""
+    types = _registry if types is None else types
+    try:
+        return types[type_name]
+    except KeyError:
+        raise ConfigurationError(
+            f"unknown component type {type_name!r}" + closest(type_name, sorted(types))) from None
+
+
+@dataclass
+class LoadedFile:
+    """What a scenario file holds.
+
+    Attributes
+    ----------
+    path : Path
+    system : System or None
+        Built and validated; None without a ``[components]`` table.
+    settings : dict
+        The checked ``[system]`` table (only the keys given).
+    parameters : dict
+        The ``[parameters]`` table.
+    scenario : dict
+        The raw ``[scenario]`` table, or {}.
+    """
+
+    path: Path
+    system: System | None
+    settings: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+    scenario: dict = field(default_factory=dict)
+
+
+class _Reader:
+    """Checks tables of one file, raising ScenarioFileError with key paths."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, key: str | None, message: str, line: int | None = None) -> ScenarioFileError:
+        return ScenarioFileError(str(self.path), key, message, line)
+
+    def table(self, value: object, key: str) -> dict:
+        if not isinstance(value, dict):
+            raise self.fail(key, f"expected a table, got {_kind(value)}")
+        return value
+
+    def keys(self, table: dict, allowed: tuple[str, ...], key: str) -> None:
+        for name in table:
+            if name not in allowed:
+                where = f"[{key}]" if key else "the top level"
+                raise self.fail(_join(key, name), f"unknown key {name!r} in {where}" + closest(name, allowed))
+
+    def number(self, value: object, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(key, f"expected a number, got {_kind(value)} {value!r}")
+        if not math.isfinite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r}")
+        return float(value)
+
+    def string(self, value: object, key: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(key, f"expected a string, got {_kind(value)} {value!r}")
+        return value
+
+
+def _kind(value: object) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a float", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), f"a {type(value).__name__}")
+
+
+def _join(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
+
+
+def load_scenario_file(
+    path: str | Path, *, types: Mapping[str, ComponentFactory] | None = None
+) -> LoadedFile:
+    """Read, check and build the system of a TOML scenario file.
+
+    Parameters
+    ----------
+    path : path-like
+    types : mapping of type name to factory, optional
+        Component types to use instead of the global registry.
+
+    Raises
+    ------
+    ScenarioFileError
+        For any problem, naming file, key path and (syntax errors) line.
+    """
+    path = Path(path)
+    r = _Reader(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except OSError as exc:
+        raise r.fail(None, f"cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        match = re.search(r"line (\d+)", str(exc))
+        raise r.fail(None, f"invalid TOML: {exc}", int(match.group(1)) if match else None) from None
+
+    r.keys(doc, _TOP_KEYS, "")
+    scenario = r.table(doc.get("scenario", {}), "scenario")
+    parameters = r.table(doc.get("parameters", {}), "parameters")
+
+    settings = r.table(doc.get("system", {}), "system")
+    r.keys(settings, _SYSTEM_KEYS, "system")
+    for key in ("step", "start", "stop"):
+        if key in settings:
+            r.number(settings[key], f"system.{key}")
+    if "algorithm" in settings:
+        r.string(settings["algorithm"], "system.algorithm")
+    if "order" in settings:
+        order = settings["order"]
+        if not isinstance(order, list):
+            raise r.fail("system.order", f"expected an array of component names, got {_kind(order)}")
+        for i, name in enumerate(order):
+            r.string(name, f"system.order[{i}]")
+
+    if "components" not in doc:
+        if "connections" in doc:
+            raise r.fail("connections", "connections given without a [components] table")
+        return LoadedFile(path, None, dict(settings), dict(parameters), dict(scenario))
+
+    for key in ("step", "stop"):
+        if key not in settings:
+            raise r.fail(f"system.{key}", "required when [components] is given")
+
+    def param(name: object, key: str) -> object:
+        name = r.string(name, key)
+        if name not in parameters:
+            raise r.fail(key, f"{name!r} is not an entry of [parameters]" + closest(name, parameters))
+        return parameters[name]
+
+    components = []
+    for name, spec in r.table(doc["components"], "components").items():
+        key = f"components.{name}"
+        spec = r.table(spec, key)
+        r.keys(spec, _COMPONENT_KEYS, key)
+        if "type" not in spec:
+            raise r.fail(f"{key}.type", "missing: every component needs a type")
+        type_name = r.string(spec["type"], f"{key}.type")
+        try:
+            factory = component_factory(type_name, types)
+        except ConfigurationError as exc:
+            raise r.fail(f"{key}.type", str(exc)) from None
+        given = r.table(spec.get("parameters", {}), f"{key}.parameters")
+        values = {}
+        for pname, value in given.items():
+            pkey = f"{key}.parameters.{pname}"
+            if isinstance(value, dict):
+                r.keys(value, ("param",), pkey)
+                if "param" not in value:
+                    raise r.fail(pkey, 'a table value must be { param = "<name of a [parameters] entry>" }')
+                value = param(value["param"], f"{pkey}.param")
+            values[pname] = value
+        try:
+            component = factory(name, values)
+        except (ConfigurationError, ValueError, TypeError) as exc:
+            raise r.fail(key, f"cannot build a {type_name!r}: {exc}") from None
+        if not isinstance(component, Component) or component.name != name:
+            raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
+                              f"not a Component named {name!r}")
+        components.append(component)
+
+    raw_connections = doc.get("connections", [])
+    if not isinstance(raw_connections, list):
+        raise r.fail("connections", "expected an array of tables: write [[connections]]")
+    connections = []
+    where: dict[Connection, str] = {}
+    for i, spec in enumerate(raw_connections):
+        key = f"connections[{i}]"
+        spec = r.table(spec, key)
+        r.keys(spec, _CONNECTION_KEYS, key)
+        for end in ("from", "to"):
+            if end not in spec:
+                raise r.fail(f"{key}.{end}", 'missing: write from = "component.output", to = "component.input"')
+            r.string(spec[end], f"{key}.{end}")
+        delay = spec.get("delay", 0.0)
+        if isinstance(delay, str):
+            delay = param(delay, f"{key}.delay")
+        delay = r.number(delay, f"{key}.delay")
+        connection = Connection(spec["from"], spec["to"], delay)
+        connections.append(connection)
+        where.setdefault(connection, key)
+
+    try:
+        system = System(
+            components, connections,
+            step=settings["step"], stop=settings["stop"], start=settings.get("start", 0.0),
+            order=settings.get("order"), algorithm=settings.get("algorithm", "gauss-seidel"),
+            parameters=dict(parameters),
+        )
+        system.validate()
+    except WiringError as exc:
+        key = where.get(exc.connection, "connections") if exc.connection is not None else "connections"
+        raise r.fail(key, str(exc)) from None
+    except ConfigurationError as exc:
+        raise r.fail("system", str(exc)) from None
+    return LoadedFile(path, system, dict(settings), dict(parameters), dict(scenario))

@@ -1,0 +1,133 @@
+"""FmuComponent on a tiny PythonFMU built in the test: interface, stepping, state, errors, cleanup."""
+
+from __future__ import annotations
+
+import os
+import textwrap
+import warnings
+
+import numpy as np
+import pytest
+
+pythonfmu = pytest.importorskip("pythonfmu")
+
+from cosim.errors import ConfigurationError  # noqa: E402
+from cosim.execution import Execution  # noqa: E402
+from cosim.fmu import FmuComponent  # noqa: E402
+from cosim.system import System  # noqa: E402
+from tests.cosim.mocks import Counter  # noqa: E402
+
+# All PythonFMU FMUs in one process share one interpreter: the script gets a
+# module name no other test or FMU uses.
+SCRIPT = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
+
+
+class WavecosimTestGainCounter(Fmi2Slave):
+    """y = gain * u (set before the step), n = number of steps taken; fails when u > 1e6."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u = 0.0
+        self.gain = 1.0
+        self.y = 0.0
+        self.n = 0.0
+        self.register_variable(Real("u", causality=Fmi2Causality.input, start=0.0))
+        self.register_variable(Real("gain", causality=Fmi2Causality.parameter,
+                                    variability=Fmi2Variability.tunable, start=1.0))
+        self.register_variable(Real("y", causality=Fmi2Causality.output))
+        self.register_variable(Real("n", causality=Fmi2Causality.output))
+
+    def do_step(self, current_time, step_size):
+        if self.u > 1e6:
+            self.log(f"input u = {self.u} is out of range", Fmi2Status.error)
+            return False
+        self.y = self.gain * self.u
+        self.n += 1.0
+        return True
+'''
+
+
+@pytest.fixture(scope="module")
+def fmu_path(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fmu")
+    script = folder / "wavecosim_test_fmu_gain_counter.py"
+    script.write_text(textwrap.dedent(SCRIPT))
+    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True)
+
+
+def test_interface_from_model_description(fmu_path):
+    """Inputs, outputs (model-description order), input start values and timing come from the FMU."""
+    fmu = FmuComponent("f", fmu_path, parameters={"gain": 3.0})
+    assert (fmu.inputs, fmu.outputs, fmu.input_start) == (("u",), ("y", "n"), {"u": 0.0})
+    assert fmu.timing == "continuous" and fmu.can_get_set_state
+
+
+def test_bad_parameters(fmu_path):
+    """Unknown parameter (closest offered), a non-parameter, a wrong value type: refused at construction."""
+    with pytest.raises(ConfigurationError, match=r"has no variable 'gian'; closest: gain"):
+        FmuComponent("f", fmu_path, parameters={"gian": 3.0})
+    with pytest.raises(ConfigurationError, match=r"'y' has causality 'output', not 'parameter'"):
+        FmuComponent("f", fmu_path, parameters={"y": 3.0})
+    with pytest.raises(ConfigurationError, match=r"parameter 'gain' is Real, got str '3'"):
+        FmuComponent("f", fmu_path, parameters={"gain": "3"})
+
+
+def test_steps_state_and_cleanup(fmu_path):
+    """Direct use: y = 3*u after a step, n counts steps; get/set state rewinds n; terminate cleans up."""
+    fmu = FmuComponent("f", fmu_path, parameters={"gain": 3.0})
+    fmu.setup(0.0, 0.1)
+    assert fmu.get_outputs() == [0.0, 0.0]
+    folder = fmu._unzipdir
+    assert os.path.isdir(folder)
+    fmu.set_inputs([2.0])
+    fmu.do_step(0.0, 0.1)
+    assert fmu.get_outputs() == [6.0, 1.0]
+    state = fmu.get_state()
+    fmu.set_inputs([1.0])
+    fmu.do_step(0.1, 0.1)
+    assert fmu.get_outputs() == [3.0, 2.0]
+    fmu.set_state(state)
+    assert fmu.get_outputs() == [6.0, 1.0]
+    fmu.terminate()
+    fmu.terminate()  # idempotent
+    assert not os.path.exists(folder)
+
+
+def test_in_a_system_matches_expected(fmu_path):
+    """Counter -> FMU (gain 3, delay 2 steps): the FMU's y at sample k is 3*max(k-3, -1) for k >= 1.
+
+    The FMU is continuous: its sample k is its output after step k-1, computed
+    from the input of step k-1 = counter sample k-1-2. Sample 0 is the initial
+    output 0.0. n at sample k is k.
+    """
+    n = 10
+    system = System([Counter("c"), FmuComponent("f", fmu_path, parameters={"gain": 3.0})],
+                    step=0.1, stop=n * 0.1)
+    system.connect("c.y", "f.u", 0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = Execution(system).run()
+    assert result.status == "complete", result.message
+    k = np.arange(n)
+    expected_y = np.where(k >= 1, 3.0 * np.maximum(k - 3, -1), 0.0)
+    np.testing.assert_array_equal(result.column("f.y"), expected_y)
+    np.testing.assert_array_equal(result.column("f.n"), k.astype(float))
+
+
+def test_failure_carries_fmu_log(fmu_path):
+    """doStep failing (u > 1e6): the run fails naming the component, time and the FMU's own log message."""
+    class Big(Counter):
+        def do_step(self, t, h):
+            super().do_step(t, h)
+            self._y = [1e7 if self._k > 2 else 0.0]
+
+    system = System([Big("c"), FmuComponent("f", fmu_path)], step=0.1, stop=1.0)
+    system.connect("c.y", "f.u")
+    result = Execution(system).run()
+    assert result.status == "failed" and result.steps == 2
+    assert result.message.startswith("component 'f' failed at t=0.2 s: do_step raised FmuError: "
+                                     "fmi2DoStep(t=0.2, h=0.1) failed: fmi2DoStep failed with status")
+    assert "input u = 10000000.0 is out of range" in result.message
+    assert system.components["f"]._unzipdir is None  # terminated, folder removed
