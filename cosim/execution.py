@@ -94,9 +94,11 @@ class Execution:
             reads = [resolve(name, repr(d)) for name in d.signals]
             writes = []
             for name in d.names:
-                if "." in name or name in index:
+                # A dotted name is fine unless it could be read as "component.variable".
+                if name in index or name in outputs or name.split(".", 1)[0] in system.components:
                     raise ConfigurationError(
-                        f"{d!r}: derived signal name {name!r} must be new and contain no '.'")
+                        f"{d!r}: derived signal name {name!r} must be new and must not start "
+                        f"with a component name and a dot")
                 index[name] = slot
                 writes.append(slot)
                 slot += 1

@@ -3,7 +3,8 @@
 Signals
 -------
 An observer declares the names it reads in ``signals``: ``"component.variable"``
-for a component output, or the name (without a dot) of a derived signal. The
+for a component output, or the name of a derived signal (which must not begin
+with a component's name and a dot, e.g. ``e_true.x`` beside a component ``plant``). The
 execution resolves them to indices once. After each completed macro step k it
 calls ``observe(k, t_k, values)`` with sample k of each signal, in the
 observer's own order (for a continuous component that is its output at t_k, for
@@ -175,7 +176,7 @@ class DerivedSignal:
     Parameters
     ----------
     names : sequence of str
-        Names of the values produced (no dots).
+        Names of the values produced (new; not starting with ``<component>.``).
     signals : sequence of str
         Names of the values read (component outputs or earlier derived names).
     """

@@ -35,10 +35,12 @@ from .inprocess import (TASK, ComplianceComponent, PlantComponent, ReferenceComp
                         WaveJointComponent, joint_names)
 from .observers import DerivedSignal, DivergenceStop, Recorder
 from .result import Result
+from .scenario_file import register_component_type
 from .system import System
 
-__all__ = ["RUN_PARAMETERS", "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario",
-           "scenario_names", "resolve_parameters", "build", "run_scenario", "Built"]
+__all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "RUN_PARAMETERS", "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario",
+           "scenario_names", "resolve_parameters", "resolve_values", "build", "run_scenario",
+           "Built", "COMPONENT_TYPES"]
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -121,13 +123,11 @@ def find_scenario(name: str) -> Scenario:
     raise ConfigurationError(f"unknown scenario {name!r}{hint} (valid: {', '.join(every)})")
 
 
-def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None = None) -> dict:
-    """Defaults, then the robot preset, then the scenario's values, then ``overrides``;
-    all validated against :data:`SCENARIO_PARAMETERS` (unknown names refused with the closest)."""
-    overrides = dict(overrides or {})
-    SCENARIO_PARAMETERS.check_names(overrides)
-    values = dict(scenario.values)
-    values.update(overrides)
+def resolve_values(values: Mapping[str, Any]) -> dict:
+    """A complete parameter dict: defaults, then the robot preset, then ``values``; validated
+    against :data:`SCENARIO_PARAMETERS`, with the cross-checks (joint sets, whole delay)."""
+    values = dict(values)
+    SCENARIO_PARAMETERS.check_names(values)
     preset = RUN_PARAMETERS["preset"].validate(values.get("preset", "default"), "scenario")
     merged = {**PRESETS[preset], **values}
     n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
@@ -139,6 +139,70 @@ def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None =
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
     return out
+
+
+def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None = None) -> dict:
+    """The scenario's values overridden by ``overrides`` (unknown names refused with the
+    closest valid ones), resolved by :func:`resolve_values`."""
+    overrides = dict(overrides or {})
+    SCENARIO_PARAMETERS.check_names(overrides)
+    return resolve_values({**scenario.values, **overrides})
+
+
+# -- components from a resolved parameter dict (also the scenario-file component types) ------
+
+def _model(p) -> PlanarArm:
+    """The controllers' own model of the robot (same parameters as the plant here)."""
+    return PlanarArm(p["l"], p["m"], p["g0"])
+
+
+def _target(model: PlanarArm, p) -> list[float]:
+    return target_pose(model.forward_kinematics(p["q0"]), p["r_step"])
+
+
+def _wave_start(model: PlanarArm, p):
+    c1, c2 = joint_indices(p["c2_joints"], model.n)
+    cs = consistent_start(model, p["q0"], c1, c2, b=p["b"], K=p["K"], T_d=p["T_d"], dt=p["dt"])
+    return c1, c2, cs
+
+
+def make_plant(name: str, p) -> PlantComponent:
+    return PlantComponent(name, PlanarArm(p["l"], p["m"], p["g0"]), p["q0"])
+
+
+def make_compliance(name: str, p) -> ComplianceComponent:
+    """C#1 of Section V or VI (``design``), started consistently at ``q0``."""
+    model = _model(p)
+    c1, c2, cs = _wave_start(model, p)
+    r_d = _target(model, p)
+    return ComplianceComponent(name, lambda: ComplianceController(
+        model, c1, c2, design=p["design"], Kd=p["Kd"], Dd=p["Dd"], r_d=r_d, b=p["b"],
+        T_d=p["T_d"], K=p["K"], M_v=p["M_v"], dt=p["dt"], qv0=cs.qv, tau0=cs.tau1, u0=cs.u_v,
+        qbar_tol=p["qbar_tol"], qbar_max_iter=p["qbar_max_iter"]))
+
+
+def make_wave_joint(name: str, p) -> WaveJointComponent:
+    """C#2, started consistently at ``q0``."""
+    model = _model(p)
+    _, c2, cs = _wave_start(model, p)
+    return WaveJointComponent(name, lambda: WaveJointController(
+        p["b"], p["K"], p["B"], p["dt"], cs.q2d, cs.tau2, cs.v_2), c2)
+
+
+def make_reference(name: str, p) -> ReferenceComponent:
+    """Law (3) over every joint; its output before the first sample is g(q0)."""
+    model = _model(p)
+    r_d, tau0 = _target(model, p), model.gravity(p["q0"])
+    return ReferenceComponent(
+        name, lambda: ReferenceController(model, p["Kd"], p["Dd"], r_d, tau0), p["dt"])
+
+
+#: Component types of scenario files: ``type = "plant"`` etc., parameters by their names in
+#: :data:`SCENARIO_PARAMETERS` (defaults for the rest).
+COMPONENT_TYPES = {"plant": make_plant, "compliance": make_compliance,
+                   "wave_joint": make_wave_joint, "reference": make_reference}
+for _type, _make in COMPONENT_TYPES.items():
+    register_component_type(_type, lambda name, values, _make=_make: _make(name, resolve_values(values)))
 
 
 @dataclass
@@ -158,7 +222,7 @@ class Built:
 
 def _e_true(r_d) -> DerivedSignal:
     return DerivedSignal.from_function(
-        [f"e_true_{a}" for a in TASK], [f"plant.{a}" for a in TASK],
+        [f"e_true.{a}" for a in TASK], [f"plant.{a}" for a in TASK],
         lambda v: task_error(r_d, v))
 
 
@@ -180,13 +244,12 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                 "not built by this version; use --backend inprocess")
         raise ConfigurationError(f"unknown backend {backend!r}; valid: inprocess, fmu")
     p = resolve_parameters(scenario, overrides)
-    arm = PlanarArm(p["l"], p["m"], p["g0"])
-    model = PlanarArm(p["l"], p["m"], p["g0"])     # the controllers' own model of the robot
-    n = arm.n
+    model = _model(p)
+    n = model.n
     c1, c2 = joint_indices(p["c2_joints"], n)
-    q0, dt, T_d = list(p["q0"]), p["dt"], p["T_d"]
-    r_d = target_pose(model.forward_kinematics(q0), p["r_step"])
-    plant = PlantComponent("plant", arm, q0)
+    T_d = p["T_d"]
+    r_d = _target(model, p)
+    plant = make_plant("plant", p)
     connections: list[Connection] = []
 
     def link(src_comp, dst_comp, prefix_src, prefix_dst, joints, delay=0.0):
@@ -195,23 +258,16 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                                           f"{dst_comp}.{prefix_dst}[{j + 1}]", delay))
 
     columns: dict[str, str] = {}
-    for j in range(n):
-        columns[f"q[{j + 1}]"] = f"plant.q[{j + 1}]"
-    for j in range(n):
-        columns[f"qd[{j + 1}]"] = f"plant.qd[{j + 1}]"
+    for prefix in ("q", "qd"):
+        for j in range(n):
+            columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
     for a in TASK:
-        columns[f"e_true.{a}"] = f"e_true_{a}"
+        columns[f"e_true.{a}"] = f"e_true.{a}"
     derived = [_e_true(r_d)]
     watch = [f"plant.{v}" for v in plant.outputs]
 
     if scenario.kind == "wave":
-        cs = consistent_start(model, q0, c1, c2, b=p["b"], K=p["K"], T_d=T_d, dt=dt)
-        make_c1 = lambda: ComplianceController(
-            model, c1, c2, design=p["design"], Kd=p["Kd"], Dd=p["Dd"], r_d=r_d, b=p["b"],
-            T_d=T_d, K=p["K"], M_v=p["M_v"], dt=dt, qv0=cs.qv, tau0=cs.tau1, u0=cs.u_v,
-            qbar_tol=p["qbar_tol"], qbar_max_iter=p["qbar_max_iter"])
-        make_c2 = lambda: WaveJointController(p["b"], p["K"], p["B"], dt, cs.q2d, cs.tau2, cs.v_2)
-        comps = [ComplianceComponent("c1", make_c1), WaveJointComponent("c2", make_c2, c2), plant]
+        comps = [make_compliance("c1", p), make_wave_joint("c2", p), plant]
         for prefix in ("q", "qd"):
             link("plant", "c1", prefix, prefix, c1)
             link("plant", "c2", prefix, prefix, c2)
@@ -225,19 +281,16 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                              ("u_v", "c1"), ("v_2", "c2")):
             for j in c2:
                 columns[f"{prefix}[{j + 1}]"] = f"{comp}.{prefix}[{j + 1}]"
-        for a in TASK:
-            columns[f"e_fig.{a}"] = f"c1.e_fig.{a}"
-        for a in TASK:
-            columns[f"e_ctrl.{a}"] = f"c1.e_ctrl.{a}"
+        for err in ("e_fig", "e_ctrl"):
+            for a in TASK:
+                columns[f"{err}.{a}"] = f"c1.{err}.{a}"
         columns["E_channel"] = "E_channel"
-        derived.append(_energy(dt, cs.E0))
+        derived.append(_energy(p["dt"], _wave_start(model, p)[2].E0))
         watch += [f"c1.{v}" for v in comps[0].outputs]
     elif scenario.kind == "reference":
-        tau0 = model.gravity(q0)
-        make = lambda: ReferenceController(model, p["Kd"], p["Dd"], r_d, tau0)
         placement = p["placement"] if T_d > 0 else "none"
         if placement == "none":
-            comps = [ReferenceComponent("c1", make, dt), plant]
+            comps = [make_reference("c1", p), plant]
             everything = range(n)
             link("plant", "c1", "q", "q", everything)
             link("plant", "c1", "qd", "qd", everything)
@@ -246,7 +299,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             # who evaluates (3): (computer, its own joints, the other's joints)
             sides = {"law_on_c1": [("c1", c1, c2)], "law_on_c2": [("c2", c2, c1)],
                      "cross": [("c1", c1, c2), ("c2", c2, c1)]}[placement]
-            comps = [ReferenceComponent(name, make, dt) for name, _, _ in sides] + [plant]
+            comps = [make_reference(name, p) for name, _, _ in sides] + [plant]
             for name, own, other in sides:
                 for prefix in ("q", "qd"):
                     link("plant", name, prefix, prefix, own)
@@ -257,11 +310,11 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     else:  # pragma: no cover - guarded by the SCENARIOS table
         raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
 
-    system = System(comps, connections, step=dt, stop=p["stop"], start=0.0,
+    system = System(comps, connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
                     parameters={"scenario": scenario.name, **p})
     observers = [Recorder(columns, every=p["record_every"]),
-                 DivergenceStop({"e_true_x": p["diverge_limit"], "e_true_y": p["diverge_limit"]},
+                 DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"]},
                                 check_finite=watch)]
     return Built(scenario, p, system, derived, observers, r_d)
 

@@ -140,6 +140,20 @@ def test_unknown_observer_signal():
         Execution(system, observers=[Recorder(["id.yy"])])
 
 
+def test_derived_signal_names_must_not_shadow_components():
+    """A derived name that reads as "component.variable" (or repeats one) is refused; a dotted
+    name beside no such component (``err.x``) is accepted and readable by observers."""
+    from cosim.observers import DerivedSignal
+    system = two()
+    system.connect("counter.y", "id.u", H)
+    bad = DerivedSignal.from_function(["id.z"], ["id.y"], lambda v: (v[0],))
+    with pytest.raises(ConfigurationError, match=r"derived signal name 'id.z' must be new"):
+        Execution(system, derived=[bad])
+    ok = DerivedSignal.from_function(["err.x"], ["id.y"], lambda v: (2 * v[0],))
+    result = Execution(system, derived=[ok], observers=[Recorder(["err.x", "id.y"])]).run()
+    assert np.array_equal(result.column("err.x"), 2 * result.column("id.y"))
+
+
 def test_connection_hashable_and_text():
     """Connection is frozen/hashable and prints as 'source -> target'."""
     c = Connection("a.y", "b.u", 0.1)

@@ -1,0 +1,180 @@
+"""``wavecosim`` command line.
+
+Exit codes: 0 the run completed or was stopped as unstable (a result, written); 1 a component
+failed during the run (results so far written, marked incomplete); 2 bad input (unknown
+scenario or parameter, malformed scenario file, ...): one line on stderr, ``--debug`` for the
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["main"]
+
+EXAMPLES = """examples:
+  wavecosim scenarios
+  wavecosim parameters
+  wavecosim run fig13 --out out
+  wavecosim run fig8 --set T_d=0.002 --out out
+  wavecosim run my-scenario.toml --out out
+"""
+
+
+def _parse_value(text: str):
+    """``--set`` values: numbers, comma-separated lists of numbers, or strings."""
+    def one(x: str):
+        x = x.strip()
+        try:
+            return int(x)
+        except ValueError:
+            pass
+        try:
+            return float(x)
+        except ValueError:
+            return x
+    if "," in text:
+        return [one(x) for x in text.split(",") if x.strip()]
+    return one(text)
+
+
+def _overrides(pairs) -> dict:
+    out = {}
+    for pair in pairs or ():
+        if "=" not in pair:
+            raise ValueError(f"--set expects name=value, got {pair!r}")
+        name, value = pair.split("=", 1)
+        out[name.strip()] = _parse_value(value)
+    return out
+
+
+def _cmd_scenarios(args) -> int:
+    from .scenarios import SCENARIOS
+    width = max(len(s.name) for s in SCENARIOS)
+    for s in SCENARIOS:
+        figs = ", ".join(f"Fig. {f}" for f in s.figures) or "-"
+        alias = f" (alias {', '.join(s.aliases)})" if s.aliases else ""
+        print(f"{s.name:{width}s}  {figs:16s} {s.title}{alias}")
+    return 0
+
+
+def _cmd_parameters(args) -> int:
+    from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, RUN_PARAMETERS
+    for title, group in (("robot", ARM_PARAMETERS), ("controllers", CONTROL_PARAMETERS),
+                         ("run", RUN_PARAMETERS)):
+        print(f"[{title}]")
+        for p in group:
+            print("  " + p.describe())
+    return 0
+
+
+def _load(target: str, overrides: dict, backend: str):
+    """(name, execution, extra JSON fields) for a scenario name or a TOML file."""
+    from .errors import ConfigurationError
+    from .execution import Execution
+    from .scenario_file import load_scenario_file
+    from .scenarios import build
+    if target.endswith(".toml"):
+        loaded = load_scenario_file(target)
+        name = Path(target).stem
+        if loaded.system is None:
+            base = loaded.scenario.get("base")
+            if not base:
+                raise ConfigurationError(
+                    f"{target}: give either [scenario] base = \"<scenario name>\" with "
+                    f"[parameters], or a full system ([system], [components], [[connections]])")
+            values = {**loaded.parameters, **overrides}
+            built = build(base, values, backend)
+            return name, built.execution(), {"scenario": built.scenario.name,
+                                             "parameters": built.parameters}
+        if overrides:
+            raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
+                                     "component parameters instead")
+        return name, Execution(loaded.system), {"scenario": None, "parameters": loaded.parameters}
+    built = build(target, overrides, backend)
+    return target, built.execution(), {"scenario": built.scenario.name,
+                                       "parameters": built.parameters}
+
+
+def _cmd_run(args) -> int:
+    out = Path(args.out)
+    name, execution, extra = _load(args.scenario, _overrides(args.set), args.backend)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    result = execution.run()
+    wall = time.perf_counter() - t0
+    csv = result.to_csv(out / f"{name}.csv")
+    result.to_json(out / f"{name}.json", extra={**extra, "backend": args.backend,
+                                                "wall_time": wall})
+    if not args.quiet:
+        print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "
+              f"({wall:.2f} s wall); wrote {csv} and {csv.with_suffix('.json')}")
+    if result.status == "failed":
+        print(f"wavecosim: run failed: {result.message} (results so far written, marked "
+              f"incomplete)", file=sys.stderr)
+        return 1
+    if result.status == "unstable" and not args.quiet:
+        print(f"  stopped as unstable: {result.message}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="wavecosim", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Co-simulation of a robot controlled by two computers over a delayed link "
+                    "(wave variables, Ott/Artigas/Preusche).", epilog=EXAMPLES)
+    ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    sc = sub.add_parser("scenarios", help="list the named scenarios and the figures they reproduce",
+                        description="List every scenario with the paper figure it reproduces.",
+                        epilog="example:\n  wavecosim scenarios",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sc.set_defaults(func=_cmd_scenarios)
+    pa = sub.add_parser("parameters", help="list every parameter: unit, meaning, default, range",
+                        description="List every declared parameter, usable with --set and in "
+                                    "scenario files.",
+                        epilog="example:\n  wavecosim parameters",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    pa.set_defaults(func=_cmd_parameters)
+    run = sub.add_parser(
+        "run", help="run one scenario and write DIR/<scenario>.csv and .json",
+        description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
+                    "file) and write its result table DIR/<name>.csv (time first) and "
+                    "DIR/<name>.json (stable, t_end, status, parameters, latencies).",
+        epilog="examples:\n  wavecosim run fig13 --out out\n"
+               "  wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("scenario", help="scenario name or alias, or a .toml scenario file")
+    run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("--backend", choices=("inprocess", "fmu"), default="inprocess",
+                     help="components as in-process Python objects or as FMUs (default: inprocess)")
+    run.add_argument("--set", action="append", metavar="NAME=VALUE",
+                     help="override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
+    run.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    run.set_defaults(func=_cmd_run)
+    return ap
+
+
+def main(argv=None) -> int:
+    from plant import ParameterError
+    from .errors import CosimError
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ParameterError, CosimError, ValueError, OSError) as exc:
+        if args.debug:
+            raise
+        print(f"wavecosim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wavecosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

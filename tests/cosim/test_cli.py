@@ -1,0 +1,159 @@
+"""The `wavecosim` command line, exercised through a subprocess, and the example scenario files."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.scenarios import run_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def wavecosim(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def read_csv(path):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def test_console_script_is_installed():
+    """`pip install` of the repo provides a `wavecosim` script next to the interpreter."""
+    script = Path(sys.executable).parent / "wavecosim"
+    assert script.exists()
+    out = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "run" in out.stdout and "scenarios" in out.stdout
+
+
+@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"]])
+def test_help_of_every_subcommand(sub):
+    out = wavecosim(*sub, "--help")
+    assert out.returncode == 0
+    assert "example" in out.stdout
+
+
+def test_scenarios_lists_every_paper_figure():
+    out = wavecosim("scenarios")
+    assert out.returncode == 0
+    for fig in ("fig7", "fig8", "fig9", "fig10", "fig13"):
+        assert fig in out.stdout
+    assert "Fig. 13" in out.stdout
+
+
+def test_parameters_lists_every_declared_parameter_with_unit_and_range():
+    from cosim.scenarios import SCENARIO_PARAMETERS
+    out = wavecosim("parameters")
+    assert out.returncode == 0
+    for p in SCENARIO_PARAMETERS:
+        assert f"  {p.name}" in out.stdout
+    assert "b [Nms/rad]: wave impedance (default 10; 0 < b <= 1e+06)" in out.stdout
+
+
+def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path):
+    """`run fig13 --out DIR` writes DIR/fig13.csv (time first, required columns) equal to the
+    library's run bit for bit, and DIR/fig13.json with stable = true and t_end = stop."""
+    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.05")
+    assert out.returncode == 0, out.stderr
+    header, data = read_csv(tmp_path / "fig13.csv")
+    assert header[0] == "time"
+    for col in ("q[1]", "q[2]", "q[3]", "e_true.x", "e_true.y", "e_true.phi", "qv[1]", "e_fig.x",
+                "e_fig.y", "e_fig.phi", "e_ctrl.x", "e_ctrl.y", "e_ctrl.phi", "E_channel"):
+        assert col in header
+    ref = run_scenario("fig13", {"stop": 0.05})
+    assert header == list(ref.columns)
+    assert np.array_equal(data, ref.data)
+    meta = json.loads((tmp_path / "fig13.json").read_text())
+    assert meta["stable"] is True and meta["t_end"] == pytest.approx(0.05, abs=1e-15)
+    assert meta["parameters"]["T_d"] == 0.006
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
+
+
+def test_set_changes_the_result(tmp_path):
+    """--set T_d=0.02 --set b=50 changes the trajectory and lands in the JSON."""
+    a = wavecosim("run", "fig13", "--out", tmp_path / "a", "--set", "stop=0.1")
+    b = wavecosim("run", "fig13", "--out", tmp_path / "b", "--set", "stop=0.1", "--set",
+                  "T_d=0.02", "--set", "b=50")
+    assert a.returncode == 0 and b.returncode == 0
+    ha, da = read_csv(tmp_path / "a" / "fig13.csv")
+    hb, db = read_csv(tmp_path / "b" / "fig13.csv")
+    col = ha.index("q[1]")
+    assert np.max(np.abs(da[:, col] - db[:, col])) > 1e-4
+    meta = json.loads((tmp_path / "b" / "fig13.json").read_text())
+    assert meta["parameters"]["T_d"] == 0.02 and meta["parameters"]["b"] == 50
+
+
+def test_unstable_run_is_a_result(tmp_path):
+    """fig8 diverges: exit 0, JSON stable = false with t_end < 0.5, rows kept up to there."""
+    out = wavecosim("run", "fig8", "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    meta = json.loads((tmp_path / "fig8.json").read_text())
+    assert meta["stable"] is False and meta["t_end"] < 0.5
+    _, data = read_csv(tmp_path / "fig8.csv")
+    assert data.shape[0] == meta["steps"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "fig31"], "unknown scenario 'fig31'; did you mean"),
+    (["run", "fig13", "--set", "T_D=0.01"], "unknown scenario parameter 'T_D'; closest: T_d"),
+    (["run", "fig13", "--set", "b=-1"], "parameter 'b' (wave impedance) = -1"),
+    (["run", "fig13", "--set", "T_d=0.00625"], "is not a whole number of sample periods"),
+    (["run", "fig13", "--set", "b"], "--set expects name=value"),
+    (["run", "missing.toml"], "missing.toml"),
+    (["run", "fig13", "--backend", "fmu"], "backend 'fmu' is not available yet"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    out = wavecosim(*args, "--out", tmp_path, cwd=tmp_path)
+    assert out.returncode == 2
+    assert message in out.stderr
+    assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    out = wavecosim("--debug", "run", "fig31", "--out", tmp_path)
+    assert out.returncode != 0 and "Traceback" in out.stderr
+
+
+def test_failing_component_keeps_results_and_exits_1(tmp_path):
+    """qbar_max_iter = 1 makes C#1 fail in its first step after the target moves: exit 1,
+    message naming the component and time, CSV and JSON written with complete = false."""
+    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "qbar_max_iter=1",
+                    "--set", "stop=0.01")
+    assert out.returncode == 1
+    assert "component 'c1' failed at t=" in out.stderr and "did not converge" in out.stderr
+    meta = json.loads((tmp_path / "fig13.json").read_text())
+    assert meta["complete"] is False and meta["status"] == "failed"
+    assert (tmp_path / "fig13.csv").exists()
+
+
+def test_malformed_scenario_file_names_line_and_key(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[scenario]\nbase = "fig13"\n[parameters]\nT_d = = 1\n')
+    out = wavecosim("run", bad, "--out", tmp_path)
+    assert out.returncode == 2 and "line 4" in out.stderr
+    bad.write_text('[scenario]\nbase = "fig13"\n[parameters]\nbb = 1\n')
+    out = wavecosim("run", bad, "--out", tmp_path)
+    assert out.returncode == 2 and "unknown scenario parameter 'bb'" in out.stderr
+
+
+def test_example_files_run_and_explicit_system_equals_named_scenario(tmp_path):
+    """examples/wave-explicit.toml (the Section VI system written out) gives the same q as the
+    named scenario fig13 bit for bit; examples/long-delay.toml runs stable with T_d = 20 ms."""
+    out = wavecosim("run", ROOT / "examples" / "wave-explicit.toml", "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    header, data = read_csv(tmp_path / "wave-explicit.csv")
+    ref = run_scenario("fig13", {"stop": 1.0})
+    for i in (1, 2, 3):
+        assert np.array_equal(data[:, header.index(f"plant.q[{i}]")], ref.column(f"q[{i}]"))
+    out = wavecosim("run", ROOT / "examples" / "long-delay.toml", "--out", tmp_path,
+                    "--set", "stop=0.3")
+    assert out.returncode == 0, out.stderr
+    meta = json.loads((tmp_path / "long-delay.json").read_text())
+    assert meta["stable"] is True and meta["parameters"]["T_d"] == 0.02
