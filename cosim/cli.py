@@ -62,9 +62,10 @@ def _cmd_scenarios(args) -> int:
 
 
 def _cmd_parameters(args) -> int:
-    from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, RUN_PARAMETERS
-    for title, group in (("robot", ARM_PARAMETERS), ("controllers", CONTROL_PARAMETERS),
-                         ("run", RUN_PARAMETERS)):
+    from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
+    for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
+                                                     MODEL_PARAMETERS),
+                         ("controllers", CONTROL_PARAMETERS), ("run", RUN_PARAMETERS)):
         print(f"[{title}]")
         for p in group:
             print("  " + p.describe())
@@ -72,7 +73,8 @@ def _cmd_parameters(args) -> int:
 
 
 def _load(target: str, overrides: dict, backend: str):
-    """(name, execution, extra JSON fields) for a scenario name or a TOML file."""
+    """(name, execution, function giving the extra JSON fields after the run) for a scenario
+    name or a TOML file."""
     from .errors import ConfigurationError
     from .execution import Execution
     from .scenario_file import load_scenario_file
@@ -88,26 +90,25 @@ def _load(target: str, overrides: dict, backend: str):
                     f"[parameters], or a full system ([system], [components], [[connections]])")
             values = {**loaded.parameters, **overrides}
             built = build(base, values, backend)
-            return name, built.execution(), {"scenario": built.scenario.name,
-                                             "parameters": built.parameters}
+            return name, built.execution(), built.summary
         if overrides:
             raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
                                      "component parameters instead")
-        return name, Execution(loaded.system), {"scenario": None, "parameters": loaded.parameters}
+        return name, Execution(loaded.system), lambda: {"scenario": None,
+                                                         "parameters": loaded.parameters}
     built = build(target, overrides, backend)
-    return target, built.execution(), {"scenario": built.scenario.name,
-                                       "parameters": built.parameters}
+    return target, built.execution(), built.summary
 
 
 def _cmd_run(args) -> int:
     out = Path(args.out)
-    name, execution, extra = _load(args.scenario, _overrides(args.set), args.backend)
+    name, execution, summary = _load(args.scenario, _overrides(args.set), args.backend)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = execution.run()
     wall = time.perf_counter() - t0
     csv = result.to_csv(out / f"{name}.csv")
-    result.to_json(out / f"{name}.json", extra={**extra, "backend": args.backend,
+    result.to_json(out / f"{name}.json", extra={**summary(), "backend": args.backend,
                                                 "wall_time": wall})
     if not args.quiet:
         print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "

@@ -31,7 +31,8 @@ import numpy as np
 
 from .errors import ConfigurationError
 
-__all__ = ["RunInfo", "Observer", "Recorder", "DivergenceStop", "DerivedSignal"]
+__all__ = ["RunInfo", "Observer", "Recorder", "DivergenceStop", "ChannelEnergyMonitor",
+           "DerivedSignal"]
 
 
 @dataclass(frozen=True)
@@ -164,6 +165,46 @@ class DivergenceStop(Observer):
                 return f"{self.signals[i]} = {v} is not finite at t = {t:.10g} s"
             if abs(v) > limits[i]:
                 return f"{self.signals[i]} = {v:.6g} exceeds the limit {limits[i]:g} at t = {t:.10g} s"
+        return None
+
+
+class ChannelEnergyMonitor(Observer):
+    """Watch the energy stored in a wave channel: its minimum, and a passivity guard.
+
+    The energy itself is a derived signal computed by the controllers' formula
+    (`controllers.ChannelEnergy`); this observer only reads it.
+
+    Parameters
+    ----------
+    signal : str
+        Name of the energy signal (J).
+    floor : float or None
+        Stop the run as unstable when the energy falls below this (a passive channel never
+        goes below zero; a small negative floor leaves room for rounding). None: never stop.
+
+    Attributes
+    ----------
+    minimum, t_minimum : float
+        Smallest energy seen and when (NaN before the first sample).
+    """
+
+    def __init__(self, signal: str = "E_channel", floor: float | None = -1e-9):
+        self.signals = (signal,)
+        self.floor = floor
+        self.minimum = math.nan
+        self.t_minimum = math.nan
+
+    def start(self, info: RunInfo) -> None:
+        self.minimum = math.nan
+        self.t_minimum = math.nan
+
+    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
+        e = values[0]
+        if not e >= self.minimum:  # also true while minimum is NaN
+            self.minimum, self.t_minimum = e, t
+        if self.floor is not None and e < self.floor:
+            return (f"{self.signals[0]} = {e:.6g} J fell below {self.floor:g} J at t = {t:.10g} s: "
+                    f"the wave channel generated energy (passivity violated)")
         return None
 
 

@@ -33,14 +33,22 @@ from .errors import ConfigurationError
 from .execution import Execution
 from .inprocess import (TASK, ComplianceComponent, PlantComponent, ReferenceComponent,
                         WaveJointComponent, joint_names)
-from .observers import DerivedSignal, DivergenceStop, Recorder
+from .observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from .result import Result
 from .scenario_file import register_component_type
 from .system import System
 
-__all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "RUN_PARAMETERS", "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario",
+__all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS", "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario",
            "scenario_names", "resolve_parameters", "resolve_values", "build", "run_scenario",
            "Built", "COMPONENT_TYPES"]
+
+#: The controllers' own model of the robot; none means "the same as the plant" (model error study).
+MODEL_PARAMETERS = ParameterSet("model", [
+    Parameter("model_l", "m", "link lengths the controllers assume (none: the plant's l)", None,
+              low=0.0, low_open=True, kind="vector", optional=True),
+    Parameter("model_m", "kg", "link masses the controllers assume (none: the plant's m)", None,
+              low=0.0, low_open=True, kind="vector", optional=True),
+])
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -55,7 +63,8 @@ RUN_PARAMETERS = ParameterSet("run", [
 
 #: Every parameter a scenario can set: robot, controllers, run.
 SCENARIO_PARAMETERS = ParameterSet(
-    "scenario", list(ARM_PARAMETERS) + list(CONTROL_PARAMETERS) + list(RUN_PARAMETERS))
+    "scenario", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS)
+    + list(RUN_PARAMETERS))
 
 
 @dataclass(frozen=True)
@@ -131,7 +140,7 @@ def resolve_values(values: Mapping[str, Any]) -> dict:
     preset = RUN_PARAMETERS["preset"].validate(values.get("preset", "default"), "scenario")
     merged = {**PRESETS[preset], **values}
     n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
-    sizes = {"l": n, "m": n, "q0": n}
+    sizes = {"l": n, "m": n, "q0": n, "model_l": n, "model_m": n}
     if "q0" not in merged and n != 3:
         raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
                              parameter="q0", value=None, owner="scenario")
@@ -152,8 +161,9 @@ def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None =
 # -- components from a resolved parameter dict (also the scenario-file component types) ------
 
 def _model(p) -> PlanarArm:
-    """The controllers' own model of the robot (same parameters as the plant here)."""
-    return PlanarArm(p["l"], p["m"], p["g0"])
+    """The controllers' own model of the robot: the plant's parameters unless ``model_l`` or
+    ``model_m`` say otherwise."""
+    return PlanarArm(p["model_l"] or p["l"], p["model_m"] or p["m"], p["g0"])
 
 
 def _target(model: PlanarArm, p) -> list[float]:
@@ -215,6 +225,15 @@ class Built:
     derived: list
     observers: list
     r_d: list
+    energy: ChannelEnergyMonitor | None = None
+
+    def summary(self) -> dict:
+        """Run facts beyond the result table, for the JSON next to it."""
+        out = {"scenario": self.scenario.name, "parameters": self.parameters}
+        if self.energy is not None:
+            out["E_channel_min"] = self.energy.minimum
+            out["t_E_channel_min"] = self.energy.t_minimum
+        return out
 
     def execution(self) -> Execution:
         return Execution(self.system, observers=self.observers, derived=self.derived)
@@ -316,7 +335,11 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     observers = [Recorder(columns, every=p["record_every"]),
                  DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"]},
                                 check_finite=watch)]
-    return Built(scenario, p, system, derived, observers, r_d)
+    energy = None
+    if scenario.kind == "wave":
+        energy = ChannelEnergyMonitor("E_channel")
+        observers.append(energy)
+    return Built(scenario, p, system, derived, observers, r_d, energy)
 
 
 def run_scenario(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,

@@ -77,6 +77,8 @@ class Parameter:
         from ``choices``.
     size : int or None
         Required length of a vector, when fixed by the declaration itself.
+    optional : bool
+        ``None`` is a valid value (meaning given in ``doc``, e.g. "same as the plant").
     """
 
     name: str
@@ -90,6 +92,7 @@ class Parameter:
     kind: str = "real"
     choices: tuple[str, ...] = ()
     size: int | None = None
+    optional: bool = False
 
     # -- description ------------------------------------------------------
     def range_text(self) -> str:
@@ -112,7 +115,8 @@ class Parameter:
 
     def describe(self) -> str:
         unit = f" [{self.unit}]" if self.unit else ""
-        return f"{self.name}{unit}: {self.doc} (default {_fmt(self.default)}; {self.range_text()})"
+        default = "none" if self.default is None else _fmt(self.default)
+        return f"{self.name}{unit}: {self.doc} (default {default}; {self.range_text()})"
 
     # -- validation -------------------------------------------------------
     def _error(self, value: Any, owner: str, why: str) -> ParameterError:
@@ -142,6 +146,8 @@ class Parameter:
 
         ``size`` overrides the declared vector length (e.g. the number of links).
         """
+        if self.optional and value is None:
+            return None
         if self.kind == "choice":
             if value not in self.choices:
                 near = closest(str(value), self.choices)

@@ -225,3 +225,28 @@ def test_other_delay_changes_the_run_and_heavy_preset_works():
     assert np.max(np.abs(a.column("q[1]") - b.column("q[1]"))) > 1e-4
     h = run_scenario("fig13", {"stop": 0.1, "preset": "heavy"})
     assert h.status == "complete"
+
+
+def test_energy_monitor_reports_the_minimum_and_guards_passivity():
+    """The monitor's minimum equals the minimum of the recorded E_channel column exactly; with a
+    floor above that minimum, the same run stops as unstable naming the passivity violation."""
+    built = build("fig9", {"stop": 0.1})
+    res = built.execution().run()
+    assert built.energy.minimum == res.column("E_channel").min()
+    assert built.summary()["E_channel_min"] == built.energy.minimum
+    built = build("fig9", {"stop": 0.1})
+    built.energy.floor = 0.0015   # above the run's minimum of 1.466e-3 J
+    res = built.execution().run()
+    assert res.status == "unstable" and "passivity violated" in res.message
+    assert res.column("E_channel")[-1] < 0.0015 <= res.column("E_channel")[:-1].min()
+
+
+def test_controller_model_error_is_a_parameter():
+    """model_m = 1.2 x the plant's masses: Section VI stays stable (channel energy > 0) but the
+    true tip settles elsewhere than with the exact model (gravity compensation is off)."""
+    exact = run_scenario("fig13", {"stop": 1.0})
+    wrong = run_scenario("fig13", {"stop": 1.0, "model_m": [0.36, 0.36, 0.18]})
+    assert wrong.status == "complete" and wrong.column("E_channel").min() > 0
+    assert abs(wrong.column("e_true.y")[-1] - exact.column("e_true.y")[-1]) > 1e-4
+    with pytest.raises(ParameterError, match=r"'model_m'.*expected 3 values, got 2"):
+        resolve_parameters(find_scenario("fig13"), {"model_m": [0.3, 0.3]})
