@@ -12,7 +12,7 @@ Wiring (Gauss-Seidel, order controllers then plant, so that no loop gets a hidde
 * wave loop: ``plant.q/qd[j] -> c1`` (C#1's joints), ``plant.q/qd[i] -> c2`` (C#2's joints),
   ``c1.tau[j]``, ``c2.tau[i] -> plant``, ``c1.u_v[i] -> c2.u_2[i]`` and
   ``c2.v_2[i] -> c1.v_v[i]`` with delay ``T_d``;
-* law (3): each computer that evaluates it is a ``ReferenceComponent`` reading its own joints
+* law (3): each computer that evaluates it is a reference block reading its own joints
   live and the other computer's delayed by ``T_d``; a torque computed on one computer for the
   other's joints reaches the plant ``T_d`` later (the receiving computer just applies it).
 """
@@ -20,35 +20,26 @@ Wiring (Gauss-Seidel, order controllers then plant, so that no loop gets a hidde
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
-from controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController,
-                         ReferenceController, WaveJointController, consistent_start,
-                         delay_samples, joint_indices)
-from controllers.metrics import target_pose, task_error
-from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
+from controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices
+from controllers.metrics import task_error
+from fmus.blocks import (BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, TASK, resolve)
+from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
 
 from .connection import Connection
 from .errors import ConfigurationError
 from .execution import Execution
-from .inprocess import (TASK, ComplianceComponent, PlantComponent, ReferenceComponent,
-                        WaveJointComponent, joint_names)
+from .inprocess import BlockComponent
 from .observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from .result import Result
 from .scenario_file import register_component_type
 from .system import System
 
-__all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS", "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario",
-           "scenario_names", "resolve_parameters", "resolve_values", "build", "run_scenario",
-           "Built", "COMPONENT_TYPES"]
-
-#: The controllers' own model of the robot; none means "the same as the plant" (model error study).
-MODEL_PARAMETERS = ParameterSet("model", [
-    Parameter("model_l", "m", "link lengths the controllers assume (none: the plant's l)", None,
-              low=0.0, low_open=True, kind="vector", optional=True),
-    Parameter("model_m", "kg", "link masses the controllers assume (none: the plant's m)", None,
-              low=0.0, low_open=True, kind="vector", optional=True),
-])
+__all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
+           "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
+           "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
+           "COMPONENT_TYPES"]
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -61,10 +52,8 @@ RUN_PARAMETERS = ParameterSet("run", [
               1.0, low=0.0, low_open=True, high=100.0),
 ])
 
-#: Every parameter a scenario can set: robot, controllers, run.
-SCENARIO_PARAMETERS = ParameterSet(
-    "scenario", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS)
-    + list(RUN_PARAMETERS))
+#: Every parameter a scenario can set: robot, controllers' model, controllers, run.
+SCENARIO_PARAMETERS = BLOCK_PARAMETERS.merged(RUN_PARAMETERS, "scenario")
 
 
 @dataclass(frozen=True)
@@ -133,21 +122,8 @@ def find_scenario(name: str) -> Scenario:
 
 
 def resolve_values(values: Mapping[str, Any]) -> dict:
-    """A complete parameter dict: defaults, then the robot preset, then ``values``; validated
-    against :data:`SCENARIO_PARAMETERS`, with the cross-checks (joint sets, whole delay)."""
-    values = dict(values)
-    SCENARIO_PARAMETERS.check_names(values)
-    preset = RUN_PARAMETERS["preset"].validate(values.get("preset", "default"), "scenario")
-    merged = {**PRESETS[preset], **values}
-    n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
-    sizes = {"l": n, "m": n, "q0": n, "model_l": n, "model_m": n}
-    if "q0" not in merged and n != 3:
-        raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
-                             parameter="q0", value=None, owner="scenario")
-    out = SCENARIO_PARAMETERS.validate(merged, sizes)
-    joint_indices(out["c2_joints"], n)
-    delay_samples(out["T_d"], out["dt"])
-    return out
+    """A complete scenario parameter dict (see `fmus.blocks.resolve`), run parameters included."""
+    return resolve(values, RUN_PARAMETERS)
 
 
 def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None = None) -> dict:
@@ -160,59 +136,17 @@ def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None =
 
 # -- components from a resolved parameter dict (also the scenario-file component types) ------
 
-def _model(p) -> PlanarArm:
-    """The controllers' own model of the robot: the plant's parameters unless ``model_l`` or
-    ``model_m`` say otherwise."""
-    return PlanarArm(p["model_l"] or p["l"], p["model_m"] or p["m"], p["g0"])
+def _component(kind: str) -> Callable[[str, Mapping[str, Any]], BlockComponent]:
+    return lambda name, p: BlockComponent(name, BLOCKS[kind](p))
 
 
-def _target(model: PlanarArm, p) -> list[float]:
-    return target_pose(model.forward_kinematics(p["q0"]), p["r_step"])
-
-
-def _wave_start(model: PlanarArm, p):
-    c1, c2 = joint_indices(p["c2_joints"], model.n)
-    cs = consistent_start(model, p["q0"], c1, c2, b=p["b"], K=p["K"], T_d=p["T_d"], dt=p["dt"])
-    return c1, c2, cs
-
-
-def make_plant(name: str, p) -> PlantComponent:
-    return PlantComponent(name, PlanarArm(p["l"], p["m"], p["g0"]), p["q0"])
-
-
-def make_compliance(name: str, p) -> ComplianceComponent:
-    """C#1 of Section V or VI (``design``), started consistently at ``q0``."""
-    model = _model(p)
-    c1, c2, cs = _wave_start(model, p)
-    r_d = _target(model, p)
-    return ComplianceComponent(name, lambda: ComplianceController(
-        model, c1, c2, design=p["design"], Kd=p["Kd"], Dd=p["Dd"], r_d=r_d, b=p["b"],
-        T_d=p["T_d"], K=p["K"], M_v=p["M_v"], dt=p["dt"], qv0=cs.qv, tau0=cs.tau1, u0=cs.u_v,
-        qbar_tol=p["qbar_tol"], qbar_max_iter=p["qbar_max_iter"]))
-
-
-def make_wave_joint(name: str, p) -> WaveJointComponent:
-    """C#2, started consistently at ``q0``."""
-    model = _model(p)
-    _, c2, cs = _wave_start(model, p)
-    return WaveJointComponent(name, lambda: WaveJointController(
-        p["b"], p["K"], p["B"], p["dt"], cs.q2d, cs.tau2, cs.v_2), c2)
-
-
-def make_reference(name: str, p) -> ReferenceComponent:
-    """Law (3) over every joint; its output before the first sample is g(q0)."""
-    model = _model(p)
-    r_d, tau0 = _target(model, p), model.gravity(p["q0"])
-    return ReferenceComponent(
-        name, lambda: ReferenceController(model, p["Kd"], p["Dd"], r_d, tau0), p["dt"])
-
-
-#: Component types of scenario files: ``type = "plant"`` etc., parameters by their names in
-#: :data:`SCENARIO_PARAMETERS` (defaults for the rest).
-COMPONENT_TYPES = {"plant": make_plant, "compliance": make_compliance,
-                   "wave_joint": make_wave_joint, "reference": make_reference}
-for _type, _make in COMPONENT_TYPES.items():
-    register_component_type(_type, lambda name, values, _make=_make: _make(name, resolve_values(values)))
+#: Component types of scenario files (``type = "plant"`` etc.) -> block kinds; their parameters
+#: are those of :data:`SCENARIO_PARAMETERS` (defaults for the rest).
+COMPONENT_TYPES = {"plant": "plant", "compliance": "c1", "wave_joint": "c2",
+                   "reference": "reference", "delay": "delay"}
+for _type, _kind in COMPONENT_TYPES.items():
+    register_component_type(
+        _type, lambda name, values, _kind=_kind: _component(_kind)(name, resolve_values(values)))
 
 
 @dataclass
@@ -263,12 +197,11 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                 "not built by this version; use --backend inprocess")
         raise ConfigurationError(f"unknown backend {backend!r}; valid: inprocess, fmu")
     p = resolve_parameters(scenario, overrides)
-    model = _model(p)
-    n = model.n
+    make = {kind: _component(kind) for kind in BLOCKS}
+    plant = make["plant"]("plant", p)
+    n = plant.block.arm.n
     c1, c2 = joint_indices(p["c2_joints"], n)
     T_d = p["T_d"]
-    r_d = _target(model, p)
-    plant = make_plant("plant", p)
     connections: list[Connection] = []
 
     def link(src_comp, dst_comp, prefix_src, prefix_dst, joints, delay=0.0):
@@ -282,11 +215,12 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
     for a in TASK:
         columns[f"e_true.{a}"] = f"e_true.{a}"
-    derived = [_e_true(r_d)]
+    r_d = None
     watch = [f"plant.{v}" for v in plant.outputs]
 
     if scenario.kind == "wave":
-        comps = [make_compliance("c1", p), make_wave_joint("c2", p), plant]
+        comps = [make["c1"]("c1", p), make["c2"]("c2", p), plant]
+        r_d = comps[0].block.r_d
         for prefix in ("q", "qd"):
             link("plant", "c1", prefix, prefix, c1)
             link("plant", "c2", prefix, prefix, c2)
@@ -304,12 +238,12 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             for a in TASK:
                 columns[f"{err}.{a}"] = f"c1.{err}.{a}"
         columns["E_channel"] = "E_channel"
-        derived.append(_energy(p["dt"], _wave_start(model, p)[2].E0))
+        energy_signal = _energy(p["dt"], comps[0].block.start.E0)
         watch += [f"c1.{v}" for v in comps[0].outputs]
     elif scenario.kind == "reference":
         placement = p["placement"] if T_d > 0 else "none"
         if placement == "none":
-            comps = [make_reference("c1", p), plant]
+            comps = [make["reference"]("c1", p), plant]
             everything = range(n)
             link("plant", "c1", "q", "q", everything)
             link("plant", "c1", "qd", "qd", everything)
@@ -318,7 +252,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             # who evaluates (3): (computer, its own joints, the other's joints)
             sides = {"law_on_c1": [("c1", c1, c2)], "law_on_c2": [("c2", c2, c1)],
                      "cross": [("c1", c1, c2), ("c2", c2, c1)]}[placement]
-            comps = [make_reference(name, p) for name, _, _ in sides] + [plant]
+            comps = [make["reference"](name, p) for name, _, _ in sides] + [plant]
             for name, own, other in sides:
                 for prefix in ("q", "qd"):
                     link("plant", name, prefix, prefix, own)
@@ -326,8 +260,10 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                 link(name, "plant", "tau", "tau", own)
                 if placement != "cross":
                     link(name, "plant", "tau", "tau", other, T_d)
+        r_d = comps[0].block.r_d
     else:  # pragma: no cover - guarded by the SCENARIOS table
         raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
+    derived = [_e_true(r_d)] + ([energy_signal] if scenario.kind == "wave" else [])
 
     system = System(comps, connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
