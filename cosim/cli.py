@@ -16,6 +16,7 @@ from pathlib import Path
 __all__ = ["main"]
 
 EXAMPLES = """examples:
+  wavecosim build
   wavecosim scenarios
   wavecosim parameters
   wavecosim run fig13 --out out
@@ -72,7 +73,17 @@ def _cmd_parameters(args) -> int:
     return 0
 
 
-def _load(target: str, overrides: dict, backend: str):
+def _cmd_build(args) -> int:
+    from fmus.build import build_fmus
+    paths = build_fmus(args.out)
+    if not args.quiet:
+        for kind, path in paths.items():
+            print(f"{kind:10s} {path}")
+        print(f"built {len(paths)} FMUs in {Path(args.out).resolve()}")
+    return 0
+
+
+def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     """(name, execution, function giving the extra JSON fields after the run) for a scenario
     name or a TOML file."""
     from .errors import ConfigurationError
@@ -80,7 +91,9 @@ def _load(target: str, overrides: dict, backend: str):
     from .scenario_file import load_scenario_file
     from .scenarios import build
     if target.endswith(".toml"):
-        loaded = load_scenario_file(target)
+        from .scenarios import fmu_component_types
+        types = fmu_component_types(fmu_dir) if backend == "fmu" else None
+        loaded = load_scenario_file(target, types=types)
         name = Path(target).stem
         if loaded.system is None:
             base = loaded.scenario.get("base")
@@ -89,20 +102,21 @@ def _load(target: str, overrides: dict, backend: str):
                     f"{target}: give either [scenario] base = \"<scenario name>\" with "
                     f"[parameters], or a full system ([system], [components], [[connections]])")
             values = {**loaded.parameters, **overrides}
-            built = build(base, values, backend)
+            built = build(base, values, backend, fmu_dir)
             return name, built.execution(), built.summary
         if overrides:
             raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
                                      "component parameters instead")
         return name, Execution(loaded.system), lambda: {"scenario": None,
                                                          "parameters": loaded.parameters}
-    built = build(target, overrides, backend)
+    built = build(target, overrides, backend, fmu_dir)
     return target, built.execution(), built.summary
 
 
 def _cmd_run(args) -> int:
     out = Path(args.out)
-    name, execution, summary = _load(args.scenario, _overrides(args.set), args.backend)
+    name, execution, summary = _load(args.scenario, _overrides(args.set), args.backend,
+                                     args.fmus)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = execution.run()
@@ -135,6 +149,15 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog="example:\n  wavecosim scenarios",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sc.set_defaults(func=_cmd_scenarios)
+    bu = sub.add_parser("build", help="build the FMUs (plant, C#1, C#2, law (3), delay line)",
+                        description="Build every FMU (FMI 2.0 co-simulation, pythonfmu) into DIR. "
+                                    "They run in any FMI host that provides Python >= 3.11; the "
+                                    "core travels inside each FMU.",
+                        epilog="example:\n  wavecosim build --out build/fmus",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    bu.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    bu.set_defaults(func=_cmd_build)
     pa = sub.add_parser("parameters", help="list every parameter: unit, meaning, default, range",
                         description="List every declared parameter, usable with --set and in "
                                     "scenario files.",
@@ -151,8 +174,11 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument("scenario", help="scenario name or alias, or a .toml scenario file")
     run.add_argument("--out", default="out", help="output folder (default: out)")
-    run.add_argument("--backend", choices=("inprocess", "fmu"), default="inprocess",
-                     help="components as in-process Python objects or as FMUs (default: inprocess)")
+    run.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
+                     help="components as FMUs (default) or as the same blocks in-process")
+    run.add_argument("--fmus", metavar="DIR", default=None,
+                     help="folder of the built FMUs (default: build/fmus, built when missing "
+                          "or out of date)")
     run.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
     run.add_argument("--quiet", action="store_true", help="print nothing but errors")

@@ -9,7 +9,9 @@ to every error, because fmpy alone only reports e.g. "failed to instantiate".
 
 from __future__ import annotations
 
+import itertools
 import shutil
+import weakref
 from collections import deque
 from collections.abc import Mapping
 from ctypes import byref
@@ -33,6 +35,21 @@ from .errors import ConfigurationError, CosimError, closest
 __all__ = ["FmuComponent", "FmuError"]
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+_log_keys = itertools.count(1)
+_log_routes: dict[int, "weakref.ref[FmuComponent]"] = {}
+
+
+def _route_log(env, instance_name, status, category, message) -> None:
+    """The one logger callback of the process: hand the message to the instance it came from."""
+    ref = _log_routes.get(env or 0)
+    component = ref() if ref is not None else None
+    if component is not None:
+        component._on_log(env, instance_name, status, category, message)
+
+
+# kept referenced for the life of the process: C code holds a pointer to it
+_LOGGER = fmi2CallbackLoggerTYPE(_route_log)
 
 
 class FmuError(CosimError, RuntimeError):
@@ -117,8 +134,12 @@ class FmuComponent(Component):
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
         self.log: deque[str] = deque(maxlen=log_limit)
         self._callbacks = fmi2CallbackFunctions()
-        # The ctypes callback object must stay referenced for as long as the FMU lives.
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        # fmpy's logger proxy keeps ONE logger for the whole process (the last one added), so
+        # every instance shares one callback that routes each message by componentEnvironment.
+        self._log_key = next(_log_keys)
+        _log_routes[self._log_key] = weakref.ref(self)
+        self._callbacks.logger = _LOGGER
+        self._callbacks.componentEnvironment = self._log_key
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
         try:
@@ -133,6 +154,9 @@ class FmuComponent(Component):
         self._states: list[object] = []
 
     # -- logging ------------------------------------------------------------------
+
+    def __del__(self):
+        _log_routes.pop(getattr(self, "_log_key", None), None)
 
     def _on_log(self, env, instance_name, status, category, message) -> None:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)

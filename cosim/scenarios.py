@@ -39,7 +39,7 @@ from .system import System
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
            "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
-           "COMPONENT_TYPES"]
+           "COMPONENT_TYPES", "BACKENDS", "fmu_component_types"]
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -185,21 +185,46 @@ def _energy(dt: float, E0: float) -> DerivedSignal:
         ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset)
 
 
+BACKENDS = ("fmu", "inprocess")
+
+
+def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir) -> "FmuComponent":
+    """The FMU of a block kind with the parameters ``p`` (FMUs built first if needed)."""
+    from fmus.build import ensure_fmus
+    from fmus.shell import fmu_parameter_values
+
+    from .fmu import FmuComponent
+    paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])
+    return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
+                        timing=BLOCKS[kind].timing)
+
+
+def fmu_component_types(fmu_dir=None) -> dict:
+    """Scenario-file component types (as :data:`COMPONENT_TYPES`) that load FMUs."""
+    return {t: (lambda name, values, kind=kind: _fmu(kind, name, resolve_values(values), fmu_dir))
+            for t, kind in COMPONENT_TYPES.items()}
+
+
 def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
-          backend: str = "inprocess") -> Built:
-    """Build the system of a scenario with the given parameter overrides."""
+          backend: str = "fmu", fmu_dir=None) -> Built:
+    """Build the system of a scenario with the given parameter overrides.
+
+    ``backend`` "fmu" loads the FMUs from ``fmu_dir`` (default: the structure's folder under
+    ``build/``, built when missing or stale); "inprocess" uses the same blocks directly.
+    """
     if isinstance(scenario, str):
         scenario = find_scenario(scenario)
-    if backend != "inprocess":
-        if backend == "fmu":
-            raise ConfigurationError(
-                "backend 'fmu' is not available yet: the FMUs of the plant and controllers are "
-                "not built by this version; use --backend inprocess")
-        raise ConfigurationError(f"unknown backend {backend!r}; valid: inprocess, fmu")
+    if backend not in BACKENDS:
+        raise ConfigurationError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     p = resolve_parameters(scenario, overrides)
-    make = {kind: _component(kind) for kind in BLOCKS}
+    if backend == "fmu":
+        make = {kind: (lambda name, p, kind=kind: _fmu(kind, name, p, fmu_dir)) for kind in BLOCKS}
+    else:
+        make = {kind: _component(kind) for kind in BLOCKS}
+    # what the wiring and the derived signals need to know, from the same blocks
+    facts = BLOCKS["c1"](p) if scenario.kind == "wave" else BLOCKS["reference"](p)
     plant = make["plant"]("plant", p)
-    n = plant.block.arm.n
+    n = len(p["l"])
     c1, c2 = joint_indices(p["c2_joints"], n)
     T_d = p["T_d"]
     connections: list[Connection] = []
@@ -215,12 +240,10 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
     for a in TASK:
         columns[f"e_true.{a}"] = f"e_true.{a}"
-    r_d = None
     watch = [f"plant.{v}" for v in plant.outputs]
 
     if scenario.kind == "wave":
         comps = [make["c1"]("c1", p), make["c2"]("c2", p), plant]
-        r_d = comps[0].block.r_d
         for prefix in ("q", "qd"):
             link("plant", "c1", prefix, prefix, c1)
             link("plant", "c2", prefix, prefix, c2)
@@ -238,7 +261,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
             for a in TASK:
                 columns[f"{err}.{a}"] = f"c1.{err}.{a}"
         columns["E_channel"] = "E_channel"
-        energy_signal = _energy(p["dt"], comps[0].block.start.E0)
+        energy_signal = _energy(p["dt"], facts.start.E0)
         watch += [f"c1.{v}" for v in comps[0].outputs]
     elif scenario.kind == "reference":
         placement = p["placement"] if T_d > 0 else "none"
@@ -260,10 +283,9 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                 link(name, "plant", "tau", "tau", own)
                 if placement != "cross":
                     link(name, "plant", "tau", "tau", other, T_d)
-        r_d = comps[0].block.r_d
     else:  # pragma: no cover - guarded by the SCENARIOS table
         raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
-    derived = [_e_true(r_d)] + ([energy_signal] if scenario.kind == "wave" else [])
+    derived = [_e_true(facts.r_d)] + ([energy_signal] if scenario.kind == "wave" else [])
 
     system = System(comps, connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
@@ -275,11 +297,11 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     if scenario.kind == "wave":
         energy = ChannelEnergyMonitor("E_channel")
         observers.append(energy)
-    return Built(scenario, p, system, derived, observers, r_d, energy)
+    return Built(scenario, p, system, derived, observers, facts.r_d, energy)
 
 
 def run_scenario(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
-                 backend: str = "inprocess") -> Result:
+                 backend: str = "inprocess", fmu_dir=None) -> Result:
     """Build and run a scenario; the result keeps what was computed even if the run failed."""
-    built = build(scenario, overrides, backend)
+    built = build(scenario, overrides, backend, fmu_dir)
     return built.execution().run()

@@ -26,7 +26,7 @@ from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterS
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "BLOCKS",
-           "TASK", "joint_names", "samples_per_step", "StepError"]
+           "TASK", "SIGNALS", "signal_info", "joint_names", "samples_per_step", "StepError"]
 
 TASK = ("x", "y", "phi")
 
@@ -70,6 +70,41 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
     return out
+
+
+#: Meaning and unit of every signal, by name stem (``q[2]`` -> ``q``, ``e_fig.x`` -> ``e_fig``).
+SIGNALS = {
+    "q": ("rad", "joint angle (relative to the previous link)"),
+    "qd": ("rad/s", "joint velocity"),
+    "tau": ("Nm", "joint torque"),
+    "x": ("m", "tip position x"), "y": ("m", "tip position y"),
+    "phi": ("rad", "tip orientation (absolute angle of the last link)"),
+    "u_v": ("sqrt(W)", "forward wave sent by C#1, eq. (12)"),
+    "v_v": ("sqrt(W)", "return wave received by C#1 (C#2's v_2, delayed T_d)"),
+    "u_2": ("sqrt(W)", "forward wave received by C#2 (C#1's u_v, delayed T_d)"),
+    "v_2": ("sqrt(W)", "return wave sent by C#2, corrected eq. (13)"),
+    "qv": ("rad", "virtual coordinate of a C#2 joint, kept by C#1"),
+    "qv_dot": ("rad/s", "virtual velocity"),
+    "q2bar": ("rad", "quasi-static estimate of the C#2 joint, eq. (17)"),
+    "tau_v2": ("Nm", "wave port torque on the virtual coordinate, eq. (11)/(24)"),
+    "e_fig": ("", "error r_d - f(q1, q2bar) of Figs. 9, 10"),
+    "e_ctrl": ("", "controller's own error r_d - f(q1, q_v) of Fig. 13"),
+    "P_port": ("W", "power into the wave channel at this port (out of it for C#2)"),
+    "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
+    "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
+}
+_DELAY_SIGNALS = {"u": ("", "delay-line input"), "y": ("", "delay-line output: the input T_d earlier")}
+
+
+def signal_info(name: str) -> tuple[str, str]:
+    """``(unit, meaning)`` of a signal name such as ``q[2]``, ``e_fig.phi`` or ``y[1]``."""
+    stem, bracket, index = name.partition("[")
+    if "." in stem:
+        stem, axis = stem.split(".", 1)
+        return ("rad" if axis == "phi" else "m"), f"{SIGNALS[stem][1]}, {axis}"
+    table = _DELAY_SIGNALS if bracket and stem in _DELAY_SIGNALS else SIGNALS
+    unit, doc = table[stem]
+    return unit, (f"{doc}, {index.rstrip(']')}" if bracket else doc)
 
 
 def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:

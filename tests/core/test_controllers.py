@@ -157,7 +157,7 @@ def test_qbar_converges_and_satisfies_19():
 
 
 def test_qbar_refuses_weak_stiffness_with_numbers():
-    """Heavy arm, K = 20, b = 0.5, T_d = 6 ms: K_c = 3.85 < bound 41.7: refused at set-up with
+    """Heavy arm, K = 20, b = 0.5, T_d = 6 ms: K_c = 16.1 < bound 30.9 Nm/rad: refused at set-up with
     a message naming K_c and the Hessian bound."""
     arm = PlanarArm.preset("heavy")
     c1, c2 = joint_indices((1,), 3)

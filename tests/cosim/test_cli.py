@@ -33,7 +33,7 @@ def test_console_script_is_installed():
     assert out.returncode == 0 and "run" in out.stdout and "scenarios" in out.stdout
 
 
-@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"]])
+@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"]])
 def test_help_of_every_subcommand(sub):
     out = wavecosim(*sub, "--help")
     assert out.returncode == 0
@@ -57,10 +57,11 @@ def test_parameters_lists_every_declared_parameter_with_unit_and_range():
     assert "b [Nms/rad]: wave impedance (default 10; 0 < b <= 1e+06)" in out.stdout
 
 
-def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path):
-    """`run fig13 --out DIR` writes DIR/fig13.csv (time first, required columns) equal to the
-    library's run bit for bit, and DIR/fig13.json with stable = true and t_end = stop."""
-    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.05")
+def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path, fmu_dir):
+    """`run fig13 --out DIR` (FMU backend, the default) writes DIR/fig13.csv (time first,
+    required columns) equal to the library's in-process run bit for bit, and DIR/fig13.json
+    with stable = true and t_end = stop."""
+    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.05", "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     header, data = read_csv(tmp_path / "fig13.csv")
     assert header[0] == "time"
@@ -72,15 +73,16 @@ def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path):
     assert np.array_equal(data, ref.data)
     meta = json.loads((tmp_path / "fig13.json").read_text())
     assert meta["stable"] is True and meta["t_end"] == pytest.approx(0.05, abs=1e-15)
-    assert meta["parameters"]["T_d"] == 0.006
+    assert meta["parameters"]["T_d"] == 0.006 and meta["backend"] == "fmu"
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
 
 
 def test_set_changes_the_result(tmp_path):
     """--set T_d=0.02 --set b=50 changes the trajectory and lands in the JSON."""
-    a = wavecosim("run", "fig13", "--out", tmp_path / "a", "--set", "stop=0.1")
+    a = wavecosim("run", "fig13", "--out", tmp_path / "a", "--set", "stop=0.1", "--backend",
+                  "inprocess")
     b = wavecosim("run", "fig13", "--out", tmp_path / "b", "--set", "stop=0.1", "--set",
-                  "T_d=0.02", "--set", "b=50")
+                  "T_d=0.02", "--set", "b=50", "--backend", "inprocess")
     assert a.returncode == 0 and b.returncode == 0
     ha, da = read_csv(tmp_path / "a" / "fig13.csv")
     hb, db = read_csv(tmp_path / "b" / "fig13.csv")
@@ -90,9 +92,9 @@ def test_set_changes_the_result(tmp_path):
     assert meta["parameters"]["T_d"] == 0.02 and meta["parameters"]["b"] == 50
 
 
-def test_unstable_run_is_a_result(tmp_path):
+def test_unstable_run_is_a_result(tmp_path, fmu_dir):
     """fig8 diverges: exit 0, JSON stable = false with t_end < 0.5, rows kept up to there."""
-    out = wavecosim("run", "fig8", "--out", tmp_path)
+    out = wavecosim("run", "fig8", "--out", tmp_path, "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "fig8.json").read_text())
     assert meta["stable"] is False and meta["t_end"] < 0.5
@@ -107,7 +109,8 @@ def test_unstable_run_is_a_result(tmp_path):
     (["run", "fig13", "--set", "T_d=0.00625"], "is not a whole number of sample periods"),
     (["run", "fig13", "--set", "b"], "--set expects name=value"),
     (["run", "missing.toml"], "missing.toml"),
-    (["run", "fig13", "--backend", "fmu"], "backend 'fmu' is not available yet"),
+    (["run", "fig13", "--fmus", "nowhere"], "FMU nowhere/plant.fmu not found: build the FMUs "
+                                            "with `wavecosim build --out nowhere`"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
     out = wavecosim(*args, "--out", tmp_path, cwd=tmp_path)
@@ -121,13 +124,15 @@ def test_debug_shows_the_traceback(tmp_path):
     assert out.returncode != 0 and "Traceback" in out.stderr
 
 
-def test_failing_component_keeps_results_and_exits_1(tmp_path):
+@pytest.mark.parametrize("backend", ["inprocess", "fmu"])
+def test_failing_component_keeps_results_and_exits_1(tmp_path, fmu_dir, backend):
     """qbar_max_iter = 1 makes C#1 fail in its first step after the target moves: exit 1,
-    message naming the component and time, CSV and JSON written with complete = false."""
+    message naming the component and time (and, through the FMU, its logged reason), CSV and
+    JSON written with complete = false."""
     out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "qbar_max_iter=1",
-                    "--set", "stop=0.01")
+                    "--set", "stop=0.01", "--backend", backend, "--fmus", fmu_dir)
     assert out.returncode == 1
-    assert "component 'c1' failed at t=" in out.stderr and "did not converge" in out.stderr
+    assert "component 'c1' failed at t=0 s" in out.stderr and "did not converge" in out.stderr
     meta = json.loads((tmp_path / "fig13.json").read_text())
     assert meta["complete"] is False and meta["status"] == "failed"
     assert (tmp_path / "fig13.csv").exists()
@@ -143,17 +148,23 @@ def test_malformed_scenario_file_names_line_and_key(tmp_path):
     assert out.returncode == 2 and "unknown scenario parameter 'bb'" in out.stderr
 
 
-def test_example_files_run_and_explicit_system_equals_named_scenario(tmp_path):
+@pytest.mark.parametrize("backend", ["inprocess", "fmu"])
+def test_explicit_system_file_equals_named_scenario(tmp_path, fmu_dir, backend):
     """examples/wave-explicit.toml (the Section VI system written out) gives the same q as the
-    named scenario fig13 bit for bit; examples/long-delay.toml runs stable with T_d = 20 ms."""
-    out = wavecosim("run", ROOT / "examples" / "wave-explicit.toml", "--out", tmp_path)
+    named scenario fig13 bit for bit, with in-process components and with FMUs."""
+    out = wavecosim("run", ROOT / "examples" / "wave-explicit.toml", "--out", tmp_path,
+                    "--backend", backend, "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     header, data = read_csv(tmp_path / "wave-explicit.csv")
     ref = run_scenario("fig13", {"stop": 1.0})
     for i in (1, 2, 3):
         assert np.array_equal(data[:, header.index(f"plant.q[{i}]")], ref.column(f"q[{i}]"))
+
+
+def test_example_file_with_a_base_runs(tmp_path, fmu_dir):
+    """examples/long-delay.toml runs stable with T_d = 20 ms."""
     out = wavecosim("run", ROOT / "examples" / "long-delay.toml", "--out", tmp_path,
-                    "--set", "stop=0.3")
+                    "--set", "stop=0.3", "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "long-delay.json").read_text())
     assert meta["stable"] is True and meta["parameters"]["T_d"] == 0.02

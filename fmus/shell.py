@@ -1,0 +1,261 @@
+"""The FMI shell, written once for every block: pythonfmu variables, initialization, stepping,
+state and errors. Each FMU's script is a few generated lines that hand their ``Fmi2Slave``
+to a :class:`BlockShell` (see `fmus.build`).
+
+Behaviour an importer can rely on:
+
+* every block parameter is an FMU parameter (vectors element by element: ``Kd[1]``...), with
+  the declared default, unit and description; the block is built, and every parameter checked,
+  when initialization mode is left;
+* a bad parameter is logged (status error, naming the parameter, its value and the valid range)
+  and makes ``fmi2ExitInitializationMode`` fail (pythonfmu reports an exception there as
+  fmi2Fatal; the instance is unusable, which is the truth);
+* a step that fails (an exception in the block, a non-finite input, a communication step that
+  is not a whole number of sample periods) is logged with status error, with the traceback for
+  exceptions, and ``fmi2DoStep`` returns fmi2Discard: pythonfmu 0.7 can signal only Discard
+  (``do_step`` returns False) or Fatal (it raises), and Fatal would declare every FMU in the
+  process unusable;
+* ``fmi2GetFMUstate``/``fmi2SetFMUstate`` and serialization cover the whole internal state of
+  the block, not only the registered variables.
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+from pythonfmu.variables import Integer, Real, String
+
+from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve, signal_info
+
+__all__ = ["BlockShell", "BUILD_CONFIG", "block_parameters", "fmu_parameter_values"]
+
+#: Name of the build configuration file in the FMU's resources (structure fixed at build time).
+BUILD_CONFIG = "wavecosim_build.json"
+
+#: Parameters each block kind takes (the others keep their defaults inside the block).
+_ROBOT = ("l", "m", "g0", "q0", "dt")
+block_parameters = {
+    "plant": _ROBOT,
+    "c1": _ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
+                    "qbar_max_iter"),
+    "c2": _ROBOT + ("T_d", "b", "K", "B"),
+    "reference": _ROBOT + ("Kd", "Dd", "r_step"),
+    "delay": ("dt", "T_d"),
+}
+
+
+def fmu_parameter_values(kind: str, p: dict) -> dict[str, object]:
+    """FMU parameter values (``Kd[1]``...) of a block kind for a resolved parameter dict.
+
+    For the controllers, ``l`` and ``m`` are their model of the robot: ``model_l``/``model_m``
+    when given.
+    """
+    p = dict(p)
+    if kind in ("c1", "c2", "reference"):
+        p["l"] = p.get("model_l") or p["l"]
+        p["m"] = p.get("model_m") or p["m"]
+    out: dict[str, object] = {}
+    for name in block_parameters[kind]:
+        spec, value = BLOCK_PARAMETERS[name], p[name]
+        if spec.kind == "vector":
+            for i, x in enumerate(value):
+                out[f"{name}[{i + 1}]"] = float(x)
+        elif spec.kind == "int":
+            out[name] = int(value)
+        elif spec.kind == "choice":
+            out[name] = str(value)
+        else:
+            out[name] = float(value)
+    return out
+
+
+def _element_units(unit: str, size: int) -> list[str]:
+    """Per-element units of a vector parameter ("N/m, N/m, Nm/rad" -> 3 units)."""
+    parts = [u.strip() for u in unit.split(",")] if "," in unit else [unit] * size
+    return parts if len(parts) == size else [unit] * size
+
+
+class BlockShell:
+    """Binds a block kind to a pythonfmu slave.
+
+    Parameters
+    ----------
+    slave : pythonfmu.Fmi2Slave
+        The FMU's model instance; its variables are registered here.
+    kind : str
+        Block kind (key of `fmus.blocks.BLOCKS`).
+    """
+
+    def __init__(self, slave, kind: str):
+        self.slave = slave
+        self.kind = kind
+        self.config = self._read_config(slave.resources)
+        self.values: dict[int, object] = {}      # value reference -> value
+        self.units: dict[int, str] = {}
+        self.params: list[tuple[str, int, list[int]]] = []   # (name, size or 0, vrs)
+        self.block = self._make(self._structure_defaults())
+        self.t = 0.0
+        self._register()
+
+    # -- set-up -------------------------------------------------------------------
+    @staticmethod
+    def _read_config(resources) -> dict:
+        path = Path(resources or ".") / BUILD_CONFIG
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+
+    def _structure_defaults(self) -> dict:
+        """Defaults sized for the built structure (number of links, C#2's joints)."""
+        defaults = dict(self.config.get("defaults", {}))
+        defaults["c2_joints"] = tuple(self.config["c2_joints"])
+        return resolve(defaults)
+
+    def _make(self, p: dict):
+        cls = BLOCKS[self.kind]
+        return cls(p, size=self.config["delay_size"]) if self.kind == "delay" else cls(p)
+
+    def _add(self, var, value, unit: str = "") -> int:
+        vr = len(self.slave.vars)
+        self.values[vr] = value
+        if unit:
+            self.units[vr] = unit
+        var.getter = lambda vr=vr: self.values[vr]
+        var.setter = lambda v, vr=vr: self.values.__setitem__(vr, v)
+        self.slave.register_variable(var, nested=False)
+        return vr
+
+    def _register(self) -> None:
+        p = self.block.p
+        for name in block_parameters[self.kind]:
+            spec = BLOCK_PARAMETERS[name]
+            value = p[name]
+            fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                         initial=Fmi2Initial.exact)
+            if spec.kind == "choice":
+                vr = self._add(String(name, description=spec.doc, **fixed), value)
+                self.params.append((name, 0, [vr]))
+            elif spec.kind == "int":
+                vr = self._add(Integer(name, description=spec.doc, **fixed), int(value))
+                self.params.append((name, 0, [vr]))
+            elif spec.kind == "vector":
+                units = _element_units(spec.unit, len(value))
+                vrs = [self._add(Real(f"{name}[{i + 1}]", description=f"{spec.doc} ({i + 1})",
+                                      **fixed), float(x), units[i])
+                       for i, x in enumerate(value)]
+                self.params.append((name, len(value), vrs))
+            else:
+                vr = self._add(Real(name, description=spec.doc, **fixed), float(value), spec.unit)
+                self.params.append((name, 0, [vr]))
+        b = self.block
+        self.in_vrs = [self._add(Real(v, causality=Fmi2Causality.input,
+                                      variability=Fmi2Variability.continuous,
+                                      description=signal_info(v)[1]),
+                                 float(b.input_start[v]), signal_info(v)[0])
+                       for v in b.inputs]
+        variability = (Fmi2Variability.continuous if b.timing == "continuous"
+                       else Fmi2Variability.discrete)
+        outs = b.get_outputs()
+        self.out_vrs = [self._add(Real(v, causality=Fmi2Causality.output, variability=variability,
+                                       initial=Fmi2Initial.calculated,
+                                       description=signal_info(v)[1]), float(x), signal_info(v)[0])
+                        for v, x in zip(b.outputs, outs)]
+
+    # -- model description ------------------------------------------------------------
+    def to_xml(self, root: Element) -> Element:
+        """Add what pythonfmu leaves out: units, exact start values, and the calculated outputs
+        as initial unknowns."""
+        units = sorted(set(self.units.values()))
+        if units:
+            defs = Element("UnitDefinitions")
+            for u in units:
+                SubElement(defs, "Unit", name=u)
+            children = list(root)
+            at = next(i for i, c in enumerate(children) if c.tag == "CoSimulation") + 1
+            root.insert(at, defs)
+        variables = root.find("ModelVariables")
+        for vr, sv in enumerate(variables):
+            real = sv.find("Real")
+            if real is None:
+                continue
+            if vr in self.units:
+                real.set("unit", self.units[vr])
+            if "start" in real.attrib:   # pythonfmu writes %.16g: keep every bit
+                real.set("start", repr(float(self.values[vr])))
+        structure = root.find("ModelStructure")
+        initial = SubElement(structure, "InitialUnknowns")
+        for vr in self.out_vrs:
+            SubElement(initial, "Unknown", index=str(vr + 1))
+        return root
+
+    # -- FMI calls -------------------------------------------------------------------
+    def log(self, message: str, status=Fmi2Status.error) -> None:
+        self.slave.log(message, status)
+
+    def setup_experiment(self, start_time: float) -> None:
+        self.t = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        """Check every parameter, build the block, take the inputs set so far."""
+        given = {}
+        for name, size, vrs in self.params:
+            vals = [self.values[vr] for vr in vrs]
+            given[name] = vals if size else vals[0]
+        given["c2_joints"] = tuple(self.config["c2_joints"])
+        try:
+            block = self._make(resolve(given))
+        except Exception as exc:
+            self.log(f"{self.slave.instance_name}: {exc}")
+            raise
+        block.set_inputs([float(self.values[vr]) for vr in self.in_vrs])
+        if self.kind == "delay":
+            block.reset(fill=block.u)   # the line starts filled with the input's initial value
+        self.block = block
+        self._publish()
+
+    def _publish(self) -> None:
+        for vr, x in zip(self.out_vrs, self.block.get_outputs()):
+            self.values[vr] = x
+
+    def do_step(self, t: float, h: float) -> bool:
+        values = self.values
+        block = self.block
+        block.u = [values[vr] for vr in self.in_vrs]
+        try:
+            block.step(h)
+        except Exception as exc:
+            detail = "" if type(exc).__name__ == "StepError" else "\n" + traceback.format_exc()
+            self.log(f"{self.slave.instance_name}: step at t = {t:.10g} s, h = {h:g} s failed: "
+                     f"{exc}{detail}")
+            return False
+        self._publish()
+        self.t = t + h
+        return True
+
+    def get_real(self, vrs) -> list[float]:
+        values = self.values
+        return [values[vr] for vr in vrs]
+
+    def set_real(self, vrs, values) -> None:
+        table = self.values
+        for vr, x in zip(vrs, values):
+            table[vr] = x
+
+    def get_state(self) -> dict:
+        """The whole state: every variable value and the block's own state (JSON-able)."""
+        return {"values": [[vr, v] for vr, v in self.values.items()], "t": self.t,
+                "block": self.block.get_state()}
+
+    def set_state(self, state: dict) -> None:
+        self.values = {int(vr): v for vr, v in state["values"]}
+        self.t = state["t"]
+        self.block.set_state(_tuples(state["block"]))
+
+
+def _tuples(x):
+    """JSON turns tuples into lists; give the block back the tuples it made."""
+    return tuple(_tuples(v) for v in x) if isinstance(x, list) else x
+
