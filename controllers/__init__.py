@@ -9,7 +9,7 @@ from .joint import WaveJointController
 from .parameters import CONTROL_PARAMETERS, DESIGNS, PLACEMENTS, delay_samples, joint_indices
 from .qbar import QbarConvergenceError, QuasiStaticEstimate
 from .reference import DelayedReference, ReferenceController, reference_law
-from .start import ConsistentStart, consistent_start
+from .start import ConsistentStart, consistent_start, series_spring_offset
 from .wave import ChannelEnergy, effective_stiffness, from_waves, stored_energy, to_waves, wave_power
 
 __all__ = [
@@ -17,5 +17,5 @@ __all__ = [
     "DelayedReference", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
     "ReferenceController", "WaveJointController", "consistent_start", "delay_samples",
     "effective_stiffness", "from_waves", "joint_indices", "reference_law", "stored_energy",
-    "to_waves", "wave_power",
+    "to_waves", "wave_power", "series_spring_offset",
 ]

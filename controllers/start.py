@@ -10,7 +10,7 @@ from plant import PlanarArm
 
 from .wave import ChannelEnergy, effective_stiffness
 
-__all__ = ["ConsistentStart", "consistent_start"]
+__all__ = ["ConsistentStart", "consistent_start", "series_spring_offset"]
 
 
 @dataclass(frozen=True)
@@ -54,3 +54,10 @@ def consistent_start(model: PlanarArm, q0: Sequence[float], c1: Sequence[int],
         qv=tuple(q0[j] + x / Kc for j, x in zip(c2, g2)),
         qv_dot=tuple(0.0 for _ in c2), u_v=u, v_2=v, Kc=Kc,
         E0=ChannelEnergy.initial(dt, N, u, v))
+
+
+def series_spring_offset(model: PlanarArm, q: Sequence[float], c2: Sequence[int],
+                         Kc: float) -> list[float]:
+    """Static ``q_v - q2 = K_c^-1 g_2(q)`` (Sec. V, eq. 17): the sag of C#2's joints at rest."""
+    g = model.gravity(q)
+    return [g[j] / Kc for j in c2]

@@ -22,6 +22,8 @@ EXAMPLES = """examples:
   wavecosim run fig13 --out out
   wavecosim run fig8 --set T_d=0.002 --out out
   wavecosim run my-scenario.toml --out out
+  wavecosim reproduce --out out
+  wavecosim validate
 """
 
 
@@ -83,57 +85,144 @@ def _cmd_build(args) -> int:
     return 0
 
 
+def versions() -> dict:
+    """Versions of what made a result: this project, fmpy, pythonfmu, Python."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+    out = {}
+    for dist in ("wavecosim", "fmpy", "pythonfmu", "numpy"):
+        try:
+            out[dist] = version(dist)
+        except PackageNotFoundError:
+            out[dist] = None
+    out["python"] = platform.python_version()
+    return out
+
+
 def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
-    """(name, execution, function giving the extra JSON fields after the run) for a scenario
-    name or a TOML file."""
+    """``(name, built, system)`` for a scenario name or a TOML file; ``built`` is None for a
+    system written out component by component (then ``system`` is set)."""
     from .errors import ConfigurationError
-    from .execution import Execution
     from .scenario_file import load_scenario_file
-    from .scenarios import build
-    if target.endswith(".toml"):
-        from .scenarios import fmu_component_types
-        types = fmu_component_types(fmu_dir) if backend == "fmu" else None
-        loaded = load_scenario_file(target, types=types)
-        name = Path(target).stem
-        if loaded.system is None:
-            base = loaded.scenario.get("base")
-            if not base:
-                raise ConfigurationError(
-                    f"{target}: give either [scenario] base = \"<scenario name>\" with "
-                    f"[parameters], or a full system ([system], [components], [[connections]])")
-            values = {**loaded.parameters, **overrides}
-            built = build(base, values, backend, fmu_dir)
-            return name, built.execution(), built.summary
+    from .scenarios import build, fmu_component_types
+    if not target.endswith(".toml"):
+        return target, build(target, overrides, backend, fmu_dir), None
+    types = fmu_component_types(fmu_dir) if backend == "fmu" else None
+    loaded = load_scenario_file(target, types=types)
+    name = Path(target).stem
+    if loaded.system is not None:
         if overrides:
             raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
                                      "component parameters instead")
-        return name, Execution(loaded.system), lambda: {"scenario": None,
-                                                         "parameters": loaded.parameters}
-    built = build(target, overrides, backend, fmu_dir)
-    return target, built.execution(), built.summary
+        return name, None, loaded
+    base = loaded.scenario.get("base")
+    if not base:
+        raise ConfigurationError(
+            f"{target}: give either [scenario] base = \"<scenario name>\" with "
+            f"[parameters], or a full system ([system], [components], [[connections]])")
+    return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir), None
 
 
-def _cmd_run(args) -> int:
-    out = Path(args.out)
-    name, execution, summary = _load(args.scenario, _overrides(args.set), args.backend,
-                                     args.fmus)
+def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
+    """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
+    from .execution import Execution
+    from .progress import Progress
+    progress = Progress(name, enabled=None if not args.quiet else False)
+    if built is not None:
+        execution = built.execution(extra_observers=[progress])
+    else:
+        execution = Execution(loaded.system, observers=[progress])
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = execution.run()
     wall = time.perf_counter() - t0
     csv = result.to_csv(out / f"{name}.csv")
-    result.to_json(out / f"{name}.json", extra={**summary(), "backend": args.backend,
-                                                "wall_time": wall})
+    extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
+    metrics = None
+    if built is not None:
+        metrics = built.metrics(result)
+        extra.update(built.summary(), metrics=metrics)
+    else:
+        extra.update(scenario=None, parameters=loaded.parameters)
+    result.to_json(out / f"{name}.json", extra=extra)
+    written = [csv, csv.with_suffix(".json")]
+    if figure and built is not None and len(result):
+        from .report import draw_run
+        written.append(draw_run(result, out / f"{name}.png",
+                                f"{name}: {built.scenario.title}"))
     if not args.quiet:
         print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "
-              f"({wall:.2f} s wall); wrote {csv} and {csv.with_suffix('.json')}")
-    if result.status == "failed":
-        print(f"wavecosim: run failed: {result.message} (results so far written, marked "
-              f"incomplete)", file=sys.stderr)
-        return 1
+              f"({wall:.2f} s wall); wrote {', '.join(map(str, written))}")
     if result.status == "unstable" and not args.quiet:
         print(f"  stopped as unstable: {result.message}")
-    return 0
+    return result, metrics
+
+
+def _failed(result) -> int:
+    print(f"wavecosim: run failed: {result.message} (results so far written, marked "
+          f"incomplete)", file=sys.stderr)
+    return 1
+
+
+def _cmd_run(args) -> int:
+    name, built, loaded = _load(args.scenario, _overrides(args.set), args.backend, args.fmus)
+    result, _ = _execute(name, built, loaded, args, Path(args.out))
+    return _failed(result) if result.status == "failed" else 0
+
+
+def _cmd_reproduce(args) -> int:
+    from .report import FIGURES, draw_paper_figure, write_metrics, write_report
+    from .scenarios import SCENARIOS, build
+    from fmus.build import ensure_fmus
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    overrides = _overrides(args.set)
+    if args.backend == "fmu":
+        paths = ensure_fmus(args.fmus)
+        if not args.quiet:
+            print(f"FMUs: {Path(paths['plant']).parent}")
+    t0 = time.perf_counter()
+    results, metrics, failed = {}, {}, []
+    for scenario in SCENARIOS:
+        built = build(scenario, overrides, args.backend, args.fmus)
+        result, m = _execute(scenario.name, built, None, args, out)
+        results[scenario.name], metrics[scenario.name] = result, m
+        if result.status == "failed":
+            failed.append(result)
+    figures = []
+    for fig in FIGURES:
+        if len(results[fig.scenario]):
+            figures.append((fig, draw_paper_figure(fig, results[fig.scenario],
+                                                   out / f"fig{fig.number}.png")))
+    write_metrics(metrics, out)
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
+            "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
+            **{f"version of {k}": v for k, v in versions().items()}}
+    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta)
+    if not args.quiet:
+        print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
+    for result in failed:
+        _failed(result)
+    return 1 if failed else 0
+
+
+def _cmd_validate(args) -> int:
+    from fmpy.validation import validate_fmu
+    from fmus.build import fmu_paths
+    files = [Path(f) for f in args.fmu] or list(fmu_paths(args.fmus or "build/fmus").values())
+    problems = 0
+    for f in files:
+        if not f.is_file():
+            print(f"{f}: not found (build the FMUs with `wavecosim build`)", file=sys.stderr)
+            problems += 1
+            continue
+        found = validate_fmu(str(f))
+        problems += len(found)
+        for p in found:
+            print(f"{f}: {p}", file=sys.stderr)
+        if not found and not args.quiet:
+            print(f"{f}: valid")
+    return min(problems, 100)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -167,8 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run", help="run one scenario and write DIR/<scenario>.csv and .json",
         description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
-                    "file) and write its result table DIR/<name>.csv (time first) and "
-                    "DIR/<name>.json (stable, t_end, status, parameters, latencies).",
+                    "file) and write its result table DIR/<name>.csv (time first), "
+                    "DIR/<name>.json (stable, t_end, status, parameters, metrics, latencies, "
+                    "versions, wall time) and DIR/<name>.png (the paper's layout).",
         epilog="examples:\n  wavecosim run fig13 --out out\n"
                "  wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -181,8 +271,36 @@ def build_parser() -> argparse.ArgumentParser:
                           "or out of date)")
     run.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
-    run.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    run.add_argument("--quiet", action="store_true",
+                     help="print nothing but errors (no progress bar)")
     run.set_defaults(func=_cmd_run)
+    rep = sub.add_parser(
+        "reproduce", help="run every paper scenario through FMUs; figures, metrics, report.html",
+        description="Build the FMUs if needed, run every scenario through them, and write the "
+                    "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
+                    "each run's CSV/JSON/PNG, and a self-contained report.html.",
+        epilog="examples:\n  wavecosim reproduce --out out\n"
+               "  wavecosim reproduce --out short --set stop=0.2",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep.add_argument("--out", default="out", help="output folder (default: out)")
+    rep.add_argument("--set", action="append", metavar="NAME=VALUE",
+                     help="override a parameter in every scenario")
+    rep.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
+                     help="FMUs (default) or the same blocks in-process")
+    rep.add_argument("--fmus", metavar="DIR", default=None,
+                     help="folder of the built FMUs (default: build/fmus, built when needed)")
+    rep.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    rep.set_defaults(func=_cmd_reproduce)
+    val = sub.add_parser(
+        "validate", help="validate built FMUs (fmpy); exit status = number of problems",
+        description="Validate FMUs with fmpy's validator and list every problem; the exit "
+                    "status is the number of problems found (0: all valid).",
+        epilog="examples:\n  wavecosim validate\n  wavecosim validate build/fmus/c1.fmu",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    val.add_argument("fmu", nargs="*", help="FMU files (default: every FMU in build/fmus)")
+    val.add_argument("--fmus", metavar="DIR", default=None, help="folder of the FMUs")
+    val.add_argument("--quiet", action="store_true", help="print only problems")
+    val.set_defaults(func=_cmd_validate)
     return ap
 
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
-from controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices
-from controllers.metrics import task_error
+from controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
+from controllers.task import task_error
 from fmus.blocks import (BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, TASK, resolve)
 from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
 
@@ -160,6 +160,7 @@ class Built:
     observers: list
     r_d: list
     energy: ChannelEnergyMonitor | None = None
+    facts: Any = None      # the block the wiring's facts came from (r_d, consistent start)
 
     def summary(self) -> dict:
         """Run facts beyond the result table, for the JSON next to it."""
@@ -169,8 +170,24 @@ class Built:
             out["t_E_channel_min"] = self.energy.t_minimum
         return out
 
-    def execution(self) -> Execution:
-        return Execution(self.system, observers=self.observers, derived=self.derived)
+    def metrics(self, result: Result) -> dict:
+        """:func:`controllers.metrics.run_metrics` of this run's result."""
+        from controllers.metrics import run_metrics
+        signals = {c: result.column(c) for c in ("time", "e_true.x", "e_true.y", "e_true.phi")}
+        sag = None
+        if self.scenario.kind == "wave" and len(result):
+            facts = self.facts
+            j = facts.c2[0]
+            signals["E_channel"] = result.column("E_channel")
+            signals["qv_minus_q2"] = result.column(f"qv[{j + 1}]") - result.column(f"q[{j + 1}]")
+            q_end = [float(result.column(f"q[{i + 1}]")[-1]) for i in range(len(self.parameters["l"]))]
+            sag = series_spring_offset(facts.model, q_end, facts.c2, facts.start.Kc)[0]
+        return run_metrics(signals, r_step=self.parameters["r_step"], stable=result.stable,
+                           t_end=result.t_end, sag_expected=sag)
+
+    def execution(self, extra_observers=()) -> Execution:
+        return Execution(self.system, observers=[*self.observers, *extra_observers],
+                         derived=self.derived)
 
 
 def _e_true(r_d) -> DerivedSignal:
@@ -297,7 +314,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     if scenario.kind == "wave":
         energy = ChannelEnergyMonitor("E_channel")
         observers.append(energy)
-    return Built(scenario, p, system, derived, observers, facts.r_d, energy)
+    return Built(scenario, p, system, derived, observers, facts.r_d, energy, facts)
 
 
 def run_scenario(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,

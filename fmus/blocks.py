@@ -21,7 +21,7 @@ from typing import Any, Mapping, Sequence
 
 from controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,
                          WaveJointController, consistent_start, delay_samples, joint_indices)
-from controllers.metrics import target_pose
+from controllers.task import target_pose
 from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",

@@ -33,7 +33,8 @@ def test_console_script_is_installed():
     assert out.returncode == 0 and "run" in out.stdout and "scenarios" in out.stdout
 
 
-@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"]])
+@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"],
+                                 ["reproduce"], ["validate"]])
 def test_help_of_every_subcommand(sub):
     out = wavecosim(*sub, "--help")
     assert out.returncode == 0
@@ -168,3 +169,75 @@ def test_example_file_with_a_base_runs(tmp_path, fmu_dir):
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "long-delay.json").read_text())
     assert meta["stable"] is True and meta["parameters"]["T_d"] == 0.02
+
+
+def test_run_writes_a_png_and_metrics_and_versions(tmp_path, fmu_dir):
+    """run fig13 writes the three files; the PNG is a real image (PNG signature, > 10 kB);
+    the JSON carries the metrics of run_metrics and the versions of the tools."""
+    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.6", "--fmus", fmu_dir)
+    assert out.returncode == 0, out.stderr
+    png = (tmp_path / "fig13.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    meta = json.loads((tmp_path / "fig13.json").read_text())
+    m = meta["metrics"]
+    assert m["stable"] is True and 0.2 < m["settling_time_x"] < 0.5
+    assert m["min_channel_energy"] > 0 and abs(m["qv_minus_q2_ratio"] - 1) < 0.01
+    assert meta["versions"]["fmpy"] and meta["versions"]["pythonfmu"].startswith("0.7")
+    assert meta["wall_time"] > 0
+    assert "\r" not in out.stderr          # no progress bar when stderr is not a terminal
+
+
+def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu_dir):
+    """reproduce (short stop time) writes fig7.png ... fig14.png, metrics.csv/.md and a
+    report.html that parses as HTML and embeds all eight figures as data URIs."""
+    from html.parser import HTMLParser
+    out = wavecosim("reproduce", "--out", tmp_path, "--set", "stop=0.05", "--fmus", fmu_dir)
+    assert out.returncode == 0, out.stderr
+    for n in range(7, 15):
+        assert (tmp_path / f"fig{n}.png").read_bytes()[:4] == b"\x89PNG"
+
+    class Collect(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.images, self.headings, self.stack = [], [], []
+
+        def handle_starttag(self, tag, attrs):
+            if tag not in ("meta", "img", "br", "hr", "link", "input"):   # void elements
+                self.stack.append(tag)
+            if tag == "img":
+                self.images.append(dict(attrs)["src"])
+
+        def handle_endtag(self, tag):
+            assert self.stack and self.stack[-1] == tag, f"unbalanced </{tag}>"
+            self.stack.pop()
+
+        def handle_data(self, data):
+            if self.stack and self.stack[-1] == "h2":
+                self.headings.append(data)
+
+    page = Collect()
+    page.feed((tmp_path / "report.html").read_text())
+    assert len(page.images) == 8 and all(s.startswith("data:image/png;base64,") for s in page.images)
+    assert [f"Fig. {n}" for n in range(7, 15)] == [h for h in page.headings if h.startswith("Fig.")]
+    rows = (tmp_path / "metrics.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 7 and rows[0].startswith("scenario,stable")
+
+
+def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
+    """validate: 0 for the built FMUs; for an FMU whose model description is broken it prints
+    the problem and exits with the number of problems."""
+    import shutil
+    import zipfile
+    good = wavecosim("validate", "--fmus", fmu_dir)
+    assert good.returncode == 0 and good.stdout.count(": valid") == 5
+    bad = tmp_path / "bad.fmu"
+    with zipfile.ZipFile(Path(fmu_dir) / "c2.fmu") as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'initial="calculated"', b'initial="exact"', 1)
+            dst.writestr(item, data)
+    out = wavecosim("validate", bad, Path(fmu_dir) / "c1.fmu")
+    assert out.returncode >= 1 and "bad.fmu:" in out.stderr
+    missing = wavecosim("validate", tmp_path / "none.fmu")
+    assert missing.returncode == 1 and "not found (build the FMUs with `wavecosim build`)" in missing.stderr

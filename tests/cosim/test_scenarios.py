@@ -9,7 +9,8 @@ import pytest
 
 from controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController, DelayedReference,
                          WaveJointController, consistent_start, effective_stiffness, joint_indices)
-from controllers.metrics import target_pose
+from controllers.metrics import settling_time
+from controllers.task import target_pose
 from cosim.errors import ConfigurationError
 from cosim.scenarios import SCENARIOS, build, find_scenario, resolve_parameters, run_scenario
 from plant import ARM_PARAMETERS, ParameterError, PlanarArm
@@ -87,13 +88,6 @@ def test_reference_wiring_equals_delayed_reference_object(placement):
         q, qd = arm.rk4_step(q, qd, ctrl.step(q, qd), 1e-4)
     got = np.column_stack([res.column(f"q[{i}]") for i in (1, 2, 3)])
     assert np.max(np.abs(got - np.array(qs))) < 1e-12
-
-
-def settling_time(t, e, band):
-    outside = np.nonzero(np.abs(e) > band)[0]
-    if len(outside) == 0:
-        return 0.0
-    return t[outside[-1] + 1] if outside[-1] + 1 < len(t) else math.inf
 
 
 def test_fig7_reference_without_delay_settles(results):

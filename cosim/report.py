@@ -1,0 +1,255 @@
+"""Figures laid out like the paper's, the metrics table, and a self-contained HTML report.
+
+Plotting only: every number shown comes from a run's result table or from
+`controllers.metrics.run_metrics`. matplotlib is imported inside the functions that draw.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .result import Result, atomic_write
+
+__all__ = ["FIGURES", "PaperFigure", "draw_run", "draw_paper_figure", "write_report",
+           "metrics_rows", "write_metrics"]
+
+
+@dataclass(frozen=True)
+class PaperFigure:
+    number: int
+    scenario: str
+    signal: str          # "e_true", "e_fig", "e_ctrl" (Cartesian error) or "joints" (q2, q_v)
+    caption: str         # the paper's caption, shortened
+
+
+FIGURES = (
+    PaperFigure(7, "reference-no-delay", "e_true",
+                "Cartesian error of the reference controller (3) for a system without "
+                "communication delay."),
+    PaperFigure(8, "reference-law-on-c1", "e_true",
+                "Cartesian error of the reference controller (3) with a communication delay of "
+                "T_d = 6 ms. The simulation was stopped after 0.5 s."),
+    PaperFigure(9, "wave-virtual-inertia-0.1", "e_fig",
+                "Cartesian error r_d - f(q1, q2bar(q1, q_v)) of the controller (20) from Section "
+                "V, T_d = 6 ms, virtual inertia 0.1 Nms^2/rad."),
+    PaperFigure(10, "wave-virtual-inertia-1", "e_fig",
+                "Cartesian error r_d - f(q1, q2bar(q1, q_v)) of the controller (20) from Section "
+                "V, T_d = 6 ms, virtual inertia 1 Nms^2/rad."),
+    PaperFigure(11, "wave-virtual-inertia-0.1", "joints",
+                "Real joint angle q2 (black solid) and virtual joint angle q_v (blue dashed), "
+                "Section V, virtual inertia 0.1 Nms^2/rad."),
+    PaperFigure(12, "wave-virtual-inertia-1", "joints",
+                "Real joint angle q2 (black solid) and virtual joint angle q_v (blue dashed), "
+                "Section V, virtual inertia 1 Nms^2/rad."),
+    PaperFigure(13, "wave-no-virtual-inertia", "e_ctrl",
+                "Cartesian error (r_d - fbar) of the controller from Section VI, T_d = 6 ms."),
+    PaperFigure(14, "wave-no-virtual-inertia", "joints",
+                "Real joint angle q2 (black solid) and virtual joint angle q_v (blue dashed), "
+                "controller from Section VI, T_d = 6 ms."),
+)
+
+_ERROR_LABEL = {"e_true": "r_d - f(q)", "e_fig": "r_d - f(q1, q2bar(q1, q_v))",
+                "e_ctrl": "r_d - f(q1, q_v)"}
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _error_axes(ax, result: Result, signal: str) -> None:
+    t = result.column("time")
+    ax.plot(t, result.column(f"{signal}.x"), "k-", lw=1.2, label="x [m]")
+    ax.plot(t, result.column(f"{signal}.y"), "b--", lw=1.2, label="y [m]")
+    ax.plot(t, result.column(f"{signal}.phi"), "r:", lw=1.5, label="phi [rad]")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"error {_ERROR_LABEL[signal]}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def _joint_axes(ax, result: Result, joint: int) -> None:
+    t = result.column("time")
+    ax.plot(t, result.column(f"q[{joint}]"), "k-", lw=1.2, label=f"q2 = q[{joint}] (real)")
+    ax.plot(t, result.column(f"qv[{joint}]"), "b--", lw=1.2, label=f"q_v[{joint}] (virtual, C#1)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("joint angle [rad]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def _c2_joint(result: Result) -> int:
+    return int(next(c for c in result.columns if c.startswith("qv["))[3:-1])
+
+
+def _save(fig, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    data = buf.getvalue()
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+    return path
+
+
+def draw_run(result: Result, path: str | Path, title: str, signal: str | None = None) -> Path:
+    """The figure of one run: its Cartesian error and, for wave-variable runs, q2 and q_v."""
+    plt = _pyplot()
+    wave = "E_channel" in result.columns
+    signal = signal or ("e_fig" if wave else "e_true")
+    fig, axes = plt.subplots(2 if wave else 1, 1, figsize=(7, 6.5 if wave else 3.6),
+                             squeeze=False)
+    _error_axes(axes[0][0], result, signal)
+    axes[0][0].set_title(title, fontsize=10)
+    if wave:
+        _joint_axes(axes[1][0], result, _c2_joint(result))
+    fig.tight_layout()
+    try:
+        return _save(fig, Path(path))
+    finally:
+        plt.close(fig)
+
+
+def draw_paper_figure(figure: PaperFigure, result: Result, path: str | Path) -> Path:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    if figure.signal == "joints":
+        _joint_axes(ax, result, _c2_joint(result))
+    else:
+        _error_axes(ax, result, figure.signal)
+    ax.set_title(f"Fig. {figure.number} ({figure.scenario})", fontsize=10)
+    fig.tight_layout()
+    try:
+        return _save(fig, Path(path))
+    finally:
+        plt.close(fig)
+
+
+def _fmt(x, unit="", digits=4) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, float) and not math.isfinite(x):
+        return "-"
+    return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
+
+
+METRIC_COLUMNS = (
+    ("stable", "stable", ""), ("diverged_at", "diverged at", "s"),
+    ("settling_time_x", "settling x (2 %)", "s"), ("overshoot_x", "overshoot x", "m"),
+    ("peak_abs_y", "max abs e_y", "m"), ("peak_abs_phi", "max abs e_phi", "rad"),
+    ("steady_y", "final e_y", "m"), ("min_channel_energy", "min channel energy", "J"),
+    ("qv_minus_q2_ratio", "(q_v - q2) / (K_c^-1 g_2)", ""),
+)
+
+
+def metrics_rows(metrics: Mapping[str, dict]) -> list[list[str]]:
+    """One row of formatted values per scenario, in METRIC_COLUMNS order."""
+    rows = []
+    for name, m in metrics.items():
+        values = dict(m)
+        values["steady_y"] = (m.get("steady_state") or {}).get("y")
+        rows.append([name] + [_fmt(values.get(key), unit, 7 if key.endswith("ratio") else 4)
+                              for key, _, unit in METRIC_COLUMNS])
+    return rows
+
+
+def write_metrics(metrics: Mapping[str, dict], out: Path) -> tuple[Path, Path]:
+    """``metrics.csv`` (raw numbers) and ``metrics.md`` (formatted table)."""
+    keys = [k for k, _, _ in METRIC_COLUMNS]
+
+    def raw(m, k):
+        v = (m.get("steady_state") or {}).get("y") if k == "steady_y" else m.get(k)
+        return "" if v is None else repr(v)
+
+    csv = atomic_write(out / "metrics.csv", lambda f: f.write(
+        "scenario," + ",".join(keys) + "\n"
+        + "".join(name + "," + ",".join(raw(m, k) for k in keys) + "\n"
+                  for name, m in metrics.items())))
+    header = ["scenario"] + [label for _, label, _ in METRIC_COLUMNS]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in metrics_rows(metrics)]
+    md = atomic_write(out / "metrics.md", lambda f: f.write("\n".join(lines) + "\n"))
+    return csv, md
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(Path(path).name)}" src="data:image/png;base64,{data}">'
+
+
+def _observed(figure: PaperFigure, m: dict) -> str:
+    if not m["stable"]:
+        return f"Diverged: stopped as unstable at t = {m['diverged_at']:.4g} s."
+    parts = []
+    if figure.signal == "joints":
+        if "qv_minus_q2_ratio" in m:
+            parts.append(f"Final q_v - q2 = {m['final_qv_minus_q2']:.5g} rad, "
+                         f"{m['qv_minus_q2_ratio']:.5f} times K_c^-1 g_2 = "
+                         f"{m['expected_qv_minus_q2']:.5g} rad.")
+    else:
+        parts.append(f"True tip error settles within 2 % of the step after "
+                     f"{_fmt(m['settling_time_x'], 's')}; overshoot in x {_fmt(m['overshoot_x'], 'm')}; "
+                     f"peak |e_y| {_fmt(m['peak_abs_y'], 'm')}, peak |e_phi| "
+                     f"{_fmt(m['peak_abs_phi'], 'rad')}; final e_y {_fmt(m['steady_state']['y'], 'm')}.")
+    if "min_channel_energy" in m:
+        parts.append(f"Channel energy stays positive (minimum {m['min_channel_energy']:.4g} J).")
+    return " ".join(parts)
+
+
+def write_report(out: Path, figures: Sequence[tuple[PaperFigure, Path]],
+                 paper_text: Mapping[str, str], metrics: Mapping[str, dict],
+                 meta: Mapping[str, object]) -> Path:
+    """A self-contained ``report.html``: every figure embedded, beside what the paper says
+    about it and what this run measured; the metrics table; how it was made."""
+    esc = html.escape
+    cards = []
+    for figure, path in figures:
+        m = metrics[figure.scenario]
+        cards.append(
+            f'<section class="fig"><div class="plot">{_img(path)}</div><div class="text">'
+            f"<h2>Fig. {figure.number}</h2><p class=\"cap\">{esc(figure.caption)}</p>"
+            f"<h3>The paper</h3><p>{esc(paper_text.get(figure.scenario, ''))}</p>"
+            f"<h3>This co-simulation</h3><p>{esc(_observed(figure, m))}</p>"
+            f"<p class=\"src\">scenario <code>{esc(figure.scenario)}</code></p></div></section>")
+    header = "".join(f"<th>{esc(label)}</th>" for _, label, _ in METRIC_COLUMNS)
+    rows = "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in row) + "</tr>"
+                   for row in metrics_rows(metrics))
+    meta_rows = "".join(f"<tr><th>{esc(str(k))}</th><td>{esc(str(v))}</td></tr>"
+                        for k, v in meta.items())
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>wavecosim: reproduction of Ott, Artigas, Preusche, Figs. 7-14</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }}
+section.fig {{ display: flex; gap: 1.5em; align-items: flex-start; border-top: 1px solid #ccc;
+  padding: 1em 0; }}
+section.fig img {{ width: 600px; max-width: 55vw; }}
+.text {{ flex: 1; }} .cap {{ font-style: italic; }} .src {{ color: #666; font-size: 90%; }}
+table {{ border-collapse: collapse; font-size: 90%; }}
+td, th {{ border: 1px solid #ccc; padding: 0.3em 0.6em; text-align: right; }}
+td:first-child, th:first-child {{ text-align: left; }}
+</style></head><body>
+<h1>Wave variables for a robot with two control computers: reproduction</h1>
+<p>Every figure below comes from a co-simulation of FMUs (robot plant, C#1, C#2) stepped by the
+wavecosim master, with the delay of the link in its connections. The paper's statement is beside
+each figure, with what this run measured. Errors: black solid x [m], blue dashed y [m], red dotted
+phi [rad].</p>
+{''.join(cards)}
+<h2>Metrics</h2>
+<p>True tip error r_d - f(q); settling to within 2 % of the 0.1 m step in x.</p>
+<table><tr><th>scenario</th>{header}</tr>{rows}</table>
+<h2>How this was made</h2>
+<table>{meta_rows}</table>
+</body></html>
+"""
+    return atomic_write(Path(out) / "report.html", lambda f: f.write(page))

@@ -1,0 +1,33 @@
+"""The progress bar: drawn on a terminal-like stream after the delay, silent otherwise."""
+
+import io
+
+from cosim.progress import Progress
+from cosim.scenarios import build
+
+
+class Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_draws_time_rate_and_eta_on_a_terminal():
+    stream = Tty()
+    built = build("fig13", {"stop": 0.2}, backend="inprocess")
+    built.execution(extra_observers=[Progress("fig13", stream=stream, delay=0.0,
+                                              refresh=0.0)]).run()
+    text = stream.getvalue()
+    assert text.count("\r") >= 10
+    last = text.strip().split("\r")[-1]
+    assert "fig13 [" in last and "/0.200 s" in last and "steps/s" in last and "s left" in last
+    assert text.endswith("\n")
+
+
+def test_progress_is_silent_when_not_a_terminal_or_short():
+    quiet = io.StringIO()           # not a terminal
+    built = build("fig13", {"stop": 0.05}, backend="inprocess")
+    built.execution(extra_observers=[Progress("x", stream=quiet, delay=0.0)]).run()
+    assert quiet.getvalue() == ""
+    short = Tty()                   # a terminal, but the run is shorter than the delay
+    built.execution(extra_observers=[Progress("x", stream=short, delay=60.0)]).run()
+    assert short.getvalue() == ""
