@@ -296,30 +296,62 @@ class FixedStepAlgorithm:
         self._step = self._step_gauss_seidel if self.algorithm == GAUSS_SEIDEL else self._step_jacobi
 
     def setup(self) -> None:
-        """Set up every component and fill the delay lines with the initial outputs.
+        """Set up every component, give each connected input its producer's initial output,
+        end initialization, and fill the delay lines with the (final) initial outputs.
 
         Raises
         ------
         ComponentError
             If a component fails, or returns the wrong number of outputs.
         """
-        for unit in self._units:
+        def read(unit, stage):
             comp = unit.component
-            stage = "setup"
             try:
-                comp.setup(self._start, self._h)
-                stage = "get_outputs after setup"
                 out = comp.get_outputs()
             except Exception as exc:
-                raise ComponentError(comp.name, self._start, f"{stage} raised {type(exc).__name__}: {exc}") from exc
+                raise ComponentError(comp.name, self._start,
+                                     f"{stage} raised {type(exc).__name__}: {exc}") from exc
             if len(out) != len(comp.outputs):
                 raise ComponentError(
                     comp.name, self._start,
                     f"get_outputs returned {len(out)} values, expected {len(comp.outputs)} "
                     f"({', '.join(comp.outputs)})")
             unit.last = out
+
+        for unit in self._units:
+            comp = unit.component
+            try:
+                comp.setup(self._start, self._h)
+            except Exception as exc:
+                raise ComponentError(comp.name, self._start,
+                                     f"setup raised {type(exc).__name__}: {exc}") from exc
+            read(unit, "get_outputs after setup")
+        # initialization: every connected input takes its producer's initial output
+        source = {id(line): (producer, output) for line, producer, output in self._lines}
+        for unit in self._units:
+            comp = unit.component
+            if unit.invec:
+                for j, line in unit.feeds:
+                    producer, output = source[id(line)]
+                    unit.invec[j] = float(self._units[producer].last[output])
+                stage = "set_inputs during initialization"
+                try:
+                    comp.set_inputs(unit.invec)
+                    stage = "exit_initialization"
+                    comp.exit_initialization()
+                except Exception as exc:
+                    raise ComponentError(comp.name, self._start,
+                                         f"{stage} raised {type(exc).__name__}: {exc}") from exc
+            else:
+                try:
+                    comp.exit_initialization()
+                except Exception as exc:
+                    raise ComponentError(comp.name, self._start, f"exit_initialization raised "
+                                         f"{type(exc).__name__}: {exc}") from exc
+        for unit in self._units:
+            read(unit, "get_outputs after initialization")
             for index, slot in unit.probe_after:  # sample -1 of a sampled component
-                self.sample[slot] = out[index]
+                self.sample[slot] = unit.last[index]
         for line, producer, output in self._lines:
             line.fill(float(self._units[producer].last[output]))
 

@@ -101,7 +101,8 @@ class Component(ABC):
 
     @abstractmethod
     def setup(self, start_time: float, step: float) -> None:
-        """Instantiate and initialise; afterwards `get_outputs` gives the initial outputs.
+        """Instantiate and enter initialization; afterwards `get_outputs` gives the initial
+        outputs (they may change when `exit_initialization` has taken the initial inputs).
 
         Parameters
         ----------
@@ -109,6 +110,14 @@ class Component(ABC):
             t_0 in s.
         step : float
             Communication step h in s (fixed for the run).
+        """
+
+    def exit_initialization(self) -> None:
+        """Leave initialization mode (after `setup`, before the first step).
+
+        Between `setup` and this call the master sets every connected input to its producer's
+        initial output (one `set_inputs`), so a component can start from consistent inputs,
+        e.g. a delay line filled with its input's initial value. Default: nothing to do.
         """
 
     @abstractmethod

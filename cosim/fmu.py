@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import shutil
+import tempfile
 import weakref
 from collections import deque
 from collections.abc import Mapping
@@ -29,6 +30,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from .archive import check_archive, safe_extract
 from .component import CONTINUOUS, Component
 from .errors import ConfigurationError, CosimError, closest
 
@@ -93,7 +95,13 @@ class FmuComponent(Component):
         self.path = Path(path)
         if not self.path.is_file():
             raise ConfigurationError(f"component {name!r}: FMU file {str(self.path)!r} does not exist")
-        md = fmpy.read_model_description(str(self.path))
+        check_archive(self.path, f"component {name!r}: FMU")
+        try:
+            md = fmpy.read_model_description(str(self.path))
+        except Exception as exc:
+            raise ConfigurationError(
+                f"component {name!r}: the model description of {str(self.path)!r} does not "
+                f"parse: {exc}") from None
         if md.fmiVersion != "2.0" or md.coSimulation is None:
             raise ConfigurationError(
                 f"component {name!r}: {self.path.name} must be an FMI 2.0 co-simulation FMU "
@@ -176,7 +184,8 @@ class FmuComponent(Component):
         self.log.clear()
         stage = "extract"
         try:
-            self._unzipdir = fmpy.extract(str(self.path))
+            self._unzipdir = str(safe_extract(self.path, tempfile.mkdtemp(prefix="wavecosim_fmu_"),
+                                              f"component {self.name!r}: FMU"))
             stage = "load"
             self._fmu = FMU2Slave(
                 guid=md.guid, unzipDirectory=self._unzipdir,
@@ -192,10 +201,16 @@ class FmuComponent(Component):
             stage = "fmi2EnterInitializationMode"
             self._fmu.enterInitializationMode()
             self._initialized = True
-            stage = "fmi2ExitInitializationMode"
-            self._fmu.exitInitializationMode()
         except Exception as exc:
             error = self._error(f"{self.path.name}: {stage}", exc)
+            self._release()
+            raise error from exc
+
+    def exit_initialization(self) -> None:
+        try:
+            self._fmu.exitInitializationMode()
+        except Exception as exc:
+            error = self._error(f"{self.path.name}: fmi2ExitInitializationMode", exc)
             self._release()
             raise error from exc
 

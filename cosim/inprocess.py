@@ -23,6 +23,9 @@ class BlockComponent(Component):
     def setup(self, start_time: float, step: float) -> None:
         self.block.reset()
 
+    def exit_initialization(self) -> None:
+        self.block.initialize()
+
     def set_inputs(self, values: list[float]) -> None:
         self.block.u = list(values)
 

@@ -162,6 +162,9 @@ class Block:
     def set_inputs(self, values: Sequence[float]) -> None:
         self.u = list(values)
 
+    def initialize(self) -> None:
+        """End of initialization: the inputs now hold their initial values. Default: nothing."""
+
     def check_inputs(self) -> None:
         """Raise StepError naming the first non-finite input."""
         if not math.isfinite(math.fsum(self.u)) or any(v != v for v in self.u):
@@ -367,6 +370,9 @@ class DelayBlock(Block):
         self.line = [list(fill) for _ in range(self.N)]
         self.head = 0
         self.y = list(fill)
+
+    def initialize(self) -> None:
+        self.reset(fill=self.u)    # the line starts filled with the input's initial value
 
     def step(self, h: float) -> None:
         self.check_inputs()

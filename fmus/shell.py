@@ -99,7 +99,13 @@ class BlockShell:
         self.params: list[tuple[str, int, list[int]]] = []   # (name, size or 0, vrs)
         self.block = self._make(self._structure_defaults())
         self.t = 0.0
+        self.running = False   # False until initialization mode is left
         self._register()
+        self.dirty = False
+
+    def _set(self, vr: int, value) -> None:
+        self.values[vr] = value
+        self.dirty = True
 
     # -- set-up -------------------------------------------------------------------
     @staticmethod
@@ -124,7 +130,7 @@ class BlockShell:
         if unit:
             self.units[vr] = unit
         var.getter = lambda vr=vr: self.values[vr]
-        var.setter = lambda v, vr=vr: self.values.__setitem__(vr, v)
+        var.setter = lambda v, vr=vr: self._set(vr, v)
         self.slave.register_variable(var, nested=False)
         return vr
 
@@ -198,23 +204,28 @@ class BlockShell:
     def setup_experiment(self, start_time: float) -> None:
         self.t = float(start_time)
 
-    def exit_initialization_mode(self) -> None:
-        """Check every parameter, build the block, take the inputs set so far."""
+    def _build(self):
+        """The block for the parameters and inputs set so far (raises ParameterError)."""
         given = {}
         for name, size, vrs in self.params:
             vals = [self.values[vr] for vr in vrs]
             given[name] = vals if size else vals[0]
         given["c2_joints"] = tuple(self.config["c2_joints"])
+        block = self._make(resolve(given))
+        block.set_inputs([float(self.values[vr]) for vr in self.in_vrs])
+        block.initialize()
+        return block
+
+    def exit_initialization_mode(self) -> None:
+        """Check every parameter, build the block, take the inputs set during initialization."""
         try:
-            block = self._make(resolve(given))
+            self.block = self._build()
         except Exception as exc:
             self.log(f"{self.slave.instance_name}: {exc}")
             raise
-        block.set_inputs([float(self.values[vr]) for vr in self.in_vrs])
-        if self.kind == "delay":
-            block.reset(fill=block.u)   # the line starts filled with the input's initial value
-        self.block = block
         self._publish()
+        self.running = True
+        self.dirty = False
 
     def _publish(self) -> None:
         for vr, x in zip(self.out_vrs, self.block.get_outputs()):
@@ -236,6 +247,14 @@ class BlockShell:
         return True
 
     def get_real(self, vrs) -> list[float]:
+        if self.dirty and not self.running:
+            # outputs read during initialization follow the parameters set so far
+            try:
+                self.block = self._build()
+                self._publish()
+            except Exception:
+                pass   # reported when initialization mode is left
+            self.dirty = False
         values = self.values
         return [values[vr] for vr in vrs]
 
@@ -243,6 +262,8 @@ class BlockShell:
         table = self.values
         for vr, x in zip(vrs, values):
             table[vr] = x
+        if not self.running:
+            self.dirty = True
 
     def get_state(self) -> dict:
         """The whole state: every variable value and the block's own state (JSON-able)."""

@@ -78,6 +78,7 @@ def test_steps_state_and_cleanup(fmu_path):
     """Direct use: y = 3*u after a step, n counts steps; get/set state rewinds n; terminate cleans up."""
     fmu = FmuComponent("f", fmu_path, parameters={"gain": 3.0})
     fmu.setup(0.0, 0.1)
+    fmu.exit_initialization()
     assert fmu.get_outputs() == [0.0, 0.0]
     folder = fmu._unzipdir
     assert os.path.isdir(folder)

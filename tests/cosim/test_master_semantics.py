@@ -199,9 +199,11 @@ def test_derived_signals_chain_and_reset():
 
 
 def test_one_batched_call_per_step():
-    """Each component gets exactly one set_inputs, do_step and get_outputs per step (+1 get at setup)."""
+    """Each component gets exactly one set_inputs, do_step and get_outputs per step, plus, at
+    initialization, one set_inputs (the initial inputs) and two get_outputs (after setup, and
+    after initialization)."""
     n = 25
     system = counter_identity(3, n=n)
     identity = system.components["id"]
     run_quietly(system)
-    assert identity.calls == {"set_inputs": n, "do_step": n, "get_outputs": n + 1}
+    assert identity.calls == {"set_inputs": n + 1, "do_step": n, "get_outputs": n + 2}

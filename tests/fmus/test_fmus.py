@@ -93,6 +93,7 @@ def test_fmu_alone_matches_its_block_over_100_steps(fmu_dir, kind):
     block = make_block(kind, p)
     rng = random.Random(hash(kind) % 1000)
     comp.setup(0.0, DT)
+    comp.exit_initialization()
     try:
         assert comp.get_outputs() == block.get_outputs()       # initial outputs
         for k in range(100):
@@ -113,6 +114,7 @@ def test_sampled_fmu_takes_whole_multiples_of_the_sample_period_and_refuses_frac
     comp, p = component(fmu_dir, "c1")
     block = make_block("c1", p)
     comp.setup(0.0, 5 * DT)
+    comp.exit_initialization()
     try:
         u = wobble(block, random.Random(1))
         comp.set_inputs(u)
@@ -139,6 +141,7 @@ def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
     rng = random.Random(7)
     inputs = [wobble(block, rng) for _ in range(60)]
     comp.setup(0.0, DT)
+    comp.exit_initialization()
     try:
         for k in range(30):
             comp.set_inputs(inputs[k])
@@ -181,6 +184,7 @@ def test_bad_parameter_fails_initialization_with_a_logged_message(fmu_dir, kind,
     comp = FmuComponent(kind, path, parameters=values, timing=BLOCKS[kind].timing)
     with pytest.raises(FmuError) as err:
         comp.setup(0.0, DT)
+        comp.exit_initialization()
     text = str(err.value)
     assert "fmi2ExitInitializationMode failed" in text
     assert needle in text
@@ -192,6 +196,7 @@ def test_exception_in_a_step_is_logged_with_its_traceback(fmu_dir):
     fmi2Discard and the log holds the message and the Python traceback."""
     comp, _ = component(fmu_dir, "c1", {"qbar_max_iter": 1})
     comp.setup(0.0, DT)
+    comp.exit_initialization()
     try:
         comp.set_inputs([0.1] * len(comp.inputs))
         with pytest.raises(FmuError) as err:
@@ -209,6 +214,7 @@ def test_nan_input_is_reported_by_name(fmu_dir, kind):
     """A NaN on the second input is refused by the step, naming the input."""
     comp, _ = component(fmu_dir, kind)
     comp.setup(0.0, DT)
+    comp.exit_initialization()
     try:
         u = [comp.input_start.get(v, 0.0) for v in comp.inputs]
         u[min(1, len(u) - 1)] = math.nan
@@ -230,7 +236,9 @@ def test_two_instances_of_one_fmu_do_not_share_state(fmu_dir):
     ba, bb = make_block("c1", pa), make_block("c1", pb)
     rng = random.Random(3)
     a.setup(0.0, DT)
+    a.exit_initialization()
     b.setup(0.0, DT)
+    b.exit_initialization()
     try:
         for k in range(50):
             u = wobble(ba, rng)
@@ -243,6 +251,7 @@ def test_two_instances_of_one_fmu_do_not_share_state(fmu_dir):
         assert a.get_outputs() != b.get_outputs()
         bad, _ = component(fmu_dir, "c1", {"qbar_max_iter": 1}, name="bad")
         bad.setup(0.0, DT)
+        bad.exit_initialization()
         bad.set_inputs([0.1] * len(bad.inputs))
         with pytest.raises(FmuError):
             bad.do_step(0.0, DT)
