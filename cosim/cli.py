@@ -24,6 +24,7 @@ EXAMPLES = """examples:
   wavecosim run my-scenario.toml --out out
   wavecosim reproduce --out out
   wavecosim validate
+  wavecosim export-ssp fig13 --out fig13.ssp && wavecosim run fig13.ssp
 """
 
 
@@ -165,9 +166,39 @@ def _failed(result) -> int:
 
 
 def _cmd_run(args) -> int:
+    if args.scenario.endswith(".ssp"):
+        return _run_ssp(args)
     name, built, loaded = _load(args.scenario, _overrides(args.set), args.backend, args.fmus)
     result, _ = _execute(name, built, loaded, args, Path(args.out))
     return _failed(result) if result.status == "failed" else 0
+
+
+def _run_ssp(args) -> int:
+    from .errors import ConfigurationError
+    from .ssp import load_ssp
+    if args.set:
+        raise ConfigurationError("--set does not apply to an SSP package: edit its parameter "
+                                 "bindings, or export it again with other values")
+    with load_ssp(args.scenario) as package:
+        name = Path(args.scenario).stem
+
+        class Loaded:    # what _execute needs of a loaded system
+            system = package.system
+            parameters = {"ssp": str(args.scenario), "scheme": package.scheme}
+
+        result, _ = _execute(name, None, Loaded, args, Path(args.out), figure=False)
+    return _failed(result) if result.status == "failed" else 0
+
+
+def _cmd_export_ssp(args) -> int:
+    from .ssp import export_ssp
+    out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
+    path = export_ssp(args.scenario, _overrides(args.set), out, scheme=args.scheme,
+                      fmu_dir=args.fmus)
+    if not args.quiet:
+        print(f"wrote {path} (stepping scheme {args.scheme}; run it with "
+              f"`wavecosim run {path}`, libcosim or fmpy.ssp)")
+    return 0
 
 
 def _cmd_reproduce(args) -> int:
@@ -262,7 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n  wavecosim run fig13 --out out\n"
                "  wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    run.add_argument("scenario", help="scenario name or alias, or a .toml scenario file")
+    run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "
+                                      ".ssp package")
     run.add_argument("--out", default="out", help="output folder (default: out)")
     run.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
                      help="components as FMUs (default) or as the same blocks in-process")
@@ -274,6 +306,24 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true",
                      help="print nothing but errors (no progress bar)")
     run.set_defaults(func=_cmd_run)
+    ex = sub.add_parser(
+        "export-ssp", help="write a scenario as an SSP 1.0 package (delays through delay-line FMUs)",
+        description="Write a scenario as an SSP 1.0 package: SystemStructure.ssd, the FMUs under "
+                    "resources/, parameter values bound in the SSD, the OSP fixed-step "
+                    "annotation, documentation/index.html. Every delayed connection goes "
+                    "through a delay-line FMU, shortened by what the target stepping scheme "
+                    "adds (jacobi: libcosim, fmpy.ssp; gauss-seidel: this master).",
+        epilog="examples:\n  wavecosim export-ssp fig13 --out fig13.ssp\n"
+               "  wavecosim export-ssp fig13 --scheme gauss-seidel --set T_d=0.02",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ex.add_argument("scenario", help="scenario name or alias")
+    ex.add_argument("--out", default=None, help="the .ssp file (default: <scenario>.ssp)")
+    ex.add_argument("--scheme", choices=("jacobi", "gauss-seidel"), default="jacobi",
+                    help="stepping scheme of the engine it is meant for (default: jacobi)")
+    ex.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
+    ex.add_argument("--fmus", metavar="DIR", default=None, help="folder of the built FMUs")
+    ex.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    ex.set_defaults(func=_cmd_export_ssp)
     rep = sub.add_parser(
         "reproduce", help="run every paper scenario through FMUs; figures, metrics, report.html",
         description="Build the FMUs if needed, run every scenario through them, and write the "
@@ -305,10 +355,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    import warnings
+
     from plant import ParameterError
     from .errors import CosimError
     parser = build_parser()
     args = parser.parse_args(argv)
+    if not args.debug:   # one line per warning, e.g. a hidden sample of latency under Jacobi
+        warnings.formatwarning = lambda message, *a, **k: f"wavecosim: warning: {message}\n"
     try:
         return args.func(args)
     except (ParameterError, CosimError, ValueError, OSError) as exc:

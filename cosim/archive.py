@@ -1,0 +1,73 @@
+"""Safe handling of zip archives (FMUs, SSP packages) from outside.
+
+Every member name is checked before anything is extracted: no absolute paths, drive letters,
+backslashes or ``..`` segments, no links; extraction writes each member itself, inside the
+target folder, after resolving its path.
+"""
+
+from __future__ import annotations
+
+import stat
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from .errors import ConfigurationError
+
+__all__ = ["ArchiveError", "check_archive", "safe_extract"]
+
+
+class ArchiveError(ConfigurationError):
+    """An archive is unreadable or has a member that could land outside its folder."""
+
+
+def _bad_member(info: zipfile.ZipInfo) -> str | None:
+    name = info.filename
+    if not name:
+        return "an empty member name"
+    if name.startswith(("/", "\\")) or (len(name) > 1 and name[1] == ":"):
+        return f"member {name!r} has an absolute path"
+    if "\\" in name:
+        return f"member {name!r} contains a backslash"
+    if ".." in PurePosixPath(name).parts:
+        return f"member {name!r} contains '..'"
+    mode = info.external_attr >> 16
+    if mode and stat.S_ISLNK(mode):
+        return f"member {name!r} is a symbolic link"
+    return None
+
+
+def check_archive(path: str | Path, what: str = "archive") -> list[str]:
+    """Names of the members of a zip archive; ArchiveError if it is unreadable or unsafe."""
+    path = Path(path)
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+    except FileNotFoundError:
+        raise ArchiveError(f"{what} {str(path)!r} does not exist") from None
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise ArchiveError(f"{what} {str(path)!r} is not a readable zip archive: {exc}") from None
+    for info in infos:
+        bad = _bad_member(info)
+        if bad:
+            raise ArchiveError(f"{what} {str(path)!r} refused: {bad}")
+    return [i.filename for i in infos]
+
+
+def safe_extract(path: str | Path, target: str | Path, what: str = "archive") -> Path:
+    """Extract a checked archive into ``target`` (which must exist); nothing lands outside."""
+    check_archive(path, what)
+    target = Path(target).resolve()
+    with zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            dest = (target / info.filename).resolve()
+            if target != dest and target not in dest.parents:   # belt and braces
+                raise ArchiveError(f"{what} {str(path)!r} refused: member {info.filename!r} "
+                                   f"resolves outside the extraction folder")
+            if info.is_dir():
+                dest.mkdir(parents=True, exist_ok=True)
+                continue
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            with z.open(info) as src, open(dest, "wb") as out:
+                while chunk := src.read(1 << 20):
+                    out.write(chunk)
+    return target
