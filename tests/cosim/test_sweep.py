@@ -1,0 +1,241 @@
+"""Parameter sweeps and the critical-delay search (cosim/sweep.py).
+
+Every sweep here runs fig13 (Section VI) for 0.1 s: long enough for the step to move the tip
+(about 6 cm of the 10 cm) and for the channel to store energy, short enough to keep the file
+fast. The critical-delay tests use the scenarios' own stop times where the claim needs them.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cosim import sweep as sw
+from cosim.errors import ConfigurationError
+from cosim.scenarios import build
+
+DASK = Path(sys.executable).with_name("dask")
+AXES = [("b", [5, 20]), ("T_d", [0.002, 0.006])]
+FIXED = {"stop": 0.1}
+
+
+def _csv(path) -> list[dict]:
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def _comparable(rows):
+    """Rows without the one column that may differ between two runs of a point."""
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory, fmu_dir):
+    """The 2x2 sweep run serially once: (summary, rows of sweep.csv)."""
+    out = tmp_path_factory.mktemp("serial")
+    summary = sw.sweep("fig13", AXES, out, fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True)
+    return summary, _csv(out / "sweep.csv")
+
+
+@pytest.fixture
+def worker_tmp(tmp_path, monkeypatch):
+    """A TMPDIR for worker processes (their local FMU copies land there, not in /tmp)."""
+    folder = tmp_path / "worker-tmp"
+    folder.mkdir()
+    monkeypatch.setenv("TMPDIR", str(folder))
+    return folder
+
+
+def test_parse_grid_lists_ranges_and_errors():
+    """Comma lists keep ints, floats and words; start:stop:count is an inclusive linspace
+    without float noise; malformed specs are refused naming the spec."""
+    assert sw.parse_grid("b=5,10,20") == ("b", [5, 10, 20])
+    assert sw.parse_grid("placement=cross, law_on_c1") == ("placement", ["cross", "law_on_c1"])
+    name, values = sw.parse_grid("T_d=0:0.02:11")
+    assert name == "T_d" and len(values) == 11
+    assert values[0] == 0.0 and values[3] == 0.006 and values[-1] == 0.02
+    assert sw.parse_grid("M_v=0.5:0.5:1") == ("M_v", [0.5])
+    for bad in ("b", "b=", "=1,2", "b=1,,2", "T_d=0:1", "T_d=0:1:x", "T_d=0:1:1", "b=1,1.0"):
+        with pytest.raises(ValueError, match="--grid"):
+            sw.parse_grid(bad)
+
+
+def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
+    """The serial 2x2 sweep writes 4 complete rows in grid order (b outer, T_d inner) with
+    plausible numbers, a summary with the counts, and one heat map per metric."""
+    summary, rows = serial
+    assert [(r["b"], r["T_d"]) for r in rows] == [("5", "0.002"), ("5", "0.006"),
+                                                  ("20", "0.002"), ("20", "0.006")]
+    assert [r["status"] for r in rows] == ["complete"] * 4
+    for r in rows:
+        assert float(r["t_end"]) == pytest.approx(0.1)
+        assert 0.0 < float(r["min_channel_energy"]) < 0.01      # J, passive channel
+        assert 0.02 < float(r["steady_state_x"]) < 0.06         # m left of the 10 cm step
+        assert r["settling_time_x"] == "" and r["error"] == ""  # 0.1 s is too short to settle
+    assert (summary["points"], summary["stable"], summary["unstable"], summary["failed"]) == \
+        (4, 4, 0, 0)
+    assert summary["where"].startswith("serial")
+    on_disk = json.loads(Path(summary["csv"]).with_name("summary.json").read_text())
+    assert on_disk["state"] == "finished" and on_disk["rows"] == 4
+    pngs = sorted(Path(p).name for p in summary["plots"])
+    assert pngs == sorted(f"heatmap_{m}.png" for m in sw.PLOTTED)
+    assert all(Path(p).stat().st_size > 5000 for p in summary["plots"])
+
+
+def test_local_cluster_equals_serial(serial, tmp_path, fmu_dir, worker_tmp):
+    """On a local cluster of 2 worker processes the sweep gives the serial rows, column for
+    column (wall_time aside), and each worker machine got the FMUs as bytes in its own temp."""
+    summary = sw.sweep("fig13", AXES, tmp_path / "out", fixed=FIXED, workers=2,
+                       fmu_dir=fmu_dir, quiet=True, plots=False)
+    assert summary["where"] == "local Dask cluster (2 worker processes)"
+    assert _comparable(_csv(tmp_path / "out" / "sweep.csv")) == _comparable(serial[1])
+    copies = list(worker_tmp.glob("wavecosim-fmus-*"))
+    assert len(copies) == 1 and len(list(copies[0].glob("*.fmu"))) == 5
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp, capsys):
+    """A scheduler and a worker started as separate processes (loopback) run the sweep given
+    only the scheduler address, through the command line, with the serial rows."""
+    from distributed import Client
+    sched_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "TMPDIR": str(worker_tmp)}
+    procs = []
+    try:
+        procs.append(subprocess.Popen(
+            [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--scheduler-file", str(sched_file)], env=env, cwd=tmp_path,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        deadline = time.monotonic() + 30
+        while not sched_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert sched_file.exists(), "the scheduler wrote no scheduler file within 30 s"
+        # --no-nanny: one process to stop; --host: stay on loopback
+        procs.append(subprocess.Popen(
+            [str(DASK), "worker", "--scheduler-file", str(sched_file), "--nworkers", "1",
+             "--nthreads", "1", "--no-dashboard", "--no-nanny", "--host", "127.0.0.1"],
+            env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        address = json.loads(sched_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(1, timeout=30)
+        out = tmp_path / "out"
+        code = sw.main(["sweep", "fig13", "--grid", "b=5,20", "--grid", "T_d=0.002,0.006",
+                        "--set", "stop=0.1", "--out", str(out), "--scheduler", address,
+                        "--fmus", str(fmu_dir), "--quiet"])
+        assert code == 0
+        assert _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["where"] == f"Dask scheduler {address} (1 workers)"
+        assert summary["stable"] == 4
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+
+
+def test_failing_points_become_rows(tmp_path, fmu_dir):
+    """A T_d that is no whole number of samples and a q2bar iteration limit of 1 each give one
+    failed row with the error text; the other point still runs."""
+    out = tmp_path / "out"
+    summary = sw.sweep("fig13", [("T_d", [0.002, 0.00625]), ("qbar_max_iter", [100, 1])], out,
+                       fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True, plots=False)
+    rows = {(r["T_d"], r["qbar_max_iter"]): r for r in _csv(out / "sweep.csv")}
+    assert rows[("0.002", "100")]["status"] == "complete"
+    assert float(rows[("0.002", "100")]["min_channel_energy"]) > 0
+    for key in (("0.00625", "100"), ("0.00625", "1")):
+        assert rows[key]["status"] == "failed"
+        assert "not a whole number of sample periods" in rows[key]["error"]
+        assert "62.5" in rows[key]["error"]
+    assert rows[("0.002", "1")]["status"] == "failed"
+    assert rows[("0.002", "1")]["error"] != ""
+    assert (summary["stable"], summary["failed"]) == (1, 3)
+
+
+def test_interrupt_keeps_rows_and_resume_runs_only_missing_points(tmp_path, fmu_dir):
+    """Ctrl-C after the first row leaves a valid CSV with that row; --resume (after a row cut
+    short is appended) keeps it untouched (a marker in wall_time survives) and runs the 3 others."""
+    out = tmp_path / "out"
+
+    def interrupt(row):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sw.sweep("fig13", AXES, out, fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True,
+                 on_row=interrupt)
+    rows = _csv(out / "sweep.csv")
+    assert len(rows) == 1 and rows[0]["status"] == "complete"
+    assert json.loads((out / "summary.json").read_text())["state"] == "interrupted"
+    # mark the finished row, and leave half a row as if killed while writing
+    text = (out / "sweep.csv").read_text()
+    marked = text.replace(rows[0]["wall_time"], "-1")
+    (out / "sweep.csv").write_text(marked + "20,0.002,compl")
+    with pytest.raises(ConfigurationError, match="--resume"):
+        sw.sweep("fig13", AXES, out, fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True)
+    summary = sw.sweep("fig13", AXES, out, fixed=FIXED, workers=0, fmu_dir=fmu_dir,
+                       quiet=True, resume=True, plots=False)
+    assert (summary["skipped"], summary["run"], summary["rows"]) == (1, 3, 4)
+    after = _csv(out / "sweep.csv")
+    assert [(r["b"], r["T_d"]) for r in after] == [("5", "0.002"), ("5", "0.006"),
+                                                   ("20", "0.002"), ("20", "0.006")]
+    assert [r["wall_time"] == "-1" for r in after] == [True, False, False, False]
+    with pytest.raises(ConfigurationError, match="summary.json"):
+        sw.sweep("fig13", AXES, out, fixed={"stop": 0.2}, workers=0, fmu_dir=fmu_dir,
+                 quiet=True, resume=True)
+
+
+def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
+    """A malformed grid spec and an unknown axis name each exit 2 with one line on stderr."""
+    assert sw.main(["sweep", "fig13", "--grid", "T_d=0:0.02", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'T_d=0:0.02'" in err
+    assert sw.main(["sweep", "fig13", "--grid", "bb=1,2", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'bb'" in err and "closest: b" in err
+
+
+def test_critical_delay_law_on_c1(fmu_dir):
+    """Law (3) on C#1 with the default robot diverges (within fig8's 0.5 s) from 5.1 ms, below
+    the paper's 6 ms; one sample less is stable, checked by separate runs."""
+    (search,) = sw.critical_delay("fig8", ["law_on_c1"], (0.0, 0.006), workers=0,
+                                  fmu_dir=fmu_dir)
+    assert search.outcome == "critical" and search.stop == 0.5 and search.dt == 1e-4
+    assert 0.0 < search.critical < 0.006
+    assert search.critical == pytest.approx(0.0051, abs=1e-12)
+    assert search.stable_below == pytest.approx(search.critical - 1e-4, abs=1e-12)
+    assert len(search.runs) <= 2 + math.ceil(math.log2(60))
+    for T_d, expected in ((search.stable_below, "complete"), (search.critical, "unstable")):
+        built = build("fig8", {"T_d": T_d}, backend="fmu", fmu_dir=fmu_dir)
+        assert built.execution().run().status == expected, T_d
+
+
+def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
+    """Section VI (wave-no-virtual-inertia) is stable from 1 to 50 ms: assuming monotonicity,
+    the one run at 50 ms with the default stop (1.5 s) decides it, and the output says so and
+    states the resolution."""
+    code = sw.main(["critical-delay", "wave-no-virtual-inertia", "--between", "0.001:0.05",
+                    "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "wave loop: stable over the whole range 1-50 ms" in text
+    assert "one run suffices" in text and "monotonic" in text
+    assert "resolution 1 sample = dt = 0.1 ms" in text and "stop = 1.5 s" in text
+    saved = json.loads((tmp_path / "critical_delay.json").read_text())
+    (search,) = saved["searches"]
+    assert search["outcome"] == "stable" and search["runs"] == [[0.05, "complete"]]
