@@ -25,6 +25,9 @@ EXAMPLES = """examples:
   wavecosim reproduce --out out
   wavecosim validate
   wavecosim export-ssp fig13 --out fig13.ssp && wavecosim run fig13.ssp
+  wavecosim sweep fig13 --grid b=5,10,20 --grid T_d=0.002:0.02:10 --out sweep
+  wavecosim critical-delay fig8 --between 0:0.05
+  wavecosim bench
 """
 
 
@@ -237,6 +240,14 @@ def _cmd_reproduce(args) -> int:
     return 1 if failed else 0
 
 
+def _cmd_bench(args) -> int:
+    from .bench import format_report, run_benchmark
+    report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
+                           long_run=not args.skip_long, quiet=args.quiet)
+    print(format_report(report))
+    return 0
+
+
 def _cmd_validate(args) -> int:
     from fmpy.validation import validate_fmu
     from fmus.build import fmu_paths
@@ -351,6 +362,23 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--fmus", metavar="DIR", default=None, help="folder of the FMUs")
     val.add_argument("--quiet", action="store_true", help="print only problems")
     val.set_defaults(func=_cmd_validate)
+    from .sweep import add_commands
+    add_commands(sub)
+    be = sub.add_parser(
+        "bench", help="benchmark this master against libcosim, fmpy.ssp and the raw FMI floor",
+        description="Time the Section VI scenario (2 s simulated, every output recorded) with "
+                    "this master (FMUs, in-process), libcosim and fmpy.ssp on the exported SSP, "
+                    "and a bare loop of the raw FMI calls, each run in its own process, "
+                    "interleaved; check the results agree; print and write the table.",
+        epilog="example:\n  wavecosim bench --repeat 3 --out bench.json",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    be.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
+    be.add_argument("--repeat", type=int, default=3, help="runs per engine (default 3)")
+    be.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
+    be.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
+    be.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
+    be.add_argument("--quiet", action="store_true", help="no progress lines")
+    be.set_defaults(func=_cmd_bench)
     return ap
 
 

@@ -1,0 +1,364 @@
+"""Side-by-side benchmark: this master (FMUs and in-process), libcosim, fmpy.ssp and a bare loop
+of raw FMI calls, on the same FMUs and the Section VI scenario.
+
+Every (engine, repetition) runs in a fresh subprocess, interleaved, so that each gets its own
+peak resident memory and none warms another's caches; the time measured is set-up, run and
+tear-down of the simulation, not the interpreter start or the imports. Results are checked to
+agree (within the stated tolerance of each engine's stepping scheme) before any time is printed.
+
+Run: ``python benchmarks/compare.py`` or ``wavecosim bench`` (``--help`` for the options).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ENGINES", "TARGETS", "main", "run_benchmark"]
+
+SCENARIO = "wave-no-virtual-inertia"
+ENGINES = ("ours-fmu", "ours-inprocess", "libcosim", "fmpy.ssp", "raw-fmi")
+#: Agreement with ours-fmu required before timing is reported: (q_v [rad], e_x [m]).
+#: libcosim and fmpy.ssp step in parallel (Jacobi): one extra step on the local loops, and
+#: fmpy.ssp starts its inputs at 0.0 (see tests/cosim/test_ssp.py, which proves both exactly).
+TOLERANCE = {"ours-inprocess": (1e-10, 1e-10), "libcosim": (1e-4, 1e-4),
+             "fmpy.ssp": (5e-3, 5e-3)}
+TARGETS = (
+    ("ours-fmu at least 3x faster than libcosim", "libcosim", 3.0),
+    ("ours-fmu at least 1.5x faster than fmpy.ssp", "fmpy.ssp", 1.5),
+)
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# -- one engine, in a worker process ---------------------------------------------------------
+
+def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
+    warnings.simplefilter("ignore")
+    n = int(round(stop / 1e-4))
+    if engine in ("ours-fmu", "ours-inprocess"):
+        from cosim.scenarios import build
+        backend = "fmu" if engine == "ours-fmu" else "inprocess"
+        t0 = time.perf_counter()
+        res = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution().run()
+        wall = time.perf_counter() - t0
+        qv, x = res.column("qv[1]"), res.column("e_true.x")
+        x = x[0] - x          # displacement of the tip in x, from its start
+        assert res.status == "complete", res.message
+    elif engine == "libcosim":
+        from libcosimpy.CosimEnums import CosimVariableType
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+        log_output_level(CosimLogLevel.WARNING)
+        t0 = time.perf_counter()
+        ex = CosimExecution.from_ssp_file(ssp)
+        obs = CosimObserver.create_time_series(buffer_size=n + 10)
+        ex.add_observer(obs)
+        refs = {}
+        for info in ex.slave_infos():       # record every output, as the others do
+            for v in ex.slave_variables(info.index):
+                if v.causality == 2 or getattr(v.causality, "value", None) == 2:   # output
+                    obs.start_time_series(info.index, v.reference, CosimVariableType.REAL)
+                    refs[(info.name.decode(), v.name.decode())] = (info.index, v.reference)
+        assert ex.simulate_until(int(round(stop * 1e9)))
+        wall = time.perf_counter() - t0
+        c1, ref = refs[("c1", "qv[1]")]
+        qv = np.array(obs.time_series_real_samples(c1, ref, from_step=0, sample_count=n + 5)[2])[1:]
+        p, ref = refs[("plant", "x")]
+        xs = np.array(obs.time_series_real_samples(p, ref, from_step=0, sample_count=n + 5)[2])
+        x = xs - xs[0]
+    elif engine == "fmpy.ssp":
+        from fmpy.ssp.simulation import simulate_ssp
+        t0 = time.perf_counter()
+        res = simulate_ssp(ssp, stop_time=stop, step_size=1e-4, parameter_set=_fmpy_parameters(ssp))
+        wall = time.perf_counter() - t0
+        qv = res["c1.qv[1]"]
+        x = np.concatenate([[0.0], res["plant.x"] - res["plant.x"][0]])   # row i is t_i+1
+    elif engine == "raw-fmi":
+        wall, qv, x = _raw_loop(stop, fmu_dir)
+    else:
+        raise SystemExit(f"unknown engine {engine!r}")
+    m = min(len(qv), len(x), n - 1)
+    np.savez(out, qv=np.asarray(qv[:m]), x=np.asarray(x[:m]), wall=wall, rss=_peak_rss_mb())
+
+
+def _fmpy_parameters(ssp: str):
+    """The package's inline parameter bindings as an fmpy ParameterSet (fmpy.ssp does not apply
+    them itself and cannot set String parameters: 'design' keeps its default)."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    from .ssp import NS
+    root = ET.fromstring(zipfile.ZipFile(ssp).read("SystemStructure.ssd"))
+    pset = ParameterSet(name="bindings")
+    for comp in root.iter(f"{{{NS['ssd']}}}Component"):
+        for par in comp.iter(f"{{{NS['ssv']}}}Parameter"):
+            for kind in ("Real", "Integer"):
+                el = par.find(f"ssv:{kind}", NS)
+                if el is not None:
+                    p = Parameter(name=f"{comp.get('name')}.{par.get('name')}")
+                    p.type, p.value = kind, el.get("value")
+                    pset.parameters.append(p)
+    return pset
+
+
+def _raw_loop(stop: float, fmu_dir: str):
+    """The FMI calls this master makes, and nothing else: per step and FMU one fmi2SetReal of
+    all inputs (copied from the producers' output buffers), one fmi2DoStep, one fmi2GetReal
+    of all outputs; preallocated ctypes buffers; no recording, no delay lines (the wave
+    signals pass straight through, so its physics is not the scenario's: it is a floor)."""
+    from ctypes import c_double, c_uint
+
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    from fmus.blocks import BLOCKS, resolve
+    from fmus.shell import fmu_parameter_values
+    p = resolve({})
+    h = 1e-4
+    n = int(round(stop / h))
+    t0 = time.perf_counter()
+    units = {}
+    dirs = []
+    for kind in ("c1", "c2", "plant"):
+        path = str(Path(fmu_dir) / f"{kind}.fmu")
+        md = fmpy.read_model_description(path)
+        d = fmpy.extract(path)
+        dirs.append(d)
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=kind)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        var = {v.name: v for v in md.modelVariables}
+        for name, value in fmu_parameter_values(kind, p).items():
+            v = var[name]
+            getattr(fmu, f"set{v.type}")([v.valueReference], [value])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        ins = [v.name for v in md.modelVariables if v.causality == "input"]
+        outs = [v.name for v in md.modelVariables if v.causality == "output"]
+        units[kind] = dict(fmu=fmu, ins=ins, outs=outs,
+                           in_vr=(c_uint * len(ins))(*(var[x].valueReference for x in ins)),
+                           out_vr=(c_uint * len(outs))(*(var[x].valueReference for x in outs)),
+                           inbuf=(c_double * len(ins))(), outbuf=(c_double * len(outs))())
+        fmu.fmi2GetReal(fmu.component, units[kind]["out_vr"], len(outs), units[kind]["outbuf"])
+    wiring = {"c1": {"v_v[1]": ("c2", "v_2[1]")}, "c2": {"u_2[1]": ("c1", "u_v[1]")}}
+    plan = []
+    for kind, u in units.items():
+        copies = []
+        for i, name in enumerate(u["ins"]):
+            src = wiring.get(kind, {}).get(name)
+            if src is None:
+                src = ("plant", name) if kind != "plant" else (
+                    "c2" if name in units["c2"]["outs"] else "c1", name)
+            copies.append((i, units[src[0]]["outbuf"], units[src[0]]["outs"].index(src[1])))
+        f = u["fmu"]
+        plan.append((copies, u["inbuf"], f.fmi2SetReal, f.fmi2DoStep, f.fmi2GetReal, f.component,
+                     u["in_vr"], len(u["ins"]), u["out_vr"], len(u["outs"]), u["outbuf"]))
+    qi = units["c1"]["outs"].index("qv[1]")
+    xi = units["plant"]["outs"].index("x")
+    qv, x = np.empty(n), np.empty(n)
+    x0 = units["plant"]["outbuf"][xi]
+    c1buf, pbuf = units["c1"]["outbuf"], units["plant"]["outbuf"]
+    for k in range(n):
+        t = k * h
+        for copies, inbuf, setr, step, getr, comp, in_vr, nin, out_vr, nout, outbuf in plan:
+            for i, src, j in copies:
+                inbuf[i] = src[j]
+            setr(comp, in_vr, nin, inbuf)
+            step(comp, t, h, 1)
+            getr(comp, out_vr, nout, outbuf)
+        qv[k] = c1buf[qi]      # two numbers per step, for the sanity check only
+        x[k] = pbuf[xi] - x0
+    for u in units.values():
+        u["fmu"].terminate()
+        u["fmu"].freeInstance()
+    wall = time.perf_counter() - t0
+    for d in dirs:
+        import shutil
+        shutil.rmtree(d, ignore_errors=True)
+    return wall, qv, x
+
+
+# -- the benchmark ---------------------------------------------------------------------------
+
+def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
+                  out: str | None = None, long_run: bool = True, quiet: bool = False) -> dict:
+    """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
+    return (and optionally write as JSON) the timings, ratios, real-time factors and memory."""
+    from fmus.build import build_fmus
+
+    from .ssp import export_ssp
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
+    with tempfile.TemporaryDirectory(prefix="wavecosim_bench_") as tmp:
+        tmp = Path(tmp)
+        fmu_dir = fmu_dir or str(tmp / "fmus")
+        if not (Path(fmu_dir) / "c1.fmu").exists():
+            build_fmus(fmu_dir)
+        ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "system.ssp", scheme="jacobi",
+                             fmu_dir=fmu_dir))
+        runs: dict[str, list] = {e: [] for e in ENGINES}
+        series = {}
+        for rep in range(repeat):
+            for engine in ENGINES:
+                say(f"run {rep + 1}/{repeat}: {engine}")
+                npz = tmp / f"{engine}-{rep}.npz"
+                cmd = [sys.executable, "-m", "cosim.bench", "--worker", engine, "--stop",
+                       repr(stop), "--fmus", fmu_dir, "--ssp", ssp, "--result", str(npz)]
+                proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+                if proc.returncode != 0:
+                    raise RuntimeError(f"benchmark engine {engine} failed:\n{proc.stderr[-3000:]}")
+                data = np.load(npz)
+                runs[engine].append((float(data["wall"]), float(data["rss"])))
+                series[engine] = (data["qv"], data["x"])
+        agreement = _agreement(series)
+        long = _long_run(fmu_dir, say) if long_run else None
+    steps = int(round(stop / 1e-4))
+    ref = statistics.median(w for w, _ in runs["ours-fmu"])
+    table = {}
+    for engine, values in runs.items():
+        walls = [w for w, _ in values]
+        med = statistics.median(walls)
+        table[engine] = {"median_s": med, "min_s": min(walls), "max_s": max(walls),
+                         "ratio_to_ours_fmu": med / ref, "real_time_factor": stop / med,
+                         "peak_rss_mb": max(r for _, r in values)}
+    report = {
+        "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
+        "simulated_s": stop, "steps": steps, "repeat": repeat, "engines": table,
+        "agreement": agreement, "targets": _targets(table, long), "long_run": long,
+    }
+    if out:
+        from .result import atomic_write
+        atomic_write(out, lambda f: f.write(json.dumps(report, indent=2) + "\n"))
+    return report
+
+
+def _agreement(series) -> dict:
+    qv0, x0 = series["ours-fmu"]
+    out = {}
+    for engine, (tol_qv, tol_x) in TOLERANCE.items():
+        qv, x = series[engine]
+        m = min(len(qv), len(qv0))
+        dq = float(np.max(np.abs(qv[:m] - qv0[:m])))
+        dx = float(np.max(np.abs(x[:m] - x0[:m])))
+        out[engine] = {"max_abs_diff_qv": dq, "max_abs_diff_x": dx, "tolerance": [tol_qv, tol_x]}
+        if not (dq <= tol_qv and dx <= tol_x):
+            raise RuntimeError(f"{engine} disagrees with ours-fmu: |dq_v| = {dq:.3g} rad (tol "
+                               f"{tol_qv:g}), |dx| = {dx:.3g} m (tol {tol_x:g}); no time reported")
+    return out
+
+
+def _long_run(fmu_dir, say) -> dict:
+    """60 s simulated through FMUs, recording every millisecond: peak resident memory."""
+    say("60 s run (memory)")
+    code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
+            "from cosim.scenarios import build;"
+            f"b = build({SCENARIO!r}, {{'stop': 60.0, 'record_every': 10}}, backend='fmu', "
+            f"fmu_dir={str(fmu_dir)!r});"
+            "t = time.perf_counter(); r = b.execution().run(); w = time.perf_counter() - t;"
+            "print(r.status, len(r), w, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"60 s run failed:\n{proc.stderr[-3000:]}")
+    status, rows, wall, rss = proc.stdout.split()
+    return {"status": status, "rows": int(rows), "wall_s": float(wall), "peak_rss_mb": float(rss)}
+
+
+def _targets(table, long) -> list[dict]:
+    ours = table["ours-fmu"]["median_s"]
+    rows = []
+
+    def add(name, value, limit, better):
+        ok = value >= limit if better == "higher" else value <= limit
+        rows.append({"target": name, "value": value, "limit": limit, "met": ok,
+                     "by": (value / limit if better == "higher" else limit / value)})
+
+    add("ours-fmu at least 3x faster than libcosim", table["libcosim"]["median_s"] / ours, 3.0, "higher")
+    add("ours-fmu at least 1.5x faster than fmpy.ssp", table["fmpy.ssp"]["median_s"] / ours, 1.5, "higher")
+    add("ours-fmu no more than 1.25x the raw-FMI floor", ours / table["raw-fmi"]["median_s"], 1.25, "lower")
+    add("FMU run no more than 1.5x the in-process run", ours / table["ours-inprocess"]["median_s"], 1.5, "lower")
+    add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
+    if long is not None:
+        add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
+    return rows
+
+
+def _machine() -> str:
+    cpu = platform.processor() or ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
+
+
+def format_report(r: dict) -> str:
+    lines = [f"# {r['date']}  {r['machine']}",
+             f"# {r['scenario']}: {r['simulated_s']:g} s simulated, {r['steps']} steps, every "
+             f"output recorded; {r['repeat']} interleaved runs each (median [min-max])",
+             f"{'engine':16s} {'time [s]':>22s} {'vs ours-fmu':>12s} {'real-time x':>12s} "
+             f"{'peak RSS MB':>12s}"]
+    for engine, t in r["engines"].items():
+        span = f"{t['median_s']:.3f} [{t['min_s']:.3f}-{t['max_s']:.3f}]"
+        lines.append(f"{engine:16s} {span:>22s} {t['ratio_to_ours_fmu']:12.2f} "
+                     f"{t['real_time_factor']:12.2f} {t['peak_rss_mb']:12.1f}")
+    lines.append("agreement with ours-fmu: " + "; ".join(
+        f"{e} |dq_v| {a['max_abs_diff_qv']:.2g}, |dx| {a['max_abs_diff_x']:.2g}"
+        for e, a in r["agreement"].items()))
+    if r.get("long_run"):
+        lg = r["long_run"]
+        lines.append(f"60 s run, recording every ms: {lg['status']}, {lg['rows']} rows, "
+                     f"{lg['wall_s']:.1f} s wall, peak RSS {lg['peak_rss_mb']:.0f} MB")
+    for t in r["targets"]:
+        lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
+                     f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"
+                     f"{'' if t['met'] else format(t['by'], '.2f')})".replace("; )", ")"))
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="wavecosim bench", description=__doc__.split("\n\n")[0],
+                                 epilog="example:\n  wavecosim bench --repeat 3 --out bench.json",
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per engine (default 3)")
+    ap.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
+    ap.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
+    ap.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--ssp", help=argparse.SUPPRESS)
+    ap.add_argument("--result", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        _worker(args.worker, args.stop, args.fmus, args.ssp, args.result)
+        return 0
+    report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
+                           long_run=not args.skip_long, quiet=args.quiet)
+    print(format_report(report))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
