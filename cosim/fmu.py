@@ -9,7 +9,9 @@ to every error, because fmpy alone only reports e.g. "failed to instantiate".
 
 from __future__ import annotations
 
+import atexit
 import itertools
+import os
 import shutil
 import tempfile
 import weakref
@@ -34,7 +36,7 @@ from .archive import check_archive, safe_extract
 from .component import CONTINUOUS, Component
 from .errors import ConfigurationError, CosimError, closest
 
-__all__ = ["FmuComponent", "FmuError"]
+__all__ = ["FmuComponent", "FmuError", "release_pythonfmu_library"]
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
@@ -52,6 +54,50 @@ def _route_log(env, instance_name, status, category, message) -> None:
 
 # kept referenced for the life of the process: C code holds a pointer to it
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
+
+
+def release_pythonfmu_library(dll) -> None:
+    """Drop a pythonfmu binary's process-wide interpreter state while it is safe to.
+
+    pythonfmu 0.7 keeps a static ``std::shared_ptr<PyState>`` and resets it from an
+    ``__attribute__((destructor))`` function. Its own std::thread keeps the library loaded, so
+    that destructor runs only at process exit, after the static shared_ptr has already been
+    destroyed: a double free that aborts the process at exit now and then ("corrupted
+    double-linked list"; valgrind shows the invalid access in finalizePythonInterpreter).
+    Calling the exported ``finalizePythonInterpreter`` ourselves empties the shared_ptr while
+    everything is alive (instances still running keep their own reference; a later instance
+    makes a new state), so nothing is left to free twice.
+    """
+    fin = getattr(dll, "finalizePythonInterpreter", None) if dll is not None else None
+    if fin is not None:
+        fin.restype = None
+        fin.argtypes = []
+        fin()
+
+
+def _release_loaded_pythonfmu_libraries() -> None:
+    """At interpreter exit: the same for every pythonfmu binary still loaded in the process
+    (FMUs loaded by other engines, e.g. libcosim or fmpy.ssp, in this process)."""
+    import ctypes
+    try:
+        with open("/proc/self/maps") as f:
+            paths = {line.split()[-1] for line in f if line.rstrip().endswith(".so")}
+    except OSError:
+        return
+    for path in paths:
+        if "/binaries/" not in path:
+            continue
+        try:
+            dll = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LOCAL)
+        except OSError:
+            continue
+        try:
+            release_pythonfmu_library(dll)
+        except Exception:
+            pass
+
+
+atexit.register(_release_loaded_pythonfmu_libraries)
 
 
 class FmuError(CosimError, RuntimeError):
@@ -277,9 +323,9 @@ class FmuComponent(Component):
                 except Exception as exc:
                     self.log.append(f"[master] fmi2FreeFMUstate failed: {exc}")
             if fmu.component is not None:
-                fmu.freeInstance()  # also unloads the library
-            else:
-                fmu.freeLibrary()
+                fmu.fmi2FreeInstance(fmu.component)
+            release_pythonfmu_library(fmu.dll)
+            fmu.freeLibrary()
         self._states = []
         if self._unzipdir is not None:
             shutil.rmtree(self._unzipdir, ignore_errors=True)

@@ -317,3 +317,26 @@ def test_paper_scenario_through_fmus_equals_inprocess(both_backends, name):
     assert f.columns == i.columns and f.status == i.status and f.t_end == i.t_end
     assert f.data.shape == i.data.shape
     assert np.max(np.abs(f.data - i.data)) <= 1e-10
+
+
+@pytest.mark.soak
+def test_no_invalid_memory_access_when_the_process_exits(fmu_dir, tmp_path):
+    """pythonfmu 0.7 resets a destroyed static shared_ptr when the process exits (a double free
+    that aborted runs now and then). With the master releasing the binary's state itself,
+    valgrind finds no access to freed memory from an FMU binary over a run and the exit.
+    Soak (about a minute under valgrind): `pytest -m soak -k invalid_memory`."""
+    import shutil
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (apt-get install valgrind)")
+    script = tmp_path / "run.py"
+    script.write_text(f"""
+from cosim.scenarios import run_scenario
+r = run_scenario('fig13', {{'stop': 0.002}}, backend='fmu', fmu_dir={str(fmu_dir)!r})
+assert r.status == 'complete'
+""")
+    out = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script)],
+                         capture_output=True, text=True, timeout=1200,
+                         env={**os.environ, "PYTHONMALLOC": "malloc"})
+    assert out.returncode == 0, out.stderr[-3000:]
+    bad = [block for block in out.stderr.split("\n\n") if "free'd" in block and "Wavecosim" in block]
+    assert bad == [], bad[0]
