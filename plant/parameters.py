@@ -155,9 +155,11 @@ class Parameter:
                 raise self._error(value, owner, f"expected {self.range_text()}{hint}")
             return value
         if self.kind == "int":
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise self._error(value, owner, "expected a whole number")
-            x = self._check_real(value, value, owner)
+            x = self._check_real(value, value, owner)      # finite and in range first
+            if int(x) != x:
+                raise self._error(value, owner, "expected a whole number")
             return int(x)
         if self.kind in ("vector", "ints"):
             if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -173,9 +175,12 @@ class Parameter:
             if self.kind == "ints":
                 out = []
                 for x in items:
-                    if isinstance(x, bool) or not isinstance(x, (int, float)) or int(x) != x:
+                    if isinstance(x, bool) or not isinstance(x, (int, float)):
                         raise self._error(value, owner, "expected whole numbers")
-                    out.append(int(self._check_real(x, value, owner)))
+                    x = self._check_real(x, value, owner)    # finite and in range first
+                    if int(x) != x:
+                        raise self._error(value, owner, "expected whole numbers")
+                    out.append(int(x))
                 return tuple(out)
             return tuple(self._check_real(x, value, owner) for x in items)
         return self._check_real(value, value, owner)
