@@ -131,14 +131,10 @@ class ComplianceController:
         qv = self.qv
         for i, j in enumerate(c2):
             q[j] = qv[i]
-        q2bar = self.qbar.solve(q1, qv, self.q2bar)
+        # q2bar (17), with g and f at (q1, q2bar) from the same evaluation
+        q2bar, gbar, ft = self.qbar.solve_with_gravity(q1, qv, self.q2bar)
         self.q2bar = q2bar
-        qb = list(q)
-        for i, j in enumerate(c2):
-            qb[j] = q2bar[i]
-        gbar = model.gravity(qb)
         fb, J = model.kinematics(q)
-        ft = model.forward_kinematics(qb)
         r_d = self.r_d
         e = [r_d[0] - fb[0], r_d[1] - fb[1], r_d[2] - fb[2]]
         self.e_ctrl = e

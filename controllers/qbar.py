@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 from plant import ParameterError, PlanarArm
@@ -57,26 +58,39 @@ class QuasiStaticEstimate:
 
     def solve(self, q1: Sequence[float], qv: Sequence[float], x0: Sequence[float]) -> list[float]:
         """Return q2bar for C#1's joints ``q1`` and virtual joints ``qv``, starting from ``x0``."""
+        return self.solve_with_gravity(q1, qv, x0)[0]
+
+    def solve_with_gravity(self, q1: Sequence[float], qv: Sequence[float],
+                           x0: Sequence[float]) -> tuple[list[float], list[float], list[float]]:
+        """``(q2bar, g(q1, q2bar), f(q1, q2bar))``.
+
+        q2bar is the last iterate ``x`` at which the map was evaluated, once its update
+        ``|T(x) - x|`` is at most ``tol``: the residual of (19) there is at most ``K_c tol``, and
+        the gravity and pose computed for the update are exactly those at q2bar (no extra
+        evaluation).
+        """
         q = self._q
-        c1, c2, g = self.c1, self.c2, self.model.gravity
+        c1, c2, gp = self.c1, self.c2, self.model.gravity_and_pose
         inv = 1.0 / self.Kc
+        tol = self.tol
         for i, j in enumerate(c1):
             q[j] = q1[i]
         x = list(x0)
+        delta = math.inf
         for it in range(1, self.max_iter + 1):
             for i, j in enumerate(c2):
                 q[j] = x[i]
-            gq = g(q)
+            gq, pose = gp(q)
             delta = 0.0
-            for i, j in enumerate(c2):
-                xn = qv[i] - inv * gq[j]
-                d = abs(xn - x[i])
+            xn = [qv[i] - inv * gq[j] for i, j in enumerate(c2)]
+            for i in range(len(c2)):
+                d = abs(xn[i] - x[i])
                 if d > delta:
                     delta = d
-                x[i] = xn
-            if delta <= self.tol:
+            if delta <= tol:
                 self.iterations = it
-                return x
+                return x, gq, pose
+            x = xn
         raise QbarConvergenceError(
             f"q2bar iteration did not converge in {self.max_iter} iterations (last update "
             f"{delta:.3g} rad > tol {self.tol:g} rad) at q1 = {list(q1)}, q_v = {list(qv)}",

@@ -17,6 +17,7 @@ kept in the `Result`.
 
 from __future__ import annotations
 
+import operator
 import warnings
 from collections.abc import Sequence
 
@@ -28,6 +29,19 @@ from .result import COMPLETE, FAILED, UNSTABLE, Result
 from .system import System
 
 __all__ = ["Execution"]
+
+
+def _gather(indices: list[int]):
+    """A fast ``values -> [values[i] for i in indices]`` (a slice when they are consecutive)."""
+    if not indices:
+        return lambda values: ()
+    first = indices[0]
+    if indices == list(range(first, first + len(indices))):
+        stop = first + len(indices)
+        return lambda values: values[first:stop]
+    if len(indices) == 1:
+        return lambda values: (values[first],)
+    return operator.itemgetter(*indices)
 
 
 class Execution:
@@ -88,7 +102,7 @@ class Execution:
                     resolve(name, repr(reader))
         n_probes = len(probes)
         slot = n_probes
-        self._derived_plan: list[tuple[object, list[int], list[float], list[int]]] = []
+        self._derived_plan: list[tuple[object, object, int, int]] = []  # (signal, gather, first slot, count)
         for d in self.derived:
             # Reading before defining: a derived signal sees only earlier ones.
             reads = [resolve(name, repr(d)) for name in d.signals]
@@ -102,10 +116,10 @@ class Execution:
                 index[name] = slot
                 writes.append(slot)
                 slot += 1
-            self._derived_plan.append((d, reads, [0.0] * len(reads), writes))
+            # a derived signal's outputs take consecutive slots (written as one slice)
+            self._derived_plan.append((d, _gather(reads), writes[0] if writes else slot, len(writes)))
         self._observer_plan = [
-            (o, [resolve(name, repr(o)) for name in o.signals], [0.0] * len(o.signals))
-            for o in self.observers
+            (o, _gather([resolve(name, repr(o)) for name in o.signals])) for o in self.observers
         ]
         self._n_values = slot
 
@@ -166,20 +180,15 @@ class Execution:
                 completed = k + 1
                 t = start + k * h
                 values[:n_probes] = sample
-                for d, reads, inputs, writes in derived_plan:
-                    for i, j in enumerate(reads):
-                        inputs[i] = values[j]
-                    out = d.compute(inputs)
-                    if len(out) != len(writes):
+                for d, gather, first, count in derived_plan:
+                    out = d.compute(gather(values))
+                    if len(out) != count:
                         raise ConfigurationError(
-                            f"{d!r} returned {len(out)} values for {len(writes)} names")
-                    for i, j in enumerate(writes):
-                        values[j] = out[i]
+                            f"{d!r} returned {len(out)} values for {count} names")
+                    values[first:first + count] = out
                 reason = None
-                for observer, reads, seen in observer_plan:
-                    for i, j in enumerate(reads):
-                        seen[i] = values[j]
-                    said = observer.observe(k, t, seen)
+                for observer, gather in observer_plan:
+                    said = observer.observe(k, t, gather(values))
                     if said and reason is None:
                         reason = said
                 if reason:

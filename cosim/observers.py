@@ -156,15 +156,18 @@ class DivergenceStop(Observer):
             bounds.setdefault(name, math.inf)
         self.signals = tuple(bounds)
         self._limits = list(bounds.values())
+        self._bounded = [(i, lim) for i, lim in enumerate(self._limits) if lim != math.inf]
 
     def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
-        limits = self._limits
-        for i in range(len(limits)):
+        total = sum(values)
+        if total - total != 0.0:    # a NaN or an infinity among the values (or an overflow)
+            for i, v in enumerate(values):
+                if not math.isfinite(v):
+                    return f"{self.signals[i]} = {v} is not finite at t = {t:.10g} s"
+        for i, limit in self._bounded:
             v = values[i]
-            if not math.isfinite(v):
-                return f"{self.signals[i]} = {v} is not finite at t = {t:.10g} s"
-            if abs(v) > limits[i]:
-                return f"{self.signals[i]} = {v:.6g} exceeds the limit {limits[i]:g} at t = {t:.10g} s"
+            if v > limit or -v > limit:
+                return f"{self.signals[i]} = {v:.6g} exceeds the limit {limit:g} at t = {t:.10g} s"
         return None
 
 

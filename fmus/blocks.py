@@ -167,7 +167,8 @@ class Block:
 
     def check_inputs(self) -> None:
         """Raise StepError naming the first non-finite input."""
-        if not math.isfinite(math.fsum(self.u)) or any(v != v for v in self.u):
+        total = sum(self.u)
+        if total - total != 0.0:     # NaN or an infinity somewhere (or an overflowing sum)
             for name, v in zip(self.inputs, self.u):
                 if not math.isfinite(v):
                     raise StepError(f"{self.kind}: input {name} = {v} is not finite")
@@ -220,10 +221,19 @@ class PlantBlock(Block):
 class _SampledBlock(Block):
     """A discrete controller: a step of h = n dt runs n samples with the inputs held."""
 
+    _h = None
+    _n = 1
+
     def step(self, h: float) -> None:
         self.check_inputs()
-        for _ in range(samples_per_step(h, self.p["dt"], self.kind)):
+        if h != self._h:          # the step rarely changes: check it once
+            self._n = samples_per_step(h, self.p["dt"], self.kind)
+            self._h = h
+        if self._n == 1:
             self._sample()
+        else:
+            for _ in range(self._n):
+                self._sample()
 
     def get_state(self):
         return self.core.get_state()

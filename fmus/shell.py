@@ -94,7 +94,7 @@ class BlockShell:
         self.slave = slave
         self.kind = kind
         self.config = self._read_config(slave.resources)
-        self.values: dict[int, object] = {}      # value reference -> value
+        self.values: list = []                   # value reference -> value
         self.units: dict[int, str] = {}
         self.params: list[tuple[str, int, list[int]]] = []   # (name, size or 0, vrs)
         self.block = self._make(self._structure_defaults())
@@ -126,7 +126,8 @@ class BlockShell:
 
     def _add(self, var, value, unit: str = "") -> int:
         vr = len(self.slave.vars)
-        self.values[vr] = value
+        assert vr == len(self.values)            # value references are 0, 1, 2, ...
+        self.values.append(value)
         if unit:
             self.units[vr] = unit
         var.getter = lambda vr=vr: self.values[vr]
@@ -169,6 +170,9 @@ class BlockShell:
                                        initial=Fmi2Initial.calculated,
                                        description=signal_info(v)[1]), float(x), signal_info(v)[0])
                         for v, x in zip(b.outputs, outs)]
+        self._in0, self._out0 = len(self.values) - len(outs) - len(self.in_vrs), len(self.values) - len(outs)
+        assert self.in_vrs == list(range(self._in0, self._out0))
+        assert self.out_vrs == list(range(self._out0, len(self.values)))
 
     # -- model description ------------------------------------------------------------
     def to_xml(self, root: Element) -> Element:
@@ -228,13 +232,12 @@ class BlockShell:
         self.dirty = False
 
     def _publish(self) -> None:
-        for vr, x in zip(self.out_vrs, self.block.get_outputs()):
-            self.values[vr] = x
+        # inputs and outputs were registered last, outputs after inputs: contiguous slices
+        self.values[self._out0:] = self.block.get_outputs()
 
     def do_step(self, t: float, h: float) -> bool:
-        values = self.values
         block = self.block
-        block.u = [values[vr] for vr in self.in_vrs]
+        block.u = self.values[self._in0:self._out0]
         try:
             block.step(h)
         except Exception as exc:
@@ -267,11 +270,11 @@ class BlockShell:
 
     def get_state(self) -> dict:
         """The whole state: every variable value and the block's own state (JSON-able)."""
-        return {"values": [[vr, v] for vr, v in self.values.items()], "t": self.t,
+        return {"values": list(self.values), "t": self.t,
                 "block": self.block.get_state()}
 
     def set_state(self, state: dict) -> None:
-        self.values = {int(vr): v for vr, v in state["values"]}
+        self.values = list(state["values"])
         self.t = state["t"]
         self.block.set_state(_tuples(state["block"]))
 

@@ -61,7 +61,8 @@ class PlanarArm:
     (task-space results have length 3: ``x, y, phi``).
     """
 
-    __slots__ = ("n", "l", "m", "g0", "lc", "inertia", "_C", "_P", "_gP", "forward_dynamics")
+    __slots__ = ("n", "l", "m", "g0", "lc", "inertia", "_C", "_P", "_gP", "forward_dynamics",
+                 "rk4_step")
 
     def __init__(self, l: Sequence[float] = ARM_PARAMETERS["l"].default,
                  m: Sequence[float] = ARM_PARAMETERS["m"].default,
@@ -88,6 +89,7 @@ class PlanarArm:
         self._gP = [self.g0 * p for p in self._P]
         # the unrolled 3-link form is ~3x faster than the loops; both are tested equal
         self.forward_dynamics = self._forward_dynamics_3 if n == 3 else self._forward_dynamics_n
+        self.rk4_step = self._rk4_step_3 if n == 3 else self._rk4_step_n
 
     @classmethod
     def preset(cls, name: str = "default", **overrides) -> "PlanarArm":
@@ -216,6 +218,24 @@ class PlanarArm:
         gP = self._gP
         return self._suffix([gP[k] * c[k] for k in range(self.n)])
 
+    def gravity_and_pose(self, q: Sequence[float]) -> tuple[list[float], list[float]]:
+        """``(g(q), f(q))`` from one set of sines and cosines (the hot path of C#1's q2bar)."""
+        n, l, gP = self.n, self.l, self._gP
+        g = [0.0] * n
+        a = x = y = acc = 0.0
+        c = [0.0] * n
+        for i in range(n):
+            a += q[i]
+            ci = math.cos(a)
+            si = math.sin(a)
+            c[i] = ci
+            x += l[i] * ci
+            y += l[i] * si
+        for k in range(n - 1, -1, -1):
+            acc += gP[k] * c[k]
+            g[k] = acc
+        return g, [x, y, a]
+
     def gravity_hessian(self, q: Sequence[float]) -> list[list[float]]:
         """``dg/dq`` (symmetric n x n): element (j, m) is ``-sum_{k>=max(j,m)} g0 P_k sin a_k``."""
         s = self._trig(q)[1]
@@ -336,9 +356,12 @@ class PlanarArm:
         qdd = [y[0]] + [y[j] - y[j - 1] for j in range(1, n)]
         return qdd
 
-    def rk4_step(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float],
-                 dt: float) -> tuple[list[float], list[float]]:
-        """One classic RK4 step of length ``dt`` with ``tau`` held constant (zero-order hold)."""
+    def _rk4_step_n(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float],
+                    dt: float) -> tuple[list[float], list[float]]:
+        """One classic RK4 step of length ``dt`` with ``tau`` held constant (zero-order hold).
+
+        Bound as :meth:`rk4_step`, which is the public name.
+        """
         n = self.n
         fd = self.forward_dynamics
         h2 = 0.5 * dt
@@ -356,3 +379,26 @@ class PlanarArm:
         qn = [q[i] + d6 * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]) for i in range(n)]
         vn = [qd[i] + d6 * (k1v[i] + 2.0 * (k2v[i] + k3v[i]) + k4v[i]) for i in range(n)]
         return qn, vn
+
+    def _rk4_step_3(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float],
+                    dt: float) -> tuple[list[float], list[float]]:
+        """:meth:`_rk4_step_n` unrolled for n = 3 (same stages, same order of operations)."""
+        fd = self._forward_dynamics_3
+        h2 = 0.5 * dt
+        q0, q1, q2 = q
+        v0, v1, v2 = qd
+        a0, a1, a2 = fd(q, qd, tau)
+        p0, p1, p2 = q0 + h2 * v0, q1 + h2 * v1, q2 + h2 * v2
+        w0, w1, w2 = v0 + h2 * a0, v1 + h2 * a1, v2 + h2 * a2
+        b0, b1, b2 = fd((p0, p1, p2), (w0, w1, w2), tau)
+        r0, r1, r2 = q0 + h2 * w0, q1 + h2 * w1, q2 + h2 * w2
+        x0, x1, x2 = v0 + h2 * b0, v1 + h2 * b1, v2 + h2 * b2
+        c0, c1, c2 = fd((r0, r1, r2), (x0, x1, x2), tau)
+        s0, s1, s2 = q0 + dt * x0, q1 + dt * x1, q2 + dt * x2
+        y0, y1, y2 = v0 + dt * c0, v1 + dt * c1, v2 + dt * c2
+        d0, d1, d2 = fd((s0, s1, s2), (y0, y1, y2), tau)
+        d6 = dt / 6.0
+        return ([q0 + d6 * (v0 + 2.0 * (w0 + x0) + y0), q1 + d6 * (v1 + 2.0 * (w1 + x1) + y1),
+                 q2 + d6 * (v2 + 2.0 * (w2 + x2) + y2)],
+                [v0 + d6 * (a0 + 2.0 * (b0 + c0) + d0), v1 + d6 * (a1 + 2.0 * (b1 + c1) + d1),
+                 v2 + d6 * (a2 + 2.0 * (b2 + c2) + d2)])
