@@ -34,7 +34,8 @@ def test_console_script_is_installed():
 
 
 @pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"],
-                                 ["reproduce"], ["validate"]])
+                                 ["reproduce"], ["validate"], ["export-ssp"], ["sweep"],
+                                 ["critical-delay"], ["bench"]])
 def test_help_of_every_subcommand(sub):
     out = wavecosim(*sub, "--help")
     assert out.returncode == 0
