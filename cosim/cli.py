@@ -9,6 +9,7 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -138,7 +139,19 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
         execution = Execution(loaded.system, observers=[progress])
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    result = execution.run()
+    interrupted = None
+    # Ctrl-C stops the run between two steps (a second one interrupts at once)
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: (
+        execution.interrupt(), signal.signal(signal.SIGINT, signal.default_int_handler)))
+    try:
+        result = execution.run()
+    except KeyboardInterrupt as exc:      # keep what was computed, marked incomplete
+        interrupted = exc
+        result = getattr(exc, "result", None)
+        if result is None:
+            raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
     wall = time.perf_counter() - t0
     csv = result.to_csv(out / f"{name}.csv")
     extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
@@ -150,10 +163,15 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
         extra.update(scenario=None, parameters=loaded.parameters)
     result.to_json(out / f"{name}.json", extra=extra)
     written = [csv, csv.with_suffix(".json")]
-    if figure and built is not None and len(result):
+    if figure and built is not None and len(result) and interrupted is None:
         from .report import draw_run
         written.append(draw_run(result, out / f"{name}.png",
                                 f"{name}: {built.scenario.title}"))
+    if interrupted is not None:
+        print(f"wavecosim: interrupted at t = {result.t_end:.6g} s after {result.steps} steps; "
+              f"results so far written to {csv} and {csv.with_suffix('.json')} (complete: "
+              f"false)", file=sys.stderr)
+        raise interrupted
     if not args.quiet:
         print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "
               f"({wall:.2f} s wall); wrote {', '.join(map(str, written))}")
@@ -398,8 +416,9 @@ def main(argv=None) -> int:
             raise
         print(f"wavecosim: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("wavecosim: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        if getattr(exc, "result", None) is None:      # else the message was already printed
+            print("wavecosim: interrupted", file=sys.stderr)
         return 130
 
 

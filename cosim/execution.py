@@ -67,6 +67,7 @@ class Execution:
     def __init__(self, system: System, observers: Sequence = (), derived: Sequence = ()):
         system.validate()
         self.system = system
+        self._interrupt = False
         self.n_steps = system.n_steps
         self.derived = list(derived)
         self.observers = list(observers)
@@ -95,11 +96,13 @@ class Execution:
                 + closest(name, [*outputs, *derived_names]))
 
         derived_names = [n for d in self.derived for n in d.names]
-        # Two passes: component outputs get the low slots, derived values follow.
-        for reader in (*self.derived, *self.observers):
-            for name in reader.signals:
-                if name in outputs:
-                    resolve(name, repr(reader))
+        # Two passes: component outputs get the low slots, derived values follow. The probes are
+        # numbered component by component in output order, so each component's are one slice.
+        wanted = {name for reader in (*self.derived, *self.observers)
+                  for name in reader.signals if name in outputs}
+        for name in outputs:                     # components in stepping order, outputs in order
+            if name in wanted:
+                resolve(name, "")
         n_probes = len(probes)
         slot = n_probes
         self._derived_plan: list[tuple[object, object, int, int]] = []  # (signal, gather, first slot, count)
@@ -134,6 +137,11 @@ class Execution:
                     f"(sampled producer {components[link.producer].name!r} has not stepped yet "
                     f"when {components[link.consumer].name!r} reads it)",
                     UserWarning, stacklevel=2)
+
+    def interrupt(self) -> None:
+        """Ask a running `run` to stop before its next step, as a KeyboardInterrupt would (safe
+        to call from a signal handler: the run checks it between steps)."""
+        self._interrupt = True
 
     def latencies(self) -> dict[Connection, int]:
         """Effective latency of every connection, in steps."""
@@ -175,7 +183,10 @@ class Execution:
             observer.start(info)
         try:
             algorithm.setup()
+            self._interrupt = False
             for k in range(n):
+                if self._interrupt:       # requested between two steps, never inside an FMU call
+                    raise KeyboardInterrupt
                 algorithm.step(k)
                 completed = k + 1
                 t = start + k * h
