@@ -13,6 +13,7 @@ import atexit
 import itertools
 import os
 import shutil
+import sys
 import tempfile
 import weakref
 from collections import deque
@@ -203,6 +204,7 @@ class FmuComponent(Component):
         except Exception as exc:  # without the proxy, messages arrive unformatted
             self.log.append(f"[master] fmpy logger proxy unavailable: {exc}")
         self._fmu: FMU2Slave | None = None
+        self._hot = None
         self._unzipdir: str | None = None
         self._initialized = False
         self._states: list[object] = []
@@ -260,24 +262,39 @@ class FmuComponent(Component):
             self._release()
             raise error from exc
 
+    # The three calls of every step go straight to the binary's functions (fmpy has already
+    # declared their argument types): fmpy's checking wrapper costs about 3 us a call, more
+    # than the master's own work. The status is checked here the way fmpy checks it.
+
+    def _raw(self):
+        dll, comp = self._fmu.dll, self._fmu.component
+        self._hot = (dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal, comp,
+                     len(self._in_vr), len(self._out_vr))
+        return self._hot
+
+    def _status(self, what: str, status: int) -> FmuError:
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        return self._error(what, RuntimeError(f"{what.split('(')[0]} failed with status "
+                                              f"{status} ({label})"))
+
     def set_inputs(self, values: list[float]) -> None:
         self._in_values[:] = values
-        try:
-            self._fmu.fmi2SetReal(self._fmu.component, self._in_vr, len(self._in_vr), self._in_values)
-        except Exception as exc:
-            raise self._error("fmi2SetReal", exc) from exc
+        setr, _, _, comp, n_in, _ = self._hot or self._raw()
+        status = setr(comp, self._in_vr, n_in, self._in_values)
+        if status > 1:
+            raise self._status("fmi2SetReal", status)
 
     def do_step(self, t: float, h: float) -> None:
-        try:
-            self._fmu.fmi2DoStep(self._fmu.component, t, h, fmi2True)
-        except Exception as exc:
-            raise self._error(f"fmi2DoStep(t={t:.10g}, h={h!r})", exc) from exc
+        _, step, _, comp, _, _ = self._hot or self._raw()
+        status = step(comp, t, h, fmi2True)
+        if status > 1:
+            raise self._status(f"fmi2DoStep(t={t:.10g}, h={h!r})", status)
 
     def get_outputs(self) -> list[float]:
-        try:
-            self._fmu.fmi2GetReal(self._fmu.component, self._out_vr, len(self._out_vr), self._out_values)
-        except Exception as exc:
-            raise self._error("fmi2GetReal", exc) from exc
+        _, _, getr, comp, _, n_out = self._hot or self._raw()
+        status = getr(comp, self._out_vr, n_out, self._out_values)
+        if status > 1:
+            raise self._status("fmi2GetReal", status)
         return self._out_values[:]
 
     def get_state(self) -> object:
@@ -315,6 +332,7 @@ class FmuComponent(Component):
     def _release(self) -> None:
         """Free whatever exists, never raising: used on every exit path."""
         fmu, self._fmu = self._fmu, None
+        self._hot = None
         self._initialized = False
         if fmu is not None:
             for state in self._states:
@@ -328,6 +346,10 @@ class FmuComponent(Component):
             fmu.freeLibrary()
         self._states = []
         if self._unzipdir is not None:
+            # pythonfmu put the FMU's resources folder on sys.path at instantiation; take it
+            # off again, or a thousand runs leave a thousand dead entries on every import
+            resources = str(Path(self._unzipdir) / "resources")
+            sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
 
