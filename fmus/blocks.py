@@ -33,9 +33,9 @@ TASK = ("x", "y", "phi")
 #: The controllers' own model of the robot; none means "the same as the plant" (model error).
 MODEL_PARAMETERS = ParameterSet("model", [
     Parameter("model_l", "m", "link lengths the controllers assume (none: the plant's l)", None,
-              low=0.0, low_open=True, kind="vector", optional=True),
+              low=0.0, low_open=True, high=100.0, kind="vector", optional=True),
     Parameter("model_m", "kg", "link masses the controllers assume (none: the plant's m)", None,
-              low=0.0, low_open=True, kind="vector", optional=True),
+              low=0.0, low_open=True, high=1e5, kind="vector", optional=True),
 ])
 
 #: Every parameter a block can take: robot, controllers' model, controllers.

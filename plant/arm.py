@@ -32,9 +32,9 @@ _DEG = math.pi / 180.0
 
 ARM_PARAMETERS = ParameterSet("plant", [
     Parameter("l", "m", "link lengths, base first", (0.5, 0.5, 0.3), low=0.0, low_open=True,
-              kind="vector"),
+              high=100.0, kind="vector"),
     Parameter("m", "kg", "link masses, base first", (0.3, 0.3, 0.15), low=0.0, low_open=True,
-              kind="vector"),
+              high=1e5, kind="vector"),
     Parameter("g0", "m/s2", "gravitational acceleration (along -y)", 9.81, low=0.0, high=100.0),
     Parameter("q0", "rad", "initial joint angles (relative), base first",
               (75 * _DEG, -90 * _DEG, -45 * _DEG), low=-100.0, high=100.0, kind="vector"),
@@ -62,7 +62,7 @@ class PlanarArm:
     """
 
     __slots__ = ("n", "l", "m", "g0", "lc", "inertia", "_C", "_P", "_gP", "forward_dynamics",
-                 "rk4_step")
+                 "rk4_step", "gravity_and_pose")
 
     def __init__(self, l: Sequence[float] = ARM_PARAMETERS["l"].default,
                  m: Sequence[float] = ARM_PARAMETERS["m"].default,
@@ -90,6 +90,7 @@ class PlanarArm:
         # the unrolled 3-link form is ~3x faster than the loops; both are tested equal
         self.forward_dynamics = self._forward_dynamics_3 if n == 3 else self._forward_dynamics_n
         self.rk4_step = self._rk4_step_3 if n == 3 else self._rk4_step_n
+        self.gravity_and_pose = self._gravity_and_pose_3 if n == 3 else self._gravity_and_pose_n
 
     @classmethod
     def preset(cls, name: str = "default", **overrides) -> "PlanarArm":
@@ -218,8 +219,24 @@ class PlanarArm:
         gP = self._gP
         return self._suffix([gP[k] * c[k] for k in range(self.n)])
 
-    def gravity_and_pose(self, q: Sequence[float]) -> tuple[list[float], list[float]]:
-        """``(g(q), f(q))`` from one set of sines and cosines (the hot path of C#1's q2bar)."""
+    def _gravity_and_pose_3(self, q: Sequence[float]) -> tuple[list[float], list[float]]:
+        """:meth:`_gravity_and_pose_n` unrolled for n = 3."""
+        l1, l2, l3 = self.l
+        gP1, gP2, gP3 = self._gP
+        a1 = q[0]
+        a2 = a1 + q[1]
+        a3 = a2 + q[2]
+        c1, c2, c3 = cos(a1), cos(a2), cos(a3)
+        g3 = gP3 * c3
+        g2 = gP2 * c2 + g3
+        return ([gP1 * c1 + g2, g2, g3],
+                [l1 * c1 + l2 * c2 + l3 * c3, l1 * sin(a1) + l2 * sin(a2) + l3 * sin(a3), a3])
+
+    def _gravity_and_pose_n(self, q: Sequence[float]) -> tuple[list[float], list[float]]:
+        """``(g(q), f(q))`` from one set of sines and cosines (the hot path of C#1's q2bar).
+
+        Bound as :meth:`gravity_and_pose`, which is the public name.
+        """
         n, l, gP = self.n, self.l, self._gP
         g = [0.0] * n
         a = x = y = acc = 0.0
