@@ -131,8 +131,11 @@ class ComplianceController:
         qv = self.qv
         for i, j in enumerate(c2):
             q[j] = qv[i]
-        # q2bar (17), with g and f at (q1, q2bar) from the same evaluation
-        q2bar, gbar, ft = self.qbar.solve_with_gravity(q1, qv, self.q2bar)
+        # q2bar (17), with g and f at (q1, q2bar) from the same evaluation; warm start: the
+        # previous q2bar moved with q_v (dq2bar/dq_v = (1 + K_c^-1 dg2/dq2)^-1, about 1)
+        prev, used = self.q2bar, self.qv_used
+        x0 = [prev[i] + qv[i] - used[i] for i in range(len(prev))]
+        q2bar, gbar, ft = self.qbar.solve_with_gravity(q1, qv, x0)
         self.q2bar = q2bar
         fb, J = model.kinematics(q)
         r_d = self.r_d

@@ -46,16 +46,19 @@ hidden step of delay is computed once at set-up, reported by
 
 Implementation
 --------------
-Each connection owns a ring buffer of the producer's output (a preallocated
-list and an integer head), pushed once per producer step. The consumer reads
+Each connection whose consumer must read an older value than the newest
+(``L - a > 0``) owns a ring buffer of the producer's output (a preallocated
+list and an integer head), pushed once per producer step; the consumer reads
 the entry ``L - a`` places behind the newest, so the buffer holds L - a + 1
-values. All names are resolved to integer indices at set-up; per step each
+values. Where ``L = a`` the consumer reads the producer's newest output
+directly. Probes of one component are captured as one slice. All names are resolved to integer indices at set-up; per step each
 component gets exactly one `set_inputs` (if it has inputs), one `do_step` and
 one `get_outputs` call, and no objects are created by the master itself.
 """
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -222,20 +225,52 @@ class _DelayLine:
         return self.values[self.head - self.back]  # negative index wraps: back < size
 
 
+def _compile_probes(probes: list[tuple[int, int]]):
+    """``capture(sample, out)`` writing ``out[index]`` to ``sample[slot]`` for every probe, as
+    one slice assignment when the slots are consecutive (the execution numbers them so)."""
+    if not probes:
+        return None
+    indices = [i for i, _ in probes]
+    slots = [s for _, s in probes]
+    first = slots[0]
+    if slots == list(range(first, first + len(slots))):
+        stop = first + len(slots)
+        if len(indices) == 1:
+            only = indices[0]
+
+            def capture(sample, out):
+                sample[first] = out[only]
+        else:
+            get = operator.itemgetter(*indices)
+
+            def capture(sample, out):
+                sample[first:stop] = get(out)
+        return capture
+
+    def capture(sample, out):
+        for index, slot in probes:
+            sample[slot] = out[index]
+    return capture
+
+
 class _Unit:
     """Per-component plan: everything the hot loop needs, resolved to indices."""
 
-    __slots__ = ("component", "invec", "feeds", "pushes", "probe_before", "probe_after", "last")
+    __slots__ = ("component", "invec", "feeds", "direct", "pushes", "probe_before",
+                 "probe_after", "last", "before", "after")
 
     def __init__(self, component: Component):
         self.component = component
         start = component.input_start
         self.invec = [float(start.get(name, 0.0)) for name in component.inputs]
         self.feeds: list[tuple[int, _DelayLine]] = []  # (input index, line)
+        # zero-latency links read the producer's newest outputs directly: no line needed
+        self.direct: list[tuple[int, "_Unit", int]] = []  # (input index, producer, output index)
         self.pushes: list[tuple[int, _DelayLine]] = []  # (output index, line)
         self.probe_before: list[tuple[int, int]] = []  # (output index, sample slot)
         self.probe_after: list[tuple[int, int]] = []
         self.last: Sequence[float] = ()
+        self.before = self.after = None     # compiled probe captures (see _compile_probes)
 
 
 class FixedStepAlgorithm:
@@ -281,6 +316,11 @@ class FixedStepAlgorithm:
         self._units = [_Unit(c) for c in components]
         self._lines: list[tuple[_DelayLine, int, int]] = []  # (line, producer, output)
         for link in self.links:
+            if link.back == 0:
+                # the value to deliver is the producer's newest output when the consumer reads
+                self._units[link.consumer].direct.append(
+                    (link.input, self._units[link.producer], link.output))
+                continue
             line = _DelayLine(link.back)
             self._lines.append((line, link.producer, link.output))
             self._units[link.producer].pushes.append((link.output, line))
@@ -293,6 +333,9 @@ class FixedStepAlgorithm:
             # A continuous component's sample k is its output *before* step k.
             target = unit.probe_before if unit.component.timing == CONTINUOUS else unit.probe_after
             target.append((index, slot))
+        for unit in self._units:
+            unit.before = _compile_probes(unit.probe_before)
+            unit.after = _compile_probes(unit.probe_after)
         self._step = self._step_gauss_seidel if self.algorithm == GAUSS_SEIDEL else self._step_jacobi
 
     def setup(self) -> None:
@@ -334,6 +377,8 @@ class FixedStepAlgorithm:
                 for j, line in unit.feeds:
                     producer, output = source[id(line)]
                     unit.invec[j] = float(self._units[producer].last[output])
+                for j, producer, output in unit.direct:
+                    unit.invec[j] = float(producer.last[output])
                 stage = "set_inputs during initialization"
                 try:
                     comp.set_inputs(unit.invec)
@@ -352,6 +397,7 @@ class FixedStepAlgorithm:
             read(unit, "get_outputs after initialization")
             for index, slot in unit.probe_after:  # sample -1 of a sampled component
                 self.sample[slot] = unit.last[index]
+            unit.last = list(unit.last)
         for line, producer, output in self._lines:
             line.fill(float(self._units[producer].last[output]))
 
@@ -373,12 +419,14 @@ class FixedStepAlgorithm:
             comp = unit.component
             stage = "set_inputs"
             try:
-                for index, slot in unit.probe_before:
-                    sample[slot] = unit.last[index]
+                if unit.before is not None:
+                    unit.before(sample, unit.last)
                 if unit.invec:
                     invec = unit.invec
                     for j, line in unit.feeds:
                         invec[j] = line.read()
+                    for j, producer, output in unit.direct:
+                        invec[j] = producer.last[output]
                     comp.set_inputs(invec)
                 stage = "do_step"
                 comp.do_step(t, h)
@@ -389,8 +437,8 @@ class FixedStepAlgorithm:
             unit.last = out
             for index, line in unit.pushes:
                 line.push(out[index])
-            for index, slot in unit.probe_after:
-                sample[slot] = out[index]
+            if unit.after is not None:
+                unit.after(sample, out)
 
     def _step_jacobi(self, k: int) -> None:
         t = self._start + k * self._h
@@ -399,12 +447,14 @@ class FixedStepAlgorithm:
         # All inputs first, from the values after step k-1 ...
         for unit in self._units:
             comp = unit.component
-            for index, slot in unit.probe_before:
-                sample[slot] = unit.last[index]
+            if unit.before is not None:
+                unit.before(sample, unit.last)
             if unit.invec:
                 invec = unit.invec
                 for j, line in unit.feeds:
                     invec[j] = line.read()
+                for j, producer, output in unit.direct:
+                    invec[j] = producer.last[output]
                 try:
                     comp.set_inputs(invec)
                 except Exception as exc:
@@ -422,5 +472,5 @@ class FixedStepAlgorithm:
             unit.last = out
             for index, line in unit.pushes:
                 line.push(out[index])
-            for index, slot in unit.probe_after:
-                sample[slot] = out[index]
+            if unit.after is not None:
+                unit.after(sample, out)

@@ -170,7 +170,9 @@ def _raw_loop(stop: float, fmu_dir: str):
                     "c2" if name in units["c2"]["outs"] else "c1", name)
             copies.append((i, units[src[0]]["outbuf"], units[src[0]]["outs"].index(src[1])))
         f = u["fmu"]
-        plan.append((copies, u["inbuf"], f.fmi2SetReal, f.fmi2DoStep, f.fmi2GetReal, f.component,
+        # the binary's functions themselves, as the master calls them (no fmpy wrapper)
+        plan.append((copies, u["inbuf"], f.dll.fmi2SetReal, f.dll.fmi2DoStep, f.dll.fmi2GetReal,
+                     f.component,
                      u["in_vr"], len(u["ins"]), u["out_vr"], len(u["outs"]), u["outbuf"]))
     qi = units["c1"]["outs"].index("qv[1]")
     xi = units["plant"]["outs"].index("x")
@@ -182,9 +184,9 @@ def _raw_loop(stop: float, fmu_dir: str):
         for copies, inbuf, setr, step, getr, comp, in_vr, nin, out_vr, nout, outbuf in plan:
             for i, src, j in copies:
                 inbuf[i] = src[j]
-            setr(comp, in_vr, nin, inbuf)
-            step(comp, t, h, 1)
-            getr(comp, out_vr, nout, outbuf)
+            if setr(comp, in_vr, nin, inbuf) > 1 or step(comp, t, h, 1) > 1 \
+                    or getr(comp, out_vr, nout, outbuf) > 1:
+                raise RuntimeError(f"an FMI call failed at t = {t}")
         qv[k] = c1buf[qi]      # two numbers per step, for the sanity check only
         x[k] = pbuf[xi] - x0
     for u in units.values():

@@ -59,6 +59,10 @@ class {class_name}(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.shell = BlockShell(self, {kind!r})
+        # the calls of every step go straight to the shell (one Python frame less each)
+        self.do_step = self.shell.do_step
+        self.get_real = self.shell.get_real
+        self.set_real = self.shell.set_real
 
     def to_xml(self, model_options=dict()):
         return self.shell.to_xml(super().to_xml(model_options))
