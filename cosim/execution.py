@@ -182,8 +182,7 @@ class Execution:
         for observer in self.observers:
             observer.start(info)
         try:
-            algorithm.setup()
-            self._interrupt = False
+            algorithm.setup()      # an interrupt requested meanwhile is seen before step 0
             for k in range(n):
                 if self._interrupt:       # requested between two steps, never inside an FMU call
                     raise KeyboardInterrupt
@@ -210,6 +209,7 @@ class Execution:
         except KeyboardInterrupt as exc:
             status, message, failure = FAILED, f"interrupted at t={start + completed * h:.10g} s", exc
         finally:
+            self._interrupt = False       # the request was for this run
             problems = self._terminate(start + completed * h)
             for observer in self.observers:
                 observer.finish()
@@ -243,12 +243,22 @@ class Execution:
         return result
 
     def _terminate(self, t: float) -> list[ComponentError]:
-        """Terminate every component; collect (never raise) their failures."""
+        """Terminate every component; collect their failures. A KeyboardInterrupt meanwhile
+        (a second Ctrl-C) does not stop the others from being freed; it is raised after."""
         problems = []
+        interrupted = None
         for component in self._components:
             try:
                 component.terminate()
             except Exception as exc:
                 problems.append(ComponentError(
                     component.name, t, f"terminate raised {type(exc).__name__}: {exc}"))
+            except KeyboardInterrupt as exc:
+                interrupted = exc
+                try:
+                    component.terminate()     # idempotent: finishes freeing what it can
+                except BaseException:
+                    pass
+        if interrupted is not None:
+            raise interrupted
         return problems

@@ -320,12 +320,14 @@ class FmuComponent(Component):
     def terminate(self) -> None:
         """fmi2Terminate, free states and instance, delete the extracted folder (idempotent)."""
         error = None
-        if self._fmu is not None and self._initialized:
-            try:
-                self._fmu.terminate()
-            except Exception as exc:
-                error = self._error("fmi2Terminate", exc)
-        self._release()
+        try:
+            if self._fmu is not None and self._initialized:
+                try:
+                    self._fmu.terminate()
+                except Exception as exc:
+                    error = self._error("fmi2Terminate", exc)
+        finally:
+            self._release()       # whatever happened above, even a KeyboardInterrupt
         if error is not None:
             raise error
 
