@@ -1,0 +1,397 @@
+"""Fault injection: FMUs that fail, discard, turn NaN, or are interrupted, and what the master keeps.
+
+The faulty FMU (faulty_fmu.c, built by conftest.py) computes y = u + n after its n-th step, with
+u = 0.5 unconnected (its start value), and fails on demand. Under FMI's own "continuous" timing
+the row at t_k holds the output after k steps: y(t_k) = 0.5 + k.
+
+Every test counts the FMUs' extraction folders (``wavecosim_fmu_*``) in a temporary folder of
+its own (`private_tmp`, or TMPDIR for the CLI), so other processes using the system's
+temporary folder at the same time cannot change the counts.
+"""
+
+import ctypes
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from cosim.execution import Execution
+from cosim.fmu import FmuComponent
+from cosim.observers import DivergenceStop, Observer
+from cosim.scenarios import run_scenario
+from cosim.system import System
+
+ROOT = Path(__file__).resolve().parents[2]
+H = 0.01          # communication step of the faulty-FMU systems, s
+STOP = 0.1        # ten steps
+U = 0.5           # start value of the faulty FMU's input u
+
+FMI2_FUNCTIONS = (
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+    "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+    "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
+    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+)
+
+
+def folders(tmp: Path) -> list[str]:
+    """Names of the FMU extraction folders in `tmp`, sorted."""
+    return sorted(p.name for p in Path(tmp).glob("wavecosim_fmu_*"))
+
+
+def mapped(fragment: str) -> int:
+    """How many memory mappings of this process are of files extracted from an FMU by the master
+    and have `fragment` in their path."""
+    with open("/proc/self/maps") as f:
+        return sum(1 for line in f if "/wavecosim_fmu_" in line and fragment in line)
+
+
+def open_fds() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+class FolderProbe(Observer):
+    """Records the extraction folders present at sample 0 (proves the count is not always 0)."""
+
+    signals = ()
+
+    def __init__(self, tmp: Path):
+        self.tmp, self.seen = tmp, None
+
+    def observe(self, k, t, values):
+        if k == 0:
+            self.seen = folders(self.tmp)
+        return None
+
+
+def faulty_run(fmu, tmp=None, observers=(), timing="continuous", **parameters):
+    """Run the faulty FMU alone (component 'f', u unconnected) for ten steps of 10 ms."""
+    component = FmuComponent("f", fmu, parameters=parameters, timing=timing)
+    probe = FolderProbe(tmp) if tmp is not None else None
+    extra = [probe] if probe is not None else []
+    result = Execution(System([component], [], step=H, stop=STOP),
+                       observers=[*observers, *extra]).run()
+    return result, component, probe
+
+
+def rows(n, first_y=U):
+    """The expected (time, f.y) rows 0 .. n-1: t_k = k*h, y = first_y + k."""
+    return np.array([[k * H, first_y + k] for k in range(n)])
+
+
+# -- the faulty FMU itself ------------------------------------------------------------------------
+
+def test_faulty_fmu_is_a_valid_fmi2_cosimulation_fmu(faulty_fmu, tmp_path):
+    """fmpy's validator finds no problem, and the binary exports all 34 FMI 2.0 co-simulation
+    functions fmpy loads."""
+    assert validate_fmu(str(faulty_fmu)) == []
+    with zipfile.ZipFile(faulty_fmu) as zf:
+        assert sorted(zf.namelist()) == ["binaries/linux64/faulty.so", "modelDescription.xml"]
+        zf.extract("binaries/linux64/faulty.so", tmp_path)
+    dll = ctypes.CDLL(str(tmp_path / "binaries/linux64/faulty.so"))
+    missing = [name for name in FMI2_FUNCTIONS if not hasattr(dll, name)]
+    assert len(FMI2_FUNCTIONS) == 34 and missing == []
+
+
+def test_faulty_fmu_without_faults_computes_u_plus_steps(faulty_fmu, private_tmp):
+    """Fault-free: ten steps complete, y(t_k) = 0.5 + k exactly; one extraction folder during the
+    run, none after."""
+    result, _, probe = faulty_run(faulty_fmu, private_tmp)
+    assert (result.status, result.message, result.steps, result.t_end) == ("complete", "", 10, 0.1)
+    assert result.columns == ("time", "f.y")
+    assert np.array_equal(result.data, rows(10))
+    assert len(probe.seen) == 1 and folders(private_tmp) == []
+
+
+# -- a failing step -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("mode, status", [(0, "3 (error)"), (1, "2 (discard)")])
+def test_failing_step_ends_the_run_keeps_rows_and_frees_the_instance(
+        faulty_fmu, private_tmp, mode, status):
+    """fmi2DoStep returns fmi2Error (mode 0) or fmi2Discard (mode 1) at step 5: the run ends
+    "failed" at t = 5*h = 0.05 s with a message naming the component, the call, its status and
+    the FMU's logged line; rows 0..4 are kept; the extraction folder (1 during the run) is removed
+    and the library unmapped; the same component then runs again to completion."""
+    before = folders(private_tmp)
+    result, component, probe = faulty_run(faulty_fmu, private_tmp, fail_at=5, mode=mode)
+    label = status.split()[1].strip("()")
+    assert result.status == "failed"
+    assert result.message == (
+        "component 'f' failed at t=0.05 s: do_step raised FmuError: fmi2DoStep(t=0.05, h=0.01) "
+        f"failed: fmi2DoStep failed with status {status}\n FMU log:\n"
+        f"  [{label}] logError: step 5 (t = 0.05): injected fault (fail_at = 5)")
+    assert (result.steps, result.t_end, len(result)) == (5, 0.05, 5)
+    assert np.array_equal(result.data, rows(5))
+    assert len(probe.seen) == 1 and before == [] and folders(private_tmp) == []
+    assert mapped("faulty.so") == 0
+    assert component._fmu is None
+
+    # the same component, fault removed: a fresh instance runs all ten steps
+    component._parameters = [p for p in component._parameters if p[0] != "fail_at"]
+    again = Execution(System([component], [], step=H, stop=STOP)).run()
+    assert (again.status, again.steps) == ("complete", 10)
+    assert np.array_equal(again.data, rows(10))
+    assert folders(private_tmp) == []
+
+
+def test_failing_terminate_fails_a_finished_run_and_still_frees(faulty_fmu, private_tmp):
+    """fmi2Terminate returns fmi2Error after all ten steps (mode 2): the run is "failed" at
+    t = 0.1 s with the FMU's message, all ten rows kept, folder removed."""
+    result, _, probe = faulty_run(faulty_fmu, private_tmp, mode=2)
+    assert result.status == "failed"
+    assert result.message == (
+        "component 'f' failed at t=0.1 s: terminate raised FmuError: fmi2Terminate failed: "
+        "fmi2Terminate failed with status 3 (error).\n FMU log:\n"
+        "  [error] logError: injected fault in fmi2Terminate after 10 steps (mode = 2)")
+    assert (result.steps, len(result)) == (10, 10)
+    assert np.array_equal(result.data, rows(10))
+    assert len(probe.seen) == 1 and folders(private_tmp) == [] and mapped("faulty.so") == 0
+
+
+def test_failing_initialization_fails_at_t0_with_no_rows_and_frees(faulty_fmu, private_tmp):
+    """fmi2ExitInitializationMode returns fmi2Error (mode 3): "failed" at t = 0 with no rows,
+    nothing left behind."""
+    result, _, probe = faulty_run(faulty_fmu, private_tmp, mode=3)
+    assert result.status == "failed"
+    assert result.message == (
+        "component 'f' failed at t=0 s: exit_initialization raised FmuError: faulty.fmu: "
+        "fmi2ExitInitializationMode failed: fmi2ExitInitializationMode failed with status 3 "
+        "(error).\n FMU log:\n"
+        "  [error] logError: injected fault in fmi2ExitInitializationMode (mode = 3)")
+    assert (result.steps, result.t_end, len(result)) == (0, 0.0, 0)
+    assert probe.seen is None and folders(private_tmp) == [] and mapped("faulty.so") == 0
+
+
+# -- a Python exception inside a pythonfmu FMU ----------------------------------------------------
+
+def test_exception_in_a_pythonfmu_step_fails_the_run_with_its_traceback(fmu_dir, private_tmp):
+    """fig13 through the project's FMUs with qbar_max_iter = 1: C#1's q2bar iteration raises in
+    its first step; pythonfmu returns fmi2Discard and logs the traceback. The run is "failed" at
+    t = 0 naming c1, the call, the reason and the traceback; no rows; all three extraction
+    folders removed. The next run in the process (default parameters, 100 steps) completes and
+    equals the in-process run bit for bit."""
+    result = run_scenario("fig13", {"qbar_max_iter": 1, "stop": 0.01}, backend="fmu",
+                          fmu_dir=fmu_dir)
+    assert result.status == "failed"
+    assert result.message.startswith(
+        "component 'c1' failed at t=0 s: do_step raised FmuError: fmi2DoStep(t=0, h=0.0001) "
+        "failed: fmi2DoStep failed with status 2 (discard)\n FMU log:\n"
+        "  [error] logStatusError: c1: step at t = 0 s, h = 0.0001 s failed: q2bar iteration did "
+        "not converge in 1 iterations (last update 0.00366 rad > tol 1e-12 rad)")
+    assert "\nTraceback (most recent call last):\n" in result.message
+    assert re.search(r'File ".*controllers/qbar\.py", line \d+, in solve_with_gravity',
+                     result.message)
+    assert ("controllers.qbar.QbarConvergenceError: q2bar iteration did not converge in 1 "
+            "iterations") in result.message
+    assert (result.steps, result.t_end, len(result), len(result.columns)) == (0, 0.0, 0, 26)
+    assert folders(private_tmp) == []
+
+    again = run_scenario("fig13", {"stop": 0.01}, backend="fmu", fmu_dir=fmu_dir)
+    reference = run_scenario("fig13", {"stop": 0.01}, backend="inprocess")
+    assert (again.status, again.steps, len(again)) == ("complete", 100, 100)
+    assert again.columns == reference.columns
+    assert np.array_equal(again.data, reference.data)
+    assert folders(private_tmp) == []
+
+
+# -- an output that turns NaN ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("timing, t_nan, n_rows", [("continuous", 0.08, 9), ("sampled", 0.07, 8)])
+def test_nan_output_stops_the_run_as_unstable(faulty_fmu, private_tmp, timing, t_nan, n_rows):
+    """y = NaN from step index 7 on, watched by DivergenceStop: the run stops "unstable" at the
+    first NaN sample (t_8 = 0.08 s under continuous timing, where step 7's output is the value at
+    t_8; t_7 = 0.07 s under sampled timing), the rows up to and including that sample are kept
+    (finite ones exact, the last NaN), and the instance is freed."""
+    stop = DivergenceStop({}, check_finite=["f.y"])
+    result, _, probe = faulty_run(faulty_fmu, private_tmp, observers=[stop], timing=timing,
+                                  nan_at=7)
+    assert result.status == "unstable"
+    assert result.message == f"f.y = nan is not finite at t = {t_nan:g} s"
+    assert (result.steps, len(result)) == (n_rows, n_rows)
+    assert result.t_end == pytest.approx(n_rows * H, abs=0, rel=1e-15)
+    first_y = U if timing == "continuous" else U + 1
+    assert np.array_equal(result.data[:-1], rows(n_rows - 1, first_y))
+    assert result.data[-1, 0] == (n_rows - 1) * H and np.isnan(result.data[-1, 1])
+    assert len(probe.seen) == 1 and folders(private_tmp) == [] and mapped("faulty.so") == 0
+
+
+# -- Ctrl-C ---------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def interrupted_cli(fmu_dir, tmp_path_factory):
+    """`wavecosim run fig13 --set stop=20` (200000 steps, about 25 s), sent SIGINT once it has
+    been stepping for about 1 s. TMPDIR is a fresh folder, so its extraction folders are exactly
+    the ones this process made."""
+    base = tmp_path_factory.mktemp("sigint")
+    tmp, out = base / "tmp", base / "out"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cosim.cli", "run", "fig13", "--set", "stop=20", "--out", str(out),
+         "--fmus", str(fmu_dir)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=env, cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 30
+        while len(folders(tmp)) < 3:         # c1, c2 and plant extracted: set-up under way
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the run did not start within 30 s"
+            time.sleep(0.05)
+        during = folders(tmp)
+        time.sleep(1.0)                       # well into the stepping loop
+        assert proc.poll() is None, "the run ended before it was interrupted"
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=30)
+        stopped = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    return dict(code=proc.returncode, stdout=stdout, stderr=stderr, out=out, tmp=tmp,
+                during=during, stopped=stopped)
+
+
+def test_sigint_exits_130_with_one_line_and_leaves_no_folders(interrupted_cli):
+    """SIGINT part-way through a 20 s run: exit code 130 within 10 s, nothing on stdout, exactly
+    one line on stderr saying when it stopped and what it wrote, and none of the 3 extraction
+    folders of that process left behind."""
+    r = interrupted_cli
+    assert r["code"] == 130, r["stderr"]
+    assert r["stopped"] < 10.0
+    assert r["stdout"] == ""
+    lines = r["stderr"].splitlines()
+    assert len(lines) == 1, r["stderr"]
+    csv, js = r["out"] / "fig13.csv", r["out"] / "fig13.json"
+    assert re.fullmatch(
+        rf"wavecosim: interrupted at t = [0-9.]+ s after \d+ steps; results so far written to "
+        rf"{re.escape(str(csv))} and {re.escape(str(js))} \(complete: false\)", lines[0])
+    assert len(r["during"]) == 3 and folders(r["tmp"]) == []
+
+
+def test_sigint_writes_the_results_so_far_marked_incomplete(interrupted_cli):
+    """Requirement "the results so far written and marked incomplete": fig13.json says
+    complete = false, status "failed", message "interrupted at t=<t_end> s"; steps = rows =
+    CSV data rows = N with 0 < N < 200000, t_end = N*h, the CSV's last time (N-1)*h, the same t
+    and N as the stderr line; no temporary file and no figure left in the output folder."""
+    r = interrupted_cli
+    out = r["out"]
+    assert sorted(os.listdir(out)) == ["fig13.csv", "fig13.json"]
+    meta = json.loads((out / "fig13.json").read_text())
+    n, h = meta["steps"], meta["meta"]["step"]
+    assert (meta["complete"], meta["stable"], meta["status"]) == (False, False, "failed")
+    assert h == 1e-4 and 0 < n < 200000 and meta["rows"] == n
+    assert meta["t_end"] == n * h
+    assert meta["message"] == f"interrupted at t={meta['t_end']:.10g} s"
+    data = np.loadtxt(out / "fig13.csv", delimiter=",", skiprows=1, ndmin=2)
+    header = (out / "fig13.csv").read_text().split("\n", 1)[0].split(",")
+    assert header == meta["columns"] and data.shape == (n, len(header))
+    assert data[-1, 0] == (n - 1) * h and np.isfinite(data).all()
+    assert f"interrupted at t = {meta['t_end']:.6g} s after {n} steps;" in r["stderr"]
+
+
+def test_interrupt_during_setup_stops_before_the_first_step(faulty_fmu, private_tmp):
+    """A SIGINT arriving while a component is being set up, with a handler like the CLI's
+    (``execution.interrupt()``) installed, stops the run before its first step: KeyboardInterrupt
+    with a partial result of 0 steps, status "failed", everything freed."""
+
+    class SignalledDuringSetup(FmuComponent):
+        def setup(self, start_time, step):
+            super().setup(start_time, step)
+            os.kill(os.getpid(), signal.SIGINT)   # the handler runs before the next bytecode
+
+    component = SignalledDuringSetup("f", faulty_fmu)
+    execution = Execution(System([component], [], step=H, stop=STOP))
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: execution.interrupt())
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            execution.run()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        assert folders(private_tmp) == []
+    result = caught.value.result
+    assert (result.status, result.steps, len(result)) == ("failed", 0, 0)
+    assert result.message == "interrupted at t=0 s"
+
+
+def test_second_interrupt_while_terminating_still_frees_every_component(faulty_fmu, private_tmp):
+    """A KeyboardInterrupt raised while the first of two components terminates (a second
+    Ctrl-C) propagates, yet both instances are freed and no extraction folder is left."""
+
+    class SignalledDuringTerminate(FmuComponent):
+        armed = False
+
+        def terminate(self):
+            if self.armed and self._fmu is not None:   # not the terminate() inside setup()
+                self.armed = False
+                os.kill(os.getpid(), signal.SIGINT)   # default handler: KeyboardInterrupt here
+            super().terminate()
+
+    a = SignalledDuringTerminate("a", faulty_fmu)
+    b = FmuComponent("b", faulty_fmu)
+    execution = Execution(System([a, b], [], step=H, stop=STOP))
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        a.armed = True
+        with pytest.raises(KeyboardInterrupt):
+            execution.run()
+        left = folders(private_tmp)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        a.armed = False
+        a.terminate()
+        b.terminate()
+    assert left == []
+
+
+# -- no leaks over many faulty runs ---------------------------------------------------------------
+
+def test_repeated_fault_runs_do_not_leak(faulty_fmu, fmu_dir, private_tmp):
+    """20 alternating failing (fmi2Error at step 3) and succeeding runs of the faulty FMU, then 6
+    alternating failing (qbar_max_iter = 1) and succeeding fig13 runs through the project's
+    FMUs: after one warm-up run of each kind, the open file descriptors, the extraction folders
+    (0) and the mappings of the faulty binary (0) are exactly the same before and after, and the
+    mappings of extracted binaries and the thread count do not grow."""
+    def faulty(k):
+        params = {"fail_at": 3} if k % 2 == 0 else {}
+        result, _, _ = faulty_run(faulty_fmu, **params)
+        assert (result.status, result.steps) == (("failed", 3) if k % 2 == 0 else ("complete", 10))
+
+    def fig13(k):
+        result = run_scenario("fig13", {"stop": 0.005, "qbar_max_iter": 1 if k % 2 == 0 else 100},
+                              backend="fmu", fmu_dir=fmu_dir)
+        assert (result.status, result.steps) == (("failed", 0) if k % 2 == 0 else ("complete", 50))
+
+    def state():
+        return dict(fds=open_fds(), folders=folders(private_tmp), faulty=mapped("faulty.so"),
+                    extracted=mapped("/binaries/linux64/"),
+                    threads=len(os.listdir("/proc/self/task")))
+
+    faulty(0)
+    fig13(0)
+    before = state()
+    for k in range(20):
+        faulty(k)
+    for k in range(6):
+        fig13(k)
+    after = state()
+    assert after["fds"] == before["fds"]
+    assert after["folders"] == before["folders"] == []
+    assert after["faulty"] == before["faulty"] == 0
+    # pythonfmu binaries stay mapped (their own thread keeps them loaded, see cosim.fmu); the
+    # count must not grow with the number of runs
+    assert after["extracted"] <= before["extracted"]
+    assert after["threads"] <= before["threads"]
