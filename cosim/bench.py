@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .options import add_bench_options
+
 __all__ = ["ENGINES", "TARGETS", "main", "run_benchmark"]
 
 SCENARIO = "wave-no-virtual-inertia"
@@ -339,16 +341,18 @@ def format_report(r: dict) -> str:
     return "\n".join(lines)
 
 
+def run_from_args(args) -> int:
+    report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
+                           long_run=not args.skip_long, quiet=args.quiet)
+    print(format_report(report))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wavecosim bench", description=__doc__.split("\n\n")[0],
                                  epilog="example:\n  wavecosim bench --repeat 3 --out bench.json",
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
-    ap.add_argument("--repeat", type=int, default=3, help="runs per engine (default 3)")
-    ap.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
-    ap.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
-    ap.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
-    ap.add_argument("--quiet", action="store_true")
+    add_bench_options(ap)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--ssp", help=argparse.SUPPRESS)
     ap.add_argument("--result", help=argparse.SUPPRESS)
@@ -356,10 +360,7 @@ def main(argv=None) -> int:
     if args.worker:
         _worker(args.worker, args.stop, args.fmus, args.ssp, args.result)
         return 0
-    report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
-                           long_run=not args.skip_long, quiet=args.quiet)
-    print(format_report(report))
-    return 0
+    return run_from_args(args)
 
 
 if __name__ == "__main__":

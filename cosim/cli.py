@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from .options import parse_overrides
+
 __all__ = ["main"]
 
 EXAMPLES = """examples:
@@ -32,31 +34,7 @@ EXAMPLES = """examples:
 """
 
 
-def _parse_value(text: str):
-    """``--set`` values: numbers, comma-separated lists of numbers, or strings."""
-    def one(x: str):
-        x = x.strip()
-        try:
-            return int(x)
-        except ValueError:
-            pass
-        try:
-            return float(x)
-        except ValueError:
-            return x
-    if "," in text:
-        return [one(x) for x in text.split(",") if x.strip()]
-    return one(text)
-
-
-def _overrides(pairs) -> dict:
-    out = {}
-    for pair in pairs or ():
-        if "=" not in pair:
-            raise ValueError(f"--set expects name=value, got {pair!r}")
-        name, value = pair.split("=", 1)
-        out[name.strip()] = _parse_value(value)
-    return out
+_overrides = parse_overrides
 
 
 def _cmd_scenarios(args) -> int:
@@ -259,11 +237,8 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import format_report, run_benchmark
-    report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
-                           long_run=not args.skip_long, quiet=args.quiet)
-    print(format_report(report))
-    return 0
+    from .bench import run_from_args
+    return run_from_args(args)
 
 
 def _cmd_validate(args) -> int:
@@ -390,12 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "interleaved; check the results agree; print and write the table.",
         epilog="example:\n  wavecosim bench --repeat 3 --out bench.json",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    be.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
-    be.add_argument("--repeat", type=int, default=3, help="runs per engine (default 3)")
-    be.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
-    be.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
-    be.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
-    be.add_argument("--quiet", action="store_true", help="no progress lines")
+    from .options import add_bench_options
+    add_bench_options(be)
     be.set_defaults(func=_cmd_bench)
     return ap
 

@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from .errors import ConfigurationError
+from .options import parse_overrides, parse_value
 from .result import atomic_write
 
 __all__ = ["parse_grid", "parse_value", "grid_points", "point_key", "run_point", "fmu_bundle",
@@ -74,20 +75,6 @@ _SUMMARY = "summary.json"
 
 
 # -- grid -------------------------------------------------------------------------------------
-
-def parse_value(text: str):
-    """A grid or ``--set`` value: an int, a float, or else the text itself (e.g. a placement).
-
-    The same rules as ``wavecosim run --set`` for one value.
-    """
-    text = text.strip()
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
 
 def _clean(x: float) -> float:
     """``x`` without the last-digit noise of linspace (0.006000000000000001 -> 0.006)."""
@@ -880,16 +867,7 @@ def describe_searches(scenario: str, searches: Sequence[DelaySearch], fixed=None
 
 # -- command line -----------------------------------------------------------------------------
 
-def _overrides(pairs) -> dict:
-    """``--set NAME=VALUE`` pairs (a comma list gives a vector, as in ``wavecosim run``)."""
-    out = {}
-    for pair in pairs or ():
-        if "=" not in pair:
-            raise ValueError(f"--set expects NAME=VALUE, got {pair!r}")
-        name, value = (s.strip() for s in pair.split("=", 1))
-        out[name] = ([parse_value(x) for x in value.split(",") if x.strip()] if "," in value
-                     else parse_value(value))
-    return out
+_overrides = parse_overrides
 
 
 def _between(text: str) -> tuple[float, float]:
@@ -1015,27 +993,9 @@ def add_commands(subparsers) -> None:
 
 
 def main(argv=None) -> int:
-    """``python -m cosim.sweep``: just these two commands, with the errors of ``wavecosim``."""
-    from plant import ParameterError
-
-    from .errors import CosimError
-    parser = argparse.ArgumentParser(prog="python -m cosim.sweep",
-                                     description="Parameter sweeps and critical delays.")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-    add_commands(sub)
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (ParameterError, CosimError, ValueError, OSError) as exc:
-        if args.debug:
-            raise
-        print(f"wavecosim: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("wavecosim: interrupted (finished rows kept)", file=sys.stderr)
-        return 130
+    """``python -m cosim.sweep``: the ``sweep`` and ``critical-delay`` commands of ``wavecosim``."""
+    from .cli import main as cli_main
+    return cli_main(argv)
 
 
 if __name__ == "__main__":
