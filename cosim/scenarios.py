@@ -50,6 +50,8 @@ RUN_PARAMETERS = ParameterSet("run", [
     Parameter("record_every", "", "record every k-th sample", 1, low=1, high=10**9, kind="int"),
     Parameter("diverge_limit", "m", "stop as unstable once |e_true.x| or |e_true.y| exceeds this",
               1.0, low=0.0, low_open=True, high=100.0),
+    Parameter("diverge_rate", "rad/s", "stop as unstable once a joint spins faster than this",
+              1000.0, low=0.0, low_open=True, high=1e9),
 ])
 
 #: Every parameter a scenario can set: robot, controllers' model, controllers, run.
@@ -308,7 +310,10 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
                     parameters={"scenario": scenario.name, **p})
     observers = [Recorder(columns, every=p["record_every"]),
-                 DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"]},
+                 # the tip error stays bounded while an arm spins: watch the joint rates too, so
+                 # a violent divergence ends as unstable before the state becomes NaN
+                 DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"],
+                                 **{f"plant.qd[{j + 1}]": p["diverge_rate"] for j in range(n)}},
                                 check_finite=watch)]
     energy = None
     if scenario.kind == "wave":

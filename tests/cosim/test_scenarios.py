@@ -244,3 +244,13 @@ def test_controller_model_error_is_a_parameter():
     assert abs(wrong.column("e_true.y")[-1] - exact.column("e_true.y")[-1]) > 1e-4
     with pytest.raises(ParameterError, match=r"'model_m'.*expected 3 values, got 2"):
         resolve_parameters(find_scenario("fig13"), {"model_m": [0.3, 0.3]})
+
+
+def test_violent_divergence_ends_unstable_not_failed():
+    """Found by the property tests: with very light links the arm spins up within a millisecond
+    while the tip error stays bounded; the joint-rate limit (diverge_rate, 1000 rad/s) stops it
+    as unstable, naming the joint, before the state turns NaN and a controller refuses it."""
+    res = run_scenario("fig13", {"m": [0.03, 0.03, 0.015], "stop": 0.1})
+    assert res.status == "unstable"
+    assert "plant.qd[" in res.message and "exceeds the limit 1000" in res.message
+    assert res.t_end < 0.01

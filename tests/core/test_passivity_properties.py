@@ -1,0 +1,395 @@
+"""Property-based tests of the central promise (SPEC sections 1 and 7): the wave-variable loop is
+passive for any constant delay and wave impedance, so the channel energy E never goes negative and
+the designs of Sections V and VI never diverge; law (3) "law on C#1" goes unstable with delay
+(reported here, not asserted). Also: every out-of-range parameter is refused by name.
+
+Ranges drawn (each documented in docs/reliability-properties.md with the runs behind it):
+
+* delay ``T_d = N dt``, N = 1 .. 100 samples (0.1 .. 10 ms; the paper uses 6 ms);
+* wave impedance ``b`` 0.5 .. 200 Nms/rad, log-uniform (the paper uses 10);
+* C#2 stiffness ``K`` 1e2 .. 1e8 Nm/rad (the declared maximum), log-uniform;
+* C#2 damping ``B >= K dt``, twice ``K dt / 2``: the controllers are sampled (0.1 ms, torque
+  held over the sample). A spring sampled that way injects about ``K dt / 2`` of negative damping (the
+  sampled-data passivity condition of haptics), so the continuous-time passivity argument only
+  carries over when C#2's own damping covers it. Below that bound the loop does diverge for small
+  ``b`` (``test_channel_stays_passive_below_the_sampling_limit`` runs there and checks that the
+  channel itself still never goes negative). At exactly ``B = K dt / 2`` the net damping is
+  zero and the loop is marginal: it diverged at K = 1e8 (see the doc), hence the factor 2.
+  ``B`` is drawn as ``K dt / 2`` times 2 .. 2e4, log-uniform, capped at the declared 1e6;
+* virtual inertia ``M_v >= 0.1 kg m^2 + 4 b dt`` (Section V) up to the declared 1e4 kg m^2:
+  ``q_v`` is integrated explicitly and the wave port adds the damping ``b`` to it, so a small
+  ``M_v`` is a sampling limit of the same kind (it diverged at 0.0316 kg m^2 with 1 kg links,
+  ever more slowly as dt shrinks; 0.1 is the paper's value);
+* link masses 0.1 .. 3 kg each, log-uniform (defaults 0.3, 0.3, 0.15; "heavy" preset 2, 2, 1):
+  C#1's fixed Cartesian gains ``Kd``, ``Dd`` sampled at 0.1 ms make even law (3) without any
+  delay diverge once the links weigh about a quarter of the defaults, which says nothing about
+  the wave channel;
+* target step ``|x|, |y| <= 0.1 m`` (so the position step is at most 0.141 m) and
+  ``|phi| <= 0.3 rad`` from ``q0``: the wrist target then stays 0.48 .. 0.93 m from the base, inside
+  the 0 .. 1 m the first two links reach.
+
+Parameter sets whose effective stiffness ``K_c = (T_d/b + 1/K)^-1`` does not exceed the gravity
+Hessian bound are refused at set-up (Remark 1); such draws are discarded with ``assume`` after
+checking that the refusal is exactly that one, and counted as a hypothesis event.
+
+Open finding: the Section V soak fails at a one-sample delay with a very large ``B`` (e.g.
+``b = 100, K = 1e6, B = 5e4, m = (1, 1, 1), M_v = 1``; sampling-like, see the doc, item 3).
+
+Run ``pytest tests/core/test_passivity_properties.py --hypothesis-show-statistics`` to see the
+events (refusals, the outcome of law (3) per example); ``pytest -m soak`` runs the long versions.
+"""
+
+import math
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, event, given, note, settings
+from hypothesis import strategies as st
+
+from controllers import QbarConvergenceError, effective_stiffness
+from controllers.task import target_pose
+from cosim.scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters, run_scenario
+from plant import ARM_PARAMETERS, ParameterError, PlanarArm
+
+DT = 1e-4                       # s, the sample period of every controller (default, not drawn)
+STOP = 2.0                      # s, the "never diverge" horizon of the CI and soak properties
+STOP_BELOW_LIMIT = 0.5          # s, enough for the sampled-data divergence (it grows in ms)
+Q0 = tuple(ARM_PARAMETERS["q0"].default)
+L = tuple(ARM_PARAMETERS["l"].default)
+
+#: Tolerance on E >= 0. E is a running sum E0 + sum dt (P_in - P_out) over up to 20000 samples;
+#: each term is bounded by the energy in the lines (a sample's wave energy dt |u|^2 / 2 is part
+#: of it), so rounding stays below ~ n eps max E = 20000 * 2.2e-16 = 4.4e-12 max E. We allow
+#: 1e-9 times the largest E seen so far, plus 1e-12 J: more than 200 times that bound, and still
+#: 100 times below the smallest true minimum seen in any run (~ 2e-7 J, at b = 200 and N = 1).
+E_REL_TOL = 1e-9
+E_ABS_TOL = 1e-12           # J
+
+CI = settings(max_examples=20, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+CI_SHORT = settings(CI, max_examples=15)
+CI_PARAMETERS = settings(CI, max_examples=150)
+SOAK = settings(CI, max_examples=300)       # selected with ``pytest -m soak`` only
+
+SECTION_V, SECTION_VI, LAW_3 = "wave-virtual-inertia-0.1", "wave-no-virtual-inertia", "reference-law-on-c1"
+
+
+# -- strategies -----------------------------------------------------------------------------
+
+def log_uniform(lo, hi):
+    """Floats spread evenly in log10 between lo and hi (both included)."""
+    return st.floats(math.log10(lo), math.log10(hi)).map(lambda e: min(max(10.0 ** e, lo), hi))
+
+
+def sampling_damping_bound(K):
+    """``K dt / 2`` [Nms/rad]: the negative damping a spring sampled with a zero-order hold adds."""
+    return K * DT / 2.0
+
+
+def virtual_inertia_bound(b):
+    """Smallest ``M_v`` drawn [kg m^2]: ``0.1 + 4 b dt`` (sampling limit of q_v, see the doc)."""
+    return 0.1 + 4.0 * b * DT
+
+
+def wrist_distance(r_step):
+    """Distance from the base to the wrist (end of link 2) at the target ``f(q0) + r_step``."""
+    x, y, phi = target_pose(PlanarArm().forward_kinematics(Q0), r_step)
+    return math.hypot(x - L[2] * math.cos(phi), y - L[2] * math.sin(phi))
+
+
+@st.composite
+def wave_cases(draw, design="VI", below_sampling_limit=False):
+    """One draw of delay, impedance, C#2 gains, masses and target step (and M_v for "V")."""
+    n = draw(st.integers(1, 100))
+    b = draw(log_uniform(0.5, 200.0))
+    K = draw(log_uniform(1e2, 1e8))
+    if below_sampling_limit:
+        B = draw(st.floats(0.0, sampling_damping_bound(K), exclude_max=True))
+    else:
+        B = min(draw(log_uniform(2.0, 2e4)) * sampling_damping_bound(K), 1e6)
+    m = tuple(draw(log_uniform(0.1, 3.0)) for _ in range(3))
+    r_step = (draw(st.floats(-0.1, 0.1)), draw(st.floats(-0.1, 0.1)), draw(st.floats(-0.3, 0.3)))
+    case = {"T_d": n / 10000, "b": b, "K": K, "B": B, "m": m, "r_step": r_step}
+    if design == "V":
+        case["M_v"] = draw(log_uniform(virtual_inertia_bound(b), 1e4))
+    return case
+
+
+# -- helpers --------------------------------------------------------------------------------
+
+def describe(case):
+    return ", ".join(f"{k}={v!r}" for k, v in case.items())
+
+
+def run_wave(scenario, case, stop):
+    """Run a wave scenario in-process; discard (assume) draws refused by Remark 1, after
+    checking that the refusal is exactly that one and that nothing else is refused."""
+    Kc = effective_stiffness(case["T_d"], case["b"], case["K"])
+    bound = PlanarArm(L, case["m"]).gravity_hessian_bound((0,))   # C#2 drives the base joint
+    try:
+        res = run_scenario(scenario, {**case, "stop": stop}, backend="inprocess")
+    except QbarConvergenceError as exc:
+        assert Kc <= bound and "Remark 1" in str(exc), (
+            f"refused although K_c = {Kc:.6g} > gravity Hessian bound {bound:.6g}: {exc}")
+        event("refused at set-up: K_c <= gravity Hessian bound (Remark 1)")
+        assume(False)
+    assert Kc > bound, f"K_c = {Kc:.6g} <= bound {bound:.6g} should have been refused (Remark 1)"
+    note(f"{scenario}: {res.status} at t = {res.t_end:.4f} s {res.message}")
+    return res
+
+
+def energy_violation(E):
+    """Largest amount by which E[k] falls below -(1e-12 J + 1e-9 max_{j<=k} E[j]), over the
+    finite samples (a diverged run may end in inf/NaN); 0 when E never does."""
+    E = np.asarray(E, dtype=float)
+    finite = np.isfinite(E)
+    if not finite.any():
+        return 0.0
+    # a run stops at its first non-finite value, so the finite samples are a prefix
+    E = E[: int(np.argmin(finite)) if not finite.all() else len(E)]
+    floor = -(E_ABS_TOL + E_REL_TOL * np.maximum.accumulate(np.abs(E)))
+    return float(max(0.0, np.max(floor - E)))
+
+
+def assert_channel_passive(res, case):
+    E = res.column("E_channel")
+    assert len(E) > 0, f"no sample recorded ({res.status}: {res.message})"
+    assert "passivity violated" not in res.message, f"{describe(case)}: {res.message}"
+    excess = energy_violation(E)
+    k = int(np.argmin(E))
+    assert excess == 0.0, (
+        f"channel energy went negative beyond rounding: min E = {E[k]:.6g} J at t = "
+        f"{res.column('time')[k]:.4f} s (by {excess:.3g} J) for {describe(case)}")
+
+
+def assert_never_diverges(res, case, stop):
+    assert res.status == "complete", (
+        f"expected a complete {stop:g} s run, got {res.status} at t = {res.t_end:.4f} s: "
+        f"{res.message} for {describe(case)}")
+    assert np.all(np.isfinite(res.column("E_channel")))
+
+
+def run_law3(case, stop):
+    """Law (3) with C#1 evaluating it (Fig. 8 placement), same delay, masses and step."""
+    law = run_scenario(LAW_3, {"T_d": case["T_d"], "m": case["m"], "r_step": case["r_step"],
+                               "stop": stop}, backend="inprocess")
+    assert law.status in ("complete", "unstable"), (
+        f"law (3) on C#1 neither completed nor diverged cleanly: {law.status}: {law.message} "
+        f"for T_d={case['T_d']!r}, m={case['m']!r}, r_step={case['r_step']!r}")
+    return law
+
+
+# -- the promise: Section VI (and law (3) on the same draws) --------------------------------
+
+def check_section_vi(case):
+    assert 0.3 < wrist_distance(case["r_step"]) < 0.97, "target out of the drawn reach"
+    res = run_wave(SECTION_VI, case, STOP)
+    assert_channel_passive(res, case)
+    assert_never_diverges(res, case, STOP)
+    law = run_law3(case, STOP)
+    event(f"law (3) on C#1 over {STOP:g} s: {law.status}")
+    note(f"law (3) on C#1: {law.status} at t = {law.t_end:.4f} s {law.message}")
+
+
+@CI
+@given(wave_cases("VI"))
+def test_section_vi_is_passive_and_never_diverges(case):
+    """Section VI: for random delay (1..100 samples), b, K, B >= K dt, masses and target step,
+    the channel energy never goes below -(1e-12 J + 1e-9 max E) (rounding of a 20000-term sum
+    of terms bounded by E, with a factor > 200 of margin) and the 2 s run completes (no
+    |e_true| > 1 m, nothing non-finite). For the same draw, law (3) on C#1 must complete or
+    diverge cleanly (status never "failed"); whether it diverged is reported as an event."""
+    check_section_vi(case)
+
+
+@pytest.mark.soak
+@SOAK
+@given(wave_cases("VI"))
+def test_section_vi_is_passive_and_never_diverges_soak(case):
+    """The Section VI property over 300 draws (same ranges, tolerances and law (3) report)."""
+    check_section_vi(case)
+
+
+# -- the promise: Section V with a random virtual inertia -----------------------------------
+
+def check_section_v(case):
+    res = run_wave(SECTION_V, case, STOP)
+    assert_channel_passive(res, case)
+    assert_never_diverges(res, case, STOP)
+
+
+@CI_SHORT
+@given(wave_cases("V"))
+def test_section_v_is_passive_and_never_diverges(case):
+    """Section V with M_v from 0.1 + 4 b dt to 1e4 kg m^2 (log-uniform), other ranges as for
+    Section VI: E never below -(1e-12 J + 1e-9 max E), and the 2 s run completes."""
+    check_section_v(case)
+
+
+@pytest.mark.soak
+@pytest.mark.xfail(strict=False, reason=(
+    "open limit: Section V diverges at a one-sample delay with a very large C#2 damping B "
+    "(see test_section_v_one_sample_delay_large_damping_limit); the channel stays passive"))
+@SOAK
+@given(wave_cases("V"))
+def test_section_v_is_passive_and_never_diverges_soak(case):
+    """The Section V property over 300 draws."""
+    check_section_v(case)
+
+
+class Diverged(Exception):
+    """The pinned Section V limit below: the run diverged (the expected failure)."""
+
+
+@pytest.mark.xfail(strict=True, raises=Diverged, reason=(
+    "open limit, not yet characterized: with T_d = one sample and B = 1000 K dt/2, Section V's "
+    "sampled loop diverges (e_true.x = 1.415 m at 0.2124 s) although the channel energy stays "
+    "positive; halving dt only delays it; Section VI at the same point completes"))
+def test_section_v_one_sample_delay_large_damping_limit():
+    """The counterexample the Section V soak found, pinned: T_d = 0.1 ms, b = 100, K = 1e6,
+    B = 5e4, m = (1, 1, 1), M_v = 1, no step. Expected by the promise: completes over 0.5 s with
+    the channel energy >= 0. Observed: the channel energy stays >= 0 but the run diverges."""
+    from cosim.scenarios import run_scenario
+    values = {"T_d": 0.0001, "b": 100.0, "K": 1e6, "B": 5e4, "m": [1.0, 1.0, 1.0], "M_v": 1.0,
+              "r_step": [0.0, 0.0, 0.0], "stop": 0.5}
+    res = run_scenario("wave-virtual-inertia-0.1", values, backend="inprocess")
+    assert res.column("E_channel").min() >= 0.0       # the channel itself stays passive
+    if res.status != "complete":
+        raise Diverged(res.message)
+
+
+# -- the channel alone, beyond the sampled-data limit ---------------------------------------
+
+def check_below_limit(design, case):
+    res = run_wave(design, case, STOP_BELOW_LIMIT)
+    assert_channel_passive(res, case)
+    # the loop itself may diverge here (that is the documented limit); record how it ended
+    event(f"B < K dt/2, {design}: {res.status}")
+    if res.status == "failed":
+        event("diverged but ended 'failed' (non-finite input) instead of 'unstable'")
+
+
+@CI_SHORT
+@given(st.sampled_from([SECTION_VI, SECTION_V]).flatmap(
+    lambda d: st.tuples(st.just(d), wave_cases("V" if d == SECTION_V else "VI",
+                                               below_sampling_limit=True))))
+def test_channel_stays_passive_below_the_sampling_limit(design_case):
+    """With C#2's damping below K dt/2 (including B = 0), where the sampled loop can diverge,
+    the wave channel itself is still passive: its energy (exactly the energy of the waves in
+    the two delay lines, in discrete time too) never goes below -(1e-12 J + 1e-9 x the largest
+    E so far), over 0.5 s or until the run stops. Only the finite prefix is checked."""
+    check_below_limit(*design_case)
+
+
+@pytest.mark.soak
+@SOAK
+@given(st.sampled_from([SECTION_VI, SECTION_V]).flatmap(
+    lambda d: st.tuples(st.just(d), wave_cases("V" if d == SECTION_V else "VI",
+                                               below_sampling_limit=True))))
+def test_channel_stays_passive_below_the_sampling_limit_soak(design_case):
+    """The below-the-limit channel property over 300 draws."""
+    check_below_limit(*design_case)
+
+
+# -- law (3) over a fixed grid: the divergence statistics -----------------------------------
+
+def law3_grid(delays, presets, stop):
+    rows = []
+    for preset in presets:
+        for n in delays:
+            law = run_scenario(LAW_3, {"T_d": n / 10000, "preset": preset, "stop": stop},
+                               backend="inprocess")
+            assert law.status in ("complete", "unstable"), (
+                f"law (3) on C#1, T_d = {n / 10:g} ms, preset {preset}: {law.status}: {law.message}")
+            rows.append((preset, n / 10, law.status, law.t_end))
+    diverged = sum(r[2] == "unstable" for r in rows)
+    print(f"\nlaw (3) on C#1, paper step, {stop:g} s: diverged in {diverged} of {len(rows)}",
+          file=sys.stderr)
+    for preset, ms, status, t in rows:
+        print(f"  preset {preset:7s} T_d = {ms:5.1f} ms: {status:8s} t_end = {t:.4f} s",
+              file=sys.stderr)
+    return rows
+
+
+def test_law3_on_c1_divergence_over_a_grid():
+    """Law (3) on C#1 (Fig. 8 placement), default robot, paper step, delays 0.5 .. 10 ms over
+    1 s: prints which runs diverged (reported, not asserted); asserts only that each run either
+    completed or stopped cleanly as unstable, never "failed"."""
+    rows = law3_grid((5, 10, 20, 40, 60, 100), ("default",), 1.0)
+    assert len(rows) == 6
+
+
+@pytest.mark.soak
+def test_law3_on_c1_divergence_over_a_grid_soak():
+    """The law (3) grid over 1 .. 100 samples of delay, both robot presets, 2 s."""
+    rows = law3_grid((1, 2, 5, 10, 20, 30, 40, 60, 80, 100), ("default", "heavy"), STOP)
+    assert len(rows) == 20
+
+
+# -- every out-of-range value is refused by name, never simulated --------------------------
+
+NUMERIC = tuple(p for p in SCENARIO_PARAMETERS if p.kind in ("real", "int", "vector", "ints"))
+INTEGER_KINDS = ("int", "ints")
+
+
+def valid_vector(p):
+    """A valid value of the vector parameter ``p`` (3 links, one C#2 joint)."""
+    if p.default is not None:
+        return list(p.default)
+    return list(ARM_PARAMETERS[p.name.removeprefix("model_")].default)   # model_l, model_m
+
+
+def outside(p):
+    """Scalars just and far outside the declared range of ``p``, and the non-finite ones."""
+    options = []
+    if p.low is not None:
+        lo = float(p.low)
+        edge = lo if p.low_open else math.nextafter(lo, -math.inf)
+        options += [st.just(edge), st.floats(max_value=lo, exclude_max=not p.low_open,
+                                             allow_nan=False, allow_infinity=False)]
+        if p.kind in INTEGER_KINDS:
+            options.append(st.integers(max_value=int(lo) - 1))
+    if p.high is not None:
+        hi = float(p.high)
+        edge = hi if p.high_open else math.nextafter(hi, math.inf)
+        options += [st.just(edge), st.floats(min_value=hi, exclude_min=not p.high_open,
+                                             allow_nan=False, allow_infinity=False)]
+        if p.kind in INTEGER_KINDS:
+            options.append(st.integers(min_value=int(hi) + 1))
+    options.append(st.sampled_from([math.nan, math.inf, -math.inf]))
+    return st.one_of(options)
+
+
+@st.composite
+def out_of_range_values(draw):
+    p = draw(st.sampled_from(NUMERIC))
+    bad = draw(outside(p))
+    if p.kind in ("vector", "ints"):
+        value = valid_vector(p)
+        value[draw(st.integers(0, len(value) - 1))] = bad
+        return p, tuple(value)
+    return p, bad
+
+
+def assert_refused_by_name(name, value):
+    scenario = find_scenario("fig13")
+    with pytest.raises(ParameterError) as info:
+        resolve_parameters(scenario, {name: value})
+    assert f"'{name}'" in str(info.value) and info.value.parameter == name, (
+        f"{name} = {value!r} refused, but the error names {info.value.parameter!r}: {info.value}")
+    with pytest.raises(ParameterError, match=f"'{name}'"):          # never simulated
+        run_scenario(scenario, {name: value}, backend="inprocess")
+
+
+@CI_PARAMETERS
+@given(out_of_range_values())
+def test_out_of_range_parameters_are_refused_by_name(p_value):
+    """For every declared numeric parameter (reals, integers, vectors with one bad element),
+    a value just outside [low, high] (respecting open bounds: the bound itself for an open
+    one, the next float for a closed one), far outside, NaN or +-inf, is refused
+    by ParameterError naming 'name' both by resolve_parameters and by run_scenario (so it is
+    never simulated). Exact: no tolerance."""
+    p, value = p_value
+    event(f"parameter {p.name}")
+    assert_refused_by_name(p.name, value)
