@@ -270,7 +270,8 @@ def _agreement(series) -> dict:
 
 
 def _long_run(fmu_dir, say) -> dict:
-    """60 s simulated through FMUs, recording every millisecond: peak resident memory."""
+    """60 s simulated through FMUs, recording every millisecond: peak resident memory; and the
+    wall time of ``wavecosim reproduce`` from built FMUs."""
     say("60 s run (memory)")
     code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
             "from cosim.scenarios import build;"
@@ -283,7 +284,17 @@ def _long_run(fmu_dir, say) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"60 s run failed:\n{proc.stderr[-3000:]}")
     status, rows, wall, rss = proc.stdout.split()
-    return {"status": status, "rows": int(rows), "wall_s": float(wall), "peak_rss_mb": float(rss)}
+    say("wavecosim reproduce with built FMUs")
+    with tempfile.TemporaryDirectory(prefix="wavecosim_bench_reproduce_") as out:
+        t0 = time.perf_counter()
+        rep = subprocess.run([sys.executable, "-m", "cosim.cli", "reproduce", "--out", out,
+                              "--fmus", str(fmu_dir), "--quiet"], capture_output=True, text=True,
+                             timeout=3600)
+        reproduce_s = time.perf_counter() - t0
+    if rep.returncode != 0:
+        raise RuntimeError(f"reproduce failed:\n{rep.stderr[-3000:]}")
+    return {"status": status, "rows": int(rows), "wall_s": float(wall), "peak_rss_mb": float(rss),
+            "reproduce_s": reproduce_s}
 
 
 def _targets(table, long) -> list[dict]:
@@ -302,6 +313,7 @@ def _targets(table, long) -> list[dict]:
     add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
+        add("wavecosim reproduce from built FMUs under 30 s", long["reproduce_s"], 30.0, "lower")
     return rows
 
 
@@ -333,7 +345,8 @@ def format_report(r: dict) -> str:
     if r.get("long_run"):
         lg = r["long_run"]
         lines.append(f"60 s run, recording every ms: {lg['status']}, {lg['rows']} rows, "
-                     f"{lg['wall_s']:.1f} s wall, peak RSS {lg['peak_rss_mb']:.0f} MB")
+                     f"{lg['wall_s']:.1f} s wall, peak RSS {lg['peak_rss_mb']:.0f} MB; "
+                     f"wavecosim reproduce: {lg['reproduce_s']:.1f} s")
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
                      f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"
