@@ -74,7 +74,8 @@ def test_reference_wiring_equals_delayed_reference_object(placement):
     stop = 0.03 if placement == "law_on_c2" else 0.2
     name = {"none": "reference-no-delay", "law_on_c1": "reference-law-on-c1",
             "cross": "reference-cross", "law_on_c2": "reference-law-on-c2"}[placement]
-    res = run_scenario(name, {"stop": stop})
+    # the fast-diverging placement spins past the joint-rate stop: compare the whole window
+    res = run_scenario(name, {"stop": stop, "diverge_rate": 1e9})
     arm = PlanarArm()
     c1, c2 = joint_indices((1,), 3)
     N = 0 if placement == "none" else 60
