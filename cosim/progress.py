@@ -8,7 +8,15 @@ from typing import Sequence, TextIO
 
 from .observers import Observer, RunInfo
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "draw_bar"]
+
+
+def draw_bar(stream: TextIO, label: str, done: int, total: int, text: str,
+             width: int = 24) -> None:
+    """Redraw one progress line: ``label [####....] text`` (shared by runs and sweeps)."""
+    fill = int(width * done / max(1, total))
+    stream.write(f"\r{label} [{'#' * fill}{'.' * (width - fill)}] {text} ")
+    stream.flush()
 
 
 class Progress(Observer):
@@ -58,12 +66,10 @@ class Progress(Observer):
         n = max(1, self.info.n_steps)
         rate = done / max(now - self.t0, 1e-9)
         left = (n - done) / rate
-        fill = int(self.width * done / n)
         t_sim = self.info.start + done * self.info.step
-        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (self.width - fill)}] "
-                          f"t = {t_sim:.3f}/{self.info.stop:.3f} s  {rate:,.0f} steps/s  "
-                          f"{left:.1f} s left ")
-        self.stream.flush()
+        draw_bar(self.stream, self.label, done, n,
+                 f"t = {t_sim:.3f}/{self.info.stop:.3f} s  {rate:,.0f} steps/s  {left:.1f} s left",
+                 self.width)
         self.shown = True
 
     def finish(self) -> None:

@@ -53,6 +53,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from .errors import ConfigurationError
 from .options import parse_overrides, parse_value
+from .progress import draw_bar
 from .result import atomic_write
 
 __all__ = ["parse_grid", "parse_value", "grid_points", "point_key", "run_point", "fmu_bundle",
@@ -416,10 +417,8 @@ class SweepProgress:
         elapsed = max(time.perf_counter() - self.t0, 1e-9)
         rate = done / elapsed
         left = f"{(self.total - done) / rate:.0f} s left" if rate > 0 else "-"
-        fill = int(self.width * done / max(1, self.total))
-        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (self.width - fill)}] "
-                          f"{done}/{self.total} runs  {rate:.2f} runs/s  {left} ")
-        self.stream.flush()
+        draw_bar(self.stream, self.label, done, self.total,
+                 f"{done}/{self.total} runs  {rate:.2f} runs/s  {left}", self.width)
         self.shown = True
 
     def finish(self) -> None:
