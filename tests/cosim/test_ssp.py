@@ -302,3 +302,27 @@ def test_cli_refuses_a_hostile_package_in_one_line(packages, tmp_path):
                           str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "contains '..'" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1 and not (tmp_path / "evil.txt").exists()
+
+
+@pytest.mark.parametrize("scheme", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("name", ["fig7", "fig8", "reference-cross", "reference-law-on-c2",
+                                  "fig9", "fig10"])
+def test_every_scenario_exports_and_reimports_exactly(fmu_dir, tmp_path, name, scheme):
+    """Every scenario (delays on waves, or on joint angles and torques for law (3)) exported for
+    either scheme and run by this master equals the direct run with that scheme bit for bit
+    on the joint angles (0.05 s). law (3) on C#2 diverges within that time: the direct run's
+    divergence stop ends it first (a package carries no observers, so its run goes on until a
+    component refuses a NaN); every row both have must agree."""
+    path = export_ssp(name, {"stop": 0.05}, tmp_path / f"{name}.ssp", scheme=scheme,
+                      fmu_dir=fmu_dir)
+    res = run_package(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = run_scenario(name, {"stop": 0.05, "algorithm": scheme}, backend="inprocess")
+    if ref.status == "complete":
+        assert res.status == "complete" and len(res) == len(ref)
+    else:
+        assert ref.status == "unstable" and len(res) >= len(ref)
+    n = len(ref)
+    for i in (1, 2, 3):
+        assert np.array_equal(res.column(f"plant.q[{i}]")[:n], ref.column(f"q[{i}]"))
