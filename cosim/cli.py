@@ -59,8 +59,11 @@ def _cmd_parameters(args) -> int:
 
 
 def _cmd_build(args) -> int:
+    from controllers import joint_indices
     from fmus.build import build_fmus
-    paths = build_fmus(args.out)
+    joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
+    joint_indices(joints, args.links)           # refuses an impossible structure by name
+    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints)
     if not args.quiet:
         for kind, path in paths.items():
             print(f"{kind:10s} {path}")
@@ -277,9 +280,14 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Build every FMU (FMI 2.0 co-simulation, pythonfmu) into DIR. "
                                     "They run in any FMI host that provides Python >= 3.11; the "
                                     "core travels inside each FMU.",
-                        epilog="example:\n  wavecosim build --out build/fmus",
+                        epilog="examples:\n  wavecosim build --out build/fmus\n"
+                               "  wavecosim build --links 4 --c2-joints 1,2 --out fmus4",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     bu.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    bu.add_argument("--links", type=int, default=3,
+                    help="number of links of the arm, fixed in the FMUs (default 3)")
+    bu.add_argument("--c2-joints", default="1", metavar="J[,J...]",
+                    help="joints driven by C#2, 1 = base, fixed in the FMUs (default 1)")
     bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
     bu.set_defaults(func=_cmd_build)
     pa = sub.add_parser("parameters", help="list every parameter: unit, meaning, default, range",

@@ -340,3 +340,24 @@ assert r.status == 'complete'
     assert out.returncode == 0, out.stderr[-3000:]
     bad = [block for block in out.stderr.split("\n\n") if "free'd" in block and "Wavecosim" in block]
     assert bad == [], bad[0]
+
+
+def test_other_structure_builds_and_matches_inprocess(tmp_path):
+    """`wavecosim build --links 4 --c2-joints 1,2` builds FMUs whose interfaces carry four
+    joints and two C#2 joints; Section VI with a 4-link arm through them equals the in-process
+    run bit for bit (0.05 s); a structure C#1 could not drive is refused by name."""
+    out = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--links", "4",
+                          "--c2-joints", "1,2", "--out", str(tmp_path), "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert read_config(tmp_path / "c1.fmu")["n_links"] == 4
+    values = {"l": [0.4, 0.4, 0.3, 0.2], "m": [0.4, 0.3, 0.2, 0.1], "q0": [1.2, -1.2, -0.6, -0.3],
+              "c2_joints": [1, 2], "stop": 0.05}
+    f = run_scenario("fig13", values, backend="fmu", fmu_dir=tmp_path)
+    i = run_scenario("fig13", values, backend="inprocess")
+    assert f.status == i.status == "complete" and "qv[2]" in f.columns
+    assert np.array_equal(f.data, i.data)
+    bad = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--links", "2",
+                          "--c2-joints", "1,2", "--out", str(tmp_path / "x")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "'c2_joints' = [1, 2]" in bad.stderr
