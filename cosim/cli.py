@@ -263,6 +263,18 @@ def _cmd_validate(args) -> int:
     return min(problems, 100)
 
 
+def _run_options(p: argparse.ArgumentParser, set_help: str) -> None:
+    """The options of every command that runs scenarios: --backend, --fmus, --set, --quiet."""
+    p.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
+                   help="components as FMUs (default) or as the same blocks in-process")
+    p.add_argument("--fmus", metavar="DIR", default=None,
+                   help="folder of the built FMUs (default: build/fmus, built when missing or "
+                        "out of date)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing but errors (no progress bar)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="wavecosim", formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -308,15 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "
                                       ".ssp package")
     run.add_argument("--out", default="out", help="output folder (default: out)")
-    run.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
-                     help="components as FMUs (default) or as the same blocks in-process")
-    run.add_argument("--fmus", metavar="DIR", default=None,
-                     help="folder of the built FMUs (default: build/fmus, built when missing "
-                          "or out of date)")
-    run.add_argument("--set", action="append", metavar="NAME=VALUE",
-                     help="override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
-    run.add_argument("--quiet", action="store_true",
-                     help="print nothing but errors (no progress bar)")
+    _run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
     run.set_defaults(func=_cmd_run)
     ex = sub.add_parser(
         "export-ssp", help="write a scenario as an SSP 1.0 package (delays through delay-line FMUs)",
@@ -345,13 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
                "  wavecosim reproduce --out short --set stop=0.2",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     rep.add_argument("--out", default="out", help="output folder (default: out)")
-    rep.add_argument("--set", action="append", metavar="NAME=VALUE",
-                     help="override a parameter in every scenario")
-    rep.add_argument("--backend", choices=("fmu", "inprocess"), default="fmu",
-                     help="FMUs (default) or the same blocks in-process")
-    rep.add_argument("--fmus", metavar="DIR", default=None,
-                     help="folder of the built FMUs (default: build/fmus, built when needed)")
-    rep.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    _run_options(rep, "override a parameter in every scenario")
     rep.set_defaults(func=_cmd_reproduce)
     val = sub.add_parser(
         "validate", help="validate built FMUs (fmpy); exit status = number of problems",
