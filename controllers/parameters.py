@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from plant.parameters import Parameter, ParameterError, ParameterSet
+from plant.parameters import Parameter, ParameterError, ParameterSet, whole_multiple
 
 __all__ = ["CONTROL_PARAMETERS", "DESIGNS", "PLACEMENTS", "delay_samples", "joint_indices"]
 
@@ -65,10 +65,9 @@ def delay_samples(T_d: float, dt: float) -> int:
     """Number of samples N = T_d / dt; refuse a delay that is not a whole number of them."""
     T_d = CONTROL_PARAMETERS["T_d"].validate(T_d, "controller")
     dt = CONTROL_PARAMETERS["dt"].validate(dt, "controller")
-    ratio = T_d / dt
-    n = round(ratio)
-    if abs(ratio - n) > 1e-9 * max(1.0, abs(n)):
+    n, ratio = whole_multiple(T_d, dt)
+    if n is None:
         raise ParameterError(
             f"controller parameter 'T_d' = {T_d:g} s is not a whole number of sample periods "
             f"dt = {dt:g} s (T_d/dt = {ratio:.6g})", parameter="T_d", value=T_d, owner="controller")
-    return int(n)
+    return n

@@ -11,12 +11,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from plant.parameters import WHOLE_TOLERANCE, whole_multiple
+
 from .errors import ConfigurationError, WiringError
 
 __all__ = ["Connection", "split_endpoint", "whole_steps", "STEP_TOLERANCE"]
 
 #: Relative tolerance on "duration / step is a whole number".
-STEP_TOLERANCE = 1e-9
+STEP_TOLERANCE = WHOLE_TOLERANCE
 
 
 def split_endpoint(endpoint: str) -> tuple[str, str]:
@@ -57,13 +59,12 @@ def whole_steps(duration: float, step: float, what: str) -> int:
         raise ConfigurationError(f"{what} must be a number of seconds, not {duration!r}")
     if not math.isfinite(duration) or duration < 0:
         raise ConfigurationError(f"{what} {duration!r} s must be finite and >= 0")
-    ratio = duration / step
-    n = round(ratio)
-    if abs(ratio - n) > STEP_TOLERANCE * max(1, abs(n)):
+    n, ratio = whole_multiple(duration, step)
+    if n is None:
         raise ConfigurationError(
             f"{what} {duration!r} s is not a whole number of steps of {step!r} s ({ratio:.10g} steps)"
         )
-    return int(n)
+    return n
 
 
 @dataclass(frozen=True)

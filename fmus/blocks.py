@@ -23,6 +23,7 @@ from controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceCont
                          WaveJointController, consistent_start, delay_samples, joint_indices)
 from controllers.task import target_pose
 from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
+from plant.parameters import whole_multiple
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "BLOCKS",
@@ -114,9 +115,8 @@ def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:
 
 def samples_per_step(h: float, dt: float, who: str) -> int:
     """How many samples of period ``dt`` a communication step ``h`` holds; refuse a fraction."""
-    ratio = h / dt
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, n):
+    n, ratio = whole_multiple(h, dt)
+    if n is None or n < 1:
         raise StepError(f"{who} is sampled every dt = {dt:g} s: a communication step of {h:g} s "
                         f"is not a whole number of samples ({ratio:.6g})")
     return n

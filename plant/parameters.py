@@ -13,7 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-__all__ = ["Parameter", "ParameterError", "ParameterSet", "closest"]
+__all__ = ["Parameter", "ParameterError", "ParameterSet", "closest", "whole_multiple",
+           "WHOLE_TOLERANCE"]
 
 
 class ParameterError(ValueError):
@@ -34,6 +35,18 @@ class ParameterError(ValueError):
         self.parameter = parameter
         self.value = value
         self.owner = owner
+
+
+#: Relative tolerance of "a whole number of steps/samples" everywhere in the project.
+WHOLE_TOLERANCE = 1e-9
+
+
+def whole_multiple(value: float, unit: float) -> tuple[int | None, float]:
+    """``(n, value/unit)`` with ``n`` the whole number of ``unit`` in ``value``, or None when
+    ``value/unit`` is farther than ``WHOLE_TOLERANCE * max(1, |n|)`` from one."""
+    ratio = value / unit
+    n = round(ratio)
+    return (int(n) if abs(ratio - n) <= WHOLE_TOLERANCE * max(1, abs(n)) else None), ratio
 
 
 def closest(name: str, candidates: Iterable[str], n: int = 3) -> list[str]:
