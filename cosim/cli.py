@@ -63,7 +63,7 @@ def _cmd_build(args) -> int:
     from fmus.build import build_fmus
     joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
     joint_indices(joints, args.links)           # refuses an impossible structure by name
-    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints)
+    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=args.shell)
     if not args.quiet:
         for kind, path in paths.items():
             print(f"{kind:10s} {path}")
@@ -289,9 +289,10 @@ def build_parser() -> argparse.ArgumentParser:
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sc.set_defaults(func=_cmd_scenarios)
     bu = sub.add_parser("build", help="build the FMUs (plant, C#1, C#2, law (3), delay line)",
-                        description="Build every FMU (FMI 2.0 co-simulation, pythonfmu) into DIR. "
-                                    "They run in any FMI host that provides Python >= 3.11; the "
-                                    "core travels inside each FMU.",
+                        description="Build every FMU (FMI 2.0 co-simulation) into DIR. On "
+                                    "linux64 they run in any FMI host (a Python host's "
+                                    "interpreter, else an embedded libpython >= 3.11); on other "
+                                    "platforms in a Python host. The core travels inside each FMU.",
                         epilog="examples:\n  wavecosim build --out build/fmus\n"
                                "  wavecosim build --links 4 --c2-joints 1,2 --out fmus4",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -300,6 +301,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="number of links of the arm, fixed in the FMUs (default 3)")
     bu.add_argument("--c2-joints", default="1", metavar="J[,J...]",
                     help="joints driven by C#2, 1 = base, fixed in the FMUs (default 1)")
+    bu.add_argument("--shell", choices=("native", "pythonfmu"), default="native",
+                    help="the FMUs' linux64 binary: wavecosim's FMI shell, compiled now (needs "
+                         "gcc and the Python headers; failures return fmi2Error), or pythonfmu's "
+                         "generic one (failures return fmi2Discard or fmi2Fatal) (default native)")
     bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
     bu.set_defaults(func=_cmd_build)
     pa = sub.add_parser("parameters", help="list every parameter: unit, meaning, default, range",
@@ -380,6 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     import warnings
 
+    from fmus.build import BuildError
     from plant import ParameterError
     from .errors import CosimError
     parser = build_parser()
@@ -388,7 +394,7 @@ def main(argv=None) -> int:
         warnings.formatwarning = lambda message, *a, **k: f"wavecosim: warning: {message}\n"
     try:
         return args.func(args)
-    except (ParameterError, CosimError, ValueError, OSError) as exc:
+    except (ParameterError, CosimError, BuildError, ValueError, OSError) as exc:
         if args.debug:
             raise
         print(f"wavecosim: error: {exc}", file=sys.stderr)

@@ -1,6 +1,12 @@
-"""Build the FMUs (FMI 2.0 co-simulation, pythonfmu): plant, C#1, C#2, law (3), delay line.
+"""Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line.
 
-Each FMU gets a generated script with its own module and class name (all pythonfmu FMUs in a
+pythonfmu writes each FMU (model description, resources, its generic binaries); on linux64 the
+binary is then replaced by wavecosim's own FMI shell, `fmus/native/fmi2shell.c`, compiled here
+for the FMU (its module, class and GUID built in): it returns fmi2Error where FMI asks for it
+(pythonfmu's binary can only say fmi2Discard or fmi2Fatal) and crosses into Python once per
+step. ``shell="pythonfmu"`` keeps pythonfmu's binary (no C compiler needed).
+
+Each FMU gets a generated script with its own module and class name (all Python FMUs in a
 process share one interpreter and ``sys.modules``), the core packages ``plant`` and
 ``controllers``, the ``fmus`` shell, and a build configuration fixing the structure: number of
 links, C#2's joints, the delay line's width. Capability flags say the truth: no external tool,
@@ -12,7 +18,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
+import subprocess
+import sysconfig
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -23,10 +32,15 @@ from .blocks import BLOCKS
 from .shell import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
-           "structure_dir", "DEFAULT_DIR", "MissingFmuError"]
+           "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "SHELLS"]
 
 DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
+_NATIVE = Path(__file__).resolve().parent / "native"
+
+#: FMU binaries: wavecosim's FMI shell compiled for linux64 (pythonfmu's for other platforms),
+#: or pythonfmu's everywhere.
+SHELLS = ("native", "pythonfmu")
 
 
 @dataclass(frozen=True)
@@ -57,6 +71,7 @@ class {class_name}(Fmi2Slave):
     version = {version!r}
 
     def __init__(self, **kwargs):
+        kwargs.pop("logging_on", None)   # passed by wavecosim's binary; logging is filtered there
         super().__init__(**kwargs)
         self.shell = BlockShell(self, {kind!r})
         # the calls of every step go straight to the shell (one Python frame less each)
@@ -94,6 +109,10 @@ class MissingFmuError(FileNotFoundError):
     """An FMU the run needs is not where it was asked for."""
 
 
+class BuildError(RuntimeError):
+    """An FMU could not be built (no C compiler, no Python headers, a compiler error)."""
+
+
 _SOURCES = [("plant", None), ("controllers", None), ("fmus", ("__init__.py", "blocks.py", "shell.py"))]
 
 
@@ -102,7 +121,70 @@ def _source_files() -> list[Path]:
     for pkg, names in _SOURCES:
         folder = _ROOT / pkg
         files += sorted(folder / n for n in names) if names else sorted(folder.glob("*.py"))
-    return files
+    return files + [_NATIVE / "fmi2shell.c", _NATIVE / "fmi2_types.h"]
+
+
+def _python_build_info() -> tuple[str, str]:
+    """The Python headers to compile against and the libpython a host without Python loads."""
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        raise BuildError(f"Python.h not found in {include}: install the Python development "
+                         "headers (Debian: python3-dev), or build with --shell pythonfmu")
+    libpython = ""
+    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
+        libdir = sysconfig.get_config_var("LIBDIR") or ""
+        if name and (Path(libdir) / name).is_file():
+            libpython = str(Path(libdir) / name)
+    return include, libpython
+
+
+def compile_shell(dest: Path, *, module: str, class_name: str, guid: str) -> None:
+    """Compile wavecosim's FMI shell for one FMU into ``dest`` (a linux64 shared library)."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if not cc:
+        raise BuildError("no C compiler found (gcc, cc or $CC): the FMUs' linux64 binary is "
+                         "compiled when they are built; install gcc, or build with "
+                         "--shell pythonfmu (pythonfmu's binary: failures are reported as "
+                         "fmi2Discard or fmi2Fatal instead of fmi2Error)")
+    include, libpython = _python_build_info()
+
+    def literal(text: str) -> str:
+        return json.dumps(text)   # a C string literal for ASCII text
+
+    cmd = [cc, "-shared", "-fPIC", "-O2", "-std=gnu11", "-fvisibility=hidden",
+           "-Wl,--no-undefined", f"-I{include}", f"-I{_NATIVE}",
+           f"-DWAVECOSIM_MODULE={literal(module)}", f"-DWAVECOSIM_CLASS={literal(class_name)}",
+           f"-DWAVECOSIM_GUID={literal(guid)}", f"-DWAVECOSIM_LIBPYTHON={literal(libpython)}",
+           "-o", str(dest), str(_NATIVE / "fmi2shell.c"), "-ldl", "-lpthread"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise BuildError(f"the C compiler {cc!r}{' (from $CC)' if os.environ.get('CC') else ''}"
+                         f" could not be run: {exc.strerror}; install gcc, or build with "
+                         "--shell pythonfmu") from None
+    if done.returncode != 0:
+        raise BuildError(f"compiling the FMU binary for {class_name} failed ({cc} exit "
+                         f"{done.returncode}):\n{done.stderr.strip()}")
+
+
+def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path) -> None:
+    """Replace pythonfmu's linux64 binary in ``fmu`` by wavecosim's FMI shell."""
+    from xml.etree import ElementTree
+
+    with zipfile.ZipFile(fmu) as z:
+        guid = ElementTree.fromstring(z.read("modelDescription.xml")).get("guid")
+        entries = [(info, z.read(info)) for info in z.infolist()]
+    binary = f"binaries/linux64/{spec.class_name}.so"
+    so = build_dir / f"{spec.class_name}.so"
+    compile_shell(so, module=f"wavecosim_{spec.kind}_fmu", class_name=spec.class_name, guid=guid)
+    rebuilt = fmu.with_name(fmu.name + ".native")
+    with zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
+        for info, data in entries:
+            if info.filename != binary:
+                z.writestr(info, data)
+        z.write(so, binary)
+    rebuilt.replace(fmu)
 
 
 def source_hash() -> str:
@@ -173,7 +255,7 @@ def fmu_paths(out: str | Path = DEFAULT_DIR) -> dict[str, Path]:
 
 def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
                c2_joints: Sequence[int] = (1,), delay_size: int = 1,
-               kinds: Sequence[str] | None = None) -> dict[str, Path]:
+               kinds: Sequence[str] | None = None, shell: str = "native") -> dict[str, Path]:
     """Build the FMUs into ``out`` and return their paths by kind.
 
     Parameters
@@ -186,20 +268,23 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         Number of signals through the delay-line FMU.
     kinds : sequence of str, optional
         Build only these block kinds.
+    shell : {"native", "pythonfmu"}
+        The linux64 binary: wavecosim's FMI shell (compiled here; needs a C compiler and the
+        Python headers) or pythonfmu's generic one.
     """
-    from pythonfmu import FmuBuilder  # build-time only
-
     from plant import ARM_PARAMETERS
 
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
+    if shell not in SHELLS:
+        raise ValueError(f"shell = {shell!r}: expected one of {', '.join(SHELLS)}")
     defaults = {}
     if n_links != 3:
         base = ARM_PARAMETERS.defaults()
         defaults = {"l": [base["l"][0]] * n_links, "m": [base["m"][0]] * n_links,
                     "q0": [0.2] * n_links}
     config = {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
-              "defaults": defaults, "source_hash": source_hash()}
+              "defaults": defaults, "source_hash": source_hash(), "shell": shell}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     wanted = [s for s in FMUS if kinds is None or s.kind in kinds]
@@ -220,21 +305,37 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
             description = (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
                            f"Structure: {n_links} links, C#2 joints {list(c2_joints)}"
                            + (f", {delay_size} signals" if spec.kind == "delay" else "")
-                           + ". Runs in any host that provides Python >= 3.11 (standard "
-                             "library only); the core travels in resources/.")
+                           + (". linux64: runs in any FMI host (the host's Python, else an "
+                              "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
+                              if shell == "native" else
+                              ". Runs in any host that provides Python >= 3.11")
+                           + " (standard library only); the core travels in resources/.")
             script.write_text(_TEMPLATE.format(title=spec.title, class_name=spec.class_name,
                                                description=description, version=_version(),
                                                kind=spec.kind))
             target = out / spec.file
             tmp_target = out / f".{spec.file}.tmp.fmu"
-            FmuBuilder.build_FMU(
-                script, dest=tmp_target,
-                project_files=packages + [tmp / BUILD_CONFIG],
-                needsExecutionTool=False,
-                canHandleVariableCommunicationStepSize=True,
-                canGetAndSetFMUstate=True,
-                canSerializeFMUstate=True,
-                canBeInstantiatedOnlyOncePerProcess=False)
+            try:
+                _build_one(script, tmp_target, packages + [tmp / BUILD_CONFIG])
+                if shell == "native":
+                    _install_native_shell(tmp_target, spec, tmp)
+            except BaseException:
+                tmp_target.unlink(missing_ok=True)
+                raise
             tmp_target.replace(target)   # atomic: never a half-written FMU under the real name
             paths[spec.kind] = target
     return paths
+
+
+def _build_one(script: Path, dest: Path, project_files: list[Path]) -> None:
+    """pythonfmu's build of one FMU, with the capability flags that are true of it."""
+    from pythonfmu import FmuBuilder  # build-time only
+
+    FmuBuilder.build_FMU(
+        script, dest=dest,
+        project_files=project_files,
+        needsExecutionTool=False,
+        canHandleVariableCommunicationStepSize=True,
+        canGetAndSetFMUstate=True,
+        canSerializeFMUstate=True,
+        canBeInstantiatedOnlyOncePerProcess=False)

@@ -1,6 +1,8 @@
 """The FMI shell, written once for every block: pythonfmu variables, initialization, stepping,
 state and errors. Each FMU's script is a few generated lines that hand their ``Fmi2Slave``
-to a :class:`BlockShell` (see `fmus.build`).
+to a :class:`BlockShell` (see `fmus.build`). On linux64 the FMU's binary is wavecosim's own
+(`fmus/native/fmi2shell.c`), which calls the ``fmi_*`` methods below; other platforms carry
+pythonfmu's generic binary, which calls the pythonfmu methods.
 
 Behaviour an importer can rely on:
 
@@ -8,15 +10,16 @@ Behaviour an importer can rely on:
   the declared default, unit and description; the block is built, and every parameter checked,
   when initialization mode is left;
 * a bad parameter is logged (status error, naming the parameter, its value and the valid range)
-  and makes ``fmi2ExitInitializationMode`` fail (pythonfmu reports an exception there as
-  fmi2Fatal; the instance is unusable, which is the truth);
+  and makes ``fmi2ExitInitializationMode`` return fmi2Error (pythonfmu's binary: fmi2Fatal);
 * a step that fails (an exception in the block, a non-finite input, a communication step that
   is not a whole number of sample periods) is logged with status error, with the traceback for
-  exceptions, and ``fmi2DoStep`` returns fmi2Discard: pythonfmu 0.7 can signal only Discard
-  (``do_step`` returns False) or Fatal (it raises), and Fatal would declare every FMU in the
-  process unusable;
+  exceptions, and ``fmi2DoStep`` returns fmi2Error (pythonfmu's binary can only say
+  fmi2Discard);
 * ``fmi2GetFMUstate``/``fmi2SetFMUstate`` and serialization cover the whole internal state of
   the block, not only the registered variables.
+
+The native binary reads and writes :attr:`BlockShell.values` directly in step mode, so that list
+keeps its identity for the life of the instance (only ever assigned element- or slice-wise).
 """
 
 from __future__ import annotations
@@ -94,7 +97,10 @@ class BlockShell:
         self.slave = slave
         self.kind = kind
         self.config = self._read_config(slave.resources)
-        self.values: list = []                   # value reference -> value
+        self.values: list = []                   # value reference -> value (identity kept)
+        self.fmi_names: list[str] = []           # value reference -> variable name
+        self.fmi_types = ""                      # value reference -> R, I, B or S
+        self.fmi_causalities = ""                # value reference -> p(arameter), i(nput), o(utput)
         self.units: dict[int, str] = {}
         self.params: list[tuple[str, int, list[int]]] = []   # (name, size or 0, vrs)
         self.block = self._make(self._structure_defaults())
@@ -128,6 +134,9 @@ class BlockShell:
         vr = len(self.slave.vars)
         assert vr == len(self.values)            # value references are 0, 1, 2, ...
         self.values.append(value)
+        self.fmi_names.append(var.name)
+        self.fmi_types += _TYPE_CODES[type(var).__name__]
+        self.fmi_causalities += var.causality.name[0]
         if unit:
             self.units[vr] = unit
         var.getter = lambda vr=vr: self.values[vr]
@@ -220,22 +229,34 @@ class BlockShell:
         block.initialize()
         return block
 
-    def exit_initialization_mode(self) -> None:
-        """Check every parameter, build the block, take the inputs set during initialization."""
+    def fmi_exit_initialization(self) -> int:
+        """Check every parameter, build the block, take the inputs set during initialization.
+
+        Returns the FMI status: OK, or Error after logging what is wrong (the parameter, its
+        value and the valid range).
+        """
         try:
             self.block = self._build()
         except Exception as exc:
             self.log(f"{self.slave.instance_name}: {exc}")
-            raise
+            return Fmi2Status.error
         self._publish()
         self.running = True
         self.dirty = False
+        return Fmi2Status.ok
+
+    def exit_initialization_mode(self) -> None:
+        """pythonfmu's binary: it can report a failure here only by an exception (fmi2Fatal)."""
+        if self.fmi_exit_initialization() != Fmi2Status.ok:
+            raise RuntimeError(f"{self.slave.instance_name}: initialization failed (see the log)")
 
     def _publish(self) -> None:
         # inputs and outputs were registered last, outputs after inputs: contiguous slices
         self.values[self._out0:] = self.block.get_outputs()
 
-    def do_step(self, t: float, h: float) -> bool:
+    def fmi_step(self, t: float, h: float) -> int:
+        """One communication step; the FMI status: OK, or Error after logging why (with the
+        traceback of an unexpected exception)."""
         block = self.block
         block.u = self.values[self._in0:self._out0]
         try:
@@ -244,10 +265,14 @@ class BlockShell:
             detail = "" if type(exc).__name__ == "StepError" else "\n" + traceback.format_exc()
             self.log(f"{self.slave.instance_name}: step at t = {t:.10g} s, h = {h:g} s failed: "
                      f"{exc}{detail}")
-            return False
+            return 3   # Fmi2Status.error (a plain int: this is the hot path)
         self._publish()
         self.t = t + h
-        return True
+        return 0
+
+    def do_step(self, t: float, h: float) -> bool:
+        """pythonfmu's binary: False becomes fmi2Discard, the only failure it can return."""
+        return self.fmi_step(t, h) == 0
 
     def get_real(self, vrs) -> list[float]:
         if self.dirty and not self.running:
@@ -274,9 +299,16 @@ class BlockShell:
                 "block": self.block.get_state()}
 
     def set_state(self, state: dict) -> None:
-        self.values = list(state["values"])
+        values = state["values"]
+        if len(values) != len(self.values):
+            raise ValueError(f"{self.slave.instance_name}: the state has {len(values)} values, "
+                             f"this FMU has {len(self.values)} variables")
+        self.values[:] = values
         self.t = state["t"]
         self.block.set_state(_tuples(state["block"]))
+
+
+_TYPE_CODES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
 
 
 def _tuples(x):
