@@ -76,11 +76,13 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
 def build_faulty_fmu(folder: Path) -> Path:
     """Compile faulty_fmu.c and zip it with its model description into ``folder/faulty.fmu``."""
     gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("gcc is needed to build the faulty C FMU")
+    if gcc is None:   # the FMUs' own binary needs it too: a missing gcc fails, never skips
+        pytest.fail("gcc is needed to build the faulty C FMU (and the project's FMUs)")
     so = folder / f"{MODEL_IDENTIFIER}.so"
-    subprocess.run([gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Werror", "-o", str(so),
-                    str(HERE / "faulty_fmu.c"), "-lm"], check=True, capture_output=True, text=True)
+    native = HERE.parents[1] / "fmus" / "native"
+    subprocess.run([gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Werror", f"-I{native}", "-o",
+                    str(so), str(HERE / "faulty_fmu.c"), "-lm"], check=True, capture_output=True,
+                   text=True)
     fmu = folder / "faulty.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("modelDescription.xml", MODEL_DESCRIPTION)

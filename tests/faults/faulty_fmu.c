@@ -11,46 +11,16 @@
  *               2 fmi2Terminate returns fmi2Error (fail_at is then unused)
  *               3 fmi2ExitInitializationMode returns fmi2Error
  *
- * The FMI 2.0 header typedefs are written inline so that no header download is needed.
- * Build: gcc -shared -fPIC -O2 -o <modelIdentifier>.so faulty_fmu.c
+ * Build: gcc -shared -fPIC -O2 -I fmus/native -o <modelIdentifier>.so faulty_fmu.c
  */
 
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
 
-/* ---- fmi2TypesPlatform.h / fmi2FunctionTypes.h (FMI 2.0.x) ---- */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef void *fmi2FMUstate;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef char fmi2Char;
-typedef const fmi2Char *fmi2String;
-typedef char fmi2Byte;
-#define fmi2True 1
-#define fmi2False 0
+#include "fmi2_types.h"   /* fmus/native: the FMI 2.0 types, shared with the FMU shell */
 
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
-
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String,
-                                   fmi2String, ...);
-typedef void *(*fmi2CallbackAllocateMemory)(size_t, size_t);
-typedef void (*fmi2CallbackFreeMemory)(void *);
-typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status);
-typedef struct {
-    const fmi2CallbackLogger logger;
-    const fmi2CallbackAllocateMemory allocateMemory;
-    const fmi2CallbackFreeMemory freeMemory;
-    const fmi2StepFinished stepFinished;
-    const fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
-
-#define EXPORT __attribute__((visibility("default")))
+#define EXPORT FMI2_EXPORT
 #define GUID "{8c4e810f-3df3-4a00-8276-176fa3c9f000}"
 
 enum { VR_U, VR_Y, VR_FAIL_AT, VR_NAN_AT, VR_MODE, N_VR };

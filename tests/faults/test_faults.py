@@ -176,11 +176,11 @@ def test_failing_initialization_fails_at_t0_with_no_rows_and_frees(faulty_fmu, p
     assert probe.seen is None and folders(private_tmp) == [] and mapped("faulty.so") == 0
 
 
-# -- a Python exception inside a pythonfmu FMU ----------------------------------------------------
+# -- a Python exception inside one of the project's FMUs ------------------------------------------
 
-def test_exception_in_a_pythonfmu_step_fails_the_run_with_its_traceback(fmu_dir, private_tmp):
+def test_exception_in_a_python_step_fails_the_run_with_its_traceback(fmu_dir, private_tmp):
     """fig13 through the project's FMUs with qbar_max_iter = 1: C#1's q2bar iteration raises in
-    its first step; pythonfmu returns fmi2Discard and logs the traceback. The run is "failed" at
+    its first step; the FMU returns fmi2Error and logs the traceback. The run is "failed" at
     t = 0 naming c1, the call, the reason and the traceback; no rows; all three extraction
     folders removed. The next run in the process (default parameters, 100 steps) completes and
     equals the in-process run bit for bit."""
@@ -189,7 +189,7 @@ def test_exception_in_a_pythonfmu_step_fails_the_run_with_its_traceback(fmu_dir,
     assert result.status == "failed"
     assert result.message.startswith(
         "component 'c1' failed at t=0 s: do_step raised FmuError: fmi2DoStep(t=0, h=0.0001) "
-        "failed: fmi2DoStep failed with status 2 (discard)\n FMU log:\n"
+        "failed: fmi2DoStep failed with status 3 (error)\n FMU log:\n"
         "  [error] logStatusError: c1: step at t = 0 s, h = 0.0001 s failed: q2bar iteration did "
         "not converge in 1 iterations (last update 0.00366 rad > tol 1e-12 rad)")
     assert "\nTraceback (most recent call last):\n" in result.message
@@ -364,7 +364,7 @@ def test_repeated_fault_runs_do_not_leak(faulty_fmu, fmu_dir, private_tmp):
     alternating failing (qbar_max_iter = 1) and succeeding fig13 runs through the project's
     FMUs: after one warm-up run of each kind, the open file descriptors, the extraction folders
     (0) and the mappings of the faulty binary (0) are exactly the same before and after, and the
-    mappings of extracted binaries and the thread count do not grow."""
+    mappings of extracted binaries are the same and the thread count does not grow."""
     def faulty(k):
         params = {"fail_at": 3} if k % 2 == 0 else {}
         result, _, _ = faulty_run(faulty_fmu, **params)
@@ -391,7 +391,7 @@ def test_repeated_fault_runs_do_not_leak(faulty_fmu, fmu_dir, private_tmp):
     assert after["fds"] == before["fds"]
     assert after["folders"] == before["folders"] == []
     assert after["faulty"] == before["faulty"] == 0
-    # pythonfmu binaries stay mapped (their own thread keeps them loaded, see cosim.fmu); the
-    # count must not grow with the number of runs
-    assert after["extracted"] <= before["extracted"]
+    # the project's binaries are unloaded with their instances (a pythonfmu binary loaded
+    # earlier in the process stays mapped: its own thread keeps it, see cosim.fmu)
+    assert after["extracted"] == before["extracted"]
     assert after["threads"] <= before["threads"]

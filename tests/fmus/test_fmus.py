@@ -109,8 +109,8 @@ def test_fmu_alone_matches_its_block_over_100_steps(fmu_dir, kind):
 
 
 def test_sampled_fmu_takes_whole_multiples_of_the_sample_period_and_refuses_fractions(fmu_dir):
-    """A step of 5 dt equals 5 samples with held inputs; a step of 1.5 dt is refused
-    (fmi2Discard) with a logged message giving both numbers."""
+    """A step of 5 dt equals 5 samples with held inputs; a step of 1.5 dt is refused with
+    fmi2Error and a logged message giving both numbers."""
     comp, p = component(fmu_dir, "c1")
     block = make_block("c1", p)
     comp.setup(0.0, 5 * DT)
@@ -126,7 +126,7 @@ def test_sampled_fmu_takes_whole_multiples_of_the_sample_period_and_refuses_frac
         with pytest.raises(FmuError) as err:
             comp.do_step(5 * DT, 1.5 * DT)
         text = str(err.value)
-        assert "discard" in text
+        assert "status 3 (error)" in text
         assert "dt = 0.0001 s: a communication step of 0.00015 s is not a whole number" in text
     finally:
         comp.terminate()
@@ -178,22 +178,22 @@ def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
     ("delay", {"dt": 0.0}, "parameter 'dt' (sample period of every controller) = 0"),
 ])
 def test_bad_parameter_fails_initialization_with_a_logged_message(fmu_dir, kind, values, needle):
-    """An out-of-range parameter makes fmi2ExitInitializationMode fail; the FMU's log, carried
-    in the master's error, names the parameter and the value."""
+    """An out-of-range parameter makes fmi2ExitInitializationMode return fmi2Error; the FMU's
+    log, carried in the master's error, names the parameter and the value."""
     path = path_of(fmu_dir, kind)
     comp = FmuComponent(kind, path, parameters=values, timing=BLOCKS[kind].timing)
     with pytest.raises(FmuError) as err:
         comp.setup(0.0, DT)
         comp.exit_initialization()
     text = str(err.value)
-    assert "fmi2ExitInitializationMode failed" in text
+    assert "fmi2ExitInitializationMode failed with status 3 (error)" in text
     assert needle in text
     comp.terminate()
 
 
 def test_exception_in_a_step_is_logged_with_its_traceback(fmu_dir):
     """qbar_max_iter = 1: the q2bar iteration raises inside C#1's step; fmi2DoStep returns
-    fmi2Discard and the log holds the message and the Python traceback."""
+    fmi2Error and the log holds the message and the Python traceback."""
     comp, _ = component(fmu_dir, "c1", {"qbar_max_iter": 1})
     comp.setup(0.0, DT)
     comp.exit_initialization()
@@ -202,7 +202,7 @@ def test_exception_in_a_step_is_logged_with_its_traceback(fmu_dir):
         with pytest.raises(FmuError) as err:
             comp.do_step(0.0, DT)
         text = str(err.value)
-        assert "status 2 (discard)" in text
+        assert "status 3 (error)" in text
         assert "q2bar iteration did not converge in 1 iterations" in text
         assert "Traceback (most recent call last)" in text and "qbar.py" in text
     finally:

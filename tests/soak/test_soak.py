@@ -49,15 +49,16 @@ def test_long_fmu_run_completes_with_bounded_memory(fmu_dir, seconds):
     assert peak < 250.0
 
 
-@pytest.mark.parametrize("runs, growth_mb", [pytest.param(100, 15.0, id="100"),
-                                              pytest.param(1000, 80.0, id="1000",
+@pytest.mark.parametrize("runs, growth_mb", [pytest.param(100, 8.0, id="100"),
+                                              pytest.param(1000, 15.0, id="1000",
                                                            marks=pytest.mark.soak)])
 def test_many_consecutive_fmu_runs_do_not_leak(fmu_dir, runs, growth_mb):
     """`runs` consecutive runs in one process (instantiate three FMUs, 0.05 s, free): all
     complete; open file descriptors, extraction folders and sys.path are exactly as before;
-    resident memory grows by less than `growth_mb`. pythonfmu 0.7 re-executes the FMU's Python
-    module at every fmi2Instantiate and keeps a reference to each class it made (about 12 kB an
-    instantiation, 35 kB a run): the bound allows for that and nothing else."""
+    resident memory grows by less than `growth_mb`. Measured on 2026-12-13: +4.7 MB after 100
+    runs (allocator and cache warm-up), +0.02 MB from run 100 to 200, +0.7 MB to 300; the
+    module of an FMU is imported once per process, not re-executed per instance (pythonfmu's own
+    binary did, keeping about 35 kB a run)."""
     for _ in range(5):      # warm up: imports, first allocations
         run_scenario("fig13", {"stop": 0.05}, backend="fmu", fmu_dir=fmu_dir)
     fds, folders, path, rss = len(os.listdir("/proc/self/fd")), temp_folders(), list(sys.path), rss_mb()
