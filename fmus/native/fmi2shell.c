@@ -308,7 +308,14 @@ static fmi2Status python_error(Instance *m, const char *what) {
     const char *t = text ? PyUnicode_AsUTF8AndSize(text, NULL) : NULL;
     if (PyErr_Occurred()) PyErr_Clear();
     flush_log(m);
-    logf_(m, fmi2Error, "%s failed: %s", what, t ? t : "a Python exception (no traceback)");
+    if (!t) t = "a Python exception (no traceback)";
+    size_t size = strlen(what) + strlen(t) + 16;   /* a traceback is not cut short */
+    char *message = (char *)allocate(m, size);
+    if (message) {
+        snprintf(message, size, "%s failed: %s", what, t);
+        emit(m, fmi2Error, "logStatusError", message);
+        m->cb.freeMemory(message);
+    }
     Py_XDECREF(text);
     Py_XDECREF(traceback);
     Py_XDECREF(type);
@@ -605,18 +612,34 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
 FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) {
     Instance *m = (Instance *)c;
     if (!m) return;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    drop_slave(m);
-    CLEAR(m->cls);
-    PyGILState_Release(gil);
+    if (Py_IsInitialized()) {   /* else the interpreter, and every object, is gone already */
+        PyGILState_STATE gil = PyGILState_Ensure();
+        drop_slave(m);
+        CLEAR(m->cls);
+        PyGILState_Release(gil);
+    }
     free_instance(m);
+}
+
+/* No model to call: a failed fmi2Reset dropped it (only fmi2Reset again or fmi2FreeInstance
+ * help), or the host's Python has shut down. */
+static int unusable(Instance *m, const char *what) {
+    if (!Py_IsInitialized()) {
+        logf_(m, fmi2Error, "%s: the Python interpreter has been shut down", what);
+        return 1;
+    }
+    if (!m->slave && strcmp(what, "fmi2Reset") != 0) {
+        logf_(m, fmi2Error, "%s: the instance has no model after a failed fmi2Reset", what);
+        return 1;
+    }
+    return 0;
 }
 
 /* The pattern of every call into Python below: take the GIL, call, forward the log, release. */
 #define ENTER(what, allowed)                                                                    \
     Instance *m = (Instance *)c;                                                                \
     if (!m) return fmi2Error;                                                                   \
-    if (refused(m, what, allowed)) return fmi2Error;                                            \
+    if (refused(m, what, allowed) || unusable(m, what)) return fmi2Error;                       \
     PyGILState_STATE gil = PyGILState_Ensure();                                                 \
     fmi2Status status = fmi2OK;                                                                 \
     const char *what_ = what
@@ -680,7 +703,7 @@ FMI2_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 }
 
 FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component c) {
-    ENTER("fmi2Terminate", BIT(STEP_MODE) | BIT(ERROR_STATE));
+    ENTER("fmi2Terminate", BIT(INIT_MODE) | BIT(STEP_MODE) | BIT(ERROR_STATE));
     status = call(m, m->slave, "terminate", what_, NULL, NULL, NULL);
     m->mode = TERMINATED;
     LEAVE();
@@ -882,11 +905,13 @@ FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     Instance *m = (Instance *)c;
     if (!m) return fmi2Error;
     if (!FMUstate || !*FMUstate) return fmi2OK;
-    PyGILState_STATE gil = PyGILState_Ensure();
     State *s = (State *)*FMUstate;
-    CLEAR(s->state);
-    CLEAR(s->bytes);
-    PyGILState_Release(gil);
+    if (Py_IsInitialized()) {
+        PyGILState_STATE gil = PyGILState_Ensure();
+        CLEAR(s->state);
+        CLEAR(s->bytes);
+        PyGILState_Release(gil);
+    }
     m->cb.freeMemory(s);
     *FMUstate = NULL;
     return fmi2OK;
@@ -931,6 +956,12 @@ FMI2_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUst
 FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
                                                size_t size, fmi2FMUstate *FMUstate) {
     ENTER("fmi2DeSerializeFMUstate", ANY);
+    if (!FMUstate || (size > 0 && !serializedState)) {
+        logf_(m, fmi2Error, "fmi2DeSerializeFMUstate: no %s given",
+              FMUstate ? "serialized state" : "place for the state");
+        status = fmi2Error;
+        LEAVE();
+    }
     PyObject *bytes = PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
     PyObject *state = bytes ? PyObject_CallMethod(m->slave, "_fmu_state_from_bytes", "O", bytes)
                             : NULL;
