@@ -182,6 +182,7 @@ class BlockShell:
         self._in0, self._out0 = len(self.values) - len(outs) - len(self.in_vrs), len(self.values) - len(outs)
         assert self.in_vrs == list(range(self._in0, self._out0))
         assert self.out_vrs == list(range(self._out0, len(self.values)))
+        self._built_params = tuple(self.values[:self._in0])   # parameters come first
 
     # -- model description ------------------------------------------------------------
     def to_xml(self, root: Element) -> Element:
@@ -227,6 +228,7 @@ class BlockShell:
         block = self._make(resolve(given))
         block.set_inputs([float(self.values[vr]) for vr in self.in_vrs])
         block.initialize()
+        self._built_params = tuple(self.values[:self._in0])
         return block
 
     def fmi_exit_initialization(self) -> int:
@@ -295,7 +297,7 @@ class BlockShell:
 
     def get_state(self) -> dict:
         """The whole state: every variable value and the block's own state (JSON-able)."""
-        return {"values": list(self.values), "t": self.t,
+        return {"values": list(self.values), "t": self.t, "running": self.running,
                 "block": self.block.get_state()}
 
     def set_state(self, state: dict) -> None:
@@ -304,7 +306,12 @@ class BlockShell:
             raise ValueError(f"{self.slave.instance_name}: the state has {len(values)} values, "
                              f"this FMU has {len(self.values)} variables")
         self.values[:] = values
+        if tuple(values[:self._in0]) != self._built_params:
+            # saved with other parameters (e.g. restored after fmi2Reset): the block first
+            self.block = self._build()
         self.t = state["t"]
+        self.running = state.get("running", self.running)
+        self.dirty = False
         self.block.set_state(_tuples(state["block"]))
 
 

@@ -222,3 +222,31 @@ def test_missing_compiler_is_a_clear_error_and_leaves_nothing(tmp_path):
                                  "could not be run: No such file or directory")
     assert "--shell pythonfmu" in out.stderr and len(out.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_state_restored_into_a_reset_instance_carries_on_exactly(fmu_dir):
+    """A state saved mid-run with a non-default parameter (B = 123), restored after fmi2Reset
+    (which put every parameter back to its default), continues the run exactly (==) as the
+    block would: the restored state carries the parameters and rebuilds the block, and the
+    instance is back in step mode."""
+    comp, block = started(fmu_dir, "c2", {"B": 123.0})
+    fmu = comp._fmu
+    try:
+        u = [0.05] * len(comp.inputs)
+        for k in range(5):
+            comp.set_inputs(u)
+            comp.do_step(k * DT, DT)
+            block.set_inputs(u)
+            block.step(DT)
+        saved = comp.get_state()
+        fmu.reset()
+        comp.set_state(saved)
+        assert fmu.getReal([variable(comp, "B").valueReference]) == [123.0]
+        for k in range(5, 10):
+            comp.set_inputs(u)
+            comp.do_step(k * DT, DT)
+            block.set_inputs(u)
+            block.step(DT)
+            assert comp.get_outputs() == block.get_outputs()
+    finally:
+        comp.terminate()
