@@ -337,7 +337,7 @@ static int refused(Instance *m, const char *what, unsigned allowed) {
 /* Check value references: in range, of the type, and (for setters) settable now. */
 static int bad_references(Instance *m, const char *what, const fmi2ValueReference vr[], size_t n,
                           char type, int setting) {
-    static const char *const type_names[] = {"Real", "Integer", "Boolean", "String"};
+    static const char *const type_names[] = {"a Real", "an Integer", "a Boolean", "a String"};
     const char *tname = type == 'R' ? type_names[0] : type == 'I' ? type_names[1]
                       : type == 'B' ? type_names[2] : type_names[3];
     if (n > 0 && !vr) {
@@ -352,7 +352,7 @@ static int bad_references(Instance *m, const char *what, const fmi2ValueReferenc
             return 1;
         }
         if (m->types[r] != type) {
-            logf_(m, fmi2Error, "%s: variable %s (value reference %u) is not a %s", what,
+            logf_(m, fmi2Error, "%s: variable %s (value reference %u) is not %s", what,
                   m->names[r], r, tname);
             return 1;
         }
@@ -400,7 +400,7 @@ static PyObject *slave_class(const char *resources) {
     if (added) {   /* keep the exception of the import, if any, across the removal */
         PyObject *type = NULL, *value = NULL, *tb = NULL;
         PyErr_Fetch(&type, &value, &tb);
-        PyObject *r = PyObject_CallMethod(path, "remove", "O", folder);
+        PyObject *r = PyObject_CallMethod(path, "remove", "(O)", folder);
         if (!r) PyErr_Clear();
         Py_XDECREF(r);
         PyErr_Restore(type, value, tb);
@@ -729,7 +729,7 @@ FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
         status = fmi2Error;
     } else if (m->mode == INSTANTIATED || m->mode == INIT_MODE) {
         /* the shell works out outputs from the parameters and inputs set so far */
-        PyObject *r = PyObject_CallMethod(m->shell, "get_real", "N", vr_list(vr, nvr));
+        PyObject *r = PyObject_CallMethod(m->shell, "get_real", "(N)", vr_list(vr, nvr));
         if (!r) {
             status = python_error(m, what_);
         } else {
@@ -769,7 +769,7 @@ FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
 static fmi2Status get_other(Instance *m, const char *what, const char *method, char type,
                             const fmi2ValueReference vr[], size_t n, void *out) {
     if (bad_references(m, what, vr, n, type, 0)) return fmi2Error;
-    PyObject *r = PyObject_CallMethod(m->slave, method, "N", vr_list(vr, n));
+    PyObject *r = PyObject_CallMethod(m->slave, method, "(N)", vr_list(vr, n));
     if (!r) return python_error(m, what);
     if (type == 'S') {   /* the strings must live until the next call: keep the list */
         CLEAR(m->strings);
@@ -923,7 +923,7 @@ static fmi2Status serialized(Instance *m, State *s, const char *what) {
         return fmi2Error;
     }
     if (s->bytes) return fmi2OK;
-    s->bytes = PyObject_CallMethod(m->slave, "_fmu_state_to_bytes", "O", s->state);
+    s->bytes = PyObject_CallMethod(m->slave, "_fmu_state_to_bytes", "(O)", s->state);
     return s->bytes ? fmi2OK : python_error(m, what);
 }
 
@@ -963,7 +963,7 @@ FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte s
         LEAVE();
     }
     PyObject *bytes = PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
-    PyObject *state = bytes ? PyObject_CallMethod(m->slave, "_fmu_state_from_bytes", "O", bytes)
+    PyObject *state = bytes ? PyObject_CallMethod(m->slave, "_fmu_state_from_bytes", "(O)", bytes)
                             : NULL;
     Py_XDECREF(bytes);
     if (!state) {

@@ -108,7 +108,7 @@ def test_value_references_are_checked_and_the_offender_named(fmu_dir):
              f"variable K (value reference {k_vr}) cannot be set: it is a fixed parameter and "
              "initialization is over"),
             (lambda: fmu.getReal([10_000]), "value reference 10000 does not exist"),
-            (lambda: fmu.getInteger([k_vr]), f"variable K (value reference {k_vr}) is not a Integer"),
+            (lambda: fmu.getInteger([k_vr]), f"variable K (value reference {k_vr}) is not an Integer"),
             (lambda: fmu.setString([design], ["VI"]), "variable design"),
         ]
         for call, needle in cases:
@@ -248,5 +248,37 @@ def test_state_restored_into_a_reset_instance_carries_on_exactly(fmu_dir):
             block.set_inputs(u)
             block.step(DT)
             assert comp.get_outputs() == block.get_outputs()
+    finally:
+        comp.terminate()
+
+
+def test_foreign_or_broken_serialized_states_are_refused_by_name(fmu_dir):
+    """Bytes that are no serialized state, and a well-formed state of another FMU (2 values
+    where c2 has more), are refused with fmi2Error and a message saying what is wrong; the
+    instance keeps working from a good state afterwards."""
+    comp, block = started(fmu_dir, "c2")
+    fmu = comp._fmu
+    try:
+        good = comp.get_state()
+        with pytest.raises(FMICallException) as err:
+            fmu.deSerializeFMUstate(b"not a state")
+        assert err.value.status == 3
+        assert any("fmi2DeSerializeFMUstate failed" in line and "JSONDecodeError" in line
+                   for line in comp.log), list(comp.log)
+        foreign = fmu.deSerializeFMUstate(b'{"values": [1.0, 2.0], "t": 0.0, "block": []}')
+        comp.log.clear()
+        with pytest.raises(FMICallException):
+            fmu.setFMUstate(foreign)
+        n = len(comp.model_description.modelVariables)
+        assert any(f"the state has 2 values, this FMU has {n} variables" in line
+                   for line in comp.log), list(comp.log)
+        fmu.freeFMUstate(foreign)
+        comp.set_state(good)
+        u = [0.05] * len(comp.inputs)
+        comp.set_inputs(u)
+        comp.do_step(0.0, DT)
+        block.set_inputs(u)
+        block.step(DT)
+        assert comp.get_outputs() == block.get_outputs()
     finally:
         comp.terminate()
