@@ -10,6 +10,7 @@ to every error, because fmpy alone only reports e.g. "failed to instantiate".
 from __future__ import annotations
 
 import atexit
+import ctypes
 import itertools
 import os
 import shutil
@@ -262,14 +263,25 @@ class FmuComponent(Component):
             self._release()
             raise error from exc
 
-    # The three calls of every step go straight to the binary's functions (fmpy has already
-    # declared their argument types): fmpy's checking wrapper costs about 3 us a call, more
-    # than the master's own work. The status is checked here the way fmpy checks it.
+    # The three calls of every step go straight to the binary's functions: fmpy's checking
+    # wrapper costs about 3 us a call, more than the master's own work, and even ctypes'
+    # conversion of declared argument types costs 0.65 us a call (measured 2026-12-13). So
+    # fmi2SetReal and fmi2GetReal use undeclared function pointers at the same addresses,
+    # called with arguments that are already C values (the instance as c_void_p, the ctypes
+    # arrays, c_size_t counts); fmi2DoStep keeps fmpy's declaration (its two doubles would
+    # need converting anyway). The status is checked here the way fmpy checks it.
 
     def _raw(self):
         dll, comp = self._fmu.dll, self._fmu.component
-        self._hot = (dll.fmi2SetReal, dll.fmi2DoStep, dll.fmi2GetReal, comp,
-                     len(self._in_vr), len(self._out_vr))
+
+        def undeclared(name):
+            fn = dll._FuncPtr(ctypes.cast(getattr(dll, name), ctypes.c_void_p).value)
+            fn.restype = ctypes.c_int
+            return fn
+
+        self._hot = (undeclared("fmi2SetReal"), dll.fmi2DoStep, undeclared("fmi2GetReal"),
+                     ctypes.c_void_p(comp), ctypes.c_size_t(len(self._in_vr)),
+                     ctypes.c_size_t(len(self._out_vr)))
         return self._hot
 
     def _status(self, what: str, status: int) -> FmuError:
