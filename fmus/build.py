@@ -32,7 +32,8 @@ from .blocks import BLOCKS
 from .shell import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
-           "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "SHELLS"]
+           "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "SHELLS",
+           "compile_shell"]
 
 DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
@@ -179,11 +180,15 @@ def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path) -> None:
     so = build_dir / f"{spec.class_name}.so"
     compile_shell(so, module=f"wavecosim_{spec.kind}_fmu", class_name=spec.class_name, guid=guid)
     rebuilt = fmu.with_name(fmu.name + ".native")
-    with zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
-        for info, data in entries:
-            if info.filename != binary:
-                z.writestr(info, data)
-        z.write(so, binary)
+    try:
+        with zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
+            for info, data in entries:
+                if info.filename != binary:
+                    z.writestr(info, data)
+            z.write(so, binary)
+    except BaseException:
+        rebuilt.unlink(missing_ok=True)
+        raise
     rebuilt.replace(fmu)
 
 
