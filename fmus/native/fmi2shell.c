@@ -722,22 +722,65 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
 #define GETTABLE ANY
 #define SETTABLE (BIT(INSTANTIATED) | BIT(INIT_MODE) | BIT(STEP_MODE))
 
+/* Get or set through a Python method of `target` (the shell's get_real/set_real, the slave's
+ * get_integer/...), with lists built and read by `type`: R(eal), I(nteger), B(oolean), S(tring).
+ * The value references are checked first. */
+static fmi2Status get_via_python(Instance *m, const char *what, PyObject *target,
+                                 const char *method, char type, const fmi2ValueReference vr[],
+                                 size_t n, void *out) {
+    if (bad_references(m, what, vr, n, type, 0)) return fmi2Error;
+    PyObject *r = PyObject_CallMethod(target, method, "(N)", vr_list(vr, n));
+    if (!r) return python_error(m, what);
+    if (type == 'S') {   /* the strings must live until the next call: keep the list */
+        CLEAR(m->strings);
+        m->strings = r;
+    }
+    for (size_t k = 0; k < n; k++) {
+        PyObject *item = PyList_GetItem(r, (Py_ssize_t)k);
+        if (!item) break;
+        if (type == 'R') ((fmi2Real *)out)[k] = PyFloat_AsDouble(item);
+        else if (type == 'S') ((fmi2String *)out)[k] = PyUnicode_AsUTF8AndSize(item, NULL);
+        else if (type == 'B') ((fmi2Boolean *)out)[k] = PyObject_IsTrue(item) > 0;
+        else ((fmi2Integer *)out)[k] = (fmi2Integer)PyLong_AsLong(item);
+    }
+    if (type != 'S') Py_DECREF(r);
+    return PyErr_Occurred() ? python_error(m, what) : fmi2OK;
+}
+
+static fmi2Status set_via_python(Instance *m, const char *what, PyObject *target,
+                                 const char *method, char type, const fmi2ValueReference vr[],
+                                 size_t n, const void *in) {
+    if (bad_references(m, what, vr, n, type, 1)) return fmi2Error;
+    PyObject *values = PyList_New((Py_ssize_t)n);
+    for (size_t k = 0; values && k < n; k++) {
+        PyObject *v;
+        if (type == 'R') {
+            v = PyFloat_FromDouble(((const fmi2Real *)in)[k]);
+        } else if (type == 'S') {
+            const char *s = ((const fmi2String *)in)[k];
+            v = PyUnicode_FromString(s ? s : "");
+        } else if (type == 'B') {
+            v = PyBool_FromLong(((const fmi2Boolean *)in)[k]);
+        } else {
+            v = PyLong_FromLong(((const fmi2Integer *)in)[k]);
+        }
+        PyList_SetItem(values, (Py_ssize_t)k, v);
+    }
+    PyObject *r = PyObject_CallMethod(target, method, "NN", vr_list(vr, n), values);
+    if (!r) return python_error(m, what);
+    Py_DECREF(r);
+    return fmi2OK;
+}
+
 FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    fmi2Real value[]) {
     ENTER("fmi2GetReal", GETTABLE);
-    if (bad_references(m, what_, vr, nvr, 'R', 0)) {
-        status = fmi2Error;
-    } else if (m->mode == INSTANTIATED || m->mode == INIT_MODE) {
+    if (m->mode == INSTANTIATED || m->mode == INIT_MODE) {
         /* the shell works out outputs from the parameters and inputs set so far */
-        PyObject *r = PyObject_CallMethod(m->shell, "get_real", "(N)", vr_list(vr, nvr));
-        if (!r) {
-            status = python_error(m, what_);
-        } else {
-            for (size_t k = 0; k < nvr; k++) value[k] = PyFloat_AsDouble(PyList_GetItem(r, (Py_ssize_t)k));
-            Py_DECREF(r);
-            if (PyErr_Occurred()) status = python_error(m, what_);
-        }
-    } else {
+        status = get_via_python(m, what_, m->shell, "get_real", 'R', vr, nvr, value);
+    } else if (bad_references(m, what_, vr, nvr, 'R', 0)) {
+        status = fmi2Error;
+    } else {   /* straight from the list */
         for (size_t k = 0; k < nvr; k++)
             value[k] = PyFloat_AsDouble(PyList_GetItem(m->values, (Py_ssize_t)vr[k]));
         if (PyErr_Occurred()) status = python_error(m, what_);
@@ -748,115 +791,80 @@ FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
 FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    const fmi2Real value[]) {
     ENTER("fmi2SetReal", SETTABLE);
-    if (bad_references(m, what_, vr, nvr, 'R', 1)) {
+    if (m->mode != STEP_MODE) {
+        status = set_via_python(m, what_, m->shell, "set_real", 'R', vr, nvr, value);
+    } else if (bad_references(m, what_, vr, nvr, 'R', 1)) {
         status = fmi2Error;
-    } else if (m->mode == STEP_MODE) {   /* inputs only (checked above): straight into the list */
+    } else {   /* inputs only (checked above): straight into the list */
         for (size_t k = 0; k < nvr && status == fmi2OK; k++)
             if (PyList_SetItem(m->values, (Py_ssize_t)vr[k], PyFloat_FromDouble(value[k])) < 0)
                 status = python_error(m, what_);
-    } else {
-        PyObject *values = PyList_New((Py_ssize_t)nvr);
-        for (size_t k = 0; values && k < nvr; k++)
-            PyList_SetItem(values, (Py_ssize_t)k, PyFloat_FromDouble(value[k]));
-        PyObject *r = PyObject_CallMethod(m->shell, "set_real", "NN", vr_list(vr, nvr), values);
-        if (!r) status = python_error(m, what_);
-        Py_XDECREF(r);
     }
     LEAVE();
 }
 
 /* Integer, Boolean and String variables are parameters: through the slave's own methods. */
-static fmi2Status get_other(Instance *m, const char *what, const char *method, char type,
-                            const fmi2ValueReference vr[], size_t n, void *out) {
-    if (bad_references(m, what, vr, n, type, 0)) return fmi2Error;
-    PyObject *r = PyObject_CallMethod(m->slave, method, "(N)", vr_list(vr, n));
-    if (!r) return python_error(m, what);
-    if (type == 'S') {   /* the strings must live until the next call: keep the list */
-        CLEAR(m->strings);
-        m->strings = r;
-    }
-    for (size_t k = 0; k < n; k++) {
-        PyObject *item = PyList_GetItem(r, (Py_ssize_t)k);
-        if (!item) break;
-        if (type == 'S') ((fmi2String *)out)[k] = PyUnicode_AsUTF8AndSize(item, NULL);
-        else if (type == 'B') ((fmi2Boolean *)out)[k] = PyObject_IsTrue(item) > 0;
-        else ((fmi2Integer *)out)[k] = (fmi2Integer)PyLong_AsLong(item);
-    }
-    if (type != 'S') Py_DECREF(r);
-    return PyErr_Occurred() ? python_error(m, what) : fmi2OK;
-}
-
-static fmi2Status set_other(Instance *m, const char *what, const char *method, char type,
-                            const fmi2ValueReference vr[], size_t n, const void *in) {
-    if (bad_references(m, what, vr, n, type, 1)) return fmi2Error;
-    PyObject *values = PyList_New((Py_ssize_t)n);
-    for (size_t k = 0; values && k < n; k++) {
-        PyObject *v;
-        if (type == 'S') {
-            const char *s = ((const fmi2String *)in)[k];
-            v = PyUnicode_FromString(s ? s : "");
-        } else if (type == 'B') {
-            v = PyBool_FromLong(((const fmi2Boolean *)in)[k]);
-        } else {
-            v = PyLong_FromLong(((const fmi2Integer *)in)[k]);
-        }
-        PyList_SetItem(values, (Py_ssize_t)k, v);
-    }
-    PyObject *r = PyObject_CallMethod(m->slave, method, "NN", vr_list(vr, n), values);
-    if (!r) return python_error(m, what);
-    Py_DECREF(r);
-    return fmi2OK;
-}
 
 FMI2_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       fmi2Integer value[]) {
     ENTER("fmi2GetInteger", GETTABLE);
-    status = get_other(m, what_, "get_integer", 'I', vr, nvr, value);
+    status = get_via_python(m, what_, m->slave, "get_integer", 'I', vr, nvr, value);
     LEAVE();
 }
 
 FMI2_EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       fmi2Boolean value[]) {
     ENTER("fmi2GetBoolean", GETTABLE);
-    status = get_other(m, what_, "get_boolean", 'B', vr, nvr, value);
+    status = get_via_python(m, what_, m->slave, "get_boolean", 'B', vr, nvr, value);
     LEAVE();
 }
 
 FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                      fmi2String value[]) {
     ENTER("fmi2GetString", GETTABLE);
-    status = get_other(m, what_, "get_string", 'S', vr, nvr, value);
+    status = get_via_python(m, what_, m->slave, "get_string", 'S', vr, nvr, value);
     LEAVE();
 }
 
 FMI2_EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       const fmi2Integer value[]) {
     ENTER("fmi2SetInteger", SETTABLE);
-    status = set_other(m, what_, "set_integer", 'I', vr, nvr, value);
+    status = set_via_python(m, what_, m->slave, "set_integer", 'I', vr, nvr, value);
     LEAVE();
 }
 
 FMI2_EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                       const fmi2Boolean value[]) {
     ENTER("fmi2SetBoolean", SETTABLE);
-    status = set_other(m, what_, "set_boolean", 'B', vr, nvr, value);
+    status = set_via_python(m, what_, m->slave, "set_boolean", 'B', vr, nvr, value);
     LEAVE();
 }
 
 FMI2_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                      const fmi2String value[]) {
     ENTER("fmi2SetString", SETTABLE);
-    status = set_other(m, what_, "set_string", 'S', vr, nvr, value);
+    status = set_via_python(m, what_, m->slave, "set_string", 'S', vr, nvr, value);
     LEAVE();
 }
 
 /* ---- FMU state ----------------------------------------------------------------------------- */
 
-static State *new_state(Instance *m, PyObject *state) {
-    State *s = (State *)allocate(m, sizeof(State));
-    if (s) s->state = state;
-    else Py_DECREF(state);
-    return s;
+/* Put `state` (a new reference) in the host's handle: overwrite the state it holds, or make one. */
+static fmi2Status store_state(Instance *m, fmi2FMUstate *FMUstate, PyObject *state) {
+    State *s = (State *)*FMUstate;
+    if (s) {
+        CLEAR(s->state);
+        CLEAR(s->bytes);
+    } else {
+        s = (State *)allocate(m, sizeof(State));
+        if (!s) {
+            Py_DECREF(state);
+            return fmi2Error;
+        }
+        *FMUstate = s;
+    }
+    s->state = state;
+    return fmi2OK;
 }
 
 FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
@@ -867,14 +875,8 @@ FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) 
         status = fmi2Error;
     } else if (!state) {
         status = python_error(m, what_);
-    } else if (*FMUstate) {   /* overwrite the state the host gave back */
-        State *s = (State *)*FMUstate;
-        CLEAR(s->state);
-        CLEAR(s->bytes);
-        s->state = state;
     } else {
-        *FMUstate = new_state(m, state);
-        if (!*FMUstate) status = fmi2Error;
+        status = store_state(m, FMUstate, state);
     }
     LEAVE();
 }
@@ -968,14 +970,8 @@ FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte s
     Py_XDECREF(bytes);
     if (!state) {
         status = python_error(m, what_);
-    } else if (*FMUstate) {
-        State *s = (State *)*FMUstate;
-        CLEAR(s->state);
-        CLEAR(s->bytes);
-        s->state = state;
     } else {
-        *FMUstate = new_state(m, state);
-        if (!*FMUstate) status = fmi2Error;
+        status = store_state(m, FMUstate, state);
     }
     LEAVE();
 }
