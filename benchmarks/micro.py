@@ -15,9 +15,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,  # noqa: E402
+from wavecosim.controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,  # noqa: E402
                          WaveJointController, consistent_start, joint_indices)
-from plant import ARM_PARAMETERS, PlanarArm  # noqa: E402
+from wavecosim.plant import ARM_PARAMETERS, PlanarArm  # noqa: E402
 
 
 def _time(fn, number: int, repeat: int) -> tuple[float, float, float]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from plant import PlanarArm
+from ..plant import PlanarArm
 
 from .parameters import CONTROL_PARAMETERS
 from .qbar import QuasiStaticEstimate

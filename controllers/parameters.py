@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from plant.parameters import Parameter, ParameterError, ParameterSet, whole_multiple
+from ..parameters import Parameter, ParameterError, ParameterSet, whole_multiple
 
 __all__ = ["CONTROL_PARAMETERS", "DESIGNS", "PLACEMENTS", "delay_samples", "joint_indices"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from plant import ParameterError, PlanarArm
+from ..plant import ParameterError, PlanarArm
 
 __all__ = ["QuasiStaticEstimate", "QbarConvergenceError"]
 

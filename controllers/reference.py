@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from plant import PlanarArm
+from ..plant import PlanarArm
 
 from .parameters import CONTROL_PARAMETERS
 

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from plant import PlanarArm
+from ..plant import PlanarArm
 
 from .wave import ChannelEnergy, effective_stiffness
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from plant.parameters import WHOLE_TOLERANCE, whole_multiple
+from ..parameters import WHOLE_TOLERANCE, whole_multiple
 
 from .errors import ConfigurationError, WiringError
 

@@ -4,7 +4,7 @@ FMUs built from the same blocks."""
 
 from __future__ import annotations
 
-from fmus.blocks import Block
+from ..fmus.blocks import Block
 
 from .component import Component
 

@@ -94,11 +94,11 @@ def export_ssp(scenario, overrides: Mapping[str, Any] | None = None,
         The stepping scheme of the engines it is meant for; the delay lines are compensated
         for it (see the module docstring).
     """
-    from fmus.blocks import BLOCKS
-    from fmus.build import ensure_fmus
-    from fmus.shell import fmu_parameter_values
+    from ..fmus.blocks import BLOCKS
+    from ..fmus.build import ensure_fmus
+    from ..fmus.shell import fmu_parameter_values
 
-    from .scenarios import build, find_scenario
+    from .app.scenarios import build, find_scenario
 
     scheme = canonical_algorithm(scheme)
     if isinstance(scenario, str):

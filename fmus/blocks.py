@@ -19,11 +19,11 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,
+from ..controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,
                          WaveJointController, consistent_start, delay_samples, joint_indices)
-from controllers.task import target_pose
-from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
-from plant.parameters import whole_multiple
+from ..controllers.task import target_pose
+from ..plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
+from ..parameters import whole_multiple
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "BLOCKS",

@@ -24,7 +24,7 @@ import math
 from math import cos, sin, sqrt
 from typing import Sequence
 
-from .parameters import Parameter, ParameterError, ParameterSet
+from ..parameters import Parameter, ParameterError, ParameterSet
 
 __all__ = ["ARM_PARAMETERS", "PRESETS", "PlanarArm"]
 

@@ -7,12 +7,12 @@ import random
 import numpy as np
 import pytest
 
-from controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController, DelayedReference,
+from wavecosim.controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController, DelayedReference,
                          QbarConvergenceError, QuasiStaticEstimate, ReferenceController,
                          WaveJointController, consistent_start, delay_samples, effective_stiffness,
                          from_waves, joint_indices, reference_law, stored_energy, to_waves,
                          wave_power)
-from plant import ARM_PARAMETERS, ParameterError, PlanarArm
+from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 P = CONTROL_PARAMETERS.defaults()
 Q0 = list(ARM_PARAMETERS["q0"].default)

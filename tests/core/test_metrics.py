@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.metrics import run_metrics, settling_time
+from wavecosim.controllers.metrics import run_metrics, settling_time
 
 
 def signals(t, ex, ey=None, ephi=None, **more):

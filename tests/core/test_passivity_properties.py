@@ -47,10 +47,10 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, note, settings
 from hypothesis import strategies as st
 
-from controllers import QbarConvergenceError, effective_stiffness
-from controllers.task import target_pose
-from cosim.scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters, run_scenario
-from plant import ARM_PARAMETERS, ParameterError, PlanarArm
+from wavecosim.controllers import QbarConvergenceError, effective_stiffness
+from wavecosim.controllers.task import target_pose
+from wavecosim.cosim.app.scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters, run_scenario
+from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 DT = 1e-4                       # s, the sample period of every controller (default, not drawn)
 STOP = 2.0                      # s, the "never diverge" horizon of the CI and soak properties
@@ -250,7 +250,7 @@ def test_section_v_one_sample_delay_large_damping_limit():
     """The counterexample the Section V soak found, pinned: T_d = 0.1 ms, b = 100, K = 1e6,
     B = 5e4, m = (1, 1, 1), M_v = 1, no step. Expected by the promise: completes over 0.5 s with
     the channel energy >= 0. Observed: the channel energy stays >= 0 but the run diverges."""
-    from cosim.scenarios import run_scenario
+    from wavecosim.cosim.app.scenarios import run_scenario
     values = {"T_d": 0.0001, "b": 100.0, "K": 1e6, "B": 5e4, "m": [1.0, 1.0, 1.0], "M_v": 1.0,
               "r_step": [0.0, 0.0, 0.0], "stop": 0.5}
     res = run_scenario("wave-virtual-inertia-0.1", values, backend="inprocess")

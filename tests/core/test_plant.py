@@ -7,8 +7,8 @@ import random
 import numpy as np
 import pytest
 
-from plant import ARM_PARAMETERS, PlanarArm, ParameterError
-from plant.arm3 import Arm3
+from wavecosim.plant import ARM_PARAMETERS, PlanarArm, ParameterError
+from wavecosim.plant.arm3 import Arm3
 
 DEFAULT = PlanarArm()
 HEAVY = PlanarArm.preset("heavy")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cosim.component import Component
+from wavecosim.cosim.component import Component
 
 
 class Counter(Component):

@@ -3,7 +3,7 @@
 
 import json
 
-from cosim.bench import ENGINES, TOLERANCE, format_report, run_benchmark
+from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report, run_benchmark
 
 
 def test_benchmark_end_to_end_small(tmp_path, fmu_dir):

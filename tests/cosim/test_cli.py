@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.scenarios import run_scenario
+from wavecosim.cosim.app.scenarios import run_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def wavecosim(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "wavecosim", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=300)
 
 
@@ -51,7 +51,7 @@ def test_scenarios_lists_every_paper_figure():
 
 
 def test_parameters_lists_every_declared_parameter_with_unit_and_range():
-    from cosim.scenarios import SCENARIO_PARAMETERS
+    from wavecosim.cosim.app.scenarios import SCENARIO_PARAMETERS
     out = wavecosim("parameters")
     assert out.returncode == 0
     for p in SCENARIO_PARAMETERS:

@@ -11,10 +11,10 @@ import pytest
 
 pythonfmu = pytest.importorskip("pythonfmu")
 
-from cosim.errors import ConfigurationError  # noqa: E402
-from cosim.execution import Execution  # noqa: E402
-from cosim.fmu import FmuComponent  # noqa: E402
-from cosim.system import System  # noqa: E402
+from wavecosim.cosim.errors import ConfigurationError  # noqa: E402
+from wavecosim.cosim.execution import Execution  # noqa: E402
+from wavecosim.cosim.fmu import FmuComponent  # noqa: E402
+from wavecosim.cosim.system import System  # noqa: E402
 from tests.cosim.mocks import Counter  # noqa: E402
 
 # All PythonFMU FMUs in one process share one interpreter: the script gets a

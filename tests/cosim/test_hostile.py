@@ -9,12 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from cosim.errors import ConfigurationError
-from cosim.fmu import FmuComponent
+from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.fmu import FmuComponent
 
 
 def wavecosim(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "wavecosim", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=300)
 
 

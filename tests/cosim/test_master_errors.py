@@ -10,12 +10,12 @@ import warnings
 import numpy as np
 import pytest
 
-from cosim.connection import Connection, split_endpoint, whole_steps
-from cosim.errors import ComponentError, ConfigurationError, WiringError
-from cosim.execution import Execution
-from cosim.observers import DivergenceStop, Recorder
-from cosim.result import atomic_write
-from cosim.system import System
+from wavecosim.cosim.connection import Connection, split_endpoint, whole_steps
+from wavecosim.cosim.errors import ComponentError, ConfigurationError, WiringError
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.observers import DivergenceStop, Recorder
+from wavecosim.cosim.result import atomic_write
+from wavecosim.cosim.system import System
 from tests.cosim.mocks import Counter, Failing, Gain, Identity, Interrupting
 
 H = 1e-4
@@ -143,7 +143,7 @@ def test_unknown_observer_signal():
 def test_derived_signal_names_must_not_shadow_components():
     """A derived name that reads as "component.variable" (or repeats one) is refused; a dotted
     name beside no such component (``err.x``) is accepted and readable by observers."""
-    from cosim.observers import DerivedSignal
+    from wavecosim.cosim.observers import DerivedSignal
     system = two()
     system.connect("counter.y", "id.u", H)
     bad = DerivedSignal.from_function(["id.z"], ["id.y"], lambda v: (v[0],))

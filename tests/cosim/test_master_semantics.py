@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pytest
 
-from cosim.execution import Execution
-from cosim.observers import DerivedSignal, Recorder
-from cosim.system import System
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.observers import DerivedSignal, Recorder
+from wavecosim.cosim.system import System
 from tests.cosim.mocks import ContinuousCounter, Counter, Gain, Identity, Integrator
 
 H = 1e-4

@@ -2,8 +2,8 @@
 
 import io
 
-from cosim.progress import Progress
-from cosim.scenarios import build
+from wavecosim.cosim.app.progress import Progress
+from wavecosim.cosim.app.scenarios import build
 
 
 class Tty(io.StringIO):

@@ -8,9 +8,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from cosim.errors import ConfigurationError, ScenarioFileError
-from cosim.execution import Execution
-from cosim.scenario_file import component_factory, load_scenario_file, register_component_type
+from wavecosim.cosim.errors import ConfigurationError, ScenarioFileError
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.scenario_file import component_factory, load_scenario_file, register_component_type
 from tests.cosim.mocks import Counter, Gain, Identity
 
 TYPES = {

@@ -7,13 +7,13 @@ import warnings
 import numpy as np
 import pytest
 
-from controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController, DelayedReference,
+from wavecosim.controllers import (CONTROL_PARAMETERS, ChannelEnergy, ComplianceController, DelayedReference,
                          WaveJointController, consistent_start, effective_stiffness, joint_indices)
-from controllers.metrics import settling_time
-from controllers.task import target_pose
-from cosim.errors import ConfigurationError
-from cosim.scenarios import SCENARIOS, build, find_scenario, resolve_parameters, run_scenario
-from plant import ARM_PARAMETERS, ParameterError, PlanarArm
+from wavecosim.controllers.metrics import settling_time
+from wavecosim.controllers.task import target_pose
+from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.app.scenarios import SCENARIOS, build, find_scenario, resolve_parameters, run_scenario
+from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 Q0 = list(ARM_PARAMETERS["q0"].default)
 P = CONTROL_PARAMETERS.defaults()

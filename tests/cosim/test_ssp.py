@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.archive import ArchiveError
-from cosim.component import Component
-from cosim.execution import Execution
-from cosim.scenarios import run_scenario
-from cosim.ssp import NS, SspError, export_ssp, load_ssp
+from wavecosim.cosim.archive import ArchiveError
+from wavecosim.cosim.component import Component
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.ssp import NS, SspError, export_ssp, load_ssp
 
 STOP = 0.3
 STEPS = 3000
@@ -223,11 +223,11 @@ def test_export_and_run_from_the_command_line(tmp_path, fmu_dir):
     this master and writes CSV and JSON; under Jacobi the hidden samples are warned about in
     one line each."""
     ssp = tmp_path / "fig13.ssp"
-    out = subprocess.run([sys.executable, "-m", "cosim.cli", "export-ssp", "fig13", "--out",
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "export-ssp", "fig13", "--out",
                           str(ssp), "--set", "stop=0.02", "--fmus", str(fmu_dir)],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    run = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(ssp), "--out",
+    run = subprocess.run([sys.executable, "-m", "wavecosim", "run", str(ssp), "--out",
                           str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "fig13.csv").exists() and (tmp_path / "fig13.json").exists()
@@ -298,7 +298,7 @@ def test_fmu_with_unparsable_model_description_is_refused(packages, tmp_path):
 def test_cli_refuses_a_hostile_package_in_one_line(packages, tmp_path):
     bad = rewrite(packages["jacobi"], tmp_path / "evil.ssp",
                   lambda n, d: ("../evil.txt", b"x") if n == "documentation/index.html" else (n, d))
-    out = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(bad), "--out",
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "run", str(bad), "--out",
                           str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "contains '..'" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1 and not (tmp_path / "evil.txt").exists()

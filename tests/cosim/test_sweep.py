@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from cosim import sweep as sw
-from cosim.errors import ConfigurationError
-from cosim.scenarios import build
+from wavecosim.cosim.app import sweep as sw
+from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.app.scenarios import build
 
 DASK = Path(sys.executable).with_name("dask")
 AXES = [("b", [5, 20]), ("T_d", [0.002, 0.006])]

@@ -24,11 +24,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from cosim.execution import Execution
-from cosim.fmu import FmuComponent
-from cosim.observers import DivergenceStop, Observer
-from cosim.scenarios import run_scenario
-from cosim.system import System
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.fmu import FmuComponent
+from wavecosim.cosim.observers import DivergenceStop, Observer
+from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.system import System
 
 ROOT = Path(__file__).resolve().parents[2]
 H = 0.01          # communication step of the faulty-FMU systems, s
@@ -241,7 +241,7 @@ def interrupted_cli(fmu_dir, tmp_path_factory):
     tmp.mkdir()
     env = dict(os.environ, TMPDIR=str(tmp))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim.cli", "run", "fig13", "--set", "stop=20", "--out", str(out),
+        [sys.executable, "-m", "wavecosim", "run", "fig13", "--set", "stop=20", "--out", str(out),
          "--fmus", str(fmu_dir)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env=env, cwd=ROOT)
     try:

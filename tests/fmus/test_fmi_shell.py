@@ -11,10 +11,10 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from cosim.fmu import FmuComponent, FmuError
-from fmus.blocks import BLOCKS, resolve
-from fmus.build import build_fmus, read_config
-from fmus.shell import fmu_parameter_values
+from wavecosim.cosim.fmu import FmuComponent, FmuError
+from wavecosim.fmus.blocks import BLOCKS, resolve
+from wavecosim.fmus.build import build_fmus, read_config
+from wavecosim.fmus.shell import fmu_parameter_values
 
 DT = 1e-4
 
@@ -214,7 +214,7 @@ def test_missing_compiler_is_a_clear_error_and_leaves_nothing(tmp_path):
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--out", str(tmp_path)],
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=300,
                          env={**os.environ, "CC": "/nonexistent/cc"})
     assert out.returncode == 2

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from cosim.fmu import FmuComponent, FmuError
-from cosim.scenarios import SCENARIOS, run_scenario
-from fmus.blocks import BLOCK_PARAMETERS, BLOCKS, resolve
-from fmus.build import FMUS, read_config, source_hash
-from fmus.shell import block_parameters, fmu_parameter_values
+from wavecosim.cosim.fmu import FmuComponent, FmuError
+from wavecosim.cosim.app.scenarios import SCENARIOS, run_scenario
+from wavecosim.fmus.blocks import BLOCK_PARAMETERS, BLOCKS, resolve
+from wavecosim.fmus.build import FMUS, read_config, source_hash
+from wavecosim.fmus.shell import block_parameters, fmu_parameter_values
 
 KINDS = [spec.kind for spec in FMUS]
 ROOT = Path(__file__).resolve().parents[2]
@@ -273,7 +273,7 @@ sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in type(f).__modu
                     and 'editable' not in repr(f).lower()]
 import os
 sys.path[:] = [p for p in sys.path if p and os.path.abspath(p) != {str(ROOT)!r}]
-for name in ('plant', 'controllers', 'fmus', 'cosim'):
+for name in ('wavecosim', 'plant', 'controllers', 'fmus', 'cosim'):
     try:
         __import__(name)
     except ImportError:
@@ -283,18 +283,20 @@ for name in ('plant', 'controllers', 'fmus', 'cosim'):
 import fmpy
 r = fmpy.simulate_fmu({str(path_of(fmu_dir, 'c1'))!r}, stop_time=0.001, step_size=1e-4, output_interval=1e-4,
                       output=['qv[1]', 'tau[2]'])
-import plant
-print('OK', len(r), plant.__file__)
+private = sorted(m for m in sys.modules if m.startswith('wavecosim_') and m.endswith('.plant'))
+assert 'wavecosim' not in sys.modules and 'plant' not in sys.modules, sorted(sys.modules)
+print('OK', len(r), private, sys.modules[private[0]].__file__)
 """)
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                          cwd=tmp_path, timeout=120, env={**os.environ, "PYTHONPATH": ""})
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.startswith("OK 11") and "resources" in out.stdout
+    assert f"wavecosim_{source_hash()}.plant" in out.stdout    # the core under its private name
 
 
 def test_build_command_builds_every_fmu(tmp_path):
     """`wavecosim build --out DIR` builds the five FMUs in one go and lists where they are."""
-    out = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--out", str(tmp_path)],
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     for spec in FMUS:
@@ -330,7 +332,7 @@ def test_no_invalid_memory_access_when_the_process_exits(fmu_dir, tmp_path):
         pytest.skip("valgrind is not installed (apt-get install valgrind)")
     script = tmp_path / "run.py"
     script.write_text(f"""
-from cosim.scenarios import run_scenario
+from wavecosim.cosim.app.scenarios import run_scenario
 r = run_scenario('fig13', {{'stop': 0.002}}, backend='fmu', fmu_dir={str(fmu_dir)!r})
 assert r.status == 'complete'
 """)
@@ -346,7 +348,7 @@ def test_other_structure_builds_and_matches_inprocess(tmp_path):
     """`wavecosim build --links 4 --c2-joints 1,2` builds FMUs whose interfaces carry four
     joints and two C#2 joints; Section VI with a 4-link arm through them equals the in-process
     run bit for bit (0.05 s); a structure C#1 could not drive is refused by name."""
-    out = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--links", "4",
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--links", "4",
                           "--c2-joints", "1,2", "--out", str(tmp_path), "--quiet"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
@@ -357,7 +359,7 @@ def test_other_structure_builds_and_matches_inprocess(tmp_path):
     i = run_scenario("fig13", values, backend="inprocess")
     assert f.status == i.status == "complete" and "qv[2]" in f.columns
     assert np.array_equal(f.data, i.data)
-    bad = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--links", "2",
+    bad = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--links", "2",
                           "--c2-joints", "1,2", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "'c2_joints' = [1, 2]" in bad.stderr

@@ -9,7 +9,7 @@ import tempfile
 
 import pytest
 
-from cosim.scenarios import run_scenario
+from wavecosim.cosim.app.scenarios import run_scenario
 
 
 def rss_mb() -> float:
@@ -26,7 +26,7 @@ def long_run(fmu_dir, seconds: float) -> tuple[str, int, float]:
     returns its status, the rows recorded and its peak resident memory (MB)."""
     code = (
         "import resource, warnings; warnings.simplefilter('ignore');"
-        "from cosim.scenarios import run_scenario;"
+        "from wavecosim.cosim.app.scenarios import run_scenario;"
         f"r = run_scenario('fig13', {{'stop': {seconds}, 'record_every': 10}}, backend='fmu',"
         f" fmu_dir={str(fmu_dir)!r});"
         "print(r.status, len(r), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")

@@ -51,10 +51,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
-from .errors import ConfigurationError
+from ..errors import ConfigurationError
 from .options import parse_overrides, parse_value
 from .progress import draw_bar
-from .result import atomic_write
+from ..result import atomic_write
 
 __all__ = ["parse_grid", "parse_value", "grid_points", "point_key", "run_point", "fmu_bundle",
            "local_fmu_dir", "sweep", "read_rows", "draw_sweep", "SweepProgress", "critical_delay",
@@ -163,7 +163,7 @@ def fmu_bundle(paths: Mapping[str, str | os.PathLike]) -> dict:
     ``source_hash`` is the :func:`fmus.build.source_hash` the FMUs were built from (stored in
     them); ``digest`` hashes the bytes themselves.
     """
-    from fmus.build import read_config
+    from ...fmus.build import read_config
     files = {Path(p).name: Path(p).read_bytes() for p in paths.values()}
     h = hashlib.sha256()
     for name in sorted(files):
@@ -279,7 +279,7 @@ def _failed_row(point: Mapping[str, Any], exc: BaseException) -> dict:
 def _task():
     # by module name, so that workers unpickle it even when this file runs as __main__
     from importlib import import_module
-    return import_module("cosim.sweep").run_point
+    return import_module("wavecosim.cosim.app.sweep").run_point
 
 
 class _Serial:
@@ -389,7 +389,7 @@ def _executor(workers: int | None, scheduler: str | None):
 
 def _fmu_paths(params: Mapping[str, Any], fmu_dir) -> dict:
     """The FMU files a structure needs (built into ./build/fmus when ``fmu_dir`` is None)."""
-    from fmus.build import ensure_fmus
+    from ...fmus.build import ensure_fmus
     return ensure_fmus(fmu_dir, n_links=len(params["l"]), c2_joints=params["c2_joints"])
 
 
@@ -992,7 +992,7 @@ def add_commands(subparsers) -> None:
 
 
 def main(argv=None) -> int:
-    """``python -m cosim.sweep``: the ``sweep`` and ``critical-delay`` commands of ``wavecosim``."""
+    """``python -m wavecosim.cosim.app.sweep``: the ``sweep`` and ``critical-delay`` commands of ``wavecosim``."""
     from .cli import main as cli_main
     return cli_main(argv)
 

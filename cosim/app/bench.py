@@ -53,7 +53,7 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     warnings.simplefilter("ignore")
     n = int(round(stop / 1e-4))
     if engine in ("ours-fmu", "ours-inprocess"):
-        from cosim.scenarios import build
+        from .scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
         t0 = time.perf_counter()
         res = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution().run()
@@ -107,7 +107,7 @@ def _fmpy_parameters(ssp: str):
 
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
-    from .ssp import NS
+    from ..ssp import NS
     root = ET.fromstring(zipfile.ZipFile(ssp).read("SystemStructure.ssd"))
     pset = ParameterSet(name="bindings")
     for comp in root.iter(f"{{{NS['ssd']}}}Component"):
@@ -131,8 +131,8 @@ def _raw_loop(stop: float, fmu_dir: str):
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from fmus.blocks import BLOCKS, resolve
-    from fmus.shell import fmu_parameter_values
+    from ...fmus.blocks import BLOCKS, resolve
+    from ...fmus.shell import fmu_parameter_values
     p = resolve({})
     h = 1e-4
     n = int(round(stop / h))
@@ -207,9 +207,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                   out: str | None = None, long_run: bool = True, quiet: bool = False) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory."""
-    from fmus.build import build_fmus
+    from ...fmus.build import build_fmus
 
-    from .ssp import export_ssp
+    from ..ssp import export_ssp
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_") as tmp:
         tmp = Path(tmp)
@@ -224,7 +224,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
             for engine in ENGINES:
                 say(f"run {rep + 1}/{repeat}: {engine}")
                 npz = tmp / f"{engine}-{rep}.npz"
-                cmd = [sys.executable, "-m", "cosim.bench", "--worker", engine, "--stop",
+                cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench", "--worker", engine, "--stop",
                        repr(stop), "--fmus", fmu_dir, "--ssp", ssp, "--result", str(npz)]
                 proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
                 if proc.returncode != 0:
@@ -249,7 +249,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "agreement": agreement, "targets": _targets(table, long), "long_run": long,
     }
     if out:
-        from .result import atomic_write
+        from ..result import atomic_write
         atomic_write(out, lambda f: f.write(json.dumps(report, indent=2) + "\n"))
     return report
 
@@ -274,7 +274,7 @@ def _long_run(fmu_dir, say) -> dict:
     wall time of ``wavecosim reproduce`` from built FMUs."""
     say("60 s run (memory)")
     code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
-            "from cosim.scenarios import build;"
+            "from wavecosim.cosim.app.scenarios import build;"
             f"b = build({SCENARIO!r}, {{'stop': 60.0, 'record_every': 10}}, backend='fmu', "
             f"fmu_dir={str(fmu_dir)!r});"
             "t = time.perf_counter(); r = b.execution().run(); w = time.perf_counter() - t;"
@@ -287,7 +287,7 @@ def _long_run(fmu_dir, say) -> dict:
     say("wavecosim reproduce with built FMUs")
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_reproduce_") as out:
         t0 = time.perf_counter()
-        rep = subprocess.run([sys.executable, "-m", "cosim.cli", "reproduce", "--out", out,
+        rep = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--out", out,
                               "--fmus", str(fmu_dir), "--quiet"], capture_output=True, text=True,
                              timeout=3600)
         reproduce_s = time.perf_counter() - t0

@@ -6,7 +6,7 @@ import sys
 import time
 from typing import Sequence, TextIO
 
-from .observers import Observer, RunInfo
+from ..observers import Observer, RunInfo
 
 __all__ = ["Progress", "draw_bar"]
 

@@ -22,19 +22,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
-from controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
-from controllers.task import task_error
-from fmus.blocks import (BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, TASK, resolve)
-from plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
+from ...controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
+from ...controllers.task import task_error
+from ...fmus.blocks import (BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, TASK, resolve)
+from ...plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
 
-from .connection import Connection
-from .errors import ConfigurationError
-from .execution import Execution
-from .inprocess import BlockComponent
-from .observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
-from .result import Result
-from .scenario_file import register_component_type
-from .system import System
+from ..connection import Connection
+from ..errors import ConfigurationError
+from ..execution import Execution
+from ..inprocess import BlockComponent
+from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
+from ..result import Result
+from ..scenario_file import register_component_type
+from ..system import System
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
@@ -116,7 +116,7 @@ def find_scenario(name: str) -> Scenario:
     for s in SCENARIOS:
         if name == s.name or name in s.aliases:
             return s
-    from plant.parameters import closest
+    from ...parameters import closest
     every = [n for s in SCENARIOS for n in (s.name, *s.aliases)]
     near = closest(name, every)
     hint = f"; did you mean {', '.join(near)}?" if near else ""
@@ -174,7 +174,7 @@ class Built:
 
     def metrics(self, result: Result) -> dict:
         """:func:`controllers.metrics.run_metrics` of this run's result."""
-        from controllers.metrics import run_metrics
+        from ...controllers.metrics import run_metrics
         signals = {c: result.column(c) for c in ("time", "e_true.x", "e_true.y", "e_true.phi")}
         sag = None
         if self.scenario.kind == "wave" and len(result):
@@ -209,10 +209,10 @@ BACKENDS = ("fmu", "inprocess")
 
 def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir) -> "FmuComponent":
     """The FMU of a block kind with the parameters ``p`` (FMUs built first if needed)."""
-    from fmus.build import ensure_fmus
-    from fmus.shell import fmu_parameter_values
+    from ...fmus.build import ensure_fmus
+    from ...fmus.shell import fmu_parameter_values
 
-    from .fmu import FmuComponent
+    from ..fmu import FmuComponent
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from .result import Result, atomic_write
+from ..result import Result, atomic_write
 
 __all__ = ["FIGURES", "PaperFigure", "draw_run", "draw_paper_figure", "write_report",
            "metrics_rows", "write_metrics"]

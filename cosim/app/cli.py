@@ -59,8 +59,8 @@ def _cmd_parameters(args) -> int:
 
 
 def _cmd_build(args) -> int:
-    from controllers import joint_indices
-    from fmus.build import build_fmus
+    from ...controllers import joint_indices
+    from ...fmus.build import build_fmus
     joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
     joint_indices(joints, args.links)           # refuses an impossible structure by name
     paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=args.shell)
@@ -88,8 +88,8 @@ def versions() -> dict:
 def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     """``(name, built, system)`` for a scenario name or a TOML file; ``built`` is None for a
     system written out component by component (then ``system`` is set)."""
-    from .errors import ConfigurationError
-    from .scenario_file import load_scenario_file
+    from ..errors import ConfigurationError
+    from ..scenario_file import load_scenario_file
     from .scenarios import build, fmu_component_types
     if not target.endswith(".toml"):
         return target, build(target, overrides, backend, fmu_dir), None
@@ -111,7 +111,7 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
 
 def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
-    from .execution import Execution
+    from ..execution import Execution
     from .progress import Progress
     progress = Progress(name, enabled=None if not args.quiet else False)
     if built is not None:
@@ -176,8 +176,8 @@ def _cmd_run(args) -> int:
 
 
 def _run_ssp(args) -> int:
-    from .errors import ConfigurationError
-    from .ssp import load_ssp
+    from ..errors import ConfigurationError
+    from ..ssp import load_ssp
     if args.set:
         raise ConfigurationError("--set does not apply to an SSP package: edit its parameter "
                                  "bindings, or export it again with other values")
@@ -193,7 +193,7 @@ def _run_ssp(args) -> int:
 
 
 def _cmd_export_ssp(args) -> int:
-    from .ssp import export_ssp
+    from ..ssp import export_ssp
     out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
     path = export_ssp(args.scenario, _overrides(args.set), out, scheme=args.scheme,
                       fmu_dir=args.fmus)
@@ -206,7 +206,7 @@ def _cmd_export_ssp(args) -> int:
 def _cmd_reproduce(args) -> int:
     from .report import FIGURES, draw_paper_figure, write_metrics, write_report
     from .scenarios import SCENARIOS, build
-    from fmus.build import ensure_fmus
+    from ...fmus.build import ensure_fmus
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = _overrides(args.set)
@@ -246,7 +246,7 @@ def _cmd_bench(args) -> int:
 
 def _cmd_validate(args) -> int:
     from fmpy.validation import validate_fmu
-    from fmus.build import fmu_paths
+    from ...fmus.build import fmu_paths
     files = [Path(f) for f in args.fmu] or list(fmu_paths(args.fmus or "build/fmus").values())
     problems = 0
     for f in files:
@@ -385,9 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     import warnings
 
-    from fmus.build import BuildError
-    from plant import ParameterError
-    from .errors import CosimError
+    from ...fmus.build import BuildError
+    from ...plant import ParameterError
+    from ..errors import CosimError
     parser = build_parser()
     args = parser.parse_args(argv)
     if not args.debug:   # one line per warning, e.g. a hidden sample of latency under Jacobi
