@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -17,45 +15,13 @@ from typing import IO
 import numpy as np
 
 from .errors import closest
+from .files import atomic_write
 
-__all__ = ["Result", "COMPLETE", "UNSTABLE", "FAILED", "atomic_write"]
+__all__ = ["Result", "COMPLETE", "UNSTABLE", "FAILED"]
 
 COMPLETE = "complete"
 UNSTABLE = "unstable"
 FAILED = "failed"
-
-
-def atomic_write(path: str | os.PathLike, write: Callable[[IO[str]], None]) -> Path:
-    """Write a text file atomically.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination; its directory must exist.
-    write : callable
-        Called with the open temporary file.
-
-    Returns
-    -------
-    Path
-        `path`.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        # Never leave a partial temporary file behind, whatever interrupted us.
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
 
 
 def _json_default(value: object) -> object:

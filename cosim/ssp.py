@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .algorithm import canonical_algorithm, effective_latency, newest_lag
-from .archive import ArchiveError, check_archive, safe_extract
+from .archive import check_archive, safe_extract
 from .connection import Connection
 from .errors import ConfigurationError, WiringError, closest
 from .system import System
@@ -94,7 +94,6 @@ def export_ssp(scenario, overrides: Mapping[str, Any] | None = None,
         The stepping scheme of the engines it is meant for; the delay lines are compensated
         for it (see the module docstring).
     """
-    from ..fmus.blocks import BLOCKS
     from ..fmus.build import ensure_fmus
     from ..fmus.shell import fmu_parameter_values
 

@@ -131,7 +131,7 @@ def _raw_loop(stop: float, fmu_dir: str):
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from ...fmus.blocks import BLOCKS, resolve
+    from ...fmus.blocks import resolve
     from ...fmus.shell import fmu_parameter_values
     p = resolve({})
     h = 1e-4
@@ -249,7 +249,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "agreement": agreement, "targets": _targets(table, long), "long_run": long,
     }
     if out:
-        from ..result import atomic_write
+        from ..files import atomic_write
         atomic_write(out, lambda f: f.write(json.dumps(report, indent=2) + "\n"))
     return report
 

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from ..result import Result, atomic_write
+from ..files import atomic_write
+from ..result import Result
 
 __all__ = ["FIGURES", "PaperFigure", "draw_run", "draw_paper_figure", "write_report",
            "metrics_rows", "write_metrics"]
@@ -93,11 +94,7 @@ def _c2_joint(result: Result) -> int:
 def _save(fig, path: Path) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    data = buf.getvalue()
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
-    return path
+    return atomic_write(path, lambda f: f.write(buf.getvalue()), binary=True)
 
 
 def draw_run(result: Result, path: str | Path, title: str, signal: str | None = None) -> Path:

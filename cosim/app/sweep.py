@@ -54,7 +54,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 from ..errors import ConfigurationError
 from .options import parse_overrides, parse_value
 from .progress import draw_bar
-from ..result import atomic_write
+from ..files import atomic_write
 
 __all__ = ["parse_grid", "parse_value", "grid_points", "point_key", "run_point", "fmu_bundle",
            "local_fmu_dir", "sweep", "read_rows", "draw_sweep", "SweepProgress", "critical_delay",

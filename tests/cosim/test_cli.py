@@ -227,7 +227,6 @@ def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu
 def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
     """validate: 0 for the built FMUs; for an FMU whose model description is broken it prints
     the problem and exits with the number of problems."""
-    import shutil
     import zipfile
     good = wavecosim("validate", "--fmus", fmu_dir)
     assert good.returncode == 0 and good.stdout.count(": valid") == 5

@@ -14,7 +14,7 @@ from wavecosim.cosim.connection import Connection, split_endpoint, whole_steps
 from wavecosim.cosim.errors import ComponentError, ConfigurationError, WiringError
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.observers import DivergenceStop, Recorder
-from wavecosim.cosim.result import atomic_write
+from wavecosim.cosim.files import atomic_write
 from wavecosim.cosim.system import System
 from tests.cosim.mocks import Counter, Failing, Gain, Identity, Interrupting
 

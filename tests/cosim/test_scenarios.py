@@ -1,8 +1,6 @@
 """The paper's scenarios through the master with in-process components: exact agreement with
 straight-line loops, the qualitative behaviour of SPEC section 7 with numbers, determinism."""
 
-import math
-import warnings
 
 import numpy as np
 import pytest
