@@ -1,1 +1,15 @@
-"""Co-simulation master: components, connections with delays, stepping, observers, scenarios."""
+"""The co-simulation engine: generic, it knows nothing of the robot or the paper.
+
+Roles, each in the file of its name: `component` (the interface every component offers),
+`connection` (an output to an input, with a delay in whole steps), `system` (components,
+connections, step, stepping order), `algorithm` (the fixed-step Gauss-Seidel and Jacobi
+stepping), `execution` (one run), `observers` (recording, energy monitor, divergence stop),
+`result` (the time series and its files), `fmu` (a component that is an FMU: the one module
+that talks to fmpy), `inprocess` (a component that wraps an in-process block), `scenario_file`
+(systems written in TOML), `ssp` (SSP 1.0 packages), `files` (atomic writes), `archive` (safe
+extraction), `errors`.
+
+The application built on it, the paper's system, is `wavecosim.cosim.app`; the engine imports
+nothing of it, nor of `wavecosim.plant`, `wavecosim.controllers` or `wavecosim.fmus`
+(`tests/test_layers.py` checks).
+"""

@@ -95,7 +95,7 @@ def export_ssp(scenario, overrides: Mapping[str, Any] | None = None,
         for it (see the module docstring).
     """
     from ..fmus.build import ensure_fmus
-    from ..fmus.shell import fmu_parameter_values
+    from ..fmus.blocks import fmu_parameter_values
 
     from .app.scenarios import build, find_scenario
 

@@ -6,9 +6,9 @@ components (`cosim.inprocess`) and the FMUs (`fmus.shell`) both wrap these block
 variable means the same thing, is sliced the same way and starts from the same value in both.
 No mathematics here: every formula is in `plant` or `controllers`.
 
-Variable names follow the physical joint numbers (1 = base): ``q[1]``, ``tau[2]``; the wave
-variables and virtual coordinates carry the number of the C#2 joint they belong to
-(``u_v[1]``, ``qv[1]``); task-space signals are ``x``, ``y``, ``phi``, ``e_fig.x``, ...
+Each block declares the parameters it takes (:attr:`Block.parameters`, names of
+:data:`BLOCK_PARAMETERS`); the FMU variables, the values an importer is given and the checks all
+derive from that one list. Signal names and units are in `fmus.signals`.
 
 Only the standard library and the core packages are imported: this module travels inside
 every FMU.
@@ -24,12 +24,11 @@ from ..controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceCo
 from ..controllers.task import target_pose
 from ..plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
 from ..parameters import whole_multiple
+from .signals import TASK, joint_names
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "BLOCKS",
-           "TASK", "SIGNALS", "signal_info", "joint_names", "samples_per_step", "StepError"]
-
-TASK = ("x", "y", "phi")
+           "samples_per_step", "StepError", "fmu_parameter_values"]
 
 #: The controllers' own model of the robot; none means "the same as the plant" (model error).
 MODEL_PARAMETERS = ParameterSet("model", [
@@ -73,46 +72,6 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
     return out
 
 
-#: Meaning and unit of every signal, by name stem (``q[2]`` -> ``q``, ``e_fig.x`` -> ``e_fig``).
-SIGNALS = {
-    "q": ("rad", "joint angle (relative to the previous link)"),
-    "qd": ("rad/s", "joint velocity"),
-    "tau": ("Nm", "joint torque"),
-    "x": ("m", "tip position x"), "y": ("m", "tip position y"),
-    "phi": ("rad", "tip orientation (absolute angle of the last link)"),
-    "u_v": ("sqrt(W)", "forward wave sent by C#1, eq. (12)"),
-    "v_v": ("sqrt(W)", "return wave received by C#1 (C#2's v_2, delayed T_d)"),
-    "u_2": ("sqrt(W)", "forward wave received by C#2 (C#1's u_v, delayed T_d)"),
-    "v_2": ("sqrt(W)", "return wave sent by C#2, corrected eq. (13)"),
-    "qv": ("rad", "virtual coordinate of a C#2 joint, kept by C#1"),
-    "qv_dot": ("rad/s", "virtual velocity"),
-    "q2bar": ("rad", "quasi-static estimate of the C#2 joint, eq. (17)"),
-    "tau_v2": ("Nm", "wave port torque on the virtual coordinate, eq. (11)/(24)"),
-    "e_fig": ("", "error r_d - f(q1, q2bar) of Figs. 9, 10"),
-    "e_ctrl": ("", "controller's own error r_d - f(q1, q_v) of Fig. 13"),
-    "P_port": ("W", "power into the wave channel at this port (out of it for C#2)"),
-    "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
-    "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
-}
-_DELAY_SIGNALS = {"u": ("", "delay-line input"), "y": ("", "delay-line output: the input T_d earlier")}
-
-
-def signal_info(name: str) -> tuple[str, str]:
-    """``(unit, meaning)`` of a signal name such as ``q[2]``, ``e_fig.phi`` or ``y[1]``."""
-    stem, bracket, index = name.partition("[")
-    if "." in stem:
-        stem, axis = stem.split(".", 1)
-        return ("rad" if axis == "phi" else "m"), f"{SIGNALS[stem][1]}, {axis}"
-    table = _DELAY_SIGNALS if bracket and stem in _DELAY_SIGNALS else SIGNALS
-    unit, doc = table[stem]
-    return unit, (f"{doc}, {index.rstrip(']')}" if bracket else doc)
-
-
-def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:
-    """``prefix[j+1]`` for 0-based joint indices ``joints``."""
-    return [f"{prefix}[{j + 1}]" for j in joints]
-
-
 def samples_per_step(h: float, dt: float, who: str) -> int:
     """How many samples of period ``dt`` a communication step ``h`` holds; refuse a fraction."""
     n, ratio = whole_multiple(h, dt)
@@ -127,6 +86,11 @@ def _controllers_model(p) -> PlanarArm:
     return PlanarArm(p["model_l"] or p["l"], p["model_m"] or p["m"], p["g0"])
 
 
+#: The robot's parameters, which every block but the delay line takes (the controllers' l and m
+#: are their model of the robot: see :func:`fmu_parameter_values`).
+_ROBOT = ("l", "m", "g0", "q0", "dt")
+
+
 class Block:
     """A core object with named scalar inputs and outputs.
 
@@ -137,6 +101,8 @@ class Block:
     timing : {"sampled", "continuous"}
         "sampled": outputs after a step were computed from the inputs at its start and are held
         over it; "continuous": outputs after a step are the values at its end.
+    parameters : tuple of str
+        Names of the parameters the block takes.
     inputs, outputs : tuple of str
     input_start : dict
         Start value of every input.
@@ -145,6 +111,9 @@ class Block:
     kind = ""
     timing = "sampled"
     description = ""
+    #: The parameters of :data:`BLOCK_PARAMETERS` the block takes (the others keep their
+    #: defaults inside it): its FMU parameters, in this order.
+    parameters: tuple[str, ...] = ()
 
     def __init__(self, p: Mapping[str, Any]):
         self.p = dict(p)
@@ -182,6 +151,7 @@ class PlantBlock(Block):
 
     kind = "plant"
     timing = "continuous"
+    parameters = _ROBOT
     description = ("Planar serial robot arm in a vertical plane (rigid, uniform slender links), "
                    "integrated with classic RK4 and the joint torques held over each step.")
 
@@ -249,6 +219,8 @@ class ComplianceBlock(_SampledBlock):
     into the channel, ``tau_v2 . qv_dot``). Starts at the consistent equilibrium of ``q0``."""
 
     kind = "c1"
+    parameters = _ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
+                           "qbar_max_iter")
     description = ("C#1: Cartesian compliance controller through virtual coordinates q_v coupled "
                    "to C#2's joints by wave variables (Section V with virtual inertia M_v, or "
                    "Section VI without).")
@@ -294,6 +266,7 @@ class WaveJointBlock(_SampledBlock):
     channel, ``tau_2 . q2d_dot``). Starts at the consistent equilibrium of ``q0``."""
 
     kind = "c2"
+    parameters = _ROBOT + ("T_d", "b", "K", "B")
     description = ("C#2: PD coupling of its joints to the wave channel (basic wave teleoperator, "
                    "eqs. 9, 10 and corrected 13).")
 
@@ -332,6 +305,7 @@ class ReferenceBlock(_SampledBlock):
     where the outputs go is the wiring's business."""
 
     kind = "reference"
+    parameters = _ROBOT + ("Kd", "Dd", "r_step")
     description = "Reference Cartesian compliance law (3): gravity compensation, stiffness, damping."
 
     def __init__(self, p):
@@ -364,6 +338,7 @@ class DelayBlock(Block):
     initialization), which are also the outputs before the first step."""
 
     kind = "delay"
+    parameters = ("dt", "T_d")
     description = ("Delay line: each output is its input delayed by T_d (a whole number of sample "
                    "periods dt), filled at start with the input's initial value.")
 
@@ -408,3 +383,28 @@ class DelayBlock(Block):
 #: Block classes by kind.
 BLOCKS = {cls.kind: cls for cls in (PlantBlock, ComplianceBlock, WaveJointBlock, ReferenceBlock,
                                      DelayBlock)}
+
+
+def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:
+    """FMU parameter values (``Kd[1]``...) of a block kind for a resolved parameter dict.
+
+    For the controllers, ``l`` and ``m`` are their model of the robot: ``model_l``/``model_m``
+    when given.
+    """
+    p = dict(p)
+    if kind in ("c1", "c2", "reference"):
+        p["l"] = p.get("model_l") or p["l"]
+        p["m"] = p.get("model_m") or p["m"]
+    out: dict[str, object] = {}
+    for name in BLOCKS[kind].parameters:
+        spec, value = BLOCK_PARAMETERS[name], p[name]
+        if spec.kind == "vector":
+            for i, x in enumerate(value):
+                out[f"{name}[{i + 1}]"] = float(x)
+        elif spec.kind == "int":
+            out[name] = int(value)
+        elif spec.kind == "choice":
+            out[name] = str(value)
+        else:
+            out[name] = float(value)
+    return out

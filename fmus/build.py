@@ -119,7 +119,7 @@ class BuildError(RuntimeError):
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
 _SOURCES = [("", ("parameters.py",)), ("plant", None), ("controllers", None),
-            ("fmus", ("__init__.py", "blocks.py", "shell.py"))]
+            ("fmus", ("__init__.py", "blocks.py", "shell.py", "signals.py"))]
 
 #: The ``__init__`` of the private copy (the package's own one is not carried).
 _PRIVATE_INIT = '''"""wavecosim's core, private to the FMU that carries it (built from sources {hash})."""

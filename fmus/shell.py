@@ -32,49 +32,13 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Integer, Real, String
 
-from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve, signal_info
+from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve
+from .signals import signal_info
 
-__all__ = ["BlockShell", "BUILD_CONFIG", "block_parameters", "fmu_parameter_values"]
+__all__ = ["BlockShell", "BUILD_CONFIG"]
 
 #: Name of the build configuration file in the FMU's resources (structure fixed at build time).
 BUILD_CONFIG = "wavecosim_build.json"
-
-#: Parameters each block kind takes (the others keep their defaults inside the block).
-_ROBOT = ("l", "m", "g0", "q0", "dt")
-block_parameters = {
-    "plant": _ROBOT,
-    "c1": _ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
-                    "qbar_max_iter"),
-    "c2": _ROBOT + ("T_d", "b", "K", "B"),
-    "reference": _ROBOT + ("Kd", "Dd", "r_step"),
-    "delay": ("dt", "T_d"),
-}
-
-
-def fmu_parameter_values(kind: str, p: dict) -> dict[str, object]:
-    """FMU parameter values (``Kd[1]``...) of a block kind for a resolved parameter dict.
-
-    For the controllers, ``l`` and ``m`` are their model of the robot: ``model_l``/``model_m``
-    when given.
-    """
-    p = dict(p)
-    if kind in ("c1", "c2", "reference"):
-        p["l"] = p.get("model_l") or p["l"]
-        p["m"] = p.get("model_m") or p["m"]
-    out: dict[str, object] = {}
-    for name in block_parameters[kind]:
-        spec, value = BLOCK_PARAMETERS[name], p[name]
-        if spec.kind == "vector":
-            for i, x in enumerate(value):
-                out[f"{name}[{i + 1}]"] = float(x)
-        elif spec.kind == "int":
-            out[name] = int(value)
-        elif spec.kind == "choice":
-            out[name] = str(value)
-        else:
-            out[name] = float(value)
-    return out
-
 
 def _element_units(unit: str, size: int) -> list[str]:
     """Per-element units of a vector parameter ("N/m, N/m, Nm/rad" -> 3 units)."""
@@ -146,7 +110,7 @@ class BlockShell:
 
     def _register(self) -> None:
         p = self.block.p
-        for name in block_parameters[self.kind]:
+        for name in BLOCKS[self.kind].parameters:
             spec = BLOCK_PARAMETERS[name]
             value = p[name]
             fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,

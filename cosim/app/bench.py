@@ -132,7 +132,7 @@ def _raw_loop(stop: float, fmu_dir: str):
     from fmpy.fmi2 import FMU2Slave
 
     from ...fmus.blocks import resolve
-    from ...fmus.shell import fmu_parameter_values
+    from ...fmus.blocks import fmu_parameter_values
     p = resolve({})
     h = 1e-4
     n = int(round(stop / h))

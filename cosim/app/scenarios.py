@@ -24,7 +24,8 @@ from typing import Any, Callable, Mapping
 
 from ...controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
 from ...controllers.task import task_error
-from ...fmus.blocks import (BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, TASK, resolve)
+from ...fmus.blocks import BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, fmu_parameter_values, resolve
+from ...fmus.signals import TASK
 from ...plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
 
 from ..connection import Connection
@@ -210,7 +211,6 @@ BACKENDS = ("fmu", "inprocess")
 def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir) -> "FmuComponent":
     """The FMU of a block kind with the parameters ``p`` (FMUs built first if needed)."""
     from ...fmus.build import ensure_fmus
-    from ...fmus.shell import fmu_parameter_values
 
     from ..fmu import FmuComponent
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])

@@ -14,7 +14,7 @@ from fmpy.fmi2 import FMU2Slave
 from wavecosim.cosim.fmu import FmuComponent, FmuError
 from wavecosim.fmus.blocks import BLOCKS, resolve
 from wavecosim.fmus.build import build_fmus, read_config
-from wavecosim.fmus.shell import fmu_parameter_values
+from wavecosim.fmus.blocks import fmu_parameter_values
 
 DT = 1e-4
 

@@ -18,7 +18,7 @@ from wavecosim.cosim.fmu import FmuComponent, FmuError
 from wavecosim.cosim.app.scenarios import SCENARIOS, run_scenario
 from wavecosim.fmus.blocks import BLOCK_PARAMETERS, BLOCKS, resolve
 from wavecosim.fmus.build import FMUS, read_config, source_hash
-from wavecosim.fmus.shell import block_parameters, fmu_parameter_values
+from wavecosim.fmus.blocks import fmu_parameter_values
 
 KINDS = [spec.kind for spec in FMUS]
 ROOT = Path(__file__).resolve().parents[2]
@@ -65,7 +65,7 @@ def test_capability_flags_and_variables_say_the_truth(fmu_dir, kind):
     assert cs.modelIdentifier == next(s.class_name for s in FMUS if s.kind == kind)
     variables = {v.name: v for v in md.modelVariables}
     defaults = resolve({})
-    for name in block_parameters[kind]:
+    for name in BLOCKS[kind].parameters:
         spec = BLOCK_PARAMETERS[name]
         if spec.kind == "vector":
             for i, x in enumerate(defaults[name]):

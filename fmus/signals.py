@@ -1,0 +1,56 @@
+"""Names, units and meanings of the blocks' signals (the FMU variables' units and descriptions).
+
+Variable names follow the physical joint numbers (1 = base): ``q[1]``, ``tau[2]``; the wave
+variables and virtual coordinates carry the number of the C#2 joint they belong to
+(``u_v[1]``, ``qv[1]``); task-space signals are ``x``, ``y``, ``phi``, ``e_fig.x``, ...
+
+Standard library only: this module travels inside every FMU.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+__all__ = ["TASK", "SIGNALS", "signal_info", "joint_names"]
+
+#: The task-space coordinates of the tip.
+TASK = ("x", "y", "phi")
+
+#: Meaning and unit of every signal, by name stem (``q[2]`` -> ``q``, ``e_fig.x`` -> ``e_fig``).
+SIGNALS = {
+    "q": ("rad", "joint angle (relative to the previous link)"),
+    "qd": ("rad/s", "joint velocity"),
+    "tau": ("Nm", "joint torque"),
+    "x": ("m", "tip position x"), "y": ("m", "tip position y"),
+    "phi": ("rad", "tip orientation (absolute angle of the last link)"),
+    "u_v": ("sqrt(W)", "forward wave sent by C#1, eq. (12)"),
+    "v_v": ("sqrt(W)", "return wave received by C#1 (C#2's v_2, delayed T_d)"),
+    "u_2": ("sqrt(W)", "forward wave received by C#2 (C#1's u_v, delayed T_d)"),
+    "v_2": ("sqrt(W)", "return wave sent by C#2, corrected eq. (13)"),
+    "qv": ("rad", "virtual coordinate of a C#2 joint, kept by C#1"),
+    "qv_dot": ("rad/s", "virtual velocity"),
+    "q2bar": ("rad", "quasi-static estimate of the C#2 joint, eq. (17)"),
+    "tau_v2": ("Nm", "wave port torque on the virtual coordinate, eq. (11)/(24)"),
+    "e_fig": ("", "error r_d - f(q1, q2bar) of Figs. 9, 10"),
+    "e_ctrl": ("", "controller's own error r_d - f(q1, q_v) of Fig. 13"),
+    "P_port": ("W", "power into the wave channel at this port (out of it for C#2)"),
+    "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
+    "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
+}
+_DELAY_SIGNALS = {"u": ("", "delay-line input"), "y": ("", "delay-line output: the input T_d earlier")}
+
+
+def signal_info(name: str) -> tuple[str, str]:
+    """``(unit, meaning)`` of a signal name such as ``q[2]``, ``e_fig.phi`` or ``y[1]``."""
+    stem, bracket, index = name.partition("[")
+    if "." in stem:
+        stem, axis = stem.split(".", 1)
+        return ("rad" if axis == "phi" else "m"), f"{SIGNALS[stem][1]}, {axis}"
+    table = _DELAY_SIGNALS if bracket and stem in _DELAY_SIGNALS else SIGNALS
+    unit, doc = table[stem]
+    return unit, (f"{doc}, {index.rstrip(']')}" if bracket else doc)
+
+
+def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:
+    """``prefix[j+1]`` for 0-based joint indices ``joints``."""
+    return [f"{prefix}[{j + 1}]" for j in joints]
