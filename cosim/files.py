@@ -20,10 +20,10 @@ from typing import IO
 __all__ = ["atomic_path", "atomic_write"]
 
 
-def _reserve(path: Path) -> Path:
+def _reserve(path: Path, suffix: str) -> Path:
     """Create an empty temporary file next to ``path`` (O_EXCL, mode 0666 less the umask)."""
     while True:
-        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}{suffix}")
         try:
             os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
             return tmp
@@ -32,15 +32,16 @@ def _reserve(path: Path) -> Path:
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike, *, suffix: str = ".tmp") -> Iterator[Path]:
     """A temporary path to write the file to; renamed onto ``path`` when the block completes,
     removed when it raises (whatever interrupted it). The folder of ``path`` must exist.
 
     For writers that take a file name (zip archives, builders); :func:`atomic_write` for the
-    common case of writing through a file object.
+    common case of writing through a file object. ``suffix`` ends the temporary name, for
+    writers that look at it (pythonfmu takes a destination ending in ``.fmu`` for a file).
     """
     path = Path(path)
-    tmp = _reserve(path)
+    tmp = _reserve(path, suffix)
     try:
         yield tmp
         os.replace(tmp, path)

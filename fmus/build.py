@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
+from ..cosim.files import atomic_path
 from .blocks import BLOCKS
 from .shell import BUILD_CONFIG
 
@@ -206,17 +207,12 @@ def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path, module: str
     binary = f"binaries/linux64/{spec.class_name}.so"
     so = build_dir / f"{spec.class_name}.so"
     compile_shell(so, module=module, class_name=spec.class_name, guid=guid)
-    rebuilt = fmu.with_name(fmu.name + ".native")
-    try:
-        with zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
-            for info, data in entries:
-                if info.filename != binary:
-                    z.writestr(info, data)
-            z.write(so, binary)
-    except BaseException:
-        rebuilt.unlink(missing_ok=True)
-        raise
-    rebuilt.replace(fmu)
+    with atomic_path(fmu, suffix=".fmu") as rebuilt, \
+            zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
+        for info, data in entries:
+            if info.filename != binary:
+                z.writestr(info, data)
+        z.write(so, binary)
 
 
 def source_hash() -> str:
@@ -304,54 +300,62 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         The linux64 binary: wavecosim's FMI shell (compiled here; needs a C compiler and the
         Python headers) or pythonfmu's generic one.
     """
-    from ..plant import ARM_PARAMETERS
-
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
     if shell not in SHELLS:
         raise ValueError(f"shell = {shell!r}: expected one of {', '.join(SHELLS)}")
+    config = _config(n_links, c2_joints, delay_size, shell)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="wavecosim_build_") as tmp:
+        tmp = Path(tmp)
+        package = private_package(config["source_hash"])
+        (tmp / BUILD_CONFIG).write_text(json.dumps(config, indent=1))
+        files = [_copy_core(tmp, package), tmp / BUILD_CONFIG]
+        return {spec.kind: _build_fmu(spec, out, tmp, package, files, config)
+                for spec in FMUS if kinds is None or spec.kind in kinds}
+
+
+def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, shell: str) -> dict:
+    """The build configuration an FMU carries: its structure, the defaults sized for it, the
+    sources it was built from and its binary."""
+    from ..plant import ARM_PARAMETERS
+
     defaults = {}
     if n_links != 3:
         base = ARM_PARAMETERS.defaults()
         defaults = {"l": [base["l"][0]] * n_links, "m": [base["m"][0]] * n_links,
                     "q0": [0.2] * n_links}
-    config = {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
-              "defaults": defaults, "source_hash": source_hash(), "shell": shell}
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    wanted = [s for s in FMUS if kinds is None or s.kind in kinds]
-    paths = {}
-    with tempfile.TemporaryDirectory(prefix="wavecosim_build_") as tmp:
-        tmp = Path(tmp)
-        package = private_package(config["source_hash"])
-        packages = [_copy_core(tmp, package)]
-        (tmp / BUILD_CONFIG).write_text(json.dumps(config, indent=1))
-        for spec in wanted:
-            module = f"{package}_{spec.kind}"
-            script = tmp / f"{module}.py"
-            description = (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
-                           f"Structure: {n_links} links, C#2 joints {list(c2_joints)}"
-                           + (f", {delay_size} signals" if spec.kind == "delay" else "")
-                           + (". linux64: runs in any FMI host (the host's Python, else an "
-                              "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
-                              if shell == "native" else
-                              ". Runs in any host that provides Python >= 3.11")
-                           + " (standard library only); the core travels in resources/.")
-            script.write_text(_TEMPLATE.format(title=spec.title, class_name=spec.class_name,
-                                               description=description, version=_version(),
-                                               kind=spec.kind, package=package))
-            target = out / spec.file
-            tmp_target = out / f".{spec.file}.tmp.fmu"
-            try:
-                _build_one(script, tmp_target, packages + [tmp / BUILD_CONFIG])
-                if shell == "native":
-                    _install_native_shell(tmp_target, spec, tmp, module)
-            except BaseException:
-                tmp_target.unlink(missing_ok=True)
-                raise
-            tmp_target.replace(target)   # atomic: never a half-written FMU under the real name
-            paths[spec.kind] = target
-    return paths
+    return {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
+            "defaults": defaults, "source_hash": source_hash(), "shell": shell}
+
+
+def _description(spec: FmuSpec, config: dict) -> str:
+    """The model description's ``description``: what the FMU is and what it needs to run."""
+    return (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
+            f"Structure: {config['n_links']} links, C#2 joints {config['c2_joints']}"
+            + (f", {config['delay_size']} signals" if spec.kind == "delay" else "")
+            + (". linux64: runs in any FMI host (the host's Python, else an "
+               "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
+               if config["shell"] == "native" else
+               ". Runs in any host that provides Python >= 3.11")
+            + " (standard library only); the core travels in resources/.")
+
+
+def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Path],
+               config: dict) -> Path:
+    """Build one FMU into ``out`` (atomically: never a half-written FMU under its name)."""
+    module = f"{package}_{spec.kind}"
+    script = tmp / f"{module}.py"
+    script.write_text(_TEMPLATE.format(title=spec.title, class_name=spec.class_name,
+                                       description=_description(spec, config),
+                                       version=_version(), kind=spec.kind, package=package))
+    target = out / spec.file
+    with atomic_path(target, suffix=".fmu") as building:
+        _build_one(script, building, files)
+        if config["shell"] == "native":
+            _install_native_shell(building, spec, tmp, module)
+    return target
 
 
 def _build_one(script: Path, dest: Path, project_files: list[Path]) -> None:
