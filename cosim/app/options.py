@@ -1,8 +1,14 @@
-"""Parsing of command-line values, shared by every sub-command."""
+"""What every sub-command shares: parsing of command-line values, the house style of a
+sub-command, and the option groups several commands take (their choices derived from the
+declarations)."""
 
 from __future__ import annotations
 
-__all__ = ["parse_value", "parse_overrides", "add_bench_options"]
+import argparse
+from collections.abc import Sequence
+
+__all__ = ["parse_value", "parse_overrides", "add_command", "add_run_options",
+           "add_bench_options"]
 
 
 def parse_value(text: str):
@@ -26,6 +32,29 @@ def parse_overrides(pairs) -> dict:
         out[name] = ([parse_value(x) for x in value.split(",") if x.strip()] if "," in value
                      else parse_value(value))
     return out
+
+
+def add_command(subparsers, name: str, *, help: str, description: str,
+                examples: Sequence[str]) -> argparse.ArgumentParser:
+    """A sub-command in the house style: a one-line help, a description, and examples."""
+    epilog = ("example:\n" if len(examples) == 1 else "examples:\n") + "\n".join(
+        f"  {e}" for e in examples)
+    return subparsers.add_parser(name, help=help, description=description, epilog=epilog,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def add_run_options(p: argparse.ArgumentParser, set_help: str) -> None:
+    """The options of every command that runs scenarios: --backend, --fmus, --set, --quiet."""
+    from ...fmus.build import DEFAULT_DIR
+    from .scenarios import BACKENDS
+    p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
+                   help="components as FMUs (default) or as the same blocks in-process")
+    p.add_argument("--fmus", metavar="DIR", default=None,
+                   help=f"folder of the built FMUs (default: {DEFAULT_DIR.as_posix()}, built "
+                        "when missing or out of date)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing but errors (no progress bar)")
 
 
 def add_bench_options(ap) -> None:

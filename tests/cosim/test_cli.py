@@ -241,3 +241,38 @@ def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
     assert out.returncode >= 1 and "bad.fmu:" in out.stderr
     missing = wavecosim("validate", tmp_path / "none.fmu")
     assert missing.returncode == 1 and "not found (build the FMUs with `wavecosim build`)" in missing.stderr
+
+
+def test_validate_refuses_a_file_that_is_not_an_fmu(tmp_path, fmu_dir):
+    """A file that is no zip archive, and a zip archive without a model description: one line
+    on stderr naming the file and what it is not, exit code 2, no traceback, and no verdict
+    printed for the good FMU given with it."""
+    text = tmp_path / "notes.fmu"
+    text.write_text("not an archive\n")
+    import zipfile
+    empty = tmp_path / "empty.fmu"
+    with zipfile.ZipFile(empty, "w") as z:
+        z.writestr("readme.txt", "no model description")
+    for bad, says in ((text, "is not a readable zip archive"),
+                      (empty, "is not an FMU: the archive has no modelDescription.xml")):
+        out = wavecosim("validate", Path(fmu_dir) / "c1.fmu", bad)
+        assert out.returncode == 2, out.stderr
+        lines = out.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("wavecosim: error: ")
+        assert str(bad) in lines[0] and says in lines[0]
+        assert out.stdout == ""
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002])
+def test_output_files_get_the_permissions_of_the_umask(tmp_path, umask):
+    """Result files (CSV, JSON, PNG) are created 0666 less the umask, as any program's files
+    (0644 with umask 022, 0664 with 002), not the 0600 of a temporary file."""
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-c", f"import os, sys; os.umask({umask}); from wavecosim.cosim.app.cli "
+         "import main; sys.exit(main(sys.argv[1:]))", "run", "fig7", "--backend", "inprocess",
+         "--set", "stop=0.01", "--out", str(out), "--quiet"],
+        capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    modes = {f.name: f.stat().st_mode & 0o777 for f in out.iterdir()}
+    assert modes == dict.fromkeys(["fig7.csv", "fig7.json", "fig7.png"], 0o666 & ~umask)

@@ -1,0 +1,188 @@
+"""The sub-commands that do not run scenarios: ``scenarios``, ``parameters``, ``build``,
+``validate``, ``export-ssp`` and ``bench`` (each ``add_*`` registers one on the parser of
+`cli`, each ``cmd_*`` carries it out and returns the exit status)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .options import add_bench_options, add_command, parse_overrides
+
+__all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_export_ssp",
+           "add_bench"]
+
+
+def cmd_scenarios(args) -> int:
+    from .scenarios import SCENARIOS
+    width = max(len(s.name) for s in SCENARIOS)
+    for s in SCENARIOS:
+        figs = ", ".join(f"Fig. {f}" for f in s.figures) or "-"
+        alias = f" (alias {', '.join(s.aliases)})" if s.aliases else ""
+        print(f"{s.name:{width}s}  {figs:16s} {s.title}{alias}")
+    return 0
+
+
+def add_scenarios(sub) -> None:
+    add_command(sub, "scenarios", help="list the named scenarios and the figures they reproduce",
+                description="List every scenario with the paper figure it reproduces.",
+                examples=["wavecosim scenarios"]).set_defaults(func=cmd_scenarios)
+
+
+def cmd_parameters(args) -> int:
+    from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
+    for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
+                                                     MODEL_PARAMETERS),
+                         ("controllers", CONTROL_PARAMETERS), ("run", RUN_PARAMETERS)):
+        print(f"[{title}]")
+        for p in group:
+            print("  " + p.describe())
+    return 0
+
+
+def add_parameters(sub) -> None:
+    add_command(sub, "parameters", help="list every parameter: unit, meaning, default, range",
+                description="List every declared parameter, usable with --set and in "
+                            "scenario files.",
+                examples=["wavecosim parameters"]).set_defaults(func=cmd_parameters)
+
+
+def cmd_build(args) -> int:
+    from ...controllers import joint_indices
+    from ...fmus.build import build_fmus
+    joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
+    joint_indices(joints, args.links)           # refuses an impossible structure by name
+    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=args.shell)
+    if not args.quiet:
+        for kind, path in paths.items():
+            print(f"{kind:10s} {path}")
+        print(f"built {len(paths)} FMUs in {Path(args.out).resolve()}")
+    return 0
+
+
+def add_build(sub) -> None:
+    from ...controllers import CONTROL_PARAMETERS
+    from ...fmus.build import DEFAULT_DIR, SHELLS
+    from ...plant import ARM_PARAMETERS
+    bu = add_command(
+        sub, "build", help="build the FMUs (plant, C#1, C#2, law (3), delay line)",
+        description="Build every FMU (FMI 2.0 co-simulation) into DIR. On linux64 they run in "
+                    "any FMI host (a Python host's interpreter, else an embedded libpython >= "
+                    "3.11); on other platforms in a Python host. The core travels inside each FMU.",
+        examples=["wavecosim build --out build/fmus",
+                  "wavecosim build --links 4 --c2-joints 1,2 --out fmus4"])
+    links = len(ARM_PARAMETERS["l"].default)
+    joints = ",".join(map(str, CONTROL_PARAMETERS["c2_joints"].default))
+    bu.add_argument("--out", default=DEFAULT_DIR.as_posix(),
+                    help=f"output folder (default: {DEFAULT_DIR.as_posix()})")
+    bu.add_argument("--links", type=int, default=links,
+                    help=f"number of links of the arm, fixed in the FMUs (default {links})")
+    bu.add_argument("--c2-joints", default=joints, metavar="J[,J...]",
+                    help=f"joints driven by C#2, 1 = base, fixed in the FMUs (default {joints})")
+    bu.add_argument("--shell", choices=SHELLS, default=SHELLS[0],
+                    help="the FMUs' linux64 binary: wavecosim's FMI shell, compiled now (needs "
+                         "gcc and the Python headers; failures return fmi2Error), or pythonfmu's "
+                         f"generic one (failures return fmi2Discard or fmi2Fatal) (default "
+                         f"{SHELLS[0]})")
+    bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    bu.set_defaults(func=cmd_build)
+
+
+def _check_is_fmu(path: Path) -> None:
+    """ConfigurationError naming ``path`` unless it is a zip archive with a model description."""
+    from ..archive import check_archive
+    from ..errors import ConfigurationError
+    members = check_archive(path, "FMU")
+    if "modelDescription.xml" not in members:
+        raise ConfigurationError(f"{str(path)!r} is not an FMU: the archive has no "
+                                 f"modelDescription.xml at its root")
+
+
+def cmd_validate(args) -> int:
+    from fmpy.validation import validate_fmu
+
+    from ...fmus.build import DEFAULT_DIR, fmu_paths
+    files = [Path(f) for f in args.fmu] or list(fmu_paths(args.fmus or DEFAULT_DIR).values())
+    for f in files:                 # bad input first, before any verdict is printed
+        if f.is_file():
+            _check_is_fmu(f)
+    problems = 0
+    for f in files:
+        if not f.is_file():
+            print(f"{f}: not found (build the FMUs with `wavecosim build`)", file=sys.stderr)
+            problems += 1
+            continue
+        found = validate_fmu(str(f))
+        problems += len(found)
+        for p in found:
+            print(f"{f}: {p}", file=sys.stderr)
+        if not found and not args.quiet:
+            print(f"{f}: valid")
+    return min(problems, 100)
+
+
+def add_validate(sub) -> None:
+    from ...fmus.build import DEFAULT_DIR
+    val = add_command(
+        sub, "validate", help="validate built FMUs (fmpy); exit status = number of problems",
+        description="Validate FMUs with fmpy's validator and list every problem; the exit "
+                    "status is the number of problems found (0: all valid), 2 for a file that "
+                    "is not an FMU.",
+        examples=["wavecosim validate", "wavecosim validate build/fmus/c1.fmu"])
+    val.add_argument("fmu", nargs="*",
+                     help=f"FMU files (default: every FMU in {DEFAULT_DIR.as_posix()})")
+    val.add_argument("--fmus", metavar="DIR", default=None, help="folder of the FMUs")
+    val.add_argument("--quiet", action="store_true", help="print only problems")
+    val.set_defaults(func=cmd_validate)
+
+
+def cmd_export_ssp(args) -> int:
+    from ..ssp import export_ssp
+    out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
+    path = export_ssp(args.scenario, parse_overrides(args.set), out, scheme=args.scheme,
+                      fmu_dir=args.fmus)
+    if not args.quiet:
+        print(f"wrote {path} (stepping scheme {args.scheme}; run it with "
+              f"`wavecosim run {path}`, libcosim or fmpy.ssp)")
+    return 0
+
+
+def add_export_ssp(sub) -> None:
+    from .scenarios import RUN_PARAMETERS
+    ex = add_command(
+        sub, "export-ssp",
+        help="write a scenario as an SSP 1.0 package (delays through delay-line FMUs)",
+        description="Write a scenario as an SSP 1.0 package: SystemStructure.ssd, the FMUs under "
+                    "resources/, parameter values bound in the SSD, the OSP fixed-step "
+                    "annotation, documentation/index.html. Every delayed connection goes "
+                    "through a delay-line FMU, shortened by what the target stepping scheme "
+                    "adds (jacobi: libcosim, fmpy.ssp; gauss-seidel: this master).",
+        examples=["wavecosim export-ssp fig13 --out fig13.ssp",
+                  "wavecosim export-ssp fig13 --scheme gauss-seidel --set T_d=0.02"])
+    ex.add_argument("scenario", help="scenario name or alias")
+    ex.add_argument("--out", default=None, help="the .ssp file (default: <scenario>.ssp)")
+    ex.add_argument("--scheme", choices=RUN_PARAMETERS["algorithm"].choices, default="jacobi",
+                    help="stepping scheme of the engine it is meant for (default: jacobi, as "
+                         "libcosim and fmpy.ssp step)")
+    ex.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
+    ex.add_argument("--fmus", metavar="DIR", default=None, help="folder of the built FMUs")
+    ex.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    ex.set_defaults(func=cmd_export_ssp)
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_from_args
+    return run_from_args(args)
+
+
+def add_bench(sub) -> None:
+    be = add_command(
+        sub, "bench",
+        help="benchmark this master against libcosim, fmpy.ssp and the raw FMI floor",
+        description="Time the Section VI scenario (2 s simulated, every output recorded) with "
+                    "this master (FMUs, in-process), libcosim and fmpy.ssp on the exported SSP, "
+                    "and a bare loop of the raw FMI calls, each run in its own process, "
+                    "interleaved; check the results agree; print and write the table.",
+        examples=["wavecosim bench --repeat 3 --out bench.json"])
+    add_bench_options(be)
+    be.set_defaults(func=cmd_bench)

@@ -1,0 +1,205 @@
+"""The sub-commands that run scenarios: ``run`` (a named scenario, a scenario file or an SSP
+package) and ``reproduce`` (every paper scenario, the figures, metrics and report).
+
+Each run writes ``DIR/<name>.csv``, ``.json`` (and ``.png``) even when it fails or is
+interrupted (marked incomplete); see `cli` for the exit codes.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+
+from .options import add_command, add_run_options, parse_overrides
+
+__all__ = ["add_run", "add_reproduce", "versions"]
+
+
+def versions() -> dict:
+    """Versions of what made a result: this project, fmpy, pythonfmu, Python."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+    out = {}
+    for dist in ("wavecosim", "fmpy", "pythonfmu", "numpy"):
+        try:
+            out[dist] = version(dist)
+        except PackageNotFoundError:
+            out[dist] = None
+    out["python"] = platform.python_version()
+    return out
+
+
+def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
+    """``(name, built, system)`` for a scenario name or a TOML file; ``built`` is None for a
+    system written out component by component (then ``system`` is set)."""
+    from ..errors import ConfigurationError
+    from ..scenario_file import load_scenario_file
+    from .scenarios import build, fmu_component_types
+    if not target.endswith(".toml"):
+        return target, build(target, overrides, backend, fmu_dir), None
+    types = fmu_component_types(fmu_dir) if backend == "fmu" else None
+    loaded = load_scenario_file(target, types=types)
+    name = Path(target).stem
+    if loaded.system is not None:
+        if overrides:
+            raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
+                                     "component parameters instead")
+        return name, None, loaded
+    base = loaded.scenario.get("base")
+    if not base:
+        raise ConfigurationError(
+            f"{target}: give either [scenario] base = \"<scenario name>\" with "
+            f"[parameters], or a full system ([system], [components], [[connections]])")
+    return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir), None
+
+
+def _run_interruptible(execution):
+    """``(result, interrupt or None)``: Ctrl-C stops the run between two steps (a second one
+    interrupts at once) and the result so far is kept."""
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: (
+        execution.interrupt(), signal.signal(signal.SIGINT, signal.default_int_handler)))
+    try:
+        return execution.run(), None
+    except KeyboardInterrupt as exc:      # keep what was computed, marked incomplete
+        result = getattr(exc, "result", None)
+        if result is None:
+            raise
+        return result, exc
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
+    """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
+    from ..execution import Execution
+    from .progress import Progress
+    progress = Progress(name, enabled=None if not args.quiet else False)
+    if built is not None:
+        execution = built.execution(extra_observers=[progress])
+    else:
+        execution = Execution(loaded.system, observers=[progress])
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    result, interrupted = _run_interruptible(execution)
+    wall = time.perf_counter() - t0
+    csv = result.to_csv(out / f"{name}.csv")
+    extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
+    metrics = None
+    if built is not None:
+        metrics = built.metrics(result)
+        extra.update(built.summary(), metrics=metrics)
+    else:
+        extra.update(scenario=None, parameters=loaded.parameters)
+    result.to_json(out / f"{name}.json", extra=extra)
+    written = [csv, csv.with_suffix(".json")]
+    if figure and built is not None and len(result) and interrupted is None:
+        from .report import draw_run
+        written.append(draw_run(result, out / f"{name}.png",
+                                f"{name}: {built.scenario.title}"))
+    if interrupted is not None:
+        print(f"wavecosim: interrupted at t = {result.t_end:.6g} s after {result.steps} steps; "
+              f"results so far written to {csv} and {csv.with_suffix('.json')} (complete: "
+              f"false)", file=sys.stderr)
+        raise interrupted
+    if not args.quiet:
+        print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "
+              f"({wall:.2f} s wall); wrote {', '.join(map(str, written))}")
+    if result.status == "unstable" and not args.quiet:
+        print(f"  stopped as unstable: {result.message}")
+    return result, metrics
+
+
+def _failed(result) -> int:
+    print(f"wavecosim: run failed: {result.message} (results so far written, marked "
+          f"incomplete)", file=sys.stderr)
+    return 1
+
+
+def cmd_run(args) -> int:
+    if args.scenario.endswith(".ssp"):
+        return _run_ssp(args)
+    name, built, loaded = _load(args.scenario, parse_overrides(args.set), args.backend,
+                                args.fmus)
+    result, _ = _execute(name, built, loaded, args, Path(args.out))
+    return _failed(result) if result.status == "failed" else 0
+
+
+def _run_ssp(args) -> int:
+    from ..errors import ConfigurationError
+    from ..ssp import load_ssp
+    if args.set:
+        raise ConfigurationError("--set does not apply to an SSP package: edit its parameter "
+                                 "bindings, or export it again with other values")
+    with load_ssp(args.scenario) as package:
+        name = Path(args.scenario).stem
+
+        class Loaded:    # what _execute needs of a loaded system
+            system = package.system
+            parameters = {"ssp": str(args.scenario), "scheme": package.scheme}
+
+        result, _ = _execute(name, None, Loaded, args, Path(args.out), figure=False)
+    return _failed(result) if result.status == "failed" else 0
+
+
+def add_run(sub) -> None:
+    run = add_command(
+        sub, "run", help="run one scenario and write DIR/<scenario>.csv and .json",
+        description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
+                    "file) and write its result table DIR/<name>.csv (time first), "
+                    "DIR/<name>.json (stable, t_end, status, parameters, metrics, latencies, "
+                    "versions, wall time) and DIR/<name>.png (the paper's layout).",
+        examples=["wavecosim run fig13 --out out",
+                  "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50"])
+    run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "
+                                      ".ssp package")
+    run.add_argument("--out", default="out", help="output folder (default: out)")
+    add_run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
+    run.set_defaults(func=cmd_run)
+
+
+def cmd_reproduce(args) -> int:
+    from ...fmus.build import ensure_fmus
+    from .report import draw_paper_figures, write_metrics, write_report
+    from .scenarios import SCENARIOS, build
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    overrides = parse_overrides(args.set)
+    if args.backend == "fmu":
+        paths = ensure_fmus(args.fmus)
+        if not args.quiet:
+            print(f"FMUs: {Path(paths['plant']).parent}")
+    t0 = time.perf_counter()
+    results, metrics, failed = {}, {}, []
+    for scenario in SCENARIOS:
+        built = build(scenario, overrides, args.backend, args.fmus)
+        result, m = _execute(scenario.name, built, None, args, out)
+        results[scenario.name], metrics[scenario.name] = result, m
+        if result.status == "failed":
+            failed.append(result)
+    figures = draw_paper_figures(results, out)
+    write_metrics(metrics, out)
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
+            "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
+            **{f"version of {k}": v for k, v in versions().items()}}
+    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta)
+    if not args.quiet:
+        print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
+    for result in failed:
+        _failed(result)
+    return 1 if failed else 0
+
+
+def add_reproduce(sub) -> None:
+    rep = add_command(
+        sub, "reproduce",
+        help="run every paper scenario through FMUs; figures, metrics, report.html",
+        description="Build the FMUs if needed, run every scenario through them, and write the "
+                    "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
+                    "each run's CSV/JSON/PNG, and a self-contained report.html.",
+        examples=["wavecosim reproduce --out out",
+                  "wavecosim reproduce --out short --set stop=0.2"])
+    rep.add_argument("--out", default="out", help="output folder (default: out)")
+    add_run_options(rep, "override a parameter in every scenario")
+    rep.set_defaults(func=cmd_reproduce)
