@@ -121,46 +121,40 @@ def _fmpy_parameters(ssp: str):
     return pset
 
 
-def _raw_loop(stop: float, fmu_dir: str):
-    """The FMI calls this master makes, and nothing else: per step and FMU one fmi2SetReal of
-    all inputs (copied from the producers' output buffers), one fmi2DoStep, one fmi2GetReal
-    of all outputs; preallocated ctypes buffers; no recording, no delay lines (the wave
-    signals pass straight through, so its physics is not the scenario's: it is a floor)."""
+def _raw_unit(kind: str, fmu_dir: str, p: dict) -> dict:
+    """One FMU of the floor, instantiated and initialized, with its preallocated buffers."""
     from ctypes import c_double, c_uint
 
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from ...fmus.blocks import resolve
     from ...fmus.blocks import fmu_parameter_values
-    p = resolve({})
-    h = 1e-4
-    n = int(round(stop / h))
-    t0 = time.perf_counter()
-    units = {}
-    dirs = []
-    for kind in ("c1", "c2", "plant"):
-        path = str(Path(fmu_dir) / f"{kind}.fmu")
-        md = fmpy.read_model_description(path)
-        d = fmpy.extract(path)
-        dirs.append(d)
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
-                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=kind)
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        var = {v.name: v for v in md.modelVariables}
-        for name, value in fmu_parameter_values(kind, p).items():
-            v = var[name]
-            getattr(fmu, f"set{v.type}")([v.valueReference], [value])
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        ins = [v.name for v in md.modelVariables if v.causality == "input"]
-        outs = [v.name for v in md.modelVariables if v.causality == "output"]
-        units[kind] = dict(fmu=fmu, ins=ins, outs=outs,
-                           in_vr=(c_uint * len(ins))(*(var[x].valueReference for x in ins)),
-                           out_vr=(c_uint * len(outs))(*(var[x].valueReference for x in outs)),
-                           inbuf=(c_double * len(ins))(), outbuf=(c_double * len(outs))())
-        fmu.fmi2GetReal(fmu.component, units[kind]["out_vr"], len(outs), units[kind]["outbuf"])
+    path = str(Path(fmu_dir) / f"{kind}.fmu")
+    md = fmpy.read_model_description(path)
+    d = fmpy.extract(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=kind)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    var = {v.name: v for v in md.modelVariables}
+    for name, value in fmu_parameter_values(kind, p).items():
+        v = var[name]
+        getattr(fmu, f"set{v.type}")([v.valueReference], [value])
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    ins = [v.name for v in md.modelVariables if v.causality == "input"]
+    outs = [v.name for v in md.modelVariables if v.causality == "output"]
+    unit = dict(fmu=fmu, dir=d, ins=ins, outs=outs,
+                in_vr=(c_uint * len(ins))(*(var[x].valueReference for x in ins)),
+                out_vr=(c_uint * len(outs))(*(var[x].valueReference for x in outs)),
+                inbuf=(c_double * len(ins))(), outbuf=(c_double * len(outs))())
+    fmu.fmi2GetReal(fmu.component, unit["out_vr"], len(outs), unit["outbuf"])
+    return unit
+
+
+def _raw_plan(units: dict) -> list[tuple]:
+    """Per FMU: the input copies from the producers' output buffers and the binary's own
+    functions, as the master calls them (no fmpy wrapper)."""
     wiring = {"c1": {"v_v[1]": ("c2", "v_2[1]")}, "c2": {"u_2[1]": ("c1", "u_v[1]")}}
     plan = []
     for kind, u in units.items():
@@ -172,10 +166,26 @@ def _raw_loop(stop: float, fmu_dir: str):
                     "c2" if name in units["c2"]["outs"] else "c1", name)
             copies.append((i, units[src[0]]["outbuf"], units[src[0]]["outs"].index(src[1])))
         f = u["fmu"]
-        # the binary's functions themselves, as the master calls them (no fmpy wrapper)
         plan.append((copies, u["inbuf"], f.dll.fmi2SetReal, f.dll.fmi2DoStep, f.dll.fmi2GetReal,
                      f.component,
                      u["in_vr"], len(u["ins"]), u["out_vr"], len(u["outs"]), u["outbuf"]))
+    return plan
+
+
+def _raw_loop(stop: float, fmu_dir: str):
+    """The FMI calls this master makes, and nothing else: per step and FMU one fmi2SetReal of
+    all inputs (copied from the producers' output buffers), one fmi2DoStep, one fmi2GetReal
+    of all outputs; preallocated ctypes buffers; no recording, no delay lines (the wave
+    signals pass straight through, so its physics is not the scenario's: it is a floor)."""
+    import shutil
+
+    from ...fmus.blocks import resolve
+    p = resolve({})
+    h = 1e-4
+    n = int(round(stop / h))
+    t0 = time.perf_counter()
+    units = {kind: _raw_unit(kind, fmu_dir, p) for kind in ("c1", "c2", "plant")}
+    plan = _raw_plan(units)
     qi = units["c1"]["outs"].index("qv[1]")
     xi = units["plant"]["outs"].index("x")
     qv, x = np.empty(n), np.empty(n)
@@ -195,9 +205,8 @@ def _raw_loop(stop: float, fmu_dir: str):
         u["fmu"].terminate()
         u["fmu"].freeInstance()
     wall = time.perf_counter() - t0
-    for d in dirs:
-        import shutil
-        shutil.rmtree(d, ignore_errors=True)
+    for u in units.values():
+        shutil.rmtree(u["dir"], ignore_errors=True)
     return wall, qv, x
 
 

@@ -208,7 +208,7 @@ def _energy(dt: float, E0: float) -> DerivedSignal:
 BACKENDS = ("fmu", "inprocess")
 
 
-def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir) -> "FmuComponent":
+def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     """The FMU of a block kind with the parameters ``p`` (FMUs built first if needed)."""
     from ...fmus.build import ensure_fmus
 
@@ -224,6 +224,84 @@ def fmu_component_types(fmu_dir=None) -> dict:
             for t, kind in COMPONENT_TYPES.items()}
 
 
+class _Wiring:
+    """The connections and recorded columns of a scenario, as they are laid."""
+
+    def __init__(self, p: Mapping[str, Any]):
+        self.n = len(p["l"])
+        self.c1, self.c2 = joint_indices(p["c2_joints"], self.n)
+        self.T_d = p["T_d"]
+        self.connections: list[Connection] = []
+        self.columns: dict[str, str] = {}
+        for prefix in ("q", "qd"):
+            for j in range(self.n):
+                self.columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
+        for a in TASK:
+            self.columns[f"e_true.{a}"] = f"e_true.{a}"
+
+    def link(self, src_comp, dst_comp, prefix_src, prefix_dst, joints, delay=0.0) -> None:
+        for j in joints:
+            self.connections.append(Connection(f"{src_comp}.{prefix_src}[{j + 1}]",
+                                               f"{dst_comp}.{prefix_dst}[{j + 1}]", delay))
+
+
+def _wire_wave(w: _Wiring, make, p, plant) -> list:
+    """The wave loop: each computer its own joints, the two waves over the delayed link."""
+    comps = [make["c1"]("c1", p), make["c2"]("c2", p), plant]
+    c1, c2 = w.c1, w.c2
+    for prefix in ("q", "qd"):
+        w.link("plant", "c1", prefix, prefix, c1)
+        w.link("plant", "c2", prefix, prefix, c2)
+    w.link("c1", "plant", "tau", "tau", c1)
+    w.link("c2", "plant", "tau", "tau", c2)
+    w.link("c1", "c2", "u_v", "u_2", c2, w.T_d)
+    w.link("c2", "c1", "v_2", "v_v", c2, w.T_d)
+    for j in range(w.n):
+        w.columns[f"tau[{j + 1}]"] = f"{'c2' if j in c2 else 'c1'}.tau[{j + 1}]"
+    for prefix, comp in (("qv", "c1"), ("qv_dot", "c1"), ("q2bar", "c1"), ("q2d", "c2"),
+                         ("u_v", "c1"), ("v_2", "c2")):
+        for j in c2:
+            w.columns[f"{prefix}[{j + 1}]"] = f"{comp}.{prefix}[{j + 1}]"
+    for err in ("e_fig", "e_ctrl"):
+        for a in TASK:
+            w.columns[f"{err}.{a}"] = f"c1.{err}.{a}"
+    w.columns["E_channel"] = "E_channel"
+    return comps
+
+
+def _wire_reference(w: _Wiring, make, p, plant) -> list:
+    """Law (3): each computer that evaluates it reads its own joints live and the other's
+    delayed; a torque for the other computer's joints reaches the plant T_d later."""
+    placement = p["placement"] if w.T_d > 0 else "none"
+    if placement == "none":
+        everything = range(w.n)
+        w.link("plant", "c1", "q", "q", everything)
+        w.link("plant", "c1", "qd", "qd", everything)
+        w.link("c1", "plant", "tau", "tau", everything)
+        return [make["reference"]("c1", p), plant]
+    # who evaluates (3): (computer, its own joints, the other's joints)
+    sides = {"law_on_c1": [("c1", w.c1, w.c2)], "law_on_c2": [("c2", w.c2, w.c1)],
+             "cross": [("c1", w.c1, w.c2), ("c2", w.c2, w.c1)]}[placement]
+    for name, own, other in sides:
+        for prefix in ("q", "qd"):
+            w.link("plant", name, prefix, prefix, own)
+            w.link("plant", name, prefix, prefix, other, w.T_d)
+        w.link(name, "plant", "tau", "tau", own)
+        if placement != "cross":
+            w.link(name, "plant", "tau", "tau", other, w.T_d)
+    return [make["reference"](name, p) for name, _, _ in sides] + [plant]
+
+
+def _observers(p, columns, watch) -> list:
+    return [Recorder(columns, every=p["record_every"]),
+            # the tip error stays bounded while an arm spins: watch the joint rates too, so a
+            # violent divergence ends as unstable before the state becomes NaN
+            DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"],
+                            **{f"plant.qd[{j + 1}]": p["diverge_rate"]
+                               for j in range(len(p["l"]))}},
+                           check_finite=watch)]
+
+
 def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
           backend: str = "fmu", fmu_dir=None) -> Built:
     """Build the system of a scenario with the given parameter overrides.
@@ -235,88 +313,30 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
         scenario = find_scenario(scenario)
     if backend not in BACKENDS:
         raise ConfigurationError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    if scenario.kind not in ("wave", "reference"):  # pragma: no cover - guarded by SCENARIOS
+        raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
     p = resolve_parameters(scenario, overrides)
     if backend == "fmu":
         make = {kind: (lambda name, p, kind=kind: _fmu(kind, name, p, fmu_dir)) for kind in BLOCKS}
     else:
         make = {kind: _component(kind) for kind in BLOCKS}
+    wave = scenario.kind == "wave"
     # what the wiring and the derived signals need to know, from the same blocks
-    facts = BLOCKS["c1"](p) if scenario.kind == "wave" else BLOCKS["reference"](p)
+    facts = BLOCKS["c1"](p) if wave else BLOCKS["reference"](p)
     plant = make["plant"]("plant", p)
-    n = len(p["l"])
-    c1, c2 = joint_indices(p["c2_joints"], n)
-    T_d = p["T_d"]
-    connections: list[Connection] = []
-
-    def link(src_comp, dst_comp, prefix_src, prefix_dst, joints, delay=0.0):
-        for j in joints:
-            connections.append(Connection(f"{src_comp}.{prefix_src}[{j + 1}]",
-                                          f"{dst_comp}.{prefix_dst}[{j + 1}]", delay))
-
-    columns: dict[str, str] = {}
-    for prefix in ("q", "qd"):
-        for j in range(n):
-            columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
-    for a in TASK:
-        columns[f"e_true.{a}"] = f"e_true.{a}"
+    wiring = _Wiring(p)
     watch = [f"plant.{v}" for v in plant.outputs]
-
-    if scenario.kind == "wave":
-        comps = [make["c1"]("c1", p), make["c2"]("c2", p), plant]
-        for prefix in ("q", "qd"):
-            link("plant", "c1", prefix, prefix, c1)
-            link("plant", "c2", prefix, prefix, c2)
-        link("c1", "plant", "tau", "tau", c1)
-        link("c2", "plant", "tau", "tau", c2)
-        link("c1", "c2", "u_v", "u_2", c2, T_d)
-        link("c2", "c1", "v_2", "v_v", c2, T_d)
-        for j in range(n):
-            columns[f"tau[{j + 1}]"] = f"{'c2' if j in c2 else 'c1'}.tau[{j + 1}]"
-        for prefix, comp in (("qv", "c1"), ("qv_dot", "c1"), ("q2bar", "c1"), ("q2d", "c2"),
-                             ("u_v", "c1"), ("v_2", "c2")):
-            for j in c2:
-                columns[f"{prefix}[{j + 1}]"] = f"{comp}.{prefix}[{j + 1}]"
-        for err in ("e_fig", "e_ctrl"):
-            for a in TASK:
-                columns[f"{err}.{a}"] = f"c1.{err}.{a}"
-        columns["E_channel"] = "E_channel"
-        energy_signal = _energy(p["dt"], facts.start.E0)
+    comps = (_wire_wave if wave else _wire_reference)(wiring, make, p, plant)
+    derived = [_e_true(facts.r_d)]
+    if wave:
+        derived.append(_energy(p["dt"], facts.start.E0))
         watch += [f"c1.{v}" for v in comps[0].outputs]
-    elif scenario.kind == "reference":
-        placement = p["placement"] if T_d > 0 else "none"
-        if placement == "none":
-            comps = [make["reference"]("c1", p), plant]
-            everything = range(n)
-            link("plant", "c1", "q", "q", everything)
-            link("plant", "c1", "qd", "qd", everything)
-            link("c1", "plant", "tau", "tau", everything)
-        else:
-            # who evaluates (3): (computer, its own joints, the other's joints)
-            sides = {"law_on_c1": [("c1", c1, c2)], "law_on_c2": [("c2", c2, c1)],
-                     "cross": [("c1", c1, c2), ("c2", c2, c1)]}[placement]
-            comps = [make["reference"](name, p) for name, _, _ in sides] + [plant]
-            for name, own, other in sides:
-                for prefix in ("q", "qd"):
-                    link("plant", name, prefix, prefix, own)
-                    link("plant", name, prefix, prefix, other, T_d)
-                link(name, "plant", "tau", "tau", own)
-                if placement != "cross":
-                    link(name, "plant", "tau", "tau", other, T_d)
-    else:  # pragma: no cover - guarded by the SCENARIOS table
-        raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
-    derived = [_e_true(facts.r_d)] + ([energy_signal] if scenario.kind == "wave" else [])
-
-    system = System(comps, connections, step=p["dt"], stop=p["stop"], start=0.0,
+    system = System(comps, wiring.connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
                     parameters={"scenario": scenario.name, **p})
-    observers = [Recorder(columns, every=p["record_every"]),
-                 # the tip error stays bounded while an arm spins: watch the joint rates too, so
-                 # a violent divergence ends as unstable before the state becomes NaN
-                 DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"],
-                                 **{f"plant.qd[{j + 1}]": p["diverge_rate"] for j in range(n)}},
-                                check_finite=watch)]
+    observers = _observers(p, wiring.columns, watch)
     energy = None
-    if scenario.kind == "wave":
+    if wave:
         energy = ChannelEnergyMonitor("E_channel")
         observers.append(energy)
     return Built(scenario, p, system, derived, observers, facts.r_d, energy, facts)
