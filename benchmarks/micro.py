@@ -1,6 +1,6 @@
 """Micro-benchmark of the core hot paths: microseconds per plant step and per controller sample.
 
-Run: ``python benchmarks/micro.py [--repeat 7] [--number 2000]``. Prints the median and the
+Run: ``python benchmarks/micro.py [--repeat 7] [--number 2000]`` with wavecosim installed. Prints the median and the
 spread (min-max) over the repetitions of ``number`` calls each, on the default 3-link arm.
 """
 
@@ -9,15 +9,11 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from wavecosim.controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,  # noqa: E402
-                         WaveJointController, consistent_start, joint_indices)
-from wavecosim.plant import ARM_PARAMETERS, PlanarArm  # noqa: E402
+from wavecosim.controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,
+                                   WaveJointController, consistent_start, joint_indices)
+from wavecosim.plant import ARM_PARAMETERS, PlanarArm
 
 
 def _time(fn, number: int, repeat: int) -> tuple[float, float, float]:
