@@ -185,7 +185,8 @@ def compile_shell(dest: Path, *, module: str, class_name: str, guid: str) -> Non
            "-Wl,--no-undefined", f"-I{include}", f"-I{_NATIVE}",
            f"-DWAVECOSIM_MODULE={literal(module)}", f"-DWAVECOSIM_CLASS={literal(class_name)}",
            f"-DWAVECOSIM_GUID={literal(guid)}", f"-DWAVECOSIM_LIBPYTHON={literal(libpython)}",
-           "-o", str(dest), str(_NATIVE / "fmi2shell.c"), "-ldl", "-lpthread"]
+           "-o", str(dest), str(_NATIVE / "fmi2shell.c"), str(_NATIVE / "embed.c"), "-ldl",
+           "-lpthread"]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as exc:
@@ -218,7 +219,7 @@ def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path, module: str
 def source_hash() -> str:
     """Hash of everything that goes into an FMU: a built FMU with another hash is stale."""
     h = hashlib.sha256(_TEMPLATE.encode() + _PRIVATE_INIT.encode())
-    for f in _source_files() + [_NATIVE / "fmi2shell.c", _NATIVE / "fmi2_types.h"]:
+    for f in _source_files() + sorted(_NATIVE.glob("*.[ch]")):
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]

@@ -14,21 +14,23 @@
  *
  * Python is reached through function pointers looked up at the first fmi2Instantiate, never
  * through link-time symbols (the link uses -Wl,--no-undefined to prove it): in a Python host
- * (fmpy, libcosimpy, fmpy.ssp) the host's interpreter is used; in any other host the libpython
- * the FMU was built with (or $WAVECOSIM_LIBPYTHON, or libpython3.so) is loaded and initialized.
- * Only functions of the stable ABI of Python 3.11 are used, so the binary serves any later
- * Python 3 too.
+ * (fmpy, libcosimpy, fmpy.ssp) the host's interpreter is used; in any other host a libpython is
+ * loaded ($WAVECOSIM_LIBPYTHON, else the one the FMU was built with) and an interpreter
+ * configured from that library is started by embed.c, which reports every failure instead of
+ * ending the process. This file uses only functions of the stable ABI of Python 3.11, so in a
+ * Python host the binary serves any later Python 3 too.
  *
  * The hot calls of a step in step mode (fmi2SetReal of inputs, fmi2DoStep, fmi2GetReal) read and
  * write the shell's value list directly: one Python call per step, no per-call lists.
  *
  * Build (fmus/build.py does it): gcc -shared -fPIC -O2 -fvisibility=hidden -Wl,--no-undefined
  *   -I<python include> -DWAVECOSIM_MODULE=... -DWAVECOSIM_CLASS=... -DWAVECOSIM_GUID=...
- *   -DWAVECOSIM_LIBPYTHON=... -o <modelIdentifier>.so fmi2shell.c -ldl -lpthread
+ *   -DWAVECOSIM_LIBPYTHON=... -o <modelIdentifier>.so fmi2shell.c embed.c -ldl -lpthread
  */
 
 /* no PY_SSIZE_T_CLEAN: it renames Py_BuildValue and PyObject_CallMethod, and no "#" format
  * is used here */
+#define _GNU_SOURCE   /* dladdr */
 #define Py_LIMITED_API 0x030B0000
 #include <Python.h>
 
@@ -40,6 +42,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "embed.h"
 #include "fmi2_types.h"
 
 #if !defined(WAVECOSIM_MODULE) || !defined(WAVECOSIM_CLASS) || !defined(WAVECOSIM_GUID)
@@ -52,7 +55,7 @@
 /* ---- the Python C API, through pointers ------------------------------------------------- */
 
 #define PY_API(X)                                                                               \
-    X(Py_IsInitialized) X(Py_InitializeEx) X(PyEval_SaveThread) X(PyGILState_Ensure)            \
+    X(Py_IsInitialized) X(PyEval_SaveThread) X(PyGILState_Ensure)                                \
     X(PyGILState_Release) X(Py_IncRef) X(Py_DecRef) X(Py_BuildValue) X(PyImport_ImportModule)   \
     X(PyObject_GetAttrString) X(PyObject_Call)                         \
     X(PyObject_CallFunctionObjArgs) X(PyObject_CallMethod) X(PyObject_IsTrue) X(PyObject_Str)   \
@@ -70,7 +73,6 @@ PY_API(PY_POINTER)
 
 /* From here on, every Python API name means the pointer. */
 #define Py_IsInitialized P_Py_IsInitialized
-#define Py_InitializeEx P_Py_InitializeEx
 #define PyEval_SaveThread P_PyEval_SaveThread
 #define PyGILState_Ensure P_PyGILState_Ensure
 #define PyGILState_Release P_PyGILState_Release
@@ -119,59 +121,97 @@ PY_API(PY_POINTER)
 
 static pthread_mutex_t python_lock = PTHREAD_MUTEX_INITIALIZER;
 static int python_ready = 0;
+static char python_failure[2048];   /* why Python could not be had: every later call says it */
 
-/* Find the Python C API (the host's interpreter, else load one) and make sure it runs.
- * Returns NULL or a message saying what is missing. */
-static const char *load_python(void) {
-    static char message[1024];
+/* The log of the fmi2Instantiate that loads Python: warnings go to its caller's logger. */
+typedef struct {
+    const fmi2CallbackFunctions *functions;
+    const char *name;
+} Warner;
+
+static void warn_instantiate(void *env, const char *text) {
+    const Warner *w = (const Warner *)env;
+    if (w->functions->logger)
+        w->functions->logger(w->functions->componentEnvironment, w->name, fmi2Warning,
+                             "logStatusWarning", "fmi2Instantiate: %s", text);
+}
+
+/* A libpython to load in a host without Python: $WAVECOSIM_LIBPYTHON if set (and then only
+ * that one: a wrong choice is an error, not a reason to take another Python), else the one the
+ * FMU was built with, else the same version by its soname, else libpython3.so. Returns the
+ * handle, or NULL with `message` saying what was tried. */
+static void *open_libpython(char *message, size_t size, const char **chosen) {
+    static char soname[64];
+    snprintf(soname, sizeof soname, "libpython%d.%d.so.1.0", PY_MAJOR_VERSION, PY_MINOR_VERSION);
+    const char *given = getenv("WAVECOSIM_LIBPYTHON");
+    const char *candidates[] = {WAVECOSIM_LIBPYTHON, soname, "libpython3.so"};
+    size_t n = sizeof candidates / sizeof *candidates;
+    if (given && *given) {
+        candidates[0] = given;
+        n = 1;
+    }
+    size_t used = (size_t)snprintf(message, size, "this host has no Python and none could be "
+                                   "loaded:");
+    for (size_t i = 0; i < n; i++) {
+        if (!*candidates[i]) continue;
+        void *lib = dlopen(candidates[i], RTLD_NOW | RTLD_LOCAL);
+        const char *why = lib ? NULL : dlerror();
+        if (lib && !dlsym(lib, "Py_IsInitialized")) {
+            dlclose(lib);
+            lib = NULL;
+            why = "not a Python library (it has no Py_IsInitialized)";
+        }
+        if (lib) {   /* global, so that the standard library's extension modules find it */
+            *chosen = candidates[i];
+            return dlopen(candidates[i], RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL);
+        }
+        if (used < size)
+            used += (size_t)snprintf(message + used, size - used, "%s %s'%s': %s",
+                                     i ? ";" : "", given && *given ? "$WAVECOSIM_LIBPYTHON = " : "",
+                                     candidates[i], why);
+    }
+    if (used < size)
+        snprintf(message + used, size - used, "; set WAVECOSIM_LIBPYTHON to the path of a "
+                 "libpython%d.%d shared library", PY_MAJOR_VERSION, PY_MINOR_VERSION);
+    return NULL;
+}
+
+/* Find the Python C API (the host's interpreter, else load one and start it). Returns NULL or
+ * a message saying what is missing; never ends the process. */
+static const char *load_python(const fmi2CallbackFunctions *functions, const char *name) {
     const char *result = NULL;
     pthread_mutex_lock(&python_lock);
     if (python_ready) goto done;
+    if (*python_failure) {
+        result = python_failure;
+        goto done;
+    }
     void *lib = RTLD_DEFAULT;
+    const char *chosen = "the libpython of the host process";
     if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
-        const char *candidates[] = {getenv("WAVECOSIM_LIBPYTHON"), WAVECOSIM_LIBPYTHON,
-                                    "libpython3.so"};
-        lib = NULL;
-        for (size_t i = 0; i < sizeof candidates / sizeof *candidates && !lib; i++)
-            if (candidates[i] && *candidates[i])
-                lib = dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL);
+        lib = open_libpython(python_failure, sizeof python_failure, &chosen);
         if (!lib) {
-            snprintf(message, sizeof message,
-                     "this host has no Python and none could be loaded (tried $WAVECOSIM_LIBPYTHON"
-                     " = '%s', '%s', 'libpython3.so': %s); set WAVECOSIM_LIBPYTHON to the path "
-                     "of a libpython3.11 (or newer) shared library",
-                     getenv("WAVECOSIM_LIBPYTHON") ? getenv("WAVECOSIM_LIBPYTHON") : "",
-                     WAVECOSIM_LIBPYTHON, dlerror());
-            result = message;
+            result = python_failure;
             goto done;
         }
     }
 #define PY_LOAD(name)                                                                           \
     P_##name = (T_##name)dlsym(lib, #name);                                                     \
     if (!P_##name) {                                                                            \
-        snprintf(message, sizeof message, "the Python found lacks %s (Python >= 3.11 needed)", \
-                 #name);                                                                        \
-        result = message;                                                                       \
+        snprintf(python_failure, sizeof python_failure, "the Python found (%s) lacks %s "        \
+                 "(Python >= 3.11 needed)", chosen, #name);                                      \
+        result = python_failure;                                                                \
         goto done;                                                                              \
     }
     PY_API(PY_LOAD)
-    if (!Py_IsInitialized()) {   /* a host without Python: run an embedded interpreter */
-        /* Py_InitializeEx ends the process when it cannot find the standard library: refuse
-         * the one cause seen beforehand, a PYTHONHOME that is no folder */
-        const char *home = getenv("PYTHONHOME");
-        if (home && *home) {
-            char prefix[4096];
-            struct stat st;
-            snprintf(prefix, sizeof prefix, "%s", home);
-            prefix[strcspn(prefix, ":")] = '\0';   /* PYTHONHOME=prefix[:exec_prefix] */
-            if (stat(prefix, &st) != 0 || !S_ISDIR(st.st_mode)) {
-                snprintf(message, sizeof message, "PYTHONHOME = '%s' is not a folder: the "
-                         "embedded Python could not find its standard library", home);
-                result = message;
-                goto done;
-            }
-        }
-        Py_InitializeEx(0);
+    if (!Py_IsInitialized()) {   /* a host without a running Python: embed one */
+        Dl_info info;
+        const char *path = dladdr((void *)P_Py_IsInitialized, &info) && info.dli_fname
+                               ? info.dli_fname : chosen;
+        Warner w = {functions, name};
+        result = wavecosim_embed(lib, path, python_failure, sizeof python_failure,
+                                 warn_instantiate, &w);
+        if (result) goto done;
         PyEval_SaveThread();     /* the GIL is taken per call, from whatever thread calls */
     }
     python_ready = 1;
@@ -552,7 +592,7 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     const char *name = instanceName ? instanceName : "";
 #define FAIL(...)                                                                               \
     do {                                                                                        \
-        char text_[2048];                                                                      \
+        char text_[4096];                                                                      \
         snprintf(text_, sizeof text_, __VA_ARGS__);                                             \
         if (functions->logger)                                                                  \
             functions->logger(functions->componentEnvironment, name, fmi2Error,                 \
@@ -572,7 +612,7 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         FAIL("fmi2Instantiate: no resourceLocation: the model lives in the FMU's resources folder");
         return NULL;
     }
-    const char *problem = load_python();
+    const char *problem = load_python(functions, name);
     if (problem) {
         FAIL("fmi2Instantiate: %s", problem);
         return NULL;

@@ -11,6 +11,7 @@ import zipfile
 from pathlib import Path
 
 import fmpy
+import pytest
 from fmpy.fmi2 import FMU2Slave
 
 HERE = Path(__file__).resolve().parent
@@ -138,17 +139,210 @@ def test_c1_refuses_a_fractional_step_in_a_c_host(fmu_dir, tmp_path):
     assert "is not a whole number of samples" in done.stderr, done.stderr
 
 
-def test_unusable_python_home_is_refused_not_a_crash(fmu_dir, tmp_path):
-    """PYTHONHOME naming no folder: the embedded interpreter could not find its standard
-    library (and Py_Initialize would end the host process), so fmi2Instantiate returns NULL
-    with a message naming the variable and its value; the host itself decides what to do
-    (c_host exits 1 after printing the log)."""
-    host = build_host(tmp_path)
-    fmu = Path(fmu_dir) / "plant.fmu"
-    md = fmpy.read_model_description(str(fmu))
-    unzipped = unpack(fmu, tmp_path / "plant")
-    done = run_host(host, unzipped, md, 1, H, [], PYTHONHOME="/nonexistent/python")
-    assert done.returncode == 1, done.stderr
-    assert ("fmi2Instantiate: PYTHONHOME = '/nonexistent/python' is not a folder: the embedded "
-            "Python could not find its standard library") in done.stderr, done.stderr
-    assert "Fatal Python error" not in done.stderr
+# -- a whole scenario in a host without Python, whatever the environment says -------------------
+
+def build_cosim(tmp_path: Path) -> Path:
+    """Compile c_cosim.c, the C co-simulation master, with warnings as errors."""
+    gcc = shutil.which("gcc")
+    if not gcc:
+        raise AssertionError("gcc not found on PATH: it is needed to compile tests/fmus/c_cosim.c")
+    host = tmp_path / "c_cosim"
+    done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE}", "-o",
+                           str(host), str(HERE / "c_cosim.c"), "-ldl"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, f"compiling c_cosim.c failed:\n{done.stderr}"
+    assert_not_python(host)
+    return host
+
+
+def write_spec(built, paths: dict, tmp_path: Path) -> tuple[Path, list[str]]:
+    """The spec c_cosim runs: the FMUs of a built scenario (each unpacked), their parameter
+    values, every connection with the delay-line depth wavecosim's own plan gives it, and the
+    plant's joints to print; returns the spec and the printed columns."""
+    from wavecosim.cosim.algorithm import plan_links
+    from wavecosim.fmus.blocks import fmu_parameter_values
+    system, p = built.system, built.parameters
+    order = [system.components[name] for name in system.stepping_order]
+    mds, lines = {}, [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
+    for comp in order:
+        kind = Path(comp.path).stem
+        fmu = Path(paths.get(comp.name, comp.path))
+        md = mds[comp.name] = fmpy.read_model_description(str(fmu))
+        unzipped = unpack(fmu, tmp_path / f"fmu-{comp.name}")
+        lines.append(f"fmu {comp.name} {unzipped} {md.coSimulation.modelIdentifier} {md.guid}")
+        var = {v.name: v for v in md.modelVariables}
+        for name, value in fmu_parameter_values(kind, p).items():
+            v = var[name]
+            lines.append(f"{v.type.lower()} {comp.name} {v.valueReference} "
+                         + (repr(float(value)) if v.type == "Real" else str(value)))
+    vr = {(c, v.name): v.valueReference for c, md in mds.items() for v in md.modelVariables}
+    for link in plan_links(order, system.connections, system.step, "gauss-seidel"):
+        src, dst = order[link.producer], order[link.consumer]
+        lines.append(f"link {src.name} {vr[src.name, src.outputs[link.output]]} {dst.name} "
+                     f"{vr[dst.name, dst.inputs[link.input]]} {link.back}")
+    columns = [f"{x}[{i + 1}]" for x in ("q", "qd") for i in range(len(p["l"]))]
+    lines += [f"print plant {vr['plant', c]}" for c in columns]
+    spec = tmp_path / "spec.txt"
+    spec.write_text("\n".join(lines) + "\n")
+    return spec, columns
+
+
+def run_cosim(host: Path, spec: Path, **env_changes):
+    """c_cosim in an environment without PYTHONPATH/PYTHONHOME but for ``env_changes``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env.update(env_changes)
+    return subprocess.run([str(host), str(spec)], capture_output=True, text=True, env=env,
+                          cwd=host.parent, timeout=600)
+
+
+def assert_reproduces(done, result, columns):
+    """Every printed joint value after every step equals wavecosim's own FMU run of the same
+    scenario exactly (same binaries, same Python arithmetic): row k of the host is the plant
+    after step k, at t_k+1, which is row k + 1 of the result (whose rows are t_0 ... t_N-1)."""
+    assert done.returncode == 0, f"c_cosim exit {done.returncode}\n{done.stderr[-3000:]}"
+    rows = [[float(x) for x in line.split()] for line in done.stdout.splitlines()]
+    assert len(rows) == len(result) and len(rows) > 100
+    for j, column in enumerate(columns):
+        ours = result.column(column)[1:]
+        assert [row[j] for row in rows[:-1]] == list(ours), column
+
+
+def assert_ends_cleanly(done, *messages):
+    """fmi2Instantiate returned NULL with the reason in the log; the host went on to exit by
+    itself (code 1), no signal, no Python fatal error."""
+    assert done.returncode == 1, (done.returncode, done.stderr)
+    assert "fmi2Instantiate returned NULL" in done.stderr
+    assert "Fatal Python error" not in done.stderr and "Segmentation" not in done.stderr
+    for message in messages:
+        assert message in done.stderr, done.stderr
+
+
+@pytest.fixture(scope="module")
+def fig13(fmu_dir, tmp_path_factory):
+    """Fig. 13 (Section VI), 0.2 s, run by wavecosim through the FMUs, and the C master's spec
+    of the same system."""
+    from wavecosim.cosim.app.scenarios import build
+    tmp = tmp_path_factory.mktemp("fig13")
+    built = build("fig13", {"stop": 0.2}, backend="fmu", fmu_dir=fmu_dir)
+    result = built.execution().run()
+    assert result.status == "complete"
+    spec, columns = write_spec(built, {}, tmp)
+    return build_cosim(tmp), spec, result, columns
+
+
+def other_python() -> str:
+    """Debian's /usr/bin/python3: a Python other than the one the FMUs were built with."""
+    other = "/usr/bin/python3"
+    assert Path(other).exists(), "Debian's python3 is needed (apt-get install python3)"
+    assert os.path.realpath(other) != os.path.realpath(sys._base_executable)
+    return other
+
+
+def test_whole_scenario_in_a_c_host_with_another_python_first_on_path(fmu_dir, tmp_path):
+    """The whole Fig. 13 scenario (1.5 s, 15,000 steps, plant, C#1 and C#2 with the 6 ms wave
+    link) in the C master, with Debian's python3 first on PATH (it used to mix that Python's
+    standard library into the embedded one): every joint at every step equals wavecosim's run."""
+    from wavecosim.cosim.app.scenarios import build
+    built = build("fig13", backend="fmu", fmu_dir=fmu_dir)
+    result = built.execution().run()
+    spec, columns = write_spec(built, {}, tmp_path)
+    path = f"{Path(other_python()).parent}:/bin"
+    assert shutil.which("python3", path=path) == other_python()
+    done = run_cosim(build_cosim(tmp_path), spec, PATH=path)
+    assert_reproduces(done, result, columns)
+    assert len(result) == 15000 and "[fmi2Warning]" not in done.stderr
+
+
+def test_no_python_on_path(fig13):
+    """No python3 on PATH at all (the default path configuration would look there): the
+    scenario is reproduced exactly, with no warning."""
+    host, spec, result, columns = fig13
+    done = run_cosim(host, spec, PATH="/nonexistent")
+    assert_reproduces(done, result, columns)
+    assert "[fmi2Warning]" not in done.stderr
+
+
+def test_pythonhome_of_another_python_is_ignored_with_a_warning(fig13):
+    """PYTHONHOME=/usr (Debian's Python) is not the home of the libpython loaded: ignored, said
+    in a warning in the log of the FMU that started the interpreter; the run is exact."""
+    host, spec, result, columns = fig13
+    home = str(Path(other_python()).resolve().parents[1])      # /usr
+    done = run_cosim(host, spec, PYTHONHOME=home)
+    assert_reproduces(done, result, columns)
+    assert (f"[fmi2Warning] c1: logStatusWarning: fmi2Instantiate: PYTHONHOME = '{home}' "
+            "ignored by the embedded Python: it is not the home of the libpython loaded") \
+        in done.stderr
+
+
+def test_pythonhome_that_is_no_folder_is_ignored_with_a_warning(fig13):
+    """PYTHONHOME naming no folder (Py_Initialize used to end the host): ignored, with a
+    warning that says it is not even a folder; the run is exact."""
+    host, spec, result, columns = fig13
+    done = run_cosim(host, spec, PYTHONHOME="/nonexistent/python")
+    assert_reproduces(done, result, columns)
+    assert ("PYTHONHOME = '/nonexistent/python' ignored by the embedded Python: it is not the "
+            "home of the libpython loaded") in done.stderr
+    assert "it is not even a folder" in done.stderr
+
+
+def test_pythonpath_with_another_pythons_packages_is_filtered_with_a_warning(fig13, tmp_path):
+    """Entries of another installation are dropped (named in the warning); a plain folder of
+    the user's is kept."""
+    host, spec, result, columns = fig13
+    home = Path(other_python()).resolve().parents[1]
+    foreign = f"{home}/lib/python3/dist-packages:{home}/lib/python3.11"
+    done = run_cosim(host, spec, PYTHONPATH=f"{foreign}:{tmp_path}")
+    assert_reproduces(done, result, columns)
+    assert f"PYTHONPATH entries ignored by the embedded Python: {foreign} (part of another " \
+           "Python installation" in done.stderr
+    assert str(tmp_path) not in done.stderr.split("PYTHONPATH entries ignored")[1].split("(")[0]
+
+
+def test_wavecosim_libpython_naming_a_missing_file_ends_cleanly(fig13):
+    """An explicit $WAVECOSIM_LIBPYTHON that cannot be loaded is an error (no other Python is
+    taken silently): fmi2Instantiate returns NULL and the log names the file and the fix."""
+    host, spec, _, _ = fig13
+    done = run_cosim(host, spec, WAVECOSIM_LIBPYTHON="/nonexistent/libpython3.11.so")
+    assert_ends_cleanly(done, "this host has no Python and none could be loaded: "
+                              "$WAVECOSIM_LIBPYTHON = '/nonexistent/libpython3.11.so': ",
+                        "set WAVECOSIM_LIBPYTHON to the path of a libpython3.11")
+
+
+def test_wavecosim_libpython_naming_a_library_that_is_not_python_ends_cleanly(fig13):
+    """$WAVECOSIM_LIBPYTHON naming the C maths library: refused as not a Python library."""
+    host, spec, _, _ = fig13
+    done = run_cosim(host, spec, WAVECOSIM_LIBPYTHON="libm.so.6")
+    assert_ends_cleanly(done, "$WAVECOSIM_LIBPYTHON = 'libm.so.6': not a Python library (it "
+                              "has no Py_IsInitialized)")
+
+
+def test_wavecosim_libpython_may_choose_another_python_of_the_same_version(fig13):
+    """Debian's libpython3.11 chosen on purpose: the embedded interpreter then runs with
+    Debian's own standard library, and the scenario is the same to the last bit."""
+    host, spec, result, columns = fig13
+    lib = "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0"
+    assert Path(lib).exists(), "Debian's libpython3.11 is needed (apt-get install libpython3.11)"
+    done = run_cosim(host, spec, WAVECOSIM_LIBPYTHON=lib)
+    assert_reproduces(done, result, columns)
+
+
+def test_fmus_of_two_builds_in_one_c_host(fig13, tmp_path):
+    """The plant FMU of another build (a copy of the sources whose default g0 is changed; the
+    scenario sets g0 itself) beside this build's C#1 and C#2 in one C host: both builds' shells
+    share the one embedded interpreter, each runs its own private core, and the scenario is
+    reproduced exactly."""
+    from test_private_core import MARS, _build_from, _copy_sources
+    host, spec, result, columns = fig13
+    arm = _copy_sources(tmp_path / "src") / "plant" / "arm.py"
+    arm.write_text(arm.read_text().replace('"gravitational acceleration (along -y)", 9.81',
+                                           f'"gravitational acceleration (along -y)", {MARS}'))
+    _build_from(tmp_path / "src", tmp_path / "other")
+    other = unpack(tmp_path / "other" / "plant.fmu", tmp_path / "other-plant")
+    md = fmpy.read_model_description(str(tmp_path / "other" / "plant.fmu"))
+    text = spec.read_text().splitlines()
+    mixed = [f"fmu plant {other} {md.coSimulation.modelIdentifier} {md.guid}"
+             if line.startswith("fmu plant ") else line for line in text]
+    assert mixed != text
+    (tmp_path / "mixed.txt").write_text("\n".join(mixed) + "\n")
+    done = run_cosim(host, tmp_path / "mixed.txt")
+    assert_reproduces(done, result, columns)
