@@ -1,4 +1,9 @@
-"""A progress bar for runs longer than a second (an observer: it only reads the step count)."""
+"""Progress bars on one refreshed line, all drawn by :func:`draw_bar`.
+
+:class:`Progress` follows one run (an observer: it only reads the step count) and appears only
+for runs longer than a second; :class:`SweepProgress` counts the runs of a sweep. Both are
+silent unless their stream is a terminal (or they are told otherwise).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ from typing import Sequence, TextIO
 
 from ..observers import Observer, RunInfo
 
-__all__ = ["Progress", "draw_bar"]
+__all__ = ["Progress", "SweepProgress", "draw_bar"]
 
 
 def draw_bar(stream: TextIO, label: str, done: int, total: int, text: str,
@@ -19,7 +24,26 @@ def draw_bar(stream: TextIO, label: str, done: int, total: int, text: str,
     stream.flush()
 
 
-class Progress(Observer):
+class _Line:
+    """One progress line on ``stream``: whether it is drawn, and its end (a newline once drawn)."""
+
+    def __init__(self, label: str, stream: TextIO | None, enabled: bool | None, width: int):
+        self.label, self.width = label, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.shown = False
+
+    def _bar(self, done: int, total: int, text: str) -> None:
+        draw_bar(self.stream, self.label, done, total, text, self.width)
+        self.shown = True
+
+    def finish(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class Progress(_Line, Observer):
     """Show simulated time, steps per second and the time left, on one refreshed line.
 
     Parameters
@@ -38,11 +62,8 @@ class Progress(Observer):
 
     def __init__(self, label: str, stream: TextIO | None = None, enabled: bool | None = None,
                  delay: float = 1.0, refresh: float = 0.1, width: int = 24):
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = (self.stream.isatty() if enabled is None else enabled)
-        self.delay, self.refresh, self.width = delay, refresh, width
-        self.shown = False
+        super().__init__(label, stream, enabled, width)
+        self.delay, self.refresh = delay, refresh
 
     def start(self, info: RunInfo) -> None:
         self.info = info
@@ -67,12 +88,30 @@ class Progress(Observer):
         rate = done / max(now - self.t0, 1e-9)
         left = (n - done) / rate
         t_sim = self.info.start + done * self.info.step
-        draw_bar(self.stream, self.label, done, n,
-                 f"t = {t_sim:.3f}/{self.info.stop:.3f} s  {rate:,.0f} steps/s  {left:.1f} s left",
-                 self.width)
-        self.shown = True
+        self._bar(done, n,
+                  f"t = {t_sim:.3f}/{self.info.stop:.3f} s  {rate:,.0f} steps/s  {left:.1f} s left")
 
-    def finish(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+
+class SweepProgress(_Line):
+    """Runs done of the total, runs per second and the time left, on one refreshed line.
+
+    Silent unless ``enabled`` (default: only when ``stream``, default ``sys.stderr``, is a
+    terminal).
+    """
+
+    def __init__(self, label: str, total: int, stream: TextIO | None = None,
+                 enabled: bool | None = None, width: int = 24):
+        super().__init__(label, stream, enabled, width)
+        self.total = total
+        self.t0 = time.perf_counter()
+        self.done = 0
+
+    def update(self, done: int) -> None:
+        """Redraw with ``done`` runs finished."""
+        self.done = done
+        if not self.enabled:
+            return
+        elapsed = max(time.perf_counter() - self.t0, 1e-9)
+        rate = done / elapsed
+        left = f"{(self.total - done) / rate:.0f} s left" if rate > 0 else "-"
+        self._bar(done, self.total, f"{done}/{self.total} runs  {rate:.2f} runs/s  {left}")

@@ -2,7 +2,7 @@
 
 import io
 
-from wavecosim.cosim.app.progress import Progress
+from wavecosim.cosim.app.progress import Progress, SweepProgress
 from wavecosim.cosim.app.scenarios import build
 
 
@@ -31,3 +31,23 @@ def test_progress_is_silent_when_not_a_terminal_or_short():
     short = Tty()                   # a terminal, but the run is shorter than the delay
     built.execution(extra_observers=[Progress("x", stream=short, delay=60.0)]).run()
     assert short.getvalue() == ""
+
+
+def test_sweep_progress_counts_runs_with_the_same_bar():
+    """The sweep's bar shows runs done of the total and the rate, full after the last run and
+    closed with one newline; silent on a non-terminal stream."""
+    stream = Tty()
+    progress = SweepProgress("sweep fig13", 4, stream=stream, width=8)
+    for done in range(1, 5):
+        progress.update(done)
+    progress.finish()
+    lines = stream.getvalue().split("\r")[1:]
+    assert len(lines) == 4
+    assert lines[0].startswith("sweep fig13 [##......] 1/4 runs  ")
+    assert lines[-1].startswith("sweep fig13 [########] 4/4 runs  ")
+    assert lines[-1].endswith(" runs/s  0 s left \n")      # the newline of finish()
+    quiet = io.StringIO()
+    silent = SweepProgress("sweep fig13", 4, stream=quiet)
+    silent.update(4)
+    silent.finish()
+    assert quiet.getvalue() == "" and silent.done == 4

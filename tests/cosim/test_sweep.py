@@ -1,4 +1,5 @@
-"""Parameter sweeps and the critical-delay search (cosim/sweep.py).
+"""Parameter sweeps and the critical-delay search (cosim/app: grid, executors, sweep, maps,
+critical_delay, sweep_commands).
 
 Every sweep here runs fig13 (Section VI) for 0.1 s: long enough for the step to move the tip
 (about 6 cm of the 10 cm) and for the channel to store energy, short enough to keep the file
@@ -18,9 +19,13 @@ from pathlib import Path
 
 import pytest
 
+from wavecosim.cosim.app import grid
 from wavecosim.cosim.app import sweep as sw
-from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.app.cli import main
+from wavecosim.cosim.app.critical_delay import critical_delay
+from wavecosim.cosim.app.maps import PLOTTED
 from wavecosim.cosim.app.scenarios import build
+from wavecosim.cosim.errors import ConfigurationError
 
 DASK = Path(sys.executable).with_name("dask")
 AXES = [("b", [5, 20]), ("T_d", [0.002, 0.006])]
@@ -57,15 +62,15 @@ def worker_tmp(tmp_path, monkeypatch):
 def test_parse_grid_lists_ranges_and_errors():
     """Comma lists keep ints, floats and words; start:stop:count is an inclusive linspace
     without float noise; malformed specs are refused naming the spec."""
-    assert sw.parse_grid("b=5,10,20") == ("b", [5, 10, 20])
-    assert sw.parse_grid("placement=cross, law_on_c1") == ("placement", ["cross", "law_on_c1"])
-    name, values = sw.parse_grid("T_d=0:0.02:11")
+    assert grid.parse_grid("b=5,10,20") == ("b", [5, 10, 20])
+    assert grid.parse_grid("placement=cross, law_on_c1") == ("placement", ["cross", "law_on_c1"])
+    name, values = grid.parse_grid("T_d=0:0.02:11")
     assert name == "T_d" and len(values) == 11
     assert values[0] == 0.0 and values[3] == 0.006 and values[-1] == 0.02
-    assert sw.parse_grid("M_v=0.5:0.5:1") == ("M_v", [0.5])
+    assert grid.parse_grid("M_v=0.5:0.5:1") == ("M_v", [0.5])
     for bad in ("b", "b=", "=1,2", "b=1,,2", "T_d=0:1", "T_d=0:1:x", "T_d=0:1:1", "b=1,1.0"):
         with pytest.raises(ValueError, match="--grid"):
-            sw.parse_grid(bad)
+            grid.parse_grid(bad)
 
 
 def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
@@ -86,7 +91,7 @@ def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
     on_disk = json.loads(Path(summary["csv"]).with_name("summary.json").read_text())
     assert on_disk["state"] == "finished" and on_disk["rows"] == 4
     pngs = sorted(Path(p).name for p in summary["plots"])
-    assert pngs == sorted(f"heatmap_{m}.png" for m in sw.PLOTTED)
+    assert pngs == sorted(f"heatmap_{m}.png" for m in PLOTTED)
     assert all(Path(p).stat().st_size > 5000 for p in summary["plots"])
 
 
@@ -137,9 +142,9 @@ def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp,
         with Client(address, timeout=30) as client:
             client.wait_for_workers(1, timeout=30)
         out = tmp_path / "out"
-        code = sw.main(["sweep", "fig13", "--grid", "b=5,20", "--grid", "T_d=0.002,0.006",
-                        "--set", "stop=0.1", "--out", str(out), "--scheduler", address,
-                        "--fmus", str(fmu_dir), "--quiet"])
+        code = main(["sweep", "fig13", "--grid", "b=5,20", "--grid", "T_d=0.002,0.006",
+                     "--set", "stop=0.1", "--out", str(out), "--scheduler", address,
+                     "--fmus", str(fmu_dir), "--quiet"])
         assert code == 0
         assert _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
         summary = json.loads((out / "summary.json").read_text())
@@ -202,10 +207,10 @@ def test_interrupt_keeps_rows_and_resume_runs_only_missing_points(tmp_path, fmu_
 
 def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
     """A malformed grid spec and an unknown axis name each exit 2 with one line on stderr."""
-    assert sw.main(["sweep", "fig13", "--grid", "T_d=0:0.02", "--out", str(tmp_path)]) == 2
+    assert main(["sweep", "fig13", "--grid", "T_d=0:0.02", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'T_d=0:0.02'" in err
-    assert sw.main(["sweep", "fig13", "--grid", "bb=1,2", "--out", str(tmp_path)]) == 2
+    assert main(["sweep", "fig13", "--grid", "bb=1,2", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'bb'" in err and "closest: b" in err
 
@@ -213,8 +218,7 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
 def test_critical_delay_law_on_c1(fmu_dir):
     """Law (3) on C#1 with the default robot diverges (within fig8's 0.5 s) from 5.1 ms, below
     the paper's 6 ms; one sample less is stable, checked by separate runs."""
-    (search,) = sw.critical_delay("fig8", ["law_on_c1"], (0.0, 0.006), workers=0,
-                                  fmu_dir=fmu_dir)
+    (search,) = critical_delay("fig8", ["law_on_c1"], (0.0, 0.006), workers=0, fmu_dir=fmu_dir)
     assert search.outcome == "critical" and search.stop == 0.5 and search.dt == 1e-4
     assert 0.0 < search.critical < 0.006
     assert search.critical == pytest.approx(0.0051, abs=1e-12)
@@ -229,8 +233,8 @@ def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
     """Section VI (wave-no-virtual-inertia) is stable from 1 to 50 ms: assuming monotonicity,
     the one run at 50 ms with the default stop (1.5 s) decides it, and the output says so and
     states the resolution."""
-    code = sw.main(["critical-delay", "wave-no-virtual-inertia", "--between", "0.001:0.05",
-                    "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path)])
+    code = main(["critical-delay", "wave-no-virtual-inertia", "--between", "0.001:0.05",
+                 "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path)])
     assert code == 0
     text = capsys.readouterr().out
     assert "wave loop: stable over the whole range 1-50 ms" in text

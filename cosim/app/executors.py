@@ -1,0 +1,219 @@
+"""Where the tasks of a sweep or a critical-delay search run, and how the FMUs get there.
+
+Three executors run the same task (a function of plain, picklable arguments that never raises):
+
+* :class:`Serial`, in this process (``workers=0``);
+* :class:`Dask` with an embedded local cluster (``distributed.LocalCluster``, one thread per
+  worker process, loopback only);
+* :class:`Dask` on an existing cluster given by its scheduler address.
+
+Shipping the FMUs to the workers. A worker may be on another machine, so no shared disk is
+assumed: the client reads the five FMU files once (:func:`fmu_bundle`) and sends their bytes
+(about 4 MB) to every worker with ``Client.scatter(..., broadcast=True)``; each task gets that
+one scattered bundle and :func:`local_fmu_dir` writes it to a worker-local temporary folder named
+after the :func:`fmus.build.source_hash` the FMUs were built from and a digest of the bytes, once
+per worker machine (written to a scratch folder, then renamed into place, so concurrent worker
+processes never see a half-written folder; later tasks of the process find it in a cache).
+Sending the bytes rather than building the FMUs on each worker makes every worker run exactly
+the FMUs the client built, and costs one transfer per worker instead of a build. Workers still
+need this package installed (same version): the master and the wiring run there. The serial
+executor passes the FMU folder itself.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+from ..errors import ConfigurationError
+
+__all__ = ["Serial", "Dask", "executor", "fmu_paths", "fmu_bundle", "local_fmu_dir", "Calls",
+           "Lost"]
+
+#: ``(tag, args)`` pairs: the task is called as ``task(*args)``; its result comes back with tag.
+Calls = Sequence[tuple[Any, tuple]]
+#: ``lost(args, exc)``: the result standing for a task whose worker was lost (it never ran).
+Lost = Callable[[tuple, BaseException], dict]
+
+
+# -- FMUs on workers --------------------------------------------------------------------------
+
+def fmu_paths(params: Mapping[str, Any], fmu_dir) -> dict:
+    """The FMU files a structure needs (built into ./build/fmus when ``fmu_dir`` is None)."""
+    from ...fmus.build import ensure_fmus
+    return ensure_fmus(fmu_dir, n_links=len(params["l"]), c2_joints=params["c2_joints"])
+
+
+def fmu_bundle(paths: Mapping[str, str | os.PathLike]) -> dict:
+    """The FMU files of ``paths`` (kind -> file) as bytes, to send to workers.
+
+    A plain dict (``{"source_hash", "digest", "files": {file name: bytes}}``) so that it unpickles
+    on any worker that has this package, without classes of the sending process.
+    ``source_hash`` is the :func:`fmus.build.source_hash` the FMUs were built from (stored in
+    them); ``digest`` hashes the bytes themselves.
+    """
+    from ...fmus.build import read_config
+    files = {Path(p).name: Path(p).read_bytes() for p in paths.values()}
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(name.encode())
+        h.update(files[name])
+    built_from = read_config(next(iter(paths.values()))).get("source_hash", "unknown")
+    return {"source_hash": built_from, "digest": h.hexdigest()[:12], "files": files}
+
+
+_LOCAL_FMU_DIRS: dict[str, Path] = {}   # per process: bundle key -> folder already written
+
+
+def local_fmu_dir(bundle: Mapping[str, Any]) -> Path:
+    """A worker-local folder holding the bundle's FMUs, written once per machine and bundle."""
+    key = f"{bundle['source_hash']}-{bundle['digest']}"
+    folder = _LOCAL_FMU_DIRS.get(key)
+    if folder is not None and folder.is_dir():
+        return folder
+    folder = Path(tempfile.gettempdir()) / f"wavecosim-fmus-{key}"
+    if not folder.is_dir():
+        scratch = Path(tempfile.mkdtemp(prefix=f".wavecosim-fmus-{key}-", dir=folder.parent))
+        try:
+            for name, data in bundle["files"].items():
+                (scratch / name).write_bytes(data)
+            try:
+                os.rename(scratch, folder)     # atomic; fails if another process was first
+            except OSError:
+                if not folder.is_dir():
+                    raise
+        finally:
+            if scratch.exists():
+                shutil.rmtree(scratch, ignore_errors=True)
+    _LOCAL_FMU_DIRS[key] = folder
+    return folder
+
+
+# -- executors --------------------------------------------------------------------------------
+
+class Serial:
+    """Runs the tasks one after the other in this process."""
+
+    workers = 1
+
+    def __init__(self, where: str = "serial (in this process)"):
+        self.where = where
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def share(self, paths: Mapping[str, Path]):
+        """What the tasks are given for the FMUs: here, their folder."""
+        return Path(next(iter(paths.values()))).parent
+
+    def run(self, task: Callable[..., dict], calls: Calls, lost: Lost
+            ) -> Iterator[tuple[Any, dict]]:
+        """``(tag, task(*args))`` for each call, in order (``lost`` is unused: a task run here
+        is never lost, and an exception, Ctrl-C included, propagates)."""
+        for tag, args in calls:
+            yield tag, task(*args)
+
+
+class Dask:
+    """Runs the tasks on a Dask cluster: an embedded local one, or one at ``scheduler``."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 timeout: float = 30.0):
+        self.n, self.scheduler, self.timeout = workers, scheduler, timeout
+        self.cluster = self.client = None
+
+    def __enter__(self):
+        try:
+            if self.scheduler:
+                self._connect()
+            else:
+                self._start_local()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _connect(self) -> None:
+        from distributed import Client
+        self.client = Client(self.scheduler, timeout=self.timeout)
+        try:
+            self.client.wait_for_workers(1, timeout=self.timeout)
+        except TimeoutError:
+            raise ConfigurationError(
+                f"Dask scheduler {self.scheduler} has no workers after "
+                f"{self.timeout:g} s (start some with `dask worker {self.scheduler}`)"
+            ) from None
+        self.workers = len(self.client.scheduler_info()["workers"])
+        self.where = f"Dask scheduler {self.scheduler} ({self.workers} workers)"
+
+    def _start_local(self) -> None:
+        import logging
+
+        from distributed import Client, LocalCluster
+        self.workers = self.n or os.cpu_count() or 1
+        self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                    processes=True, host="127.0.0.1", dashboard_address=None,
+                                    # no dashboard; its health server on any free port
+                                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                    silence_logs=logging.ERROR)
+        self.client = Client(self.cluster)
+        self.where = f"local Dask cluster ({self.workers} worker processes)"
+
+    def __exit__(self, *exc):
+        for thing in (self.client, self.cluster):
+            if thing is not None:
+                try:
+                    thing.close()
+                except Exception:   # closing after Ctrl-C: nothing left to save
+                    pass
+        return False
+
+    def share(self, paths: Mapping[str, Path]):
+        """What the tasks are given for the FMUs: one :func:`fmu_bundle` sent to every worker."""
+        return self.client.scatter([fmu_bundle(paths)], broadcast=True, hash=False)[0]
+
+    def run(self, task: Callable[..., dict], calls: Calls, lost: Lost
+            ) -> Iterator[tuple[Any, dict]]:
+        """``(tag, result)`` for each call as it finishes; ``lost(args, exc)`` stands for a task
+        that did not come back. Tasks not yet finished are cancelled when the caller stops."""
+        from distributed import as_completed
+        futures = {self.client.submit(task, *args, pure=False): (tag, args) for tag, args in calls}
+        try:
+            for fut in as_completed(futures):
+                tag, args = futures[fut]
+                try:
+                    row = fut.result()
+                except Exception as exc:   # the task is lost, not failed: say so in its row
+                    row = lost(args, exc)
+                yield tag, row
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                self.client.cancel(pending)
+
+
+def executor(workers: int | None, scheduler: str | None) -> Serial | Dask:
+    """The executor of ``--workers`` / ``--scheduler`` (``workers=0``: serial; None: a local
+    cluster of one worker process per core).
+
+    Raises
+    ------
+    ValueError
+        Both given, or a negative ``workers``.
+    """
+    if scheduler and workers is not None:
+        raise ValueError("give either --workers or --scheduler, not both")
+    if workers is not None and workers < 0:
+        raise ValueError(f"--workers {workers}: expected 0 (serial) or more")
+    if scheduler:
+        return Dask(scheduler=scheduler)
+    if workers == 0:
+        return Serial()
+    return Dask(workers=workers)

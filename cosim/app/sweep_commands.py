@@ -1,0 +1,146 @@
+"""The ``sweep`` and ``critical-delay`` sub-commands of ``wavecosim`` (registered by
+:func:`add_commands`); the work is done by :func:`.sweep.sweep` and
+:func:`.critical_delay.critical_delay`.
+
+Exit codes as for every command: 0 done, 1 a critical-delay run failed, 2 bad input (raised as
+``ValueError`` or a project error before anything runs, printed by the CLI as one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import textwrap
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from ..files import atomic_write
+from .critical_delay import PLACEMENTS, critical_delay, describe_searches
+from .grid import parse_grid
+from .options import parse_overrides
+from .sweep import SUMMARY_NAME, jsonable, sweep
+
+__all__ = ["add_commands"]
+
+
+def _between(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected LO:HI in seconds, e.g. 0:0.05"
+                                         ) from None
+    return lo, hi
+
+
+def _executor_options(p: argparse.ArgumentParser, default: str) -> None:
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=int, metavar="N", default=None,
+                       help=f"worker processes of an embedded local Dask cluster (default: "
+                            f"{default}); 0 runs serially in this process")
+    group.add_argument("--scheduler", metavar="ADDR", default=None,
+                       help="run on an existing Dask cluster, e.g. tcp://127.0.0.1:8786 (workers "
+                            "need this package installed, not a shared disk)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a parameter at every point, e.g. --set stop=0.2")
+    p.add_argument("--fmus", metavar="DIR", default=None,
+                   help="folder of the built FMUs (default: build/fmus, built when missing or "
+                        "out of date)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def _cmd_sweep(args) -> int:
+    axes = [parse_grid(g) for g in args.grid]
+    summary = sweep(args.scenario, axes, args.out, fixed=parse_overrides(args.set),
+                    workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                    fmu_dir=args.fmus, quiet=args.quiet)
+    if not args.quiet:
+        print(f"sweep {summary['scenario']}: {summary['rows']} of {summary['points']} points "
+              f"({summary['run']} run now, {summary['skipped']} already done): "
+              f"{summary['stable']} stable, {summary['unstable']} unstable, "
+              f"{summary['failed']} failed; {summary['where']}, {summary['wall_time']:.1f} s; "
+              f"wrote {summary['csv']}, {Path(args.out) / SUMMARY_NAME} and "
+              f"{len(summary.get('plots', []))} plots")
+    return 0
+
+
+def _cmd_critical_delay(args) -> int:
+    from .scenarios import find_scenario
+    scen = find_scenario(args.scenario)
+    placements = args.placement or (None if scen.kind == "wave" else PLACEMENTS)
+    fixed = parse_overrides(args.set)
+    workers = args.workers
+    if workers is None and args.scheduler is None:
+        workers = min(os.cpu_count() or 1, 1 if scen.kind == "wave" else len(placements))
+        workers = 0 if workers == 1 else workers    # one search at a time: no cluster needed
+    t0 = time.perf_counter()
+    searches = critical_delay(scen.name, placements, args.between, fixed=fixed,
+                              workers=workers, scheduler=args.scheduler, fmu_dir=args.fmus)
+    elapsed = time.perf_counter() - t0
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write(out / "critical_delay.json", lambda f: json.dump(
+            {"scenario": scen.name, "fixed": jsonable(fixed), "resolution": searches[0].dt,
+             "monotonic_assumed": True, "wall_time": elapsed,
+             "searches": [asdict(s) for s in searches]}, f, indent=1))
+    if not args.quiet:
+        print(describe_searches(scen.name, searches, fixed, elapsed))
+    return 1 if any(s.outcome == "failed" for s in searches) else 0
+
+
+def _wrap(text: str) -> str:
+    return textwrap.fill(text, 79)
+
+
+def add_commands(subparsers) -> None:
+    """Register the ``sweep`` and ``critical-delay`` sub-commands on an argparse subparsers."""
+    raw = argparse.RawDescriptionHelpFormatter
+    sw = subparsers.add_parser(
+        "sweep", help="run a scenario over a parameter grid (serially or on Dask); CSV, plots",
+        description=_wrap("Run one scenario at every point of a grid through the FMUs and write "
+                    "DIR/sweep.csv (one row per point: grid values, status, stable, t_end, "
+                    "settling time, overshoot, final errors, minimum channel energy, wall "
+                    "time, error), DIR/summary.json and heat maps of the metrics over the "
+                    "first two axes. Rows are written as they finish; Ctrl-C keeps them and "
+                    "--resume runs only the missing points. A point the scenario refuses "
+                    "(e.g. a T_d that is no whole number of samples) is a failed row."),
+        epilog="examples:\n"
+               "  wavecosim sweep fig13 --grid b=5,10,20 --grid T_d=0.002:0.02:10 --out sweep\n"
+               "  wavecosim sweep fig8 --grid T_d=0:0.006:7 --set stop=0.3 --workers 0\n"
+               "  wavecosim sweep fig13 --grid M_v=0.1,1 --scheduler tcp://127.0.0.1:8786",
+        formatter_class=raw)
+    sw.add_argument("scenario", help="scenario name or alias (see `wavecosim scenarios`)")
+    sw.add_argument("--grid", action="append", required=True, metavar="NAME=VALUES",
+                    help="a grid axis: a comma list (b=5,10,20) or start:stop:count, inclusive "
+                         "(T_d=0:0.02:11); repeat for more axes")
+    sw.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default: sweep)")
+    sw.add_argument("--resume", action="store_true",
+                    help="keep the rows of an existing DIR/sweep.csv, run only missing points")
+    _executor_options(sw, "number of cores")
+    sw.set_defaults(func=_cmd_sweep)
+
+    cd = subparsers.add_parser(
+        "critical-delay", help="bisect for the smallest one-way delay at which a run diverges",
+        description=_wrap("For each placement of law (3) (reference scenarios) or for the "
+                    "wave-variable loop, find by bisection over whole numbers of samples "
+                    "(resolution dt = 0.1 ms) the smallest one-way delay T_d in LO:HI at which "
+                    "the run diverges before its stop time, assuming stability is monotonic in "
+                    "T_d. Reports 'stable over the whole range' or 'diverges at the lower "
+                    "bound' where that holds. Exit status 1 if a run failed."),
+        epilog="examples:\n"
+               "  wavecosim critical-delay fig8 --between 0:0.01\n"
+               "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=1.5\n"
+               "  wavecosim critical-delay fig13 --between 0.001:0.05",
+        formatter_class=raw)
+    cd.add_argument("scenario", help="scenario name or alias (see `wavecosim scenarios`)")
+    cd.add_argument("--between", type=_between, default=(0.0, 0.05), metavar="LO:HI",
+                    help="delay range in seconds (default: 0:0.05)")
+    cd.add_argument("--placement", action="append", choices=PLACEMENTS,
+                    help="placement of law (3) to search (repeatable; default: all three)")
+    cd.add_argument("--out", default=None, metavar="DIR",
+                    help="also write DIR/critical_delay.json")
+    _executor_options(cd, "one per placement searched, at most the number of cores; serial "
+                          "for a single search")
+    cd.set_defaults(func=_cmd_critical_delay)
