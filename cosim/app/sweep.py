@@ -6,6 +6,10 @@ task: pure, and it never raises (a refused parameter or a failed run becomes a r
 ``status = "failed"`` and the error text). It runs serially or on a Dask cluster
 (:mod:`.executors`, which also ships the FMUs to the workers).
 
+A grid whose values the scenario can never take as given (a delay that is no whole number of
+samples) is refused before anything runs (:func:`.grid.check_axes`); a point refused for its
+own reasons (a ``K_c`` too weak for q2bar, ...) is a failed row.
+
 Rows stream into ``DIR/sweep.csv`` as they finish (header first, each row appended and flushed),
 so an interrupted sweep keeps every finished row; at the end (also after Ctrl-C) the file is
 rewritten atomically in grid order. ``resume=True`` keeps the rows already in the file and runs
@@ -220,8 +224,8 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
     Raises
     ------
     ValueError
-        Before anything runs: a bad grid (:func:`.grid.check_axes`), ``--set``, or executor
-        options;
+        Before anything runs: a bad grid (:func:`.grid.check_axes`, e.g. a ``T_d`` axis with
+        values that are no whole number of samples), ``--set``, or executor options;
         :class:`ConfigurationError` for an existing ``sweep.csv`` without ``resume`` or one of
         another sweep.
     """
@@ -276,13 +280,14 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
 
 def _validated(scenario: str, axes: Sequence[tuple[str, Sequence]],
                fixed: Mapping[str, Any] | None):
-    """``(scenario, fixed, axes, parameters)`` checked before anything runs: the axes' names
-    and ``fixed`` (every ``--set``), resolved with the scenario's values."""
+    """``(scenario, fixed, axes, parameters)`` checked before anything runs: the axes (names,
+    whole samples) and ``fixed`` (every ``--set``), resolved with the scenario's values."""
     from .scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters
     scen = find_scenario(scenario)
     fixed = dict(fixed or {})
-    axes = [(n, list(v)) for n, v in axes]
-    check_axes(axes, fixed, SCENARIO_PARAMETERS)
+    axes = [(n, v if isinstance(v, list) else list(v)) for n, v in axes]
+    check_axes(axes, fixed, SCENARIO_PARAMETERS,
+               lambda overrides: resolve_parameters(scen, overrides))
     params = resolve_parameters(scen, fixed)     # a bad --set is refused before anything runs
     return scen, fixed, axes, params
 

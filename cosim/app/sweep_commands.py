@@ -104,8 +104,10 @@ def add_commands(subparsers) -> None:
                     "settling time, overshoot, final errors, minimum channel energy, wall "
                     "time, error), DIR/summary.json and heat maps of the metrics over the "
                     "first two axes. Rows are written as they finish; Ctrl-C keeps them and "
-                    "--resume runs only the missing points. A point the scenario refuses "
-                    "(e.g. a T_d that is no whole number of samples) is a failed row."),
+                    "--resume runs only the missing points. A grid value that is no whole "
+                    "number of samples (e.g. a T_d not a multiple of dt) is refused before "
+                    "anything runs; a point the scenario refuses otherwise (e.g. a K_c too "
+                    "weak for q2bar) is a failed row."),
         epilog="examples:\n"
                "  wavecosim sweep fig13 --grid b=5,10,20 --grid T_d=0.002:0.02:10 --out sweep\n"
                "  wavecosim sweep fig8 --grid T_d=0:0.006:7 --set stop=0.3 --workers 0\n"

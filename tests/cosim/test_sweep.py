@@ -26,6 +26,7 @@ from wavecosim.cosim.app.critical_delay import critical_delay
 from wavecosim.cosim.app.maps import PLOTTED
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.parameters import ParameterError, whole_multiple
 
 DASK = Path(sys.executable).with_name("dask")
 AXES = [("b", [5, 20]), ("T_d", [0.002, 0.006])]
@@ -61,16 +62,31 @@ def worker_tmp(tmp_path, monkeypatch):
 
 def test_parse_grid_lists_ranges_and_errors():
     """Comma lists keep ints, floats and words; start:stop:count is an inclusive linspace
-    without float noise; malformed specs are refused naming the spec."""
+    without float noise that remembers its range; malformed specs are refused naming the spec."""
     assert grid.parse_grid("b=5,10,20") == ("b", [5, 10, 20])
     assert grid.parse_grid("placement=cross, law_on_c1") == ("placement", ["cross", "law_on_c1"])
     name, values = grid.parse_grid("T_d=0:0.02:11")
     assert name == "T_d" and len(values) == 11
     assert values[0] == 0.0 and values[3] == 0.006 and values[-1] == 0.02
+    assert (values.start, values.stop, values.count, values.spec()) == (0.0, 0.02, 11,
+                                                                         "0:0.02:11")
     assert grid.parse_grid("M_v=0.5:0.5:1") == ("M_v", [0.5])
     for bad in ("b", "b=", "=1,2", "b=1,,2", "T_d=0:1", "T_d=0:1:x", "T_d=0:1:1", "b=1,1.0"):
         with pytest.raises(ValueError, match="--grid"):
             grid.parse_grid(bad)
+
+
+def test_fitting_counts_are_the_nearest_whole_sample_ranges():
+    """0.002:0.02 is 180 samples of 0.1 ms apart: every point is whole exactly when count - 1
+    divides 180, so around 12 the counts 11 (1.8 ms apart) and 13 (1.5 ms) fit; with dt also
+    0.2 ms (90 samples), 11 and 16; none fits when an end is not whole."""
+    assert grid.fitting_counts(0.002, 0.02, 12, [1e-4]) == [11, 13]
+    assert grid.fitting_counts(0.002, 0.02, 12, [1e-4, 2e-4]) == [11, 16]
+    assert grid.fitting_counts(0.0, 0.0002, 5, [1e-4]) == [3]      # nothing above 3 fits
+    assert grid.fitting_counts(0.00205, 0.02, 12, [1e-4]) == []
+    for count in (11, 13, 19):
+        _, values = grid.parse_grid(f"T_d=0.002:0.02:{count}")
+        assert all(whole_multiple(v, 1e-4)[0] is not None for v in values)
 
 
 def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
@@ -156,21 +172,44 @@ def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp,
 
 
 def test_failing_points_become_rows(tmp_path, fmu_dir):
-    """A T_d that is no whole number of samples and a q2bar iteration limit of 1 each give one
-    failed row with the error text; the other point still runs."""
+    """A b out of range and a q2bar iteration limit of 1 each give failed rows with their
+    reason (refused by the scenario, not by the grid check); the other point still runs."""
     out = tmp_path / "out"
-    summary = sw.sweep("fig13", [("T_d", [0.002, 0.00625]), ("qbar_max_iter", [100, 1])], out,
+    summary = sw.sweep("fig13", [("b", [10, -1]), ("qbar_max_iter", [100, 1])], out,
                        fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True, plots=False)
-    rows = {(r["T_d"], r["qbar_max_iter"]): r for r in _csv(out / "sweep.csv")}
-    assert rows[("0.002", "100")]["status"] == "complete"
-    assert float(rows[("0.002", "100")]["min_channel_energy"]) > 0
-    for key in (("0.00625", "100"), ("0.00625", "1")):
+    rows = {(r["b"], r["qbar_max_iter"]): r for r in _csv(out / "sweep.csv")}
+    assert rows[("10", "100")]["status"] == "complete"
+    assert float(rows[("10", "100")]["min_channel_energy"]) > 0
+    for key in (("-1", "100"), ("-1", "1")):
         assert rows[key]["status"] == "failed"
-        assert "not a whole number of sample periods" in rows[key]["error"]
-        assert "62.5" in rows[key]["error"]
-    assert rows[("0.002", "1")]["status"] == "failed"
-    assert rows[("0.002", "1")]["error"] != ""
+        assert "parameter 'b'" in rows[key]["error"] and "out of range" in rows[key]["error"]
+    assert rows[("10", "1")]["status"] == "failed"
+    assert "did not converge in 1 iterations" in rows[("10", "1")]["error"]
     assert (summary["stable"], summary["failed"]) == (1, 3)
+
+
+def test_grid_of_fractional_samples_is_refused_before_anything_runs(tmp_path, capsys):
+    """T_d=0.002:0.02:12 puts 10 of 12 delays between samples (1.636... ms apart): exit 2 with
+    one line naming the axis, the first offenders, dt and the counts that fit, and no folder
+    written; a list names the nearest whole values, and a --set dt the counts of that dt."""
+    out = tmp_path / "out"
+    assert main(["sweep", "fig13", "--grid", "T_d=0.002:0.02:12", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == ("wavecosim: error: --grid T_d=0.002:0.02:12: T_d must be a whole number of "
+                   "sample periods dt = 0.0001 s, but 10 of its 12 values are not (0.00363636, "
+                   "0.00527273, 0.00690909, ...); count 11 or 13 fits\n")
+    assert not out.exists()
+    with pytest.raises(ParameterError, match=r"--grid T_d: .* 1 of its 2 values is not "
+                                             r"\(0\.00625\); whole values nearest to 0\.00625: "
+                                             r"0\.0062 or 0\.0063$"):
+        sw.sweep("fig13", [("b", [5, 20]), ("T_d", [0.002, 0.00625])], out, workers=0)
+    with pytest.raises(ParameterError, match=r"dt = 0\.0002 s, .*; count 11 or 16 fits$"):
+        sw.sweep("fig13", [grid.parse_grid("T_d=0.002:0.02:12")], out, fixed={"dt": 2e-4},
+                 workers=0)
+    with pytest.raises(ParameterError, match=r"no count fits while start 0\.00205 is not whole "
+                                             r"\(nearest: 0\.002 or 0\.0021\)$"):
+        sw.sweep("fig13", [grid.parse_grid("T_d=0.00205:0.02:12")], out, workers=0)
+    assert not out.exists()
 
 
 def test_interrupt_keeps_rows_and_resume_runs_only_missing_points(tmp_path, fmu_dir):
