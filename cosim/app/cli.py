@@ -35,7 +35,7 @@ EXAMPLES = """examples:
 
 def build_parser() -> argparse.ArgumentParser:
     from . import commands, runs
-    from .sweep import add_commands as add_sweep_commands
+    from .sweep_commands import add_commands as add_sweep_commands
     ap = argparse.ArgumentParser(
         prog="wavecosim", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Co-simulation of a robot controlled by two computers over a delayed link "

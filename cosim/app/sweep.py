@@ -37,7 +37,7 @@ from .maps import draw_sweep
 from .progress import SweepProgress
 
 __all__ = ["run_point", "run_points", "sweep", "read_rows", "jsonable", "COLUMNS",
-           "CSV_NAME", "SUMMARY_NAME", "add_commands"]
+           "CSV_NAME", "SUMMARY_NAME"]
 
 #: Columns of a sweep row after the grid values (``wall_time`` is the only one that varies
 #: between two runs of the same point).
@@ -357,10 +357,3 @@ def _counts(rows: Sequence[Mapping[str, Any]]) -> dict:
 def jsonable(values: Mapping[str, Any]) -> dict:
     """``values`` as JSON gives them back (tuples as lists, other objects as text)."""
     return json.loads(json.dumps(dict(values), default=str))
-
-
-def add_commands(subparsers) -> None:
-    """Transitional: ``cli.py`` still imports the sub-commands from here. Delete once it
-    imports :func:`.sweep_commands.add_commands` (lazily: that module imports this one)."""
-    from .sweep_commands import add_commands as register
-    register(subparsers)
