@@ -209,7 +209,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory."""
     from ...fmus.build import build_fmus
 
-    from ..ssp import export_ssp
+    from .ssp_export import export_ssp
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_") as tmp:
         tmp = Path(tmp)

@@ -193,7 +193,7 @@ def _run_ssp(args) -> int:
 
 
 def _cmd_export_ssp(args) -> int:
-    from ..ssp import export_ssp
+    from .ssp_export import export_ssp
     out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
     path = export_ssp(args.scenario, _overrides(args.set), out, scheme=args.scheme,
                       fmu_dir=args.fmus)

@@ -1,13 +1,17 @@
 """The system as an SSP package: export, re-import into this master, and the same package run
 unchanged in libcosim (libcosimpy) and fmpy.ssp, with each difference explained by the scheme.
-Also: malformed packages are refused with a clear message and nothing is written outside."""
+The engine's generic writer on a system of its own (delay lines, compensation, refusals naming
+the offender). Also: malformed packages are refused with a clear message and nothing is written
+outside."""
 
+import ast
 import io
 import subprocess
 import sys
 import warnings
 import xml.etree.ElementTree as ET
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +19,13 @@ import pytest
 
 from wavecosim.cosim.archive import ArchiveError
 from wavecosim.cosim.component import Component
+from wavecosim.cosim.errors import ConfigurationError
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.app.scenarios import run_scenario
-from wavecosim.cosim.ssp import NS, SspError, export_ssp, load_ssp
+from wavecosim.cosim.app.ssp_export import export_ssp
+from wavecosim.cosim.ssp import NS, SspError, load_ssp
+from wavecosim.cosim.ssp_write import (DelayLine, SspComponent, SspConnection, SspSystem,
+                                       layout_ssp, write_ssp)
 
 STOP = 0.3
 STEPS = 3000
@@ -218,6 +226,23 @@ def test_fmpy_ssp_runs_the_package_as_this_master_does_under_its_conventions(pac
     assert late < 0.2 * start_effect
 
 
+def bound_parameter_sets(path):
+    """Every inline ``ssv:ParameterSet`` of the package's SSD as (component, set name,
+    {parameter: value}), the values converted by their SSP type."""
+    convert = {"Real": float, "Integer": int, "String": str,
+               "Boolean": lambda v: v == "true"}
+    root = ET.fromstring(zipfile.ZipFile(path).read("SystemStructure.ssd"))
+    sets = []
+    for comp in root.iter(f"{{{NS['ssd']}}}Component"):
+        for pset in comp.iter(f"{{{NS['ssv']}}}ParameterSet"):
+            values = {}
+            for par in pset.iter(f"{{{NS['ssv']}}}Parameter"):
+                (el,) = list(par)
+                values[par.get("name")] = convert[el.tag.split("}")[1]](el.get("value"))
+            sets.append((comp.get("name"), pset.get("name"), values))
+    return sets
+
+
 def test_export_and_run_from_the_command_line(tmp_path, fmu_dir):
     """`wavecosim export-ssp fig13` writes the package; `wavecosim run FILE.ssp` runs it with
     this master and writes CSV and JSON; under Jacobi the hidden samples are warned about in
@@ -263,6 +288,9 @@ def edit_ssd(old: bytes, new: bytes):
      "no component 'plnat'; closest: plant"),
     ("bad-connector", edit_ssd(b'endConnector="tau[2]"', b'endConnector="tau[7]"'),
      "component 'plant' has no input 'tau[7]'"),
+    ("no-start", edit_ssd(b' startElement="c1"', b""), "connection 0: no startElement"),
+    ("no-name", edit_ssd(b'Component name="c1"', b"Component"),
+     "an ssd:Component with source 'resources/c1.fmu' has no name"),
     ("bad-ssd-xml", edit_ssd(b"<ssd:Elements>", b"<ssd:Elements"),
      "SystemStructure.ssd does not parse"),
     ("outside-source", edit_ssd(b'source="resources/c2.fmu"', b'source="../c2.fmu"'),
@@ -326,3 +354,135 @@ def test_every_scenario_exports_and_reimports_exactly(fmu_dir, tmp_path, name, s
     n = len(ref)
     for i in (1, 2, 3):
         assert np.array_equal(res.column(f"plant.q[{i}]")[:n], ref.column(f"q[{i}]"))
+
+
+# -- the engine's generic writer --------------------------------------------------------------
+
+@pytest.fixture
+def toy(tmp_path):
+    """A system of the engine's own: ``a`` (sampled) feeds both inputs of ``b`` (continuous)
+    from one output, each delayed 3 steps of 0.5 s. The FMU files are dummies: the writer
+    copies them and never opens them."""
+    fmus = {}
+    for n in ("a", "b", "line"):
+        fmus[n] = tmp_path / f"{n}.fmu"
+        fmus[n].write_bytes(n.encode())
+    line = DelayLine(fmus["line"], "in", "out", lambda steps, h: {"N": steps, "h": h})
+    return SspSystem(
+        "toy", "two components",
+        [SspComponent("a", fmus["a"], "sampled", {"k": 2.5, "on": True, "mode": "x"}, (), ("y",)),
+         SspComponent("b", fmus["b"], "continuous", {"n": 3}, ("u1", "u2"), ())],
+        [SspConnection("a.y", "b.u1", 3), SspConnection("a.y", "b.u2", 3)],
+        ["a", "b"], "jacobi", 0.5, 0.0, 2.0, line)
+
+
+@pytest.mark.parametrize("scheme, order, steps, added", [
+    ("jacobi", ["a", "b"], 1, (1, 1)),             # both hops out of a sampled component
+    ("gauss-seidel", ["a", "b"], 3, (0, 0)),       # b steps after the delay line
+    ("gauss-seidel", ["b", "a"], 2, (0, 1)),       # b steps first: reads the previous sample
+])
+def test_writer_compensates_each_delay_line_for_the_scheme(toy, scheme, order, steps, added):
+    """A delay line right after its producer per delayed connection, uniquely named (two lines
+    from ``a.y`` into ``b``), its delay D = 3 less what the scheme adds on the way."""
+    layout = layout_ssp(replace(toy, scheme=scheme, order=order))
+    names = ["delay_a_y_to_b", "delay_a_y_to_b_2"]
+    i = order.index("a") + 1
+    assert layout.order == order[:i] + names + order[i:]
+    assert [(d.name, d.wanted, d.added, d.steps) for d in layout.delays] == [
+        (n, 3, added, steps) for n in names]
+    assert [layout.instances[n].parameters for n in names] == [{"N": steps, "h": 0.5}] * 2
+    assert layout.links == [("a", "y", names[0], "in"), (names[0], "out", "b", "u1"),
+                            ("a", "y", names[1], "in"), (names[1], "out", "b", "u2")]
+
+
+def test_writer_writes_the_package(toy, tmp_path):
+    """Members: the SSD, each FMU file once under resources/ by its file name, no page when
+    none is given; values typed Real, Boolean, String, Integer; the
+    step, interval, scheme and timings in the annotations; no temporary file left."""
+    out = write_ssp(toy, tmp_path / "pkg" / "toy.ssp")
+    z = zipfile.ZipFile(out)
+    assert z.namelist() == ["SystemStructure.ssd", "resources/a.fmu", "resources/b.fmu",
+                            "resources/line.fmu"]
+    assert z.read("resources/line.fmu") == b"line"
+    assert bound_parameter_sets(out) == [
+        ("a", "a-parameters", {"k": 2.5, "on": True, "mode": "x"}),
+        ("delay_a_y_to_b", "delay_a_y_to_b-parameters", {"N": 1, "h": 0.5}),
+        ("delay_a_y_to_b_2", "delay_a_y_to_b_2-parameters", {"N": 1, "h": 0.5}),
+        ("b", "b-parameters", {"n": 3})]
+    root = ET.fromstring(z.read("SystemStructure.ssd"))
+    fixed = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
+                      "osp:FixedStepAlgorithm", NS)
+    exp = root.find("ssd:DefaultExperiment", NS)
+    assert (fixed.get("baseStepSize"), exp.get("startTime"), exp.get("stopTime")) == (
+        "0.5", "0.0", "2.0")
+    stepping = root.find("ssd:System/ssd:Annotations/ssc:Annotation/wc:Stepping", NS)
+    assert (stepping.get("algorithm"), stepping.get("order")) == (
+        "jacobi", "a delay_a_y_to_b delay_a_y_to_b_2 b")
+    assert [c.get("timing") for c in stepping] == ["sampled", "sampled", "sampled", "continuous"]
+    assert not [f for f in out.parent.iterdir() if f != out]
+    page = write_ssp(toy, tmp_path / "doc.ssp", documentation=lambda layout: " ".join(layout.order))
+    assert zipfile.ZipFile(page).read("documentation/index.html") == \
+        b"a delay_a_y_to_b delay_a_y_to_b_2 b"
+
+
+def _component(system, name, **change):
+    return [replace(c, **change) if c.name == name else c for c in system.components]
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: replace(s, connections=[SspConnection("a.y", "c.u1")]),
+     "system 'toy': connection a.y -> c.u1: no component 'c'; valid: a, b"),
+    (lambda s: replace(s, connections=[SspConnection("a.yy", "b.u1")]),
+     "system 'toy': connection a.yy -> b.u1: component 'a' has no output 'yy'; closest: y"),
+    (lambda s: replace(s, connections=[SspConnection("a.y", "b.u3")]),
+     "connection a.y -> b.u3: component 'b' has no input 'u3'; closest: u2, u1"),
+    (lambda s: replace(s, connections=[SspConnection("a.y", "b.u1", 1.5)]),
+     "connection a.y -> b.u1: delay must be a whole number of steps >= 0, not 1.5"),
+    (lambda s: replace(s, delay_line=None),
+     "connection a.y -> b.u1: delayed 3 steps, but no delay-line FMU is given"),
+    (lambda s: replace(s, connections=[SspConnection("a.y", "b.u1", 1)]),
+     "system 'toy': connection a.y -> b.u1: cannot export its delay of 1 steps for jacobi: "
+     "the scheme itself adds 2 steps on the way through a delay line; use a delay of at least "
+     "2 steps"),
+    (lambda s: replace(s, order=["a"]), "system 'toy': stepping order misses component 'b'"),
+    (lambda s: replace(s, order=["a", "b", "a"]), "stepping order lists 'a' twice"),
+    (lambda s: replace(s, order=["a", "bb"]), "stepping order names no component 'bb'; closest: b"),
+    (lambda s: replace(s, components=[*s.components, s.components[0]]),
+     "system 'toy': component 'a' is given twice"),
+    (lambda s: replace(s, components=_component(s, "b", timing="later")),
+     "component 'b': timing must be one of sampled, continuous, not 'later'"),
+    (lambda s: replace(s, components=_component(s, "b", fmu=Path("/nonexistent/b.fmu"))),
+     "component 'b': FMU '/nonexistent/b.fmu' not found"),
+    (lambda s: replace(s, components=_component(s, "b", fmu=s.components[0].fmu.parent / "x"
+                                                / "a.fmu")),
+     "components 'a' and 'b': two FMU files"),
+    (lambda s: replace(s, components=_component(s, "a", parameters={"k": [1.0]})),
+     "component 'a', parameter 'k': value [1.0] is not a number, string or bool"),
+    (lambda s: replace(s, scheme="zigzag"), "unknown algorithm 'zigzag'"),
+])
+def test_writer_refuses_naming_the_offender(toy, tmp_path, change, message):
+    """Nothing is written: neither the package nor a temporary file."""
+    bad = change(toy)
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "a.fmu").write_bytes(b"another a")
+    with pytest.raises(ConfigurationError) as err:          # SspError but the scheme's
+        write_ssp(bad, tmp_path / "out" / "toy.ssp")
+    assert message in str(err.value)
+    assert not (tmp_path / "out").exists()
+
+
+def test_engine_ssp_modules_import_nothing_of_the_application():
+    """The engine's SSP reader and writer (and what they share) import, even lazily, only the
+    engine, the parameters, the standard library, numpy and fmpy."""
+    import wavecosim.cosim as engine
+    folder = Path(engine.__file__).parent
+    for module in ("ssp.py", "ssp_write.py", "ssd.py"):
+        for node in ast.walk(ast.parse((folder / module).read_text())):
+            if isinstance(node, ast.ImportFrom):
+                name = "." * node.level + (node.module or "")
+                # from .engine_module, from ..parameters, or another distribution
+                assert (node.level == 1 and not name.startswith(".app")) or \
+                    name == "..parameters" or (node.level == 0 and "wavecosim" not in name), \
+                    (module, name)
+            elif isinstance(node, ast.Import):
+                assert not any(a.name.startswith("wavecosim") for a in node.names), module

@@ -1,0 +1,407 @@
+"""Any system of FMU components written as an SSP 1.0 package (the reader is `cosim.ssp`).
+
+No FMI tool in common use has delayed connections, and SSP has no way to write a delay, so the
+writer replaces every delayed connection ``P -(D steps)-> C`` by ``P -> X -> C`` through an
+instance ``X`` of a delay-line FMU that the caller describes (`DelayLine`), stepped right after
+its producer. The engines that run an SSP step every component from the values of the previous
+communication point (a Jacobi scheme: libcosim's fixed-step algorithm, fmpy.ssp), which adds one
+step of latency to every connection out of a sampled component. The writer compensates inside
+the delay line: its delay is ``N_d = D - L1 - L2``, where ``L1`` and ``L2`` are the latencies the
+target scheme adds on ``P -> X`` and ``X -> C`` (computed with the master's own rule,
+`cosim.algorithm`), so the connection keeps exactly ``D`` steps. ``scheme="gauss-seidel"`` is
+for sequential engines (this master), which then reproduce the direct run exactly.
+
+Package layout: ``SystemStructure.ssd`` at the root (components, connectors, connections,
+parameter values bound inline, the OSP fixed-step annotation that libcosim reads, and a
+``org.wavecosim`` annotation with the scheme, stepping order and component timings that this
+master reads back), the FMUs under ``resources/`` (by file name), and, when given,
+``documentation/index.html``.
+"""
+
+from __future__ import annotations
+
+import numbers
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .algorithm import canonical_algorithm, effective_latency, newest_lag
+from .component import TIMINGS
+from .connection import split_endpoint
+from .errors import WiringError, closest
+from .files import atomic_path
+from .ssd import WAVECOSIM_ANNOTATION, SspError, check_endpoint, qname, real, sub
+from .system import System
+
+__all__ = ["SspComponent", "SspConnection", "DelayLine", "SspSystem", "DelayInstance",
+           "SspLayout", "layout_ssp", "ssd_text", "write_ssp"]
+
+
+@dataclass(frozen=True)
+class SspComponent:
+    """One FMU instance of the package.
+
+    Parameters
+    ----------
+    name : str
+        Instance name, unique in the system.
+    fmu : path-like
+        The FMU file; stored as ``resources/<its file name>``.
+    timing : {"sampled", "continuous"}
+        What its outputs after a step describe (`cosim.component`); sets the compensation of
+        the delay lines it feeds, and this master reads it back.
+    parameters : mapping of str to float, int, str or bool
+        FMU parameter values, bound inline as Real, Integer, String or Boolean, in this order.
+    inputs, outputs : sequence of str
+        Its connectors.
+    """
+
+    name: str
+    fmu: Path
+    timing: str
+    parameters: Mapping[str, Any]
+    inputs: Sequence[str]
+    outputs: Sequence[str]
+
+
+@dataclass(frozen=True)
+class SspConnection:
+    """A connection ``"component.output" -> "component.input"``, delayed ``delay_steps``."""
+
+    source: str
+    target: str
+    delay_steps: int = 0
+
+
+@dataclass(frozen=True)
+class DelayLine:
+    """The delay-line FMU that carries the delayed connections.
+
+    Parameters
+    ----------
+    fmu : path-like
+        The FMU file.
+    input, output : str
+        Its input and output connector.
+    parameters : callable
+        ``parameters(steps, step)``: its parameter values for a delay of ``steps`` whole steps
+        (already compensated for the scheme) of ``step`` seconds.
+    timing : {"sampled", "continuous"}
+        Its timing; a delay line samples its input.
+    """
+
+    fmu: Path
+    input: str
+    output: str
+    parameters: Callable[[int, float], Mapping[str, Any]]
+    timing: str = "sampled"
+
+
+@dataclass(frozen=True)
+class SspSystem:
+    """A system to write as an SSP package.
+
+    Parameters
+    ----------
+    name : str
+        System name.
+    description : str
+    components : sequence of SspComponent
+    connections : sequence of SspConnection
+    order : sequence of str
+        Stepping order, a permutation of the component names.
+    scheme : {"jacobi", "gauss-seidel"}
+        The stepping scheme of the engines the package is meant for (aliases accepted).
+    step, start, stop : float
+        Communication step and experiment interval in s.
+    delay_line : DelayLine, optional
+        Needed when a connection is delayed.
+    """
+
+    name: str
+    description: str
+    components: Sequence[SspComponent]
+    connections: Sequence[SspConnection]
+    order: Sequence[str]
+    scheme: str
+    step: float
+    start: float
+    stop: float
+    delay_line: DelayLine | None = None
+
+    @classmethod
+    def from_system(cls, system: System, *, name: str, description: str,
+                    fmus: Mapping[str, Path], parameters: Mapping[str, Mapping[str, Any]],
+                    scheme: str, delay_line: DelayLine | None = None) -> "SspSystem":
+        """An engine `System` with the FMU file and parameter values of each component (by
+        name); connections, stepping order and time grid are the system's."""
+        for what, given in (("FMU file", fmus), ("parameter values", parameters)):
+            missing = [n for n in system.components if n not in given]
+            if missing:
+                raise SspError(f"system {name!r}: no {what} for component {missing[0]!r}")
+        components = [SspComponent(n, fmus[n], c.timing, parameters[n], c.inputs, c.outputs)
+                      for n, c in system.components.items()]
+        connections = [SspConnection(c.source, c.target, c.delay_steps(system.step))
+                       for c in system.connections]
+        return cls(name, description, components, connections, system.stepping_order, scheme,
+                   system.step, system.start, system.stop, delay_line)
+
+
+@dataclass(frozen=True)
+class DelayInstance:
+    """A delay line the writer inserted: ``source -> name -> target``.
+
+    Attributes
+    ----------
+    wanted : int
+        The connection's delay D in steps.
+    added : (int, int)
+        Latency L1, L2 the scheme adds on the way into and out of the delay line.
+    steps : int
+        The delay line's own delay, ``D - L1 - L2``.
+    """
+
+    name: str
+    source: str
+    target: str
+    wanted: int
+    added: tuple[int, int]
+    steps: int
+
+
+@dataclass(frozen=True)
+class SspLayout:
+    """What the package holds: every instance in stepping order (delay lines included, right
+    after their producers), the connections as (component, connector, component, connector),
+    and the delay lines inserted."""
+
+    system: SspSystem
+    scheme: str
+    instances: dict[str, SspComponent]
+    links: list[tuple[str, str, str, str]]
+    delays: list[DelayInstance]
+
+    @property
+    def order(self) -> list[str]:
+        """The stepping order of the package."""
+        return list(self.instances)
+
+
+def write_ssp(system: SspSystem, out: str | Path, *,
+              documentation: str | Callable[[SspLayout], str] | None = None) -> Path:
+    """Write ``system`` as the SSP package ``out`` (atomically); return its path.
+
+    Parameters
+    ----------
+    documentation : str or callable, optional
+        The HTML of ``documentation/index.html``, or a function of the `SspLayout` returning
+        it (for a page that shows the delay lines); no page when None.
+
+    Raises
+    ------
+    SspError
+        Naming the component, connector, parameter or FMU file at fault.
+    """
+    layout = layout_ssp(system)
+    resources = _resources(layout)
+    ssd = ssd_text(layout)
+    page = documentation(layout) if callable(documentation) else documentation
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", ssd)
+        for member in sorted(resources):
+            z.write(resources[member], member)
+        if page is not None:
+            z.writestr("documentation/index.html", page)
+    return out
+
+
+# -- layout: checks, delay lines, compensation ------------------------------------------------
+
+def layout_ssp(system: SspSystem) -> SspLayout:
+    """Check ``system`` and lay out its package: a delay-line instance for every delayed
+    connection, compensated for the scheme (module docstring)."""
+    scheme = canonical_algorithm(system.scheme)
+    comps = _checked_components(system)
+    connections = [_checked_connection(system, comps, c) for c in system.connections]
+    order, links, pending = _insert_delay_lines(system, comps, connections)
+    pos = {name: i for i, name in enumerate(order)}
+    delays = [_compensate(system, scheme, comps[conn[0]].timing, pos, x, conn)
+              for x, conn in pending]
+    line = system.delay_line
+    lines = {d.name: SspComponent(d.name, line.fmu, line.timing,
+                                  dict(line.parameters(d.steps, system.step)),
+                                  (line.input,), (line.output,)) for d in delays}
+    instances = {name: comps[name] if name in comps else lines[name] for name in order}
+    return SspLayout(system, scheme, instances, links, delays)
+
+
+def _checked_components(system: SspSystem) -> dict[str, SspComponent]:
+    """The components by name; the names unique, the order a permutation of them."""
+    comps: dict[str, SspComponent] = {}
+    for c in system.components:
+        if c.name in comps:
+            raise SspError(f"system {system.name!r}: component {c.name!r} is given twice")
+        if c.timing not in TIMINGS:
+            raise SspError(f"system {system.name!r}: component {c.name!r}: timing must be one of "
+                           f"{', '.join(TIMINGS)}, not {c.timing!r}")
+        comps[c.name] = c
+    order = list(system.order)
+    for name in order:
+        if name not in comps:
+            raise SspError(f"system {system.name!r}: stepping order names no component {name!r}"
+                           + closest(name, comps))
+        if order.count(name) > 1:
+            raise SspError(f"system {system.name!r}: stepping order lists {name!r} twice")
+    missing = [n for n in comps if n not in order]
+    if missing:
+        raise SspError(f"system {system.name!r}: stepping order misses component {missing[0]!r}")
+    return comps
+
+
+def _checked_connection(system: SspSystem, comps: Mapping[str, SspComponent],
+                        conn: SspConnection) -> tuple[str, str, str, str, int]:
+    """(source, output, target, input, delay steps) of a connection between known connectors."""
+    where = f"system {system.name!r}: connection {conn.source} -> {conn.target}"
+    try:
+        (src, var), (dst, dvar) = split_endpoint(conn.source), split_endpoint(conn.target)
+    except WiringError as exc:
+        raise SspError(f"{where}: {exc}") from None
+    check_endpoint(where, comps, src, var, "output")
+    check_endpoint(where, comps, dst, dvar, "input")
+    d = conn.delay_steps
+    if isinstance(d, bool) or not isinstance(d, numbers.Integral) or d < 0:
+        raise SspError(f"{where}: delay must be a whole number of steps >= 0, not {d!r}")
+    if d > 0 and system.delay_line is None:
+        raise SspError(f"{where}: delayed {d} steps, but no delay-line FMU is given")
+    return src, var, dst, dvar, int(d)
+
+
+def _insert_delay_lines(system, comps, connections):
+    """The stepping order with each delay line right after its producer, the links, and the
+    delay lines to compensate as (name, connection)."""
+    order: list[str] = []
+    links: list[tuple[str, str, str, str]] = []
+    pending: list[tuple[str, tuple]] = []
+    taken = set(comps)
+    line = system.delay_line
+    for name in system.order:
+        order.append(name)
+        for src, var, dst, dvar, d in connections:
+            if d > 0 and src == name:
+                x = _unique(f"delay_{src}_{var}_to_{dst}".replace("[", "_").replace("]", "")
+                            .replace(".", "_"), taken)
+                order.append(x)
+                links += [(src, var, x, line.input), (x, line.output, dst, dvar)]
+                pending.append((x, (src, var, dst, dvar, d)))
+    links += [(src, var, dst, dvar) for src, var, dst, dvar, d in connections if d == 0]
+    return order, links, pending
+
+
+def _unique(name: str, taken: set[str]) -> str:
+    """``name``, or ``name_2``, ``name_3``... when taken (two delayed connections from one
+    output into one component); recorded as taken."""
+    candidate, i = name, 1
+    while candidate in taken:
+        i += 1
+        candidate = f"{name}_{i}"
+    taken.add(candidate)
+    return candidate
+
+
+def _compensate(system, scheme, source_timing, pos, x, conn) -> DelayInstance:
+    """The delay line ``x`` on the connection ``conn``, shortened by the latency the scheme
+    adds on the way into it and out of it."""
+    src, var, dst, dvar, wanted = conn
+    line = system.delay_line
+    l1 = effective_latency(0, newest_lag(source_timing, pos[src] < pos[x], scheme))
+    l2 = effective_latency(0, newest_lag(line.timing, pos[x] < pos[dst], scheme))
+    steps = wanted - l1 - l2
+    if steps < 0:
+        raise SspError(
+            f"system {system.name!r}: connection {src}.{var} -> {dst}.{dvar}: cannot export "
+            f"its delay of {wanted} steps for {scheme}: the scheme itself adds {l1 + l2} steps "
+            f"on the way through a delay line; use a delay of at least {l1 + l2} steps")
+    return DelayInstance(x, src, dst, wanted, (l1, l2), steps)
+
+
+def _resources(layout: SspLayout) -> dict[str, Path]:
+    """Package member -> FMU file, each file present and each member name used by one file."""
+    resources: dict[str, Path] = {}
+    owner: dict[str, str] = {}
+    for inst in layout.instances.values():
+        path = Path(inst.fmu)
+        member = _resource(inst)
+        if not path.is_file():
+            raise SspError(f"component {inst.name!r}: FMU {str(path)!r} not found")
+        if member in resources and resources[member].resolve() != path.resolve():
+            raise SspError(f"components {owner[member]!r} and {inst.name!r}: two FMU files "
+                           f"{str(resources[member])!r} and {str(path)!r} have the same name "
+                           f"{path.name!r}")
+        resources.setdefault(member, path)
+        owner.setdefault(member, inst.name)
+    return resources
+
+
+def _resource(inst: SspComponent) -> str:
+    return f"resources/{Path(inst.fmu).name}"
+
+
+# -- the SSD ---------------------------------------------------------------------------------
+
+def ssd_text(layout: SspLayout) -> str:
+    """``SystemStructure.ssd`` of the layout, as UTF-8 text with its XML declaration."""
+    s = layout.system
+    root = ET.Element(qname("ssd:SystemStructureDescription"), {"version": "1.0", "name": s.name})
+    sysel = sub(root, "ssd:System", name=s.name, description=s.description)
+    elements = sub(sysel, "ssd:Elements")
+    for inst in layout.instances.values():
+        _component_element(elements, inst, f"{inst.name}-parameters")
+    connections = sub(sysel, "ssd:Connections")
+    for src, var, dst, dvar in layout.links:
+        sub(connections, "ssd:Connection", startElement=src, startConnector=var,
+            endElement=dst, endConnector=dvar)
+    note = sub(sub(sysel, "ssd:Annotations"), "ssc:Annotation", type=WAVECOSIM_ANNOTATION)
+    stepping = sub(note, "wc:Stepping", algorithm=layout.scheme, order=" ".join(layout.order),
+                   scenario=s.name)
+    for inst in layout.instances.values():
+        sub(stepping, "wc:Component", name=inst.name, timing=inst.timing)
+    exp = sub(root, "ssd:DefaultExperiment", startTime=real(s.start), stopTime=real(s.stop))
+    osp = sub(sub(exp, "ssd:Annotations"), "ssc:Annotation", type="com.opensimulationplatform")
+    sub(sub(osp, "osp:Algorithm"), "osp:FixedStepAlgorithm", baseStepSize=real(s.step))
+    ET.indent(root)
+    text = ET.tostring(root, encoding="unicode", xml_declaration=False)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + text + "\n"
+
+
+def _component_element(elements: ET.Element, inst: SspComponent, set_name: str) -> None:
+    """An ``ssd:Component`` with its connectors and its parameter values bound inline as the
+    parameter set ``set_name``."""
+    comp = sub(elements, "ssd:Component", name=inst.name, type="application/x-fmu-sharedlibrary",
+               source=_resource(inst))
+    connectors = sub(comp, "ssd:Connectors")
+    for kind, names in (("input", inst.inputs), ("output", inst.outputs)):
+        for v in names:
+            sub(sub(connectors, "ssd:Connector", name=v, kind=kind), "ssc:Real")
+    if not inst.parameters:
+        return
+    values = sub(sub(sub(comp, "ssd:ParameterBindings"), "ssd:ParameterBinding"),
+                 "ssd:ParameterValues")
+    params = sub(sub(values, "ssv:ParameterSet", version="1.0", name=set_name), "ssv:Parameters")
+    for name, value in inst.parameters.items():
+        par = sub(params, "ssv:Parameter", name=name)
+        if isinstance(value, bool):
+            sub(par, "ssv:Boolean", value="true" if value else "false")
+        elif isinstance(value, str):
+            sub(par, "ssv:String", value=value)
+        elif isinstance(value, numbers.Integral):
+            sub(par, "ssv:Integer", value=int(value))
+        elif isinstance(value, numbers.Real):
+            sub(par, "ssv:Real", value=real(value))
+        else:
+            raise SspError(f"component {inst.name!r}, parameter {name!r}: value {value!r} is "
+                           f"not a number, string or bool")
