@@ -15,7 +15,8 @@ Package layout: ``SystemStructure.ssd`` at the root (components, connectors, con
 parameter values bound inline, the OSP fixed-step annotation that libcosim reads, and a
 ``org.wavecosim`` annotation with the scheme, stepping order and component timings that this
 master reads back), the FMUs under ``resources/`` (by file name), and, when given,
-``documentation/index.html``.
+``documentation/index.html``. Every component's ``ssv:ParameterSet`` carries the same name, the
+system's: an engine that applies one named parameter set to the whole system gets every value.
 """
 
 from __future__ import annotations
@@ -107,7 +108,7 @@ class SspSystem:
     Parameters
     ----------
     name : str
-        System name.
+        System name; also the name of every component's parameter set.
     description : str
     components : sequence of SspComponent
     connections : sequence of SspConnection
@@ -360,7 +361,7 @@ def ssd_text(layout: SspLayout) -> str:
     sysel = sub(root, "ssd:System", name=s.name, description=s.description)
     elements = sub(sysel, "ssd:Elements")
     for inst in layout.instances.values():
-        _component_element(elements, inst, f"{inst.name}-parameters")
+        _component_element(elements, inst, s.name)
     connections = sub(sysel, "ssd:Connections")
     for src, var, dst, dvar in layout.links:
         sub(connections, "ssd:Connection", startElement=src, startConnector=var,

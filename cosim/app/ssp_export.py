@@ -91,10 +91,13 @@ delayed connections of the system go through instances of delay.fmu.</p>
 <li>wavecosim: <code>wavecosim run {name}.ssp --out out</code></li>
 <li>libcosim (Python): <code>CosimExecution.from_ssp_file("{name}.ssp")</code>, then
 <code>simulate_until({s.stop:g})</code>; the cosim CLI: <code>cosim run {name}.ssp</code>.
-The step {h:g} s is in the OSP FixedStepAlgorithm annotation.</li>
+The step {h:g} s is in the OSP FixedStepAlgorithm annotation. libcosim applies the package's
+parameter bindings.</li>
 <li>fmpy: <code>fmpy.ssp.simulate_ssp("{name}.ssp", stop_time={s.stop:g},
 step_size={h:g}, parameter_set=...)</code>; fmpy.ssp does not apply the package's parameter
 bindings by itself: pass them as a parameter set (names "component.parameter").</li>
+<li>Engines that apply one named parameter set to the whole system: every component's
+parameter set is named "{name}".</li>
 </ul>
 <p>Every FMU needs a host that provides Python 3.11 or newer (pythonfmu); the model code travels
 inside each FMU.</p>

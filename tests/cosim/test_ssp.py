@@ -1,8 +1,8 @@
 """The system as an SSP package: export, re-import into this master, and the same package run
-unchanged in libcosim (libcosimpy) and fmpy.ssp, with each difference explained by the scheme.
-The engine's generic writer on a system of its own (delay lines, compensation, refusals naming
-the offender). Also: malformed packages are refused with a clear message and nothing is written
-outside."""
+unchanged in libcosim (libcosimpy) and fmpy.ssp, with each difference explained by the scheme;
+one parameter-set name for the whole system. The engine's generic writer on a system of its
+own (delay lines, compensation, refusals naming the offender). Also: malformed packages are
+refused with a clear message and nothing is written outside."""
 
 import ast
 import io
@@ -243,6 +243,34 @@ def bound_parameter_sets(path):
     return sets
 
 
+def test_one_parameter_set_name_carries_every_value(fmu_dir, tmp_path, monkeypatch):
+    """Every component's parameter set is named after the scenario, so an engine that applies
+    one named set to the whole system gets their union: exactly the values the export gave the
+    writer (each block's FMU parameter values; dt and the compensated T_d = 58 steps of each
+    delay line), with their types (Real, Integer, String)."""
+    from wavecosim.cosim.app import ssp_export
+    given = []
+    write = ssp_export.write_ssp
+    monkeypatch.setattr(ssp_export, "write_ssp",
+                        lambda spec, out, **kw: given.append(spec) or write(spec, out, **kw))
+    path = export_ssp("fig13", {"stop": STOP}, tmp_path / "fig13.ssp", fmu_dir=fmu_dir)
+    (spec,) = given
+    sets = bound_parameter_sets(path)
+    assert [(c, name) for c, name, _ in sets] == [
+        (c, "wave-no-virtual-inertia") for c in
+        ("c1", "delay_c1_u_v_1_to_c2", "c2", "delay_c2_v_2_1_to_c1", "plant")]
+    applied = {f"{c}.{k}": v for c, name, values in sets if name == "wave-no-virtual-inertia"
+               for k, v in values.items()}
+    expected = {f"{c.name}.{k}": v for c in spec.components for k, v in c.parameters.items()}
+    for line in ("delay_c1_u_v_1_to_c2", "delay_c2_v_2_1_to_c1"):
+        expected[f"{line}.dt"], expected[f"{line}.T_d"] = 1e-4, 58 * 1e-4
+    # C#1 27, C#2 15, the plant 11, each delay line 2: no name is bound twice
+    assert applied == expected and len(applied) == sum(len(v) for *_, v in sets) == 57
+    assert {k: type(v) for k, v in applied.items()} == {k: type(v) for k, v in expected.items()}
+    assert (applied["c1.T_d"], applied["c2.T_d"], applied["plant.dt"]) == (0.006, 0.006, 1e-4)
+    assert (applied["c1.design"], applied["c1.qbar_max_iter"]) == ("VI", 100)
+
+
 def test_export_and_run_from_the_command_line(tmp_path, fmu_dir):
     """`wavecosim export-ssp fig13` writes the package; `wavecosim run FILE.ssp` runs it with
     this master and writes CSV and JSON; under Jacobi the hidden samples are warned about in
@@ -397,7 +425,7 @@ def test_writer_compensates_each_delay_line_for_the_scheme(toy, scheme, order, s
 
 def test_writer_writes_the_package(toy, tmp_path):
     """Members: the SSD, each FMU file once under resources/ by its file name, no page when
-    none is given; values typed Real, Boolean, String, Integer; the
+    none is given; values typed Real, Boolean, String, Integer; one parameter-set name; the
     step, interval, scheme and timings in the annotations; no temporary file left."""
     out = write_ssp(toy, tmp_path / "pkg" / "toy.ssp")
     z = zipfile.ZipFile(out)
@@ -405,10 +433,10 @@ def test_writer_writes_the_package(toy, tmp_path):
                             "resources/line.fmu"]
     assert z.read("resources/line.fmu") == b"line"
     assert bound_parameter_sets(out) == [
-        ("a", "a-parameters", {"k": 2.5, "on": True, "mode": "x"}),
-        ("delay_a_y_to_b", "delay_a_y_to_b-parameters", {"N": 1, "h": 0.5}),
-        ("delay_a_y_to_b_2", "delay_a_y_to_b_2-parameters", {"N": 1, "h": 0.5}),
-        ("b", "b-parameters", {"n": 3})]
+        ("a", "toy", {"k": 2.5, "on": True, "mode": "x"}),
+        ("delay_a_y_to_b", "toy", {"N": 1, "h": 0.5}),
+        ("delay_a_y_to_b_2", "toy", {"N": 1, "h": 0.5}),
+        ("b", "toy", {"n": 3})]
     root = ET.fromstring(z.read("SystemStructure.ssd"))
     fixed = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
                       "osp:FixedStepAlgorithm", NS)
