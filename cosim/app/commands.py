@@ -137,7 +137,7 @@ def add_validate(sub) -> None:
 
 
 def cmd_export_ssp(args) -> int:
-    from ..ssp import export_ssp
+    from .ssp_export import export_ssp
     out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
     path = export_ssp(args.scenario, parse_overrides(args.set), out, scheme=args.scheme,
                       fmu_dir=args.fmus)
