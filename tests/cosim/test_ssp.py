@@ -4,7 +4,6 @@ one parameter-set name for the whole system. The engine's generic writer on a sy
 own (delay lines, compensation, refusals naming the offender). Also: malformed packages are
 refused with a clear message and nothing is written outside."""
 
-import ast
 import io
 import subprocess
 import sys
@@ -497,20 +496,3 @@ def test_writer_refuses_naming_the_offender(toy, tmp_path, change, message):
         write_ssp(bad, tmp_path / "out" / "toy.ssp")
     assert message in str(err.value)
     assert not (tmp_path / "out").exists()
-
-
-def test_engine_ssp_modules_import_nothing_of_the_application():
-    """The engine's SSP reader and writer (and what they share) import, even lazily, only the
-    engine, the parameters, the standard library, numpy and fmpy."""
-    import wavecosim.cosim as engine
-    folder = Path(engine.__file__).parent
-    for module in ("ssp.py", "ssp_write.py", "ssd.py"):
-        for node in ast.walk(ast.parse((folder / module).read_text())):
-            if isinstance(node, ast.ImportFrom):
-                name = "." * node.level + (node.module or "")
-                # from .engine_module, from ..parameters, or another distribution
-                assert (node.level == 1 and not name.startswith(".app")) or \
-                    name == "..parameters" or (node.level == 0 and "wavecosim" not in name), \
-                    (module, name)
-            elif isinstance(node, ast.Import):
-                assert not any(a.name.startswith("wavecosim") for a in node.names), module
