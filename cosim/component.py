@@ -17,7 +17,7 @@ Timing
     Outputs after step k are the values at t_k+1 (FMI's own meaning, e.g. the
     robot plant). They are sample k+1. The outputs after `setup` are sample 0.
 
-See `cosim.algorithm` for how samples travel along connections.
+See `cosim.latency` for how samples travel along connections.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ with a component's name and a dot, e.g. ``e_true.x`` beside a component ``plant`
 execution resolves them to indices once. After each completed macro step k it
 calls ``observe(k, t_k, values)`` with sample k of each signal, in the
 observer's own order (for a continuous component that is its output at t_k, for
-a sampled one its output after step k; see `cosim.algorithm`). Returning a
+a sampled one its output after step k; see `cosim.latency`). Returning a
 non-empty string stops the run as ``"unstable"`` with that reason; all observers
 still see that sample.
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
-from .algorithm import canonical_algorithm
+from .latency import canonical_algorithm
 from .component import Component
 from .connection import Connection, split_endpoint, whole_steps
 from .errors import ConfigurationError, WiringError, closest
@@ -41,7 +41,7 @@ class System:
         insertion order. Matters for Gauss-Seidel only.
     algorithm : str
         ``"gauss-seidel"`` (alias ``"sequential"``) or ``"jacobi"`` (alias
-        ``"parallel"``); see `cosim.algorithm`.
+        ``"parallel"``); see `cosim.latency`.
     parameters : dict, optional
         Free-form metadata carried to the result (``Result.meta["parameters"]``).
     """
