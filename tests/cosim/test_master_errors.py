@@ -312,7 +312,8 @@ def test_json_unserialisable_meta(tmp_path):
 
 
 def test_warning_text_names_connection_and_numbers():
-    """The hidden-latency warning names the connection, the delay (0) and the latency (1)."""
+    """The hidden-latency warning names the connection, the delay (0) and the latency (1), and
+    points to the line that made the Execution (not into the engine)."""
     system = two(algorithm="jacobi")
     system.connect("counter.y", "id.u")
     with warnings.catch_warnings(record=True) as caught:
@@ -321,3 +322,4 @@ def test_warning_text_names_connection_and_numbers():
     assert [str(w.message).split(" (")[0] for w in caught] == [
         "connection counter.y -> id.u: delay 0 steps gives an effective latency of 1 steps under jacobi"]
     assert caught[0].category is UserWarning
+    assert caught[0].filename == __file__
