@@ -9,10 +9,8 @@ to every error, because fmpy alone only reports e.g. "failed to instantiate".
 
 from __future__ import annotations
 
-import atexit
 import ctypes
 import itertools
-import os
 import shutil
 import sys
 import tempfile
@@ -37,6 +35,7 @@ from fmpy.fmi2 import (
 from .archive import check_archive, safe_extract
 from .component import CONTINUOUS, Component
 from .errors import ConfigurationError, CosimError, closest
+from .pythonfmu_release import release_pythonfmu_library
 
 __all__ = ["FmuComponent", "FmuError", "release_pythonfmu_library"]
 
@@ -56,50 +55,6 @@ def _route_log(env, instance_name, status, category, message) -> None:
 
 # kept referenced for the life of the process: C code holds a pointer to it
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
-
-
-def release_pythonfmu_library(dll) -> None:
-    """Drop a pythonfmu binary's process-wide interpreter state while it is safe to.
-
-    pythonfmu 0.7 keeps a static ``std::shared_ptr<PyState>`` and resets it from an
-    ``__attribute__((destructor))`` function. Its own std::thread keeps the library loaded, so
-    that destructor runs only at process exit, after the static shared_ptr has already been
-    destroyed: a double free that aborts the process at exit now and then ("corrupted
-    double-linked list"; valgrind shows the invalid access in finalizePythonInterpreter).
-    Calling the exported ``finalizePythonInterpreter`` ourselves empties the shared_ptr while
-    everything is alive (instances still running keep their own reference; a later instance
-    makes a new state), so nothing is left to free twice.
-    """
-    fin = getattr(dll, "finalizePythonInterpreter", None) if dll is not None else None
-    if fin is not None:
-        fin.restype = None
-        fin.argtypes = []
-        fin()
-
-
-def _release_loaded_pythonfmu_libraries() -> None:
-    """At interpreter exit: the same for every pythonfmu binary still loaded in the process
-    (FMUs loaded by other engines, e.g. libcosim or fmpy.ssp, in this process)."""
-    import ctypes
-    try:
-        with open("/proc/self/maps") as f:
-            paths = {line.split()[-1] for line in f if line.rstrip().endswith(".so")}
-    except OSError:
-        return
-    for path in paths:
-        if "/binaries/" not in path:
-            continue
-        try:
-            dll = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LOCAL)
-        except OSError:
-            continue
-        try:
-            release_pythonfmu_library(dll)
-        except Exception:
-            pass
-
-
-atexit.register(_release_loaded_pythonfmu_libraries)
 
 
 class FmuError(CosimError, RuntimeError):
@@ -141,76 +96,62 @@ class FmuComponent(Component):
         log_limit: int = 50,
     ):
         self.path = Path(path)
-        if not self.path.is_file():
-            raise ConfigurationError(f"component {name!r}: FMU file {str(self.path)!r} does not exist")
-        check_archive(self.path, f"component {name!r}: FMU")
-        try:
-            md = fmpy.read_model_description(str(self.path))
-        except Exception as exc:
-            raise ConfigurationError(
-                f"component {name!r}: the model description of {str(self.path)!r} does not "
-                f"parse: {exc}") from None
-        if md.fmiVersion != "2.0" or md.coSimulation is None:
-            raise ConfigurationError(
-                f"component {name!r}: {self.path.name} must be an FMI 2.0 co-simulation FMU "
-                f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
+        md = _read_model_description(name, self.path)
         self.model_description = md
         variables = {v.name: v for v in md.modelVariables}
-        inputs, outputs, input_start = [], [], {}
-        for v in md.modelVariables:
-            if v.causality in ("input", "output"):
-                if v.type != "Real":
-                    raise ConfigurationError(
-                        f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
-                        "inputs and outputs can be connected")
-                if v.causality == "input":
-                    inputs.append(v.name)
-                    if v.start is not None:
-                        input_start[v.name] = float(v.start)
-                else:
-                    outputs.append(v.name)
+        inputs, outputs, input_start = _real_interface(name, md)
         super().__init__(name, inputs, outputs, timing=timing, input_start=input_start)
         self._in_vr = (fmi2ValueReference * len(inputs))(*(variables[n].valueReference for n in inputs))
         self._out_vr = (fmi2ValueReference * len(outputs))(*(variables[n].valueReference for n in outputs))
         self._in_values = (fmi2Real * len(inputs))()
         self._out_values = (fmi2Real * len(outputs))()
-
-        self._parameters: list[tuple[str, str, int, object]] = []  # (name, type, vr, value)
-        for pname, value in (parameters or {}).items():
-            v = variables.get(pname)
-            if v is None:
-                raise ConfigurationError(
-                    f"component {name!r}: {self.path.name} has no variable {pname!r}"
-                    + closest(pname, [x.name for x in md.modelVariables if x.causality == "parameter"]))
-            if v.causality != "parameter":
-                raise ConfigurationError(
-                    f"component {name!r}: {pname!r} has causality {v.causality!r}, not 'parameter'")
-            self._parameters.append((pname, v.type, v.valueReference, _check_value(name, pname, v.type, value)))
-
+        self._parameters = self._check_parameters(parameters or {}, variables)
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
         self.log: deque[str] = deque(maxlen=log_limit)
-        self._callbacks = fmi2CallbackFunctions()
-        # fmpy's logger proxy keeps ONE logger for the whole process (the last one added), so
-        # every instance shares one callback that routes each message by componentEnvironment.
-        self._log_key = next(_log_keys)
-        _log_routes[self._log_key] = weakref.ref(self)
-        self._callbacks.logger = _LOGGER
-        self._callbacks.componentEnvironment = self._log_key
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        try:
-            from fmpy.logging import addLoggerProxy  # formats the variadic message in C
-
-            addLoggerProxy(byref(self._callbacks))
-        except Exception as exc:  # without the proxy, messages arrive unformatted
-            self.log.append(f"[master] fmpy logger proxy unavailable: {exc}")
+        self._callbacks = self._make_callbacks()
         self._fmu: FMU2Slave | None = None
         self._hot = None
         self._unzipdir: str | None = None
         self._initialized = False
         self._states: list[object] = []
 
+    def _check_parameters(self, parameters: Mapping[str, object],
+                          variables: Mapping) -> list[tuple[str, str, int, object]]:
+        """``(name, type, value reference, value)`` of each given parameter, checked."""
+        checked = []
+        for pname, value in parameters.items():
+            v = variables.get(pname)
+            if v is None:
+                raise ConfigurationError(
+                    f"component {self.name!r}: {self.path.name} has no variable {pname!r}"
+                    + closest(pname, [x.name for x in self.model_description.modelVariables
+                                     if x.causality == "parameter"]))
+            if v.causality != "parameter":
+                raise ConfigurationError(
+                    f"component {self.name!r}: {pname!r} has causality {v.causality!r}, not 'parameter'")
+            checked.append((pname, v.type, v.valueReference, _check_value(self.name, pname, v.type, value)))
+        return checked
+
     # -- logging ------------------------------------------------------------------
+
+    def _make_callbacks(self) -> fmi2CallbackFunctions:
+        """The FMI callbacks of this instance: the process's one logger, fmpy's memory functions."""
+        callbacks = fmi2CallbackFunctions()
+        # fmpy's logger proxy keeps ONE logger for the whole process (the last one added), so
+        # every instance shares one callback that routes each message by componentEnvironment.
+        self._log_key = next(_log_keys)
+        _log_routes[self._log_key] = weakref.ref(self)
+        callbacks.logger = _LOGGER
+        callbacks.componentEnvironment = self._log_key
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        try:
+            from fmpy.logging import addLoggerProxy  # formats the variadic message in C
+
+            addLoggerProxy(byref(callbacks))
+        except Exception as exc:  # without the proxy, messages arrive unformatted
+            self.log.append(f"[master] fmpy logger proxy unavailable: {exc}")
+        return callbacks
 
     def __del__(self):
         _log_routes.pop(getattr(self, "_log_key", None), None)
@@ -366,6 +307,42 @@ class FmuComponent(Component):
             sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
+
+
+def _read_model_description(name: str, path: Path):
+    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise)."""
+    if not path.is_file():
+        raise ConfigurationError(f"component {name!r}: FMU file {str(path)!r} does not exist")
+    check_archive(path, f"component {name!r}: FMU")
+    try:
+        md = fmpy.read_model_description(str(path))
+    except Exception as exc:
+        raise ConfigurationError(
+            f"component {name!r}: the model description of {str(path)!r} does not "
+            f"parse: {exc}") from None
+    if md.fmiVersion != "2.0" or md.coSimulation is None:
+        raise ConfigurationError(
+            f"component {name!r}: {path.name} must be an FMI 2.0 co-simulation FMU "
+            f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
+    return md
+
+
+def _real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:
+    """Inputs, outputs (model-description order) and input start values; all must be Real."""
+    inputs, outputs, input_start = [], [], {}
+    for v in md.modelVariables:
+        if v.causality in ("input", "output"):
+            if v.type != "Real":
+                raise ConfigurationError(
+                    f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
+                    "inputs and outputs can be connected")
+            if v.causality == "input":
+                inputs.append(v.name)
+                if v.start is not None:
+                    input_start[v.name] = float(v.start)
+            else:
+                outputs.append(v.name)
+    return inputs, outputs, input_start
 
 
 def _check_value(component: str, name: str, vtype: str, value: object) -> object:
