@@ -1,4 +1,4 @@
-"""Load a system from a TOML scenario file, through a registry of component types.
+"""Load a system from a TOML scenario file, building its components with the types given.
 
 Format
 ------
@@ -19,7 +19,7 @@ Format
     T_d = 0.006
 
     [components.src]
-    type = "counter"         # a registered component type (register_component_type)
+    type = "counter"         # a key of the `types` given to load_scenario_file
     [components.src.parameters]
     gain = 2.0               # number, bool, string or list: passed literally
     delay = { param = "T_d" }    # the value of [parameters].T_d
@@ -35,9 +35,17 @@ Allowed top-level tables: ``scenario``, ``system``, ``parameters``,
 ``{ param = "name" }``. Without a ``[components]`` table the file only carries
 settings and parameters (``LoadedFile.system`` is None).
 
+Component types
+---------------
+The engine knows no component types of its own: the caller passes them, a mapping
+of type name to ``factory(name, parameters) -> Component`` (an application offers
+its own, e.g. one set for in-process blocks and one for FMUs). The module keeps
+no state, so two loads with different types never see each other's.
+
 Errors are `ScenarioFileError`, naming the file, the key path (e.g.
 ``connections[2].delay``, 0-based) and, for TOML syntax errors, the line.
-Unknown keys are refused with the closest valid ones.
+Unknown keys, and component types not among those given, are refused with the
+closest valid ones.
 """
 
 from __future__ import annotations
@@ -54,17 +62,10 @@ from .connection import Connection
 from .errors import ConfigurationError, ScenarioFileError, WiringError, closest
 from .system import System
 
-__all__ = [
-    "LoadedFile",
-    "load_scenario_file",
-    "register_component_type",
-    "component_factory",
-    "registered_component_types",
-]
+__all__ = ["LoadedFile", "load_scenario_file", "component_factory", "ComponentFactory"]
 
+#: Builds a component from its name and its (resolved) parameter table.
 ComponentFactory = Callable[[str, dict], Component]
-
-_registry: dict[str, ComponentFactory] = {}
 
 _TOP_KEYS = ("scenario", "system", "parameters", "components", "connections")
 _SYSTEM_KEYS = ("step", "start", "stop", "algorithm", "order")
@@ -72,30 +73,8 @@ _COMPONENT_KEYS = ("type", "parameters")
 _CONNECTION_KEYS = ("from", "to", "delay")
 
 
-def register_component_type(type_name: str, factory: ComponentFactory, *, replace: bool = False) -> None:
-    """Make ``type = "<type_name>"`` build components with ``factory(name, parameters)``.
-
-    Registering the same factory again is a no-op; a different one needs
-    ``replace=True``.
-    """
-    if not isinstance(type_name, str) or not type_name:
-        raise ConfigurationError(f"component type name must be a non-empty string, not {type_name!r}")
-    if not callable(factory):
-        raise ConfigurationError(f"factory for component type {type_name!r} is not callable")
-    known = _registry.get(type_name)
-    if known is not None and known is not factory and not replace:
-        raise ConfigurationError(f"component type {type_name!r} is already registered to {known!r}")
-    _registry[type_name] = factory
-
-
-def registered_component_types() -> tuple[str, ...]:
-    """Names of the registered component types, sorted."""
-    return tuple(sorted(_registry))
-
-
-def component_factory(type_name: str, types: Mapping[str, ComponentFactory] | None = None) -> ComponentFactory:
-    """The factory of `type_name` (ConfigurationError naming the closest types)."""
-    types = _registry if types is None else types
+def component_factory(type_name: str, types: Mapping[str, ComponentFactory]) -> ComponentFactory:
+    """The factory of `type_name` among `types` (ConfigurationError naming the closest types)."""
     try:
         return types[type_name]
     except KeyError:
@@ -169,16 +148,15 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def load_scenario_file(
-    path: str | Path, *, types: Mapping[str, ComponentFactory] | None = None
-) -> LoadedFile:
+def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory]) -> LoadedFile:
     """Read, check and build the system of a TOML scenario file.
 
     Parameters
     ----------
     path : path-like
-    types : mapping of type name to factory, optional
-        Component types to use instead of the global registry.
+    types : mapping of type name to factory
+        The component types the file may name: ``type = "<name>"`` builds the
+        component with ``types[name](component name, parameters)``.
 
     Raises
     ------
@@ -187,20 +165,39 @@ def load_scenario_file(
     """
     path = Path(path)
     r = _Reader(path)
+    doc = _read_toml(r)
+    r.keys(doc, _TOP_KEYS, "")
+    scenario = r.table(doc.get("scenario", {}), "scenario")
+    parameters = r.table(doc.get("parameters", {}), "parameters")
+    settings = _check_settings(r, r.table(doc.get("system", {}), "system"))
+    if "components" not in doc:
+        if "connections" in doc:
+            raise r.fail("connections", "connections given without a [components] table")
+        return LoadedFile(path, None, dict(settings), dict(parameters), dict(scenario))
+    for key in ("step", "stop"):
+        if key not in settings:
+            raise r.fail(f"system.{key}", "required when [components] is given")
+    components = [_build_component(r, name, spec, parameters, types)
+                  for name, spec in r.table(doc["components"], "components").items()]
+    connections, where = _read_connections(r, doc.get("connections", []), parameters)
+    system = _build_system(r, components, connections, where, settings, parameters)
+    return LoadedFile(path, system, dict(settings), dict(parameters), dict(scenario))
+
+
+def _read_toml(r: _Reader) -> dict:
+    """The parsed file; unreadable files and TOML syntax errors (with their line) refused."""
     try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
+        with open(r.path, "rb") as f:
+            return tomllib.load(f)
     except OSError as exc:
         raise r.fail(None, f"cannot read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"line (\d+)", str(exc))
         raise r.fail(None, f"invalid TOML: {exc}", int(match.group(1)) if match else None) from None
 
-    r.keys(doc, _TOP_KEYS, "")
-    scenario = r.table(doc.get("scenario", {}), "scenario")
-    parameters = r.table(doc.get("parameters", {}), "parameters")
 
-    settings = r.table(doc.get("system", {}), "system")
+def _check_settings(r: _Reader, settings: dict) -> dict:
+    """The ``[system]`` table, its keys and their types checked."""
     r.keys(settings, _SYSTEM_KEYS, "system")
     for key in ("step", "start", "stop"):
         if key in settings:
@@ -213,59 +210,57 @@ def load_scenario_file(
             raise r.fail("system.order", f"expected an array of component names, got {_kind(order)}")
         for i, name in enumerate(order):
             r.string(name, f"system.order[{i}]")
+    return settings
 
-    if "components" not in doc:
-        if "connections" in doc:
-            raise r.fail("connections", "connections given without a [components] table")
-        return LoadedFile(path, None, dict(settings), dict(parameters), dict(scenario))
 
-    for key in ("step", "stop"):
-        if key not in settings:
-            raise r.fail(f"system.{key}", "required when [components] is given")
+def _param(r: _Reader, name: object, key: str, parameters: dict) -> object:
+    """The value of the ``[parameters]`` entry that `name` (found at `key`) refers to."""
+    name = r.string(name, key)
+    if name not in parameters:
+        raise r.fail(key, f"{name!r} is not an entry of [parameters]" + closest(name, parameters))
+    return parameters[name]
 
-    def param(name: object, key: str) -> object:
-        name = r.string(name, key)
-        if name not in parameters:
-            raise r.fail(key, f"{name!r} is not an entry of [parameters]" + closest(name, parameters))
-        return parameters[name]
 
-    components = []
-    for name, spec in r.table(doc["components"], "components").items():
-        key = f"components.{name}"
-        spec = r.table(spec, key)
-        r.keys(spec, _COMPONENT_KEYS, key)
-        if "type" not in spec:
-            raise r.fail(f"{key}.type", "missing: every component needs a type")
-        type_name = r.string(spec["type"], f"{key}.type")
-        try:
-            factory = component_factory(type_name, types)
-        except ConfigurationError as exc:
-            raise r.fail(f"{key}.type", str(exc)) from None
-        given = r.table(spec.get("parameters", {}), f"{key}.parameters")
-        values = {}
-        for pname, value in given.items():
-            pkey = f"{key}.parameters.{pname}"
-            if isinstance(value, dict):
-                r.keys(value, ("param",), pkey)
-                if "param" not in value:
-                    raise r.fail(pkey, 'a table value must be { param = "<name of a [parameters] entry>" }')
-                value = param(value["param"], f"{pkey}.param")
-            values[pname] = value
-        try:
-            component = factory(name, values)
-        except (ConfigurationError, ValueError, TypeError) as exc:
-            raise r.fail(key, f"cannot build a {type_name!r}: {exc}") from None
-        if not isinstance(component, Component) or component.name != name:
-            raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
-                              f"not a Component named {name!r}")
-        components.append(component)
+def _build_component(r: _Reader, name: str, spec: object, parameters: dict,
+                     types: Mapping[str, ComponentFactory]) -> Component:
+    """``[components.<name>]``: its type's factory called with its parameter values."""
+    key = f"components.{name}"
+    spec = r.table(spec, key)
+    r.keys(spec, _COMPONENT_KEYS, key)
+    if "type" not in spec:
+        raise r.fail(f"{key}.type", "missing: every component needs a type")
+    type_name = r.string(spec["type"], f"{key}.type")
+    try:
+        factory = component_factory(type_name, types)
+    except ConfigurationError as exc:
+        raise r.fail(f"{key}.type", str(exc)) from None
+    values = {}
+    for pname, value in r.table(spec.get("parameters", {}), f"{key}.parameters").items():
+        pkey = f"{key}.parameters.{pname}"
+        if isinstance(value, dict):
+            r.keys(value, ("param",), pkey)
+            if "param" not in value:
+                raise r.fail(pkey, 'a table value must be { param = "<name of a [parameters] entry>" }')
+            value = _param(r, value["param"], f"{pkey}.param", parameters)
+        values[pname] = value
+    try:
+        component = factory(name, values)
+    except (ConfigurationError, ValueError, TypeError) as exc:
+        raise r.fail(key, f"cannot build a {type_name!r}: {exc}") from None
+    if not isinstance(component, Component) or component.name != name:
+        raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
+                          f"not a Component named {name!r}")
+    return component
 
-    raw_connections = doc.get("connections", [])
-    if not isinstance(raw_connections, list):
+
+def _read_connections(r: _Reader, raw: object, parameters: dict
+                      ) -> tuple[list[Connection], dict[Connection, str]]:
+    """The ``[[connections]]``, and the key path of the entry that declared each."""
+    if not isinstance(raw, list):
         raise r.fail("connections", "expected an array of tables: write [[connections]]")
     connections = []
     where: dict[Connection, str] = {}
-    for i, spec in enumerate(raw_connections):
+    for i, spec in enumerate(raw):
         key = f"connections[{i}]"
         spec = r.table(spec, key)
         r.keys(spec, _CONNECTION_KEYS, key)
@@ -275,12 +270,17 @@ def load_scenario_file(
             r.string(spec[end], f"{key}.{end}")
         delay = spec.get("delay", 0.0)
         if isinstance(delay, str):
-            delay = param(delay, f"{key}.delay")
+            delay = _param(r, delay, f"{key}.delay", parameters)
         delay = r.number(delay, f"{key}.delay")
         connection = Connection(spec["from"], spec["to"], delay)
         connections.append(connection)
         where.setdefault(connection, key)
+    return connections, where
 
+
+def _build_system(r: _Reader, components: list[Component], connections: list[Connection],
+                  where: dict[Connection, str], settings: dict, parameters: dict) -> System:
+    """The validated system; a wiring error points to the connection entry it concerns."""
     try:
         system = System(
             components, connections,
@@ -294,4 +294,4 @@ def load_scenario_file(
         raise r.fail(key, str(exc)) from None
     except ConfigurationError as exc:
         raise r.fail("system", str(exc)) from None
-    return LoadedFile(path, system, dict(settings), dict(parameters), dict(scenario))
+    return system

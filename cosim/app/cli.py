@@ -90,10 +90,10 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     system written out component by component (then ``system`` is set)."""
     from ..errors import ConfigurationError
     from ..scenario_file import load_scenario_file
-    from .scenarios import build, fmu_component_types
+    from .scenarios import build, fmu_component_types, inprocess_component_types
     if not target.endswith(".toml"):
         return target, build(target, overrides, backend, fmu_dir), None
-    types = fmu_component_types(fmu_dir) if backend == "fmu" else None
+    types = fmu_component_types(fmu_dir) if backend == "fmu" else inprocess_component_types()
     loaded = load_scenario_file(target, types=types)
     name = Path(target).stem
     if loaded.system is not None:

@@ -33,13 +33,13 @@ from ..execution import Execution
 from ..inprocess import BlockComponent
 from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from ..result import Result
-from ..scenario_file import register_component_type
 from ..system import System
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
            "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
-           "COMPONENT_TYPES", "BACKENDS", "fmu_component_types"]
+           "COMPONENT_TYPES", "BACKENDS", "fmu_component_types",
+           "inprocess_component_types"]
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -146,9 +146,12 @@ def _component(kind: str) -> Callable[[str, Mapping[str, Any]], BlockComponent]:
 #: are those of :data:`SCENARIO_PARAMETERS` (defaults for the rest).
 COMPONENT_TYPES = {"plant": "plant", "compliance": "c1", "wave_joint": "c2",
                    "reference": "reference", "delay": "delay"}
-for _type, _kind in COMPONENT_TYPES.items():
-    register_component_type(
-        _type, lambda name, values, _kind=_kind: _component(_kind)(name, resolve_values(values)))
+
+
+def inprocess_component_types() -> dict:
+    """Scenario-file component types (as :data:`COMPONENT_TYPES`) of in-process blocks."""
+    return {t: (lambda name, values, kind=kind: _component(kind)(name, resolve_values(values)))
+            for t, kind in COMPONENT_TYPES.items()}
 
 
 @dataclass

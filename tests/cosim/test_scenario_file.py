@@ -10,7 +10,8 @@ import pytest
 
 from wavecosim.cosim.errors import ConfigurationError, ScenarioFileError
 from wavecosim.cosim.execution import Execution
-from wavecosim.cosim.scenario_file import component_factory, load_scenario_file, register_component_type
+from wavecosim.cosim import scenario_file
+from wavecosim.cosim.scenario_file import component_factory, load_scenario_file
 from tests.cosim.mocks import Counter, Gain, Identity
 
 TYPES = {
@@ -89,12 +90,10 @@ def test_valid_file_builds_and_runs(tmp_path):
     assert result.meta["parameters"] == {"T_d": 0.0006, "k": 2.5}
 
 
-def test_global_registry(tmp_path):
-    """register_component_type makes a type usable without types=; re-registering differently needs replace."""
-    register_component_type("test-scenario-counter", TYPES["counter"])
-    register_component_type("test-scenario-counter", TYPES["counter"])  # same factory: no-op
-    with pytest.raises(ConfigurationError, match="already registered"):
-        register_component_type("test-scenario-counter", TYPES["identity"])
+def test_types_are_passed_in(tmp_path):
+    """The types come with each call: a name given in one call's mapping is unknown to the
+    next, a file naming a type not given is refused naming it and the closest given ones, and
+    the types are a required argument (the module keeps no registry)."""
     path = write(tmp_path, """
         [system]
         step = 0.5
@@ -102,8 +101,23 @@ def test_global_registry(tmp_path):
         [components.c]
         type = "test-scenario-counter"
     """)
-    result = Execution(load_scenario_file(path).system).run()
+    result = Execution(load_scenario_file(path, {"test-scenario-counter": TYPES["counter"]}).system).run()
     assert result.column("c.y").tolist() == [0.0, 1.0]
+
+    with pytest.raises(ScenarioFileError) as info:
+        load_scenario_file(path, {"scenario-counter": TYPES["counter"], "identity": TYPES["identity"],
+                                  "test-counter": TYPES["counter"]})
+    assert info.value.key == "components.c.type"
+    assert info.value.reason == ("unknown component type 'test-scenario-counter'; "
+                                 "closest: scenario-counter, test-counter")
+    with pytest.raises(ScenarioFileError) as info:
+        load_scenario_file(path, {})
+    assert info.value.reason == "unknown component type 'test-scenario-counter'; there are none"
+
+    with pytest.raises(TypeError, match="types"):
+        load_scenario_file(path)
+    assert not hasattr(scenario_file, "register_component_type")
+    assert not hasattr(scenario_file, "registered_component_types")
 
 
 def test_settings_only_file(tmp_path):
