@@ -8,8 +8,9 @@ and what was expected and found.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
+
+from ..parameters import closest as _closest_names
 
 __all__ = [
     "CosimError",
@@ -24,6 +25,9 @@ __all__ = [
 def closest(name: str, candidates: Iterable[str], n: int = 3) -> str:
     """Return a message fragment offering the candidates closest to `name`.
 
+    Which candidates are close is the rule of `wavecosim.parameters.closest`, the one
+    rule of the project.
+
     Parameters
     ----------
     name : str
@@ -37,12 +41,12 @@ def closest(name: str, candidates: Iterable[str], n: int = 3) -> str:
     -------
     str
         ``"; closest: a, b"`` or, when nothing is close, ``"; valid: ..."``
-        listing up to ten valid names (empty string if there are none).
+        listing up to ten valid names (``"; there are none"`` if there are none).
     """
     candidates = list(candidates)
     if not candidates:
         return "; there are none"
-    near = difflib.get_close_matches(name, candidates, n=n, cutoff=0.5)
+    near = _closest_names(name, candidates, n)
     if near:
         return "; closest: " + ", ".join(near)
     shown = ", ".join(candidates[:10])
