@@ -1,9 +1,7 @@
 """Fixed-step stepping schemes (Gauss-Seidel, Jacobi) carrying out the latency rule.
 
 Which producer sample each connection delivers, and why a connection's effective
-latency may exceed its delay, is the rule of `cosim.latency`; its names
-(`canonical_algorithm`, `newest_lag`, `effective_latency`, `plan_links`, `Link`,
-`GAUSS_SEIDEL`, `JACOBI`) are also importable from here.
+latency may exceed its delay, is the rule of `cosim.latency`.
 
 Implementation
 --------------
@@ -23,15 +21,12 @@ from __future__ import annotations
 import operator
 from collections.abc import Callable, Sequence
 
-from . import latency
 from .component import CONTINUOUS, Component
 from .connection import Connection
 from .errors import ComponentError
 from .latency import GAUSS_SEIDEL, Link, canonical_algorithm, plan_links
-# re-exported: cosim.ssp and older callers import the latency rule from here
-from .latency import JACOBI, effective_latency, newest_lag  # noqa: F401
 
-__all__ = ["FixedStepAlgorithm", *latency.__all__]
+__all__ = ["FixedStepAlgorithm"]
 
 
 class _DelayLine:

@@ -37,7 +37,7 @@ from .component import CONTINUOUS, Component
 from .errors import ConfigurationError, CosimError, closest
 from .pythonfmu_release import release_pythonfmu_library
 
-__all__ = ["FmuComponent", "FmuError", "release_pythonfmu_library"]
+__all__ = ["FmuComponent", "FmuError"]
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 

@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .algorithm import canonical_algorithm
+from .latency import canonical_algorithm
 from .archive import check_archive, safe_extract
 from .connection import Connection
 from .errors import ConfigurationError, WiringError, closest

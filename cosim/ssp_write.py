@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .algorithm import canonical_algorithm, effective_latency, newest_lag
+from .latency import canonical_algorithm, effective_latency, newest_lag
 from .component import TIMINGS
 from .connection import split_endpoint
 from .errors import WiringError, closest

@@ -19,7 +19,7 @@ from typing import Any, Mapping
 
 from ...fmus.build import ensure_fmus
 from ...fmus.blocks import fmu_parameter_values
-from ..algorithm import canonical_algorithm
+from ..latency import canonical_algorithm
 from ..ssp_write import DelayLine, SspLayout, SspSystem, write_ssp
 from .scenarios import Scenario, build, find_scenario
 

@@ -159,7 +159,7 @@ def write_spec(built, paths: dict, tmp_path: Path) -> tuple[Path, list[str]]:
     """The spec c_cosim runs: the FMUs of a built scenario (each unpacked), their parameter
     values, every connection with the delay-line depth wavecosim's own plan gives it, and the
     plant's joints to print; returns the spec and the printed columns."""
-    from wavecosim.cosim.algorithm import plan_links
+    from wavecosim.cosim.latency import plan_links
     from wavecosim.fmus.blocks import fmu_parameter_values
     system, p = built.system, built.parameters
     order = [system.components[name] for name in system.stepping_order]
