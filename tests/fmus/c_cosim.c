@@ -22,7 +22,8 @@
  * step (%.17g, one line a step). The FMUs' log goes to stderr as "[status] instance: category:
  * message"; a failing call ends the run with exit code 1, a bad spec with 2.
  *
- * Build: gcc -O2 -Wall -Wextra -Werror -I fmus/native -o c_cosim c_cosim.c -ldl
+ * Build: gcc -O2 -Wall -Wextra -Werror -I fmus/native -o c_cosim c_cosim.c -ldl (host_log.h
+ * beside it)
  */
 
 #include <dlfcn.h>
@@ -32,6 +33,7 @@
 #include <string.h>
 
 #include "fmi2_types.h"
+#include "host_log.h"
 
 #define MAX_FMUS 16
 #define MAX_VARS 256
@@ -88,24 +90,6 @@ static int n_links;
 static int print_fmu[MAX_VARS];
 static size_t print_index[MAX_VARS];
 static int n_print;
-
-static const char *status_name(fmi2Status s) {
-    static const char *const names[] = {"fmi2OK", "fmi2Warning", "fmi2Discard",
-                                        "fmi2Error", "fmi2Fatal", "fmi2Pending"};
-    return (unsigned)s < sizeof names / sizeof *names ? names[s] : "unknown";
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    (void)env;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] %s: %s: ", status_name(status), instance ? instance : "",
-            category ? category : "");
-    vfprintf(stderr, message ? message : "", args);
-    fputc('\n', stderr);
-    va_end(args);
-}
 
 static void check(const Fmu *f, const char *call, fmi2Status s) {
     if (s > fmi2Warning) {

@@ -24,7 +24,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define HOST_LOG_INSTANCE 0
 #include "fmi2_types.h"
+#include "host_log.h"
 
 typedef fmi2Component (*T_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                            const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
@@ -34,24 +36,6 @@ typedef fmi2Status (*T_fmi2SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real
 typedef fmi2Status (*T_fmi2Component)(fmi2Component);
 typedef fmi2Status (*T_fmi2DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef fmi2Status (*T_fmi2GetReal)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
-
-static const char *status_name(fmi2Status s) {
-    static const char *const names[] = {"fmi2OK", "fmi2Warning", "fmi2Discard",
-                                        "fmi2Error", "fmi2Fatal", "fmi2Pending"};
-    return (unsigned)s < sizeof names / sizeof *names ? names[s] : "unknown";
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    (void)env;
-    (void)instance;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] %s: ", status_name(status), category ? category : "");
-    vfprintf(stderr, message ? message : "", args);   /* the FMU's message is a format */
-    fputc('\n', stderr);
-    va_end(args);
-}
 
 static void *lookup(void *lib, const char *name) {
     void *f = dlsym(lib, name);
