@@ -18,11 +18,11 @@ __all__ = [
     "WiringError",
     "ComponentError",
     "ScenarioFileError",
-    "closest",
+    "closest_hint",
 ]
 
 
-def closest(name: str, candidates: Iterable[str], n: int = 3) -> str:
+def closest_hint(name: str, candidates: Iterable[str], n: int = 3) -> str:
     """Return a message fragment offering the candidates closest to `name`.
 
     Which candidates are close is the rule of `wavecosim.parameters.closest`, the one

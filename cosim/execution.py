@@ -23,7 +23,7 @@ from collections.abc import Mapping, Sequence
 
 from .algorithm import FixedStepAlgorithm
 from .connection import Connection
-from .errors import ComponentError, ConfigurationError, closest
+from .errors import ComponentError, ConfigurationError, closest_hint
 from .observers import Recorder, RunInfo
 from .result import COMPLETE, FAILED, UNSTABLE, Result
 from .system import System
@@ -90,7 +90,7 @@ class _SignalPlan:
             return index[name]
         raise ConfigurationError(
             f"{reader} reads unknown signal {name!r}"
-            + closest(name, [*self._outputs, *self._derived_names]))
+            + closest_hint(name, [*self._outputs, *self._derived_names]))
 
     def _plan_derived(self, d) -> tuple[object, object, int, int]:
         """Resolve what `d` reads, then give its new names consecutive slots."""

@@ -34,7 +34,7 @@ from fmpy.fmi2 import (
 
 from .archive import check_archive, safe_extract
 from .component import CONTINUOUS, Component
-from .errors import ConfigurationError, CosimError, closest
+from .errors import ConfigurationError, CosimError, closest_hint
 from .pythonfmu_release import release_pythonfmu_library
 
 __all__ = ["FmuComponent", "FmuError"]
@@ -124,7 +124,7 @@ class FmuComponent(Component):
             if v is None:
                 raise ConfigurationError(
                     f"component {self.name!r}: {self.path.name} has no variable {pname!r}"
-                    + closest(pname, [x.name for x in self.model_description.modelVariables
+                    + closest_hint(pname, [x.name for x in self.model_description.modelVariables
                                      if x.causality == "parameter"]))
             if v.causality != "parameter":
                 raise ConfigurationError(

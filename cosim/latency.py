@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 from .component import CONTINUOUS, SAMPLED, Component
 from .connection import Connection
-from .errors import ConfigurationError, closest
+from .errors import ConfigurationError, closest_hint
 
 __all__ = [
     "GAUSS_SEIDEL",
@@ -89,7 +89,7 @@ def canonical_algorithm(name: str) -> str:
         return _ALIASES[name]
     except (KeyError, TypeError):
         raise ConfigurationError(
-            f"system: unknown algorithm {name!r}" + closest(str(name), _ALIASES)
+            f"system: unknown algorithm {name!r}" + closest_hint(str(name), _ALIASES)
         ) from None
 
 

@@ -14,7 +14,7 @@ from typing import IO
 
 import numpy as np
 
-from .errors import closest
+from .errors import closest_hint
 from .files import atomic_write
 
 __all__ = ["Result", "COMPLETE", "UNSTABLE", "FAILED"]
@@ -81,7 +81,7 @@ class Result:
         try:
             index = self.columns.index(name)
         except ValueError:
-            raise KeyError(f"no column {name!r} in the result" + closest(name, self.columns)) from None
+            raise KeyError(f"no column {name!r} in the result" + closest_hint(name, self.columns)) from None
         return self.data[:, index]
 
     def __len__(self) -> int:

@@ -59,7 +59,7 @@ from pathlib import Path
 
 from .component import Component
 from .connection import Connection
-from .errors import ConfigurationError, ScenarioFileError, WiringError, closest
+from .errors import ConfigurationError, ScenarioFileError, WiringError, closest_hint
 from .system import System
 
 __all__ = ["LoadedFile", "load_scenario_file", "component_factory", "ComponentFactory"]
@@ -79,7 +79,7 @@ def component_factory(type_name: str, types: Mapping[str, ComponentFactory]) -> 
         return types[type_name]
     except KeyError:
         raise ConfigurationError(
-            f"unknown component type {type_name!r}" + closest(type_name, sorted(types))) from None
+            f"unknown component type {type_name!r}" + closest_hint(type_name, sorted(types))) from None
 
 
 @dataclass
@@ -124,7 +124,7 @@ class _Reader:
         for name in table:
             if name not in allowed:
                 where = f"[{key}]" if key else "the top level"
-                raise self.fail(_join(key, name), f"unknown key {name!r} in {where}" + closest(name, allowed))
+                raise self.fail(_join(key, name), f"unknown key {name!r} in {where}" + closest_hint(name, allowed))
 
     def number(self, value: object, key: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -217,7 +217,7 @@ def _param(r: _Reader, name: object, key: str, parameters: dict) -> object:
     """The value of the ``[parameters]`` entry that `name` (found at `key`) refers to."""
     name = r.string(name, key)
     if name not in parameters:
-        raise r.fail(key, f"{name!r} is not an entry of [parameters]" + closest(name, parameters))
+        raise r.fail(key, f"{name!r} is not an entry of [parameters]" + closest_hint(name, parameters))
     return parameters[name]
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
-from .errors import ConfigurationError, closest
+from .errors import ConfigurationError, closest_hint
 
 __all__ = ["NS", "WAVECOSIM_ANNOTATION", "SspError", "qname", "sub", "real", "check_endpoint"]
 
@@ -54,8 +54,8 @@ def check_endpoint(where: str, components: Mapping, component: str, connector: s
     """Refuse a connection end unless ``component`` is one of ``components`` (by name; each with
     ``inputs`` and ``outputs``) and has ``connector`` as an ``role`` ("output" or "input")."""
     if component not in components:
-        raise SspError(f"{where}: no component {component!r}" + closest(component, components))
+        raise SspError(f"{where}: no component {component!r}" + closest_hint(component, components))
     pool = getattr(components[component], f"{role}s")
     if connector not in pool:
         raise SspError(f"{where}: component {component!r} has no {role} {connector!r}"
-                       + closest(connector, pool))
+                       + closest_hint(connector, pool))

@@ -20,7 +20,7 @@ from pathlib import Path
 from .latency import canonical_algorithm
 from .archive import check_archive, safe_extract
 from .connection import Connection
-from .errors import ConfigurationError, WiringError, closest
+from .errors import ConfigurationError, WiringError, closest_hint
 from .ssd import NS, SspError, check_endpoint, qname
 from .system import System
 
@@ -169,7 +169,7 @@ def _component(path: Path, folder: Path, el: ET.Element, timing: dict[str, str])
     if unknown:
         first = sorted(unknown)[0]
         raise SspError(f"{where}: connector {first!r} is not a variable of {source}"
-                       + closest(first, [*comp.inputs, *comp.outputs]))
+                       + closest_hint(first, [*comp.inputs, *comp.outputs]))
     return comp
 
 

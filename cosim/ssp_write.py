@@ -32,7 +32,7 @@ from typing import Any
 from .latency import canonical_algorithm, effective_latency, newest_lag
 from .component import TIMINGS
 from .connection import split_endpoint
-from .errors import WiringError, closest
+from .errors import WiringError, closest_hint
 from .files import atomic_path
 from .ssd import WAVECOSIM_ANNOTATION, SspError, check_endpoint, qname, real, sub
 from .system import System
@@ -255,7 +255,7 @@ def _checked_components(system: SspSystem) -> dict[str, SspComponent]:
     for name in order:
         if name not in comps:
             raise SspError(f"system {system.name!r}: stepping order names no component {name!r}"
-                           + closest(name, comps))
+                           + closest_hint(name, comps))
         if order.count(name) > 1:
             raise SspError(f"system {system.name!r}: stepping order lists {name!r} twice")
     missing = [n for n in comps if n not in order]

@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from .latency import canonical_algorithm
 from .component import Component
 from .connection import Connection, split_endpoint, whole_steps
-from .errors import ConfigurationError, WiringError, closest
+from .errors import ConfigurationError, WiringError, closest_hint
 
 __all__ = ["System"]
 
@@ -158,7 +158,7 @@ class System:
         problems = []
         if unknown:
             problems.append(
-                "unknown " + ", ".join(f"{n!r}{closest(n, names)}" for n in unknown)
+                "unknown " + ", ".join(f"{n!r}{closest_hint(n, names)}" for n in unknown)
             )
         if duplicates:
             problems.append("repeated " + ", ".join(map(repr, duplicates)))
@@ -184,7 +184,7 @@ class System:
                         "a connection must start at an output", connection)
                 raise WiringError(
                     f"connection {connection}: component {src_comp!r} has no output {src_var!r}"
-                    + closest(src_var, src.outputs), connection)
+                    + closest_hint(src_var, src.outputs), connection)
             if dst_var not in dst.inputs:
                 if dst_var in dst.outputs:
                     raise WiringError(
@@ -192,7 +192,7 @@ class System:
                         "a connection must end at an input", connection)
                 raise WiringError(
                     f"connection {connection}: component {dst_comp!r} has no input {dst_var!r}"
-                    + closest(dst_var, dst.inputs), connection)
+                    + closest_hint(dst_var, dst.inputs), connection)
             try:
                 connection.delay_steps(self.step)
             except WiringError:
@@ -219,7 +219,7 @@ class System:
         if comp not in self.components:
             raise WiringError(
                 f"connection {connection}: unknown component {comp!r} in {role} {endpoint!r}"
-                + closest(comp, self.components), connection)
+                + closest_hint(comp, self.components), connection)
         return comp, var
 
     def __repr__(self) -> str:
