@@ -217,17 +217,20 @@ def assert_ends_cleanly(done, *messages):
         assert message in done.stderr, done.stderr
 
 
-@pytest.fixture(scope="module")
-def fig13(fmu_dir, tmp_path_factory):
-    """Fig. 13 (Section VI), 0.2 s, run by wavecosim through the FMUs, and the C master's spec
-    of the same system."""
+def _prepared(fmu_dir, tmp: Path, overrides: dict):
+    """Fig. 13 run by wavecosim through the FMUs, and the C master's spec of the same system."""
     from wavecosim.cosim.app.scenarios import build
-    tmp = tmp_path_factory.mktemp("fig13")
-    built = build("fig13", {"stop": 0.2}, backend="fmu", fmu_dir=fmu_dir)
+    built = build("fig13", overrides, backend="fmu", fmu_dir=fmu_dir)
     result = built.execution().run()
     assert result.status == "complete"
     spec, columns = write_spec(built, {}, tmp)
     return build_cosim(tmp), spec, result, columns
+
+
+@pytest.fixture(scope="module")
+def fig13(fmu_dir, tmp_path_factory):
+    """Fig. 13 (Section VI), its first 0.2 s."""
+    return _prepared(fmu_dir, tmp_path_factory.mktemp("fig13"), {"stop": 0.2})
 
 
 def other_python() -> str:
@@ -238,25 +241,30 @@ def other_python() -> str:
     return other
 
 
-def test_whole_scenario_in_a_c_host_with_another_python_first_on_path(fmu_dir, tmp_path):
-    """The whole Fig. 13 scenario (1.5 s, 15,000 steps, plant, C#1 and C#2 with the 6 ms wave
-    link) in the C master, with Debian's python3 first on PATH (it used to mix that Python's
-    standard library into the embedded one): every joint at every step equals wavecosim's run."""
-    from wavecosim.cosim.app.scenarios import build
-    built = build("fig13", backend="fmu", fmu_dir=fmu_dir)
-    result = built.execution().run()
-    spec, columns = write_spec(built, {}, tmp_path)
+@pytest.fixture(scope="module")
+def whole_fig13(fmu_dir, tmp_path_factory):
+    """The whole Fig. 13 scenario: 1.5 s, 15,000 steps."""
+    prepared = _prepared(fmu_dir, tmp_path_factory.mktemp("whole_fig13"), {})
+    assert len(prepared[2]) == 15000
+    return prepared
+
+
+def test_whole_scenario_in_a_c_host_with_another_python_first_on_path(whole_fig13):
+    """The whole Fig. 13 scenario (plant, C#1 and C#2 with the 6 ms wave link) in the C master,
+    with Debian's python3 first on PATH (it used to mix that Python's standard library into the
+    embedded one): every joint at every step equals wavecosim's run, with no warning."""
+    host, spec, result, columns = whole_fig13
     path = f"{Path(other_python()).parent}:/bin"
     assert shutil.which("python3", path=path) == other_python()
-    done = run_cosim(build_cosim(tmp_path), spec, PATH=path)
+    done = run_cosim(host, spec, PATH=path)
     assert_reproduces(done, result, columns)
-    assert len(result) == 15000 and "[fmi2Warning]" not in done.stderr
+    assert "[fmi2Warning]" not in done.stderr
 
 
-def test_no_python_on_path(fig13):
-    """No python3 on PATH at all (the default path configuration would look there): the
+def test_whole_scenario_with_no_python_on_path(whole_fig13):
+    """No python3 on PATH at all (the default path configuration would look there): the whole
     scenario is reproduced exactly, with no warning."""
-    host, spec, result, columns = fig13
+    host, spec, result, columns = whole_fig13
     done = run_cosim(host, spec, PATH="/nonexistent")
     assert_reproduces(done, result, columns)
     assert "[fmi2Warning]" not in done.stderr
