@@ -1,0 +1,217 @@
+"""Linearization of a co-simulation about a rest state (the map of one macro step).
+
+The state ``x`` of one communication point is every component's state plus the contents of the
+master's delay lines; one macro step is a map ``x -> Phi(x)``. About a rest state ``x* = Phi(x*)``
+the co-simulation behaves like ``dx' = A dx`` with ``A = dPhi/dx``: it converges if every
+eigenvalue of ``A`` lies inside the unit circle. Reported: the spectral radius ``rho``, the
+growth rate ``ln(rho)/h`` (1/s) and the dominant mode's frequency ``|arg lambda|/(2 pi h)`` (Hz).
+
+A delay line of ``D`` steps holds ``D`` or so values and only shifts them: its entries are
+state, but all but one column of ``A`` per line are known without computing anything (an entry
+moves one place older; the oldest falls out). So ``A`` is built sparse: central differences
+only for the components' own entries and, per line, the entry the consumer reads during the
+step; the shift for the rest. The spectrum is a dense eigenvalue solve up to `DENSE_LIMIT`
+entries (ARPACK's largest-magnitude eigenvalues beyond). Cost per linearization: about
+``2 (n_components + n_lines)`` macro steps, whatever the delays.
+
+This module is generic: it knows a map through :class:`MacroStepMap` (what to perturb and how
+the state is laid out) and nothing of what the components are.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+__all__ = ["Segment", "MacroStepMap", "Linearization", "jacobian", "rest_state", "spectrum",
+           "linearize", "LinearizationError"]
+
+
+class LinearizationError(RuntimeError):
+    """The rest state cannot be found, or the map fails, naming what happened."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A stretch of the state vector.
+
+    Attributes
+    ----------
+    owner, name : str
+        Whose state it is (a component, or a connection for a delay line) and what.
+    length : int
+    shift : bool
+        A delay line in chronological order (oldest first): one step moves every entry one
+        place older and appends the newest.
+    read : int or None
+        For a delay line, the index of the entry read during a step before it shifts (None:
+        the consumer reads the value pushed in the same step, no entry of the line).
+    """
+
+    owner: str
+    name: str
+    length: int
+    shift: bool = False
+    read: int | None = None
+
+
+class MacroStepMap(Protocol):
+    """One macro step of a co-simulation as a map of state vectors."""
+
+    step: float          #: the communication step h, s
+    layout: Sequence[Segment]
+
+    def state(self) -> np.ndarray:
+        """The current state vector."""
+
+    def advance(self, x: np.ndarray) -> np.ndarray:
+        """``Phi(x)``: the state after one macro step from ``x`` (the map is time-invariant)."""
+
+
+def _perturbed(layout: Sequence[Segment]) -> tuple[list[int], list[tuple[int, int]]]:
+    """Entries to perturb (component entries and read line entries), and the pure-shift
+    columns as (column, row) pairs (row -1: the entry falls out)."""
+    perturb, shifts, start = [], [], 0
+    for seg in layout:
+        if not seg.shift:
+            perturb += range(start, start + seg.length)
+        else:
+            for i in range(seg.length):
+                if i == seg.read:
+                    perturb.append(start + i)
+                else:
+                    shifts.append((start + i, start + i - 1 if i else -1))
+        start += seg.length
+    return perturb, shifts
+
+
+def jacobian(phi: MacroStepMap, x: np.ndarray, eps: float = 1e-6):
+    """``A = dPhi/dx`` at ``x`` as a sparse matrix (central differences of relative size
+    ``eps`` for the entries that act, the known shift for the others)."""
+    from scipy import sparse
+    x = np.asarray(x, dtype=float)
+    n = len(x)
+    perturb, shifts = _perturbed(phi.layout)
+    rows, cols, vals = [], [], []
+    for j in perturb:
+        d = eps * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += d
+        xm[j] -= d
+        col = (phi.advance(xp) - phi.advance(xm)) / (2 * d)
+        nz = np.flatnonzero(col)
+        rows += nz.tolist()
+        cols += [j] * len(nz)
+        vals += col[nz].tolist()
+    for j, i in shifts:
+        if i >= 0:
+            rows.append(i)
+            cols.append(j)
+            vals.append(1.0)
+    return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+def rest_state(phi: MacroStepMap, x0: np.ndarray, *, tol: float = 1e-11, max_iter: int = 20,
+               eps: float = 1e-6) -> np.ndarray:
+    """The fixed point ``x* = Phi(x*)`` nearest ``x0``, by Newton's method (sparse solves).
+
+    Raises
+    ------
+    LinearizationError
+        No convergence within ``max_iter`` iterations (the residual is named).
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+    x = np.asarray(x0, dtype=float).copy()
+    n = len(x)
+    residual = math.inf
+    for _ in range(max_iter):
+        r = phi.advance(x) - x
+        residual = float(np.max(np.abs(r))) if n else 0.0
+        if residual <= tol * max(1.0, float(np.max(np.abs(x))) if n else 1.0):
+            return x
+        J = jacobian(phi, x, eps) - sparse.identity(n, format="csr")
+        x = x - np.atleast_1d(spsolve(J.tocsc(), r))
+    raise LinearizationError(f"no rest state: Newton's residual max|Phi(x) - x| = {residual:.3g} "
+                             f"after {max_iter} iterations")
+
+
+#: Up to this size the spectrum is a dense solve (about 2 s for 2,000 entries here): ARPACK does
+#: not converge on the clustered spectra of long delay lines (hundreds of eigenvalues just
+#: inside the unit circle), so it is used only beyond.
+DENSE_LIMIT = 3000
+
+
+def spectrum(A, k: int = 8) -> np.ndarray:
+    """The ``k`` eigenvalues of largest magnitude, largest first."""
+    n = A.shape[0]
+    if n <= DENSE_LIMIT:
+        ev = np.linalg.eigvals(A.toarray() if hasattr(A, "toarray") else np.asarray(A))
+    else:
+        from scipy.sparse.linalg import eigs
+        ev = eigs(A.tocsr(), k=min(k, n - 2), which="LM", return_eigenvectors=False,
+                  ncv=min(n - 1, max(4 * k, 40)), maxiter=20 * n, tol=1e-10)
+    return ev[np.argsort(-np.abs(ev))][:k]
+
+
+@dataclass
+class Linearization:
+    """The linearization of a co-simulation about its rest state.
+
+    Attributes
+    ----------
+    rho : float
+        Spectral radius of ``A``.
+    growth_rate : float
+        ``ln(rho)/h``, 1/s: the envelope of the dominant mode grows (> 0) or decays (< 0) as
+        ``exp(growth_rate t)``.
+    frequency : float
+        ``|arg lambda|/(2 pi h)`` of the dominant eigenvalue, Hz.
+    eigenvalues : ndarray
+        The largest ones, largest magnitude first.
+    size : int
+        Length of the state vector.
+    step : float
+    rest : ndarray
+        The rest state.
+    """
+
+    rho: float
+    growth_rate: float
+    frequency: float
+    eigenvalues: np.ndarray
+    size: int
+    step: float
+    rest: np.ndarray = field(repr=False)
+
+    @property
+    def verdict(self) -> str:
+        """``"converges"`` (rho < 1) or ``"diverges"`` (rho > 1; exactly 1: ``"marginal"``)."""
+        return "converges" if self.rho < 1.0 else ("diverges" if self.rho > 1.0 else "marginal")
+
+    def as_dict(self, eigenvalues: bool = False) -> dict:
+        out = {"rho": self.rho, "growth_rate": self.growth_rate, "frequency": self.frequency,
+               "verdict": self.verdict, "state_size": self.size, "step": self.step}
+        if eigenvalues:
+            out["eigenvalues"] = [[float(z.real), float(z.imag)] for z in self.eigenvalues]
+        return out
+
+
+def linearize(phi: MacroStepMap, x0: np.ndarray | None = None, *, k: int = 8,
+              eps: float = 1e-6, tol: float = 1e-11) -> Linearization:
+    """Rest state (Newton from ``x0``, default the map's current state), ``A`` and its
+    spectrum."""
+    x0 = phi.state() if x0 is None else x0
+    x = rest_state(phi, x0, tol=tol, eps=eps)
+    ev = spectrum(jacobian(phi, x, eps), k)
+    lam = complex(ev[0]) if len(ev) else 0j
+    rho = abs(lam)
+    h = phi.step
+    return Linearization(rho=rho, growth_rate=math.log(rho) / h if rho > 0 else -math.inf,
+                         frequency=abs(cmath.phase(lam)) / (2 * math.pi * h), eigenvalues=ev,
+                         size=len(x), step=h, rest=x)

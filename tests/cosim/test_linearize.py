@@ -1,0 +1,84 @@
+"""The linearization of a macro-step map (cosim/linearize.py) against systems whose spectrum is
+known in closed form: a scalar loop closed through a delay line of D steps,
+``x_k+1 = a x_k - g x_k-D``, whose characteristic polynomial is ``z^(D+1) - a z^D + g``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wavecosim.cosim.linearize import (LinearizationError, Segment, jacobian, linearize,
+                                       rest_state)
+
+
+class DelayedLoop:
+    """``x' = f(x) - g (x_delayed - r)`` with a line of the last D values of x (oldest first);
+    ``f(x) = a x + c sin(x - r) + (1 - a) r`` is nonlinear but has the rest state x = r."""
+
+    def __init__(self, a, g, D, r=0.3, c=0.0, h=1e-3):
+        self.a, self.g, self.D, self.r, self.c, self.step = a, g, D, r, c, h
+        self.layout = [Segment("plant", "x", 1)] + (
+            [Segment("x -> u", "line", D, shift=True, read=0)] if D else [])
+        self.calls = 0
+
+    def state(self):
+        return np.full(1 + self.D, 0.0)
+
+    def advance(self, x):
+        self.calls += 1
+        a, g, r, c = self.a, self.g, self.r, self.c
+        now = x[0]
+        delayed = x[1] if self.D else now
+        new = a * now + c * math.sin(now - r) + (1 - a) * r - g * (delayed - r)
+        return np.concatenate([[new], x[2:], [now]]) if self.D else np.array([new])
+
+    def roots(self):
+        a = self.a + self.c            # d/dx of f at the rest state
+        return np.roots([1.0, -a] + [0.0] * (self.D - 1) + [self.g]) if self.D else \
+            np.array([a - self.g])
+
+
+@pytest.mark.parametrize("a, g, D", [(0.9, 0.05, 1), (0.99, 0.02, 30), (0.99, 0.2, 30),
+                                     (0.5, 0.6, 0), (0.999, 0.01, 500)])
+def test_spectral_radius_equals_the_characteristic_roots(a, g, D):
+    """rho of the sparse, structured Jacobian equals the largest root magnitude of the characteristic polynomial to 1e-8, and the
+    dominant frequency its argument / (2 pi h) to 1e-6 Hz."""
+    loop = DelayedLoop(a, g, D, c=0.02)
+    lin = linearize(loop)
+    roots = loop.roots()
+    top = roots[np.argmax(np.abs(roots))]
+    assert abs(lin.rho - abs(top)) < 1e-8
+    assert abs(lin.frequency - abs(np.angle(top)) / (2 * math.pi * loop.step)) < 1e-6
+    assert lin.growth_rate == pytest.approx(math.log(abs(top)) / loop.step, abs=1e-5)
+    assert lin.size == 1 + D
+    assert lin.verdict == ("converges" if abs(top) < 1 else "diverges")
+
+
+def test_the_jacobian_needs_two_steps_per_acting_entry_whatever_the_delay():
+    """Only the component's entry and the one read entry of the line are differenced: 4 calls
+    of the map for D = 200 (a full Jacobian would take 402)."""
+    loop = DelayedLoop(0.99, 0.02, 200)
+    A = jacobian(loop, np.full(201, 0.3))
+    assert loop.calls == 4
+    dense = A.toarray()
+    assert dense[0, 0] == pytest.approx(0.99, abs=1e-9) and dense[0, 1] == pytest.approx(-0.02)
+    assert dense[200, 0] == pytest.approx(1.0, abs=1e-9) and all(dense[i, i + 1] == 1.0 for i in range(1, 200))
+    assert np.count_nonzero(dense) == 2 + 199 + 1     # the loop, the shift, the push
+
+
+def test_rest_state_found_by_newton_from_afar():
+    """The nonlinear loop's rest state x = r = 0.3, from every entry at 0: to 1e-11."""
+    loop = DelayedLoop(0.9, 0.05, 10, c=0.05)
+    x = rest_state(loop, np.zeros(11))
+    assert np.max(np.abs(x - 0.3)) < 1e-11
+
+
+def test_no_rest_state_is_a_clear_error():
+    """A map without a fixed point (x' = x + 1) is refused naming the residual."""
+    class Drift(DelayedLoop):
+        def advance(self, x):
+            return x + 1.0
+    with pytest.raises(LinearizationError, match=r"no rest state: Newton's residual"):
+        rest_state(Drift(0.9, 0.0, 0), np.zeros(1), max_iter=3)
