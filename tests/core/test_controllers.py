@@ -343,17 +343,12 @@ def test_inverse_kinematics_reaches_the_stepped_target():
     """The joint angles of the paper's target (0.1 m step in x from q0) give f(q) = r_d to
     1e-13 and stay on the same elbow branch as q0; an unreachable pose (3 m away, the arm is
     1 m long) is refused naming the pose."""
-    import math
-
-    import pytest as _pytest
-
     from wavecosim.controllers.task import inverse_kinematics, target_pose
-    from wavecosim.plant import PlanarArm
     arm = PlanarArm.preset()
     q0 = [75 * math.pi / 180, -math.pi / 2, -math.pi / 4]
     r_d = target_pose(arm.forward_kinematics(q0), [0.1, 0.0, 0.0])
     q = inverse_kinematics(arm, r_d, q0)
     assert max(abs(a - b) for a, b in zip(arm.forward_kinematics(q), r_d)) < 1e-13
     assert q[1] < 0 and max(abs(a - b) for a, b in zip(q, q0)) < 0.6
-    with _pytest.raises(ValueError, match=r"no joint angles reach the pose \[3.0, 0.0, 0.0\]"):
+    with pytest.raises(ValueError, match=r"no joint angles reach the pose \[3.0, 0.0, 0.0\]"):
         inverse_kinematics(arm, [3.0, 0.0, 0.0], q0)
