@@ -9,8 +9,8 @@ growth rate ``ln(rho)/h`` (1/s) and the dominant mode's frequency ``|arg lambda|
 A delay line of ``D`` steps holds ``D`` or so values and only shifts them: its entries are
 state, but all but one column of ``A`` per line are known without computing anything (an entry
 moves one place older; the oldest falls out). So ``A`` is built sparse: central differences
-only for the components' own entries and, per line, the entry the consumer reads during the
-step; the shift for the rest. The spectrum is a dense eigenvalue solve up to `DENSE_LIMIT`
+only for the components' own entries and, per line, the entries the consumer may read during
+the step; the shift for the rest. The spectrum is a dense eigenvalue solve up to `DENSE_LIMIT`
 entries (ARPACK's largest-magnitude eigenvalues beyond). Cost per linearization: about
 ``2 (n_components + n_lines)`` macro steps, whatever the delays.
 
@@ -48,16 +48,16 @@ class Segment:
     shift : bool
         A delay line in chronological order (oldest first): one step moves every entry one
         place older and appends the newest.
-    read : int or None
-        For a delay line, the index of the entry read during a step before it shifts (None:
-        the consumer reads the value pushed in the same step, no entry of the line).
+    reads : tuple of int
+        For a delay line, the entries that may be read during a step (differenced); the others
+        only shift.
     """
 
     owner: str
     name: str
     length: int
     shift: bool = False
-    read: int | None = None
+    reads: tuple[int, ...] = ()
 
 
 class MacroStepMap(Protocol):
@@ -82,7 +82,7 @@ def _perturbed(layout: Sequence[Segment]) -> tuple[list[int], list[tuple[int, in
             perturb += range(start, start + seg.length)
         else:
             for i in range(seg.length):
-                if i == seg.read:
+                if i in seg.reads:
                     perturb.append(start + i)
                 else:
                     shifts.append((start + i, start + i - 1 if i else -1))

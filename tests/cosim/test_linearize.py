@@ -20,7 +20,7 @@ class DelayedLoop:
     def __init__(self, a, g, D, r=0.3, c=0.0, h=1e-3):
         self.a, self.g, self.D, self.r, self.c, self.step = a, g, D, r, c, h
         self.layout = [Segment("plant", "x", 1)] + (
-            [Segment("x -> u", "line", D, shift=True, read=0)] if D else [])
+            [Segment("x -> u", "line", D, shift=True, reads=(0,))] if D else [])
         self.calls = 0
 
     def state(self):
