@@ -61,6 +61,13 @@ class ChannelEnergy:
         self.E += self.dt * (power_in - power_out)
         return self.E
 
+    def get_state(self) -> float:
+        """The stored energy E (restoring it replays bit for bit)."""
+        return self.E
+
+    def set_state(self, E: float) -> None:
+        self.E = E
+
     @staticmethod
     def initial(dt: float, n_delay: int, u0: Sequence[float], v0: Sequence[float]) -> float:
         """Energy in lines filled with ``n_delay`` copies of the initial waves ``u0`` and ``v0``."""

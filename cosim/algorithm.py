@@ -14,6 +14,14 @@ directly. Probes of one component are captured as one slice. All names are
 resolved to integer indices at set-up; per step each component gets exactly one
 `set_inputs` (if it has inputs), one `do_step` and one `get_outputs` call, and
 no objects are created by the master itself.
+
+State
+-----
+Between two steps the master's state is every component's state, every unit's last outputs,
+the delay lines' contents and heads, and the probe sample: `FixedStepAlgorithm.get_state` and
+`set_state`. Its floating-point part that shapes the future is `state_vector` (the layout is
+`state_layout`): the components' state vectors, the outputs a component reads over a step
+boundary, and the delay lines, newest first. Saving and restoring costs the hot loop nothing.
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ from collections.abc import Callable, Sequence
 
 from .component import CONTINUOUS, Component
 from .connection import Connection
-from .errors import ComponentError
+from .errors import ComponentError, StateError
 from .latency import GAUSS_SEIDEL, Link, canonical_algorithm, plan_links
 
 __all__ = ["FixedStepAlgorithm"]
@@ -55,6 +63,16 @@ class _DelayLine:
 
     def read(self) -> float:
         return self.values[self.head - self.back]  # negative index wraps: back < size
+
+    def newest_first(self) -> list[float]:
+        """The contents by age: entry j was pushed j pushes ago (0: the newest)."""
+        values, head = self.values, self.head
+        return [values[head - j] for j in range(self.size)]
+
+    def set_newest_first(self, contents: Sequence[float]) -> None:
+        values, head = self.values, self.head
+        for j, value in enumerate(contents):
+            values[head - j] = value
 
 
 def _compile_probes(probes: list[tuple[int, int]]):
@@ -148,9 +166,10 @@ class FixedStepAlgorithm:
         self.links = plan_links(components, connections, step, self.algorithm)
         self.latencies = {link.connection: link.latency for link in self.links}
         self._units = [_Unit(c) for c in components]
-        self._lines: list[tuple[_DelayLine, int, int]] = []  # (line, producer, output)
+        self._lines: list[tuple[_DelayLine, int, int, Connection]] = []  # (line, producer, output, connection)
         for link in self.links:
             self._plan_link(link)
+        self._held = self._held_outputs()
         self.sample = [0.0] * len(probes)
         self._plan_probes(probes)
         self._step = self._step_gauss_seidel if self.algorithm == GAUSS_SEIDEL else self._step_jacobi
@@ -164,7 +183,7 @@ class FixedStepAlgorithm:
             consumer.direct.append((link.input, producer, link.output))
             return
         line = _DelayLine(link.back)
-        self._lines.append((line, link.producer, link.output))
+        self._lines.append((line, link.producer, link.output, link.connection))
         producer.pushes.append((link.output, line))
         consumer.feeds.append((link.input, line))
 
@@ -180,6 +199,17 @@ class FixedStepAlgorithm:
         for unit in self._units:
             unit.before = _compile_probes(unit.probe_before)
             unit.after = _compile_probes(unit.probe_after)
+
+    def _held_outputs(self) -> list[tuple[int, int]]:
+        """(unit, output) of every output some component reads, through a link without a
+        delay line, before the producer steps again (a consumer that steps no later than its
+        producer under Gauss-Seidel, every such link under Jacobi): state across a step."""
+        held = set()
+        jacobi = self.algorithm != GAUSS_SEIDEL
+        for link in self.links:
+            if link.back == 0 and (jacobi or link.consumer <= link.producer):
+                held.add((link.producer, link.output))
+        return sorted(held)
 
     def setup(self) -> None:
         """Set up every component, give each connected input its producer's initial output,
@@ -201,7 +231,7 @@ class FixedStepAlgorithm:
             for index, slot in unit.probe_after:  # sample -1 of a sampled component
                 self.sample[slot] = unit.last[index]
             unit.last = list(unit.last)
-        for line, producer, output in self._lines:
+        for line, producer, output, _ in self._lines:
             line.fill(float(self._units[producer].last[output]))
 
     def _call(self, comp: Component, stage: str, call: Callable, *args) -> object:
@@ -305,3 +335,109 @@ class FixedStepAlgorithm:
                 line.push(out[index])
             if unit.after is not None:
                 unit.after(sample, out)
+
+    # -- state ---------------------------------------------------------------------------------
+
+    def get_state(self) -> dict:
+        """The whole state between two steps (after `setup`), picklable.
+
+        Returns
+        -------
+        dict
+            ``"components"``: each component's `get_state` (stepping order); ``"outputs"``:
+            each unit's last outputs; ``"lines"``: each delay line's ``(values, head)``;
+            ``"sample"``: the probe sample.
+        """
+        return {
+            "components": tuple(unit.component.get_state() for unit in self._units),
+            "outputs": tuple(tuple(unit.last) for unit in self._units),
+            "lines": tuple((tuple(line.values), line.head) for line, *_ in self._lines),
+            "sample": tuple(self.sample),
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from `get_state` of an algorithm of the same system (set up).
+
+        Raises
+        ------
+        StateError
+            If the state has other components, outputs or delay lines than this algorithm.
+        """
+        components, outputs, lines = state["components"], state["outputs"], state["lines"]
+        here = [len(unit.component.outputs) for unit in self._units]
+        if len(components) != len(self._units) or [len(o) for o in outputs] != here:
+            raise StateError(
+                f"the state is of {len(components)} components with "
+                f"{[len(o) for o in outputs]} outputs; this system has {len(self._units)} "
+                f"({', '.join(u.component.name for u in self._units)}) with {here}")
+        sizes = [len(values) for values, _ in lines]
+        if sizes != [line.size for line, *_ in self._lines]:
+            raise StateError(f"the state has delay lines of {sizes} values; this system has "
+                             f"{[line.size for line, *_ in self._lines]}")
+        for unit, component_state, last in zip(self._units, components, outputs):
+            unit.component.set_state(component_state)
+            unit.last = list(last)
+        for (line, *_), (values, head) in zip(self._lines, lines):
+            line.values[:] = values
+            line.head = head
+        self.sample[:] = state["sample"]
+
+    def state_layout(self) -> list[tuple[str, str, int]]:
+        """The segments of `state_vector`, in order, as ``(owner, name, length)``:
+
+        1. ``(component, "state", n)`` for each component in stepping order: its
+           `Component.state_vector`;
+        2. ``(component, output, 1)`` for each output held over a step boundary (read through
+           a link without delay line by a component that steps before its producer, or under
+           Jacobi), by component in stepping order and output in declaration order;
+        3. ``(connection, "delay line", back + 1)`` for each delay line, in the order the
+           connections were planned: entry j is the value pushed j steps ago (newest first).
+
+        Call it after `setup` (a component's vector length may only be known then).
+        """
+        layout = [(unit.component.name, "state", len(unit.component.state_vector()))
+                  for unit in self._units]
+        layout += [(self._units[u].component.name, self._units[u].component.outputs[i], 1)
+                   for u, i in self._held]
+        layout += [(str(connection), "delay line", line.size)
+                   for line, _, _, connection in self._lines]
+        return layout
+
+    def state_vector(self) -> list[float]:
+        """The floating-point state that shapes the future, laid out as `state_layout` says."""
+        vector: list[float] = []
+        for unit in self._units:
+            vector += unit.component.state_vector()
+        vector += [float(self._units[u].last[i]) for u, i in self._held]
+        for line, *_ in self._lines:
+            vector += line.newest_first()
+        return vector
+
+    def set_state_vector(self, values: Sequence[float]) -> None:
+        """Set the state whose `state_vector` is `values` (everything else kept).
+
+        Raises
+        ------
+        StateError
+            If `values` has not the length of `state_vector`, naming the layout.
+        """
+        values = [float(v) for v in values]
+        lengths = [len(unit.component.state_vector()) for unit in self._units]
+        n = sum(lengths) + len(self._held) + sum(line.size for line, *_ in self._lines)
+        if len(values) != n:
+            raise StateError(
+                f"a state vector of {len(values)} values given; this system's has {n}: "
+                f"components {lengths}, {len(self._held)} held outputs, delay lines "
+                f"{[line.size for line, *_ in self._lines]}")
+        at = 0
+        for unit, length in zip(self._units, lengths):
+            unit.component.set_state_vector(values[at:at + length])
+            at += length
+        for u, i in self._held:
+            unit = self._units[u]
+            unit.last = list(unit.last)     # a component may return (and keep) its own list
+            unit.last[i] = values[at]
+            at += 1
+        for line, *_ in self._lines:
+            line.set_newest_first(values[at:at + line.size])
+            at += line.size

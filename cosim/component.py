@@ -18,6 +18,14 @@ Timing
     robot plant). They are sample k+1. The outputs after `setup` are sample 0.
 
 See `cosim.latency` for how samples travel along connections.
+
+State
+-----
+`Component.get_state` returns an opaque, picklable snapshot of everything a component's future
+outputs depend on besides the inputs it will be given; `Component.set_state` restores it. Its
+floating-point entries, found by `state_floats` (tuples, lists and dicts are walked in their
+own order; ints, bools, strings and None are the fixed template), are the component's state
+vector (`Component.state_vector`), e.g. for a linearization by finite differences.
 """
 
 from __future__ import annotations
@@ -26,13 +34,89 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Mapping
 
-from .errors import ConfigurationError
+from .errors import ConfigurationError, StateError
 
-__all__ = ["Component", "SAMPLED", "CONTINUOUS", "TIMINGS"]
+__all__ = ["Component", "SAMPLED", "CONTINUOUS", "TIMINGS", "state_floats", "with_state_floats"]
 
 SAMPLED = "sampled"
 CONTINUOUS = "continuous"
 TIMINGS = (SAMPLED, CONTINUOUS)
+
+#: What a state may hold besides floats and containers: the template, never part of the vector.
+_TEMPLATE_LEAVES = (bool, int, str, type(None))
+
+
+def state_floats(state: object, owner: str = "the state") -> list[float]:
+    """The floating-point entries of a state, depth first in the state's own order.
+
+    Parameters
+    ----------
+    state : object
+        Nested tuples (named tuples too), lists and dicts (in insertion order) of floats, ints,
+        bools, strings and None.
+    owner : str
+        Who the state is of, for the error message.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    StateError
+        For an entry of any other type (a float could hide in it).
+    """
+    out: list[float] = []
+    _collect(state, out, owner)
+    return out
+
+
+def _collect(x: object, out: list[float], owner: str) -> None:
+    if isinstance(x, float):
+        out.append(float(x))
+    elif isinstance(x, (tuple, list)):
+        for v in x:
+            _collect(v, out, owner)
+    elif isinstance(x, dict):
+        for v in x.values():
+            _collect(v, out, owner)
+    elif not isinstance(x, _TEMPLATE_LEAVES):
+        raise StateError(
+            f"{owner}: the state holds a {type(x).__name__} ({repr(x)[:60]}), which is no "
+            f"float, int, bool, string, None, tuple, list or dict: its floating-point entries "
+            f"cannot be found")
+
+
+def with_state_floats(state: object, values: Iterable[float], owner: str = "the state") -> object:
+    """`state` with its floating-point entries replaced by `values` (in `state_floats` order);
+    everything else, and the containers' types, are kept.
+
+    Raises
+    ------
+    StateError
+        If the number of values is not the number of floating-point entries.
+    """
+    values = [float(v) for v in values]
+    n = len(state_floats(state, owner))
+    if len(values) != n:
+        raise StateError(f"{owner}: {len(values)} values given for a state of {n} "
+                         f"floating-point entries")
+    return _rebuild(state, iter(values))
+
+
+def _rebuild(x: object, values) -> object:
+    if isinstance(x, float):
+        return next(values)
+    if isinstance(x, tuple):
+        items = [_rebuild(v, values) for v in x]
+        if type(x) is tuple:
+            return tuple(items)
+        return type(x)(*items) if hasattr(x, "_fields") else type(x)(items)
+    if isinstance(x, list):
+        return type(x)(_rebuild(v, values) for v in x)
+    if isinstance(x, dict):
+        return type(x)((k, _rebuild(v, values)) for k, v in x.items())
+    return x
 
 
 class Component(ABC):
@@ -140,12 +224,32 @@ class Component(ABC):
         """
 
     def get_state(self) -> object:
-        """Return an opaque snapshot of the component state."""
-        raise NotImplementedError(f"component {self.name!r} ({type(self).__name__}) cannot save its state")
+        """An opaque, picklable snapshot of the whole internal state (between two steps).
+
+        Everything the future outputs depend on besides the inputs still to come. The default
+        raises StateError: a component that can save its state overrides this and `set_state`.
+        """
+        raise StateError(f"component {self.name!r} ({type(self).__name__}) cannot save its state")
 
     def set_state(self, state: object) -> None:
-        """Restore a snapshot taken by `get_state`."""
-        raise NotImplementedError(f"component {self.name!r} ({type(self).__name__}) cannot restore a state")
+        """Restore a snapshot taken by `get_state` (of this component, after `setup`)."""
+        raise StateError(f"component {self.name!r} ({type(self).__name__}) cannot restore a state")
+
+    def state_vector(self) -> list[float]:
+        """The state as a flat vector: the floating-point entries of `get_state` (see
+        `state_floats`); their order is the state's own, the same at every call."""
+        return state_floats(self.get_state(), f"component {self.name!r}")
+
+    def set_state_vector(self, values: Iterable[float]) -> None:
+        """Set the state whose `state_vector` is `values`: the current state with its
+        floating-point entries replaced (see `with_state_floats`).
+
+        Raises
+        ------
+        StateError
+            If `values` has not the length of `state_vector`.
+        """
+        self.set_state(with_state_floats(self.get_state(), values, f"component {self.name!r}"))
 
     @abstractmethod
     def terminate(self) -> None:

@@ -17,6 +17,7 @@ __all__ = [
     "ConfigurationError",
     "WiringError",
     "ComponentError",
+    "StateError",
     "ScenarioFileError",
     "closest_hint",
 ]
@@ -104,6 +105,13 @@ class ComponentError(CosimError, RuntimeError):
         self.message = message
         self.result = None
         super().__init__(f"component {component!r} failed at t={time:.10g} s: {message}")
+
+
+class StateError(CosimError, RuntimeError):
+    """A state cannot be saved, restored or read as a vector: a component that cannot save its
+    state (an FMU whose model description says so), a serialized state that is not JSON, a
+    vector of the wrong length, or a state saved from another system. The message names the
+    component (or the execution) and what was expected and found."""
 
 
 class ScenarioFileError(ConfigurationError):

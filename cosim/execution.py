@@ -13,6 +13,15 @@ calls the observers with sample k. The run ends
 
 In every case all components are terminated and the rows recorded so far are
 kept in the `Result`.
+
+A run in parts
+--------------
+`run` is `prepare` (set-up of the components and the algorithm, observers started),
+`advance` to the stop time, and `finish` (components terminated, observers finished, the
+`Result`). Between two steps, `save` takes the whole state of the co-simulation (the
+algorithm's: components, delay lines, last outputs; every observer's and derived signal's)
+as an `ExecutionState`, and `restore` puts it back into a prepared execution of the same
+system, which then continues bit for bit as the uninterrupted run would.
 """
 
 from __future__ import annotations
@@ -20,15 +29,16 @@ from __future__ import annotations
 import operator
 import warnings
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 from .algorithm import FixedStepAlgorithm
 from .connection import Connection
-from .errors import ComponentError, ConfigurationError, closest_hint
+from .errors import ComponentError, ConfigurationError, StateError, closest_hint
 from .observers import Recorder, RunInfo
 from .result import COMPLETE, FAILED, UNSTABLE, Result
 from .system import System
 
-__all__ = ["Execution"]
+__all__ = ["Execution", "ExecutionState"]
 
 
 def _gather(indices: list[int]):
@@ -42,6 +52,40 @@ def _gather(indices: list[int]):
     if len(indices) == 1:
         return lambda values: (values[first],)
     return operator.itemgetter(*indices)
+
+
+class _Interrupted(KeyboardInterrupt):
+    """An interrupt asked for by `Execution.interrupt`, taken between two steps (so the
+    execution's state is that of a step boundary, and can be saved)."""
+
+
+@dataclass(frozen=True)
+class ExecutionState:
+    """The whole state of an execution between two macro steps (picklable).
+
+    Attributes
+    ----------
+    step : int
+        Steps completed, k: the next step is k, from t_k.
+    algorithm : dict
+        `FixedStepAlgorithm.get_state`: components, last outputs, delay lines, probe sample.
+    derived : tuple
+        Each derived signal's ``get_state()``, in evaluation order.
+    observers : tuple
+        Each observer's ``get_state()``, in the execution's order.
+    ended : tuple of (str, str) or None
+        ``(status, message)`` if the run had ended (complete or unstable) when saved.
+    system : tuple of (str, object)
+        What identifies the system (components, time grid, scheme, observers, derived
+        signals), checked by `Execution.restore`.
+    """
+
+    step: int
+    algorithm: dict
+    derived: tuple
+    observers: tuple
+    ended: tuple | None
+    system: tuple
 
 
 class _SignalPlan:
@@ -132,6 +176,11 @@ class Execution:
         system.validate()
         self.system = system
         self._interrupt = False
+        self._live = False             # prepared, and not finished: components set up
+        self._k = 0                    # steps completed
+        self._ending = None            # (status, message, failure) once the run has ended
+        self._at_boundary = True       # the state is that of a step boundary (can be saved)
+        self._values: list[float] = []
         self.n_steps = system.n_steps
         self.derived = list(derived)
         self.observers = list(observers)
@@ -164,16 +213,35 @@ class Execution:
                     UserWarning, stacklevel=3)   # the caller of Execution(...)
 
     def interrupt(self) -> None:
-        """Ask a running `run` to stop before its next step, as a KeyboardInterrupt would (safe
-        to call from a signal handler: the run checks it between steps)."""
+        """Ask a running `run` (or `advance`) to stop before its next step, as a
+        KeyboardInterrupt would (safe to call from a signal handler: the run checks it
+        between steps, so the execution can still be saved)."""
         self._interrupt = True
 
     def latencies(self) -> dict[Connection, int]:
         """Effective latency of every connection, in steps."""
         return dict(self._algorithm.latencies)
 
+    @property
+    def algorithm(self) -> FixedStepAlgorithm:
+        """The stepping algorithm (its `state_vector` and `state_layout`, for instance)."""
+        return self._algorithm
+
+    @property
+    def step_index(self) -> int:
+        """Steps completed so far, k (the next step is k, from t_k)."""
+        return self._k
+
+    @property
+    def at_step_boundary(self) -> bool:
+        """True while the state is that of a step boundary, so `save` can take it: always,
+        except after a failure (or a KeyboardInterrupt) inside a step."""
+        return self._at_boundary
+
     def run(self, *, raise_on_error: bool = False) -> Result:
         """Run from start to stop (or until an observer stops it, or a failure).
+
+        `prepare`, `advance` to the stop time, `finish`.
 
         Parameters
         ----------
@@ -190,6 +258,21 @@ class Execution:
         KeyboardInterrupt
             Re-raised after terminating components, with ``.result`` attached.
         """
+        self.prepare()
+        try:
+            self.advance(self.n_steps)
+        except BaseException:
+            self._close()              # any other exception propagates, components freed
+            raise
+        return self.finish(raise_on_error=raise_on_error)
+
+    def prepare(self) -> None:
+        """Everything a run does before step 0: reset the derived signals, start the
+        observers, set up the components and the algorithm (initial outputs, delay lines).
+
+        A component that fails during set-up ends the run as failed (see `advance` and
+        `finish`); any other exception propagates.
+        """
         system = self.system
         info = RunInfo(start=system.start, step=system.step, stop=system.stop,
                        n_steps=self.n_steps, algorithm=self._algorithm.algorithm,
@@ -198,47 +281,59 @@ class Execution:
             d.reset()
         for observer in self.observers:
             observer.start(info)
-        completed = 0      # stays 0 only if _advance raises: then no termination problem is kept
+        self._k = 0
+        self._ending = None
+        self._at_boundary = True
+        self._values = [0.0] * self._n_values
+        self._live = True
         try:
-            status, message, completed, failure = self._advance()
-        finally:
-            self._interrupt = False       # the request was for this run
-            problems = self._terminate(system.start + completed * system.step)
-            for observer in self.observers:
-                observer.finish()
-        if problems and failure is None:
-            status, message, failure = FAILED, str(problems[0]), problems[0]
-        elif problems:
-            message += "; also " + "; ".join(map(str, problems))
-        result = self._result(status, message, completed)
-        if isinstance(failure, KeyboardInterrupt) or (raise_on_error and failure is not None):
-            failure.result = result
-            raise failure
-        return result
+            self._algorithm.setup()   # an interrupt requested meanwhile is seen before step 0
+        except ComponentError as exc:
+            self._end(FAILED, str(exc), exc, at_boundary=False)
+        except KeyboardInterrupt as exc:
+            self._end(FAILED, f"interrupted at t={system.start:.10g} s", exc, at_boundary=False)
+        except BaseException:
+            self._close()
+            raise
 
-    def _advance(self) -> tuple[str, str, int, BaseException | None]:
-        """Set up, then step until the stop time, an observer's reason or a failure.
+    def _end(self, status: str, message: str, failure: BaseException | None, *,
+             at_boundary: bool = True) -> None:
+        self._ending = (status, message, failure)
+        self._at_boundary = at_boundary
+
+    def advance(self, n: int) -> str | None:
+        """Take up to `n` macro steps from the current step index, the derived signals and
+        the observers seeing each sample as in `run`.
 
         Returns
         -------
-        status, message : str
-        completed : int
-            The number of steps done.
-        failure : ComponentError or KeyboardInterrupt or None
-            What ended the run early; any other exception propagates.
+        str or None
+            The status once the run has ended (``"complete"``, ``"unstable"`` or
+            ``"failed"``; further calls return it again), None while it can go on.
+
+        Raises
+        ------
+        StateError
+            If the execution is not prepared, or finished.
         """
+        if not self._live:
+            raise StateError("execution: advance needs a prepared execution (call prepare; "
+                             "after finish, prepare again)")
+        if self._ending is not None:
+            return self._ending[0]
         start, h = self.system.start, self.system.step
         algorithm = self._algorithm
         sample = algorithm.sample
-        values = [0.0] * self._n_values
+        values = self._values
         n_probes = len(sample)
         derived_plan, observer_plan = self._derived_plan, self._observer_plan
-        completed = 0
+        completed = self._k
+        stop = min(self.n_steps, completed + max(0, int(n)))
         try:
-            algorithm.setup()      # an interrupt requested meanwhile is seen before step 0
-            for k in range(self.n_steps):
+            for k in range(completed, stop):
                 if self._interrupt:       # requested between two steps, never inside an FMU call
-                    raise KeyboardInterrupt
+                    self._interrupt = False       # taken
+                    raise _Interrupted
                 algorithm.step(k)
                 completed = k + 1
                 t = start + k * h
@@ -255,12 +350,136 @@ class Execution:
                     if said and reason is None:
                         reason = said
                 if reason:
-                    return UNSTABLE, str(reason), completed, None
+                    self._k = completed
+                    self._end(UNSTABLE, str(reason), None)
+                    return UNSTABLE
         except ComponentError as exc:
-            return FAILED, str(exc), completed, exc
+            self._k = completed
+            self._end(FAILED, str(exc), exc, at_boundary=False)
+            return FAILED
         except KeyboardInterrupt as exc:
-            return FAILED, f"interrupted at t={start + completed * h:.10g} s", completed, exc
-        return COMPLETE, "", completed, None
+            self._k = completed
+            self._end(FAILED, f"interrupted at t={start + completed * h:.10g} s", exc,
+                      at_boundary=isinstance(exc, _Interrupted))
+            return FAILED
+        except BaseException:
+            self._k = completed
+            self._at_boundary = False
+            raise
+        self._k = completed
+        if completed == self.n_steps:
+            self._end(COMPLETE, "", None)
+            return COMPLETE
+        return None
+
+    def finish(self, *, raise_on_error: bool = False) -> Result:
+        """Terminate every component, finish the observers, and return the `Result`.
+
+        A run finished before its end (neither complete, unstable nor failed) is marked
+        failed, its message saying where it stopped.
+
+        Parameters
+        ----------
+        raise_on_error : bool
+            As in `run`.
+
+        Raises
+        ------
+        KeyboardInterrupt
+            If the run was interrupted, with ``.result`` attached (after terminating).
+        """
+        if not self._live:
+            raise StateError("execution: finish needs a prepared execution (call prepare)")
+        system = self.system
+        completed = self._k
+        status, message, failure = self._ending or (
+            FAILED, f"finished at t={system.start + completed * system.step:.10g} s after "
+                    f"{completed} of {self.n_steps} steps", None)
+        problems = self._close()
+        if problems and failure is None:
+            status, message, failure = FAILED, str(problems[0]), problems[0]
+        elif problems:
+            message += "; also " + "; ".join(map(str, problems))
+        result = self._result(status, message, completed)
+        if isinstance(failure, KeyboardInterrupt) or (raise_on_error and failure is not None):
+            failure.result = result
+            raise failure
+        return result
+
+    def _close(self) -> list[ComponentError]:
+        """Terminate the components and finish the observers (once per prepare)."""
+        self._interrupt = False       # the request was for this run
+        self._live = False
+        problems = self._terminate(self.system.start + self._k * self.system.step)
+        for observer in self.observers:
+            observer.finish()
+        return problems
+
+    # -- state ---------------------------------------------------------------------------------
+
+    def _signature(self) -> tuple:
+        """What a saved state must share with this execution to be restored into it."""
+        system = self.system
+        return (("components", tuple(c.name for c in self._components)),
+                ("start", system.start), ("step", system.step), ("n_steps", self.n_steps),
+                ("algorithm", self._algorithm.algorithm),
+                ("observers", tuple(type(o).__name__ for o in self.observers)),
+                ("derived signals", tuple(n for d in self.derived for n in d.names)))
+
+    def _check_live(self, what: str) -> None:
+        if not self._live:
+            raise StateError(f"execution: cannot {what} a state: the execution is not "
+                             f"prepared (call prepare first; a finished one is prepared anew)")
+
+    def save(self) -> ExecutionState:
+        """The whole state between two steps (see `ExecutionState`).
+
+        Raises
+        ------
+        StateError
+            If the execution is not prepared or finished, if it failed inside a step (its
+            state is no step boundary's), or if a component, observer or derived signal
+            cannot save its state.
+        """
+        self._check_live("save")
+        if not self._at_boundary:
+            raise StateError(f"execution: cannot save the state: the run failed inside step "
+                             f"{self._k} ({self._ending[1] if self._ending else 'an exception'})")
+        derived = []
+        for d in self.derived:
+            if not hasattr(d, "get_state"):
+                raise StateError(f"derived signal {d!r} has no get_state: it cannot be saved")
+            derived.append(d.get_state())
+        ending = self._ending
+        ended = None if ending is None or ending[0] == FAILED else ending[:2]
+        return ExecutionState(
+            step=self._k, algorithm=self._algorithm.get_state(), derived=tuple(derived),
+            observers=tuple(o.get_state() for o in self.observers), ended=ended,
+            system=self._signature())
+
+    def restore(self, state: ExecutionState) -> None:
+        """Continue from a saved state: into a prepared execution of the same system (which
+        then continues bit for bit as the one it was saved from).
+
+        Raises
+        ------
+        StateError
+            If the execution is not prepared, or the state is of another system (naming
+            what differs).
+        """
+        self._check_live("restore")
+        for (what, saved), (_, here) in zip(state.system, self._signature()):
+            if saved != here:
+                raise StateError(f"execution: the state was saved from a system with {what} "
+                                 f"{saved!r}; this one has {here!r}")
+        self._algorithm.set_state(state.algorithm)
+        for d, saved in zip(self.derived, state.derived):
+            d.set_state(saved)
+        for observer, saved in zip(self.observers, state.observers):
+            observer.set_state(saved)
+        self._k = state.step
+        self._ending = None if state.ended is None else (*state.ended, None)
+        self._at_boundary = True
 
     def _result(self, status: str, message: str, completed: int) -> Result:
         """The recorded rows and the facts of the run."""

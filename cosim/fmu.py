@@ -5,12 +5,17 @@ the model description. Each step makes one batched ``fmi2SetReal`` (all inputs)
 and one ``fmi2GetReal`` (all outputs) on preallocated ctypes arrays, plus
 ``fmi2DoStep``. Messages the FMU logs are kept in a bounded list and appended
 to every error, because fmpy alone only reports e.g. "failed to instantiate".
+
+The component's state is the FMU's serialized state (``fmi2GetFMUstate`` then
+``fmi2SerializeFMUstate``; the FMU state is freed at once), so it is bytes that outlive the
+instance; its state vector needs the serialized state to be JSON (as wavecosim's FMUs write it).
 """
 
 from __future__ import annotations
 
 import ctypes
 import itertools
+import json
 import shutil
 import sys
 import tempfile
@@ -27,14 +32,15 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2FMUstate,
     fmi2Real,
     fmi2True,
     fmi2ValueReference,
 )
 
 from .archive import check_archive, safe_extract
-from .component import CONTINUOUS, Component
-from .errors import ConfigurationError, CosimError, closest_hint
+from .component import CONTINUOUS, Component, state_floats, with_state_floats
+from .errors import ConfigurationError, CosimError, StateError, closest_hint
 from .pythonfmu_release import release_pythonfmu_library
 
 __all__ = ["FmuComponent", "FmuError"]
@@ -107,13 +113,13 @@ class FmuComponent(Component):
         self._out_values = (fmi2Real * len(outputs))()
         self._parameters = self._check_parameters(parameters or {}, variables)
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.can_serialize_state = bool(md.coSimulation.canSerializeFMUstate)
         self.log: deque[str] = deque(maxlen=log_limit)
         self._callbacks = self._make_callbacks()
         self._fmu: FMU2Slave | None = None
         self._hot = None
         self._unzipdir: str | None = None
         self._initialized = False
-        self._states: list[object] = []
 
     def _check_parameters(self, parameters: Mapping[str, object],
                           variables: Mapping) -> list[tuple[str, str, int, object]]:
@@ -250,28 +256,90 @@ class FmuComponent(Component):
             raise self._status("fmi2GetReal", status)
         return self._out_values[:]
 
-    def get_state(self) -> object:
-        if not self.can_get_set_state:
-            raise NotImplementedError(
-                f"component {self.name!r}: {self.path.name} has canGetAndSetFMUstate = false")
+    def _check_state(self, what: str) -> None:
+        """StateError unless the FMU can get, set and serialize its state and is set up."""
+        for flag, able in (("canGetAndSetFMUstate", self.can_get_set_state),
+                           ("canSerializeFMUstate", self.can_serialize_state)):
+            if not able:
+                raise StateError(f"component {self.name!r}: cannot {what} the state of "
+                                 f"{self.path.name}: its model description says {flag} = false")
+        if self._fmu is None:
+            raise StateError(f"component {self.name!r}: cannot {what} the state of "
+                             f"{self.path.name} before setup (no instance)")
+
+    def _free_state(self, handle) -> None:
         try:
-            state = self._fmu.getFMUstate()
+            self._fmu.freeFMUstate(handle)
+        except Exception as exc:
+            raise self._error("fmi2FreeFMUstate", exc) from exc
+
+    def get_state(self) -> bytes:
+        """The serialized FMU state (fmi2GetFMUstate, fmi2SerializeFMUstate, fmi2FreeFMUstate).
+
+        Raises
+        ------
+        StateError
+            If the model description says canGetAndSetFMUstate or canSerializeFMUstate false.
+        FmuError
+            If an FMI call fails.
+        """
+        self._check_state("save")
+        try:
+            handle = self._fmu.getFMUstate()
         except Exception as exc:
             raise self._error("fmi2GetFMUstate", exc) from exc
-        self._states.append(state)  # freed in terminate()
-        return state
-
-    def set_state(self, state: object) -> None:
-        if not self.can_get_set_state:
-            raise NotImplementedError(
-                f"component {self.name!r}: {self.path.name} has canGetAndSetFMUstate = false")
         try:
-            self._fmu.setFMUstate(state)
+            blob = self._fmu.serializeFMUstate(handle)
         except Exception as exc:
-            raise self._error("fmi2SetFMUstate", exc) from exc
+            error = self._error("fmi2SerializeFMUstate", exc)
+            self._free_state(handle)
+            raise error from exc
+        self._free_state(handle)
+        return blob
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from `get_state` (fmi2DeSerializeFMUstate, fmi2SetFMUstate,
+        fmi2FreeFMUstate)."""
+        self._check_state("restore")
+        if not isinstance(state, (bytes, bytearray)):
+            raise StateError(f"component {self.name!r}: a serialized FMU state (bytes) is "
+                             f"expected, not a {type(state).__name__}")
+        handle = fmi2FMUstate()
+        try:
+            self._fmu.deSerializeFMUstate(bytes(state), handle)
+            self._fmu.setFMUstate(handle)
+        except Exception as exc:
+            what = "fmi2SetFMUstate" if handle else "fmi2DeSerializeFMUstate"
+            error = self._error(what, exc)
+            if handle:
+                self._free_state(handle)
+            raise error from exc
+        self._free_state(handle)
+
+    def _decoded(self, blob: bytes) -> object:
+        """The serialized state as JSON (StateError naming the component if it is not)."""
+        try:
+            return json.loads(blob.decode("utf-8"))
+        except ValueError as exc:     # UnicodeDecodeError and JSONDecodeError
+            raise StateError(
+                f"component {self.name!r}: the serialized state of {self.path.name} is not "
+                f"JSON ({type(exc).__name__}: {exc}), so its floating-point entries are "
+                f"unknown: a state vector needs an FMU whose serialized state is JSON") from None
+
+    def state_vector(self) -> list[float]:
+        """The floating-point entries of the serialized state, decoded as JSON (see
+        `cosim.component.state_floats`); StateError if it is not JSON."""
+        return state_floats(self._decoded(self.get_state()), f"component {self.name!r}")
+
+    def set_state_vector(self, values) -> None:
+        """The current serialized state with its floating-point entries replaced, encoded
+        again as JSON and restored."""
+        state = with_state_floats(self._decoded(self.get_state()), values,
+                                  f"component {self.name!r}")
+        self.set_state(json.dumps(state).encode("utf-8"))
 
     def terminate(self) -> None:
-        """fmi2Terminate, free states and instance, delete the extracted folder (idempotent)."""
+        """fmi2Terminate, free the instance, delete the extracted folder (idempotent)."""
         error = None
         try:
             if self._fmu is not None and self._initialized:
@@ -290,16 +358,10 @@ class FmuComponent(Component):
         self._hot = None
         self._initialized = False
         if fmu is not None:
-            for state in self._states:
-                try:
-                    fmu.freeFMUstate(state)
-                except Exception as exc:
-                    self.log.append(f"[master] fmi2FreeFMUstate failed: {exc}")
             if fmu.component is not None:
                 fmu.fmi2FreeInstance(fmu.component)
             release_pythonfmu_library(fmu.dll)
             fmu.freeLibrary()
-        self._states = []
         if self._unzipdir is not None:
             # pythonfmu put the FMU's resources folder on sys.path at instantiation; take it
             # off again, or a thousand runs leave a thousand dead entries on every import

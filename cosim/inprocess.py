@@ -78,11 +78,14 @@ class BlockComponent(Component):
     def get_outputs(self) -> list[float]:
         return self.block.get_outputs()
 
-    def get_state(self):
-        return self.block.get_state()
+    def get_state(self) -> tuple:
+        """``(block state, inputs)``: the block's `get_state` and the inputs it holds."""
+        return (self.block.get_state(), tuple(self.block.u))
 
     def set_state(self, state) -> None:
-        self.block.set_state(state)
+        block_state, inputs = state
+        self.block.set_state(block_state)
+        self.block.u = list(inputs)
 
     def terminate(self) -> None:
         pass

@@ -18,6 +18,12 @@ A derived signal computes named values from other signals, per sample, before
 the observers run; it may keep state (an accumulator) and is reset at the start
 of each run. Derived signals are evaluated in the order given, so one may read
 the outputs of an earlier one.
+
+State
+-----
+`Execution.save` takes every observer's and derived signal's ``get_state()`` (picklable) and
+`Execution.restore` gives it back through ``set_state``, so that a restored run records and
+decides as the uninterrupted one. An observer that keeps nothing between samples returns None.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigurationError
+from .errors import ConfigurationError, StateError
 
 __all__ = ["RunInfo", "Observer", "Recorder", "DivergenceStop", "ChannelEnergyMonitor",
            "DerivedSignal"]
@@ -73,6 +79,19 @@ class Observer(ABC):
 
     def finish(self) -> None:
         """Called once after the last sample, also when the run stopped or failed."""
+
+    def get_state(self) -> object:
+        """What the observer keeps between samples, picklable (None if nothing).
+
+        The default raises StateError: an observer that can be saved says what it keeps.
+        """
+        raise StateError(f"observer {type(self).__name__} cannot save its state: give it "
+                         f"get_state and set_state (get_state returning None if it keeps "
+                         f"nothing between samples)")
+
+    def set_state(self, state: object) -> None:
+        """Restore what `get_state` returned (after `start` of a run of the same system)."""
+        raise StateError(f"observer {type(self).__name__} cannot restore a state")
 
 
 class Recorder(Observer):
@@ -124,6 +143,19 @@ class Recorder(Observer):
             self._rows = row + 1
         return None
 
+    def get_state(self) -> tuple[int, np.ndarray]:
+        """``(rows, the rows so far)`` (a copy)."""
+        return (self._rows, self._data[: self._rows].copy())
+
+    def set_state(self, state) -> None:
+        rows, data = state
+        if rows > self.capacity or np.shape(data) != (rows, len(self.columns)):
+            raise StateError(
+                f"Recorder: the state has {rows} rows of shape {np.shape(data)}; this run has "
+                f"room for {self.capacity} rows of {len(self.columns)} columns")
+        self._data[:rows] = data
+        self._rows = rows
+
     @property
     def data(self) -> np.ndarray:
         """The recorded rows (a view), shape (rows, 1 + ncolumns)."""
@@ -170,6 +202,13 @@ class DivergenceStop(Observer):
                 return f"{self.signals[i]} = {v:.6g} exceeds the limit {limit:g} at t = {t:.10g} s"
         return None
 
+    def get_state(self) -> None:
+        """Nothing: each sample is judged on its own."""
+        return None
+
+    def set_state(self, state: None) -> None:
+        pass
+
 
 class ChannelEnergyMonitor(Observer):
     """Watch the energy stored in a wave channel: its minimum, and a passivity guard.
@@ -210,12 +249,20 @@ class ChannelEnergyMonitor(Observer):
                     f"the wave channel generated energy (passivity violated)")
         return None
 
+    def get_state(self) -> tuple[float, float]:
+        """``(minimum, t_minimum)``."""
+        return (self.minimum, self.t_minimum)
+
+    def set_state(self, state) -> None:
+        self.minimum, self.t_minimum = state
+
 
 class DerivedSignal:
     """A named computation on other signals, evaluated per sample before observers.
 
-    Subclass and override `compute` (and `reset` if it keeps state), or use
-    `from_function`. Any object with the same four members is accepted.
+    Subclass and override `compute` (and `reset`, `get_state` and `set_state` if it keeps
+    state), or use `from_function`. Any object with the same four members is accepted (and
+    saved by `Execution.save` if it has `get_state` and `set_state` too).
 
     Parameters
     ----------
@@ -232,6 +279,24 @@ class DerivedSignal:
     def reset(self) -> None:
         """Forget any state; called at the start of each run."""
 
+    def get_state(self) -> object:
+        """What the signal keeps between samples, picklable.
+
+        The default: None for a signal without state; StateError for one that has its own
+        `reset` (so it keeps state) but not its own `get_state`.
+        """
+        self._check_stateless()
+        return None
+
+    def set_state(self, state: object) -> None:
+        """Restore what `get_state` returned (the default: nothing to restore)."""
+        self._check_stateless()
+
+    def _check_stateless(self) -> None:
+        if type(self).reset is not DerivedSignal.reset or "reset" in vars(self):
+            raise StateError(f"{self!r} keeps state (it has a reset) but cannot save it: "
+                             f"give it get_state and set_state")
+
     def compute(self, values: Sequence[float]) -> Sequence[float]:
         """Return one value per name from the current values of `signals`."""
         raise NotImplementedError(f"{type(self).__name__} {self.names} does not implement compute")
@@ -243,12 +308,24 @@ class DerivedSignal:
         signals: Sequence[str],
         fn: Callable[[Sequence[float]], Sequence[float]],
         reset: Callable[[], None] | None = None,
+        *,
+        get_state: Callable[[], object] | None = None,
+        set_state: Callable[[object], None] | None = None,
     ) -> "DerivedSignal":
-        """Wrap ``fn(values) -> outputs`` (and an optional ``reset()``) as a derived signal."""
+        """Wrap ``fn(values) -> outputs`` as a derived signal.
+
+        A signal that keeps state (``fn`` is a closure over an accumulator) gives ``reset()``
+        and, to be saved with the execution, ``get_state()`` and ``set_state(state)``.
+        """
+        if (get_state is None) != (set_state is None):
+            raise ConfigurationError(f"DerivedSignal {tuple(names)}: give both get_state and "
+                                     f"set_state, or neither")
         signal = cls(names, signals)
         signal.compute = fn
         if reset is not None:
             signal.reset = reset
+        if get_state is not None:
+            signal.get_state, signal.set_state = get_state, set_state
         return signal
 
     def __repr__(self) -> str:

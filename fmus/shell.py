@@ -260,23 +260,44 @@ class BlockShell:
             self.dirty = True
 
     def get_state(self) -> dict:
-        """The whole state: every variable value and the block's own state (JSON-able)."""
-        return {"values": list(self.values), "t": self.t, "running": self.running,
-                "block": self.block.get_state()}
+        """The whole state, JSON-able (pythonfmu serializes it with `json`).
+
+        The floating-point entries are exactly the dynamic state, so that a master can treat
+        them as a vector (`cosim.component.state_floats`): the block's own state, then the
+        inputs. What is fixed for a run is written so that it is not mistaken for state: the
+        parameter values (Real ones) and the time as exact hexadecimal strings (`float.hex`).
+        The outputs are the block's; `set_state` publishes them again from it.
+        """
+        fixed = [float.hex(v) if code == "R" else v
+                 for v, code in zip(self.values[:self._in0], self.fmi_types)]
+        return {"block": self.block.get_state(), "inputs": self.values[self._in0:self._out0],
+                "parameters": fixed, "t": float.hex(self.t), "running": self.running}
 
     def set_state(self, state: dict) -> None:
-        values = state["values"]
-        if len(values) != len(self.values):
-            raise ValueError(f"{self.slave.instance_name}: the state has {len(values)} values, "
-                             f"this FMU has {len(self.values)} variables")
-        self.values[:] = values
-        if tuple(values[:self._in0]) != self._built_params:
+        name = self.slave.instance_name
+        try:
+            block, inputs, fixed = state["block"], list(state["inputs"]), state["parameters"]
+            t, running = float.fromhex(state["t"]), bool(state["running"])
+            params = [float.fromhex(v) if code == "R" else v
+                      for v, code in zip(fixed, self.fmi_types)]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: not a state of a wavecosim FMU "
+                             f"({type(exc).__name__}: {exc})") from None
+        n_in = self._out0 - self._in0
+        if len(fixed) != self._in0 or len(inputs) != n_in:
+            raise ValueError(f"{name}: the state has {len(fixed)} parameter values and "
+                             f"{len(inputs)} inputs, this FMU has {self._in0} parameter values "
+                             f"and {n_in} inputs")
+        self.values[:self._in0] = params
+        self.values[self._in0:self._out0] = inputs
+        if tuple(params) != self._built_params:
             # saved with other parameters (e.g. restored after fmi2Reset): the block first
             self.block = self._build()
-        self.t = state["t"]
-        self.running = state.get("running", self.running)
+        self.t = t
+        self.running = running
         self.dirty = False
-        self.block.set_state(_tuples(state["block"]))
+        self.block.set_state(_tuples(block))
+        self._publish()
 
 
 _TYPE_CODES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}

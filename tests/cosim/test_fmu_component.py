@@ -54,7 +54,8 @@ def fmu_path(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmu")
     script = folder / "wavecosim_test_fmu_gain_counter.py"
     script.write_text(textwrap.dedent(SCRIPT))
-    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True)
+    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True,
+                                          canSerializeFMUstate=True)
 
 
 def test_interface_from_model_description(fmu_path):

@@ -253,9 +253,9 @@ def test_state_restored_into_a_reset_instance_carries_on_exactly(fmu_dir):
 
 
 def test_foreign_or_broken_serialized_states_are_refused_by_name(fmu_dir):
-    """Bytes that are no serialized state, and a well-formed state of another FMU (2 values
-    where c2 has more), are refused with fmi2Error and a message saying what is wrong; the
-    instance keeps working from a good state afterwards."""
+    """Bytes that are no serialized state, a well-formed state of another FMU (2 inputs and
+    no parameters where c2 has more) and JSON of another shape are refused with fmi2Error and
+    a message saying what is wrong; the instance keeps working from a good state afterwards."""
     comp, block = started(fmu_dir, "c2")
     fmu = comp._fmu
     try:
@@ -265,14 +265,23 @@ def test_foreign_or_broken_serialized_states_are_refused_by_name(fmu_dir):
         assert err.value.status == 3
         assert any("fmi2DeSerializeFMUstate failed" in line and "JSONDecodeError" in line
                    for line in comp.log), list(comp.log)
-        foreign = fmu.deSerializeFMUstate(b'{"values": [1.0, 2.0], "t": 0.0, "block": []}')
+        foreign = fmu.deSerializeFMUstate(b'{"block": [], "inputs": [1.0, 2.0], "parameters": '
+                                          b'[], "t": "0x0p+0", "running": true}')
         comp.log.clear()
         with pytest.raises(FMICallException):
             fmu.setFMUstate(foreign)
-        n = len(comp.model_description.modelVariables)
-        assert any(f"the state has 2 values, this FMU has {n} variables" in line
+        n_par = sum(v.causality == "parameter" for v in comp.model_description.modelVariables)
+        assert any(f"the state has 0 parameter values and 2 inputs, this FMU has {n_par} "
+                   f"parameter values and {len(comp.inputs)} inputs" in line
                    for line in comp.log), list(comp.log)
         fmu.freeFMUstate(foreign)
+        other = fmu.deSerializeFMUstate(b'{"values": [1.0, 2.0], "t": 0.0, "block": []}')
+        comp.log.clear()
+        with pytest.raises(FMICallException):
+            fmu.setFMUstate(other)
+        assert any("not a state of a wavecosim FMU (KeyError: 'inputs')" in line
+                   for line in comp.log), list(comp.log)
+        fmu.freeFMUstate(other)
         comp.set_state(good)
         u = [0.05] * len(comp.inputs)
         comp.set_inputs(u)

@@ -135,7 +135,8 @@ def test_sampled_fmu_takes_whole_multiples_of_the_sample_period_and_refuses_frac
 @pytest.mark.parametrize("kind", KINDS)
 def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
     """fmi2GetFMUstate after 30 steps, 30 more steps, fmi2SetFMUstate, the same 30 steps again:
-    identical outputs (==). The serialized state, deserialized and set, replays identically too."""
+    identical outputs (==). The component's state (serialized), deserialized and set, replays
+    identically too."""
     comp, p = component(fmu_dir, kind)
     block = make_block(kind, p)
     rng = random.Random(7)
@@ -146,9 +147,9 @@ def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
         for k in range(30):
             comp.set_inputs(inputs[k])
             comp.do_step(k * DT, DT)
-        state = comp.get_state()
         fmu = comp._fmu
-        blob = fmu.serializeFMUstate(state)
+        state = fmu.getFMUstate()
+        blob = comp.get_state()
 
         def replay():
             out = []
@@ -159,12 +160,11 @@ def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
             return out
 
         first = replay()
-        comp.set_state(state)
+        fmu.setFMUstate(state)
         assert replay() == first
-        restored = fmu.deSerializeFMUstate(blob)
-        fmu.setFMUstate(restored)
+        fmu.freeFMUstate(state)
+        comp.set_state(blob)
         assert replay() == first
-        fmu.freeFMUstate(restored)
     finally:
         comp.terminate()
 
