@@ -8,7 +8,7 @@ import argparse
 from collections.abc import Sequence
 
 __all__ = ["parse_value", "parse_overrides", "add_command", "add_run_options",
-           "add_bench_options"]
+           "add_checkpoint_options", "add_bench_options"]
 
 
 def parse_value(text: str):
@@ -55,6 +55,24 @@ def add_run_options(p: argparse.ArgumentParser, set_help: str) -> None:
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
     p.add_argument("--quiet", action="store_true",
                    help="print nothing but errors (no progress bar)")
+
+
+def _seconds(text: str) -> float:
+    value = float(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}")
+    return value
+
+
+def add_checkpoint_options(p: argparse.ArgumentParser) -> None:
+    """--checkpoint-every and --resume (see `cosim.app.checkpoints`)."""
+    p.add_argument("--checkpoint-every", metavar="SECONDS", type=_seconds, default=None,
+                   help="write DIR/<name>.checkpoint every SECONDS of wall-clock time (and on "
+                        "Ctrl-C); removed when the run ends")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from DIR/<name>.checkpoint (refused if it is of another "
+                        "scenario, parameters, backend or sources); the results equal the "
+                        "uninterrupted run's")
 
 
 def add_bench_options(ap) -> None:

@@ -73,6 +73,13 @@ class Progress(_Line, Observer):
         # look at the clock only every few steps: the bar must cost nothing per step
         self.every = max(1, min(1000, info.n_steps // 200))
 
+    def get_state(self) -> None:
+        """Nothing: the bar is drawn from the step index and the wall clock."""
+        return None
+
+    def set_state(self, state: None) -> None:
+        pass
+
     def observe(self, k: int, t: float, values: Sequence[float]) -> None:
         if not self.enabled or k % self.every:
             return None

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from .options import add_command, add_run_options, parse_overrides
+from .options import add_checkpoint_options, add_command, add_run_options, parse_overrides
 
 __all__ = ["add_run", "add_reproduce", "versions"]
 
@@ -55,13 +55,14 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir), None
 
 
-def _run_interruptible(execution):
+def _run_interruptible(execution, checkpoints=None):
     """``(result, interrupt or None)``: Ctrl-C stops the run between two steps (a second one
-    interrupts at once) and the result so far is kept."""
+    interrupts at once) and the result so far is kept. With `checkpoints`, the run is theirs
+    (resumed, checkpointed)."""
     previous = signal.signal(signal.SIGINT, lambda signum, frame: (
         execution.interrupt(), signal.signal(signal.SIGINT, signal.default_int_handler)))
     try:
-        return execution.run(), None
+        return (execution.run() if checkpoints is None else checkpoints.run()), None
     except KeyboardInterrupt as exc:      # keep what was computed, marked incomplete
         result = getattr(exc, "result", None)
         if result is None:
@@ -81,8 +82,14 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     else:
         execution = Execution(loaded.system, observers=[progress])
     out.mkdir(parents=True, exist_ok=True)
+    checkpoints = None
+    if getattr(args, "checkpoint_every", None) is not None or getattr(args, "resume", False):
+        from .checkpoints import Checkpoints
+        checkpoints = Checkpoints(out / f"{name}.checkpoint", execution, scenario=args.scenario,
+                                  backend=args.backend, every=args.checkpoint_every,
+                                  resume=args.resume, quiet=args.quiet)
     t0 = time.perf_counter()
-    result, interrupted = _run_interruptible(execution)
+    result, interrupted = _run_interruptible(execution, checkpoints)
     wall = time.perf_counter() - t0
     csv = result.to_csv(out / f"{name}.csv")
     extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
@@ -93,6 +100,8 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     else:
         extra.update(scenario=None, parameters=loaded.parameters)
     result.to_json(out / f"{name}.json", extra=extra)
+    if checkpoints is not None:
+        checkpoints.discard()
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
         from .report import draw_run
@@ -151,11 +160,14 @@ def add_run(sub) -> None:
                     "DIR/<name>.json (stable, t_end, status, parameters, metrics, latencies, "
                     "versions, wall time) and DIR/<name>.png (the paper's layout).",
         examples=["wavecosim run fig13 --out out",
-                  "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50"])
+                  "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
+                  "wavecosim run fig13 --set stop=600 --checkpoint-every 60, later: "
+                  "wavecosim run fig13 --set stop=600 --resume"])
     run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "
                                       ".ssp package")
     run.add_argument("--out", default="out", help="output folder (default: out)")
     add_run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
+    add_checkpoint_options(run)
     run.set_defaults(func=cmd_run)
 
 

@@ -205,7 +205,8 @@ def _e_true(r_d) -> DerivedSignal:
 def _energy(dt: float, E0: float) -> DerivedSignal:
     acc = ChannelEnergy(dt, E0)
     return DerivedSignal.from_function(
-        ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset)
+        ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset,
+        get_state=acc.get_state, set_state=acc.set_state)
 
 
 BACKENDS = ("fmu", "inprocess")
