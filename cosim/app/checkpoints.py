@@ -189,9 +189,9 @@ class Checkpoints:
                 status = execution.advance(CHUNK_STEPS)
             self.ended = not (status == FAILED and execution.at_step_boundary)
             if not self.ended and self.every is not None:     # interrupted between two steps
-                self._write()
-                self._say(f"checkpoint at step {execution.step_index} written to "
-                          f"{self.path}: continue with --resume")
+                self._write()      # said even when quiet, as the interruption itself is
+                print(f"wavecosim: checkpoint at step {execution.step_index} written to "
+                      f"{self.path}: continue with --resume", file=sys.stderr)
         except BaseException:
             try:
                 execution.finish()

@@ -78,6 +78,13 @@ class Identity(Component):
         self.calls["get_outputs"] += 1
         return self._y
 
+    def get_state(self):
+        return (self._u, self._y[0])
+
+    def set_state(self, state):
+        self._u, y = state
+        self._y = [y]
+
     def terminate(self):
         self.terminated += 1
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import textwrap
 import warnings
@@ -11,7 +12,7 @@ import pytest
 
 pythonfmu = pytest.importorskip("pythonfmu")
 
-from wavecosim.cosim.errors import ConfigurationError  # noqa: E402
+from wavecosim.cosim.errors import ConfigurationError, StateError  # noqa: E402
 from wavecosim.cosim.execution import Execution  # noqa: E402
 from wavecosim.cosim.fmu import FmuComponent  # noqa: E402
 from wavecosim.cosim.system import System  # noqa: E402
@@ -133,3 +134,78 @@ def test_failure_carries_fmu_log(fmu_path):
                                      "fmi2DoStep(t=0.2, h=0.1) failed: fmi2DoStep failed with status")
     assert "input u = 10000000.0 is out of range" in result.message
     assert system.components["f"]._unzipdir is None  # terminated, folder removed
+
+
+def test_state_is_the_serialized_fmu_state_and_its_vector_its_json_floats(fmu_path):
+    """get_state is the serialized state (bytes, so it outlives the instance and pickles); the
+    state vector is its JSON's floats, here pythonfmu's variables u, gain, y, n; setting n
+    through the vector is what the FMU outputs next."""
+    fmu = FmuComponent("f", fmu_path, parameters={"gain": 3.0})
+    fmu.setup(0.0, 0.1)
+    fmu.exit_initialization()
+    try:
+        fmu.set_inputs([2.0])
+        fmu.do_step(0.0, 0.1)
+        state = fmu.get_state()
+        assert isinstance(state, bytes) and json.loads(state) == {
+            "u": 2.0, "gain": 3.0, "y": 6.0, "n": 1.0}
+        assert fmu.state_vector() == [2.0, 3.0, 6.0, 1.0]
+        fmu.set_state_vector([2.0, 3.0, 6.0, 41.0])
+        assert fmu.get_outputs() == [6.0, 41.0]
+        fmu.do_step(0.1, 0.1)
+        assert fmu.get_outputs() == [6.0, 42.0]
+        with pytest.raises(StateError, match=r"component 'f': 3 values given for a state of 4"):
+            fmu.set_state_vector([1.0, 2.0, 3.0])
+        fmu.set_state(state)
+        assert fmu.get_outputs() == [6.0, 1.0]
+    finally:
+        fmu.terminate()
+
+
+def test_fmu_that_cannot_serialize_its_state_is_refused_naming_the_flag(tmp_path):
+    """canSerializeFMUstate false (pythonfmu's default): get_state and set_state name the
+    component, the FMU and the flag."""
+    script = tmp_path / "wavecosim_test_fmu_unserializable.py"
+    script.write_text(textwrap.dedent(SCRIPT).replace("WavecosimTestGainCounter",
+                                                      "WavecosimTestUnserializable"))
+    path = pythonfmu.FmuBuilder.build_FMU(script, dest=tmp_path, canGetAndSetFMUstate=True)
+    fmu = FmuComponent("g", path)
+    fmu.setup(0.0, 0.1)
+    try:
+        message = (r"component 'g': cannot save the state of WavecosimTestUnserializable.fmu: "
+                   r"its model description says canSerializeFMUstate = false")
+        with pytest.raises(StateError, match=message):
+            fmu.get_state()
+        with pytest.raises(StateError, match="cannot restore the state"):
+            fmu.set_state(b"{}")
+    finally:
+        fmu.terminate()
+
+
+def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
+    """An FMU that serializes its state with pickle saves and restores it, but its state vector
+    is refused, naming the component and why."""
+    script = tmp_path / "wavecosim_test_fmu_pickled_state.py"
+    script.write_text(textwrap.dedent(SCRIPT).replace(
+        "WavecosimTestGainCounter", "WavecosimTestPickledState") + textwrap.dedent('''
+        import pickle
+        WavecosimTestPickledState._fmu_state_to_bytes = staticmethod(pickle.dumps)
+        WavecosimTestPickledState._fmu_state_from_bytes = staticmethod(pickle.loads)
+        '''))
+    path = pythonfmu.FmuBuilder.build_FMU(script, dest=tmp_path, canGetAndSetFMUstate=True,
+                                          canSerializeFMUstate=True)
+    fmu = FmuComponent("p", path)
+    fmu.setup(0.0, 0.1)
+    fmu.exit_initialization()
+    try:
+        fmu.set_inputs([2.0])
+        fmu.do_step(0.0, 0.1)
+        state = fmu.get_state()
+        fmu.do_step(0.1, 0.1)
+        fmu.set_state(state)
+        assert fmu.get_outputs() == [2.0, 1.0]
+        with pytest.raises(StateError, match=r"component 'p': the serialized state of "
+                                             r"WavecosimTestPickledState.fmu is not JSON"):
+            fmu.state_vector()
+    finally:
+        fmu.terminate()
