@@ -1,8 +1,10 @@
-"""Tiny mock components whose outputs are known exactly, for master semantics tests."""
+"""Tiny mock components (and a derived signal) whose outputs are known exactly, for master
+semantics tests."""
 
 from __future__ import annotations
 
 from wavecosim.cosim.component import Component
+from wavecosim.cosim.observers import DerivedSignal
 
 
 class Counter(Component):
@@ -166,3 +168,18 @@ class Interrupting(Counter):
         if self._k == self.at:
             raise KeyboardInterrupt
         super().do_step(t, h)
+
+
+class Accumulator(DerivedSignal):
+    """Derived ``acc`` = running sum of ``signal``; reset to 0 (a state it cannot save)."""
+
+    def __init__(self, signal: str = "counter.y"):
+        super().__init__(["acc"], [signal])
+        self.total = 0.0
+
+    def reset(self):
+        self.total = 0.0
+
+    def compute(self, values):
+        self.total += values[0]
+        return (self.total,)

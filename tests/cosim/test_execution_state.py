@@ -21,7 +21,7 @@ from wavecosim.cosim.errors import StateError
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.observers import DerivedSignal, Recorder
 from wavecosim.cosim.system import System
-from tests.cosim.mocks import Counter, Failing, Gain, Identity
+from tests.cosim.mocks import Accumulator, Counter, Failing, Gain, Identity
 
 H = 1e-4
 BACKENDS = ["inprocess", "fmu"]
@@ -126,18 +126,6 @@ def test_state_of_another_system_or_at_the_wrong_time_is_refused_by_name():
 def test_a_derived_signal_that_keeps_state_but_cannot_save_it_is_named():
     """A derived signal with its own reset keeps state: without get_state, save refuses,
     naming it; with get_state and set_state (from_function), its accumulator is restored."""
-    class Accumulator(DerivedSignal):
-        def __init__(self):
-            super().__init__(["acc"], ["counter.y"])
-            self.total = 0.0
-
-        def reset(self):
-            self.total = 0.0
-
-        def compute(self, values):
-            self.total += values[0]
-            return (self.total,)
-
     system = counter_identity(["counter", "id"], "gauss-seidel")
     execution = quiet_execution(system, derived=[Accumulator()])
     execution.prepare()

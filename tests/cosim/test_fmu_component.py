@@ -136,16 +136,31 @@ def test_failure_carries_fmu_log(fmu_path):
     assert system.components["f"]._unzipdir is None  # terminated, folder removed
 
 
+def variant(folder, class_name: str, extra: str = "", **flags):
+    """The test FMU's script under another class (and module) name, with `extra` appended."""
+    script = folder / f"wavecosim_test_fmu_{class_name.lower()}.py"
+    script.write_text(textwrap.dedent(SCRIPT).replace("WavecosimTestGainCounter", class_name)
+                      + textwrap.dedent(extra))
+    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True,
+                                          **flags)
+
+
+def stepped(name: str, path, **parameters) -> FmuComponent:
+    """An FMU component set up and stepped once from t = 0 with u = 2."""
+    fmu = FmuComponent(name, path, parameters=parameters)
+    fmu.setup(0.0, 0.1)
+    fmu.exit_initialization()
+    fmu.set_inputs([2.0])
+    fmu.do_step(0.0, 0.1)
+    return fmu
+
+
 def test_state_is_the_serialized_fmu_state_and_its_vector_its_json_floats(fmu_path):
     """get_state is the serialized state (bytes, so it outlives the instance and pickles); the
     state vector is its JSON's floats, here pythonfmu's variables u, gain, y, n; setting n
     through the vector is what the FMU outputs next."""
-    fmu = FmuComponent("f", fmu_path, parameters={"gain": 3.0})
-    fmu.setup(0.0, 0.1)
-    fmu.exit_initialization()
+    fmu = stepped("f", fmu_path, gain=3.0)
     try:
-        fmu.set_inputs([2.0])
-        fmu.do_step(0.0, 0.1)
         state = fmu.get_state()
         assert isinstance(state, bytes) and json.loads(state) == {
             "u": 2.0, "gain": 3.0, "y": 6.0, "n": 1.0}
@@ -165,11 +180,7 @@ def test_state_is_the_serialized_fmu_state_and_its_vector_its_json_floats(fmu_pa
 def test_fmu_that_cannot_serialize_its_state_is_refused_naming_the_flag(tmp_path):
     """canSerializeFMUstate false (pythonfmu's default): get_state and set_state name the
     component, the FMU and the flag."""
-    script = tmp_path / "wavecosim_test_fmu_unserializable.py"
-    script.write_text(textwrap.dedent(SCRIPT).replace("WavecosimTestGainCounter",
-                                                      "WavecosimTestUnserializable"))
-    path = pythonfmu.FmuBuilder.build_FMU(script, dest=tmp_path, canGetAndSetFMUstate=True)
-    fmu = FmuComponent("g", path)
+    fmu = FmuComponent("g", variant(tmp_path, "WavecosimTestUnserializable"))
     fmu.setup(0.0, 0.1)
     try:
         message = (r"component 'g': cannot save the state of WavecosimTestUnserializable.fmu: "
@@ -185,21 +196,13 @@ def test_fmu_that_cannot_serialize_its_state_is_refused_naming_the_flag(tmp_path
 def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
     """An FMU that serializes its state with pickle saves and restores it, but its state vector
     is refused, naming the component and why."""
-    script = tmp_path / "wavecosim_test_fmu_pickled_state.py"
-    script.write_text(textwrap.dedent(SCRIPT).replace(
-        "WavecosimTestGainCounter", "WavecosimTestPickledState") + textwrap.dedent('''
+    path = variant(tmp_path, "WavecosimTestPickledState", '''
         import pickle
         WavecosimTestPickledState._fmu_state_to_bytes = staticmethod(pickle.dumps)
         WavecosimTestPickledState._fmu_state_from_bytes = staticmethod(pickle.loads)
-        '''))
-    path = pythonfmu.FmuBuilder.build_FMU(script, dest=tmp_path, canGetAndSetFMUstate=True,
-                                          canSerializeFMUstate=True)
-    fmu = FmuComponent("p", path)
-    fmu.setup(0.0, 0.1)
-    fmu.exit_initialization()
+        ''', canSerializeFMUstate=True)
+    fmu = stepped("p", path)
     try:
-        fmu.set_inputs([2.0])
-        fmu.do_step(0.0, 0.1)
         state = fmu.get_state()
         fmu.do_step(0.1, 0.1)
         fmu.set_state(state)

@@ -11,7 +11,7 @@ import pytest
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.observers import DerivedSignal, Recorder
 from wavecosim.cosim.system import System
-from tests.cosim.mocks import ContinuousCounter, Counter, Gain, Identity, Integrator
+from tests.cosim.mocks import Accumulator, ContinuousCounter, Counter, Gain, Identity, Integrator
 
 H = 1e-4
 
@@ -175,18 +175,6 @@ def test_derived_signals_chain_and_reset():
     acc_k = sum_{i<=k} i = k(k+1)/2, twice_k = 2*acc_k; reset() makes a second
     run start from zero again.
     """
-    class Accumulator(DerivedSignal):
-        def __init__(self):
-            super().__init__(["acc"], ["counter.y"])
-            self.total = 0.0
-
-        def reset(self):
-            self.total = 0.0
-
-        def compute(self, values):
-            self.total += values[0]
-            return (self.total,)
-
     twice = DerivedSignal.from_function(["twice"], ["acc"], lambda v: (2.0 * v[0],))
     n = 10
     execution, first = run_quietly(counter_identity(1, n=n), derived=[Accumulator(), twice],
