@@ -21,7 +21,7 @@ Between two steps the master's state is every component's state, every unit's la
 the delay lines' contents and heads, and the probe sample: `FixedStepAlgorithm.get_state` and
 `set_state`. Its floating-point part that shapes the future is `state_vector` (the layout is
 `state_layout`): the components' state vectors, the outputs a component reads over a step
-boundary, and the delay lines, newest first. Saving and restoring costs the hot loop nothing.
+boundary, and the delay lines, oldest first. Saving and restoring costs the hot loop nothing.
 """
 
 from __future__ import annotations
@@ -64,15 +64,15 @@ class _DelayLine:
     def read(self) -> float:
         return self.values[self.head - self.back]  # negative index wraps: back < size
 
-    def newest_first(self) -> list[float]:
-        """The contents by age: entry j was pushed j pushes ago (0: the newest)."""
-        values, head = self.values, self.head
-        return [values[head - j] for j in range(self.size)]
+    def chronological(self) -> list[float]:
+        """The contents oldest first: entry i was pushed ``size - 1 - i`` pushes ago."""
+        values, oldest = self.values, self.head - self.back
+        return [values[oldest + i] for i in range(self.size)]   # negative indices wrap
 
-    def set_newest_first(self, contents: Sequence[float]) -> None:
-        values, head = self.values, self.head
-        for j, value in enumerate(contents):
-            values[head - j] = value
+    def set_chronological(self, contents: Sequence[float]) -> None:
+        values, oldest = self.values, self.head - self.back
+        for i, value in enumerate(contents):
+            values[oldest + i] = value
 
 
 def _compile_probes(probes: list[tuple[int, int]]):
@@ -391,7 +391,11 @@ class FixedStepAlgorithm:
            a link without delay line by a component that steps before its producer, or under
            Jacobi), by component in stepping order and output in declaration order;
         3. ``(connection, "delay line", back + 1)`` for each delay line, in the order the
-           connections were planned: entry j is the value pushed j steps ago (newest first).
+           connections were planned, oldest first: entry i is the value pushed
+           ``back - i`` steps ago, so a step shifts every entry one place older (the oldest
+           falls out, the producer's new output is appended). The consumer reads entry 0
+           during the next step if it reads before its producer pushes (it steps first, or
+           Jacobi), else entry 1.
 
         Call it after `setup` (a component's vector length may only be known then).
         """
@@ -410,7 +414,7 @@ class FixedStepAlgorithm:
             vector += unit.component.state_vector()
         vector += [float(self._units[u].last[i]) for u, i in self._held]
         for line, *_ in self._lines:
-            vector += line.newest_first()
+            vector += line.chronological()
         return vector
 
     def set_state_vector(self, values: Sequence[float]) -> None:
@@ -439,5 +443,5 @@ class FixedStepAlgorithm:
             unit.last[i] = values[at]
             at += 1
         for line, *_ in self._lines:
-            line.set_newest_first(values[at:at + line.size])
+            line.set_chronological(values[at:at + line.size])
             at += line.size

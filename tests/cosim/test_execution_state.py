@@ -48,11 +48,12 @@ def counter_identity(order, algorithm, n=20) -> System:
 @pytest.mark.parametrize("order, algorithm, size", [
     (["counter", "id"], "gauss-seidel", 4), (["counter", "id"], "jacobi", 3),
     (["id", "counter"], "gauss-seidel", 3), (["id", "counter"], "jacobi", 3)])
-def test_delay_line_contents_are_the_last_pushes_newest_first(order, algorithm, size):
-    """After 5 steps the counter (y = k after step k) has pushed 0..4: the line holds 4, 3, 2
-    (and 1 where the consumer reads after the producer's push), newest first. The entry 2.0 is
-    what id reads at step 5 (id.y = 5 - 3): set to 99 through the state vector, id.y at sample
-    5 is 99, and sample 6 is 3 again (the line's other entries untouched)."""
+def test_delay_line_contents_are_the_last_pushes_oldest_first(order, algorithm, size):
+    """After 5 steps the counter (y = k after step k) has pushed 0..4: the line holds (1 where
+    the consumer reads after the producer's push,) 2, 3, 4, oldest first. The entry 2.0 is
+    what id reads at step 5 (id.y = 5 - 3): entry 0 when id reads before the push, 1 after.
+    Set to 99 through the state vector, id.y at sample 5 is 99, and sample 6 is 3 again (the
+    line's other entries untouched)."""
     execution = quiet_execution(counter_identity(order, algorithm))
     execution.prepare()
     assert execution.advance(5) is None and execution.step_index == 5
@@ -60,8 +61,8 @@ def test_delay_line_contents_are_the_last_pushes_newest_first(order, algorithm, 
     line = ("counter.y -> id.u", "delay line", size)
     assert algorithm_.state_layout()[-1] == line
     vector = algorithm_.state_vector()
-    assert vector[-size:] == [4.0, 3.0, 2.0, 1.0][:size]
-    vector[len(vector) - size + 2] = 99.0
+    assert vector[-size:] == [1.0, 2.0, 3.0, 4.0][-size:]
+    vector[len(vector) - 3] = 99.0
     algorithm_.set_state_vector(vector)
     assert execution.advance(100) == "complete"
     y = execution.finish().column("id.y")
@@ -76,7 +77,7 @@ def test_saved_delay_line_replays_exactly_after_the_run_went_on():
     execution = quiet_execution(system)
     execution.prepare()
     execution.advance(7)
-    assert execution.algorithm.state_vector()[-4:] == [6.0, 5.0, 4.0, 3.0]
+    assert execution.algorithm.state_vector()[-4:] == [3.0, 4.0, 5.0, 6.0]
     state = pickle.loads(pickle.dumps(execution.save()))
     assert state.step == 7
     first = (execution.advance(100), execution.finish())
