@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import textwrap
 import warnings
@@ -11,7 +12,7 @@ import pytest
 
 pythonfmu = pytest.importorskip("pythonfmu")
 
-from wavecosim.cosim.errors import ConfigurationError  # noqa: E402
+from wavecosim.cosim.errors import ConfigurationError, StateError  # noqa: E402
 from wavecosim.cosim.execution import Execution  # noqa: E402
 from wavecosim.cosim.fmu import FmuComponent  # noqa: E402
 from wavecosim.cosim.system import System  # noqa: E402
@@ -54,7 +55,8 @@ def fmu_path(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmu")
     script = folder / "wavecosim_test_fmu_gain_counter.py"
     script.write_text(textwrap.dedent(SCRIPT))
-    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True)
+    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True,
+                                          canSerializeFMUstate=True)
 
 
 def test_interface_from_model_description(fmu_path):
@@ -132,3 +134,81 @@ def test_failure_carries_fmu_log(fmu_path):
                                      "fmi2DoStep(t=0.2, h=0.1) failed: fmi2DoStep failed with status")
     assert "input u = 10000000.0 is out of range" in result.message
     assert system.components["f"]._unzipdir is None  # terminated, folder removed
+
+
+def variant(folder, class_name: str, extra: str = "", **flags):
+    """The test FMU's script under another class (and module) name, with `extra` appended."""
+    script = folder / f"wavecosim_test_fmu_{class_name.lower()}.py"
+    script.write_text(textwrap.dedent(SCRIPT).replace("WavecosimTestGainCounter", class_name)
+                      + textwrap.dedent(extra))
+    return pythonfmu.FmuBuilder.build_FMU(script, dest=folder, canGetAndSetFMUstate=True,
+                                          **flags)
+
+
+def stepped(name: str, path, **parameters) -> FmuComponent:
+    """An FMU component set up and stepped once from t = 0 with u = 2."""
+    fmu = FmuComponent(name, path, parameters=parameters)
+    fmu.setup(0.0, 0.1)
+    fmu.exit_initialization()
+    fmu.set_inputs([2.0])
+    fmu.do_step(0.0, 0.1)
+    return fmu
+
+
+def test_state_is_the_serialized_fmu_state_and_its_vector_its_json_floats(fmu_path):
+    """get_state is the serialized state (bytes, so it outlives the instance and pickles); the
+    state vector is its JSON's floats, here pythonfmu's variables u, gain, y, n; setting n
+    through the vector is what the FMU outputs next."""
+    fmu = stepped("f", fmu_path, gain=3.0)
+    try:
+        state = fmu.get_state()
+        assert isinstance(state, bytes) and json.loads(state) == {
+            "u": 2.0, "gain": 3.0, "y": 6.0, "n": 1.0}
+        assert fmu.state_vector() == [2.0, 3.0, 6.0, 1.0]
+        fmu.set_state_vector([2.0, 3.0, 6.0, 41.0])
+        assert fmu.get_outputs() == [6.0, 41.0]
+        fmu.do_step(0.1, 0.1)
+        assert fmu.get_outputs() == [6.0, 42.0]
+        with pytest.raises(StateError, match=r"component 'f': 3 values given for a state of 4"):
+            fmu.set_state_vector([1.0, 2.0, 3.0])
+        fmu.set_state(state)
+        assert fmu.get_outputs() == [6.0, 1.0]
+    finally:
+        fmu.terminate()
+
+
+def test_fmu_that_cannot_serialize_its_state_is_refused_naming_the_flag(tmp_path):
+    """canSerializeFMUstate false (pythonfmu's default): get_state and set_state name the
+    component, the FMU and the flag."""
+    fmu = FmuComponent("g", variant(tmp_path, "WavecosimTestUnserializable"))
+    fmu.setup(0.0, 0.1)
+    try:
+        message = (r"component 'g': cannot save the state of WavecosimTestUnserializable.fmu: "
+                   r"its model description says canSerializeFMUstate = false")
+        with pytest.raises(StateError, match=message):
+            fmu.get_state()
+        with pytest.raises(StateError, match="cannot restore the state"):
+            fmu.set_state(b"{}")
+    finally:
+        fmu.terminate()
+
+
+def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
+    """An FMU that serializes its state with pickle saves and restores it, but its state vector
+    is refused, naming the component and why."""
+    path = variant(tmp_path, "WavecosimTestPickledState", '''
+        import pickle
+        WavecosimTestPickledState._fmu_state_to_bytes = staticmethod(pickle.dumps)
+        WavecosimTestPickledState._fmu_state_from_bytes = staticmethod(pickle.loads)
+        ''', canSerializeFMUstate=True)
+    fmu = stepped("p", path)
+    try:
+        state = fmu.get_state()
+        fmu.do_step(0.1, 0.1)
+        fmu.set_state(state)
+        assert fmu.get_outputs() == [2.0, 1.0]
+        with pytest.raises(StateError, match=r"component 'p': the serialized state of "
+                                             r"WavecosimTestPickledState.fmu is not JSON"):
+            fmu.state_vector()
+    finally:
+        fmu.terminate()
