@@ -28,7 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["Segment", "MacroStepMap", "Linearization", "jacobian", "rest_state", "spectrum",
+__all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "jacobian", "rest_state", "spectrum",
            "linearize", "LinearizationError"]
 
 
@@ -159,6 +159,12 @@ def spectrum(A, k: int = 8) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev))][:k]
 
 
+#: An eigenvalue within this distance of the unit circle counts as a neutral mode (per step; a
+#: growth rate of at most 1e-7/h = 1e-3 1/s at h = 0.1 ms): a family of rest states, such as
+#: the position drift a wave channel leaves free, not a mode that grows or decays.
+NEUTRAL_TOL = 1e-7
+
+
 @dataclass
 class Linearization:
     """The linearization of a co-simulation about its rest state.
@@ -166,12 +172,17 @@ class Linearization:
     Attributes
     ----------
     rho : float
-        Spectral radius of ``A``.
+        Spectral radius of ``A`` (neutral modes included).
+    rho_modes : float
+        The largest eigenvalue magnitude once the neutral modes are set aside: what decides
+        the verdict.
     growth_rate : float
-        ``ln(rho)/h``, 1/s: the envelope of the dominant mode grows (> 0) or decays (< 0) as
-        ``exp(growth_rate t)``.
+        ``ln(rho_modes)/h``, 1/s: the envelope of the dominant mode grows (> 0) or decays (< 0)
+        as ``exp(growth_rate t)``.
     frequency : float
-        ``|arg lambda|/(2 pi h)`` of the dominant eigenvalue, Hz.
+        ``|arg lambda|/(2 pi h)`` of that mode, Hz.
+    neutral_modes : int
+        Eigenvalues within `NEUTRAL_TOL` of the unit circle.
     eigenvalues : ndarray
         The largest ones, largest magnitude first.
     size : int
@@ -182,8 +193,10 @@ class Linearization:
     """
 
     rho: float
+    rho_modes: float
     growth_rate: float
     frequency: float
+    neutral_modes: int
     eigenvalues: np.ndarray
     size: int
     step: float
@@ -191,27 +204,64 @@ class Linearization:
 
     @property
     def verdict(self) -> str:
-        """``"converges"`` (rho < 1) or ``"diverges"`` (rho > 1; exactly 1: ``"marginal"``)."""
-        return "converges" if self.rho < 1.0 else ("diverges" if self.rho > 1.0 else "marginal")
+        """``"converges"`` (every mode but the neutral ones inside the unit circle) or
+        ``"diverges"``."""
+        return "converges" if self.rho_modes < 1.0 else "diverges"
 
     def as_dict(self, eigenvalues: bool = False) -> dict:
-        out = {"rho": self.rho, "growth_rate": self.growth_rate, "frequency": self.frequency,
+        out = {"rho": self.rho, "rho_modes": self.rho_modes, "growth_rate": self.growth_rate,
+               "frequency": self.frequency, "neutral_modes": self.neutral_modes,
                "verdict": self.verdict, "state_size": self.size, "step": self.step}
         if eigenvalues:
             out["eigenvalues"] = [[float(z.real), float(z.imag)] for z in self.eigenvalues]
         return out
 
 
-def linearize(phi: MacroStepMap, x0: np.ndarray | None = None, *, k: int = 8,
+def linearize(phi: MacroStepMap, x0: np.ndarray | None = None, *, k: int = 24,
               eps: float = 1e-6, tol: float = 1e-11) -> Linearization:
     """Rest state (Newton from ``x0``, default the map's current state), ``A`` and its
     spectrum."""
     x0 = phi.state() if x0 is None else x0
     x = rest_state(phi, x0, tol=tol, eps=eps)
     ev = spectrum(jacobian(phi, x, eps), k)
-    lam = complex(ev[0]) if len(ev) else 0j
-    rho = abs(lam)
+    neutral = np.abs(np.abs(ev) - 1.0) <= NEUTRAL_TOL
+    modes = ev[~neutral]
+    lam = complex(modes[0]) if len(modes) else 0j
     h = phi.step
-    return Linearization(rho=rho, growth_rate=math.log(rho) / h if rho > 0 else -math.inf,
-                         frequency=abs(cmath.phase(lam)) / (2 * math.pi * h), eigenvalues=ev,
-                         size=len(x), step=h, rest=x)
+    rho_modes = abs(lam)
+    return Linearization(
+        rho=float(abs(ev[0])) if len(ev) else 0.0, rho_modes=rho_modes,
+        growth_rate=math.log(rho_modes) / h if rho_modes > 0 else -math.inf,
+        frequency=abs(cmath.phase(lam)) / (2 * math.pi * h), neutral_modes=int(neutral.sum()),
+        eigenvalues=ev[:8], size=len(x), step=h, rest=x)
+
+
+class ExecutionMap:
+    """An execution's macro step as a :class:`MacroStepMap`.
+
+    The execution (not yet run) is prepared and its state saved; ``advance(x)`` restores that
+    state, sets the state vector ``x`` (`FixedStepAlgorithm.set_state_vector`) and takes one
+    step, so every call starts from the same communication point: the map is the same each
+    time. A delay line's first two entries (oldest first) are the ones a consumer may read.
+    """
+
+    def __init__(self, execution):
+        execution.prepare()
+        self.execution = execution
+        self._base = execution.save()
+        self._algorithm = execution.algorithm
+        self.step = execution.system.step
+        self.layout = [Segment(owner, name, length, shift=name == "delay line",
+                               reads=(0, 1) if name == "delay line" else ())
+                       for owner, name, length in self._algorithm.state_layout()]
+
+    def state(self) -> np.ndarray:
+        return np.array(self._algorithm.state_vector(), dtype=float)
+
+    def advance(self, x: np.ndarray) -> np.ndarray:
+        self.execution.restore(self._base)
+        self._algorithm.set_state_vector(x)
+        status = self.execution.advance(1)
+        if status == "failed":
+            raise LinearizationError(f"the macro step failed: {self.execution.finish().message}")
+        return np.array(self._algorithm.state_vector(), dtype=float)

@@ -28,6 +28,7 @@ EXAMPLES = """examples:
   wavecosim validate
   wavecosim export-ssp fig13 --out fig13.ssp && wavecosim run fig13.ssp
   wavecosim sweep fig13 --grid b=5,10,20 --grid T_d=0.002:0.02:10 --out sweep
+  wavecosim stability fig8
   wavecosim critical-delay fig8 --between 0:0.05
   wavecosim bench
 """
@@ -45,7 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for add in (commands.add_scenarios, commands.add_build, commands.add_parameters,
                 runs.add_run, commands.add_export_ssp, runs.add_reproduce,
-                commands.add_validate, add_sweep_commands, commands.add_bench):
+                commands.add_validate, commands.add_stability, add_sweep_commands,
+                commands.add_bench):
         add(sub)
     return ap
 

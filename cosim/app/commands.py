@@ -1,5 +1,5 @@
 """The sub-commands that do not run scenarios: ``scenarios``, ``parameters``, ``build``,
-``validate``, ``export-ssp`` and ``bench`` (each ``add_*`` registers one on the parser of
+``validate``, ``export-ssp``, ``stability`` and ``bench`` (each ``add_*`` registers one on the parser of
 `cli`, each ``cmd_*`` carries it out and returns the exit status)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 from .options import add_bench_options, add_command, parse_overrides
 
 __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_export_ssp",
-           "add_bench"]
+           "add_bench", "add_stability"]
 
 
 def cmd_scenarios(args) -> int:
@@ -186,3 +186,60 @@ def add_bench(sub) -> None:
         examples=["wavecosim bench --repeat 3 --out bench.json"])
     add_bench_options(be)
     be.set_defaults(func=cmd_bench)
+
+
+def cmd_stability(args) -> int:
+    import json
+
+    from ..files import atomic_write
+    from .scenarios import find_scenario
+    from .stability import scenario_linearization
+    scenario = find_scenario(args.scenario)
+    lin = scenario_linearization(scenario, parse_overrides(args.set), at=args.at,
+                                 backend=args.backend, fmu_dir=args.fmus)
+    report = {"scenario": scenario.name, "at": args.at, "backend": args.backend,
+              "overrides": parse_overrides(args.set), **lin.as_dict(args.eigenvalues)}
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write(out / f"{scenario.name}.stability.json",
+                     lambda f: f.write(json.dumps(report, indent=1) + "\n"))
+    if args.json:
+        print(json.dumps(report, indent=1))
+    else:
+        print(f"{scenario.name}, linearized at the rest state at the {args.at} "
+              f"({lin.size} states, h = {lin.step:g} s): {lin.verdict}\n"
+              f"  spectral radius {lin.rho:.12g}"
+              + (f" ({lin.neutral_modes} neutral mode(s) set aside: {lin.rho_modes:.12g})"
+                 if lin.neutral_modes else "")
+              + f"\n  growth rate {lin.growth_rate:.6g} 1/s, dominant frequency "
+              f"{lin.frequency:.6g} Hz")
+        if args.eigenvalues:
+            for z in lin.eigenvalues:
+                print(f"  {z.real:+.12f} {z.imag:+.12f}j  |{abs(z):.12f}|")
+    return 0
+
+
+def add_stability(sub) -> None:
+    from .options import add_run_options
+    from .stability import AT
+    st = add_command(
+        sub, "stability",
+        help="linearize a scenario about its rest state: spectral radius, growth rate, verdict",
+        description="Find the scenario's rest state at the target (or at the start) by Newton on "
+                    "one macro step, linearize the step about it (every component's state and "
+                    "every delay line), and print the spectral radius, the growth rate "
+                    "ln(rho)/h and the dominant frequency, and the verdict. Neutral modes "
+                    "(|lambda| = 1 to 1e-7: a family of rest states, such as the position drift "
+                    "a wave channel leaves free) are set aside for the verdict.",
+        examples=["wavecosim stability fig8", "wavecosim stability fig13 --set T_d=0.02 --json",
+                  "wavecosim stability fig9 --set M_v=0.001 --eigenvalues"])
+    st.add_argument("scenario", help="scenario name or alias")
+    st.add_argument("--at", choices=AT, default=AT[0],
+                    help="the rest state at the target (default) or at the start")
+    st.add_argument("--json", action="store_true", help="print the numbers as JSON")
+    st.add_argument("--eigenvalues", action="store_true", help="also the largest eigenvalues")
+    st.add_argument("--out", default=None, metavar="DIR",
+                    help="also write DIR/<scenario>.stability.json")
+    add_run_options(st, "override a parameter, e.g. --set T_d=0.004")
+    st.set_defaults(func=cmd_stability)

@@ -1,0 +1,68 @@
+"""The linearized stability of a scenario (SPEC section 10): its rest state at the target (or at
+the start), the spectral radius of one macro step about it, the growth rate and frequency of the
+dominant mode.
+
+The rest state at the target is found by Newton (`cosim.linearize`) from a guess built by the
+same wiring: the scenario started at rest at the target's joint angles (`q0` = the inverse
+kinematics of the target, no step), whose consistent start puts every controller and delay line
+at that equilibrium. "At the start" is the scenario without its step, whose start is a rest
+state. Either backend: the FMU and in-process state vectors have the same layout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from ...controllers.task import inverse_kinematics, target_pose
+from ...plant import PlanarArm
+from ..linearize import ExecutionMap, Linearization, linearize
+from .scenarios import Scenario, build, find_scenario, resolve_parameters
+
+__all__ = ["AT", "scenario_linearization"]
+
+#: Where the linearization is taken: the rest state at the target, or at the start.
+AT = ("target", "start")
+
+
+def _guess_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> dict:
+    """Overrides that start the scenario at rest at its target: q0 reaching the target."""
+    p = resolve_parameters(scenario, overrides)
+    arm = PlanarArm(p["l"], p["m"], p["g0"])
+    r_d = target_pose(arm.forward_kinematics(p["q0"]), p["r_step"])
+    return {**overrides, "q0": inverse_kinematics(arm, r_d, p["q0"]),
+            "r_step": [0.0] * len(p["r_step"])}
+
+
+def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
+                           *, at: str = "target", backend: str = "inprocess",
+                           fmu_dir=None) -> Linearization:
+    """The linearization of ``scenario`` (with ``overrides``) about its rest state ``at``.
+
+    Raises
+    ------
+    ValueError
+        For ``at`` not in :data:`AT`.
+    cosim.linearize.LinearizationError
+        If no rest state is found (the message says the residual).
+    """
+    if at not in AT:
+        raise ValueError(f"at = {at!r}: expected one of {', '.join(AT)}")
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    overrides = dict(overrides or {})
+    if at == "start":
+        p = resolve_parameters(scenario, overrides)
+        overrides["r_step"] = [0.0] * len(p["r_step"])
+        guess_overrides = overrides
+    else:
+        guess_overrides = _guess_overrides(scenario, overrides)
+    guess = ExecutionMap(build(scenario, guess_overrides, backend, fmu_dir).execution())
+    try:
+        x0 = guess.state()
+    finally:
+        guess.execution.finish()
+    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
+    try:
+        return linearize(phi, x0)
+    finally:
+        phi.execution.finish()

@@ -1,0 +1,104 @@
+"""The linearized co-simulation (``wavecosim stability``, SPEC section 10) against the nonlinear
+runs it predicts, and the same numbers from both backends."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wavecosim.controllers.task import target_pose
+from wavecosim.cosim.app.scenarios import build, find_scenario
+from wavecosim.cosim.app.stability import _guess_overrides, scenario_linearization
+from wavecosim.cosim.linearize import NEUTRAL_TOL, ExecutionMap, jacobian
+from wavecosim.plant import PlanarArm
+
+
+@pytest.mark.parametrize("name, overrides", [("fig8", {}), ("fig13", {})])
+def test_both_backends_give_the_same_numbers(fmu_dir, name, overrides):
+    """rho, the growth rate and the frequency from the FMUs equal the in-process ones to 1e-6
+    relative (the state vectors are the same: they agree exactly here)."""
+    a = scenario_linearization(name, overrides, backend="inprocess")
+    b = scenario_linearization(name, overrides, backend="fmu", fmu_dir=fmu_dir)
+    for key in ("rho", "rho_modes", "growth_rate", "frequency"):
+        x, y = getattr(a, key), getattr(b, key)
+        assert abs(x - y) <= 1e-6 * max(abs(x), 1e-12), key
+    assert (a.size, a.neutral_modes, a.verdict) == (b.size, b.neutral_modes, b.verdict)
+
+
+def _nonlinear_rate(name, overrides, steps, scale):
+    """The linearization, and the growth rate (1/s) of a run of the real co-simulation started
+    at the rest state displaced by `scale` along the dominant non-neutral mode: a least-squares
+    line through log |x_k - x*| over the run."""
+    lin = scenario_linearization(name, overrides)
+    scenario = find_scenario(name)
+    phi = ExecutionMap(build(scenario, overrides, "inprocess").execution())
+    A = jacobian(phi, lin.rest).toarray()
+    w, V = np.linalg.eig(A)
+    modes = np.flatnonzero(np.abs(np.abs(w) - 1) > NEUTRAL_TOL)
+    v = V[:, modes[np.argmax(np.abs(w[modes]))]].real
+    ex, algorithm = phi.execution, phi.execution.algorithm
+    algorithm.set_state_vector(lin.rest + scale * v / np.max(np.abs(v)))
+    dist = []
+    for _ in range(steps):
+        ex.advance(1)
+        dist.append(np.linalg.norm(np.array(algorithm.state_vector()) - lin.rest))
+    ex.finish()
+    t = np.arange(1, steps + 1) * lin.step
+    return lin, np.polyfit(t, np.log(dist), 1)[0]
+
+
+@pytest.mark.parametrize("name, overrides, steps, scale, verdict", [
+    ("fig8", {"T_d": 0.003}, 3000, 1e-6, "converges"),       # law (3) "on C#1", stable
+    ("fig8", {}, 2000, 1e-7, "diverges"),                     # Fig. 8, 6 ms
+    ("fig13", {}, 3000, 1e-6, "converges"),                   # the wave loop, Section VI
+    ("fig9", {"M_v": 0.001}, 6, 1e-10, "diverges"),           # Section V, tiny virtual inertia
+])
+def test_runs_grow_or_decay_at_the_predicted_rate(name, overrides, steps, scale, verdict):
+    """Started from the rest state with a small perturbation, the nonlinear co-simulation grows
+    or decays at the linearization's rate ln(rho)/h to within 10 %."""
+    lin, rate = _nonlinear_rate(name, overrides, steps, scale)
+    assert lin.verdict == verdict
+    assert abs(rate - lin.growth_rate) <= 0.10 * abs(lin.growth_rate), (rate, lin.growth_rate)
+
+
+def test_wave_channel_has_one_neutral_mode_and_law_3_none():
+    """The wave loop's rest state is one of a family (the position drift a wave channel leaves
+    free): one eigenvalue on the unit circle to 1e-7, set aside for the verdict; law (3) has
+    none, and its spectral radius is the verdict's."""
+    wave = scenario_linearization("fig13")
+    law = scenario_linearization("fig8", {"T_d": 0.003})
+    assert wave.neutral_modes == 1 and abs(wave.rho - 1) <= NEUTRAL_TOL and wave.rho_modes < 1
+    assert law.neutral_modes == 0 and law.rho == law.rho_modes < 1
+
+
+def test_the_guess_starts_at_rest_at_the_target():
+    """The guess of the rest state (q0 = inverse kinematics of the target, no step) puts the
+    tip on the target to 1e-12."""
+    over = _guess_overrides(find_scenario("fig8"), {})
+    assert over["r_step"] == [0.0, 0.0, 0.0]
+    arm = PlanarArm.preset()
+    q0 = [75 * math.pi / 180, -math.pi / 2, -math.pi / 4]
+    r_d = target_pose(arm.forward_kinematics(q0), [0.1, 0.0, 0.0])
+    assert max(abs(a - b) for a, b in zip(arm.forward_kinematics(over["q0"]), r_d)) < 1e-12
+
+
+def test_stability_command_prints_and_writes_the_numbers(tmp_path):
+    """``wavecosim stability fig8 --json --out DIR``: exit 0, the JSON printed equals the file
+    and the in-process linearization; a bad --at is refused by argparse (exit 2)."""
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "stability", "fig8", "--backend",
+                          "inprocess", "--json", "--out", str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    printed = json.loads(out.stdout)
+    assert printed == json.loads((tmp_path / "reference-law-on-c1.stability.json").read_text())
+    lin = scenario_linearization("fig8")
+    assert printed["verdict"] == "diverges" and printed["rho"] == lin.rho
+    assert printed["growth_rate"] == pytest.approx(23.75, abs=0.05)
+    bad = subprocess.run([sys.executable, "-m", "wavecosim", "stability", "fig8", "--at", "end"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "invalid choice: 'end'" in bad.stderr
