@@ -265,3 +265,85 @@ class ExecutionMap:
         if status == "failed":
             raise LinearizationError(f"the macro step failed: {self.execution.finish().message}")
         return np.array(self._algorithm.state_vector(), dtype=float)
+
+
+def _blocks(A, layout: Sequence[Segment]):
+    """``A`` split into the core (every non-line entry) and, per delay line, its read entries
+    and its newest entry (the one a step pushes): the pieces of the reduced eigenproblem."""
+    A = A.tocsr()
+    core, lines, start = [], [], 0
+    for seg in layout:
+        idx = list(range(start, start + seg.length))
+        if seg.shift:
+            lines.append((idx, seg.reads))
+        else:
+            core += idx
+        start += seg.length
+    return A, core, lines
+
+
+def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
+                   samples: int | None = None) -> int:
+    """The number of eigenvalues of ``A`` of magnitude above ``radius``, without forming the
+    spectrum: the argument principle on the circle ``|z| = radius`` applied to the eigenproblem
+    reduced to the core and one unknown per delay line.
+
+    A delay line of S entries (oldest first) only shifts, so an eigenvector's line entries are
+    ``e_i = z^i e_0``, the read entries are ``z^r e_0`` and the push is ``z^S e_0``: the
+    eigenvalues are the zeros of ``det M(z)``, ``M`` of size (core + lines), polynomial in z of
+    total degree ``n`` (the size of ``A``). With the core's own eigen-decomposition the
+    determinant reduces further to the lines' Schur complement, so each point of the circle
+    costs a few small products. Zeros inside the circle = winding number of ``det M``; the
+    circle is sampled adaptively wherever the phase turns fast (a zero or a core eigenvalue
+    near it). The default radius counts modes growing faster than ``ln(1 + 1e-5)/h`` (0.1
+    1/s at h = 0.1 ms) as unstable.
+    """
+    A, core, lines = _blocks(A, layout)
+    n = A.shape[0]
+    Acc = A[core][:, core].toarray()
+    mu, V = np.linalg.eig(Acc)
+    Vinv = np.linalg.inv(V)
+    m = len(lines)
+    # per line j: the column pieces of its reads (core rows, push rows) and its push row
+    push = [idx[-1] for idx, _ in lines]
+    size = [len(idx) for idx, _ in lines]
+    A_pc = A[push][:, core].toarray()                                  # m x nc
+    # per line k and read entry r: z^r times (core rows, push rows) of that entry's column
+    reads = [[(r, A[core, idx[r]].toarray().ravel() @ Vinv.T, A[push, idx[r]].toarray().ravel())
+              for r in rd if r < len(idx)] for idx, rd in lines]
+    VtApc = V.T @ A_pc.T                                                 # nc x m
+
+    def det_s(z: np.ndarray) -> np.ndarray:
+        """det of the lines' Schur complement S(z) = diag(z^S) - A_pp(z) - A_pc (zI - A_cc)^-1
+        A_cp(z), at every z of a vector."""
+        zc = z[:, None]
+        inv = 1.0 / (zc - mu[None, :])                                  # N x nc
+        S = np.zeros((len(z), m, m), dtype=complex)
+        for k in range(m):
+            w = np.zeros((len(z), len(core)), dtype=complex)
+            for r, c_core, c_push in reads[k]:
+                zr = zc ** r
+                w += zr * c_core[None, :]
+                S[:, :, k] -= zr * c_push[None, :]
+            S[:, :, k] -= (w * inv) @ VtApc
+            S[:, k, k] += z ** size[k]
+        return np.linalg.det(S) if m else np.ones(len(z), dtype=complex)
+
+    N = samples or max(256, 4 * n)
+    a = np.linspace(0.0, 2 * np.pi, N + 1)
+    fa = det_s(radius * np.exp(1j * a))
+    lo, hi, flo, fhi = a[:-1], a[1:], fa[:-1], fa[1:]
+    winding = 0.0
+    # refine, level by level, every interval whose phase turns by more than pi/4 (a zero or a
+    # pole of the complement nearby)
+    while len(lo):
+        step = np.angle(fhi / flo)
+        done = (np.abs(step) <= np.pi / 4) | (hi - lo < 1e-13)
+        winding += float(np.sum(step[done]))
+        lo, hi, flo, fhi = lo[~done], hi[~done], flo[~done], fhi[~done]
+        mid = 0.5 * (lo + hi)
+        fmid = det_s(radius * np.exp(1j * mid))
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+        flo, fhi = np.concatenate([flo, fmid]), np.concatenate([fmid, fhi])
+    inside = int(np.sum(np.abs(mu) < radius)) + int(round(winding / (2 * np.pi)))
+    return n - inside

@@ -82,3 +82,16 @@ def test_no_rest_state_is_a_clear_error():
             return x + 1.0
     with pytest.raises(LinearizationError, match=r"no rest state: Newton's residual"):
         rest_state(Drift(0.9, 0.0, 0), np.zeros(1), max_iter=3)
+
+
+@pytest.mark.parametrize("a, g, D", [(0.9, 0.05, 1), (0.99, 0.02, 30), (0.99, 0.2, 30),
+                                     (0.999, 0.01, 500), (0.999, 0.05, 400)])
+def test_unstable_modes_counts_the_roots_outside_the_circle(a, g, D):
+    """The argument-principle count of eigenvalues outside |z| = 1 + 1e-5 equals the count of
+    characteristic roots outside it (numpy.roots), for stable and unstable loops up to 500
+    steps of delay."""
+    from wavecosim.cosim.linearize import unstable_modes
+    loop = DelayedLoop(a, g, D, c=0.02)
+    x = rest_state(loop, np.zeros(1 + D))
+    expected = int(np.sum(np.abs(loop.roots()) > 1 + 1e-5))
+    assert unstable_modes(jacobian(loop, x), loop.layout) == expected
