@@ -1,7 +1,8 @@
 """Figures laid out like the paper's, the metrics table, and a self-contained HTML report.
 
-Plotting only: every number shown comes from a run's result table or from
-`controllers.metrics.run_metrics`. matplotlib is imported inside the functions that draw.
+Plotting and wording only: every number shown comes from a run's result table or from
+`controllers.metrics.run_metrics` (the verdict: `controllers.metrics.run_verdict`). matplotlib
+is imported inside the functions that draw.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..files import atomic_write
 from ..result import Result
 
 __all__ = ["FIGURES", "PaperFigure", "draw_run", "draw_paper_figure", "write_report",
-           "metrics_rows", "write_metrics"]
+           "metrics_rows", "write_metrics", "describe_verdict", "verdict_cell"]
 
 
 @dataclass(frozen=True)
@@ -146,33 +147,99 @@ def _fmt(x, unit="", digits=4) -> str:
     return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
 
 
+_UNITS = {"x": "m", "y": "m", "phi": "rad"}
+
+
+def _amplitudes(amplitude: Mapping[str, float]) -> str:
+    return ", ".join(f"{a} {v:.3g} {_UNITS.get(a, '')}".rstrip() for a, v in amplitude.items())
+
+
+def describe_verdict(v: Mapping, t_end: float | None = None) -> str:
+    """A run's verdict in words, with its evidence (``v``: what `run_verdict` or `run_metrics`
+    returned), e.g. "not converged at t = 8 s: sustained oscillation, period 53.5 ms, ..."."""
+    at = "" if t_end is None else f" at t = {t_end:.6g} s"
+    verdict, ev = v.get("verdict"), v.get("evidence") or {}
+    if verdict is None:
+        return f"complete{at} (no verdict: the tip pose and joint speeds were not recorded)"
+    if verdict == "converged":
+        w = ev["window"]
+        worst = max(ev["error_spread"].values())
+        return (f"converged{at} (at rest over the last {w[1] - w[0]:.3g} s: errors within "
+                f"{worst:.2g} m or rad of a constant, joints below {ev['max_speed']:.2g} rad/s)")
+    if verdict != "not-converged":
+        return f"{verdict}{at}"
+    rate, period = ev.get("envelope_rate"), ev.get("period")
+    rate_text = "not fitted" if rate is None else f"{rate:+.3g} 1/s"
+    period_text = "" if period is None else f", period {period * 1e3:.3g} ms"
+    short = "" if ev.get("full_window") else " (the run is shorter than the window)"
+    if ev["trend"] == "sustained":
+        return (f"not converged{at}: sustained oscillation{period_text}, amplitude "
+                f"{_amplitudes(ev['amplitude'])} (envelope rate {rate_text}, from "
+                f"{ev['axis']}){short}")
+    return (f"not converged{at}: error envelope still {ev['trend']} at {rate_text} (from "
+            f"{ev['axis']}{period_text}){short}")
+
+
+def verdict_cell(v: Mapping) -> str:
+    """The verdict as a table cell: the word, and for a run that did not converge its trend
+    and numbers ("not converged: sustained, 53.5 ms, y 0.311 m")."""
+    verdict, ev = v.get("verdict"), v.get("evidence") or {}
+    if verdict is None:
+        return "-"
+    if verdict != "not-converged":
+        return verdict
+    rate, period = ev.get("envelope_rate"), ev.get("period")
+    if ev["trend"] == "sustained":
+        amp = ev["amplitude"]
+        axis = "y" if "y" in amp else ev["axis"]
+        text = f"not converged: sustained, {axis} {amp[axis]:.3g} {_UNITS.get(axis, '')}".rstrip()
+        return text + ("" if period is None else f", {period * 1e3:.3g} ms")
+    return f"not converged: {ev['trend']}" + ("" if rate is None else f", {rate:+.3g} 1/s")
+
+
 METRIC_COLUMNS = (
-    ("stable", "stable", ""), ("diverged_at", "diverged at", "s"),
+    ("verdict", "verdict", ""), ("diverged_at", "diverged at", "s"),
     ("settling_time_x", "settling x (2 %)", "s"), ("overshoot_x", "overshoot x", "m"),
     ("peak_abs_y", "max abs e_y", "m"), ("peak_abs_phi", "max abs e_phi", "rad"),
     ("steady_y", "final e_y", "m"), ("min_channel_energy", "min channel energy", "J"),
     ("qv_minus_q2_ratio", "(q_v - q2) / (K_c^-1 g_2)", ""),
 )
 
+#: Raw columns of ``metrics.csv`` after those of :data:`METRIC_COLUMNS`: the verdict's evidence.
+EVIDENCE_COLUMNS = ("stable", "trend", "envelope_rate", "period", "amplitude_x", "amplitude_y",
+                    "amplitude_phi")
+
+
+def _value(m: Mapping, key: str):
+    """A metric, or a field of the verdict's evidence, by its column name."""
+    ev = m.get("evidence") or {}
+    if key == "steady_y":
+        return (m.get("steady_state") or {}).get("y")
+    if key in ("trend", "envelope_rate", "period"):
+        return ev.get(key)
+    if key.startswith("amplitude_"):
+        return (ev.get("amplitude") or {}).get(key[len("amplitude_"):])
+    return m.get(key)
+
 
 def metrics_rows(metrics: Mapping[str, dict]) -> list[list[str]]:
     """One row of formatted values per scenario, in METRIC_COLUMNS order."""
     rows = []
     for name, m in metrics.items():
-        values = dict(m)
-        values["steady_y"] = (m.get("steady_state") or {}).get("y")
-        rows.append([name] + [_fmt(values.get(key), unit, 7 if key.endswith("ratio") else 4)
+        rows.append([name] + [verdict_cell(m) if key == "verdict" else
+                              _fmt(_value(m, key), unit, 7 if key.endswith("ratio") else 4)
                               for key, _, unit in METRIC_COLUMNS])
     return rows
 
 
 def write_metrics(metrics: Mapping[str, dict], out: Path) -> tuple[Path, Path]:
-    """``metrics.csv`` (raw numbers) and ``metrics.md`` (formatted table)."""
-    keys = [k for k, _, _ in METRIC_COLUMNS]
+    """``metrics.csv`` (raw numbers, the verdict's evidence after them) and ``metrics.md``
+    (formatted table)."""
+    keys = [k for k, _, _ in METRIC_COLUMNS] + list(EVIDENCE_COLUMNS)
 
     def raw(m, k):
-        v = (m.get("steady_state") or {}).get("y") if k == "steady_y" else m.get(k)
-        return "" if v is None else repr(v)
+        v = _value(m, k)
+        return "" if v is None else v if isinstance(v, str) else repr(v)
 
     csv = atomic_write(out / "metrics.csv", lambda f: f.write(
         "scenario," + ",".join(keys) + "\n"
@@ -191,21 +258,30 @@ def _img(path: Path) -> str:
 
 
 def _observed(figure: PaperFigure, m: dict) -> str:
-    if not m["stable"]:
+    if m["verdict"] == "diverged":
         return f"Diverged: stopped as unstable at t = {m['diverged_at']:.4g} s."
-    parts = []
-    if figure.signal == "joints":
+    if m["verdict"] != "converged":
+        text = describe_verdict(m)
+        parts = [text[0].upper() + text[1:] + "."]
+    elif figure.signal == "joints":
+        parts = ["Converged."]
         if "qv_minus_q2_ratio" in m:
             parts.append(f"Final q_v - q2 = {m['final_qv_minus_q2']:.5g} rad, "
                          f"{m['qv_minus_q2_ratio']:.5f} times K_c^-1 g_2 = "
                          f"{m['expected_qv_minus_q2']:.5g} rad.")
     else:
-        parts.append(f"True tip error settles within 2 % of the step after "
-                     f"{_fmt(m['settling_time_x'], 's')}; overshoot in x {_fmt(m['overshoot_x'], 'm')}; "
-                     f"peak |e_y| {_fmt(m['peak_abs_y'], 'm')}, peak |e_phi| "
-                     f"{_fmt(m['peak_abs_phi'], 'rad')}; final e_y {_fmt(m['steady_state']['y'], 'm')}.")
-    if "min_channel_energy" in m:
-        parts.append(f"Channel energy stays positive (minimum {m['min_channel_energy']:.4g} J).")
+        ev = m["evidence"]
+        parts = [f"Converged: at rest over the last {ev['window'][1] - ev['window'][0]:.3g} s "
+                 f"(errors within {max(ev['error_spread'].values()):.2g} m or rad of a constant, joints "
+                 f"below {ev['max_speed']:.2g} rad/s).",
+                 f"True tip error settles within 2 % of the step after "
+                 f"{_fmt(m['settling_time_x'], 's')}; overshoot in x {_fmt(m['overshoot_x'], 'm')}; "
+                 f"peak |e_y| {_fmt(m['peak_abs_y'], 'm')}, peak |e_phi| "
+                 f"{_fmt(m['peak_abs_phi'], 'rad')}; final e_y {_fmt(m['steady_state']['y'], 'm')}."]
+    if m.get("min_channel_energy") is not None:
+        parts.append(f"Channel energy stays positive (minimum {m['min_channel_energy']:.4g} J)."
+                     if m["min_channel_energy"] > 0 else
+                     f"Channel energy minimum {m['min_channel_energy']:.4g} J.")
     return " ".join(parts)
 
 
@@ -249,7 +325,13 @@ each figure, with what this run measured. Errors: black solid x [m], blue dashed
 phi [rad].</p>
 {''.join(cards)}
 <h2>Metrics</h2>
-<p>True tip error r_d - f(q); settling to within 2 % of the 0.1 m step in x.</p>
+<p>Verdict: <b>converged</b> when, over the final window, the true tip error stays within its
+tolerance of a constant (a steady sag is rest) and every joint is nearly still; <b>not
+converged</b> otherwise, with the trend of the error envelope (decaying, growing, or sustained:
+a limit cycle, with its amplitude and period); <b>diverged</b> when a limit stopped the run
+(tolerances: the <code>verdict_*</code> parameters, see <code>wavecosim parameters</code>).
+The step-response metrics are given for converged runs only. True tip error r_d - f(q);
+settling to within 2 % of the 0.1 m step in x.</p>
 <table><tr><th>scenario</th>{header}</tr>{rows}</table>
 <h2>How this was made</h2>
 <table>{meta_rows}</table>

@@ -71,14 +71,33 @@ def _run_interruptible(execution):
         signal.signal(signal.SIGINT, previous)
 
 
+def _loaded_verdict(result, settings, interrupted: bool) -> dict:
+    """The verdict of a system written out component by component, from its plant's tip pose
+    and joint speeds (``plant.x|y|phi``, ``plant.qd[i]``): the pose varies as the task error
+    does. ``verdict`` None when a completed run recorded neither."""
+    from ...controllers.metrics import run_verdict
+    status = "interrupted" if interrupted else result.status
+    pose = [f"plant.{a}" for a in ("x", "y", "phi")]
+    speeds = [c for c in result.columns if c.startswith("plant.qd[")]
+    if status == "complete" and not (all(c in result.columns for c in pose) and speeds):
+        return {"verdict": None, "stable": False, "evidence": None}
+    if status != "complete":
+        return run_verdict([], {}, [], status=status, **settings)
+    return run_verdict(result.column("time"), {c[6:]: result.column(c) for c in pose},
+                       [result.column(c) for c in speeds], status=status, **settings)
+
+
 def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
     from ..execution import Execution
     from .progress import Progress
+    from .report import describe_verdict
+    from .scenarios import verdict_settings
     progress = Progress(name, enabled=None if not args.quiet else False)
     if built is not None:
         execution = built.execution(extra_observers=[progress])
     else:
+        settings = verdict_settings(loaded.parameters)    # refused before the run, if bad
         execution = Execution(loaded.system, observers=[progress])
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -88,10 +107,14 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
     metrics = None
     if built is not None:
-        metrics = built.metrics(result)
+        metrics = built.metrics(result, interrupted=interrupted is not None)
+        verdict = metrics
         extra.update(built.summary(), metrics=metrics)
     else:
+        verdict = _loaded_verdict(result, settings, interrupted is not None)
         extra.update(scenario=None, parameters=loaded.parameters)
+    extra.update(verdict=verdict["verdict"], stable=verdict["stable"],
+                 evidence=verdict["evidence"])
     result.to_json(out / f"{name}.json", extra=extra)
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
@@ -104,7 +127,7 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
               f"false)", file=sys.stderr)
         raise interrupted
     if not args.quiet:
-        print(f"{name}: {result.status} at t = {result.t_end:.6g} s after {result.steps} steps "
+        print(f"{name}: {describe_verdict(verdict, result.t_end)}; {result.steps} steps "
               f"({wall:.2f} s wall); wrote {', '.join(map(str, written))}")
     if result.status == "unstable" and not args.quiet:
         print(f"  stopped as unstable: {result.message}")
@@ -148,8 +171,8 @@ def add_run(sub) -> None:
         sub, "run", help="run one scenario and write DIR/<scenario>.csv and .json",
         description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
                     "file) and write its result table DIR/<name>.csv (time first), "
-                    "DIR/<name>.json (stable, t_end, status, parameters, metrics, latencies, "
-                    "versions, wall time) and DIR/<name>.png (the paper's layout).",
+                    "DIR/<name>.json (verdict and its evidence, stable, t_end, status, "
+                    "parameters, metrics, latencies, versions, wall time) and DIR/<name>.png (the paper's layout).",
         examples=["wavecosim run fig13 --out out",
                   "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50"])
     run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "

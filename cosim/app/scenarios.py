@@ -40,7 +40,7 @@ __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARA
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
            "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
            "COMPONENT_TYPES", "BACKENDS", "fmu_component_types",
-           "inprocess_component_types"]
+           "inprocess_component_types", "verdict_settings"]
 
 RUN_PARAMETERS = ParameterSet("run", [
     Parameter("preset", "", "robot preset whose masses and lengths are the defaults",
@@ -53,6 +53,22 @@ RUN_PARAMETERS = ParameterSet("run", [
               1.0, low=0.0, low_open=True, high=100.0),
     Parameter("diverge_rate", "rad/s", "stop as unstable once a joint spins faster than this",
               1000.0, low=0.0, low_open=True, high=1e9),
+    # the verdict of a completed run (controllers.metrics.run_verdict)
+    Parameter("verdict_window", "s", "converged: at rest over this final window (the run must "
+              "last it); also where a run that did not converge is analysed", 0.2, low=0.0,
+              low_open=True, high=1e6),
+    Parameter("verdict_error_tol", "m", "converged: e_true.x and e_true.y stay within this of a "
+              "constant over the final window", 1e-4, low=0.0, low_open=True, high=1.0),
+    Parameter("verdict_angle_tol", "rad", "converged: e_true.phi stays within this of a "
+              "constant over the final window", 1e-4, low=0.0, low_open=True, high=10.0),
+    Parameter("verdict_speed_tol", "rad/s", "converged: every joint slower than this over the "
+              "final window", 0.01, low=0.0, low_open=True, high=1e6),
+    Parameter("verdict_sustained_rate", "1/s", "not converged: an error envelope whose fitted "
+              "rate is within +-this is sustained (a limit cycle), else decaying or growing",
+              0.5, low=0.0, high=1e6),
+    Parameter("verdict_fit_periods", "", "not converged: the envelope of an oscillating error "
+              "is fitted over this many periods (one peak each; at least the final window)", 8,
+              low=2, high=10**6, kind="int"),
 ])
 
 #: Every parameter a scenario can set: robot, controllers' model, controllers, run.
@@ -176,24 +192,44 @@ class Built:
             out["t_E_channel_min"] = self.energy.t_minimum
         return out
 
-    def metrics(self, result: Result) -> dict:
-        """:func:`controllers.metrics.run_metrics` of this run's result."""
-        from ...controllers.metrics import run_metrics
+    def metrics(self, result: Result, interrupted: bool = False) -> dict:
+        """:func:`controllers.metrics.run_metrics` of this run's result, with its
+        :func:`~controllers.metrics.run_verdict` (``interrupted``: the run was stopped by the
+        user, whatever its status says)."""
+        from ...controllers.metrics import run_metrics, run_verdict
         signals = {c: result.column(c) for c in ("time", "e_true.x", "e_true.y", "e_true.phi")}
+        n = len(self.parameters["l"])
+        speeds = [result.column(f"qd[{i + 1}]") for i in range(n)]
+        verdict = run_verdict(signals["time"], {a: signals[f"e_true.{a}"] for a in TASK},
+                              speeds, status="interrupted" if interrupted else result.status,
+                              **verdict_settings(self.parameters))
         sag = None
         if self.scenario.kind == "wave" and len(result):
             facts = self.facts
             j = facts.c2[0]
             signals["E_channel"] = result.column("E_channel")
             signals["qv_minus_q2"] = result.column(f"qv[{j + 1}]") - result.column(f"q[{j + 1}]")
-            q_end = [float(result.column(f"q[{i + 1}]")[-1]) for i in range(len(self.parameters["l"]))]
+            q_end = [float(result.column(f"q[{i + 1}]")[-1]) for i in range(n)]
             sag = series_spring_offset(facts.model, q_end, facts.c2, facts.start.Kc)[0]
-        return run_metrics(signals, r_step=self.parameters["r_step"], stable=result.stable,
+        return run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
                            t_end=result.t_end, sag_expected=sag)
 
     def execution(self, extra_observers=()) -> Execution:
         return Execution(self.system, observers=[*self.observers, *extra_observers],
                          derived=self.derived)
+
+
+def verdict_settings(parameters: Mapping[str, Any]) -> dict:
+    """The tolerances of :func:`controllers.metrics.run_verdict` (its keyword arguments but
+    ``status``) from the ``verdict_*`` run parameters in ``parameters`` (validated; defaults for
+    those missing). The errors are keyed x, y, phi (task error or tip pose)."""
+    p = {q.name: q.validate(parameters[q.name], "run") if q.name in parameters else q.default
+         for q in RUN_PARAMETERS if q.name.startswith("verdict_")}
+    position, angle = p["verdict_error_tol"], p["verdict_angle_tol"]
+    return {"window": p["verdict_window"],
+            "error_tol": {"x": position, "y": position, "phi": angle},
+            "speed_tol": p["verdict_speed_tol"], "sustained_rate": p["verdict_sustained_rate"],
+            "fit_periods": p["verdict_fit_periods"]}
 
 
 def _e_true(r_d) -> DerivedSignal:

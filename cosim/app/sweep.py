@@ -41,9 +41,9 @@ __all__ = ["run_point", "run_points", "sweep", "read_rows", "jsonable", "COLUMNS
 
 #: Columns of a sweep row after the grid values (``wall_time`` is the only one that varies
 #: between two runs of the same point).
-COLUMNS = ("status", "stable", "t_end", "settling_time_x", "overshoot_x", "peak_abs_y",
-           "steady_state_x", "steady_state_y", "steady_state_phi", "min_channel_energy",
-           "wall_time", "error")
+COLUMNS = ("status", "stable", "verdict", "t_end", "settling_time_x", "overshoot_x",
+           "peak_abs_y", "steady_state_x", "steady_state_y", "steady_state_phi",
+           "min_channel_energy", "wall_time", "error")
 
 CSV_NAME = "sweep.csv"
 SUMMARY_NAME = "summary.json"
@@ -75,10 +75,12 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
     -------
     dict
         The grid values, then :data:`COLUMNS`: ``status`` ("complete", "unstable" or
-        "failed"), ``stable``, ``t_end`` (s), ``settling_time_x`` (s, 2 % band; None if it did
-        not settle), ``overshoot_x`` (m), ``peak_abs_y`` (m), final ``e_true`` as
-        ``steady_state_x/y/phi`` (m, m, rad), ``min_channel_energy`` (J, wave runs only),
-        ``wall_time`` (s) and ``error`` (the reason of a failure, else "").
+        "failed"), ``stable`` (``verdict == "converged"``), ``verdict`` ("converged",
+        "not-converged", "diverged" or "failed", see `controllers.metrics.run_verdict`),
+        ``t_end`` (s); for converged runs only (else None) ``settling_time_x`` (s, 2 % band;
+        None also if it did not settle), ``overshoot_x`` (m), ``peak_abs_y`` (m), final
+        ``e_true`` as ``steady_state_x/y/phi`` (m, m, rad); ``min_channel_energy`` (J, wave
+        runs only), ``wall_time`` (s) and ``error`` (the reason of a failure, else "").
         The same inputs give the same row, apart from ``wall_time``.
     """
     t0 = time.perf_counter()
@@ -90,19 +92,20 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
         folder = local_fmu_dir(fmus) if isinstance(fmus, Mapping) else fmus
         built = build(scenario, {**(fixed or {}), **point}, backend="fmu", fmu_dir=folder)
         result = built.execution().run()
-        row.update(status=result.status, stable=result.stable, t_end=float(result.t_end))
+        m = built.metrics(result)
+        row.update(status=result.status, stable=m["stable"], verdict=m["verdict"],
+                   t_end=float(result.t_end))
         if result.status == "failed":
             row["error"] = _one_line(result.message)
-        if len(result):
-            m = built.metrics(result)
-            row.update(settling_time_x=_number(m["settling_time_x"]),
-                       overshoot_x=_number(m["overshoot_x"]),
-                       peak_abs_y=_number(m["peak_abs_y"]),
-                       min_channel_energy=_number(m.get("min_channel_energy")))
-            for a in ("x", "y", "phi"):
-                row[f"steady_state_{a}"] = float(m["steady_state"][a])
+        row.update(settling_time_x=_number(m["settling_time_x"]),
+                   overshoot_x=_number(m["overshoot_x"]),
+                   peak_abs_y=_number(m["peak_abs_y"]),
+                   min_channel_energy=_number(m.get("min_channel_energy")))
+        for a in ("x", "y", "phi"):
+            row[f"steady_state_{a}"] = _number((m["steady_state"] or {}).get(a))
     except Exception as exc:   # a refused parameter or a broken FMU is a result of this point
-        row.update(status="failed", stable=False, error=_one_line(f"{type(exc).__name__}: {exc}"))
+        row.update(status="failed", stable=False, verdict="failed",
+                   error=_one_line(f"{type(exc).__name__}: {exc}"))
     row["wall_time"] = time.perf_counter() - t0
     return row
 
@@ -121,7 +124,8 @@ def _lost_row(args: tuple, exc: BaseException) -> dict:
     task's arguments, the point second."""
     row = dict(args[1])
     row.update({c: None for c in COLUMNS})
-    row.update(status="failed", stable=False, error=f"{type(exc).__name__}: {exc}")
+    row.update(status="failed", stable=False, verdict="failed",
+               error=f"{type(exc).__name__}: {exc}")
     return row
 
 
@@ -349,9 +353,14 @@ def _finish(rows: list[dict], points: Sequence[Mapping[str, Any]], names: Sequen
 
 
 def _counts(rows: Sequence[Mapping[str, Any]]) -> dict:
-    status = [str(r.get("status")) for r in rows]
-    return {"rows": len(rows), "stable": status.count("complete"),
-            "unstable": status.count("unstable"), "failed": status.count("failed")}
+    """How many rows of each verdict; ``stable`` counts the converged ones, ``unstable`` the
+    diverged ones (a limit tripped), as the run statuses say."""
+    verdict = [str(r.get("verdict")) for r in rows]
+    return {"rows": len(rows), "stable": verdict.count("converged"),
+            "converged": verdict.count("converged"),
+            "not_converged": verdict.count("not-converged"),
+            "diverged": verdict.count("diverged"), "unstable": verdict.count("diverged"),
+            "failed": verdict.count("failed")}
 
 
 def jsonable(values: Mapping[str, Any]) -> dict:

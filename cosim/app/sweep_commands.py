@@ -58,8 +58,8 @@ def _cmd_sweep(args) -> int:
     if not args.quiet:
         print(f"sweep {summary['scenario']}: {summary['rows']} of {summary['points']} points "
               f"({summary['run']} run now, {summary['skipped']} already done): "
-              f"{summary['stable']} stable, {summary['unstable']} unstable, "
-              f"{summary['failed']} failed; {summary['where']}, {summary['wall_time']:.1f} s; "
+              f"{summary['converged']} converged, {summary['not_converged']} not converged, "
+              f"{summary['diverged']} diverged, {summary['failed']} failed; {summary['where']}, {summary['wall_time']:.1f} s; "
               f"wrote {summary['csv']}, {Path(args.out) / SUMMARY_NAME} and "
               f"{len(summary.get('plots', []))} plots")
     return 0
@@ -100,10 +100,10 @@ def add_commands(subparsers) -> None:
     sw = subparsers.add_parser(
         "sweep", help="run a scenario over a parameter grid (serially or on Dask); CSV, plots",
         description=_wrap("Run one scenario at every point of a grid through the FMUs and write "
-                    "DIR/sweep.csv (one row per point: grid values, status, stable, t_end, "
-                    "settling time, overshoot, final errors, minimum channel energy, wall "
-                    "time, error), DIR/summary.json and heat maps of the metrics over the "
-                    "first two axes. Rows are written as they finish; Ctrl-C keeps them and "
+                    "DIR/sweep.csv (one row per point: grid values, status, stable, verdict, "
+                    "t_end, settling time, overshoot, final errors, minimum channel energy, "
+                    "wall time, error), DIR/summary.json, a map of the verdicts and heat maps "
+                    "of the metrics over the first two axes. Rows are written as they finish; Ctrl-C keeps them and "
                     "--resume runs only the missing points. A grid value that is no whole "
                     "number of samples (e.g. a T_d not a multiple of dt) is refused before "
                     "anything runs; a point the scenario refuses otherwise (e.g. a K_c too "
