@@ -67,7 +67,7 @@ def oscillation_period(t: np.ndarray, x: np.ndarray, *, min_correlation: float =
     """Period of the oscillation in ``x``: the first peak of its autocorrelation.
 
     The mean is removed, the autocorrelation normalised per lag (unbiased) and its first
-    first local maximum of at least ``min_correlation`` after its first zero crossing taken,
+    local maximum of at least ``min_correlation`` after its first zero crossing taken,
     refined by a parabola through the three samples around it. Harmonics do not disturb it
     (their peaks are lower). It is then refined by the spacing of the crests (the highest
     local maximum of every period), which a decaying or growing envelope does not shift.
@@ -192,8 +192,9 @@ def envelope_rate(t: np.ndarray, x: np.ndarray, period: float | None = None,
         return float(slope), math.nan
     residual = peaks - (slope * times + icept)
     spread = float(np.sum((times - times.mean()) ** 2))
-    stderr = math.sqrt(float(np.sum(residual ** 2)) / (len(times) - 2) / spread) if spread else math.nan
-    return float(slope), stderr
+    if not spread:
+        return float(slope), math.nan
+    return float(slope), math.sqrt(float(np.sum(residual ** 2)) / (len(times) - 2) / spread)
 
 
 def dominant_mode(t: np.ndarray, x: np.ndarray, *, samples: int = 400

@@ -109,7 +109,8 @@ def _cells(index: Mapping[tuple, Mapping], axes: Sequence[tuple[str, Sequence]])
             yield i, j, index.get(key)
 
 
-def _verdict_map(fig, ax, index: Mapping[tuple, Mapping], axes: Sequence[tuple[str, Sequence]]) -> None:
+def _verdict_map(fig, ax, index: Mapping[tuple, Mapping],
+                 axes: Sequence[tuple[str, Sequence]]) -> None:
     """Every point coloured by its verdict (a strip of cells for a one-axis grid)."""
     from matplotlib.patches import Rectangle
 

@@ -260,24 +260,19 @@ def _img(path: Path) -> str:
 def _observed(figure: PaperFigure, m: dict) -> str:
     if m["verdict"] == "diverged":
         return f"Diverged: stopped as unstable at t = {m['diverged_at']:.4g} s."
-    if m["verdict"] != "converged":
-        text = describe_verdict(m)
-        parts = [text[0].upper() + text[1:] + "."]
-    elif figure.signal == "joints":
-        parts = ["Converged."]
+    text = describe_verdict(m)
+    parts = [text[0].upper() + text[1:] + "."]
+    if m["verdict"] == "converged" and figure.signal == "joints":
         if "qv_minus_q2_ratio" in m:
             parts.append(f"Final q_v - q2 = {m['final_qv_minus_q2']:.5g} rad, "
                          f"{m['qv_minus_q2_ratio']:.5f} times K_c^-1 g_2 = "
                          f"{m['expected_qv_minus_q2']:.5g} rad.")
-    else:
-        ev = m["evidence"]
-        parts = [f"Converged: at rest over the last {ev['window'][1] - ev['window'][0]:.3g} s "
-                 f"(errors within {max(ev['error_spread'].values()):.2g} m or rad of a constant, joints "
-                 f"below {ev['max_speed']:.2g} rad/s).",
-                 f"True tip error settles within 2 % of the step after "
-                 f"{_fmt(m['settling_time_x'], 's')}; overshoot in x {_fmt(m['overshoot_x'], 'm')}; "
-                 f"peak |e_y| {_fmt(m['peak_abs_y'], 'm')}, peak |e_phi| "
-                 f"{_fmt(m['peak_abs_phi'], 'rad')}; final e_y {_fmt(m['steady_state']['y'], 'm')}."]
+    elif m["verdict"] == "converged":
+        parts.append(f"True tip error settles within 2 % of the step after "
+                     f"{_fmt(m['settling_time_x'], 's')}; overshoot in x "
+                     f"{_fmt(m['overshoot_x'], 'm')}; peak |e_y| {_fmt(m['peak_abs_y'], 'm')}, "
+                     f"peak |e_phi| {_fmt(m['peak_abs_phi'], 'rad')}; final e_y "
+                     f"{_fmt(m['steady_state']['y'], 'm')}.")
     if m.get("min_channel_energy") is not None:
         parts.append(f"Channel energy stays positive (minimum {m['min_channel_energy']:.4g} J)."
                      if m["min_channel_energy"] > 0 else

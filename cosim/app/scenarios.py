@@ -64,8 +64,8 @@ RUN_PARAMETERS = ParameterSet("run", [
     Parameter("verdict_speed_tol", "rad/s", "converged: every joint slower than this over the "
               "final window", 0.01, low=0.0, low_open=True, high=1e6),
     Parameter("verdict_sustained_rate", "1/s", "not converged: an error envelope whose fitted "
-              "rate is within +-this is sustained (a limit cycle), else decaying or growing",
-              0.5, low=0.0, high=1e6),
+              "rate is within +-this (or within twice its standard error) is sustained (a limit "
+              "cycle), else decaying or growing", 0.5, low=0.0, high=1e6),
     Parameter("verdict_fit_periods", "", "not converged: the envelope of an oscillating error "
               "is fitted over this many periods (one peak each; at least the final window)", 8,
               low=2, high=10**6, kind="int"),

@@ -25,8 +25,8 @@ def verdict(t, ex, ey=None, ephi=None, speeds=None, status="complete", **kw):
     z = np.zeros_like(t)
     settings = dict(window=0.2, error_tol=TOL, speed_tol=0.01, sustained_rate=0.5, fit_periods=8)
     settings.update(kw)
-    return run_verdict(t, {"x": ex, "y": z if ey is None else ey, "phi": z if ephi is None else ephi},
-                       [z] if speeds is None else speeds, status=status, **settings)
+    errors = {"x": ex, "y": z if ey is None else ey, "phi": z if ephi is None else ephi}
+    return run_verdict(t, errors, [z] if speeds is None else speeds, status=status, **settings)
 
 
 # -- step-response metrics --------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The `wavecosim` command line, exercised through a subprocess, and the example scenario files."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -62,7 +63,8 @@ def test_parameters_lists_every_declared_parameter_with_unit_and_range():
 def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path, fmu_dir):
     """`run fig13 --out DIR` (FMU backend, the default) writes DIR/fig13.csv (time first,
     required columns) equal to the library's in-process run bit for bit, and DIR/fig13.json
-    with stable = true and t_end = stop."""
+    with t_end = stop and the verdict: 0.05 s is shorter than the final window of rest, so not
+    converged and not stable."""
     out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.05", "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     header, data = read_csv(tmp_path / "fig13.csv")
@@ -74,7 +76,10 @@ def test_run_writes_csv_and_json_equal_to_the_library_run(tmp_path, fmu_dir):
     assert header == list(ref.columns)
     assert np.array_equal(data, ref.data)
     meta = json.loads((tmp_path / "fig13.json").read_text())
-    assert meta["stable"] is True and meta["t_end"] == pytest.approx(0.05, abs=1e-15)
+    assert meta["t_end"] == pytest.approx(0.05, abs=1e-15) and meta["complete"] is True
+    assert (meta["verdict"], meta["stable"]) == ("not-converged", False)
+    assert meta["evidence"]["full_window"] is False
+    assert meta["metrics"]["verdict"] == "not-converged"
     assert meta["parameters"]["T_d"] == 0.006 and meta["backend"] == "fmu"
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
 
@@ -95,13 +100,65 @@ def test_set_changes_the_result(tmp_path):
 
 
 def test_unstable_run_is_a_result(tmp_path, fmu_dir):
-    """fig8 diverges: exit 0, JSON stable = false with t_end < 0.5, rows kept up to there."""
+    """fig8 diverges: exit 0, JSON verdict diverged, stable = false with t_end < 0.5 and no
+    step-response metrics, rows kept up to there; the summary line says diverged."""
     out = wavecosim("run", "fig8", "--out", tmp_path, "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "fig8.json").read_text())
     assert meta["stable"] is False and meta["t_end"] < 0.5
+    assert meta["verdict"] == "diverged" and meta["evidence"] is None
+    assert meta["metrics"]["diverged_at"] == meta["t_end"]
+    assert meta["metrics"]["settling_time_x"] is None and meta["metrics"]["steady_state"] is None
+    assert out.stdout.startswith(f"fig8: diverged at t = {meta['t_end']:.6g} s;")
     _, data = read_csv(tmp_path / "fig8.csv")
     assert data.shape[0] == meta["steps"]
+
+
+def test_limit_cycle_is_not_converged_with_its_amplitude_and_period(tmp_path, fmu_dir):
+    """Law (3) on C#1 at T_d = 4.5 ms for 8 s completes without tripping a limit, but the tip
+    swings in a limit cycle to the end: not converged, sustained (|rate| < 0.01 1/s), never
+    stable. Its amplitude in y is within 20 % of sqrt(2) times the standard deviation of
+    e_true.y over the last 2 s of the CSV, its period within 10 % of the dominant FFT period of
+    e_true.y over 4-8 s; the summary line says so."""
+    out = wavecosim("run", "fig8", "--set", "T_d=0.0045", "--set", "stop=8", "--out", tmp_path,
+                    "--fmus", fmu_dir)
+    assert out.returncode == 0, out.stderr
+    meta = json.loads((tmp_path / "fig8.json").read_text())
+    assert meta["status"] == "complete" and meta["t_end"] == pytest.approx(8)
+    assert (meta["verdict"], meta["stable"]) == ("not-converged", False)
+    ev = meta["evidence"]
+    assert ev["trend"] == "sustained" and abs(ev["envelope_rate"]) < 0.01
+    assert meta["metrics"]["settling_time_x"] is None and meta["metrics"]["steady_state"] is None
+    header, data = read_csv(tmp_path / "fig8.csv")
+    t, y = data[:, 0], data[:, header.index("e_true.y")]
+    last = t >= t[-1] - 2
+    measured = math.sqrt(2) * y[last].std()
+    assert 0.25 < measured < 0.4                          # the "about 0.35 m" of the issue
+    assert ev["amplitude"]["y"] == pytest.approx(measured, rel=0.2)
+    late = t >= 4
+    spectrum = np.abs(np.fft.rfft(y[late] - y[late].mean()))
+    freq = np.fft.rfftfreq(int(late.sum()), t[1] - t[0])
+    fft_period = 1 / freq[1 + np.argmax(spectrum[1:])]
+    assert ev["period"] == pytest.approx(fft_period, rel=0.1)
+    assert out.stdout.startswith("fig8: not converged at t = 8 s: sustained oscillation, period ")
+
+
+def test_run_cut_short_while_settling_is_decaying_at_the_fitted_rate(tmp_path, fmu_dir):
+    """fig13 stopped at 0.3 s is still settling: not converged, decaying along e_true.x with
+    the rate of a straight-line fit of log|e_x - e_x(end of the full 1.5 s run)| over the
+    same window, to 5 % (about -11 1/s)."""
+    out = wavecosim("run", "fig13", "--set", "stop=0.3", "--out", tmp_path, "--fmus", fmu_dir)
+    assert out.returncode == 0, out.stderr
+    ev = json.loads((tmp_path / "fig13.json").read_text())["evidence"]
+    assert ev["trend"] == "decaying" and ev["axis"] == "x" and ev["full_window"]
+    rest = run_scenario("fig13").column("e_true.x")[-1]
+    header, data = read_csv(tmp_path / "fig13.csv")
+    t, ex = data[:, 0], data[:, header.index("e_true.x")]
+    inside = (t >= ev["fit_window"][0]) & (t <= ev["fit_window"][1])
+    slope = np.polyfit(t[inside], np.log(np.abs(ex[inside] - rest)), 1)[0]
+    assert -12 < slope < -10
+    assert ev["envelope_rate"] == pytest.approx(slope, rel=0.05)
+    assert "error envelope still decaying at -10." in out.stdout
 
 
 @pytest.mark.parametrize("args, message", [
@@ -153,7 +210,10 @@ def test_malformed_scenario_file_names_line_and_key(tmp_path):
 @pytest.mark.parametrize("backend", ["inprocess", "fmu"])
 def test_explicit_system_file_equals_named_scenario(tmp_path, fmu_dir, backend):
     """examples/wave-explicit.toml (the Section VI system written out) gives the same q as the
-    named scenario fig13 bit for bit, with in-process components and with FMUs."""
+    named scenario fig13 bit for bit, with in-process components and with FMUs; judged on its
+    plant's tip pose and joint speeds, its verdict is that of fig13 (converged by 1 s), with the
+    same spreads (to 1e-6) and joint speeds."""
+    from wavecosim.cosim.app.scenarios import build
     out = wavecosim("run", ROOT / "examples" / "wave-explicit.toml", "--out", tmp_path,
                     "--backend", backend, "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
@@ -161,27 +221,35 @@ def test_explicit_system_file_equals_named_scenario(tmp_path, fmu_dir, backend):
     ref = run_scenario("fig13", {"stop": 1.0})
     for i in (1, 2, 3):
         assert np.array_equal(data[:, header.index(f"plant.q[{i}]")], ref.column(f"q[{i}]"))
+    meta = json.loads((tmp_path / "wave-explicit.json").read_text())
+    named = build("fig13", {"stop": 1.0}, backend="inprocess").metrics(ref)
+    assert (meta["verdict"], meta["stable"]) == (named["verdict"], True) == ("converged", True)
+    for a in ("x", "y", "phi"):
+        assert meta["evidence"]["error_spread"][a] == pytest.approx(
+            named["evidence"]["error_spread"][a], rel=1e-6)
+    assert meta["evidence"]["max_speed"] == named["evidence"]["max_speed"]
 
 
 def test_example_file_with_a_base_runs(tmp_path, fmu_dir):
-    """examples/long-delay.toml runs stable with T_d = 20 ms."""
+    """examples/long-delay.toml converges with T_d = 20 ms by its stop time (1.5 s)."""
     out = wavecosim("run", ROOT / "examples" / "long-delay.toml", "--out", tmp_path,
-                    "--set", "stop=0.3", "--fmus", fmu_dir)
+                    "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "long-delay.json").read_text())
-    assert meta["stable"] is True and meta["parameters"]["T_d"] == 0.02
+    assert meta["verdict"] == "converged" and meta["stable"] is True
+    assert meta["parameters"]["T_d"] == 0.02 and meta["t_end"] == pytest.approx(1.5)
 
 
 def test_run_writes_a_png_and_metrics_and_versions(tmp_path, fmu_dir):
     """run fig13 writes the three files; the PNG is a real image (PNG signature, > 10 kB);
     the JSON carries the metrics of run_metrics and the versions of the tools."""
-    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=0.6", "--fmus", fmu_dir)
+    out = wavecosim("run", "fig13", "--out", tmp_path, "--set", "stop=1", "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     png = (tmp_path / "fig13.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     meta = json.loads((tmp_path / "fig13.json").read_text())
     m = meta["metrics"]
-    assert m["stable"] is True and 0.2 < m["settling_time_x"] < 0.5
+    assert m["verdict"] == "converged" and m["stable"] is True and 0.2 < m["settling_time_x"] < 0.5
     assert m["min_channel_energy"] > 0 and abs(m["qv_minus_q2_ratio"] - 1) < 0.01
     assert meta["versions"]["fmpy"] and meta["versions"]["pythonfmu"].startswith("0.7")
     assert meta["wall_time"] > 0
@@ -221,7 +289,8 @@ def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu
     assert len(page.images) == 8 and all(s.startswith("data:image/png;base64,") for s in page.images)
     assert [f"Fig. {n}" for n in range(7, 15)] == [h for h in page.headings if h.startswith("Fig.")]
     rows = (tmp_path / "metrics.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 7 and rows[0].startswith("scenario,stable")
+    assert len(rows) == 1 + 7 and rows[0].startswith("scenario,verdict,diverged_at,")
+    assert "stable,trend,envelope_rate,period,amplitude_x" in rows[0]
 
 
 def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):

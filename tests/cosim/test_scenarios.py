@@ -136,6 +136,77 @@ def test_wave_designs_settle_with_the_series_spring_offset(results, name):
         assert np.max(np.abs([r.column(f"e_ctrl.{a}")[-1] for a in "x y phi".split()])) < 1e-6
 
 
+#: The verdict of each paper scenario at its default stop time.
+PAPER_VERDICTS = {"reference-no-delay": "converged", "reference-law-on-c1": "diverged",
+                  "reference-cross": "converged", "reference-law-on-c2": "diverged",
+                  "wave-virtual-inertia-0.1": "converged", "wave-virtual-inertia-1": "converged",
+                  "wave-no-virtual-inertia": "converged"}
+
+
+def test_verdict_of_every_paper_scenario(results):
+    """Figs. 7, 9-14 and 'cross' converge, Fig. 8 and 'law on C#2' diverge. The converged ones
+    are at rest over the final 0.2 s with a margin of 5 on the default tolerances (errors
+    within 2e-5 of a constant, tolerance 1e-4 m and rad; joints below 2e-3 rad/s, tolerance
+    0.01) and have their step-response metrics; the diverged ones have none, nor evidence."""
+    assert set(PAPER_VERDICTS) == {s.name for s in SCENARIOS}
+    for name, expected in PAPER_VERDICTS.items():
+        m = build(name, backend="inprocess").metrics(results[name])
+        assert (m["verdict"], m["stable"]) == (expected, expected == "converged"), name
+        if expected == "converged":
+            ev = m["evidence"]
+            assert ev["full_window"] and ev["window"][1] - ev["window"][0] == pytest.approx(
+                0.2, abs=2e-4)
+            assert max(ev["error_spread"].values()) < 2e-5 and ev["max_speed"] < 2e-3, name
+            assert m["settling_time_x"] is not None and m["steady_state"] is not None
+        else:
+            assert m["evidence"] is None and m["diverged_at"] == results[name].t_end
+            assert m["settling_time_x"] is m["peak_abs_y"] is m["steady_state"] is None
+
+
+def test_fig13_converges_to_its_sag_and_fig8_diverges(results):
+    """Fig. 13 converges although its true tip error does not go to zero: it settles on the
+    4 mm sag in y (rest is a constant error), moving less than 1e-6 m and rad and 1e-5 rad/s
+    over the last 0.2 s; Fig. 8 is diverged, not merely unconverged."""
+    m = build("fig13", backend="inprocess").metrics(results["wave-no-virtual-inertia"])
+    assert m["verdict"] == "converged"
+    assert max(m["evidence"]["error_spread"].values()) < 1e-6
+    assert m["evidence"]["max_speed"] < 1e-5
+    assert 0.0035 < m["steady_state"]["y"] < 0.0045
+    assert m["qv_minus_q2_ratio"] == pytest.approx(1, abs=0.01)
+    m = build("fig8", backend="inprocess").metrics(results["reference-law-on-c1"])
+    assert (m["verdict"], m["stable"], m["diverged_at"]) == ("diverged", False,
+                                                              results["reference-law-on-c1"].t_end)
+
+
+def test_interrupted_and_failed_runs_have_their_verdict(results):
+    """A run stopped by the user is interrupted, whatever its status; one whose component
+    failed is failed (no evidence, no metrics, not stable)."""
+    built = build("fig13", {"stop": 0.05}, backend="inprocess")
+    result = built.execution().run()
+    assert built.metrics(result)["verdict"] == "not-converged"    # 0.05 s: still moving
+    m = built.metrics(result, interrupted=True)
+    assert (m["verdict"], m["stable"], m["evidence"], m["settling_time_x"]) == (
+        "interrupted", False, None, None)
+    result.status = "failed"
+    assert built.metrics(result)["verdict"] == "failed"
+
+
+def test_verdict_tolerances_are_declared_parameters():
+    """The verdict's tolerances are run parameters: --set checks them by range, and a
+    tolerance tighter than the run can meet turns a converged run into a not converged one
+    (fig7 at 1 s still moves about 1e-5 m over its final 0.2 s)."""
+    from wavecosim.cosim.app.scenarios import RUN_PARAMETERS
+    names = [p.name for p in RUN_PARAMETERS if p.name.startswith("verdict_")]
+    assert names == ["verdict_window", "verdict_error_tol", "verdict_angle_tol",
+                     "verdict_speed_tol", "verdict_sustained_rate", "verdict_fit_periods"]
+    with pytest.raises(ParameterError, match="verdict_error_tol"):
+        resolve_parameters(find_scenario("fig7"), {"verdict_error_tol": 0})
+    tight = build("fig7", {"verdict_error_tol": 1e-6}, backend="inprocess")
+    m = tight.metrics(tight.execution().run())
+    assert m["verdict"] == "not-converged" and m["evidence"]["trend"] == "decaying"
+    assert m["evidence"]["envelope_rate"] < -5
+
+
 def test_large_virtual_inertia_slows_and_overshoots(results):
     """Fig. 10 vs 9: M_v = 1 settles later (by > 0.1 s) and overshoots in x more than 5x."""
     small, large = results["wave-virtual-inertia-0.1"], results["wave-virtual-inertia-1"]

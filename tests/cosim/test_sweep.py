@@ -90,25 +90,60 @@ def test_fitting_counts_are_the_nearest_whole_sample_ranges():
 
 
 def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
-    """The serial 2x2 sweep writes 4 complete rows in grid order (b outer, T_d inner) with
-    plausible numbers, a summary with the counts, and one heat map per metric."""
+    """The serial 2x2 sweep writes 4 complete rows in grid order (b outer, T_d inner), each
+    not converged (0.1 s is still settling: no step-response metrics, stable False) with a
+    passive channel, a summary with the counts of each verdict, the verdict map and one heat
+    map per metric."""
     summary, rows = serial
+    assert list(rows[0])[:6] == ["b", "T_d", "status", "stable", "verdict", "t_end"]
     assert [(r["b"], r["T_d"]) for r in rows] == [("5", "0.002"), ("5", "0.006"),
                                                   ("20", "0.002"), ("20", "0.006")]
-    assert [r["status"] for r in rows] == ["complete"] * 4
+    assert [(r["status"], r["stable"], r["verdict"]) for r in rows] == \
+        [("complete", "False", "not-converged")] * 4
     for r in rows:
         assert float(r["t_end"]) == pytest.approx(0.1)
         assert 0.0 < float(r["min_channel_energy"]) < 0.01      # J, passive channel
-        assert 0.02 < float(r["steady_state_x"]) < 0.06         # m left of the 10 cm step
-        assert r["settling_time_x"] == "" and r["error"] == ""  # 0.1 s is too short to settle
-    assert (summary["points"], summary["stable"], summary["unstable"], summary["failed"]) == \
-        (4, 4, 0, 0)
+        assert r["settling_time_x"] == r["steady_state_x"] == r["peak_abs_y"] == ""
+        assert r["error"] == ""
+    assert (summary["points"], summary["stable"], summary["converged"],
+            summary["not_converged"], summary["diverged"], summary["failed"]) == \
+        (4, 0, 0, 4, 0, 0)
     assert summary["where"].startswith("serial")
     on_disk = json.loads(Path(summary["csv"]).with_name("summary.json").read_text())
     assert on_disk["state"] == "finished" and on_disk["rows"] == 4
     pngs = sorted(Path(p).name for p in summary["plots"])
-    assert pngs == sorted(f"heatmap_{m}.png" for m in PLOTTED)
+    assert pngs == sorted(f"heatmap_{m}.png" for m in ("verdict", *PLOTTED))
     assert all(Path(p).stat().st_size > 5000 for p in summary["plots"])
+
+
+def test_sweep_of_mixed_verdicts_and_its_maps(tmp_path, fmu_dir):
+    """Law (3) on C#1 for 1 s at 3, 4 and 6 ms: converged (settles in 0.374 s, the row has
+    its metrics), not converged (a sustained oscillation: no metrics), diverged (a limit
+    tripped before 0.5 s); the verdict map shows the three colours, each on about a third of
+    its strip, and the metric plots shade the two points that did not converge."""
+    from matplotlib.image import imread
+    from wavecosim.cosim.app.maps import VERDICT_COLOURS
+    out = tmp_path / "out"
+    summary = sw.sweep("fig8", [("T_d", [0.003, 0.004, 0.006])], out, fixed={"stop": 1.0},
+                       workers=0, fmu_dir=fmu_dir, quiet=True)
+    rows = _csv(out / "sweep.csv")
+    assert [(r["status"], r["stable"], r["verdict"]) for r in rows] == [
+        ("complete", "True", "converged"), ("complete", "False", "not-converged"),
+        ("unstable", "False", "diverged")]
+    assert float(rows[0]["settling_time_x"]) == pytest.approx(0.374, abs=0.002)
+    assert abs(float(rows[0]["steady_state_x"])) < 1e-4
+    assert rows[1]["settling_time_x"] == rows[1]["steady_state_y"] == ""
+    assert float(rows[2]["t_end"]) < 0.5 and rows[2]["peak_abs_y"] == ""
+    assert (summary["converged"], summary["not_converged"], summary["diverged"],
+            summary["stable"], summary["unstable"]) == (1, 1, 1, 1, 1)
+    image = imread(out / "line_verdict.png")[..., :3]
+    for verdict in ("converged", "not-converged", "diverged"):
+        rgb = [int(VERDICT_COLOURS[verdict][i:i + 2], 16) / 255 for i in (1, 3, 5)]
+        share = (abs(image - rgb).max(axis=-1) < 0.02).mean()
+        assert 0.1 < share < 0.3, verdict      # a third of a strip that fills ~2/3 of the figure
+    assert {Path(p).name for p in summary["plots"]} == {
+        f"line_{m}.png" for m in ("verdict", "settling_time_x", "overshoot_x", "peak_abs_y",
+                                  "steady_state_y")}
 
 
 def test_local_cluster_equals_serial(serial, tmp_path, fmu_dir, worker_tmp):
@@ -165,7 +200,7 @@ def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp,
         assert _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
         summary = json.loads((out / "summary.json").read_text())
         assert summary["where"] == f"Dask scheduler {address} (1 workers)"
-        assert summary["stable"] == 4
+        assert (summary["stable"], summary["not_converged"]) == (0, 4)
     finally:
         for proc in reversed(procs):
             _stop(proc)
@@ -179,13 +214,14 @@ def test_failing_points_become_rows(tmp_path, fmu_dir):
                        fixed=FIXED, workers=0, fmu_dir=fmu_dir, quiet=True, plots=False)
     rows = {(r["b"], r["qbar_max_iter"]): r for r in _csv(out / "sweep.csv")}
     assert rows[("10", "100")]["status"] == "complete"
+    assert rows[("10", "100")]["verdict"] == "not-converged"       # 0.1 s: still settling
     assert float(rows[("10", "100")]["min_channel_energy"]) > 0
     for key in (("-1", "100"), ("-1", "1")):
-        assert rows[key]["status"] == "failed"
+        assert (rows[key]["status"], rows[key]["verdict"]) == ("failed", "failed")
         assert "parameter 'b'" in rows[key]["error"] and "out of range" in rows[key]["error"]
     assert rows[("10", "1")]["status"] == "failed"
     assert "did not converge in 1 iterations" in rows[("10", "1")]["error"]
-    assert (summary["stable"], summary["failed"]) == (1, 3)
+    assert (summary["stable"], summary["not_converged"], summary["failed"]) == (0, 1, 3)
 
 
 def test_grid_of_fractional_samples_is_refused_before_anything_runs(tmp_path, capsys):
