@@ -9,15 +9,26 @@ Three executors run the same task (a function of plain, picklable arguments that
 
 Shipping the FMUs to the workers. A worker may be on another machine, so no shared disk is
 assumed: the client reads the five FMU files once (:func:`fmu_bundle`) and sends their bytes
-(about 4 MB) to every worker with ``Client.scatter(..., broadcast=True)``; each task gets that
-one scattered bundle and :func:`local_fmu_dir` writes it to a worker-local temporary folder named
-after the :func:`fmus.build.source_hash` the FMUs were built from and a digest of the bytes, once
-per worker machine (written to a scratch folder, then renamed into place, so concurrent worker
-processes never see a half-written folder; later tasks of the process find it in a cache).
-Sending the bytes rather than building the FMUs on each worker makes every worker run exactly
-the FMUs the client built, and costs one transfer per worker instead of a build. Workers still
-need this package installed (same version): the master and the wiring run there. The serial
-executor passes the FMU folder itself.
+(a few MB) to the cluster as one task whose result is the bundle; each task depends on it,
+and :func:`local_fmu_dir` writes it to a worker-local temporary folder named after the
+:func:`fmus.build.source_hash` the FMUs were built from and a digest of the bytes, once per worker
+machine (written to a scratch folder, then renamed into place, so concurrent worker processes
+never see a half-written folder; later tasks of the process find it in a cache). A worker gets
+the bundle from a peer the first time it needs it. The bundle is a task rather than scattered
+data (the scheduler keeps its bytes in the task) so that it can be computed again when every
+worker holding it has died: scattered data would be lost, and every point still to run
+cancelled with it. Sending the bytes rather than building the FMUs on each worker makes every
+worker run exactly the FMUs the client built, and costs one transfer per worker instead of a
+build. Workers still need this package installed (same version): the master and the wiring run
+there. The serial executor passes the FMU folder itself.
+
+Workers that die. Dask gives the tasks of a dead worker to others (a local cluster's nanny also
+starts a new worker process in its place); a task whose worker dies while running it more than
+``distributed.scheduler.allowed-failures`` times (default 3) fails with ``KilledWorker``, which
+:meth:`Dask.run` hands to the caller's ``lost`` as a :class:`WorkerLost` saying so. Each result
+comes back once: a task run twice (its first worker died) still has one future, and a future is
+released as soon as its result is in, so that the loss of the worker holding it does not run it
+again. :meth:`Dask.incidents` counts what happened, from the scheduler's events.
 """
 
 from __future__ import annotations
@@ -32,12 +43,16 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from ..errors import ConfigurationError
 
 __all__ = ["Serial", "Dask", "executor", "fmu_paths", "fmu_bundle", "local_fmu_dir", "Calls",
-           "Lost"]
+           "Lost", "WorkerLost"]
 
 #: ``(tag, args)`` pairs: the task is called as ``task(*args)``; its result comes back with tag.
 Calls = Sequence[tuple[Any, tuple]]
 #: ``lost(args, exc)``: the result standing for a task whose worker was lost (it never ran).
 Lost = Callable[[tuple, BaseException], dict]
+
+
+class WorkerLost(RuntimeError):
+    """A task that Dask gave up on because its worker process kept dying while running it."""
 
 
 # -- FMUs on workers --------------------------------------------------------------------------
@@ -93,6 +108,11 @@ def local_fmu_dir(bundle: Mapping[str, Any]) -> Path:
     return folder
 
 
+def _the_bundle(bundle: dict) -> dict:
+    """The task whose result is the FMU bundle on a worker (see the module notes)."""
+    return bundle
+
+
 # -- executors --------------------------------------------------------------------------------
 
 class Serial:
@@ -120,6 +140,10 @@ class Serial:
         for tag, args in calls:
             yield tag, task(*args)
 
+    def incidents(self) -> dict:
+        """Nothing to report: no worker to lose (see :meth:`Dask.incidents`)."""
+        return {}
+
 
 class Dask:
     """Runs the tasks on a Dask cluster: an embedded local one, or one at ``scheduler``."""
@@ -128,6 +152,12 @@ class Dask:
                  timeout: float = 30.0):
         self.n, self.scheduler, self.timeout = workers, scheduler, timeout
         self.cluster = self.client = None
+        self._events: list[dict] = []      # remove-worker / add-worker events seen while running
+        self._keys: set = set()            # keys of the tasks submitted by run()
+        self._received: set = set()        # ... whose result (or error) came back
+        self._given_up: set = set()        # ... that failed with KilledWorker
+        self._watching = False
+        self._allowed_failures = None      # the scheduler's, when known
 
     def __enter__(self):
         try:
@@ -156,8 +186,10 @@ class Dask:
     def _start_local(self) -> None:
         import logging
 
+        import dask
         from distributed import Client, LocalCluster
         self.workers = self.n or os.cpu_count() or 1
+        self._allowed_failures = dask.config.get("distributed.scheduler.allowed-failures")
         self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                     processes=True, host="127.0.0.1", dashboard_address=None,
                                     # no dashboard; its health server on any free port
@@ -167,6 +199,12 @@ class Dask:
         self.where = f"local Dask cluster ({self.workers} worker processes)"
 
     def __exit__(self, *exc):
+        if self._watching:   # else the scheduler sends our own departure to a closed client
+            try:
+                self.client.unsubscribe_topic("all")
+            except Exception:
+                pass
+            self._watching = False
         for thing in (self.client, self.cluster):
             if thing is not None:
                 try:
@@ -176,27 +214,85 @@ class Dask:
         return False
 
     def share(self, paths: Mapping[str, Path]):
-        """What the tasks are given for the FMUs: one :func:`fmu_bundle` sent to every worker."""
-        return self.client.scatter([fmu_bundle(paths)], broadcast=True, hash=False)[0]
+        """What the tasks are given for the FMUs: the future of the task whose result is the
+        :func:`fmu_bundle` (see the module notes for why not ``scatter``)."""
+        return self.client.submit(_the_bundle, fmu_bundle(paths), pure=False)
 
     def run(self, task: Callable[..., dict], calls: Calls, lost: Lost
             ) -> Iterator[tuple[Any, dict]]:
-        """``(tag, result)`` for each call as it finishes; ``lost(args, exc)`` stands for a task
-        that did not come back. Tasks not yet finished are cancelled when the caller stops."""
-        from distributed import as_completed
+        """``(tag, result)`` for each call as it finishes, once each; ``lost(args, exc)`` stands
+        for a task that did not come back (``exc`` a :class:`WorkerLost` when Dask gave up on
+        it because its workers kept dying). Tasks not yet finished are cancelled when the caller
+        stops."""
+        from distributed import KilledWorker, as_completed
+        self._watch()
         futures = {self.client.submit(task, *args, pure=False): (tag, args) for tag, args in calls}
+        self._keys.update(f.key for f in futures)
         try:
             for fut in as_completed(futures):
-                tag, args = futures[fut]
+                if fut not in futures:      # never twice (as_completed yields each once)
+                    continue
+                tag, args = futures.pop(fut)
                 try:
                     row = fut.result()
+                except KilledWorker as exc:
+                    self._given_up.add(fut.key)
+                    self._allowed_failures = exc.allowed_failures
+                    row = lost(args, _worker_lost(exc))
                 except Exception as exc:   # the task is lost, not failed: say so in its row
                     row = lost(args, exc)
+                self._received.add(fut.key)
+                fut.release()   # the result is in: losing its worker must not run it again
                 yield tag, row
         finally:
             pending = [f for f in futures if not f.done()]
             if pending:
                 self.client.cancel(pending)
+
+    def _watch(self) -> None:
+        """Follow the scheduler's worker events (once per executor)."""
+        if not self._watching:
+            self.client.subscribe_topic("all", self._on_event)
+            self._watching = True
+
+    def _on_event(self, event) -> None:
+        """Keep a worker's arrival or loss; called in the client's event-loop thread."""
+        _, msg = event
+        if not isinstance(msg, dict) or msg.get("action") not in ("add-worker", "remove-worker"):
+            return
+        if msg["action"] == "remove-worker":   # decide now which results were not in yet
+            msg = {**msg, "lost-results": set(msg.get("lost-computed-tasks", ())) - self._received}
+        self._events.append(msg)
+
+    def incidents(self) -> dict:
+        """What the scheduler reported while tasks ran, as ``{"dask": {...}}``: workers lost
+        (removed without being retired: they died or stopped answering) and workers that joined
+        (on a local cluster, the nanny's replacements), tasks of ours that were on a lost
+        worker and went to another (a sweep's task is one grid point; those given up are not
+        counted), finished results lost with a worker before they reached us and computed again,
+        tasks given up (``KilledWorker``), and the scheduler's ``allowed-failures`` (None for a
+        remote scheduler unless a ``KilledWorker`` told it)."""
+        removed = [e for e in self._events if e["action"] == "remove-worker"]
+        retried, recomputed = set(), set()
+        for e in removed:
+            retried.update(set(e.get("processing-tasks", ())) & self._keys)
+            recomputed.update(e["lost-results"] & self._keys)
+        return {"dask": {
+            "workers_lost": sum(not e.get("expected") for e in removed),
+            "workers_joined": sum(e["action"] == "add-worker" for e in self._events),
+            "tasks_retried": len(retried - self._given_up),
+            "results_recomputed": len(recomputed),
+            "tasks_given_up": len(self._given_up),
+            "allowed_failures": self._allowed_failures,
+        }}
+
+
+def _worker_lost(exc) -> WorkerLost:
+    """``KilledWorker`` in words (its own text names the task by its Dask key only)."""
+    return WorkerLost(f"the worker process running it died {exc.allowed_failures + 1} times "
+                      f"(last {exc.last_worker.address}) and Dask gave up (distributed.scheduler."
+                      f"allowed-failures = {exc.allowed_failures}): the run itself may crash or "
+                      f"exhaust its process")
 
 
 def executor(workers: int | None, scheduler: str | None) -> Serial | Dask:

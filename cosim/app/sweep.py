@@ -121,7 +121,9 @@ def _lost_row(args: tuple, exc: BaseException) -> dict:
     task's arguments, the point second."""
     row = dict(args[1])
     row.update({c: None for c in COLUMNS})
-    row.update(status="failed", stable=False, error=f"{type(exc).__name__}: {exc}")
+    where = ", ".join(f"{k}={v}" for k, v in args[1].items())
+    row.update(status="failed", stable=False,
+               error=_one_line(f"{type(exc).__name__} at {where}: {exc}"))
     return row
 
 
@@ -271,6 +273,7 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
         raise
     finally:
         progress.finish()
+        summary.update(executor.incidents())   # a Dask sweep's lost workers; nothing if serial
         _finish(rows, points, names, header, csv_path, summary, state, time.perf_counter() - t0)
         if plots and state == "finished" and rows:
             summary["plots"] = [str(p) for p in draw_sweep(rows, axes, out, scen.kind)]
