@@ -9,6 +9,7 @@ cluster's start dominates and each test takes a few seconds. Each test is bounde
 from __future__ import annotations
 
 import csv
+import importlib
 import os
 import signal
 import time
@@ -18,6 +19,7 @@ from contextlib import contextmanager
 import dask
 import psutil
 import pytest
+from distributed import default_client
 
 from wavecosim.cosim.app import sweep as sw
 
@@ -103,7 +105,6 @@ def test_sweep_survives_a_killed_worker(workers, serial_rows, tmp_path, fmu_dir,
     another worker (the nanny's replacement, with a single worker, which also has to get the
     FMUs again: the killed worker had the only copy), every point is in the CSV exactly once
     with the serial rows, and the summary counts the lost worker and the retried points."""
-    from distributed import default_client
     seen, killed = [], []
 
     def kill_a_busy_worker(row):
@@ -146,7 +147,6 @@ def test_a_point_that_kills_its_worker_every_time_is_a_failed_row(serial_rows, t
     as well).
     """
     def run_point_or_die(scenario, point, fmus, fixed=None):
-        import importlib
         if point == {"b": 5, "T_d": 0.002}:
             os.kill(os.getpid(), signal.SIGKILL)
         return importlib.import_module("wavecosim.cosim.app.sweep").run_point(
