@@ -51,11 +51,12 @@ class DelaySearch:
         n = len(self.runs)
         tail = f"({n} run{'s' if n != 1 else ''}, {self.run_time:.1f} s)"
         if self.outcome == "critical":
-            return (f"{name}: diverges from T_d = {self.critical * 1e3:.1f} ms (stable at "
+            return (f"{name}: diverges from T_d = {self.critical * 1e3:.1f} ms (does not at "
                     f"{self.stable_below * 1e3:.1f} ms) {tail}")
         if self.outcome == "stable":
-            return (f"{name}: stable over the whole range {self.lo * 1e3:g}-{self.hi * 1e3:g} ms "
-                    f"(stable at the upper bound; by monotonicity one run suffices) {tail}")
+            return (f"{name}: does not diverge over the whole range {self.lo * 1e3:g}-"
+                    f"{self.hi * 1e3:g} ms (not at the upper bound; by monotonicity one run "
+                    f"suffices) {tail}")
         if self.outcome == "lower":
             return f"{name}: diverges at the lower bound T_d = {self.lo * 1e3:g} ms {tail}"
         return f"{name}: search failed: {self.error} {tail}"

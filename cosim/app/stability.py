@@ -16,10 +16,11 @@ from typing import Any
 
 from ...controllers.task import inverse_kinematics, target_pose
 from ...plant import PlanarArm
-from ..linearize import ExecutionMap, Linearization, linearize
+from ..linearize import (ExecutionMap, Linearization, jacobian, linearize, rest_state,
+                         unstable_modes)
 from .scenarios import Scenario, build, find_scenario, resolve_parameters
 
-__all__ = ["AT", "scenario_linearization"]
+__all__ = ["AT", "scenario_linearization", "unstable_mode_count"]
 
 #: Where the linearization is taken: the rest state at the target, or at the start.
 AT = ("target", "start")
@@ -34,6 +35,23 @@ def _guess_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> dict:
             "r_step": [0.0] * len(p["r_step"])}
 
 
+def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu_dir):
+    """(overrides of the map, the guess of its rest state) for a linearization ``at``."""
+    if at not in AT:
+        raise ValueError(f"at = {at!r}: expected one of {', '.join(AT)}")
+    if at == "start":
+        p = resolve_parameters(scenario, overrides)
+        overrides = {**overrides, "r_step": [0.0] * len(p["r_step"])}
+        guess_overrides = overrides
+    else:
+        guess_overrides = _guess_overrides(scenario, overrides)
+    guess = ExecutionMap(build(scenario, guess_overrides, backend, fmu_dir).execution())
+    try:
+        return overrides, guess.state()
+    finally:
+        guess.execution.finish()
+
+
 def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                            *, at: str = "target", backend: str = "inprocess",
                            fmu_dir=None) -> Linearization:
@@ -46,23 +64,24 @@ def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any
     cosim.linearize.LinearizationError
         If no rest state is found (the message says the residual).
     """
-    if at not in AT:
-        raise ValueError(f"at = {at!r}: expected one of {', '.join(AT)}")
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
-    overrides = dict(overrides or {})
-    if at == "start":
-        p = resolve_parameters(scenario, overrides)
-        overrides["r_step"] = [0.0] * len(p["r_step"])
-        guess_overrides = overrides
-    else:
-        guess_overrides = _guess_overrides(scenario, overrides)
-    guess = ExecutionMap(build(scenario, guess_overrides, backend, fmu_dir).execution())
-    try:
-        x0 = guess.state()
-    finally:
-        guess.execution.finish()
+    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
     phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
     try:
         return linearize(phi, x0)
+    finally:
+        phi.execution.finish()
+
+
+def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
+                        *, at: str = "target", backend: str = "inprocess", fmu_dir=None) -> int:
+    """How many modes of the linearized scenario grow (`cosim.linearize.unstable_modes`):
+    0 where it converges. Cheaper than the spectrum for long delays."""
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
+    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
+    try:
+        x = rest_state(phi, x0)
+        return unstable_modes(jacobian(phi, x), phi.layout)
     finally:
         phi.execution.finish()

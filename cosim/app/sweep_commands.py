@@ -66,27 +66,39 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_critical_delay(args) -> int:
+    from .linear_scan import linear_scan
     from .scenarios import find_scenario
     scen = find_scenario(args.scenario)
     placements = args.placement or (None if scen.kind == "wave" else PLACEMENTS)
     fixed = parse_overrides(args.set)
-    workers = args.workers
-    if workers is None and args.scheduler is None:
-        workers = min(os.cpu_count() or 1, 1 if scen.kind == "wave" else len(placements))
-        workers = 0 if workers == 1 else workers    # one search at a time: no cluster needed
-    t0 = time.perf_counter()
-    searches = critical_delay(scen.name, placements, args.between, fixed=fixed,
-                              workers=workers, scheduler=args.scheduler, fmu_dir=args.fmus)
-    elapsed = time.perf_counter() - t0
+    lo, hi = args.between
+    scans = [linear_scan(scen.name, p, lo, hi, fixed=fixed)
+             for p in (placements if placements is not None else [None])]
+    searches, elapsed = [], 0.0
+    if not args.linear_only:
+        workers = args.workers
+        if workers is None and args.scheduler is None:
+            workers = min(os.cpu_count() or 1, 1 if scen.kind == "wave" else len(placements))
+            workers = 0 if workers == 1 else workers   # one search at a time: no cluster needed
+        t0 = time.perf_counter()
+        searches = critical_delay(scen.name, placements, args.between, fixed=fixed,
+                                  workers=workers, scheduler=args.scheduler, fmu_dir=args.fmus)
+        elapsed = time.perf_counter() - t0
+    report = {"scenario": scen.name, "fixed": jsonable(fixed), "between": [lo, hi],
+              "linearized": [s.as_dict() for s in scans],
+              "runs": {"monotonic_assumed": True, "wall_time": elapsed,
+                       "searches": [asdict(s) for s in searches]}}
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write(out / "critical_delay.json", lambda f: json.dump(
-            {"scenario": scen.name, "fixed": jsonable(fixed), "resolution": searches[0].dt,
-             "monotonic_assumed": True, "wall_time": elapsed,
-             "searches": [asdict(s) for s in searches]}, f, indent=1))
-    if not args.quiet:
-        print(describe_searches(scen.name, searches, fixed, elapsed))
+        atomic_write(out / "critical_delay.json",
+                     lambda f: json.dump(report, f, indent=1, default=str))
+    if args.json:
+        print(json.dumps(report, indent=1, default=str))
+    elif not args.quiet:
+        print("\n".join(s.describe() for s in scans))
+        if searches:
+            print(describe_searches(scen.name, searches, fixed, elapsed))
     return 1 if any(s.outcome == "failed" for s in searches) else 0
 
 
@@ -124,13 +136,16 @@ def add_commands(subparsers) -> None:
     sw.set_defaults(func=_cmd_sweep)
 
     cd = subparsers.add_parser(
-        "critical-delay", help="bisect for the smallest one-way delay at which a run diverges",
+        "critical-delay",
+        help="the delays at which the loop converges (linearized) and the run diverges",
         description=_wrap("For each placement of law (3) (reference scenarios) or for the "
-                    "wave-variable loop, find by bisection over whole numbers of samples "
-                    "(resolution dt = 0.1 ms) the smallest one-way delay T_d in LO:HI at which "
-                    "the run diverges before its stop time, assuming stability is monotonic in "
-                    "T_d. Reports 'stable over the whole range' or 'diverges at the lower "
-                    "bound' where that holds. Exit status 1 if a run failed."),
+                    "wave-variable loop: first the linearization about the rest state at the "
+                    "target at every whole number of samples of T_d in LO:HI (no monotonicity "
+                    "assumed): the intervals where it converges and the first delay with a "
+                    "growing mode; then, unless --linear-only, a bisection over whole samples "
+                    "for the smallest T_d at which the scenario's own run diverges before its "
+                    "stop time (this one assumes monotonicity). Exit status 1 if a run "
+                    "failed."),
         epilog="examples:\n"
                "  wavecosim critical-delay fig8 --between 0:0.01\n"
                "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=1.5\n"
@@ -143,6 +158,9 @@ def add_commands(subparsers) -> None:
                     help="placement of law (3) to search (repeatable; default: all three)")
     cd.add_argument("--out", default=None, metavar="DIR",
                     help="also write DIR/critical_delay.json")
+    cd.add_argument("--json", action="store_true", help="print the numbers as JSON")
+    cd.add_argument("--linear-only", action="store_true",
+                    help="only the linearized scan, no runs")
     _executor_options(cd, "one per placement searched, at most the number of cores; serial "
                           "for a single search")
     cd.set_defaults(func=_cmd_critical_delay)

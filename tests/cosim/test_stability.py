@@ -102,3 +102,52 @@ def test_stability_command_prints_and_writes_the_numbers(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "wavecosim", "stability", "fig8", "--at", "end"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "invalid choice: 'end'" in bad.stderr
+
+
+def _run_verdict(overrides):
+    built = build("fig8", overrides, "inprocess")
+    return built.metrics(built.execution().run())["verdict"]
+
+
+def test_linearized_critical_delay_of_law_3_on_c1_agrees_with_stability_and_long_runs():
+    """Law (3) "on C#1", every sample of 3.3-3.8 ms: the linearization converges up to 3.5 ms
+    and has a growing mode from 3.6 ms on; `stability` says the same on both sides; 8 s runs on
+    both sides agree (3.5 ms converges, 3.6 ms does not: the sustained oscillation)."""
+    from wavecosim.cosim.app.linear_scan import linear_scan
+    scan = linear_scan("fig8", "law_on_c1", 0.0033, 0.0038)
+    assert scan.delays == pytest.approx([0.0033, 0.0034, 0.0035, 0.0036, 0.0037, 0.0038])
+    assert scan.intervals() == [(0.0033, 0.0035)] and scan.critical == 0.0036
+    assert scan.growing[3:] == [2, 2, 2] and not scan.errors
+    below = scenario_linearization("fig8", {"T_d": 0.0035})
+    above = scenario_linearization("fig8", {"T_d": 0.0036})
+    assert below.verdict == "converges" and above.verdict == "diverges"
+    assert -2.0 < below.growth_rate < 0 < above.growth_rate < 2.0   # both near the threshold
+    assert _run_verdict({"T_d": 0.0035, "stop": 8.0}) == "converged"
+    assert _run_verdict({"T_d": 0.0036, "stop": 8.0}) == "not-converged"
+
+
+def test_law_3_on_c2_loses_stability_at_two_samples_and_the_run_diverges_there():
+    """Law (3) "on C#2" over 0-0.3 ms: converges at 0 and 0.1 ms only; its run at 0.2 ms
+    diverges (stopped by the divergence limit), at 0.1 ms it converges."""
+    from wavecosim.cosim.app.linear_scan import linear_scan
+    scan = linear_scan("fig8", "law_on_c2", 0.0, 0.0003)
+    assert scan.intervals() == [(0.0, 0.0001)] and scan.critical == 0.0002
+    assert _run_verdict({"placement": "law_on_c2", "T_d": 0.0002, "stop": 1.0}) == "diverged"
+    assert _run_verdict({"placement": "law_on_c2", "T_d": 0.0001, "stop": 2.0}) == "converged"
+
+
+def test_critical_delay_command_reports_the_linearized_intervals_as_json(tmp_path):
+    """``critical-delay fig8 --placement law_on_c1 --between 0.0034:0.0037 --linear-only
+    --json``: exit 0, the printed JSON holds the scan (stable interval, critical delay) and
+    equals DIR/critical_delay.json; no run was made."""
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "critical-delay", "fig8",
+                          "--placement", "law_on_c1", "--between", "0.0034:0.0037",
+                          "--linear-only", "--json", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report == json.loads((tmp_path / "critical_delay.json").read_text())
+    (scan,) = report["linearized"]
+    assert scan["placement"] == "law_on_c1" and scan["critical"] == 0.0036
+    assert scan["stable_intervals"] == [[0.0034, 0.0035]]
+    assert report["runs"]["searches"] == []

@@ -312,7 +312,7 @@ def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
                  "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path)])
     assert code == 0
     text = capsys.readouterr().out
-    assert "wave loop: stable over the whole range 1-50 ms" in text
+    assert "wave loop: does not diverge over the whole range 1-50 ms" in text
     assert "one run suffices" in text and "monotonic" in text
     assert "resolution 1 sample = dt = 0.1 ms" in text and "stop = 1.5 s" in text
     saved = json.loads((tmp_path / "critical_delay.json").read_text())
