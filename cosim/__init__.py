@@ -2,9 +2,11 @@
 
 Roles, each in the file of its name: `component` (the interface every component offers),
 `connection` (an output to an input, with a delay in whole steps), `system` (components,
-connections, step, stepping order), `signal_plan` (the slots derived signals and observers read), `latency` (which producer sample each connection delivers
-under each scheme), `algorithm` (the fixed-step Gauss-Seidel and Jacobi stepping), `execution`
-(one run, in parts, its whole state saved and restored), `observers` (recording, energy
+connections, step, stepping order), `latency` (which producer sample each connection
+delivers under each scheme), `algorithm` (the fixed-step Gauss-Seidel and Jacobi stepping),
+`execution` (one run, in parts, its whole state saved and restored), `signal_plan` (the slots
+derived signals and observers read), `linearize` (the macro step linearized about a rest
+state: spectrum, growing modes), `observers` (recording, energy
 monitor, divergence stop), `result` (the time series and its files), `fmu` (a component that is
 an FMU: the one module that talks to fmpy; `pythonfmu_release` works around pythonfmu's
 binaries at exit), `inprocess` (a component that wraps an in-process block), `scenario_file`
