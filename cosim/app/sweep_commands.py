@@ -72,8 +72,11 @@ def _cmd_critical_delay(args) -> int:
     placements = args.placement or (None if scen.kind == "wave" else PLACEMENTS)
     fixed = parse_overrides(args.set)
     lo, hi = args.between
-    scans = [linear_scan(scen.name, p, lo, hi, fixed=fixed)
-             for p in (placements if placements is not None else [None])]
+    if args.linear_only and args.runs_only:
+        raise ValueError("--linear-only and --runs-only exclude each other")
+    scans = [] if args.runs_only else [
+        linear_scan(scen.name, p, lo, hi, fixed=fixed)
+        for p in (placements if placements is not None else [None])]
     searches, elapsed = [], 0.0
     if not args.linear_only:
         workers = args.workers
@@ -161,6 +164,8 @@ def add_commands(subparsers) -> None:
     cd.add_argument("--json", action="store_true", help="print the numbers as JSON")
     cd.add_argument("--linear-only", action="store_true",
                     help="only the linearized scan, no runs")
+    cd.add_argument("--runs-only", action="store_true",
+                    help="only the bisection of runs, no linearization")
     _executor_options(cd, "one per placement searched, at most the number of cores; serial "
                           "for a single search")
     cd.set_defaults(func=_cmd_critical_delay)

@@ -309,12 +309,14 @@ def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
     the one run at 50 ms with the default stop (1.5 s) decides it, and the output says so and
     states the resolution."""
     code = main(["critical-delay", "wave-no-virtual-inertia", "--between", "0.001:0.05",
-                 "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path)])
+                 "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path),
+                 "--runs-only"])
     assert code == 0
     text = capsys.readouterr().out
     assert "wave loop: does not diverge over the whole range 1-50 ms" in text
     assert "one run suffices" in text and "monotonic" in text
     assert "resolution 1 sample = dt = 0.1 ms" in text and "stop = 1.5 s" in text
     saved = json.loads((tmp_path / "critical_delay.json").read_text())
-    (search,) = saved["searches"]
+    (search,) = saved["runs"]["searches"]
     assert search["outcome"] == "stable" and search["runs"] == [[0.05, "complete"]]
+    assert saved["linearized"] == []

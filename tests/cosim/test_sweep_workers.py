@@ -166,7 +166,8 @@ def test_a_point_that_kills_its_worker_every_time_is_a_failed_row(serial_rows, t
                                       "running it died 2 times (last tcp://127.0.0.1:")
     assert "Dask gave up (distributed.scheduler.allowed-failures = 1)" in failed["error"]
     assert _comparable(others) == _comparable(serial_rows[1:])
-    assert (summary["state"], summary["rows"], summary["failed"], summary["stable"]) == \
+    # the 11 others complete; 0.05 s is too short for any to have converged (the verdict)
+    assert (summary["state"], summary["rows"], summary["failed"], summary["not_converged"]) == \
         ("finished", 12, 1, 11)
     lost = summary["dask"]
     assert (lost["workers_lost"], lost["tasks_retried"], lost["tasks_given_up"],
