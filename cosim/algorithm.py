@@ -26,81 +26,16 @@ boundary, and the delay lines, oldest first. Saving and restoring costs the hot 
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Callable, Sequence
 
 from .component import CONTINUOUS, Component
 from .connection import Connection
+from .delay_line import DelayLine
 from .errors import ComponentError, StateError
 from .latency import GAUSS_SEIDEL, Link, canonical_algorithm, plan_links
+from .signal_plan import compile_probes
 
 __all__ = ["FixedStepAlgorithm"]
-
-
-class _DelayLine:
-    """Ring buffer of one producer output; `read` returns the value `back` pushes ago."""
-
-    __slots__ = ("values", "head", "back", "size")
-
-    def __init__(self, back: int):
-        self.size = back + 1
-        self.back = back
-        self.values = [0.0] * self.size
-        self.head = 0
-
-    def fill(self, value: float) -> None:
-        values = self.values
-        for i in range(self.size):
-            values[i] = value
-        self.head = 0
-
-    def push(self, value: float) -> None:
-        head = self.head + 1
-        if head == self.size:
-            head = 0
-        self.values[head] = value
-        self.head = head
-
-    def read(self) -> float:
-        return self.values[self.head - self.back]  # negative index wraps: back < size
-
-    def chronological(self) -> list[float]:
-        """The contents oldest first: entry i was pushed ``size - 1 - i`` pushes ago."""
-        values, oldest = self.values, self.head - self.back
-        return [values[oldest + i] for i in range(self.size)]   # negative indices wrap
-
-    def set_chronological(self, contents: Sequence[float]) -> None:
-        values, oldest = self.values, self.head - self.back
-        for i, value in enumerate(contents):
-            values[oldest + i] = value
-
-
-def _compile_probes(probes: list[tuple[int, int]]):
-    """``capture(sample, out)`` writing ``out[index]`` to ``sample[slot]`` for every probe, as
-    one slice assignment when the slots are consecutive (the execution numbers them so)."""
-    if not probes:
-        return None
-    indices = [i for i, _ in probes]
-    slots = [s for _, s in probes]
-    first = slots[0]
-    if slots == list(range(first, first + len(slots))):
-        stop = first + len(slots)
-        if len(indices) == 1:
-            only = indices[0]
-
-            def capture(sample, out):
-                sample[first] = out[only]
-        else:
-            get = operator.itemgetter(*indices)
-
-            def capture(sample, out):
-                sample[first:stop] = get(out)
-        return capture
-
-    def capture(sample, out):
-        for index, slot in probes:
-            sample[slot] = out[index]
-    return capture
 
 
 class _Unit:
@@ -113,12 +48,12 @@ class _Unit:
         self.component = component
         start = component.input_start
         self.invec = [float(start.get(name, 0.0)) for name in component.inputs]
-        self.feeds: list[tuple[int, _DelayLine]] = []  # (input index, line)
+        self.feeds: list[tuple[int, DelayLine]] = []  # (input index, line)
         # zero-latency links read the producer's newest outputs directly: no line needed
         self.direct: list[tuple[int, "_Unit", int]] = []  # (input index, producer, output index)
         # every connected input, for initialization (which reads initial outputs directly)
         self.sources: list[tuple[int, "_Unit", int]] = []  # (input index, producer, output index)
-        self.pushes: list[tuple[int, _DelayLine]] = []  # (output index, line)
+        self.pushes: list[tuple[int, DelayLine]] = []  # (output index, line)
         self.probe_before: list[tuple[int, int]] = []  # (output index, sample slot)
         self.probe_after: list[tuple[int, int]] = []
         self.last: Sequence[float] = ()
@@ -166,7 +101,7 @@ class FixedStepAlgorithm:
         self.links = plan_links(components, connections, step, self.algorithm)
         self.latencies = {link.connection: link.latency for link in self.links}
         self._units = [_Unit(c) for c in components]
-        self._lines: list[tuple[_DelayLine, int, int, Connection]] = []  # (line, producer, output, connection)
+        self._lines: list[tuple[DelayLine, int, int, Connection]] = []  # (line, producer, output, connection)
         for link in self.links:
             self._plan_link(link)
         self._held = self._held_outputs()
@@ -182,7 +117,7 @@ class FixedStepAlgorithm:
             # the value to deliver is the producer's newest output when the consumer reads
             consumer.direct.append((link.input, producer, link.output))
             return
-        line = _DelayLine(link.back)
+        line = DelayLine(link.back)
         self._lines.append((line, link.producer, link.output, link.connection))
         producer.pushes.append((link.output, line))
         consumer.feeds.append((link.input, line))
@@ -197,8 +132,8 @@ class FixedStepAlgorithm:
             target = unit.probe_before if unit.component.timing == CONTINUOUS else unit.probe_after
             target.append((index, slot))
         for unit in self._units:
-            unit.before = _compile_probes(unit.probe_before)
-            unit.after = _compile_probes(unit.probe_after)
+            unit.before = compile_probes(unit.probe_before)
+            unit.after = compile_probes(unit.probe_after)
 
     def _held_outputs(self) -> list[tuple[int, int]]:
         """(unit, output) of every output some component reads, through a link without a

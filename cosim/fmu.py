@@ -38,9 +38,10 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
-from .archive import check_archive, safe_extract
+from .archive import safe_extract
 from .component import CONTINUOUS, Component, state_floats, with_state_floats
 from .errors import ConfigurationError, CosimError, StateError, closest_hint
+from .fmu_description import check_value, read_model_description, real_interface
 from .pythonfmu_release import release_pythonfmu_library
 
 __all__ = ["FmuComponent", "FmuError"]
@@ -102,10 +103,10 @@ class FmuComponent(Component):
         log_limit: int = 50,
     ):
         self.path = Path(path)
-        md = _read_model_description(name, self.path)
+        md = read_model_description(name, self.path)
         self.model_description = md
         variables = {v.name: v for v in md.modelVariables}
-        inputs, outputs, input_start = _real_interface(name, md)
+        inputs, outputs, input_start = real_interface(name, md)
         super().__init__(name, inputs, outputs, timing=timing, input_start=input_start)
         self._in_vr = (fmi2ValueReference * len(inputs))(*(variables[n].valueReference for n in inputs))
         self._out_vr = (fmi2ValueReference * len(outputs))(*(variables[n].valueReference for n in outputs))
@@ -135,7 +136,7 @@ class FmuComponent(Component):
             if v.causality != "parameter":
                 raise ConfigurationError(
                     f"component {self.name!r}: {pname!r} has causality {v.causality!r}, not 'parameter'")
-            checked.append((pname, v.type, v.valueReference, _check_value(self.name, pname, v.type, value)))
+            checked.append((pname, v.type, v.valueReference, check_value(self.name, pname, v.type, value)))
         return checked
 
     # -- logging ------------------------------------------------------------------
@@ -369,54 +370,3 @@ class FmuComponent(Component):
             sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
-
-
-def _read_model_description(name: str, path: Path):
-    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise)."""
-    if not path.is_file():
-        raise ConfigurationError(f"component {name!r}: FMU file {str(path)!r} does not exist")
-    check_archive(path, f"component {name!r}: FMU")
-    try:
-        md = fmpy.read_model_description(str(path))
-    except Exception as exc:
-        raise ConfigurationError(
-            f"component {name!r}: the model description of {str(path)!r} does not "
-            f"parse: {exc}") from None
-    if md.fmiVersion != "2.0" or md.coSimulation is None:
-        raise ConfigurationError(
-            f"component {name!r}: {path.name} must be an FMI 2.0 co-simulation FMU "
-            f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
-    return md
-
-
-def _real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:
-    """Inputs, outputs (model-description order) and input start values; all must be Real."""
-    inputs, outputs, input_start = [], [], {}
-    for v in md.modelVariables:
-        if v.causality in ("input", "output"):
-            if v.type != "Real":
-                raise ConfigurationError(
-                    f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
-                    "inputs and outputs can be connected")
-            if v.causality == "input":
-                inputs.append(v.name)
-                if v.start is not None:
-                    input_start[v.name] = float(v.start)
-            else:
-                outputs.append(v.name)
-    return inputs, outputs, input_start
-
-
-def _check_value(component: str, name: str, vtype: str, value: object) -> object:
-    """Check a parameter value against its FMI type (ConfigurationError naming both)."""
-    ok = {
-        "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
-        "Integer": isinstance(value, int) and not isinstance(value, bool),
-        "Enumeration": isinstance(value, int) and not isinstance(value, bool),
-        "Boolean": isinstance(value, bool),
-        "String": isinstance(value, str),
-    }.get(vtype, False)
-    if not ok:
-        raise ConfigurationError(
-            f"component {component!r}: parameter {name!r} is {vtype}, got {type(value).__name__} {value!r}")
-    return float(value) if vtype == "Real" else value

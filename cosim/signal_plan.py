@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 
 from .errors import ConfigurationError, closest_hint
 
-__all__ = ["SignalPlan", "gather"]
+__all__ = ["SignalPlan", "gather", "compile_probes"]
 
 
 def gather(indices: list[int]):
@@ -87,3 +87,31 @@ class SignalPlan:
             self._index[name] = self.size
             self.size += 1
         return d, gather(reads), first, self.size - first
+
+
+def compile_probes(probes: list[tuple[int, int]]):
+    """``capture(sample, out)`` writing ``out[index]`` to ``sample[slot]`` for every probe, as
+    one slice assignment when the slots are consecutive (the execution numbers them so)."""
+    if not probes:
+        return None
+    indices = [i for i, _ in probes]
+    slots = [s for _, s in probes]
+    first = slots[0]
+    if slots == list(range(first, first + len(slots))):
+        stop = first + len(slots)
+        if len(indices) == 1:
+            only = indices[0]
+
+            def capture(sample, out):
+                sample[first] = out[only]
+        else:
+            get = operator.itemgetter(*indices)
+
+            def capture(sample, out):
+                sample[first:stop] = get(out)
+        return capture
+
+    def capture(sample, out):
+        for index, slot in probes:
+            sample[slot] = out[index]
+    return capture

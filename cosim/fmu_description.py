@@ -1,0 +1,65 @@
+"""What the FMU component reads of an FMU's model description: the description itself (with
+errors naming the component), its Real interface, and the check of a parameter value against a
+variable's type."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import fmpy
+
+from .archive import check_archive
+from .errors import ConfigurationError
+
+__all__ = ["read_model_description", "real_interface", "check_value"]
+
+
+def read_model_description(name: str, path: Path):
+    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise)."""
+    if not path.is_file():
+        raise ConfigurationError(f"component {name!r}: FMU file {str(path)!r} does not exist")
+    check_archive(path, f"component {name!r}: FMU")
+    try:
+        md = fmpy.read_model_description(str(path))
+    except Exception as exc:
+        raise ConfigurationError(
+            f"component {name!r}: the model description of {str(path)!r} does not "
+            f"parse: {exc}") from None
+    if md.fmiVersion != "2.0" or md.coSimulation is None:
+        raise ConfigurationError(
+            f"component {name!r}: {path.name} must be an FMI 2.0 co-simulation FMU "
+            f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
+    return md
+
+
+def real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:
+    """Inputs, outputs (model-description order) and input start values; all must be Real."""
+    inputs, outputs, input_start = [], [], {}
+    for v in md.modelVariables:
+        if v.causality in ("input", "output"):
+            if v.type != "Real":
+                raise ConfigurationError(
+                    f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
+                    "inputs and outputs can be connected")
+            if v.causality == "input":
+                inputs.append(v.name)
+                if v.start is not None:
+                    input_start[v.name] = float(v.start)
+            else:
+                outputs.append(v.name)
+    return inputs, outputs, input_start
+
+
+def check_value(component: str, name: str, vtype: str, value: object) -> object:
+    """Check a parameter value against its FMI type (ConfigurationError naming both)."""
+    ok = {
+        "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
+        "Integer": isinstance(value, int) and not isinstance(value, bool),
+        "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+        "Boolean": isinstance(value, bool),
+        "String": isinstance(value, str),
+    }.get(vtype, False)
+    if not ok:
+        raise ConfigurationError(
+            f"component {component!r}: parameter {name!r} is {vtype}, got {type(value).__name__} {value!r}")
+    return float(value) if vtype == "Real" else value
