@@ -4,7 +4,7 @@ Roles, each in the file of its name: `component` (the interface every component 
 `connection` (an output to an input, with a delay in whole steps), `system` (components,
 connections, step, stepping order), `latency` (which producer sample each connection
 delivers under each scheme), `algorithm` (the fixed-step Gauss-Seidel and Jacobi stepping) with
-its `delay_line`, `execution` (one run, in parts, its whole state saved and restored),
+its `delay_line`, `execution` (one run, in parts, its whole state saved and restored: `execution_state`),
 `signal_plan` (the slots derived signals and observers read), `linearize` (the macro step
 linearized about a rest state: spectrum, growing modes), `observers` (recording, energy monitor,
 divergence stop), `result` (the time series and its files), `fmu` (a component that is an FMU:

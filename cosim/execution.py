@@ -28,51 +28,22 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from .algorithm import FixedStepAlgorithm
 from .connection import Connection
 from .errors import ComponentError, ConfigurationError, StateError
 from .observers import Recorder, RunInfo
 from .result import COMPLETE, FAILED, UNSTABLE, Result
+from .execution_state import ExecutionState
 from .signal_plan import SignalPlan
 from .system import System
 
-__all__ = ["Execution", "ExecutionState"]
+__all__ = ["Execution"]
 
 
 class _Interrupted(KeyboardInterrupt):
     """An interrupt asked for by `Execution.interrupt`, taken between two steps (so the
     execution's state is that of a step boundary, and can be saved)."""
-
-
-@dataclass(frozen=True)
-class ExecutionState:
-    """The whole state of an execution between two macro steps (picklable).
-
-    Attributes
-    ----------
-    step : int
-        Steps completed, k: the next step is k, from t_k.
-    algorithm : dict
-        `FixedStepAlgorithm.get_state`: components, last outputs, delay lines, probe sample.
-    derived : tuple
-        Each derived signal's ``get_state()``, in evaluation order.
-    observers : tuple
-        Each observer's ``get_state()``, in the execution's order.
-    ended : tuple of (str, str) or None
-        ``(status, message)`` if the run had ended (complete or unstable) when saved.
-    system : tuple of (str, object)
-        What identifies the system (components, time grid, scheme, observers, derived
-        signals), checked by `Execution.restore`.
-    """
-
-    step: int
-    algorithm: dict
-    derived: tuple
-    observers: tuple
-    ended: tuple | None
-    system: tuple
 
 
 class Execution:

@@ -1,7 +1,7 @@
 """Checkpoints of a long run: ``run --checkpoint-every SECONDS`` writes ``DIR/<name>.checkpoint``,
 ``run --resume`` continues from it, and the results equal the uninterrupted run's bit for bit.
 
-A checkpoint holds the execution's whole state (`cosim.execution.ExecutionState`) and what a
+A checkpoint holds the execution's whole state (`cosim.execution_state.ExecutionState`) and what a
 resume must match: the scenario (and, for a scenario file or an SSP package, the file's hash),
 the backend, the system's parameters and the sources of every component (the FMUs' build
 hash, or the package's for in-process blocks). It is written atomically (never half a file), at
@@ -28,7 +28,8 @@ import time
 from pathlib import Path
 
 from ..errors import ConfigurationError
-from ..execution import Execution, ExecutionState
+from ..execution import Execution
+from ..execution_state import ExecutionState
 from ..files import atomic_write
 from ..result import FAILED, Result
 
