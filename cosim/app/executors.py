@@ -25,10 +25,12 @@ there. The serial executor passes the FMU folder itself.
 Workers that die. Dask gives the tasks of a dead worker to others (a local cluster's nanny also
 starts a new worker process in its place); a task whose worker dies while running it more than
 ``distributed.scheduler.allowed-failures`` times (default 3) fails with ``KilledWorker``, which
-:meth:`Dask.run` hands to the caller's ``lost`` as a :class:`WorkerLost` saying so. Each result
-comes back once: a task run twice (its first worker died) still has one future, and a future is
-released as soon as its result is in, so that the loss of the worker holding it does not run it
-again. :meth:`Dask.incidents` counts what happened, from the scheduler's events.
+:meth:`Dask.run` hands to the caller's ``lost`` as a :class:`WorkerLost` saying so. The tasks
+of a run go to the scheduler as one graph, so that it queues them and a worker holds only about
+as many as it has threads: a dying worker takes no more with it. Each result comes back once:
+a task run twice (its first worker died) still has one future, and a future is released as soon
+as its result is in, so that the loss of the worker holding it does not run it again.
+:meth:`Dask.incidents` counts what happened, from the scheduler's events.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ import hashlib
 import os
 import shutil
 import tempfile
+import uuid
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
@@ -225,9 +228,21 @@ class Dask:
         it because its workers kept dying). Tasks not yet finished are cancelled when the caller
         stops."""
         from distributed import KilledWorker, as_completed
+        if not calls:
+            return
+        if len({len(args) for _, args in calls}) != 1:
+            raise ValueError("the calls of one run take the same number of arguments")
         self._watch()
-        futures = {self.client.submit(task, *args, pure=False): (tag, args) for tag, args in calls}
-        self._keys.update(f.key for f in futures)
+        # one graph, keys in call order: the scheduler sees every task at once and queues
+        # them, so that a worker holds only about as many as it has threads (worker-
+        # saturation; what a dying worker takes with it), and runs them in about that order
+        prefix = f"{getattr(task, '__name__', 'task')}-{uuid.uuid4().hex}"
+        keys = [f"{prefix}-{i:06d}" for i in range(len(calls))]
+        submitted = self.client.map(task, *zip(*(args for _, args in calls)), key=keys,
+                                    pure=False)
+        futures = dict(zip(submitted, calls))
+        del submitted
+        self._keys.update(keys)
         try:
             for fut in as_completed(futures):
                 if fut not in futures:      # never twice (as_completed yields each once)

@@ -171,9 +171,9 @@ def test_a_point_that_kills_its_worker_every_time_is_a_failed_row(serial_rows, t
         ("finished", 12, 1, 11)
     lost = summary["dask"]
     assert (lost["workers_lost"], lost["tasks_retried"], lost["tasks_given_up"],
-            lost["allowed_failures"]) == (2, 0, 1, 1)
+            lost["allowed_failures"]) == (2, 0, 1, 1), lost
     # at least one replacement (both workers died), the other maybe after the last point;
     # results_recomputed is not fixed: the points the second victim finished before the
     # scheduler saw the first die may be lost before their results came back (run again: still
     # one row each, as checked above)
-    assert lost["workers_joined"] in (1, 2)
+    assert lost["workers_joined"] in (1, 2), lost
