@@ -28,8 +28,9 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "jacobian", "rest_state", "spectrum",
-           "linearize", "LinearizationError"]
+__all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "LinearizationError",
+           "jacobian", "rest_state", "spectrum", "linearize", "unstable_modes", "NEUTRAL_TOL",
+           "DENSE_LIMIT"]
 
 
 class LinearizationError(RuntimeError):
