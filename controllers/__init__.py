@@ -6,7 +6,8 @@ sample's inputs and returns its outputs, and ``get_state``/``set_state``.
 
 from .compliance import ComplianceController
 from .joint import WaveJointController
-from .parameters import CONTROL_PARAMETERS, DESIGNS, PLACEMENTS, delay_samples, joint_indices
+from .parameters import (CONTROL_PARAMETERS, DESIGNS, LINK_PLACEMENTS, PLACEMENTS, delay_samples,
+                         joint_indices)
 from .qbar import QbarConvergenceError, QuasiStaticEstimate
 from .reference import DelayedReference, ReferenceController, reference_law
 from .start import ConsistentStart, consistent_start, series_spring_offset
@@ -14,7 +15,7 @@ from .wave import ChannelEnergy, effective_stiffness, from_waves, stored_energy,
 
 __all__ = [
     "ChannelEnergy", "ComplianceController", "CONTROL_PARAMETERS", "ConsistentStart", "DESIGNS",
-    "DelayedReference", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
+    "DelayedReference", "LINK_PLACEMENTS", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
     "ReferenceController", "WaveJointController", "consistent_start", "delay_samples",
     "effective_stiffness", "from_waves", "joint_indices", "reference_law", "stored_energy",
     "to_waves", "wave_power", "series_spring_offset",

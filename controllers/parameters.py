@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from ..parameters import Parameter, ParameterError, ParameterSet, whole_multiple
 
-__all__ = ["CONTROL_PARAMETERS", "DESIGNS", "PLACEMENTS", "delay_samples", "joint_indices"]
+__all__ = ["CONTROL_PARAMETERS", "DESIGNS", "PLACEMENTS", "LINK_PLACEMENTS", "delay_samples",
+           "joint_indices"]
 
 #: C#1 designs: Section V (virtual inertia) and Section VI (no virtual inertia).
 DESIGNS = ("V", "VI")
 #: Where the reference law (3) is evaluated when the link has a delay (SPEC section 4).
 PLACEMENTS = ("none", "law_on_c1", "cross", "law_on_c2")
+#: The placements of law (3) whose signals cross the link ("none" is the undelayed law).
+LINK_PLACEMENTS = PLACEMENTS[1:]
 
 CONTROL_PARAMETERS = ParameterSet("controller", [
     Parameter("dt", "s", "sample period of every controller", 1e-4, low=0.0, low_open=True,

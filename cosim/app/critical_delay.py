@@ -12,15 +12,13 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Generator, Mapping, Sequence
 
-from ...controllers import PLACEMENTS as _ALL_PLACEMENTS
+from ...controllers import LINK_PLACEMENTS as PLACEMENTS
 from .executors import executor as make_executor, fmu_paths
 from .grid import clean
 from .sweep import run_points
 
 __all__ = ["critical_delay", "describe_searches", "DelaySearch", "PLACEMENTS"]
 
-#: The placements of law (3) that cross the link ("none" is the undelayed law).
-PLACEMENTS = tuple(p for p in _ALL_PLACEMENTS if p != "none")
 
 
 @dataclass

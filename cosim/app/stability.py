@@ -12,6 +12,7 @@ state. Either backend: the FMU and in-process state vectors have the same layout
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from ...controllers.task import inverse_kinematics, target_pose
@@ -52,6 +53,19 @@ def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu
         guess.execution.finish()
 
 
+@contextmanager
+def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir):
+    """``(map, guess of its rest state)`` for a linearization ``at``; the map's execution is
+    finished on leaving."""
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
+    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
+    try:
+        yield phi, x0
+    finally:
+        phi.execution.finish()
+
+
 def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                            *, at: str = "target", backend: str = "inprocess",
                            fmu_dir=None) -> Linearization:
@@ -64,24 +78,13 @@ def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any
     cosim.linearize.LinearizationError
         If no rest state is found (the message says the residual).
     """
-    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
-    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
-    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
-    try:
+    with _at_rest(scenario, overrides, at, backend, fmu_dir) as (phi, x0):
         return linearize(phi, x0)
-    finally:
-        phi.execution.finish()
 
 
 def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                         *, at: str = "target", backend: str = "inprocess", fmu_dir=None) -> int:
     """How many modes of the linearized scenario grow (`cosim.linearize.unstable_modes`):
     0 where it converges. Cheaper than the spectrum for long delays."""
-    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
-    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
-    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
-    try:
-        x = rest_state(phi, x0)
-        return unstable_modes(jacobian(phi, x), phi.layout)
-    finally:
-        phi.execution.finish()
+    with _at_rest(scenario, overrides, at, backend, fmu_dir) as (phi, x0):
+        return unstable_modes(jacobian(phi, rest_state(phi, x0)), phi.layout)

@@ -16,11 +16,9 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from ...controllers import LINK_PLACEMENTS as PLACEMENTS
 from ..files import atomic_write
-from .critical_delay import PLACEMENTS, critical_delay, describe_searches
-from .grid import parse_grid
 from .options import parse_overrides
-from .sweep import SUMMARY_NAME, jsonable, sweep
 
 __all__ = ["add_commands"]
 
@@ -51,6 +49,8 @@ def _executor_options(p: argparse.ArgumentParser, default: str) -> None:
 
 
 def _cmd_sweep(args) -> int:
+    from .grid import parse_grid
+    from .sweep import SUMMARY_NAME, sweep   # the sweep machinery (Dask, plots) only when used
     axes = [parse_grid(g) for g in args.grid]
     summary = sweep(args.scenario, axes, args.out, fixed=parse_overrides(args.set),
                     workers=args.workers, scheduler=args.scheduler, resume=args.resume,
@@ -66,6 +66,8 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_critical_delay(args) -> int:
+    from .critical_delay import critical_delay, describe_searches
+    from .sweep import jsonable
     from .linear_scan import linear_scan
     from .scenarios import find_scenario
     scen = find_scenario(args.scenario)

@@ -155,7 +155,7 @@ def build_cosim(tmp_path: Path) -> Path:
     return host
 
 
-def write_spec(built, paths: dict, tmp_path: Path) -> tuple[Path, list[str]]:
+def write_spec(built, tmp_path: Path) -> tuple[Path, list[str]]:
     """The spec c_cosim runs: the FMUs of a built scenario (each unpacked), their parameter
     values, every connection with the delay-line depth wavecosim's own plan gives it, and the
     plant's joints to print; returns the spec and the printed columns."""
@@ -166,7 +166,7 @@ def write_spec(built, paths: dict, tmp_path: Path) -> tuple[Path, list[str]]:
     mds, lines = {}, [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
     for comp in order:
         kind = Path(comp.path).stem
-        fmu = Path(paths.get(comp.name, comp.path))
+        fmu = Path(comp.path)
         md = mds[comp.name] = fmpy.read_model_description(str(fmu))
         unzipped = unpack(fmu, tmp_path / f"fmu-{comp.name}")
         lines.append(f"fmu {comp.name} {unzipped} {md.coSimulation.modelIdentifier} {md.guid}")
@@ -223,7 +223,7 @@ def _prepared(fmu_dir, tmp: Path, overrides: dict):
     built = build("fig13", overrides, backend="fmu", fmu_dir=fmu_dir)
     result = built.execution().run()
     assert result.status == "complete"
-    spec, columns = write_spec(built, {}, tmp)
+    spec, columns = write_spec(built, tmp)
     return build_cosim(tmp), spec, result, columns
 
 
