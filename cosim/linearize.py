@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "LinearizationError",
-           "jacobian", "rest_state", "spectrum", "linearize", "unstable_modes", "NEUTRAL_TOL",
+           "jacobian", "rest_state", "carry_rest", "spectrum", "linearize", "unstable_modes", "NEUTRAL_TOL",
            "DENSE_LIMIT"]
 
 
@@ -140,6 +140,30 @@ def rest_state(phi: MacroStepMap, x0: np.ndarray, *, tol: float = 1e-11, max_ite
         x = x - np.atleast_1d(spsolve(J.tocsc(), r))
     raise LinearizationError(f"no rest state: Newton's residual max|Phi(x) - x| = {residual:.3g} "
                              f"after {max_iter} iterations")
+
+
+def carry_rest(x: np.ndarray, layout: Sequence[Segment],
+               to: Sequence[Segment]) -> np.ndarray | None:
+    """A rest state ``x`` (laid out as ``layout``) carried to the layout ``to`` of the same
+    system with other delay-line lengths: at rest a line holds one constant value, so a line
+    of another length is that value repeated. None if the layouts differ otherwise (other
+    segments, or a component state whose length changed).
+    """
+    if len(layout) != len(to):
+        return None
+    parts, start = [], 0
+    for a, b in zip(layout, to):
+        if (a.owner, a.name, a.shift) != (b.owner, b.name, b.shift) or \
+                (not a.shift and a.length != b.length):
+            return None
+        seg = np.asarray(x[start:start + a.length], dtype=float)
+        start += a.length
+        if a.shift and a.length != b.length:
+            if not a.length:
+                return None                  # an empty line: no value to carry
+            seg = np.full(b.length, seg[-1])
+        parts.append(seg)
+    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 #: Up to this size the spectrum is a dense solve (about 2 s for 2,000 entries here): ARPACK does
@@ -305,30 +329,39 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
     mu, V = np.linalg.eig(Acc)
     Vinv = np.linalg.inv(V)
     m = len(lines)
-    # per line j: the column pieces of its reads (core rows, push rows) and its push row
+    # the lines' columns by read offset r: core rows (as seen by the core's eigenbasis) and push
+    # rows of the column of read entry r of line k; absent reads stay zero
     push = [idx[-1] for idx, _ in lines]
-    size = [len(idx) for idx, _ in lines]
+    size = np.array([len(idx) for idx, _ in lines])
     A_pc = A[push][:, core].toarray()                                  # m x nc
-    # per line k and read entry r: z^r times (core rows, push rows) of that entry's column
-    reads = [[(r, A[core, idx[r]].toarray().ravel() @ Vinv.T, A[push, idx[r]].toarray().ravel())
-              for r in rd if r < len(idx)] for idx, rd in lines]
     VtApc = V.T @ A_pc.T                                                 # nc x m
+    offsets = sorted({r for idx, rd in lines for r in rd if r < len(idx)})
+    c_core = np.zeros((len(offsets), m, len(core)), dtype=complex)     # [r, k, core]
+    c_push = np.zeros((len(offsets), m, m))                             # [r, push row i, k]
+    for k, (idx, rd) in enumerate(lines):
+        for r in rd:
+            if r < len(idx):
+                i = offsets.index(r)
+                c_core[i, k] = A[core, idx[r]].toarray().ravel() @ Vinv.T
+                c_push[i, :, k] = A[push, idx[r]].toarray().ravel()
 
     def det_s(z: np.ndarray) -> np.ndarray:
         """det of the lines' Schur complement S(z) = diag(z^S) - A_pp(z) - A_pc (zI - A_cc)^-1
         A_cp(z), at every z of a vector."""
-        zc = z[:, None]
-        inv = 1.0 / (zc - mu[None, :])                                  # N x nc
+        if not m:
+            return np.ones(len(z), dtype=complex)
+        inv = 1.0 / (z[:, None] - mu[None, :])                          # N x nc
+        W = np.zeros((len(z), m, len(core)), dtype=complex)             # A_cp(z) by column k
         S = np.zeros((len(z), m, m), dtype=complex)
-        for k in range(m):
-            w = np.zeros((len(z), len(core)), dtype=complex)
-            for r, c_core, c_push in reads[k]:
-                zr = zc ** r
-                w += zr * c_core[None, :]
-                S[:, :, k] -= zr * c_push[None, :]
-            S[:, :, k] -= (w * inv) @ VtApc
-            S[:, k, k] += z ** size[k]
-        return np.linalg.det(S) if m else np.ones(len(z), dtype=complex)
+        for i, r in enumerate(offsets):
+            zr = (z ** r)[:, None, None]
+            W += zr * c_core[i][None]
+            S -= zr * c_push[i][None]
+        # one product for every z and column: (A_cp(z) column k) (zI - A_cc)^-1 A_pc^T
+        X = ((W * inv[:, None, :]).reshape(-1, len(core)) @ VtApc).reshape(len(z), m, m)
+        S -= X.transpose(0, 2, 1)
+        S[:, np.arange(m), np.arange(m)] += z[:, None] ** size[None, :]
+        return np.linalg.det(S)
 
     N = samples or max(256, 4 * n)
     a = np.linspace(0.0, 2 * np.pi, N + 1)

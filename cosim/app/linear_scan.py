@@ -92,11 +92,13 @@ def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
     dt = resolve_parameters(scen, base)["dt"]
     n_lo, n_hi = math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
     scan = LinearScan(placement, dt)
+    near = None           # the previous delay's rest state: the next Newton starts there
     for i, n in enumerate(range(n_lo, n_hi + 1)):
         T_d = clean(n * dt)
         scan.delays.append(T_d)
         try:
-            scan.growing.append(unstable_mode_count(scen, {**base, "T_d": T_d}))
+            count, near = unstable_mode_count(scen, {**base, "T_d": T_d}, near=near)
+            scan.growing.append(count)
         except (ParameterError, CosimError, LinearizationError, ValueError) as exc:
             scan.growing.append(None)
             scan.errors[T_d] = f"{type(exc).__name__}: {exc}"

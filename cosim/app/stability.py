@@ -17,8 +17,8 @@ from typing import Any
 
 from ...controllers.task import inverse_kinematics, target_pose
 from ...plant import PlanarArm
-from ..linearize import (ExecutionMap, Linearization, jacobian, linearize, rest_state,
-                         unstable_modes)
+from ..linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
+                         rest_state, unstable_modes)
 from .scenarios import Scenario, build, find_scenario, resolve_parameters
 
 __all__ = ["AT", "scenario_linearization", "unstable_mode_count"]
@@ -36,31 +36,40 @@ def _guess_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> dict:
             "r_step": [0.0] * len(p["r_step"])}
 
 
-def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu_dir):
-    """(overrides of the map, the guess of its rest state) for a linearization ``at``."""
+def _map_overrides(scenario: Scenario, overrides: dict, at: str) -> dict:
+    """The overrides of the map linearized ``at``: "start" is the scenario without its step."""
     if at not in AT:
         raise ValueError(f"at = {at!r}: expected one of {', '.join(AT)}")
     if at == "start":
         p = resolve_parameters(scenario, overrides)
-        overrides = {**overrides, "r_step": [0.0] * len(p["r_step"])}
-        guess_overrides = overrides
-    else:
-        guess_overrides = _guess_overrides(scenario, overrides)
+        return {**overrides, "r_step": [0.0] * len(p["r_step"])}
+    return overrides
+
+
+def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu_dir):
+    """The guess of the rest state of the map linearized ``at``: the consistent start of the
+    scenario started at rest there."""
+    guess_overrides = overrides if at == "start" else _guess_overrides(scenario, overrides)
     guess = ExecutionMap(build(scenario, guess_overrides, backend, fmu_dir).execution())
     try:
-        return overrides, guess.state()
+        return guess.state()
     finally:
         guess.execution.finish()
 
 
 @contextmanager
-def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir):
+def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir, near=None):
     """``(map, guess of its rest state)`` for a linearization ``at``; the map's execution is
-    finished on leaving."""
+    finished on leaving. ``near`` = ``(rest state, layout)`` of a linearization of the same
+    scenario with other delays: its rest state carried over is the guess (`carry_rest`: a
+    rest state does not depend on the delays), when the layouts allow."""
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
-    overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
+    overrides = _map_overrides(scenario, dict(overrides or {}), at)
     phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
     try:
+        x0 = None if near is None else carry_rest(near[0], near[1], phi.layout)
+        if x0 is None:
+            x0 = _guess_state(scenario, overrides, at, backend, fmu_dir)
         yield phi, x0
     finally:
         phi.execution.finish()
@@ -83,8 +92,14 @@ def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any
 
 
 def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
-                        *, at: str = "target", backend: str = "inprocess", fmu_dir=None) -> int:
+                        *, at: str = "target", backend: str = "inprocess", fmu_dir=None,
+                        near=None) -> tuple[int, tuple]:
     """How many modes of the linearized scenario grow (`cosim.linearize.unstable_modes`):
-    0 where it converges. Cheaper than the spectrum for long delays."""
-    with _at_rest(scenario, overrides, at, backend, fmu_dir) as (phi, x0):
-        return unstable_modes(jacobian(phi, rest_state(phi, x0)), phi.layout)
+    0 where it converges. Cheaper than the spectrum for long delays.
+
+    Returns the count and ``(rest state, layout)``, which a scan passes on as ``near`` to the
+    next delay (the rest state is the same: Newton then starts at it, see `_at_rest`).
+    """
+    with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
+        x = rest_state(phi, x0)
+        return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout))
