@@ -361,7 +361,9 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
         X = ((W * inv[:, None, :]).reshape(-1, len(core)) @ VtApc).reshape(len(z), m, m)
         S -= X.transpose(0, 2, 1)
         S[:, np.arange(m), np.arange(m)] += z[:, None] ** size[None, :]
-        return np.linalg.det(S)
+        # column k divided by z^S_k: the determinant loses the known winding sum(S) of the
+        # diagonal (added back below), so its phase turns only where the loop acts
+        return np.linalg.det(S * (z[:, None] ** -size[None, :])[:, None, :])
 
     N = samples or max(256, 4 * n)
     a = np.linspace(0.0, 2 * np.pi, N + 1)
@@ -379,5 +381,6 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
         fmid = det_s(radius * np.exp(1j * mid))
         lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
         flo, fhi = np.concatenate([flo, fmid]), np.concatenate([fmid, fhi])
+    winding += 2 * np.pi * float(np.sum(size))
     inside = int(np.sum(np.abs(mu) < radius)) + int(round(winding / (2 * np.pi)))
     return n - inside

@@ -1,9 +1,20 @@
-"""The critical-delay search: the smallest one-way delay at which a scenario diverges.
+"""The delays at which a scenario's own run stops converging and at which it diverges.
 
-:func:`critical_delay` bisects, over whole numbers of samples, for the smallest one-way delay
-``T_d`` at which a scenario diverges, for each placement of law (3) or for the wave-variable
-loop. Each run is a sweep task (:func:`.sweep.run_point`); the searches of several placements
-run side by side on one executor (:mod:`.executors`), one bisection step of each at a time.
+For each placement of law (3), or for the wave-variable loop, :func:`critical_delay` finds two
+thresholds over whole numbers of samples of the one-way delay ``T_d``, from the runs' verdicts
+(`controllers.metrics.run_verdict`): each run is *converging* (converged, or not yet at rest
+with a decaying error envelope), *not converging* (a growing or sustained envelope: the loop
+has lost stability, the run is still bounded) or *diverged* (a limit tripped).
+
+* **stops converging**: the smallest delay whose run is not converging. Given the linearized
+  critical delay (:mod:`.linear_scan`) it is checked first there and one sample below; only if
+  the runs disagree with the linearization is it bisected.
+* **diverges**: the smallest delay whose run diverges, bisected from the first threshold on.
+
+Bisection assumes the verdict changes once over the interval searched (the linearized scan,
+which assumes nothing, says where that holds). Each run is a sweep task
+(:func:`.sweep.run_point`); the searches of several placements run side by side on one
+executor (:mod:`.executors`), one run of each at a time.
 """
 
 from __future__ import annotations
@@ -17,18 +28,60 @@ from .executors import executor as make_executor, fmu_paths
 from .grid import clean
 from .sweep import run_points
 
-__all__ = ["critical_delay", "describe_searches", "DelaySearch", "PLACEMENTS"]
+__all__ = ["critical_delay", "describe_searches", "DelaySearch", "Threshold", "PLACEMENTS",
+           "run_class", "LONG_STOP"]
 
+#: The shortest run, s, unless ``--set stop=`` says otherwise: a run of a few tenths of a
+#: second (fig8 stops at 0.5 s) neither tells a slow decay from a limit cycle nor sees a
+#: divergence that takes a second to trip a limit.
+LONG_STOP = 8.0
+
+#: How a run ends, for the thresholds (see :func:`run_class`).
+CLASSES = ("converging", "not-converging", "diverged", "failed")
+
+
+def run_class(row: Mapping[str, Any]) -> str:
+    """``converging`` (converged, or not converged with a decaying error envelope),
+    ``not-converging`` (growing or sustained), ``diverged`` or ``failed``, from a sweep row."""
+    verdict = row["verdict"]
+    if verdict == "converged" or (verdict == "not-converged" and row["trend"] == "decaying"):
+        return "converging"
+    if verdict == "not-converged":
+        return "not-converging"
+    return "diverged" if verdict == "diverged" else "failed"
+
+
+@dataclass
+class Threshold:
+    """One threshold: ``outcome`` "found" (``first`` = the smallest delay past it, ``before`` =
+    one sample less, not past it), "none" (not past it at the upper bound ``before``, hence
+    nowhere in the range when the verdict changes once) or "lower" (past it already at the
+    lower bound searched, ``first``: the range's, or for divergence the delay where the run
+    stops converging)."""
+
+    outcome: str = "searching"
+    first: float | None = None
+    before: float | None = None
+    checked: str = ""          # "linearized": found by the two runs either side of that delay
+
+    def describe(self, what: str, negated: str) -> str:
+        if self.outcome == "found":
+            how = ", as linearized" if self.checked else ""
+            return (f"{what} from {self.first * 1e3:.1f} ms (not at "
+                    f"{self.before * 1e3:.1f} ms{how})")
+        if self.outcome == "none":
+            return f"{negated} up to {self.before * 1e3:.1f} ms"
+        if self.outcome == "lower":
+            return f"{what} already at {self.first * 1e3:.1f} ms"
+        return f"{what}: not searched"
 
 
 @dataclass
 class DelaySearch:
-    """Outcome of the bisection for one placement (None: the wave-variable loop).
+    """The two thresholds of one placement (None: the wave-variable loop) and the runs made.
 
-    ``outcome`` is "critical" (``critical`` = smallest unstable delay, ``stable_below`` = the
-    largest stable one, one sample less), "stable" (stable at the upper bound, hence, assuming
-    monotonicity, over the whole range), "lower" (diverges at the lower bound) or "failed"
-    (a run neither completed nor diverged; ``error`` says why).
+    ``outcome`` is "done" or "failed" (a run failed; ``error`` says why). ``runs`` lists
+    ``[T_d, class, verdict, trend, envelope_rate]`` in the order run.
     """
 
     placement: str | None
@@ -36,11 +89,12 @@ class DelaySearch:
     hi: float
     dt: float
     stop: float
+    linearized: float | None = None         # the linearized critical delay given, if any
     outcome: str = "running"
-    critical: float | None = None
-    stable_below: float | None = None
-    runs: list = field(default_factory=list)   # [T_d, status] in the order run
-    run_time: float = 0.0                      # s, wall time of its runs added up
+    stops_converging: Threshold = field(default_factory=Threshold)
+    diverges: Threshold = field(default_factory=Threshold)
+    runs: list = field(default_factory=list)
+    run_time: float = 0.0                   # s, wall time of its runs added up
     error: str = ""
     where: str = ""
 
@@ -48,57 +102,85 @@ class DelaySearch:
         name = self.placement or "wave loop"
         n = len(self.runs)
         tail = f"({n} run{'s' if n != 1 else ''}, {self.run_time:.1f} s)"
-        if self.outcome == "critical":
-            return (f"{name}: diverges from T_d = {self.critical * 1e3:.1f} ms (does not at "
-                    f"{self.stable_below * 1e3:.1f} ms) {tail}")
-        if self.outcome == "stable":
-            return (f"{name}: does not diverge over the whole range {self.lo * 1e3:g}-"
-                    f"{self.hi * 1e3:g} ms (not at the upper bound; by monotonicity one run "
-                    f"suffices) {tail}")
-        if self.outcome == "lower":
-            return f"{name}: diverges at the lower bound T_d = {self.lo * 1e3:g} ms {tail}"
-        return f"{name}: search failed: {self.error} {tail}"
+        if self.outcome == "failed":
+            return f"{name}: search failed: {self.error} {tail}"
+        converging = self.stops_converging.describe("stops converging", "converges")
+        diverging = self.diverges.describe("diverges", "does not diverge")
+        return f"{name} (runs): {converging}; {diverging} {tail}"
 
 
 def _delay(n: int, dt: float) -> float:
     return clean(n * dt)
 
 
-Bisection = Generator[int, bool, tuple]
+Search = Generator[int, str, None]
 
 
-def _bisect(n_lo: int, n_hi: int) -> Bisection:
-    """Generator of sample counts to try; send back True when the run diverged.
-
-    Stability is assumed monotonic in the delay. Returns (outcome, n_unstable, n_stable).
-    """
-    if not (yield n_hi):
-        return "stable", None, n_hi
-    if n_lo == n_hi or (yield n_lo):
-        return "lower", n_lo, None
-    stable, unstable = n_lo, n_hi
-    while unstable - stable > 1:
-        mid = (stable + unstable) // 2
-        if (yield mid):
-            unstable = mid
+def _first(past, n_lo: int, n_hi: int, hint: int | None, threshold: Threshold):
+    """Generator: the smallest ``n`` in ``[n_lo, n_hi]`` with ``past(class of n)``, into
+    ``threshold``; yields sample counts to run and is sent back their classes. With ``hint``
+    (strictly inside the range) the two runs at ``hint - 1`` and ``hint`` are tried first."""
+    if hint is not None and n_lo < hint <= n_hi:
+        if not past((yield hint - 1)) and past((yield hint)):
+            threshold.outcome, threshold.first, threshold.before = "found", hint, hint - 1
+            threshold.checked = "linearized"
+            return
+    if not past((yield n_hi)):
+        threshold.outcome, threshold.before = "none", n_hi
+        return
+    if n_lo == n_hi or past((yield n_lo)):
+        threshold.outcome, threshold.first = "lower", n_lo
+        return
+    before, first = n_lo, n_hi
+    while first - before > 1:
+        mid = (before + first) // 2
+        if past((yield mid)):
+            first = mid
         else:
-            stable = mid
-    return "critical", unstable, stable
+            before = mid
+    threshold.outcome, threshold.first, threshold.before = "found", first, before
+
+
+def _search(s: DelaySearch, n_lo: int, n_hi: int, hint: int | None) -> Search:
+    """Both thresholds of one search, as one generator of sample counts (a count already run is
+    answered from its earlier run without yielding)."""
+    seen: dict[int, str] = {}
+
+    def asks(gen):
+        try:
+            n = next(gen)
+            while True:
+                if n not in seen:
+                    seen[n] = yield n
+                n = gen.send(seen[n])
+        except StopIteration:
+            return
+
+    yield from asks(_first(lambda c: c != "converging", n_lo, n_hi, hint, s.stops_converging))
+    t = s.stops_converging
+    start = t.first if t.first is not None else n_hi   # a run that diverges has stopped converging
+    yield from asks(_first(lambda c: c == "diverged", start, n_hi, None, s.diverges))
+    for th in (s.stops_converging, s.diverges):        # sample counts into delays
+        th.first = None if th.first is None else _delay(th.first, s.dt)
+        th.before = None if th.before is None else _delay(th.before, s.dt)
+    s.outcome = "done"
 
 
 def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
                    between: tuple[float, float] = (0.0, 0.05), *,
                    fixed: Mapping[str, Any] | None = None, workers: int | None = 0,
-                   scheduler: str | None = None, fmu_dir=None) -> list[DelaySearch]:
-    """The smallest one-way delay ``T_d`` in ``between`` at which ``scenario`` diverges.
+                   scheduler: str | None = None, fmu_dir=None,
+                   linearized: Mapping[str | None, float | None] | None = None
+                   ) -> list[DelaySearch]:
+    """From which delay ``T_d`` in ``between`` the scenario's run stops converging, and from
+    which it diverges, for each placement of law (3) (or the wave loop: ``placements=None``).
 
-    Bisection over whole numbers of samples (resolution one sample, ``dt``), assuming that the
-    run is stable below some delay and unstable from it on. "Diverges" means the run stopped as
-    unstable (``|e_true.x|`` or ``|e_true.y|`` beyond ``diverge_limit``) before ``stop``: a
-    longer ``stop`` can only find a smaller delay. For a reference scenario the search runs for
-    each placement of law (3) (the searches run side by side on the executor); a wave-variable
-    scenario has no placement (give ``placements=None``) and is searched on ``T_d`` alone. All
-    other parameters (``b``, ``K``, ...) keep the scenario's values or ``fixed``.
+    Resolution one sample (``dt``). The runs last ``fixed["stop"]`` if given, else the
+    scenario's ``stop`` or `LONG_STOP`, whichever is longer; a run "stops converging" when its verdict is not converged and its error envelope does not
+    decay, and "diverges" when it stops as unstable (a limit tripped) before ``stop``: a
+    longer ``stop`` can only find a smaller delay. ``linearized`` maps a placement to its
+    linearized critical delay (:func:`.linear_scan.linear_scan`), tried first. All other
+    parameters keep the scenario's values or ``fixed``.
 
     Raises
     ------
@@ -116,6 +198,8 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
     if "T_d" in fixed:
         raise ValueError("T_d is what critical-delay searches: do not --set it")
     placements = _placements(scen, placements, fixed)
+    if "stop" not in fixed:
+        fixed["stop"] = max(float(resolve_parameters(scen, fixed)["stop"]), LONG_STOP)
     params = resolve_parameters(scen, fixed)
     dt = float(params["dt"])
     n_lo, n_hi = math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
@@ -124,14 +208,16 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
                          f"dt = {dt:g} s")
     executor = make_executor(workers, scheduler)
     paths = fmu_paths(params, fmu_dir)
-    searches = [DelaySearch(p, _delay(n_lo, dt), _delay(n_hi, dt), dt, float(params["stop"]))
-                for p in placements]
+    linearized = dict(linearized or {})
+    searches = [DelaySearch(p, _delay(n_lo, dt), _delay(n_hi, dt), dt, float(params["stop"]),
+                            linearized.get(p)) for p in placements]
+    gens = [_search(s, n_lo, n_hi, None if s.linearized is None else round(s.linearized / dt))
+            for s in searches]
     with executor:
         shared = executor.share(paths)
         for s in searches:
             s.where = executor.where
-        _run_searches(executor, scen.name, searches, [_bisect(n_lo, n_hi) for _ in searches],
-                      shared, fixed)
+        _run_searches(executor, scen.name, searches, gens, shared, fixed)
     return searches
 
 
@@ -153,11 +239,16 @@ def _placements(scen, placements: Sequence[str] | None, fixed: Mapping[str, Any]
 
 
 def _run_searches(executor, scenario: str, searches: Sequence[DelaySearch],
-                  gens: Sequence[Bisection], shared, fixed: Mapping[str, Any]) -> None:
-    """Step every bisection until each has its outcome: one round of runs (one per search
-    still going) on the executor at a time, the searches' records updated as runs finish."""
+                  gens: Sequence[Search], shared, fixed: Mapping[str, Any]) -> None:
+    """Step every search until each is done: one round of runs (one per search still going)
+    on the executor at a time, the searches' records updated as runs finish."""
     dt = searches[0].dt
-    asks = {i: g.send(None) for i, g in enumerate(gens)}
+    asks = {}
+    for i, g in enumerate(gens):
+        try:
+            asks[i] = g.send(None)
+        except StopIteration:
+            pass
     while asks:
         calls = []
         for i, n in asks.items():
@@ -168,32 +259,31 @@ def _run_searches(executor, scenario: str, searches: Sequence[DelaySearch],
         nxt = {}
         for i, row in run_points(executor, calls):
             s = searches[i]
-            s.runs.append([row["T_d"], row["status"]])
+            kind = run_class(row)
+            s.runs.append([row["T_d"], kind, row["verdict"], row["trend"], row["envelope_rate"]])
             s.run_time += row["wall_time"] or 0.0
+            if kind == "failed":
+                s.outcome, s.error = "failed", f"at T_d = {row['T_d']:g} s: {row['error']}"
+                continue
             try:
-                if row["status"] == "failed":
-                    s.outcome, s.error = "failed", f"at T_d = {row['T_d']:g} s: {row['error']}"
-                    continue
-                nxt[i] = gens[i].send(row["status"] == "unstable")
-            except StopIteration as stop:
-                s.outcome, unstable, stable = stop.value
-                s.critical = None if unstable is None else _delay(unstable, dt)
-                s.stable_below = None if stable is None else _delay(stable, dt)
+                nxt[i] = gens[i].send(kind)
+            except StopIteration:
+                pass
         asks = nxt
 
 
 def describe_searches(scenario: str, searches: Sequence[DelaySearch], fixed=None,
                       elapsed: float | None = None) -> str:
-    """The report printed by ``critical-delay``."""
+    """The report of the runs printed by ``critical-delay``."""
     s0 = searches[0]
     others = ", ".join(f"{k}={v}" for k, v in (fixed or {}).items()) or "none"
-    lines = [f"{scenario}: smallest one-way delay T_d at which the run diverges, searched over "
-             f"[{s0.lo * 1e3:g}, {s0.hi * 1e3:g}] ms by bisection in whole samples "
-             f"(resolution 1 sample = dt = {s0.dt * 1e3:g} ms)",
-             "  assumes stability is monotonic in T_d (stable below the critical delay, unstable "
-             "from it on)",
-             f"  diverges = stopped as unstable (|e_true.x| or |e_true.y| above diverge_limit) "
-             f"before stop = {s0.stop:g} s; a longer stop can only lower the value found",
+    lines = [f"{scenario}: the scenario's own runs (stop = {s0.stop:g} s), over "
+             f"[{s0.lo * 1e3:g}, {s0.hi * 1e3:g}] ms in whole samples (dt = {s0.dt * 1e3:g} ms)",
+             "  stops converging = the error envelope no longer decays (growing or sustained); "
+             "diverges = a limit tripped (|e_true.x| or |e_true.y| above diverge_limit) before "
+             "stop",
+             "  each found at the linearized critical delay if the runs either side agree with "
+             "it, else by bisection (which assumes the verdict changes once)",
              f"  other parameters (b, K, B, M_v, ...) stay at the scenario's values; --set: "
              f"{others}"]
     lines += ["  " + s.describe() for s in searches]

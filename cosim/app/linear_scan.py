@@ -11,7 +11,7 @@ parameters (e.g. a `K_c` too weak for q2bar) is reported with the reason, not lo
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +22,7 @@ from .grid import clean
 from .scenarios import find_scenario, resolve_parameters
 from .stability import unstable_mode_count
 
-__all__ = ["LinearScan", "linear_scan"]
+__all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk"]
 
 
 @dataclass
@@ -79,30 +79,81 @@ class LinearScan:
                 "errors": self.errors, "wall_time": self.wall_time}
 
 
-def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
-                fixed: Mapping[str, Any] | None = None,
-                progress: Callable[[int, int], None] | None = None) -> LinearScan:
-    """Linearize ``scenario`` at every whole number of samples of delay in ``[lo, hi]``."""
-    import time
-    t0 = time.perf_counter()
+def _range(scenario: str, placement: str | None, lo: float, hi: float, fixed) -> tuple:
+    """(scenario, overrides but T_d, dt, first and last sample count) of a scan."""
     scen = find_scenario(scenario)
     base = dict(fixed or {})
     if placement is not None:
         base["placement"] = placement
     dt = resolve_parameters(scen, base)["dt"]
-    n_lo, n_hi = math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
-    scan = LinearScan(placement, dt)
+    return scen, base, dt, math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
+
+
+def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
+               fixed: Mapping[str, Any] | None = None) -> dict:
+    """The counts of growing modes at ``n_from..n_to`` samples of delay: a task of
+    :func:`linear_scans` (plain arguments, a dict back: ``delays``, ``growing``, ``errors``,
+    ``wall_time``); each Newton starts at the previous delay's rest state. Never raises: a
+    delay that cannot be linearized is recorded in ``errors``."""
+    import time
+    t0 = time.perf_counter()
+    scen, base, dt, _, _ = _range(scenario, placement, 0.0, 0.0, fixed)
+    out: dict[str, Any] = {"delays": [], "growing": [], "errors": {}}
     near = None           # the previous delay's rest state: the next Newton starts there
-    for i, n in enumerate(range(n_lo, n_hi + 1)):
+    for n in range(n_from, n_to + 1):
         T_d = clean(n * dt)
-        scan.delays.append(T_d)
+        out["delays"].append(T_d)
         try:
             count, near = unstable_mode_count(scen, {**base, "T_d": T_d}, near=near)
-            scan.growing.append(count)
+            out["growing"].append(count)
         except (ParameterError, CosimError, LinearizationError, ValueError) as exc:
-            scan.growing.append(None)
-            scan.errors[T_d] = f"{type(exc).__name__}: {exc}"
-        if progress is not None:
-            progress(i + 1, n_hi - n_lo + 1)
-    scan.wall_time = time.perf_counter() - t0
+            out["growing"].append(None)
+            out["errors"][T_d] = f"{type(exc).__name__}: {exc}"
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def _lost_chunk(args: tuple, exc: BaseException) -> dict:
+    """The result standing for a chunk whose worker was lost: every delay an error."""
+    scenario, placement, n_from, n_to, fixed = args
+    _, _, dt, _, _ = _range(scenario, placement, 0.0, 0.0, fixed)
+    delays = [clean(n * dt) for n in range(n_from, n_to + 1)]
+    return {"delays": delays, "growing": [None] * len(delays), "wall_time": 0.0,
+            "errors": {d: f"{type(exc).__name__}: {exc}" for d in delays}}
+
+
+def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
+                fixed: Mapping[str, Any] | None = None) -> LinearScan:
+    """Linearize ``scenario`` at every whole number of samples of delay in ``[lo, hi]``, in
+    this process."""
+    (scan,) = linear_scans(scenario, [placement], lo, hi, fixed=fixed, workers=0)
     return scan
+
+
+def linear_scans(scenario: str, placements: Sequence[str | None], lo: float, hi: float, *,
+                 fixed: Mapping[str, Any] | None = None, workers: int | None = 0,
+                 scheduler: str | None = None, chunks: int = 8) -> list[LinearScan]:
+    """The scans of several placements, each range cut into ``chunks`` runs of consecutive
+    delays, run on an executor (:mod:`.executors`: ``workers=0`` in this process)."""
+    from importlib import import_module
+    from .executors import executor as make_executor
+    task = import_module(f"{__package__}.linear_scan").scan_chunk
+    scans, calls = [], []
+    for i, placement in enumerate(placements):
+        _, _, dt, n_lo, n_hi = _range(scenario, placement, lo, hi, fixed)
+        scans.append(LinearScan(placement, dt))
+        k = max(1, min(chunks if workers != 0 or scheduler else 1, n_hi - n_lo + 1))
+        edges = [n_lo + round(j * (n_hi - n_lo + 1) / k) for j in range(k + 1)]
+        calls += [((i, j), (scenario, placement, edges[j], edges[j + 1] - 1, dict(fixed or {})))
+                  for j in range(k) if edges[j + 1] > edges[j]]
+    parts: dict = {}
+    with make_executor(workers, scheduler) as ex:
+        for tag, part in ex.run(task, calls, _lost_chunk):
+            parts[tag] = part
+    for (i, _), part in sorted(parts.items()):
+        scan = scans[i]
+        scan.delays += part["delays"]
+        scan.growing += part["growing"]
+        scan.errors.update(part["errors"])
+        scan.wall_time += part["wall_time"]
+    return scans

@@ -41,8 +41,8 @@ __all__ = ["run_point", "run_points", "sweep", "read_rows", "jsonable", "COLUMNS
 
 #: Columns of a sweep row after the grid values (``wall_time`` is the only one that varies
 #: between two runs of the same point).
-COLUMNS = ("status", "stable", "verdict", "t_end", "settling_time_x", "overshoot_x",
-           "peak_abs_y", "steady_state_x", "steady_state_y", "steady_state_phi",
+COLUMNS = ("status", "stable", "verdict", "trend", "envelope_rate", "t_end", "settling_time_x",
+           "overshoot_x", "peak_abs_y", "steady_state_x", "steady_state_y", "steady_state_phi",
            "min_channel_energy", "wall_time", "error")
 
 CSV_NAME = "sweep.csv"
@@ -77,7 +77,8 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
         The grid values, then :data:`COLUMNS`: ``status`` ("complete", "unstable" or
         "failed"), ``stable`` (``verdict == "converged"``), ``verdict`` ("converged",
         "not-converged", "diverged" or "failed", see `controllers.metrics.run_verdict`),
-        ``t_end`` (s); for converged runs only (else None) ``settling_time_x`` (s, 2 % band;
+        for a run that did not converge its ``trend`` ("decaying", "growing" or "sustained")
+        and ``envelope_rate`` (1/s, the fitted rate of its error envelope), ``t_end`` (s); for converged runs only (else None) ``settling_time_x`` (s, 2 % band;
         None also if it did not settle), ``overshoot_x`` (m), ``peak_abs_y`` (m), final
         ``e_true`` as ``steady_state_x/y/phi`` (m, m, rad); ``min_channel_energy`` (J, wave
         runs only), ``wall_time`` (s) and ``error`` (the reason of a failure, else "").
@@ -93,7 +94,10 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
         built = build(scenario, {**(fixed or {}), **point}, backend="fmu", fmu_dir=folder)
         result = built.execution().run()
         m = built.metrics(result)
+        evidence = m["evidence"] or {}
         row.update(status=result.status, stable=m["stable"], verdict=m["verdict"],
+                   trend=evidence.get("trend"),
+                   envelope_rate=_number(evidence.get("envelope_rate")),
                    t_end=float(result.t_end))
         if result.status == "failed":
             row["error"] = _one_line(result.message)

@@ -68,7 +68,7 @@ def _cmd_sweep(args) -> int:
 def _cmd_critical_delay(args) -> int:
     from .critical_delay import critical_delay, describe_searches
     from .sweep import jsonable
-    from .linear_scan import linear_scan
+    from .linear_scan import linear_scans
     from .scenarios import find_scenario
     scen = find_scenario(args.scenario)
     placements = args.placement or (None if scen.kind == "wave" else PLACEMENTS)
@@ -76,9 +76,16 @@ def _cmd_critical_delay(args) -> int:
     lo, hi = args.between
     if args.linear_only and args.runs_only:
         raise ValueError("--linear-only and --runs-only exclude each other")
-    scans = [] if args.runs_only else [
-        linear_scan(scen.name, p, lo, hi, fixed=fixed)
-        for p in (placements if placements is not None else [None])]
+    scans, scan_time = [], 0.0
+    if not args.runs_only:
+        workers = args.workers
+        if workers is None and args.scheduler is None:
+            workers = os.cpu_count() or 1
+            workers = 0 if workers == 1 else workers
+        t0 = time.perf_counter()
+        scans = linear_scans(scen.name, placements if placements is not None else [None], lo, hi,
+                             fixed=fixed, workers=workers, scheduler=args.scheduler)
+        scan_time = time.perf_counter() - t0
     searches, elapsed = [], 0.0
     if not args.linear_only:
         workers = args.workers
@@ -87,11 +94,12 @@ def _cmd_critical_delay(args) -> int:
             workers = 0 if workers == 1 else workers   # one search at a time: no cluster needed
         t0 = time.perf_counter()
         searches = critical_delay(scen.name, placements, args.between, fixed=fixed,
-                                  workers=workers, scheduler=args.scheduler, fmu_dir=args.fmus)
+                                  workers=workers, scheduler=args.scheduler, fmu_dir=args.fmus,
+                                  linearized={s.placement: s.critical for s in scans})
         elapsed = time.perf_counter() - t0
     report = {"scenario": scen.name, "fixed": jsonable(fixed), "between": [lo, hi],
-              "linearized": [s.as_dict() for s in scans],
-              "runs": {"monotonic_assumed": True, "wall_time": elapsed,
+              "linearized": [s.as_dict() for s in scans], "linearized_wall_time": scan_time,
+              "runs": {"wall_time": elapsed,
                        "searches": [asdict(s) for s in searches]}}
     if args.out:
         out = Path(args.out)
@@ -102,6 +110,8 @@ def _cmd_critical_delay(args) -> int:
         print(json.dumps(report, indent=1, default=str))
     elif not args.quiet:
         print("\n".join(s.describe() for s in scans))
+        if scans:
+            print(f"  (linearized: {scan_time:.1f} s in all)")
         if searches:
             print(describe_searches(scen.name, searches, fixed, elapsed))
     return 1 if any(s.outcome == "failed" for s in searches) else 0
@@ -142,15 +152,19 @@ def add_commands(subparsers) -> None:
 
     cd = subparsers.add_parser(
         "critical-delay",
-        help="the delays at which the loop converges (linearized) and the run diverges",
+        help="the delays at which the loop converges (linearized), the run stops converging "
+             "and diverges",
         description=_wrap("For each placement of law (3) (reference scenarios) or for the "
                     "wave-variable loop: first the linearization about the rest state at the "
                     "target at every whole number of samples of T_d in LO:HI (no monotonicity "
                     "assumed): the intervals where it converges and the first delay with a "
-                    "growing mode; then, unless --linear-only, a bisection over whole samples "
-                    "for the smallest T_d at which the scenario's own run diverges before its "
-                    "stop time (this one assumes monotonicity). Exit status 1 if a run "
-                    "failed."),
+                    "growing mode; then, unless --linear-only, from the verdicts of the "
+                    "scenario's own runs (FMUs, its stop time or --set stop=...), the smallest "
+                    "T_d at which the run stops converging (its error envelope no longer "
+                    "decays) and the smallest at which it diverges (a limit tripped). The "
+                    "first is checked by two runs at the linearized critical delay and one "
+                    "sample below, and bisected only if they disagree; the second is bisected "
+                    "(assuming the verdict changes once). Exit status 1 if a run failed."),
         epilog="examples:\n"
                "  wavecosim critical-delay fig8 --between 0:0.01\n"
                "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=1.5\n"
@@ -167,7 +181,8 @@ def add_commands(subparsers) -> None:
     cd.add_argument("--linear-only", action="store_true",
                     help="only the linearized scan, no runs")
     cd.add_argument("--runs-only", action="store_true",
-                    help="only the bisection of runs, no linearization")
+                    help="only the runs, no linearization (the first threshold is then "
+                         "bisected too)")
     _executor_options(cd, "one per placement searched, at most the number of cores; serial "
                           "for a single search")
     cd.set_defaults(func=_cmd_critical_delay)

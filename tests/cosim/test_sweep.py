@@ -95,13 +95,15 @@ def test_serial_sweep_rows_summary_and_heatmaps(serial, tmp_path):
     passive channel, a summary with the counts of each verdict, the verdict map and one heat
     map per metric."""
     summary, rows = serial
-    assert list(rows[0])[:6] == ["b", "T_d", "status", "stable", "verdict", "t_end"]
+    assert list(rows[0])[:8] == ["b", "T_d", "status", "stable", "verdict", "trend",
+                                 "envelope_rate", "t_end"]
     assert [(r["b"], r["T_d"]) for r in rows] == [("5", "0.002"), ("5", "0.006"),
                                                   ("20", "0.002"), ("20", "0.006")]
     assert [(r["status"], r["stable"], r["verdict"]) for r in rows] == \
         [("complete", "False", "not-converged")] * 4
     for r in rows:
         assert float(r["t_end"]) == pytest.approx(0.1)
+        assert r["trend"] in ("decaying", "sustained", "growing") and r["envelope_rate"] != ""
         assert 0.0 < float(r["min_channel_energy"]) < 0.01      # J, passive channel
         assert r["settling_time_x"] == r["steady_state_x"] == r["peak_abs_y"] == ""
         assert r["error"] == ""
@@ -290,33 +292,50 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
     assert err.count("\n") == 1 and "'bb'" in err and "closest: b" in err
 
 
-def test_critical_delay_law_on_c1(fmu_dir):
-    """Law (3) on C#1 with the default robot diverges (within fig8's 0.5 s) from 5.1 ms, below
-    the paper's 6 ms; one sample less is stable, checked by separate runs."""
-    (search,) = critical_delay("fig8", ["law_on_c1"], (0.0, 0.006), workers=0, fmu_dir=fmu_dir)
-    assert search.outcome == "critical" and search.stop == 0.5 and search.dt == 1e-4
-    assert 0.0 < search.critical < 0.006
-    assert search.critical == pytest.approx(0.0051, abs=1e-12)
-    assert search.stable_below == pytest.approx(search.critical - 1e-4, abs=1e-12)
-    assert len(search.runs) <= 2 + math.ceil(math.log2(60))
-    for T_d, expected in ((search.stable_below, "complete"), (search.critical, "unstable")):
-        built = build("fig8", {"T_d": T_d}, backend="fmu", fmu_dir=fmu_dir)
-        assert built.execution().run().status == expected, T_d
+def test_critical_delay_law_on_c1_thresholds_agree_with_the_linearization_and_longer_runs(
+        fmu_dir):
+    """Law (3) on C#1, 0-6 ms, 8 s runs through the FMUs, given the linearized critical delay
+    3.6 ms: the run stops converging there (two runs: 3.5 ms converges, 3.6 ms does not, so no
+    bisection), and diverges from 4.9 ms (bisected from 3.6 ms). Runs twice as long on both
+    sides of the divergence threshold agree: 4.8 ms stays bounded (a sustained oscillation),
+    4.9 ms trips the limit. (Either side of 3.6 ms: test_stability's 8 s runs.)"""
+    (search,) = critical_delay("fig8", ["law_on_c1"], (0.0, 0.006), workers=0, fmu_dir=fmu_dir,
+                               linearized={"law_on_c1": 0.0036})
+    assert search.outcome == "done" and search.stop == 8.0 and search.dt == 1e-4
+    conv, div = search.stops_converging, search.diverges
+    assert (conv.outcome, conv.checked) == ("found", "linearized")
+    assert (conv.first, conv.before) == pytest.approx((0.0036, 0.0035), abs=1e-12)
+    assert div.outcome == "found"
+    assert (div.first, div.before) == pytest.approx((0.0049, 0.0048), abs=1e-12)
+    assert search.runs[:2] == [[0.0035, "converging", "converged", None, None],
+                               [0.0036, "not-converging", "not-converged", "sustained",
+                                pytest.approx(0.0, abs=0.5)]]
+    assert len(search.runs) <= 2 + 2 + math.ceil(math.log2(24))   # bisection of 3.6-6 ms
+    verdicts = {}
+    for T_d in (0.0048, 0.0049):
+        built = build("fig8", {"T_d": T_d, "stop": 16.0}, backend="inprocess")
+        result = built.execution().run()
+        verdicts[T_d] = built.metrics(result)
+    assert verdicts[0.0048]["verdict"] == "not-converged"
+    assert verdicts[0.0048]["evidence"]["trend"] == "sustained"
+    assert verdicts[0.0049]["verdict"] == "diverged"
 
 
 def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
-    """Section VI (wave-no-virtual-inertia) is stable from 1 to 50 ms: assuming monotonicity,
-    the one run at 50 ms with the default stop (1.5 s) decides it, and the output says so and
-    states the resolution."""
+    """Section VI (wave-no-virtual-inertia), runs only, 1-50 ms: the one 8 s run at 50 ms
+    converges, so neither threshold is met in the range (the verdict assumed to change once
+    at most), and the output says so, with the resolution and the run length."""
     code = main(["critical-delay", "wave-no-virtual-inertia", "--between", "0.001:0.05",
                  "--workers", "0", "--fmus", str(fmu_dir), "--out", str(tmp_path),
                  "--runs-only"])
     assert code == 0
     text = capsys.readouterr().out
-    assert "wave loop: does not diverge over the whole range 1-50 ms" in text
-    assert "one run suffices" in text and "monotonic" in text
-    assert "resolution 1 sample = dt = 0.1 ms" in text and "stop = 1.5 s" in text
+    assert "wave loop (runs): converges up to 50.0 ms; does not diverge up to 50.0 ms" in text
+    assert "changes once" in text
+    assert "dt = 0.1 ms" in text and "stop = 8 s" in text
     saved = json.loads((tmp_path / "critical_delay.json").read_text())
     (search,) = saved["runs"]["searches"]
-    assert search["outcome"] == "stable" and search["runs"] == [[0.05, "complete"]]
+    assert search["outcome"] == "done"
+    assert search["stops_converging"]["outcome"] == search["diverges"]["outcome"] == "none"
+    assert search["runs"] == [[0.05, "converging", "converged", None, None]]
     assert saved["linearized"] == []
