@@ -88,6 +88,26 @@ def _loaded_verdict(result, settings, interrupted: bool) -> dict:
                        [result.column(c) for c in speeds], status=status, **settings)
 
 
+#: The set-up check is skipped for maps with more state entries than this (long delays): its
+#: dense spectrum would take more than about a second.
+LINEAR_CHECK_LIMIT = 1500
+
+
+def _linear_check(name: str, built, args) -> dict | None:
+    """The set-up check of ``run`` (`.stability.start_check`), with a warning on stderr when
+    the linearization about the start has a growing mode; None when skipped by the user."""
+    if getattr(args, "no_linear_check", False):
+        return None
+    from .stability import start_check
+    check = start_check(built.scenario, built.parameters, limit=LINEAR_CHECK_LIMIT)
+    if check["checked"] and check["verdict"] == "diverges":
+        print(f"wavecosim: warning: {name}: linearized about its start, the loop has a growing "
+              f"mode ({check['growth_rate']:.3g} 1/s at {check['frequency']:.3g} Hz): do not "
+              f"expect the run to converge (details: wavecosim stability {built.scenario.name} "
+              f"--at start; --no-linear-check skips this check)", file=sys.stderr)
+    return check
+
+
 def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
     from ..execution import Execution
@@ -95,7 +115,9 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     from .report import describe_verdict
     from .scenarios import verdict_settings
     progress = Progress(name, enabled=None if not args.quiet else False)
+    check = None
     if built is not None:
+        check = _linear_check(name, built, args)
         execution = built.execution(extra_observers=[progress])
     else:
         settings = verdict_settings(loaded.parameters)    # refused before the run, if bad
@@ -116,7 +138,7 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     if built is not None:
         metrics = built.metrics(result, interrupted=interrupted is not None)
         verdict = metrics
-        extra.update(built.summary(), metrics=metrics)
+        extra.update(built.summary(), metrics=metrics, linear_check=check)
     else:
         verdict = _loaded_verdict(result, settings, interrupted is not None)
         extra.update(scenario=None, parameters=loaded.parameters)
@@ -181,7 +203,9 @@ def add_run(sub) -> None:
         description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
                     "file) and write its result table DIR/<name>.csv (time first), "
                     "DIR/<name>.json (verdict and its evidence, stable, t_end, status, "
-                    "parameters, metrics, latencies, versions, wall time) and DIR/<name>.png (the paper's layout).",
+                    "parameters, metrics, latencies, versions, wall time, the set-up check) "
+                    "and DIR/<name>.png (the paper's layout). Before the run, the loop is "
+                    "linearized about its start and a warning given if a mode grows.",
         examples=["wavecosim run fig13 --out out",
                   "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
                   "wavecosim run fig13 --set stop=600 --checkpoint-every 60, later: "
@@ -191,6 +215,10 @@ def add_run(sub) -> None:
     run.add_argument("--out", default="out", help="output folder (default: out)")
     add_run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
     add_checkpoint_options(run)
+    run.add_argument("--no-linear-check", action="store_true",
+                     help="skip the set-up check (the linearization about the start, which "
+                          "warns if the loop has a growing mode; skipped anyway for states "
+                          f"longer than {LINEAR_CHECK_LIMIT} entries, i.e. long delays)")
     run.set_defaults(func=cmd_run)
 
 

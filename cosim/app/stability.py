@@ -21,7 +21,7 @@ from ..linearize import (ExecutionMap, Linearization, carry_rest, jacobian, line
                          rest_state, unstable_modes)
 from .scenarios import Scenario, build, find_scenario, resolve_parameters
 
-__all__ = ["AT", "scenario_linearization", "unstable_mode_count"]
+__all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count"]
 
 #: Where the linearization is taken: the rest state at the target, or at the start.
 AT = ("target", "start")
@@ -103,3 +103,23 @@ def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] |
     with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
         x = rest_state(phi, x0)
         return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout))
+
+
+def start_check(scenario: Scenario | str, parameters: Mapping[str, Any], *, limit: int) -> dict:
+    """The linearization about the start (the scenario without its step), in process, for the
+    warning ``run`` gives at set-up: ``checked`` True with ``verdict`` ("converges" or
+    "diverges"), ``growth_rate`` (1/s), ``frequency`` (Hz) and ``state_size``; or ``checked``
+    False with ``skipped`` saying why (a state longer than ``limit``, or no rest state)."""
+    from ..linearize import LinearizationError
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    with _at_rest(scenario, parameters, "start", "inprocess", None) as (phi, x0):
+        size = len(x0)
+        if size > limit:
+            return {"checked": False, "state_size": size,
+                    "skipped": f"state of {size} entries > {limit} (long delays)"}
+        try:
+            lin = linearize(phi, x0)
+        except LinearizationError as exc:
+            return {"checked": False, "state_size": size, "skipped": str(exc)}
+    return {"checked": True, "state_size": size, "verdict": lin.verdict,
+            "growth_rate": lin.growth_rate, "frequency": lin.frequency, "rho": lin.rho_modes}

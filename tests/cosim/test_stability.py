@@ -14,6 +14,7 @@ import pytest
 from wavecosim.controllers.task import target_pose
 from wavecosim.cosim.app.scenarios import build, find_scenario
 from wavecosim.cosim.app.stability import _guess_overrides, scenario_linearization
+from wavecosim.cosim.app.cli import main
 from wavecosim.cosim.linearize import NEUTRAL_TOL, ExecutionMap, jacobian
 from wavecosim.plant import PlanarArm
 
@@ -151,3 +152,31 @@ def test_critical_delay_command_reports_the_linearized_intervals_as_json(tmp_pat
     assert scan["placement"] == "law_on_c1" and scan["critical"] == 0.0036
     assert scan["stable_intervals"] == [[0.0034, 0.0035]]
     assert report["runs"]["searches"] == []
+
+
+def test_run_warns_at_set_up_when_the_linearization_about_the_start_grows(tmp_path, capsys):
+    """``run`` linearizes about the start first: fig8 (6 ms) warns on stderr with the growth
+    rate and frequency of `stability --at start` (same numbers, in the JSON too), 3 ms does
+    not (the JSON says converges), --no-linear-check skips it, and 50 ms of delay (a state of
+    more than 1500 entries) is skipped with the reason, not computed."""
+    from wavecosim.cosim.app.runs import LINEAR_CHECK_LIMIT
+    at_start = scenario_linearization("fig8", at="start")
+    cases = {"6ms": [], "3ms": ["--set", "T_d=0.003"], "off": ["--no-linear-check"],
+             "long": ["--set", "T_d=0.05"]}
+    checks, errs = {}, {}
+    for key, extra in cases.items():
+        out = tmp_path / key
+        assert main(["run", "fig8", "--backend", "inprocess", "--set", "stop=0.02", "--quiet",
+                     "--out", str(out), *extra]) == 0
+        errs[key] = capsys.readouterr().err
+        checks[key] = json.loads((out / "fig8.json").read_text())["linear_check"]
+    assert checks["6ms"]["verdict"] == "diverges" and checks["6ms"]["checked"]
+    assert checks["6ms"]["growth_rate"] == pytest.approx(at_start.growth_rate, rel=1e-9)
+    assert checks["6ms"]["frequency"] == pytest.approx(at_start.frequency, rel=1e-9)
+    assert at_start.growth_rate > 1.0
+    assert "warning: fig8: linearized about its start" in errs["6ms"]
+    assert f"({at_start.growth_rate:.3g} 1/s at {at_start.frequency:.3g} Hz)" in errs["6ms"]
+    assert checks["3ms"]["verdict"] == "converges" and "warning" not in errs["3ms"]
+    assert checks["off"] is None and "warning" not in errs["off"]
+    assert not checks["long"]["checked"] and checks["long"]["state_size"] > LINEAR_CHECK_LIMIT
+    assert f"> {LINEAR_CHECK_LIMIT}" in checks["long"]["skipped"] and "warning" not in errs["long"]
