@@ -1,7 +1,10 @@
-"""Property-based tests of the central promise (SPEC sections 1 and 7): the wave-variable loop is
-passive for any constant delay and wave impedance, so the channel energy E never goes negative and
-the designs of Sections V and VI never diverge; law (3) "law on C#1" goes unstable with delay
-(reported here, not asserted). Also: every out-of-range parameter is refused by name.
+"""Property-based tests of the central promise (SPEC sections 1, 7 and 10): the wave-variable
+loop is passive for any constant delay and wave impedance, so the channel energy E never goes
+negative; and wherever the linearization of the sampled loop about the target converges, the
+designs of Sections V and VI converge (the verdict, not only "no limit tripped"). Where it does
+not (sampled-data limits: see docs/reliability.md), only passivity is promised and the draw is
+counted. Law (3) "law on C#1" goes unstable with delay (reported here, not asserted). Also:
+every out-of-range parameter is refused by name.
 
 Ranges drawn (each documented in docs/reliability-properties.md with the runs behind it):
 
@@ -32,8 +35,9 @@ Parameter sets whose effective stiffness ``K_c = (T_d/b + 1/K)^-1`` does not exc
 Hessian bound are refused at set-up (Remark 1); such draws are discarded with ``assume`` after
 checking that the refusal is exactly that one, and counted as a hypothesis event.
 
-Open finding: the Section V soak fails at a one-sample delay with a very large ``B`` (e.g.
-``b = 100, K = 1e6, B = 5e4, m = (1, 1, 1), M_v = 1``; sampling-like, see the doc, item 3).
+The Section V soak's old counterexample (``T_d = 0.1 ms, b = 100, K = 1e6, B = 5e4,
+m = (1, 1, 1), M_v = 1``) is a linearized instability (a too large ``B`` for that ``M_v`` at a
+stiff one-sample wave coupling), now tested as such.
 
 Run ``pytest tests/core/test_passivity_properties.py --hypothesis-show-statistics`` to see the
 events (refusals, the outcome of law (3) per example); ``pytest -m soak`` runs the long versions.
@@ -49,13 +53,22 @@ from hypothesis import strategies as st
 
 from wavecosim.controllers import QbarConvergenceError, effective_stiffness
 from wavecosim.controllers.task import target_pose
-from wavecosim.cosim.app.scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters, run_scenario
+from wavecosim.cosim.app.scenarios import (SCENARIO_PARAMETERS, build, find_scenario,
+                                           resolve_parameters, run_scenario)
+from wavecosim.cosim.app.stability import scenario_linearization
 from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 DT = 1e-4                       # s, the sample period of every controller (default, not drawn)
 STOP = 2.0                      # s, the "never diverge" horizon of the CI and soak properties
 STOP_BELOW_LIMIT = 0.5          # s, enough for the sampled-data divergence (it grows in ms)
 Q0 = tuple(ARM_PARAMETERS["q0"].default)
+#: 1/s: an envelope whose rate is within this of zero is "sustained" to the run's verdict
+SUSTAINED_RATE = SCENARIO_PARAMETERS["verdict_sustained_rate"].default
+#: s, the final window the verdict judges (default 0.2 s): the last half of the 2 s runs, so
+#: that the envelope of a slow mode (periods up to about 1 s are drawn) is fitted over a period
+VERDICT_WINDOW = 1.0
+#: the linear decay rate (1/s) the verdict resolves within the runs: twice its sustained band
+RESOLVED_RATE = 2.0 * SUSTAINED_RATE
 L = tuple(ARM_PARAMETERS["l"].default)
 
 #: Tolerance on E >= 0. E is a running sum E0 + sum dt (P_in - P_out) over up to 20000 samples;
@@ -128,7 +141,10 @@ def run_wave(scenario, case, stop):
     Kc = effective_stiffness(case["T_d"], case["b"], case["K"])
     bound = PlanarArm(L, case["m"]).gravity_hessian_bound((0,))   # C#2 drives the base joint
     try:
-        res = run_scenario(scenario, {**case, "stop": stop}, backend="inprocess")
+        built = build(scenario, {**case, "stop": stop, "verdict_window": VERDICT_WINDOW},
+                      "inprocess")
+        res = built.execution().run()
+        res.verdict = built.metrics(res)
     except QbarConvergenceError as exc:
         assert Kc <= bound and "Remark 1" in str(exc), (
             f"refused although K_c = {Kc:.6g} > gravity Hessian bound {bound:.6g}: {exc}")
@@ -170,6 +186,42 @@ def assert_never_diverges(res, case, stop):
     assert np.all(np.isfinite(res.column("E_channel")))
 
 
+def linearized(scenario, case):
+    """The linearization about the draw's rest state at its target (SPEC 10)."""
+    return scenario_linearization(scenario, {**case, "stop": STOP})
+
+
+def assert_converges_where_linearly_stable(scenario, res, case):
+    """Where the linearization about the target converges with a decay the run's verdict can
+    resolve (growth rate below -RESOLVED_RATE = -1 1/s, twice the verdict's sustained band),
+    the run must converge: verdict "converged" (at rest over the last second), or not yet at
+    rest with a decaying error envelope. Where it decays more slowly, the 2 s run cannot tell
+    the decay from a sustained oscillation (a fit of an envelope decaying at 0.6 1/s with a
+    1 s period gave -0.40 1/s): the run must not grow (trend not "growing"). Where it does
+    not converge, only passivity is promised. Every draw is counted (event)."""
+    lin = linearized(scenario, case)
+    v = res.verdict
+    trend = (v["evidence"] or {}).get("trend")
+    run = f"run {v['verdict']} {trend or ''}".rstrip()
+    note(f"linearized: {lin.verdict}, growth rate {lin.growth_rate:.4g} 1/s at "
+         f"{lin.frequency:.4g} Hz; {run}")
+    if lin.verdict == "diverges":
+        event(f"{scenario}: linearized unstable, {run}")
+        return
+    assert_never_diverges(res, case, STOP)
+    if lin.growth_rate >= -RESOLVED_RATE:
+        event(f"{scenario}: linearized stable but slower than {RESOLVED_RATE:g} 1/s, {run}")
+        assert trend != "growing", (
+            f"linearized stable (growth rate {lin.growth_rate:.4g} 1/s) but the run grows "
+            f"(evidence {v['evidence']}) for {describe(case)}")
+        return
+    event(f"{scenario}: linearized stable, {run}")
+    assert v["verdict"] == "converged" or (v["verdict"] == "not-converged"
+                                           and trend == "decaying"), (
+        f"linearized stable (growth rate {lin.growth_rate:.4g} 1/s) but the run is "
+        f"{v['verdict']} ({trend}, evidence {v['evidence']}) for {describe(case)}")
+
+
 def run_law3(case, stop):
     """Law (3) with C#1 evaluating it (Fig. 8 placement), same delay, masses and step."""
     law = run_scenario(LAW_3, {"T_d": case["T_d"], "m": case["m"], "r_step": case["r_step"],
@@ -186,7 +238,7 @@ def check_section_vi(case):
     assert 0.3 < wrist_distance(case["r_step"]) < 0.97, "target out of the drawn reach"
     res = run_wave(SECTION_VI, case, STOP)
     assert_channel_passive(res, case)
-    assert_never_diverges(res, case, STOP)
+    assert_converges_where_linearly_stable(SECTION_VI, res, case)
     law = run_law3(case, STOP)
     event(f"law (3) on C#1 over {STOP:g} s: {law.status}")
     note(f"law (3) on C#1: {law.status} at t = {law.t_end:.4f} s {law.message}")
@@ -197,9 +249,10 @@ def check_section_vi(case):
 def test_section_vi_is_passive_and_never_diverges(case):
     """Section VI: for random delay (1..100 samples), b, K, B >= K dt, masses and target step,
     the channel energy never goes below -(1e-12 J + 1e-9 max E) (rounding of a 20000-term sum
-    of terms bounded by E, with a factor > 200 of margin) and the 2 s run completes (no
-    |e_true| > 1 m, nothing non-finite). For the same draw, law (3) on C#1 must complete or
-    diverge cleanly (status never "failed"); whether it diverged is reported as an event."""
+    of terms bounded by E, with a factor > 200 of margin); where the linearization about the
+    target converges, the 2 s run completes and converges (or decays; see
+    assert_converges_where_linearly_stable). For the same draw, law (3) on C#1 must complete
+    or diverge cleanly (status never "failed"); whether it diverged is reported as an event."""
     check_section_vi(case)
 
 
@@ -216,21 +269,19 @@ def test_section_vi_is_passive_and_never_diverges_soak(case):
 def check_section_v(case):
     res = run_wave(SECTION_V, case, STOP)
     assert_channel_passive(res, case)
-    assert_never_diverges(res, case, STOP)
+    assert_converges_where_linearly_stable(SECTION_V, res, case)
 
 
 @CI_SHORT
 @given(wave_cases("V"))
 def test_section_v_is_passive_and_never_diverges(case):
     """Section V with M_v from 0.1 + 4 b dt to 1e4 kg m^2 (log-uniform), other ranges as for
-    Section VI: E never below -(1e-12 J + 1e-9 max E), and the 2 s run completes."""
+    Section VI: E never below -(1e-12 J + 1e-9 max E); where the linearization about the
+    target converges, the 2 s run completes and converges (or decays)."""
     check_section_v(case)
 
 
 @pytest.mark.soak
-@pytest.mark.xfail(strict=False, reason=(
-    "open limit: Section V diverges at a one-sample delay with a very large C#2 damping B "
-    "(see test_section_v_one_sample_delay_large_damping_limit); the channel stays passive"))
 @SOAK
 @given(wave_cases("V"))
 def test_section_v_is_passive_and_never_diverges_soak(case):
@@ -238,25 +289,24 @@ def test_section_v_is_passive_and_never_diverges_soak(case):
     check_section_v(case)
 
 
-class Diverged(Exception):
-    """The pinned Section V limit below: the run diverged (the expected failure)."""
-
-
-@pytest.mark.xfail(strict=True, raises=Diverged, reason=(
-    "open limit, not yet characterized: with T_d = one sample and B = 1000 K dt/2, Section V's "
-    "sampled loop diverges (e_true.x = 1.415 m at 0.2124 s) although the channel energy stays "
-    "positive; halving dt only delays it; Section VI at the same point completes"))
-def test_section_v_one_sample_delay_large_damping_limit():
-    """The counterexample the Section V soak found, pinned: T_d = 0.1 ms, b = 100, K = 1e6,
-    B = 5e4, m = (1, 1, 1), M_v = 1, no step. Expected by the promise: completes over 0.5 s with
-    the channel energy >= 0. Observed: the channel energy stays >= 0 but the run diverges."""
-    from wavecosim.cosim.app.scenarios import run_scenario
-    values = {"T_d": 0.0001, "b": 100.0, "K": 1e6, "B": 5e4, "m": [1.0, 1.0, 1.0], "M_v": 1.0,
-              "r_step": [0.0, 0.0, 0.0], "stop": 0.5}
-    res = run_scenario("wave-virtual-inertia-0.1", values, backend="inprocess")
-    assert res.column("E_channel").min() >= 0.0       # the channel itself stays passive
-    if res.status != "complete":
-        raise Diverged(res.message)
+def test_section_v_one_sample_delay_large_damping_limit_is_the_linearized_one():
+    """The counterexample the Section V soak found, now derived: T_d = 0.1 ms, b = 100,
+    K = 1e6, m = (1, 1, 1), M_v = 1, no step. The linearization has a growing mode for a large
+    C#2 damping (B = 5e4: 100..200 1/s) and none for B = 5000 (the limit lies between, at
+    about 6200 Nms/rad, see docs/reliability.md); the runs agree: B = 5e4 trips the divergence
+    limit within 0.5 s, B = 5000 converges over 2 s. The channel stays passive in both."""
+    values = {"T_d": 0.0001, "b": 100.0, "K": 1e6, "m": [1.0, 1.0, 1.0], "M_v": 1.0,
+              "r_step": [0.0, 0.0, 0.0]}
+    large = scenario_linearization(SECTION_V, {**values, "B": 5e4}, at="start")
+    small = scenario_linearization(SECTION_V, {**values, "B": 5000.0}, at="start")
+    assert large.verdict == "diverges" and 100.0 < large.growth_rate < 200.0
+    assert small.verdict == "converges" and small.growth_rate < -RESOLVED_RATE
+    res = run_scenario(SECTION_V, {**values, "B": 5e4, "stop": 0.5}, backend="inprocess")
+    assert res.status == "unstable" and res.column("E_channel").min() >= 0.0
+    built = build(SECTION_V, {**values, "B": 5000.0, "stop": 2.0}, "inprocess")
+    res = built.execution().run()
+    assert built.metrics(res)["verdict"] == "converged"
+    assert res.column("E_channel").min() >= 0.0
 
 
 # -- the channel alone, beyond the sampled-data limit ---------------------------------------
