@@ -155,6 +155,24 @@ class PlanarArm:
             y += l[i] * math.sin(a)
         return [x, y, a]
 
+    def joint_positions(self, q: Sequence[float]) -> list[tuple[float, float]]:
+        """Points of the drawn arm: the base ``(0, 0)``, each joint after it and the tip.
+
+        Returns
+        -------
+        list of (float, float)
+            n + 1 points ``(x, y)`` [m], base first; the last is the tip of
+            :meth:`forward_kinematics`.
+        """
+        x = y = a = 0.0
+        points = [(0.0, 0.0)]
+        for i in range(self.n):
+            a += q[i]
+            x += self.l[i] * math.cos(a)
+            y += self.l[i] * math.sin(a)
+            points.append((x, y))
+        return points
+
     def jacobian(self, q: Sequence[float]) -> list[list[float]]:
         """Task Jacobian ``d(x, y, phi)/dq`` as 3 rows of n entries."""
         return self.kinematics(q)[1]

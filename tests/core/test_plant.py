@@ -226,3 +226,15 @@ def test_gravity_and_pose_paths_agree_with_gravity_and_kinematics():
                 g, f = fn(q)
                 assert max(abs(a - b) for a, b in zip(g, arm.gravity(q))) <= 1e-14
                 assert max(abs(a - b) for a, b in zip(f, arm.forward_kinematics(q))) <= 1e-14
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=["default", "heavy", "five", "one"])
+def test_joint_positions_end_at_the_tip_and_keep_the_link_lengths(arm):
+    """The drawn arm: n + 1 points from the base at the origin, consecutive points one link
+    length apart (to 1e-12 m), the last at the tip of forward_kinematics (to 1e-12 m)."""
+    for q, _ in states(arm, 20, 8):
+        points = arm.joint_positions(q)
+        assert len(points) == arm.n + 1 and points[0] == (0.0, 0.0)
+        gaps = [math.dist(a, b) for a, b in zip(points, points[1:])]
+        assert np.max(np.abs(np.array(gaps) - arm.l)) < 1e-12
+        assert math.dist(points[-1], arm.forward_kinematics(q)[:2]) < 1e-12
