@@ -19,7 +19,8 @@ import numpy as np
 
 from ..files import atomic_write
 from .arm_motion import (DEFAULT_FRAMES, Anchor, ArmMotion, View, Wall, arm_motion,
-                         arms_from_parameters, fit_view, needed_columns, read_result)
+                         arms_from_parameters, fit_view, joint_count, needed_columns,
+                         read_result)
 
 __all__ = ["MARKERS", "SPEEDS", "motion_data", "widget", "player_script", "animation_page",
            "write_html", "report_section", "result_motion", "file_motion", "ending_note"]
@@ -151,18 +152,17 @@ def ending_note(verdict: str | None, t_end: float) -> str:
 
 def result_motion(result, parameters: Mapping, *, title: str, note: str = "",
                   environment: Sequence = (), max_frames: int = DEFAULT_FRAMES,
-                  times=None) -> ArmMotion:
+                  every: float | None = None) -> ArmMotion:
     """The motion of a run's `Result` (its scenario's ``parameters`` give the link lengths)."""
     columns = {c: result.column(c) for c in needed_columns(result.columns)}
-    n = sum(1 for c in columns if c.startswith("q["))
-    arm, model = arms_from_parameters(parameters, n)
+    arm, model = arms_from_parameters(parameters, joint_count(list(columns)))
     return arm_motion(columns, arm=arm, model=model, title=title, note=note,
-                      environment=environment, max_frames=max_frames, times=times)
+                      environment=environment, max_frames=max_frames, every=every)
 
 
 def file_motion(path: str | Path, *, lengths: Sequence[float] | None = None,
                 environment: Sequence | None = None, max_frames: int = DEFAULT_FRAMES,
-                times=None) -> ArmMotion:
+                every: float | None = None) -> ArmMotion:
     """The motion of a result CSV; link lengths, verdict and environment from the JSON
     beside it when there is one (``lengths``, ``environment`` override them)."""
     from .arm_motion import environment_from_json
@@ -171,10 +171,9 @@ def file_motion(path: str | Path, *, lengths: Sequence[float] | None = None,
     params = dict(meta.get("parameters") or {})
     if lengths:
         params.update(l=list(lengths), model_l=None)
-    n = sum(1 for c in columns if c.split(".")[-1].startswith("q["))
-    arm, model = arms_from_parameters(params, n)
+    arm, model = arms_from_parameters(params, joint_count(list(columns)), str(path))
     env = environment_from_json(meta.get("environment")) if environment is None else environment
     t_end = float(columns["time"][-1]) if len(columns["time"]) else 0.0
     note = ending_note(meta.get("verdict"), t_end) if meta else ""
     return arm_motion(columns, arm=arm, model=model, title=path.stem, note=note,
-                      environment=env, max_frames=max_frames, times=times, source=str(path))
+                      environment=env, max_frames=max_frames, every=every, source=str(path))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,8 @@ from ...plant import PlanarArm
 from ..errors import ConfigurationError
 
 __all__ = ["Wall", "Anchor", "environment_from_json", "ArmMotion", "arm_motion", "View",
-           "fit_view", "arms_from_parameters", "read_result", "DEFAULT_FRAMES"]
+           "fit_view", "arms_from_parameters", "read_result", "frame_times", "joint_count",
+           "needed_columns", "DEFAULT_FRAMES"]
 
 #: Frames kept for an HTML animation: enough for a 17 Hz oscillation over 0.3 s (Fig. 8) at
 #: about 14 frames a period, few enough that seven runs stay a few hundred kB in the report.
@@ -73,14 +75,16 @@ def environment_from_json(items: Sequence[Mapping] | None) -> tuple:
     return tuple(out)
 
 
-def arms_from_parameters(parameters: Mapping | None, n: int) -> tuple[PlanarArm, PlanarArm]:
+def arms_from_parameters(parameters: Mapping | None, n: int,
+                         source: str = "the result") -> tuple[PlanarArm, PlanarArm]:
     """``(real arm, C#1's model of it)`` from a run's parameters (``l``, ``model_l``); the
-    default robot when they name no lengths and it has ``n`` links."""
+    default robot when they name no lengths and it has ``n`` links (``source`` names the
+    result in the error otherwise)."""
     p = parameters or {}
     lengths = p.get("l") or PlanarArm().l
     if len(lengths) != n:
         raise ConfigurationError(
-            f"the result has {n} joints but the link lengths are {list(lengths)} "
+            f"{source} has {n} joints but the link lengths are {list(lengths)} "
             f"({len(lengths)} links): give the lengths (--lengths)")
     model = p.get("model_l") or lengths
     return PlanarArm(lengths, [1.0] * n), PlanarArm(model, [1.0] * n)
@@ -158,12 +162,24 @@ def _check_columns(names: Sequence[str], source: str) -> dict[int, str]:
     return q_cols
 
 
+def joint_count(columns: Sequence[str]) -> int:
+    """The number of joints ``q[i]`` (with or without a component prefix) among ``columns``."""
+    return len(_joint_columns(columns, "q"))
+
+
 def needed_columns(columns: Sequence[str]) -> list[str]:
     """The columns of a result table an animation reads (the rest need not be loaded)."""
     names = ["time", *_joint_columns(columns, "q").values(), *_joint_columns(columns, "qv").values()]
     for group in ("e_true", "e_ctrl", "F_ext"):
         names += [c for a in _AXES if (c := _find(columns, f"{group}.{a}"))]
     return [c for c in dict.fromkeys(names) if c in columns]
+
+
+def frame_times(t0: float, t1: float, every: float) -> np.ndarray:
+    """Times ``t0, t0 + every, ...`` before ``t1``, then ``t1``: the frames of a video, which
+    has ``ceil((t1 - t0) / every) + 1`` of them (``every``: speed / fps)."""
+    count = max(math.ceil((t1 - t0) / every - 1e-9), 0)
+    return np.append(t0 + every * np.arange(count), t1)
 
 
 def _rows(time: np.ndarray, max_frames: int, times: Sequence[float] | None) -> np.ndarray:
@@ -179,7 +195,7 @@ def _rows(time: np.ndarray, max_frames: int, times: Sequence[float] | None) -> n
 
 def arm_motion(columns: Mapping[str, np.ndarray], *, arm: PlanarArm,
                model: PlanarArm | None = None, title: str = "", environment: Sequence = (),
-               max_frames: int = DEFAULT_FRAMES, times: Sequence[float] | None = None,
+               max_frames: int = DEFAULT_FRAMES, every: float | None = None,
                note: str = "", source: str = "the result") -> ArmMotion:
     """The frames of an animation from a run's columns.
 
@@ -189,9 +205,10 @@ def arm_motion(columns: Mapping[str, np.ndarray], *, arm: PlanarArm,
         ``time``, ``q[1..n]`` and what else there is (see the module's docstring).
     arm, model : PlanarArm
         The robot, and C#1's model of it (for the virtual arm; default ``arm``).
-    times : sequence of float, optional
-        Show the last recorded row at or before each of these times; default: at most
-        ``max_frames`` rows evenly spaced, the last row included.
+    every : float, optional
+        Frames at `frame_times` ``(t_0, t_end, every)`` [s] (each the last recorded row at or
+        before its time); default: at most ``max_frames`` rows evenly spaced, the last one
+        included.
     source : str
         Names the table in error messages.
 
@@ -208,7 +225,8 @@ def arm_motion(columns: Mapping[str, np.ndarray], *, arm: PlanarArm,
     time = np.asarray(columns["time"], dtype=float)
     if len(time) == 0:
         raise ConfigurationError(f"{source} has no rows")
-    rows = _rows(time, max_frames, times)
+    rows = _rows(time, max_frames, None if every is None else
+                 frame_times(float(time[0]), float(time[-1]), every))
     q = np.column_stack([np.asarray(columns[q_cols[i]], dtype=float)[rows]
                          for i in range(1, n + 1)])
     joints = np.array([arm.joint_positions(qk) for qk in q.tolist()])
@@ -308,8 +326,10 @@ def read_result(path: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     _check_columns(header, str(path))
     wanted = needed_columns(header)
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
-                          usecols=[header.index(c) for c in wanted])
+        with warnings.catch_warnings():     # no rows: said below, by arm_motion
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
+                              usecols=[header.index(c) for c in wanted])
     except ValueError as exc:
         raise ConfigurationError(f"{path}: not a result table of numbers ({exc})") from None
     return {c: data[:, k] for k, c in enumerate(wanted)}, _read_json(path.with_suffix(".json"))

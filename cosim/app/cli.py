@@ -6,7 +6,8 @@ scenario or parameter, malformed scenario file, a file that is not an FMU, ...):
 stderr, ``--debug`` for the traceback; 130 interrupted. ``validate`` exits with the number of
 problems it found.
 
-The sub-commands live in `commands` (scenarios, parameters, build, validate, export-ssp, bench),
+The sub-commands live in `commands` (scenarios, parameters, build, validate, export-ssp, bench,
+animate),
 `runs` (run, reproduce) and `sweep_commands` (sweep, critical-delay).
 """
 
@@ -31,6 +32,7 @@ EXAMPLES = """examples:
   wavecosim stability fig8
   wavecosim critical-delay fig8 --between 0:0.05
   wavecosim bench
+  wavecosim animate out/fig8.csv --speed 0.1
 """
 
 
@@ -47,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (commands.add_scenarios, commands.add_build, commands.add_parameters,
                 runs.add_run, commands.add_export_ssp, runs.add_reproduce,
                 commands.add_validate, commands.add_stability, add_sweep_commands,
-                commands.add_bench):
+                commands.add_bench, commands.add_animate):
         add(sub)
     return ap
 

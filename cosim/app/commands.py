@@ -1,5 +1,5 @@
 """The sub-commands that do not run scenarios: ``scenarios``, ``parameters``, ``build``,
-``validate``, ``export-ssp``, ``stability`` and ``bench`` (each ``add_*`` registers one on the parser of
+``validate``, ``export-ssp``, ``stability``, ``bench`` and ``animate`` (each ``add_*`` registers one on the parser of
 `cli`, each ``cmd_*`` carries it out and returns the exit status)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 from .options import add_bench_options, add_command, parse_overrides
 
 __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_export_ssp",
-           "add_bench", "add_stability"]
+           "add_bench", "add_stability", "add_animate"]
 
 
 def cmd_scenarios(args) -> int:
@@ -243,3 +243,76 @@ def add_stability(sub) -> None:
                     help="also write DIR/<scenario>.stability.json")
     add_run_options(st, "override a parameter, e.g. --set T_d=0.004")
     st.set_defaults(func=cmd_stability)
+
+
+def _positive(kind, what: str):
+    """An argparse type: a ``kind`` > 0, else an error saying ``what`` was expected."""
+    def parse(text: str):
+        import argparse
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not value > 0:
+            raise argparse.ArgumentTypeError(f"expected {what} > 0, got {text!r}")
+        return value
+    return parse
+
+
+def cmd_animate(args) -> int:
+    from ..errors import ConfigurationError
+    from .animate import file_motion, write_html
+    from .animate_video import VIDEO_FORMATS, write_video
+    if bool(args.result) == bool(args.compare):
+        raise ConfigurationError("animate takes one result file, or --compare A.csv B.csv")
+    sources = [Path(f) for f in (args.compare or [args.result])]
+    out = Path(args.out) if args.out else sources[0].with_name(
+        "-vs-".join(f.stem for f in sources) + ".gif")
+    suffix = out.suffix.lower()
+    if suffix not in (*VIDEO_FORMATS, ".html"):
+        raise ConfigurationError(f"{out}: unknown format {suffix or '(none)'!r}, expected "
+                                 f"{', '.join(VIDEO_FORMATS)} or .html")
+    lengths = ([float(x) for x in args.lengths.split(",") if x.strip()] if args.lengths
+               else None)
+    every = None if suffix == ".html" else args.speed / args.fps
+    motions = [file_motion(f, lengths=lengths, every=every) for f in sources]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".html":
+        write_html(motions, out, title=" vs ".join(f.stem for f in sources), speed=args.speed)
+        detail = f"{sum(len(m.time) for m in motions)} frames in all"
+    else:
+        _, frames = write_video(motions, out, fps=args.fps, speed=args.speed)
+        detail = f"{frames} frames at {args.fps} fps, {args.speed:g} simulated s per s"
+    if not args.quiet:
+        print(f"wrote {out} ({detail})")
+    return 0
+
+
+def add_animate(sub) -> None:
+    an = add_command(
+        sub, "animate", help="animate the arm of a result file: GIF, MP4 or HTML",
+        description="Draw the arm from a result file's joint angles (q[i], with or without a "
+                    "component prefix): links, joints, the tip's path, the target pose, and "
+                    "for wave-variable runs the arm C#1 believes in (q_v in place of q2). "
+                    "Link lengths, verdict and environment come from the JSON beside the CSV "
+                    "(the default robot without one). GIF through matplotlib's Pillow writer, "
+                    "MP4 through ffmpeg (where it is installed), HTML with play/pause, a time "
+                    "slider and a speed control.",
+        examples=["wavecosim animate out/fig8.csv --speed 0.1",
+                  "wavecosim animate out/fig13.csv --out fig13.html",
+                  "wavecosim animate --compare out/fig8.csv out/fig13.csv --out cmp.gif"])
+    an.add_argument("result", nargs="?", help="a result CSV (DIR/<name>.csv of `run`)")
+    an.add_argument("--compare", nargs=2, metavar=("A.csv", "B.csv"),
+                    help="two results side by side, in step, at the same scale")
+    an.add_argument("--out", default=None, metavar="FILE.gif|.mp4|.html",
+                    help="the file to write (default: <result>.gif beside the result, "
+                         "<A>-vs-<B>.gif with --compare)")
+    an.add_argument("--fps", type=_positive(int, "a whole number"), default=20,
+                    help="frames per second of a GIF or MP4 (default 20)")
+    an.add_argument("--speed", type=_positive(float, "a number"), default=0.25,
+                    help="simulated seconds per second (default 0.25; in HTML the start value "
+                         "of the speed control)")
+    an.add_argument("--lengths", metavar="L1,L2,...", default=None,
+                    help="link lengths [m] when the result has no JSON naming them")
+    an.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    an.set_defaults(func=cmd_animate)

@@ -1,7 +1,7 @@
 """The sub-commands that run scenarios: ``run`` (a named scenario, a scenario file or an SSP
 package) and ``reproduce`` (every paper scenario, the figures, metrics and report).
 
-Each run writes ``DIR/<name>.csv``, ``.json`` (and ``.png``) even when it fails or is
+Each run writes ``DIR/<name>.csv``, ``.json`` (and ``.png``, ``.arm.html``) even when it fails or is
 interrupted (marked incomplete); see `cli` for the exit codes.
 """
 
@@ -130,6 +130,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
         from .report import draw_run
         written.append(draw_run(result, out / f"{name}.png",
                                 f"{name}: {built.scenario.title}"))
+        from .animate import write_html
+        written.append(write_html([_motion(name, built, result, verdict["verdict"])],
+                                  out / f"{name}.arm.html",
+                                  title=f"{name}: {built.scenario.title}"))
     if interrupted is not None:
         print(f"wavecosim: interrupted at t = {result.t_end:.6g} s after {result.steps} steps; "
               f"results so far written to {csv} and {csv.with_suffix('.json')} (complete: "
@@ -141,6 +145,16 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     if result.status == "unstable" and not args.quiet:
         print(f"  stopped as unstable: {result.message}")
     return result, metrics
+
+
+def _motion(name: str, built, result, verdict: str | None):
+    """The arm's motion in a run of a named scenario, for its animation; the environment is
+    the one its summary declares (`arm_motion.environment_from_json`), if any."""
+    from .animate import ending_note, result_motion
+    from .arm_motion import environment_from_json
+    return result_motion(result, built.parameters, title=name,
+                         note=ending_note(verdict, result.t_end),
+                         environment=environment_from_json(built.summary().get("environment")))
 
 
 def _failed(result) -> int:
@@ -181,7 +195,8 @@ def add_run(sub) -> None:
         description="Run one scenario (a name from `wavecosim scenarios`, or a TOML scenario "
                     "file) and write its result table DIR/<name>.csv (time first), "
                     "DIR/<name>.json (verdict and its evidence, stable, t_end, status, "
-                    "parameters, metrics, latencies, versions, wall time) and DIR/<name>.png (the paper's layout).",
+                    "parameters, metrics, latencies, versions, wall time), DIR/<name>.png (the "
+                    "paper's layout) and DIR/<name>.arm.html (the arm, animated).",
         examples=["wavecosim run fig13 --out out",
                   "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
                   "wavecosim run fig13 --set stop=600 --checkpoint-every 60, later: "
@@ -206,19 +221,23 @@ def cmd_reproduce(args) -> int:
         if not args.quiet:
             print(f"FMUs: {Path(paths['plant']).parent}")
     t0 = time.perf_counter()
-    results, metrics, failed = {}, {}, []
+    results, metrics, failed, builts = {}, {}, [], {}
     for scenario in SCENARIOS:
-        built = build(scenario, overrides, args.backend, args.fmus)
+        built = builts[scenario.name] = build(scenario, overrides, args.backend, args.fmus)
         result, m = _execute(scenario.name, built, None, args, out)
         results[scenario.name], metrics[scenario.name] = result, m
         if result.status == "failed":
             failed.append(result)
     figures = draw_paper_figures(results, out)
     write_metrics(metrics, out)
+    from .animate import report_section
+    arms = report_section({name: _motion(name, built, results[name], metrics[name]["verdict"])
+                           for name, built in builts.items() if len(results[name])})
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
-    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta)
+    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta,
+                          animations=arms)
     if not args.quiet:
         print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
     for result in failed:
@@ -232,7 +251,8 @@ def add_reproduce(sub) -> None:
         help="run every paper scenario through FMUs; figures, metrics, report.html",
         description="Build the FMUs if needed, run every scenario through them, and write the "
                     "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
-                    "each run's CSV/JSON/PNG, and a self-contained report.html.",
+                    "each run's CSV/JSON/PNG and animation (.arm.html), and a self-contained "
+                    "report.html with every figure and an animation of every run.",
         examples=["wavecosim reproduce --out out",
                   "wavecosim reproduce --out short --set stop=0.2"])
     rep.add_argument("--out", default="out", help="output folder (default: out)")
