@@ -63,7 +63,8 @@ def motion_data(motion: ArmMotion) -> dict:
 
 
 def _legend(motions: Sequence[ArmMotion]) -> str:
-    items = [("#3a3a3a", "real arm"), ("rgb(0,102,204)", "base"), ("rgb(200,0,0)", "tip"),
+    # swatches in shades of the markers' colours, never the markers' own (see MARKERS)
+    items = [("#3a3a3a", "real arm"), ("rgb(0,80,170)", "base"), ("rgb(185,0,0)", "tip"),
              ("rgb(255,140,0)", "tip trace")]
     if any(m.target is not None for m in motions):
         items.append(("rgb(0,120,0)", "target pose"))

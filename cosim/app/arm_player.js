@@ -1,6 +1,6 @@
 // wavecosim: the player of the arm animations (cosim/app/animate.py writes the data).
 // Every element with class "wavecosim-arm" holds a <canvas>, the controls and its data as
-// JSON in <script type="application/json" class="arm-data">. No network, no libraries.
+// JSON in a script element of class "arm-data". No network, no libraries.
 // The page's query sets the start: ?t=0.25 shows that time, paused; ?play plays from the
 // start; ?speed=1 sets the speed (simulated seconds per second).
 (function () {
@@ -9,7 +9,7 @@
   // by them. Keep them in step with animate.MARKERS.
   var C = {
     link: "#3a3a3a", joint: "#ffffff", base: "rgb(0,102,204)", tip: "rgb(220,0,0)",
-    target: "rgb(0,150,0)", trace: "rgba(255,140,0,0.8)", virtual: "rgba(40,100,240,0.6)",
+    target: "rgb(0,150,0)", angle: "rgba(0,150,0,0.55)", trace: "rgba(255,140,0,0.8)", virtual: "rgba(40,100,240,0.6)",
     force: "rgb(150,0,150)", wall: "#8a8a8a", text: "#222222", note: "#a00000"
   };
 
@@ -23,6 +23,7 @@
     return lo;
   }
 
+  // a series that does not change is stored as one row (animate.motion_data)
   function row(series, i) { return series.length === 1 ? series[0] : series[i]; }
 
   function fmt(x, digits) { return (x >= 0 ? "\u2009" : "") + x.toFixed(digits); }
@@ -101,7 +102,7 @@
         ctx.strokeStyle = C.target; ctx.lineWidth = 2.5;
         ctx.beginPath(); ctx.moveTo(c[0] - 8, c[1]); ctx.lineTo(c[0] + 8, c[1]);
         ctx.moveTo(c[0], c[1] - 8); ctx.lineTo(c[0], c[1] + 8); ctx.stroke();
-        ctx.lineWidth = 1.5; ctx.beginPath(); ctx.moveTo(c[0], c[1]);
+        ctx.strokeStyle = C.angle; ctx.lineWidth = 1.5; ctx.beginPath(); ctx.moveTo(c[0], c[1]);
         ctx.lineTo(c[0] + L * Math.cos(r[2]), c[1] - L * Math.sin(r[2])); ctx.stroke();
       }
       var base = px(k, 0, 0);                     // a pedestal under the base joint
@@ -112,7 +113,7 @@
       polyline(k, joints); ctx.stroke(); ctx.lineCap = "butt";
       for (var a = 2; a < n - 2; a += 2) { disc(px(k, joints[a], joints[a + 1]), 5, C.joint, C.link); }
       if (P.virtual) {       // the arm C#1 believes in (q_v for q2): faint, dashed, over the real one
-        var w = P.virtual[i];
+        var w = row(P.virtual, i);
         ctx.setLineDash([7, 5]); ctx.strokeStyle = C.virtual; ctx.lineWidth = 2.5;
         polyline(k, w); ctx.stroke(); ctx.setLineDash([]);
         for (var m = 2; m < w.length - 2; m += 2) { disc(px(k, w[m], w[m + 1]), 3, C.virtual); }
@@ -120,7 +121,7 @@
       disc(base, 6, C.base);
       var tip = px(k, joints[n - 2], joints[n - 1]);
       if (P.force) {                              // contact force on the tip
-        var f = P.force[i], fx = f[0] * P.force_scale * v.scale, fy = -f[1] * P.force_scale * v.scale;
+        var f = row(P.force, i), fx = f[0] * P.force_scale * v.scale, fy = -f[1] * P.force_scale * v.scale;
         var len = Math.hypot(fx, fy);
         if (len > 2) {
           var ux = fx / len, uy = fy / len, e = [tip[0] + fx, tip[1] + fy];
@@ -137,7 +138,7 @@
       ctx.font = "12px monospace";
       ctx.fillText("t = " + P.time[i].toFixed(4) + " s", k * v.width + 8, 34);
       if (P.error) {
-        var e3 = P.error[i];
+        var e3 = row(P.error, i);
         ctx.fillText("tip error " + (1000 * Math.hypot(e3[0], e3[1])).toFixed(2) + " mm (x" +
                      fmt(1000 * e3[0], 2) + ", y" + fmt(1000 * e3[1], 2) + "), phi" +
                      fmt(e3[2], 4) + " rad", k * v.width + 8, 50);
@@ -147,7 +148,7 @@
       }
       ctx.restore();
       return "t = " + P.time[i].toFixed(4) + " s" + (P.error ? ", tip error " +
-        (1000 * Math.hypot(P.error[i][0], P.error[i][1])).toFixed(2) + " mm" : "");
+        (1000 * Math.hypot(row(P.error, i)[0], row(P.error, i)[1])).toFixed(2) + " mm" : "");
     }
 
     function draw() {

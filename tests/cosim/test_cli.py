@@ -36,7 +36,7 @@ def test_console_script_is_installed():
 
 @pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"],
                                  ["reproduce"], ["validate"], ["export-ssp"], ["sweep"],
-                                 ["critical-delay"], ["bench"]])
+                                 ["critical-delay"], ["bench"], ["animate"]])
 def test_help_of_every_subcommand(sub):
     out = wavecosim(*sub, "--help")
     assert out.returncode == 0
