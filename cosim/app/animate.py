@@ -23,7 +23,8 @@ from .arm_motion import (DEFAULT_FRAMES, Anchor, ArmMotion, View, Wall, arm_moti
                          read_result)
 
 __all__ = ["MARKERS", "SPEEDS", "motion_data", "widget", "player_script", "animation_page",
-           "write_html", "report_section", "result_motion", "file_motion", "ending_note"]
+           "write_html", "report_section", "result_motion", "file_motion", "loaded_motion",
+           "ending_note"]
 
 #: Colours (RGB) of the markers drawn at the tip, the base joint and the target: unique on
 #: the canvas, so that a screenshot shows where each was drawn (as in arm_player.js).
@@ -166,9 +167,16 @@ def file_motion(path: str | Path, *, lengths: Sequence[float] | None = None,
                 every: float | None = None) -> ArmMotion:
     """The motion of a result CSV; link lengths, verdict and environment from the JSON
     beside it when there is one (``lengths``, ``environment`` override them)."""
-    from .arm_motion import environment_from_json
     path = Path(path)
-    columns, meta = read_result(path)
+    return loaded_motion(path, *read_result(path), lengths=lengths, environment=environment,
+                         max_frames=max_frames, every=every)
+
+
+def loaded_motion(path: Path, columns: Mapping[str, np.ndarray], meta: Mapping, *,
+                  lengths: Sequence[float] | None = None, environment: Sequence | None = None,
+                  max_frames: int = DEFAULT_FRAMES, every: float | None = None) -> ArmMotion:
+    """:func:`file_motion` of what `read_result` read from ``path``."""
+    from .arm_motion import environment_from_json
     params = dict(meta.get("parameters") or {})
     if lengths:
         params.update(l=list(lengths), model_l=None)

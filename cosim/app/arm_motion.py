@@ -169,7 +169,8 @@ def joint_count(columns: Sequence[str]) -> int:
 
 def needed_columns(columns: Sequence[str]) -> list[str]:
     """The columns of a result table an animation reads (the rest need not be loaded)."""
-    names = ["time", *_joint_columns(columns, "q").values(), *_joint_columns(columns, "qv").values()]
+    names = ["time", *_joint_columns(columns, "q").values(),
+             *_joint_columns(columns, "qv").values()]
     for group in ("e_true", "e_ctrl", "F_ext"):
         names += [c for a in _AXES if (c := _find(columns, f"{group}.{a}"))]
     return [c for c in dict.fromkeys(names) if c in columns]
@@ -268,7 +269,8 @@ class View:
 
     def pixel(self, x, y):
         """Pixel coordinates (from the panel's top left corner) of world point(s) ``x, y``."""
-        return self.origin[0] + self.scale * np.asarray(x), self.origin[1] - self.scale * np.asarray(y)
+        return (self.origin[0] + self.scale * np.asarray(x),
+                self.origin[1] - self.scale * np.asarray(y))
 
     def limits(self) -> tuple[float, float, float, float]:
         """``(x_left, x_right, y_bottom, y_top)`` [m] of the whole panel."""

@@ -9,7 +9,8 @@
   // by them. Keep them in step with animate.MARKERS.
   var C = {
     link: "#3a3a3a", joint: "#ffffff", base: "rgb(0,102,204)", tip: "rgb(220,0,0)",
-    target: "rgb(0,150,0)", angle: "rgba(0,150,0,0.55)", trace: "rgba(255,140,0,0.8)", virtual: "rgba(40,100,240,0.6)",
+    target: "rgb(0,150,0)", angle: "rgba(0,150,0,0.55)", trace: "rgba(255,140,0,0.8)",
+    virtual: "rgba(40,100,240,0.6)",
     force: "rgb(150,0,150)", wall: "#8a8a8a", text: "#222222", note: "#a00000"
   };
 
@@ -26,7 +27,7 @@
   // a series that does not change is stored as one row (animate.motion_data)
   function row(series, i) { return series.length === 1 ? series[0] : series[i]; }
 
-  function fmt(x, digits) { return (x >= 0 ? "\u2009" : "") + x.toFixed(digits); }
+  function fmt(x, digits) { return " " + x.toFixed(digits); }
 
   function setup(root) {
     var data = JSON.parse(root.querySelector("script.arm-data").textContent);
@@ -35,8 +36,12 @@
     var speedSelect = root.querySelector("select.speed"), readout = root.querySelector(".readout");
     var v = data.view, query = new URLSearchParams(window.location.search);
     var t = data.t0, playing = false, last = null, speed = data.speed;
-    if (query.has("speed") && parseFloat(query.get("speed")) > 0) { speed = parseFloat(query.get("speed")); }
-    var option = Array.prototype.find.call(speedSelect.options, function (o) { return parseFloat(o.value) === speed; });
+    if (query.has("speed") && parseFloat(query.get("speed")) > 0) {
+      speed = parseFloat(query.get("speed"));
+    }
+    var option = Array.prototype.find.call(speedSelect.options, function (o) {
+      return parseFloat(o.value) === speed;
+    });
     if (!option) {
       option = document.createElement("option");
       option.value = String(speed); option.textContent = speed + "\u00d7";
@@ -44,7 +49,9 @@
     }
     speedSelect.value = option.value;
 
-    function px(k, x, y) { return [k * v.width + v.origin[0] + v.scale * x, v.origin[1] - v.scale * y]; }
+    function px(k, x, y) {   // world [m] to canvas pixels of panel k (animate.View)
+      return [k * v.width + v.origin[0] + v.scale * x, v.origin[1] - v.scale * y];
+    }
 
     function polyline(k, flat, close) {
       ctx.beginPath();
@@ -111,8 +118,10 @@
       ctx.lineTo(base[0] + 14, base[1] + 20); ctx.closePath(); ctx.fill();
       ctx.strokeStyle = C.link; ctx.lineWidth = 6; ctx.lineCap = "round";
       polyline(k, joints); ctx.stroke(); ctx.lineCap = "butt";
-      for (var a = 2; a < n - 2; a += 2) { disc(px(k, joints[a], joints[a + 1]), 5, C.joint, C.link); }
-      if (P.virtual) {       // the arm C#1 believes in (q_v for q2): faint, dashed, over the real one
+      for (var a = 2; a < n - 2; a += 2) {
+        disc(px(k, joints[a], joints[a + 1]), 5, C.joint, C.link);
+      }
+      if (P.virtual) {       // the arm C#1 believes in (q_v for q2): faint, dashed, on top
         var w = row(P.virtual, i);
         ctx.setLineDash([7, 5]); ctx.strokeStyle = C.virtual; ctx.lineWidth = 2.5;
         polyline(k, w); ctx.stroke(); ctx.setLineDash([]);
@@ -121,7 +130,7 @@
       disc(base, 6, C.base);
       var tip = px(k, joints[n - 2], joints[n - 1]);
       if (P.force) {                              // contact force on the tip
-        var f = row(P.force, i), fx = f[0] * P.force_scale * v.scale, fy = -f[1] * P.force_scale * v.scale;
+        var f = row(P.force, i), s = P.force_scale * v.scale, fx = f[0] * s, fy = -f[1] * s;
         var len = Math.hypot(fx, fy);
         if (len > 2) {
           var ux = fx / len, uy = fy / len, e = [tip[0] + fx, tip[1] + fy];
@@ -153,11 +162,14 @@
 
     function draw() {
       ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, canvas.width, canvas.height);
-      var texts = data.panels.map(function (P, k) { return (data.panels.length > 1 ? P.title + ": " : "") + panel(k, P); });
+      var texts = data.panels.map(function (P, k) {
+        return (data.panels.length > 1 ? P.title + ": " : "") + panel(k, P);
+      });
       if (data.panels.length > 1) {
         ctx.strokeStyle = "#cccccc"; ctx.lineWidth = 1;
         for (var k = 1; k < data.panels.length; k++) {
-          ctx.beginPath(); ctx.moveTo(k * v.width + 0.5, 0); ctx.lineTo(k * v.width + 0.5, v.height); ctx.stroke();
+          ctx.beginPath(); ctx.moveTo(k * v.width + 0.5, 0);
+          ctx.lineTo(k * v.width + 0.5, v.height); ctx.stroke();
         }
       }
       readout.textContent = texts.join(" | ");
@@ -184,7 +196,9 @@
 
     slider.min = data.t0; slider.max = data.t1; slider.step = "any";
     button.addEventListener("click", function () { if (playing) { pause(); } else { play(); } });
-    slider.addEventListener("input", function () { pause(); t = parseFloat(slider.value); draw(); });
+    slider.addEventListener("input", function () {
+      pause(); t = parseFloat(slider.value); draw();
+    });
     speedSelect.addEventListener("change", function () { speed = parseFloat(speedSelect.value); });
     if (query.has("t")) { t = Math.max(data.t0, Math.min(data.t1, parseFloat(query.get("t")))); }
     draw();

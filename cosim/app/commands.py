@@ -1,6 +1,6 @@
 """The sub-commands that do not run scenarios: ``scenarios``, ``parameters``, ``build``,
-``validate``, ``export-ssp``, ``stability``, ``bench`` and ``animate`` (each ``add_*`` registers one on the parser of
-`cli`, each ``cmd_*`` carries it out and returns the exit status)."""
+``validate``, ``export-ssp``, ``stability``, ``bench`` and ``animate`` (each ``add_*`` registers
+one on the parser of `cli`, each ``cmd_*`` carries it out and returns the exit status)."""
 
 from __future__ import annotations
 
@@ -261,8 +261,9 @@ def _positive(kind, what: str):
 
 def cmd_animate(args) -> int:
     from ..errors import ConfigurationError
-    from .animate import file_motion, write_html
+    from .animate import loaded_motion, write_html
     from .animate_video import VIDEO_FORMATS, write_video
+    from .arm_motion import DEFAULT_FRAMES, read_result
     if bool(args.result) == bool(args.compare):
         raise ConfigurationError("animate takes one result file, or --compare A.csv B.csv")
     sources = [Path(f) for f in (args.compare or [args.result])]
@@ -274,8 +275,14 @@ def cmd_animate(args) -> int:
                                  f"{', '.join(VIDEO_FORMATS)} or .html")
     lengths = ([float(x) for x in args.lengths.split(",") if x.strip()] if args.lengths
                else None)
+    loaded = [read_result(f) for f in sources]
     every = None if suffix == ".html" else args.speed / args.fps
-    motions = [file_motion(f, lengths=lengths, every=every) for f in sources]
+    if every is None and len(sources) > 1:      # runs side by side share their frame times
+        span = max((c["time"][-1] - c["time"][0] for c, _ in loaded if len(c["time"])),
+                   default=0.0)
+        every = float(f"{span / DEFAULT_FRAMES:.1e}") or None     # 2 digits: 5 ms, not 4.9997
+    motions = [loaded_motion(f, c, meta, lengths=lengths, every=every)
+               for f, (c, meta) in zip(sources, loaded)]
     out.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".html":
         write_html(motions, out, title=" vs ".join(f.stem for f in sources), speed=args.speed)

@@ -1,8 +1,8 @@
 """The sub-commands that run scenarios: ``run`` (a named scenario, a scenario file or an SSP
 package) and ``reproduce`` (every paper scenario, the figures, metrics and report).
 
-Each run writes ``DIR/<name>.csv``, ``.json`` (and ``.png``, ``.arm.html``) even when it fails or is
-interrupted (marked incomplete); see `cli` for the exit codes.
+Each run writes ``DIR/<name>.csv``, ``.json`` (and ``.png``, ``.arm.html``) even when it fails
+or is interrupted (marked incomplete); see `cli` for the exit codes.
 """
 
 from __future__ import annotations

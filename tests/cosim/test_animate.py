@@ -121,7 +121,8 @@ def expected_pixel(view, base_px, xy):
 
 
 def assert_at(found, expected, tol, what):
-    assert math.dist(found[:2], expected) <= tol, f"{what} drawn at {found[:2]}, expected {expected}"
+    assert math.dist(found[:2], expected) <= tol, (f"{what} drawn at {found[:2]}, expected "
+                                                   f"{expected}")
 
 
 def test_run_writes_an_animation_of_the_recorded_joints(runs):
