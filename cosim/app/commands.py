@@ -7,7 +7,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .options import add_bench_options, add_command, parse_overrides
+from .options import add_bench_options, add_command, parse_overrides, positive
 
 __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_export_ssp",
            "add_bench", "add_stability", "add_animate"]
@@ -245,20 +245,6 @@ def add_stability(sub) -> None:
     st.set_defaults(func=cmd_stability)
 
 
-def _positive(kind, what: str):
-    """An argparse type: a ``kind`` > 0, else an error saying ``what`` was expected."""
-    def parse(text: str):
-        import argparse
-        try:
-            value = kind(text)
-        except ValueError:
-            value = None
-        if value is None or not value > 0:
-            raise argparse.ArgumentTypeError(f"expected {what} > 0, got {text!r}")
-        return value
-    return parse
-
-
 def cmd_animate(args) -> int:
     from ..errors import ConfigurationError
     from .animate import loaded_motion, write_html
@@ -314,9 +300,9 @@ def add_animate(sub) -> None:
     an.add_argument("--out", default=None, metavar="FILE.gif|.mp4|.html",
                     help="the file to write (default: <result>.gif beside the result, "
                          "<A>-vs-<B>.gif with --compare)")
-    an.add_argument("--fps", type=_positive(int, "a whole number"), default=20,
+    an.add_argument("--fps", type=positive(int, "a whole number"), default=20,
                     help="frames per second of a GIF or MP4 (default 20)")
-    an.add_argument("--speed", type=_positive(float, "a number"), default=0.25,
+    an.add_argument("--speed", type=positive(float, "a number"), default=0.25,
                     help="simulated seconds per second (default 0.25; in HTML the start value "
                          "of the speed control)")
     an.add_argument("--lengths", metavar="L1,L2,...", default=None,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-__all__ = ["parse_value", "parse_overrides", "add_command", "add_run_options",
+__all__ = ["parse_value", "parse_overrides", "positive", "add_command", "add_run_options",
            "add_checkpoint_options", "add_bench_options"]
 
 
@@ -62,6 +62,19 @@ def _seconds(text: str) -> float:
     if not value >= 0.0:
         raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}")
     return value
+
+
+def positive(kind, what: str):
+    """An argparse type: a ``kind`` > 0, else an error saying ``what`` was expected."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not value > 0:
+            raise argparse.ArgumentTypeError(f"expected {what} > 0, got {text!r}")
+        return value
+    return parse
 
 
 def add_checkpoint_options(p: argparse.ArgumentParser) -> None:
