@@ -57,18 +57,70 @@ def page_data(html_text):
         r'<script type="application/json" class="arm-data">(.*?)</script>', html_text, re.S)]
 
 
+def near(image, colour, tol):
+    """The pixels of ``image`` within ``tol`` of ``colour`` in every channel (compared in
+    uint8: no wide copy of a large screenshot)."""
+    mask = np.ones(image.shape[:2], bool)
+    for c in range(3):
+        channel = image[..., c]
+        mask &= (channel >= max(colour[c] - tol, 0)) & (channel <= min(colour[c] + tol, 255))
+    return mask
+
+
+def clusters(points, min_area=25):
+    """Centroids ``(x, y)`` (pixel-centre coordinates) and sizes of the 4-connected groups of
+    pixel ``points`` (N x 2: x, y) of at least ``min_area`` pixels, largest first."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+    if not len(points):
+        return []
+    pairs = cKDTree(points).query_pairs(1.0, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                       shape=(len(points), len(points)))
+    _, labels = connected_components(graph, directed=False)
+    found = []
+    for k in np.unique(labels):
+        group = points[labels == k]
+        if len(group) >= min_area:
+            found.append((group[:, 0].mean() + 0.5, group[:, 1].mean() + 0.5, len(group)))
+    return sorted(found, key=lambda b: -b[2])
+
+
 def blobs(image, colour, tol=12, min_area=25):
-    """Centroids ``(x, y)`` in pixel-centre coordinates and areas of the regions of ``image``
-    (RGB array) within ``tol`` of ``colour``, largest first."""
-    from scipy import ndimage
-    mask = np.all(np.abs(image[..., :3].astype(int) - colour) <= tol, axis=-1)
-    labels, count = ndimage.label(mask)
-    out = []
-    for k in range(1, count + 1):
-        ys, xs = np.nonzero(labels == k)
-        if len(xs) >= min_area:
-            out.append((xs.mean() + 0.5, ys.mean() + 0.5, len(xs)))
-    return sorted(out, key=lambda b: -b[2])
+    """The regions of ``image`` (RGB array) within ``tol`` of ``colour``: `clusters`."""
+    ys, xs = np.nonzero(near(image, colour, tol))
+    return clusters(np.column_stack([xs, ys]), min_area)
+
+
+#: Run in a child process: the pixels of each colour in a screenshot, as JSON.
+_PIXELS = """
+import json, sys
+import numpy as np
+from PIL import Image
+colours, tol = json.loads(sys.argv[2]), int(sys.argv[3])
+image = np.asarray(Image.open(sys.argv[1]).convert("RGB"))
+out = {}
+for name, colour in colours.items():
+    mask = np.ones(image.shape[:2], bool)
+    for c in range(3):
+        channel = image[..., c]
+        mask &= (channel >= max(colour[c] - tol, 0)) & (channel <= min(colour[c] + tol, 255))
+    ys, xs = np.nonzero(mask)
+    out[name] = [xs.tolist(), ys.tolist()]
+print(json.dumps(out))
+"""
+
+
+def page_blobs(path, colours, tol=12):
+    """`blobs` of each of ``colours`` (name -> RGB) in a tall screenshot, whose pixels are read
+    by a child process: this one stays small (its peak memory is the floor of the peak of every
+    process it starts later, which the soak test's memory bound measures)."""
+    out = subprocess.run([sys.executable, "-c", _PIXELS, str(path), json.dumps(colours),
+                          str(tol)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return {name: clusters(np.column_stack(xy)) if xy[0] else []
+            for name, xy in json.loads(out.stdout).items()}
 
 
 def load(path):
@@ -87,9 +139,10 @@ def chromium():
     return exe
 
 
-def browse(chromium, tmp_path, url, *, screenshot=None, size=(1000, 520), dump=False):
+def browse(chromium, tmp_path, url, *, screenshot=None, size=(1000, 520), dump=False,
+           read=True):
     """Load ``url`` headless (virtual time: a played animation runs to its end); return the
-    screenshot as an RGB array, or the DOM after the scripts ran."""
+    screenshot as an RGB array (``read``), or the DOM after the scripts ran."""
     args = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
             "--no-first-run", "--disable-background-networking", "--disable-component-update",
             "--disable-sync", "--hide-scrollbars", f"--user-data-dir={tmp_path / 'chromium'}",
@@ -103,7 +156,7 @@ def browse(chromium, tmp_path, url, *, screenshot=None, size=(1000, 520), dump=F
     out = subprocess.run([*args, f"--screenshot={shot}", url], capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0 and shot.exists(), out.stderr
-    return load(shot)
+    return load(shot) if read else None
 
 
 @pytest.fixture(scope="module")
@@ -140,6 +193,22 @@ def test_run_writes_an_animation_of_the_recorded_joints(runs):
             _, tip, _ = recorded(columns, panel["time"][k])
             assert math.dist(panel["joints"][k][-2:], tip) < 1e-4     # stored to 0.1 mm
         assert (panel["virtual"] is None) == (name == "fig8")
+
+
+def test_prefixed_columns_of_a_system_written_out_give_the_same_motion(runs):
+    """A table whose columns carry component prefixes and no e_true (a system written out
+    component by component, an SSP run: plant.q[i], c1.qv[1], c1.e_ctrl.*) gives the same arm,
+    virtual arm and, from f(q1, q_v) + e_ctrl, the same target as the named run (1e-12 m)."""
+    from wavecosim.cosim.app.arm_motion import arm_motion
+    columns = read_csv(runs / "fig13.csv")
+    renamed = {"time": columns["time"],
+               **{f"plant.q[{i}]": columns[f"q[{i}]"] for i in (1, 2, 3)},
+               "c1.qv[1]": columns["qv[1]"],
+               **{f"c1.e_ctrl.{a}": columns[f"e_ctrl.{a}"] for a in ("x", "y", "phi")}}
+    named, written_out = arm_motion(columns, arm=ARM), arm_motion(renamed, arm=ARM)
+    assert np.array_equal(named.joints, written_out.joints)
+    assert np.array_equal(named.virtual, written_out.virtual)
+    assert np.max(np.abs(named.target - written_out.target)) < 1e-12
 
 
 def test_frame_times_of_a_video():
@@ -235,11 +304,11 @@ def test_wall_and_contact_force_are_drawn(chromium, tmp_path):
     canvas = image[:view["height"], :view["width"]]
     (base, *_) = blobs(canvas, MARKERS["base"])
     tip_px = expected_pixel(view, base, tip[:2])
-    wall = np.all(np.abs(canvas.astype(int) - (0x8a, 0x8a, 0x8a)) <= 6, axis=-1)
+    wall = near(canvas, (0x8a, 0x8a, 0x8a), 6)
     line = np.nonzero(wall.sum(axis=0) > view["height"] / 2)[0]   # columns grey top to bottom
     assert 1 <= len(line) <= 4
     assert abs(line.mean() + 0.5 - expected_pixel(view, base, (wall_x, 0))[0]) <= 1.5
-    purple = np.all(np.abs(canvas.astype(int) - (150, 0, 150)) <= 12, axis=-1)
+    purple = near(canvas, (150, 0, 150), 12)
     ys, xs = np.nonzero(purple)
     assert abs(xs.min() - (tip_px[0] - 0.15 * view["scale"] - 9)) <= 3
     assert xs.max() < tip_px[0] and abs(ys.mean() + 0.5 - tip_px[1]) <= 1.0
@@ -259,10 +328,12 @@ def test_report_shows_a_working_animation_of_every_scenario(chromium, tmp_path):
     report = tmp_path / "report.html"
     widgets = page_data(report.read_text())
     assert [w["panels"][0]["title"] for w in widgets] == [s.name for s in SCENARIOS]
-    image = browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 9000))
-    bases = sorted(blobs(image, MARKERS["base"]), key=lambda b: b[1])
+    browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 9000),
+           screenshot="report.png", read=False)
+    found = page_blobs(tmp_path / "report.png", {k: MARKERS[k] for k in ("base", "tip")})
+    bases = sorted(found["base"], key=lambda b: b[1])
     assert len(bases) == len(SCENARIOS)
-    tips, shown = blobs(image, MARKERS["tip"]), []
+    tips, shown = found["tip"], []
     for scenario, data, base in zip(SCENARIOS, widgets, bases):
         view, times = data["view"], np.array(data["panels"][0]["time"])
         t = times[times <= 0.2 + 1e-9][-1]         # law (3) on C#2 diverged at 0.027 s

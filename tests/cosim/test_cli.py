@@ -334,7 +334,7 @@ def test_validate_refuses_a_file_that_is_not_an_fmu(tmp_path, fmu_dir):
 
 @pytest.mark.parametrize("umask", [0o022, 0o002])
 def test_output_files_get_the_permissions_of_the_umask(tmp_path, umask):
-    """Result files (CSV, JSON, PNG) are created 0666 less the umask, as any program's files
+    """Result files (CSV, JSON, PNG, animation) are created 0666 less the umask, as any program's files
     (0644 with umask 022, 0664 with 002), not the 0600 of a temporary file."""
     out = tmp_path / "out"
     done = subprocess.run(
@@ -344,4 +344,5 @@ def test_output_files_get_the_permissions_of_the_umask(tmp_path, umask):
         capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     modes = {f.name: f.stat().st_mode & 0o777 for f in out.iterdir()}
-    assert modes == dict.fromkeys(["fig7.csv", "fig7.json", "fig7.png"], 0o666 & ~umask)
+    assert modes == dict.fromkeys(["fig7.csv", "fig7.json", "fig7.png", "fig7.arm.html"],
+                                  0o666 & ~umask)
