@@ -1,16 +1,16 @@
 """The sub-commands that do not run scenarios: ``scenarios``, ``parameters``, ``build``,
-``validate``, ``export-ssp``, ``stability`` and ``bench`` (each ``add_*`` registers one on the parser of
-`cli`, each ``cmd_*`` carries it out and returns the exit status)."""
+``validate``, ``export-ssp``, ``stability``, ``bench`` and ``animate`` (each ``add_*`` registers
+one on the parser of `cli`, each ``cmd_*`` carries it out and returns the exit status)."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-from .options import add_bench_options, add_command, parse_overrides
+from .options import add_bench_options, add_command, parse_overrides, positive
 
 __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_export_ssp",
-           "add_bench", "add_stability"]
+           "add_bench", "add_stability", "add_animate"]
 
 
 def cmd_scenarios(args) -> int:
@@ -243,3 +243,69 @@ def add_stability(sub) -> None:
                     help="also write DIR/<scenario>.stability.json")
     add_run_options(st, "override a parameter, e.g. --set T_d=0.004")
     st.set_defaults(func=cmd_stability)
+
+
+def cmd_animate(args) -> int:
+    from ..errors import ConfigurationError
+    from .animate import loaded_motion, write_html
+    from .animate_video import VIDEO_FORMATS, write_video
+    from .arm_motion import DEFAULT_FRAMES, read_result
+    if bool(args.result) == bool(args.compare):
+        raise ConfigurationError("animate takes one result file, or --compare A.csv B.csv")
+    sources = [Path(f) for f in (args.compare or [args.result])]
+    out = Path(args.out) if args.out else sources[0].with_name(
+        "-vs-".join(f.stem for f in sources) + ".gif")
+    suffix = out.suffix.lower()
+    if suffix not in (*VIDEO_FORMATS, ".html"):
+        raise ConfigurationError(f"{out}: unknown format {suffix or '(none)'!r}, expected "
+                                 f"{', '.join(VIDEO_FORMATS)} or .html")
+    lengths = ([float(x) for x in args.lengths.split(",") if x.strip()] if args.lengths
+               else None)
+    loaded = [read_result(f) for f in sources]
+    every = None if suffix == ".html" else args.speed / args.fps
+    if every is None and len(sources) > 1:      # runs side by side share their frame times
+        span = max((c["time"][-1] - c["time"][0] for c, _ in loaded if len(c["time"])),
+                   default=0.0)
+        every = float(f"{span / DEFAULT_FRAMES:.1e}") or None     # 2 digits: 5 ms, not 4.9997
+    motions = [loaded_motion(f, c, meta, lengths=lengths, every=every)
+               for f, (c, meta) in zip(sources, loaded)]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".html":
+        write_html(motions, out, title=" vs ".join(f.stem for f in sources), speed=args.speed)
+        detail = f"{sum(len(m.time) for m in motions)} frames in all"
+    else:
+        _, frames = write_video(motions, out, fps=args.fps, speed=args.speed)
+        detail = f"{frames} frames at {args.fps} fps, {args.speed:g} simulated s per s"
+    if not args.quiet:
+        print(f"wrote {out} ({detail})")
+    return 0
+
+
+def add_animate(sub) -> None:
+    an = add_command(
+        sub, "animate", help="animate the arm of a result file: GIF, MP4 or HTML",
+        description="Draw the arm from a result file's joint angles (q[i], with or without a "
+                    "component prefix): links, joints, the tip's path, the target pose, and "
+                    "for wave-variable runs the arm C#1 believes in (q_v in place of q2). "
+                    "Link lengths, verdict and environment come from the JSON beside the CSV "
+                    "(the default robot without one). GIF through matplotlib's Pillow writer, "
+                    "MP4 through ffmpeg (where it is installed), HTML with play/pause, a time "
+                    "slider and a speed control.",
+        examples=["wavecosim animate out/fig8.csv --speed 0.1",
+                  "wavecosim animate out/fig13.csv --out fig13.html",
+                  "wavecosim animate --compare out/fig8.csv out/fig13.csv --out cmp.gif"])
+    an.add_argument("result", nargs="?", help="a result CSV (DIR/<name>.csv of `run`)")
+    an.add_argument("--compare", nargs=2, metavar=("A.csv", "B.csv"),
+                    help="two results side by side, in step, at the same scale")
+    an.add_argument("--out", default=None, metavar="FILE.gif|.mp4|.html",
+                    help="the file to write (default: <result>.gif beside the result, "
+                         "<A>-vs-<B>.gif with --compare)")
+    an.add_argument("--fps", type=positive(int, "a whole number"), default=20,
+                    help="frames per second of a GIF or MP4 (default 20)")
+    an.add_argument("--speed", type=positive(float, "a number"), default=0.25,
+                    help="simulated seconds per second (default 0.25; in HTML the start value "
+                         "of the speed control)")
+    an.add_argument("--lengths", metavar="L1,L2,...", default=None,
+                    help="link lengths [m] when the result has no JSON naming them")
+    an.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    an.set_defaults(func=cmd_animate)
