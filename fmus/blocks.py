@@ -19,66 +19,20 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from ..controllers import (CONTROL_PARAMETERS, ComplianceController, ReferenceController,
-                         WaveJointController, consistent_start, delay_samples, joint_indices)
+from ..controllers import (ComplianceController, ReferenceController, WaveJointController,
+                           consistent_start, delay_samples, joint_indices)
 from ..controllers.task import target_pose
-from ..plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterError, ParameterSet, PlanarArm
-from ..parameters import whole_multiple
-from .signals import TASK, joint_names
+from ..plant import PlanarArm, environment_from, rk4_step_with_wrench
+from ..plant.tip_wrench import pose_and_twist
+from ..plant.environment import PHYSICAL
+from .block import (BLOCK_PARAMETERS, MODEL_PARAMETERS, ROBOT, Block, SampledBlock, StepError,
+                    resolve, samples_per_step)
+from .signals import TASK, TWIST, joint_names, wrench_names
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
-           "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "BLOCKS",
+           "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "EnvironmentBlock",
+           "BLOCKS",
            "samples_per_step", "StepError", "fmu_parameter_values"]
-
-#: The controllers' own model of the robot; none means "the same as the plant" (model error).
-MODEL_PARAMETERS = ParameterSet("model", [
-    Parameter("model_l", "m", "link lengths the controllers assume (none: the plant's l)", None,
-              low=0.0, low_open=True, high=100.0, kind="vector", optional=True),
-    Parameter("model_m", "kg", "link masses the controllers assume (none: the plant's m)", None,
-              low=0.0, low_open=True, high=1e5, kind="vector", optional=True),
-])
-
-#: Every parameter a block can take: robot, controllers' model, controllers.
-BLOCK_PARAMETERS = ParameterSet(
-    "block", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS))
-
-
-class StepError(ValueError):
-    """A step cannot be taken: a non-finite input, or a step that is no whole number of samples."""
-
-
-def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dict:
-    """A complete parameter dict: defaults, then the robot ``preset`` (if ``extra`` declares
-    it), then ``values``; validated, with the cross-checks (joint sets, whole delay).
-
-    ``extra`` adds further declared parameters (the master's run parameters).
-    """
-    catalogue = BLOCK_PARAMETERS if extra is None else BLOCK_PARAMETERS.merged(extra, "scenario")
-    values = dict(values)
-    catalogue.check_names(values)
-    merged = dict(values)
-    if "preset" in catalogue:
-        preset = catalogue["preset"].validate(values.get("preset", catalogue["preset"].default),
-                                              catalogue.owner)
-        merged = {**PRESETS[preset], **values}
-    n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
-    if "q0" not in merged and n != 3:
-        raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
-                             parameter="q0", value=None, owner=catalogue.owner)
-    sizes = {"l": n, "m": n, "q0": n, "model_l": n, "model_m": n}
-    out = catalogue.validate(merged, sizes)
-    joint_indices(out["c2_joints"], n)
-    delay_samples(out["T_d"], out["dt"])
-    return out
-
-
-def samples_per_step(h: float, dt: float, who: str) -> int:
-    """How many samples of period ``dt`` a communication step ``h`` holds; refuse a fraction."""
-    n, ratio = whole_multiple(h, dt)
-    if n is None or n < 1:
-        raise StepError(f"{who} is sampled every dt = {dt:g} s: a communication step of {h:g} s "
-                        f"is not a whole number of samples ({ratio:.6g})")
-    return n
 
 
 def _controllers_model(p) -> PlanarArm:
@@ -86,81 +40,29 @@ def _controllers_model(p) -> PlanarArm:
     return PlanarArm(p["model_l"] or p["l"], p["model_m"] or p["m"], p["g0"])
 
 
-#: The robot's parameters, which every block but the delay line takes (the controllers' l and m
-#: are their model of the robot: see :func:`fmu_parameter_values`).
-_ROBOT = ("l", "m", "g0", "q0", "dt")
-
-
-class Block:
-    """A core object with named scalar inputs and outputs.
-
-    Attributes
-    ----------
-    kind : str
-        Block type (also the FMU's name stem).
-    timing : {"sampled", "continuous"}
-        "sampled": outputs after a step were computed from the inputs at its start and are held
-        over it; "continuous": outputs after a step are the values at its end.
-    parameters : tuple of str
-        Names of the parameters the block takes.
-    inputs, outputs : tuple of str
-    input_start : dict
-        Start value of every input.
-    """
-
-    kind = ""
-    timing = "sampled"
-    description = ""
-    #: The parameters of :data:`BLOCK_PARAMETERS` the block takes (the others keep their
-    #: defaults inside it): its FMU parameters, in this order.
-    parameters: tuple[str, ...] = ()
-
-    def __init__(self, p: Mapping[str, Any]):
-        self.p = dict(p)
-        self.inputs: tuple[str, ...] = ()
-        self.outputs: tuple[str, ...] = ()
-        self.input_start: dict[str, float] = {}
-        self.u: list[float] = []
-
-    def _declare(self, inputs, outputs, start: Sequence[float] | None = None):
-        self.inputs, self.outputs = tuple(inputs), tuple(outputs)
-        start = list(start) if start is not None else [0.0] * len(self.inputs)
-        self.input_start = dict(zip(self.inputs, start))
-        self.u = list(start)
-
-    def set_inputs(self, values: Sequence[float]) -> None:
-        self.u = list(values)
-
-    def initialize(self) -> None:
-        """End of initialization: the inputs now hold their initial values. Default: nothing."""
-
-    def check_inputs(self) -> None:
-        """Raise StepError naming the first non-finite input."""
-        total = sum(self.u)
-        if total - total != 0.0:     # NaN or an infinity somewhere (or an overflowing sum)
-            for name, v in zip(self.inputs, self.u):
-                if not math.isfinite(v):
-                    raise StepError(f"{self.kind}: input {name} = {v} is not finite")
-
-    # subclasses: reset(), step(h), get_outputs(), get_state(), set_state()
-
-
 class PlantBlock(Block):
-    """The robot arm: inputs ``tau[i]``; outputs ``q[i]``, ``qd[i]`` and the tip pose ``x, y,
-    phi``. Continuous; a step of h is ``ceil(h/dt)`` RK4 steps with the torque held."""
+    """The robot arm: inputs ``tau[i]`` and the external tip wrench ``F_ext.x|y|phi`` (world
+    frame, held over the step); outputs ``q[i]``, ``qd[i]``, the tip pose ``x, y, phi``, its
+    twist ``xd, yd, phid`` and the wrench ``F_env.x|y|phi`` of the environment evaluated
+    inside the plant (its parameters; none by default). Continuous; a step of h is
+    ``ceil(h/dt)`` RK4 steps with the torque and the external wrench held."""
 
     kind = "plant"
     timing = "continuous"
-    parameters = _ROBOT
+    parameters = ROBOT + PHYSICAL
     description = ("Planar serial robot arm in a vertical plane (rigid, uniform slender links), "
-                   "integrated with classic RK4 and the joint torques held over each step.")
+                   "integrated with classic RK4 and the joint torques held over each step; an "
+                   "external tip wrench (input, held) and an environment evaluated at every RK4 "
+                   "stage (parameters) act on the tip.")
 
     def __init__(self, p):
         super().__init__(p)
         self.arm = PlanarArm(p["l"], p["m"], p["g0"])
+        self.env = environment_from(p)
         n = self.arm.n
-        self._declare(joint_names("tau", range(n)),
-                      joint_names("q", range(n)) + joint_names("qd", range(n)) + list(TASK))
+        self._declare(joint_names("tau", range(n)) + wrench_names("F_ext"),
+                      joint_names("q", range(n)) + joint_names("qd", range(n)) + list(TASK)
+                      + list(TWIST) + wrench_names("F_env"))
         self.reset()
 
     def reset(self) -> None:
@@ -172,13 +74,22 @@ class PlantBlock(Block):
         self.check_inputs()
         n = max(1, math.ceil(h / self.p["dt"] - 1e-9))
         dt = h / n
-        q, qd, tau, rk4 = self.q, self.qd, self.u, self.arm.rk4_step
-        for _ in range(n):
-            q, qd = rk4(q, qd, tau, dt)
+        q, qd, u, nj = self.q, self.qd, self.u, self.arm.n
+        held = u[nj:]
+        if self.env is None and not any(held):
+            rk4 = self.arm.rk4_step        # free space: the plain arm
+            for _ in range(n):
+                q, qd = rk4(q, qd, u, dt)
+        else:
+            tau, env, arm = u[:nj], self.env and self.env.wrench, self.arm
+            for _ in range(n):
+                q, qd = rk4_step_with_wrench(arm, q, qd, tau, held, env, dt)
         self.q, self.qd = q, qd
 
     def get_outputs(self) -> list[float]:
-        return self.q + self.qd + self.arm.forward_kinematics(self.q)
+        pose, twist = pose_and_twist(self.arm, self.q, self.qd)
+        wrench = [0.0, 0.0, 0.0] if self.env is None else self.env.wrench(pose, twist)
+        return self.q + self.qd + pose + twist + wrench
 
     def get_state(self):
         return (tuple(self.q), tuple(self.qd), tuple(self.u))
@@ -188,38 +99,58 @@ class PlantBlock(Block):
         self.q, self.qd, self.u = list(q), list(qd), list(u)
 
 
-class _SampledBlock(Block):
-    """A discrete controller: a step of h = n dt runs n samples with the inputs held."""
+class EnvironmentBlock(Block):
+    """The environment as a component of its own: inputs the tip pose ``x, y, phi`` and twist
+    ``xd, yd, phid``; outputs the wrench ``F_ext.x|y|phi`` it exerts on the tip, computed from
+    the inputs at the start of each step (sampled: the plant holds it over the step). No state
+    but its inputs."""
 
-    _h = None
-    _n = 1
+    kind = "environment"
+    parameters = PHYSICAL
+    description = ("Passive environment at the robot's tip (SPEC section 8): a wall (normal "
+                   "spring-damper that never pulls, viscous tangential friction) and a "
+                   "spring-damper to an anchor pose; the wrench from the tip pose and twist.")
+
+    def __init__(self, p):
+        super().__init__(p)
+        self.env = environment_from(p)
+        self._declare(list(TASK) + list(TWIST), wrench_names("F_ext"))
+        self.reset()
+
+    def reset(self) -> None:
+        self.u = [self.input_start[name] for name in self.inputs]
+        self._compute()
+
+    def _compute(self) -> None:
+        u = self.u
+        self.F = [0.0, 0.0, 0.0] if self.env is None else self.env.wrench(u[:3], u[3:])
+
+    def initialize(self) -> None:
+        self._compute()
 
     def step(self, h: float) -> None:
         self.check_inputs()
-        if h != self._h:          # the step rarely changes: check it once
-            self._n = samples_per_step(h, self.p["dt"], self.kind)
-            self._h = h
-        if self._n == 1:
-            self._sample()
-        else:
-            for _ in range(self._n):
-                self._sample()
+        self._compute()
+
+    def get_outputs(self) -> list[float]:
+        return list(self.F)
 
     def get_state(self):
-        return self.core.get_state()
+        return (tuple(self.u),)
 
     def set_state(self, state) -> None:
-        self.core.set_state(state)
+        self.u = list(state[0])
+        self._compute()
 
 
-class ComplianceBlock(_SampledBlock):
+class ComplianceBlock(SampledBlock):
     """C#1 (Section V or VI, parameter ``design``): inputs ``q[j], qd[j]`` of its joints and the
     received wave ``v_v[i]``; outputs ``tau[j]``, the wave ``u_v[i]`` and the diagnostics
     ``qv[i], qv_dot[i], q2bar[i], tau_v2[i]``, ``e_fig.*``, ``e_ctrl.*`` and ``P_port`` (power
     into the channel, ``tau_v2 . qv_dot``). Starts at the consistent equilibrium of ``q0``."""
 
     kind = "c1"
-    parameters = _ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
+    parameters = ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
                            "qbar_max_iter")
     description = ("C#1: Cartesian compliance controller through virtual coordinates q_v coupled "
                    "to C#2's joints by wave variables (Section V with virtual inertia M_v, or "
@@ -260,13 +191,13 @@ class ComplianceBlock(_SampledBlock):
                 + [c.power])
 
 
-class WaveJointBlock(_SampledBlock):
+class WaveJointBlock(SampledBlock):
     """C#2: inputs ``q[i], qd[i]`` of its joints and the received wave ``u_2[i]``; outputs
     ``tau[i]``, the wave ``v_2[i]``, ``q2d[i]``, ``q2d_dot[i]`` and ``P_port`` (power out of the
     channel, ``tau_2 . q2d_dot``). Starts at the consistent equilibrium of ``q0``."""
 
     kind = "c2"
-    parameters = _ROBOT + ("T_d", "b", "K", "B")
+    parameters = ROBOT + ("T_d", "b", "K", "B")
     description = ("C#2: PD coupling of its joints to the wave channel (basic wave teleoperator, "
                    "eqs. 9, 10 and corrected 13).")
 
@@ -299,13 +230,13 @@ class WaveJointBlock(_SampledBlock):
         return c.tau + c.v + c.q2d_used + c.q2d_dot + [c.power]
 
 
-class ReferenceBlock(_SampledBlock):
+class ReferenceBlock(SampledBlock):
     """Law (3) on one computer: inputs ``q[i], qd[i]`` of every joint, outputs ``tau[i]``. Its
     output before the first sample is ``g(q0)`` (equilibrium). Which inputs arrive delayed and
     where the outputs go is the wiring's business."""
 
     kind = "reference"
-    parameters = _ROBOT + ("Kd", "Dd", "r_step")
+    parameters = ROBOT + ("Kd", "Dd", "r_step")
     description = "Reference Cartesian compliance law (3): gravity compensation, stiffness, damping."
 
     def __init__(self, p):
@@ -382,7 +313,7 @@ class DelayBlock(Block):
 
 #: Block classes by kind.
 BLOCKS = {cls.kind: cls for cls in (PlantBlock, ComplianceBlock, WaveJointBlock, ReferenceBlock,
-                                     DelayBlock)}
+                                     DelayBlock, EnvironmentBlock)}
 
 
 def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:

@@ -1,4 +1,4 @@
-"""Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line.
+"""Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line, environment.
 
 pythonfmu writes each FMU (model description, resources, its generic binaries); on linux64 the
 binary is then replaced by wavecosim's own FMI shell, `fmus/native/fmi2shell.c`, compiled here
@@ -62,6 +62,8 @@ FMUS = (
     FmuSpec("c2", "c2.fmu", "WavecosimC2", "C#2 wave joint controller"),
     FmuSpec("reference", "reference.fmu", "WavecosimReference", "reference law (3)"),
     FmuSpec("delay", "delay.fmu", "WavecosimDelay", "delay line"),
+    FmuSpec("environment", "environment.fmu", "WavecosimEnvironment",
+            "environment at the tip (wall, hand)"),
 )
 
 # The generated script. pythonfmu's loader looks for the literal "class X(Fmi2Slave):".
@@ -120,7 +122,7 @@ class BuildError(RuntimeError):
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
 _SOURCES = [("", ("parameters.py",)), ("plant", None), ("controllers", None),
-            ("fmus", ("__init__.py", "blocks.py", "shell.py", "signals.py"))]
+            ("fmus", ("__init__.py", "block.py", "blocks.py", "shell.py", "signals.py"))]
 
 #: The ``__init__`` of the private copy (the package's own one is not carried).
 _PRIVATE_INIT = '''"""wavecosim's core, private to the FMU that carries it (built from sources {hash})."""

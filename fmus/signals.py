@@ -11,10 +11,12 @@ from __future__ import annotations
 
 from typing import Sequence
 
-__all__ = ["TASK", "SIGNALS", "signal_info", "joint_names"]
+__all__ = ["TASK", "TWIST", "SIGNALS", "signal_info", "joint_names", "wrench_names"]
 
 #: The task-space coordinates of the tip.
 TASK = ("x", "y", "phi")
+#: The tip's twist (world frame), ``J(q) qd``.
+TWIST = ("xd", "yd", "phid")
 
 #: Meaning and unit of every signal, by name stem (``q[2]`` -> ``q``, ``e_fig.x`` -> ``e_fig``).
 SIGNALS = {
@@ -23,6 +25,8 @@ SIGNALS = {
     "tau": ("Nm", "joint torque"),
     "x": ("m", "tip position x"), "y": ("m", "tip position y"),
     "phi": ("rad", "tip orientation (absolute angle of the last link)"),
+    "xd": ("m/s", "tip velocity x"), "yd": ("m/s", "tip velocity y"),
+    "phid": ("rad/s", "tip angular velocity"),
     "u_v": ("sqrt(W)", "forward wave sent by C#1, eq. (12)"),
     "v_v": ("sqrt(W)", "return wave received by C#1 (C#2's v_2, delayed T_d)"),
     "u_2": ("sqrt(W)", "forward wave received by C#2 (C#1's u_v, delayed T_d)"),
@@ -37,6 +41,9 @@ SIGNALS = {
     "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
     "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
 }
+#: Wrenches on the tip (world frame), by name stem: force x, y [N] and moment phi [Nm].
+_WRENCHES = {"F_ext": "external wrench on the tip (world frame), held over the step",
+             "F_env": "wrench of the environment evaluated inside the plant, on the tip"}
 _DELAY_SIGNALS = {"u": ("", "delay-line input"), "y": ("", "delay-line output: the input T_d earlier")}
 
 
@@ -45,10 +52,17 @@ def signal_info(name: str) -> tuple[str, str]:
     stem, bracket, index = name.partition("[")
     if "." in stem:
         stem, axis = stem.split(".", 1)
+        if stem in _WRENCHES:
+            return ("Nm" if axis == "phi" else "N"), f"{_WRENCHES[stem]}, {axis}"
         return ("rad" if axis == "phi" else "m"), f"{SIGNALS[stem][1]}, {axis}"
     table = _DELAY_SIGNALS if bracket and stem in _DELAY_SIGNALS else SIGNALS
     unit, doc = table[stem]
     return unit, (f"{doc}, {index.rstrip(']')}" if bracket else doc)
+
+
+def wrench_names(prefix: str) -> list[str]:
+    """``prefix.x``, ``prefix.y``, ``prefix.phi``: a wrench's force x, y and moment."""
+    return [f"{prefix}.{a}" for a in TASK]
 
 
 def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:

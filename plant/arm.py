@@ -26,7 +26,7 @@ from typing import Sequence
 
 from ..parameters import Parameter, ParameterError, ParameterSet
 
-__all__ = ["ARM_PARAMETERS", "PRESETS", "PlanarArm"]
+__all__ = ["ARM_PARAMETERS", "PRESETS", "PlanarArm", "rk4"]
 
 _DEG = math.pi / 180.0
 
@@ -45,6 +45,27 @@ PRESETS: dict[str, dict] = {
     "default": {},
     "heavy": {"m": (2.0, 2.0, 1.0)},
 }
+
+
+def rk4(accel, q: Sequence[float], qd: Sequence[float],
+        dt: float) -> tuple[list[float], list[float]]:
+    """One classic RK4 step of ``qdd = accel(q, qd)`` of length ``dt``: ``(q, qd)`` after it."""
+    n = len(q)
+    h2 = 0.5 * dt
+    k1v = accel(q, qd)
+    q2 = [q[i] + h2 * qd[i] for i in range(n)]
+    v2 = [qd[i] + h2 * k1v[i] for i in range(n)]
+    k2v = accel(q2, v2)
+    q3 = [q[i] + h2 * v2[i] for i in range(n)]
+    v3 = [qd[i] + h2 * k2v[i] for i in range(n)]
+    k3v = accel(q3, v3)
+    q4 = [q[i] + dt * v3[i] for i in range(n)]
+    v4 = [qd[i] + dt * k3v[i] for i in range(n)]
+    k4v = accel(q4, v4)
+    d6 = dt / 6.0
+    qn = [q[i] + d6 * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]) for i in range(n)]
+    vn = [qd[i] + d6 * (k1v[i] + 2.0 * (k2v[i] + k3v[i]) + k4v[i]) for i in range(n)]
+    return qn, vn
 
 
 class PlanarArm:
@@ -379,23 +400,8 @@ class PlanarArm:
 
         Bound as :meth:`rk4_step`, which is the public name.
         """
-        n = self.n
         fd = self.forward_dynamics
-        h2 = 0.5 * dt
-        k1v = fd(q, qd, tau)
-        q2 = [q[i] + h2 * qd[i] for i in range(n)]
-        v2 = [qd[i] + h2 * k1v[i] for i in range(n)]
-        k2v = fd(q2, v2, tau)
-        q3 = [q[i] + h2 * v2[i] for i in range(n)]
-        v3 = [qd[i] + h2 * k2v[i] for i in range(n)]
-        k3v = fd(q3, v3, tau)
-        q4 = [q[i] + dt * v3[i] for i in range(n)]
-        v4 = [qd[i] + dt * k3v[i] for i in range(n)]
-        k4v = fd(q4, v4, tau)
-        d6 = dt / 6.0
-        qn = [q[i] + d6 * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]) for i in range(n)]
-        vn = [qd[i] + d6 * (k1v[i] + 2.0 * (k2v[i] + k3v[i]) + k4v[i]) for i in range(n)]
-        return qn, vn
+        return rk4(lambda qs, vs: fd(qs, vs, tau), q, qd, dt)
 
     def _rk4_step_3(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float],
                     dt: float) -> tuple[list[float], list[float]]:

@@ -35,9 +35,12 @@ from ..inprocess import BlockComponent
 from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from ..result import Result
 from ..system import System
+from .contact import WALL_SCENARIOS, has_environment, plant_parameters, run_contact_metrics
+from .contact import wire_environment
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
-           "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "find_scenario", "scenario_names",
+           "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "ALL_SCENARIOS", "find_scenario",
+           "scenario_names",
            "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
            "COMPONENT_TYPES", "BACKENDS", "fmu_component_types",
            "inprocess_component_types", "verdict_settings"]
@@ -124,17 +127,21 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 
 
+#: Every named scenario: the paper's, then the robot against walls (`cosim.app.contact`).
+ALL_SCENARIOS: tuple[Scenario, ...] = SCENARIOS + tuple(Scenario(**s) for s in WALL_SCENARIOS)
+
+
 def scenario_names() -> list[str]:
-    return [s.name for s in SCENARIOS]
+    return [s.name for s in ALL_SCENARIOS]
 
 
 def find_scenario(name: str) -> Scenario:
     """The scenario called ``name`` (or with that alias); ConfigurationError with the closest."""
-    for s in SCENARIOS:
+    for s in ALL_SCENARIOS:
         if name == s.name or name in s.aliases:
             return s
     from ...parameters import closest
-    every = [n for s in SCENARIOS for n in (s.name, *s.aliases)]
+    every = [n for s in ALL_SCENARIOS for n in (s.name, *s.aliases)]
     near = closest(name, every)
     hint = f"; did you mean {', '.join(near)}?" if near else ""
     raise ConfigurationError(f"unknown scenario {name!r}{hint} (valid: {', '.join(every)})")
@@ -162,7 +169,7 @@ def _component(kind: str) -> Callable[[str, Mapping[str, Any]], BlockComponent]:
 #: Component types of scenario files (``type = "plant"`` etc.) -> block kinds; their parameters
 #: are those of :data:`SCENARIO_PARAMETERS` (defaults for the rest).
 COMPONENT_TYPES = {"plant": "plant", "compliance": "c1", "wave_joint": "c2",
-                   "reference": "reference", "delay": "delay"}
+                   "reference": "reference", "delay": "delay", "environment": "environment"}
 
 
 def inprocess_component_types() -> dict:
@@ -211,8 +218,13 @@ class Built:
             signals["qv_minus_q2"] = result.column(f"qv[{j + 1}]") - result.column(f"q[{j + 1}]")
             q_end = [float(result.column(f"q[{i + 1}]")[-1]) for i in range(n)]
             sag = series_spring_offset(facts.model, q_end, facts.c2, facts.start.Kc)[0]
-        return run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
-                           t_end=result.t_end, sag_expected=sag)
+        out = run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
+                          t_end=result.t_end, sag_expected=sag)
+        if has_environment(self.parameters) and len(result):
+            out["contact"] = run_contact_metrics(result, self.parameters, self.facts,
+                                                 self.scenario.kind, verdict_settings(
+                                                     self.parameters)["window"])
+        return out
 
     def execution(self, extra_observers=()) -> Execution:
         return Execution(self.system, observers=[*self.observers, *extra_observers],
@@ -363,11 +375,11 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     wave = scenario.kind == "wave"
     # what the wiring and the derived signals need to know, from the same blocks
     facts = BLOCKS["c1"](p) if wave else BLOCKS["reference"](p)
-    plant = make["plant"]("plant", p)
+    plant = make["plant"]("plant", plant_parameters(p))
     wiring = _Wiring(p)
     watch = [f"plant.{v}" for v in plant.outputs]
     comps = (_wire_wave if wave else _wire_reference)(wiring, make, p, plant)
-    derived = [_e_true(facts.r_d)]
+    derived = [_e_true(facts.r_d), *wire_environment(wiring, make, p, comps)]
     if wave:
         derived.append(_energy(p["dt"], facts.start.E0))
         watch += [f"c1.{v}" for v in comps[0].outputs]

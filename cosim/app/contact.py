@@ -1,0 +1,138 @@
+"""Contact with the world (SPEC 8): the wall scenarios, the environment in a scenario's system,
+its port energy ``E_env`` and the contact metrics of a run.
+
+The environment is coupled one of two ways (parameter ``coupling``):
+
+* ``plant``: the plant evaluates it at every RK4 stage (its environment parameters); the
+  wrench recorded as ``F_ext.*`` is the plant's ``F_env.*``, at the state of each sample;
+* ``component``: an environment component (``environment.fmu``) steps before the plant, reads
+  the tip pose and twist at t_k and outputs the wrench, which the plant holds over the step
+  (what a user gets when the environment comes from another tool). The plant's own environment
+  is then off.
+
+Either way the result has ``F_ext.x|y|phi`` and ``E_env`` (:class:`plant.PortEnergy`: the work
+the environment did on the robot).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from ...controllers.contact import compliance_rest_pose, wave_rest_state
+from ...controllers.contact_metrics import contact_metrics
+from ...controllers.task import inverse_kinematics
+from ...fmus.signals import TASK, TWIST, wrench_names
+from ...plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
+from ..connection import Connection
+from ..observers import DerivedSignal
+
+__all__ = ["WALL_SCENARIOS", "WALL_X", "has_environment", "plant_parameters",
+           "wire_environment", "run_contact_metrics", "expected_rest"]
+
+_START = PlanarArm().forward_kinematics(ARM_PARAMETERS["q0"].default)
+#: The default wall: normal -x through x(q0) + 0.08 m, so the 0.10 m step commands 2 cm into it.
+WALL_X = _START[0] + 0.08
+_WALL = {"wall_point": (WALL_X, _START[1]), "wall_normal": (-1.0, 0.0), "stop": 1.5}
+
+#: (name stem, kind, title, values) of the controllers pushed against the walls.
+_DESIGNS = (
+    ("reference-no-delay", "reference", "law (3) on one computer, no delay",
+     {"placement": "none", "T_d": 0.0}),
+    ("reference-law-on-c1", "reference", "law (3) on C#1, T_d = 2 ms (converges in free space)",
+     {"placement": "law_on_c1", "T_d": 0.002}),
+    ("wave-virtual-inertia-0.1", "wave", "wave variables, Section V, M_v = 0.1, T_d = 6 ms",
+     {"design": "V", "M_v": 0.1}),
+    ("wave-no-virtual-inertia", "wave", "wave variables, Section VI, T_d = 6 ms",
+     {"design": "VI"}),
+)
+_WALLS = (("wall", 1e4), ("stiff-wall", 1e6))
+_COUPLINGS = (("", "plant", "wall inside the plant"),
+              ("-held", "component", "wall as a component, its wrench held over the step"))
+_PAPER = ("Sec. VIII: the wave-variable designs are passive, hence robust in interaction with "
+          "unknown but passive environments (not shown in the paper).")
+
+#: The wall scenarios, as keyword arguments of `scenarios.Scenario`.
+WALL_SCENARIOS = tuple(
+    {"name": f"{wall}-{stem}{suffix}", "kind": kind, "figures": (),
+     "title": f"{title}, against a wall of {k_w:g} N/m 2 cm inside the target ({how})",
+     "values": {**values, **_WALL, "k_w": k_w, "coupling": coupling}, "paper": _PAPER}
+    for wall, k_w in _WALLS for suffix, coupling, how in _COUPLINGS
+    for stem, kind, title, values in _DESIGNS)
+
+
+def has_environment(p: Mapping[str, Any]) -> bool:
+    """Whether the parameters describe an environment that exerts anything."""
+    return environment_from(p) is not None
+
+
+def plant_parameters(p: Mapping[str, Any]) -> Mapping[str, Any]:
+    """The plant's parameters: without its own environment when that is a component."""
+    return without_environment(p) if p["coupling"] == "component" else p
+
+
+def _port_energy(held: bool, source: str) -> DerivedSignal:
+    acc = PortEnergy(held)
+    n = len(TASK)
+    return DerivedSignal.from_function(
+        ["E_env"], [f"{source}.{a}" for a in TASK] + [f"plant.{a}" for a in TASK],
+        lambda v: (acc.update(v[:n], v[n:]),), acc.reset,
+        get_state=acc.get_state, set_state=acc.set_state)
+
+
+def wire_environment(wiring, make, p: Mapping[str, Any], comps: list) -> list:
+    """Add the environment to a scenario's system (``comps`` ends with the plant), its result
+    columns ``F_ext.*`` and ``E_env``; return the derived signals it needs (none without an
+    environment)."""
+    if not has_environment(p):
+        return []
+    held = p["coupling"] == "component"
+    if held:
+        # before the plant: it reads the tip at t_k, the plant holds its wrench over the step
+        comps.insert(len(comps) - 1, make["environment"]("env", p))
+        wiring.connections += [Connection(f"plant.{v}", f"env.{v}") for v in TASK + TWIST]
+        wiring.connections += [Connection(f"env.{v}", f"plant.{v}")
+                               for v in wrench_names("F_ext")]
+    source = "env.F_ext" if held else "plant.F_env"
+    for a in TASK:
+        wiring.columns[f"F_ext.{a}"] = f"{source}.{a}"
+    wiring.columns["E_env"] = "E_env"
+    return [_port_energy(held, source)]
+
+
+def _walls(p):
+    return [e for e in environment_from(p).elements if isinstance(e, Wall)]
+
+
+def expected_rest(p: Mapping[str, Any], facts, kind: str) -> tuple[list[float], list[float]]:
+    """``(pose, wrench)`` of the static equilibrium of a scenario's loop in contact
+    (`controllers.contact`), with the controllers' model the robot."""
+    env = environment_from(p)
+    model = facts.model
+    pose = compliance_rest_pose(p["Kd"], facts.r_d, env.wrench)
+    if kind == "reference":
+        return pose, list(env.wrench(pose, (0.0, 0.0, 0.0)))
+    plant = PlanarArm(p["l"], p["m"], p["g0"])
+    guess = inverse_kinematics(plant, pose, p["q0"])
+    rest = wave_rest_state(plant, model, facts.c1, facts.c2, Kc=facts.start.Kc, Kd=p["Kd"],
+                           r_d=facts.r_d, env=env.wrench, q_guess=guess)
+    return list(rest.pose), list(rest.wrench)
+
+
+def run_contact_metrics(result, p: Mapping[str, Any], facts, kind: str, window: float) -> dict:
+    """`controllers.contact_metrics.contact_metrics` of a run, with its expected rest."""
+    import math
+
+    cols = {c: result.column(c) for c in ("time", "E_env", *(f"F_ext.{a}" for a in TASK),
+                                            *(f"e_true.{a}" for a in TASK))}
+    poses = [[facts.r_d[i] - cols[f"e_true.{a}"][k] for i, a in enumerate(TASK)]
+             for k in range(len(cols["time"]))]
+    walls = _walls(p)
+    penetration = [walls[0].penetration(r) if walls else math.nan for r in poses]
+    expected = None
+    pose, wrench = expected_rest(p, facts, kind)
+    expected = {"force": math.hypot(wrench[0], wrench[1]),
+                "penetration": walls[0].penetration(pose) if walls else None}
+    V_end = environment_from(p).potential(poses[-1]) if poses else math.nan
+    return contact_metrics(cols["time"], [cols[f"F_ext.{a}"] for a in TASK], penetration,
+                           cols["E_env"], V_end=V_end, window=window,
+                           complete=result.status == "complete", expected=expected)

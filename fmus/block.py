@@ -1,0 +1,151 @@
+"""The base of every block: the parameters a block can take, their resolution, and the
+``Block`` interface (named scalar inputs and outputs) that `fmus.blocks` implements.
+
+Standard library and the core packages only: this module travels inside every FMU.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+from ..controllers import CONTROL_PARAMETERS, delay_samples, joint_indices
+from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
+from ..parameters import ParameterError, whole_multiple
+
+__all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
+           "samples_per_step", "StepError"]
+
+#: The controllers' own model of the robot; none means "the same as the plant" (model error).
+MODEL_PARAMETERS = ParameterSet("model", [
+    Parameter("model_l", "m", "link lengths the controllers assume (none: the plant's l)", None,
+              low=0.0, low_open=True, high=100.0, kind="vector", optional=True),
+    Parameter("model_m", "kg", "link masses the controllers assume (none: the plant's m)", None,
+              low=0.0, low_open=True, high=1e5, kind="vector", optional=True),
+])
+
+#: Every parameter a block can take: robot, controllers' model, controllers, environment.
+BLOCK_PARAMETERS = ParameterSet(
+    "block", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS)
+    + list(ENVIRONMENT_PARAMETERS))
+
+
+class StepError(ValueError):
+    """A step cannot be taken: a non-finite input, or a step that is no whole number of samples."""
+
+
+def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dict:
+    """A complete parameter dict: defaults, then the robot ``preset`` (if ``extra`` declares
+    it), then ``values``; validated, with the cross-checks (joint sets, whole delay).
+
+    ``extra`` adds further declared parameters (the master's run parameters).
+    """
+    catalogue = BLOCK_PARAMETERS if extra is None else BLOCK_PARAMETERS.merged(extra, "scenario")
+    values = dict(values)
+    catalogue.check_names(values)
+    merged = dict(values)
+    if "preset" in catalogue:
+        preset = catalogue["preset"].validate(values.get("preset", catalogue["preset"].default),
+                                              catalogue.owner)
+        merged = {**PRESETS[preset], **values}
+    n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
+    if "q0" not in merged and n != 3:
+        raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
+                             parameter="q0", value=None, owner=catalogue.owner)
+    sizes = {"l": n, "m": n, "q0": n, "model_l": n, "model_m": n}
+    out = catalogue.validate(merged, sizes)
+    joint_indices(out["c2_joints"], n)
+    delay_samples(out["T_d"], out["dt"])
+    return out
+
+
+def samples_per_step(h: float, dt: float, who: str) -> int:
+    """How many samples of period ``dt`` a communication step ``h`` holds; refuse a fraction."""
+    n, ratio = whole_multiple(h, dt)
+    if n is None or n < 1:
+        raise StepError(f"{who} is sampled every dt = {dt:g} s: a communication step of {h:g} s "
+                        f"is not a whole number of samples ({ratio:.6g})")
+    return n
+
+
+#: The robot's parameters, which every block but the delay line takes (the controllers' l and m
+#: are their model of the robot: see `fmus.blocks.fmu_parameter_values`).
+ROBOT = ("l", "m", "g0", "q0", "dt")
+
+
+class Block:
+    """A core object with named scalar inputs and outputs.
+
+    Attributes
+    ----------
+    kind : str
+        Block type (also the FMU's name stem).
+    timing : {"sampled", "continuous"}
+        "sampled": outputs after a step were computed from the inputs at its start and are held
+        over it; "continuous": outputs after a step are the values at its end.
+    parameters : tuple of str
+        Names of the parameters the block takes.
+    inputs, outputs : tuple of str
+    input_start : dict
+        Start value of every input.
+    """
+
+    kind = ""
+    timing = "sampled"
+    description = ""
+    #: The parameters of :data:`BLOCK_PARAMETERS` the block takes (the others keep their
+    #: defaults inside it): its FMU parameters, in this order.
+    parameters: tuple[str, ...] = ()
+
+    def __init__(self, p: Mapping[str, Any]):
+        self.p = dict(p)
+        self.inputs: tuple[str, ...] = ()
+        self.outputs: tuple[str, ...] = ()
+        self.input_start: dict[str, float] = {}
+        self.u: list[float] = []
+
+    def _declare(self, inputs, outputs, start: Sequence[float] | None = None):
+        self.inputs, self.outputs = tuple(inputs), tuple(outputs)
+        start = list(start) if start is not None else [0.0] * len(self.inputs)
+        self.input_start = dict(zip(self.inputs, start))
+        self.u = list(start)
+
+    def set_inputs(self, values: Sequence[float]) -> None:
+        self.u = list(values)
+
+    def initialize(self) -> None:
+        """End of initialization: the inputs now hold their initial values. Default: nothing."""
+
+    def check_inputs(self) -> None:
+        """Raise StepError naming the first non-finite input."""
+        total = sum(self.u)
+        if total - total != 0.0:     # NaN or an infinity somewhere (or an overflowing sum)
+            for name, v in zip(self.inputs, self.u):
+                if not math.isfinite(v):
+                    raise StepError(f"{self.kind}: input {name} = {v} is not finite")
+
+    # subclasses: reset(), step(h), get_outputs(), get_state(), set_state()
+
+
+class SampledBlock(Block):
+    """A discrete controller: a step of h = n dt runs n samples with the inputs held."""
+
+    _h = None
+    _n = 1
+
+    def step(self, h: float) -> None:
+        self.check_inputs()
+        if h != self._h:          # the step rarely changes: check it once
+            self._n = samples_per_step(h, self.p["dt"], self.kind)
+            self._h = h
+        if self._n == 1:
+            self._sample()
+        else:
+            for _ in range(self._n):
+                self._sample()
+
+    def get_state(self):
+        return self.core.get_state()
+
+    def set_state(self, state) -> None:
+        self.core.set_state(state)

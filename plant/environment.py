@@ -1,0 +1,204 @@
+"""Passive environments the tip of the arm touches (SPEC section 8): a wall and a hand.
+
+An environment maps the tip pose ``r = (x, y, phi)`` and twist ``rdot`` (world frame) to the
+wrench ``F_ext = (F_x, F_y, M_z)`` it exerts on the tip. The plant adds ``J(q)^T F_ext`` to its
+joint torques (`plant.tip_wrench`), either evaluating the environment at every RK4 stage (the
+exact coupling) or holding a wrench computed elsewhere over each step.
+
+* :class:`Wall`: a line through ``p_w`` with unit normal ``n`` into free space. Penetration
+  ``d = -n.(p - p_w)``; in contact (``d > 0``) the normal force ``F_n = max(0, k_w d + c_w
+  d_dot)`` (it never pulls) and the viscous tangential friction ``F_t = -c_t v_t``.
+* :class:`Hand`: a spring-damper to an anchor pose, ``F = -k_h (r - r_h) - c_h rdot`` per axis.
+* :class:`Environment`: the sum of any number of them.
+
+Plain Python floats, standard library only: this module travels inside every FMU.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+from ..parameters import Parameter, ParameterError, ParameterSet
+
+__all__ = ["ENVIRONMENT_PARAMETERS", "PHYSICAL", "COUPLINGS", "Wall", "Hand", "Environment",
+           "environment_from", "without_environment", "PortEnergy"]
+
+#: Where the environment is evaluated (SPEC section 8): inside the plant at every RK4 stage, or
+#: as a component of its own whose wrench the plant holds over the step.
+COUPLINGS = ("plant", "component")
+
+ENVIRONMENT_PARAMETERS = ParameterSet("environment", [
+    Parameter("k_w", "N/m", "wall stiffness along its normal (0 and c_w = c_t = 0: no wall)",
+              0.0, low=0.0, high=1e9),
+    Parameter("c_w", "Ns/m", "wall damping along its normal", 0.0, low=0.0, high=1e7),
+    Parameter("c_t", "Ns/m", "viscous friction along the wall (tangential), in contact only",
+              0.0, low=0.0, high=1e7),
+    Parameter("wall_point", "m", "a point of the wall line (world frame x, y)", (0.0, 0.0),
+              low=-100.0, high=100.0, kind="vector", size=2),
+    Parameter("wall_normal", "", "normal of the wall pointing into free space (x, y; "
+              "normalized)", (-1.0, 0.0), low=-1e3, high=1e3, kind="vector", size=2),
+    Parameter("k_h", "N/m, N/m, Nm/rad", "hand: stiffness to the anchor pose per axis "
+              "(all 0 with c_h: no hand)", (0.0, 0.0, 0.0), low=0.0, high=1e9, kind="vector",
+              size=3),
+    Parameter("c_h", "Ns/m, Ns/m, Nms/rad", "hand: damping of the tip twist per axis",
+              (0.0, 0.0, 0.0), low=0.0, high=1e7, kind="vector", size=3),
+    Parameter("r_h", "m, m, rad", "hand: anchor pose (world frame x, y, phi)",
+              (0.0, 0.0, 0.0), low=-100.0, high=100.0, kind="vector", size=3),
+    Parameter("coupling", "", "where the environment is evaluated: 'plant' (inside the plant "
+              "at every RK4 stage, exact) or 'component' (its own component or FMU; the plant "
+              "holds its wrench over each step)", "plant", kind="choice", choices=COUPLINGS),
+])
+
+#: The parameters that describe the environment itself (the plant and the environment block).
+PHYSICAL = ("k_w", "c_w", "c_t", "wall_point", "wall_normal", "k_h", "c_h", "r_h")
+
+
+class Wall:
+    """A unilateral wall: see the module docstring.
+
+    Parameters
+    ----------
+    point : sequence of 2 floats
+        A point of the wall line [m].
+    normal : sequence of 2 floats
+        Its normal into free space; normalized here (a zero vector is refused).
+    k_w, c_w, c_t : float
+        Normal stiffness [N/m], normal damping [Ns/m], tangential viscous friction [Ns/m].
+    """
+
+    __slots__ = ("px", "py", "nx", "ny", "k", "c", "ct")
+
+    def __init__(self, point: Sequence[float], normal: Sequence[float], k_w: float,
+                 c_w: float = 0.0, c_t: float = 0.0):
+        norm = math.hypot(normal[0], normal[1])
+        if not norm > 1e-12:
+            raise ParameterError(
+                f"environment parameter 'wall_normal' = ({normal[0]:g}, {normal[1]:g}): expected "
+                f"a nonzero vector (the direction into free space)", parameter="wall_normal",
+                value=tuple(normal), owner="environment")
+        self.px, self.py = float(point[0]), float(point[1])
+        self.nx, self.ny = normal[0] / norm, normal[1] / norm
+        self.k, self.c, self.ct = float(k_w), float(c_w), float(c_t)
+
+    def penetration(self, pose: Sequence[float]) -> float:
+        """``d = -n.(p - p_w)``: positive inside the wall [m]."""
+        return -(self.nx * (pose[0] - self.px) + self.ny * (pose[1] - self.py))
+
+    def wrench(self, pose: Sequence[float], twist: Sequence[float]) -> list[float]:
+        """The wrench ``F_n n + F_t`` on the tip (no moment)."""
+        d = self.penetration(pose)
+        if not d > 0.0:
+            return [0.0, 0.0, 0.0]
+        nx, ny = self.nx, self.ny
+        vn = nx * twist[0] + ny * twist[1]
+        fn = self.k * d - self.c * vn          # d_dot = -n.v
+        if fn < 0.0:
+            fn = 0.0                           # a wall never pulls
+        ct = self.ct
+        return [fn * nx - ct * (twist[0] - vn * nx), fn * ny - ct * (twist[1] - vn * ny), 0.0]
+
+    def potential(self, pose: Sequence[float]) -> float:
+        """Elastic energy ``k_w d^2 / 2`` stored in the wall (zero out of contact) [J]."""
+        d = self.penetration(pose)
+        return 0.5 * self.k * d * d if d > 0.0 else 0.0
+
+
+class Hand:
+    """A spring-damper from the tip to an anchor pose, per axis: ``-k_h (r - r_h) - c_h rdot``."""
+
+    __slots__ = ("k", "c", "r")
+
+    def __init__(self, k_h: Sequence[float], c_h: Sequence[float], r_h: Sequence[float]):
+        self.k, self.c, self.r = [float(v) for v in k_h], [float(v) for v in c_h], list(r_h)
+
+    def wrench(self, pose: Sequence[float], twist: Sequence[float]) -> list[float]:
+        k, c, r = self.k, self.c, self.r
+        return [-k[i] * (pose[i] - r[i]) - c[i] * twist[i] for i in range(3)]
+
+    def potential(self, pose: Sequence[float]) -> float:
+        """Energy ``sum k_h (r - r_h)^2 / 2`` stored in the spring [J]."""
+        return 0.5 * sum(k * (p - r) ** 2 for k, p, r in zip(self.k, pose, self.r))
+
+
+class Environment:
+    """The sum of environment elements (walls, hands): one wrench on the tip."""
+
+    __slots__ = ("elements",)
+
+    def __init__(self, elements: Sequence[Wall | Hand]):
+        self.elements = tuple(elements)
+
+    def wrench(self, pose: Sequence[float], twist: Sequence[float]) -> list[float]:
+        """``F_ext = (F_x, F_y, M_z)`` on the tip at ``pose``, ``twist`` (world frame)."""
+        fx = fy = mz = 0.0
+        for e in self.elements:
+            w = e.wrench(pose, twist)
+            fx += w[0]
+            fy += w[1]
+            mz += w[2]
+        return [fx, fy, mz]
+
+    def potential(self, pose: Sequence[float]) -> float:
+        """Energy stored in the elastic elements at ``pose`` [J]."""
+        return sum(e.potential(pose) for e in self.elements)
+
+
+def environment_from(p: Mapping) -> Environment | None:
+    """The environment the parameters ``p`` describe (names of :data:`PHYSICAL`, validated:
+    errors name the parameter, its value and the range), or None when it exerts nothing."""
+    p = {name: ENVIRONMENT_PARAMETERS[name].validate(p[name], "environment")
+         for name in PHYSICAL}
+    elements: list[Wall | Hand] = []
+    if p["k_w"] or p["c_w"] or p["c_t"]:
+        elements.append(Wall(p["wall_point"], p["wall_normal"], p["k_w"], p["c_w"], p["c_t"]))
+    if any(p["k_h"]) or any(p["c_h"]):
+        elements.append(Hand(p["k_h"], p["c_h"], p["r_h"]))
+    return Environment(elements) if elements else None
+
+
+def without_environment(p: Mapping) -> dict:
+    """``p`` with an environment that exerts nothing (what the plant gets when the environment
+    is a component of its own)."""
+    out = dict(p)
+    out.update(k_w=0.0, c_w=0.0, c_t=0.0, k_h=(0.0, 0.0, 0.0), c_h=(0.0, 0.0, 0.0))
+    return out
+
+
+class PortEnergy:
+    """The work the environment did on the robot, ``E_env = sum dt F_ext . rdot``, per sample.
+
+    Over the step from sample k-1 to k the tip moves by ``r_k - r_{k-1}``. A wrench held over
+    the step (``held=True``: the environment as a component) did exactly
+    ``F_{k-1} . (r_k - r_{k-1})``; a wrench evaluated with the state (inside the plant) is
+    taken at the step's mean, ``(F_{k-1} + F_k)/2``, which is exact for a spring while the
+    contact lasts. Positive: energy into the robot. A passive environment that starts at rest
+    and unloaded keeps ``E_env + its stored energy <= 0``; the held coupling breaks this by
+    about ``k_w h / 2`` of negative damping.
+    """
+
+    __slots__ = ("held", "E", "_F", "_r")
+
+    def __init__(self, held: bool):
+        self.held = bool(held)
+        self.reset()
+
+    def reset(self) -> None:
+        self.E = 0.0
+        self._F: tuple | None = None
+        self._r: tuple | None = None
+
+    def update(self, F: Sequence[float], r: Sequence[float]) -> float:
+        """Take sample k (the wrench and the tip pose at t_k); return ``E_env`` after it."""
+        if self._F is not None:
+            Fp, rp = self._F, self._r
+            w = Fp if self.held else [(a + b) * 0.5 for a, b in zip(Fp, F)]
+            self.E += sum(wi * (ri - rpi) for wi, ri, rpi in zip(w, r, rp))
+        self._F, self._r = tuple(F), tuple(r)
+        return self.E
+
+    def get_state(self) -> tuple:
+        return (self.E, self._F, self._r)
+
+    def set_state(self, state) -> None:
+        self.E, self._F, self._r = state
