@@ -14,9 +14,9 @@ __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_
 
 
 def cmd_scenarios(args) -> int:
-    from .scenarios import SCENARIOS
-    width = max(len(s.name) for s in SCENARIOS)
-    for s in SCENARIOS:
+    from .scenarios import ALL_SCENARIOS
+    width = max(len(s.name) for s in ALL_SCENARIOS)
+    for s in ALL_SCENARIOS:
         figs = ", ".join(f"Fig. {f}" for f in s.figures) or "-"
         alias = f" (alias {', '.join(s.aliases)})" if s.aliases else ""
         print(f"{s.name:{width}s}  {figs:16s} {s.title}{alias}")

@@ -16,6 +16,7 @@ the environment did on the robot).
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 from ...controllers.contact import compliance_rest_pose, wave_rest_state
@@ -45,18 +46,18 @@ _DESIGNS = (
     ("wave-no-virtual-inertia", "wave", "wave variables, Section VI, T_d = 6 ms",
      {"design": "VI"}),
 )
-_WALLS = (("wall", 1e4), ("stiff-wall", 1e6))
-_COUPLINGS = (("", "plant", "wall inside the plant"),
-              ("-held", "component", "wall as a component, its wrench held over the step"))
+_WALLS = (("wall", 1e4, "1e4"), ("stiff-wall", 1e6, "1e6"))
+_COUPLINGS = (("", "plant", "in the plant"),
+              ("-held", "component", "a component: its wrench held over the step"))
 _PAPER = ("Sec. VIII: the wave-variable designs are passive, hence robust in interaction with "
           "unknown but passive environments (not shown in the paper).")
 
 #: The wall scenarios, as keyword arguments of `scenarios.Scenario`.
 WALL_SCENARIOS = tuple(
     {"name": f"{wall}-{stem}{suffix}", "kind": kind, "figures": (),
-     "title": f"{title}, against a wall of {k_w:g} N/m 2 cm inside the target ({how})",
+     "title": f"{title}; target 2 cm inside a wall of {text} N/m ({how})",
      "values": {**values, **_WALL, "k_w": k_w, "coupling": coupling}, "paper": _PAPER}
-    for wall, k_w in _WALLS for suffix, coupling, how in _COUPLINGS
+    for wall, k_w, text in _WALLS for suffix, coupling, how in _COUPLINGS
     for stem, kind, title, values in _DESIGNS)
 
 
@@ -120,15 +121,12 @@ def expected_rest(p: Mapping[str, Any], facts, kind: str) -> tuple[list[float], 
 
 def run_contact_metrics(result, p: Mapping[str, Any], facts, kind: str, window: float) -> dict:
     """`controllers.contact_metrics.contact_metrics` of a run, with its expected rest."""
-    import math
-
     cols = {c: result.column(c) for c in ("time", "E_env", *(f"F_ext.{a}" for a in TASK),
                                             *(f"e_true.{a}" for a in TASK))}
     poses = [[facts.r_d[i] - cols[f"e_true.{a}"][k] for i, a in enumerate(TASK)]
              for k in range(len(cols["time"]))]
     walls = _walls(p)
     penetration = [walls[0].penetration(r) if walls else math.nan for r in poses]
-    expected = None
     pose, wrench = expected_rest(p, facts, kind)
     expected = {"force": math.hypot(wrench[0], wrench[1]),
                 "penetration": walls[0].penetration(pose) if walls else None}

@@ -282,9 +282,10 @@ def _observed(figure: PaperFigure, m: dict) -> str:
 
 def write_report(out: Path, figures: Sequence[tuple[PaperFigure, Path]],
                  paper_text: Mapping[str, str], metrics: Mapping[str, dict],
-                 meta: Mapping[str, object]) -> Path:
+                 meta: Mapping[str, object], sections: Sequence[str] = ()) -> Path:
     """A self-contained ``report.html``: every figure embedded, beside what the paper says
-    about it and what this run measured; the metrics table; how it was made."""
+    about it and what this run measured; further ``sections`` (HTML, e.g. the runs in
+    contact); the metrics table; how it was made."""
     esc = html.escape
     cards = []
     for figure, path in figures:
@@ -319,6 +320,7 @@ wavecosim master, with the delay of the link in its connections. The paper's sta
 each figure, with what this run measured. Errors: black solid x [m], blue dashed y [m], red dotted
 phi [rad].</p>
 {''.join(cards)}
+{''.join(sections)}
 <h2>Metrics</h2>
 <p>Verdict: <b>converged</b> when, over the final window, the true tip error stays within its
 tolerance of a constant (a steady sag is rest) and every joint is nearly still; <b>not

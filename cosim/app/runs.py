@@ -127,9 +127,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
         checkpoints.discard()
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
+        from .contact_report import draw_contact_run, is_contact_run
         from .report import draw_run
-        written.append(draw_run(result, out / f"{name}.png",
-                                f"{name}: {built.scenario.title}"))
+        draw = draw_contact_run if is_contact_run(result) else draw_run
+        written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
     if interrupted is not None:
         print(f"wavecosim: interrupted at t = {result.t_end:.6g} s after {result.steps} steps; "
               f"results so far written to {csv} and {csv.with_suffix('.json')} (complete: "
@@ -196,8 +197,9 @@ def add_run(sub) -> None:
 
 def cmd_reproduce(args) -> int:
     from ...fmus.build import ensure_fmus
+    from .contact_report import contact_section
     from .report import draw_paper_figures, write_metrics, write_report
-    from .scenarios import SCENARIOS, build
+    from .scenarios import ALL_SCENARIOS, build
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)
@@ -207,7 +209,7 @@ def cmd_reproduce(args) -> int:
             print(f"FMUs: {Path(paths['plant']).parent}")
     t0 = time.perf_counter()
     results, metrics, failed = {}, {}, []
-    for scenario in SCENARIOS:
+    for scenario in ALL_SCENARIOS:
         built = build(scenario, overrides, args.backend, args.fmus)
         result, m = _execute(scenario.name, built, None, args, out)
         results[scenario.name], metrics[scenario.name] = result, m
@@ -218,7 +220,8 @@ def cmd_reproduce(args) -> int:
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
-    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta)
+    report = write_report(out, figures, {s.name: s.paper for s in ALL_SCENARIOS}, metrics, meta,
+                          sections=[contact_section(out, metrics)])
     if not args.quiet:
         print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
     for result in failed:
@@ -229,8 +232,9 @@ def cmd_reproduce(args) -> int:
 def add_reproduce(sub) -> None:
     rep = add_command(
         sub, "reproduce",
-        help="run every paper scenario through FMUs; figures, metrics, report.html",
-        description="Build the FMUs if needed, run every scenario through them, and write the "
+        help="run every scenario through FMUs; figures, metrics, report.html",
+        description="Build the FMUs if needed, run every scenario (the paper's, then the walls) "
+                    "through them, and write the "
                     "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
                     "each run's CSV/JSON/PNG, and a self-contained report.html.",
         examples=["wavecosim reproduce --out out",

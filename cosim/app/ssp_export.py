@@ -1,7 +1,8 @@
 """A scenario of the paper exported as an SSP 1.0 package (`wavecosim export-ssp`).
 
 The scenario is built in-process for its components, connections and stepping order; each
-component becomes an instance of its block's FMU with the block's FMU parameter values, every
+component becomes an instance of its block's FMU with the block's FMU parameter values (an
+environment coupled as a component is an instance of ``environment.fmu``), every
 delayed connection (the wave channel, or the joint angles and torques of law (3)) goes through
 an instance of ``delay.fmu``, and the engine writer (`cosim.ssp_write`) compensates each delay
 line for the target scheme, so the link keeps exactly ``T_d``. What no delay line can remove is
@@ -61,7 +62,9 @@ def export_ssp(scenario: Scenario | str, overrides: Mapping[str, Any] | None = N
     spec = SspSystem.from_system(
         system, name=scenario.name, description=scenario.title, scheme=scheme,
         fmus={name: paths[kind] for name, kind in kinds.items()},
-        parameters={name: fmu_parameter_values(kind, p) for name, kind in kinds.items()},
+        # each block's own values: the plant's environment is off when it is a component
+        parameters={name: fmu_parameter_values(kind, system.components[name].block.p)
+                    for name, kind in kinds.items()},
         delay_line=DelayLine(paths["delay"], "u[1]", "y[1]", _delay_parameters))
     return write_ssp(spec, out, documentation=lambda layout: _documentation(scenario, p, layout))
 
