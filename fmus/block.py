@@ -11,6 +11,7 @@ from typing import Any, Mapping, Sequence
 
 from ..controllers import CONTROL_PARAMETERS, delay_samples, joint_indices
 from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
+from ..plant.environment import unit_length
 from ..parameters import ParameterError, whole_multiple
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
@@ -56,6 +57,7 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
     out = catalogue.validate(merged, sizes)
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
+    unit_length(out["wall_normal"])
     return out
 
 

@@ -22,6 +22,7 @@ from typing import Mapping, Sequence
 from ..parameters import Parameter, ParameterError, ParameterSet
 
 __all__ = ["ENVIRONMENT_PARAMETERS", "PHYSICAL", "COUPLINGS", "Wall", "Hand", "Environment",
+           "unit_length",
            "environment_from", "without_environment", "PortEnergy"]
 
 #: Where the environment is evaluated (SPEC section 8): inside the plant at every RK4 stage, or
@@ -54,6 +55,18 @@ ENVIRONMENT_PARAMETERS = ParameterSet("environment", [
 PHYSICAL = ("k_w", "c_w", "c_t", "wall_point", "wall_normal", "k_h", "c_h", "r_h")
 
 
+def unit_length(normal: Sequence[float]) -> float:
+    """The length of a wall normal; :class:`ParameterError` naming ``wall_normal`` when it is
+    (nearly) zero."""
+    norm = math.hypot(normal[0], normal[1])
+    if not norm > 1e-12:
+        raise ParameterError(
+            f"environment parameter 'wall_normal' = ({normal[0]:g}, {normal[1]:g}): expected "
+            f"a nonzero vector (the direction into free space)", parameter="wall_normal",
+            value=tuple(normal), owner="environment")
+    return norm
+
+
 class Wall:
     """A unilateral wall: see the module docstring.
 
@@ -71,12 +84,7 @@ class Wall:
 
     def __init__(self, point: Sequence[float], normal: Sequence[float], k_w: float,
                  c_w: float = 0.0, c_t: float = 0.0):
-        norm = math.hypot(normal[0], normal[1])
-        if not norm > 1e-12:
-            raise ParameterError(
-                f"environment parameter 'wall_normal' = ({normal[0]:g}, {normal[1]:g}): expected "
-                f"a nonzero vector (the direction into free space)", parameter="wall_normal",
-                value=tuple(normal), owner="environment")
+        norm = unit_length(normal)
         self.px, self.py = float(point[0]), float(point[1])
         self.nx, self.ny = normal[0] / norm, normal[1] / norm
         self.k, self.c, self.ct = float(k_w), float(c_w), float(c_t)
@@ -149,6 +157,7 @@ def environment_from(p: Mapping) -> Environment | None:
     errors name the parameter, its value and the range), or None when it exerts nothing."""
     p = {name: ENVIRONMENT_PARAMETERS[name].validate(p[name], "environment")
          for name in PHYSICAL}
+    unit_length(p["wall_normal"])          # refused even while no wall acts
     elements: list[Wall | Hand] = []
     if p["k_w"] or p["c_w"] or p["c_t"]:
         elements.append(Wall(p["wall_point"], p["wall_normal"], p["k_w"], p["c_w"], p["c_t"]))

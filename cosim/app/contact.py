@@ -28,7 +28,7 @@ from ..connection import Connection
 from ..observers import DerivedSignal
 
 __all__ = ["WALL_SCENARIOS", "WALL_X", "has_environment", "plant_parameters",
-           "wire_environment", "run_contact_metrics", "expected_rest"]
+           "wire_environment", "run_contact_metrics", "expected_rest", "rest_pose"]
 
 _START = PlanarArm().forward_kinematics(ARM_PARAMETERS["q0"].default)
 #: The default wall: normal -x through x(q0) + 0.08 m, so the 0.10 m step commands 2 cm into it.
@@ -98,6 +98,13 @@ def wire_environment(wiring, make, p: Mapping[str, Any], comps: list) -> list:
         wiring.columns[f"F_ext.{a}"] = f"{source}.{a}"
     wiring.columns["E_env"] = "E_env"
     return [_port_energy(held, source)]
+
+
+def rest_pose(p: Mapping[str, Any], r_d) -> list[float]:
+    """Where law (3) would rest with target ``r_d``: ``r_d`` itself in free space, else against
+    the environment (the guess of a linearization's rest state in contact)."""
+    env = environment_from(p)
+    return list(r_d) if env is None else compliance_rest_pose(p["Kd"], r_d, env.wrench)
 
 
 def _walls(p):

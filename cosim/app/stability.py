@@ -4,9 +4,11 @@ dominant mode.
 
 The rest state at the target is found by Newton (`cosim.linearize`) from a guess built by the
 same wiring: the scenario started at rest at the target's joint angles (`q0` = the inverse
-kinematics of the target, no step), whose consistent start puts every controller and delay line
-at that equilibrium. "At the start" is the scenario without its step, whose start is a rest
-state. Either backend: the FMU and in-process state vectors have the same layout.
+kinematics of the target, or in contact of where law (3) would rest against the environment;
+no step), whose consistent start puts every controller and delay line at that equilibrium. In
+contact that guess is not at rest (the wall pushes): the scenario's own state after `SETTLE`
+s is taken instead when it is at rest there. "At the start" is the scenario without its step,
+whose start is a rest state. Either backend: the FMU and in-process state vectors have the same layout.
 """
 
 from __future__ import annotations
@@ -15,10 +17,13 @@ from collections.abc import Mapping
 from contextlib import contextmanager
 from typing import Any
 
+import numpy as np
+
 from ...controllers.task import inverse_kinematics, target_pose
 from ...plant import PlanarArm
 from ..linearize import (ExecutionMap, Linearization, jacobian, linearize, rest_state,
                          unstable_modes)
+from .contact import has_environment, rest_pose
 from .scenarios import Scenario, build, find_scenario, resolve_parameters
 
 __all__ = ["AT", "scenario_linearization", "unstable_mode_count"]
@@ -32,7 +37,7 @@ def _guess_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> dict:
     p = resolve_parameters(scenario, overrides)
     arm = PlanarArm(p["l"], p["m"], p["g0"])
     r_d = target_pose(arm.forward_kinematics(p["q0"]), p["r_step"])
-    return {**overrides, "q0": inverse_kinematics(arm, r_d, p["q0"]),
+    return {**overrides, "q0": inverse_kinematics(arm, rest_pose(p, r_d), p["q0"]),
             "r_step": [0.0] * len(p["r_step"])}
 
 
@@ -53,6 +58,27 @@ def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu
         guess.execution.finish()
 
 
+#: In contact the guess is the scenario's own state after this long (s) when it is at rest
+#: there: Newton from a guess that is not at rest fails on the wave loop's neutral mode.
+SETTLE = 2.0
+
+
+def _settled_state(scenario: Scenario, overrides: dict, backend: str, fmu_dir, phi):
+    """The state of the scenario's run after :data:`SETTLE` s if one macro step leaves it
+    unchanged to 1e-9 (relative), else None."""
+    ex = build(scenario, {**overrides, "stop": SETTLE + 1.0}, backend, fmu_dir).execution()
+    ex.prepare()
+    try:
+        status = ex.advance(round(SETTLE / phi.step))
+        x = np.array(ex.algorithm.state_vector(), dtype=float)
+    finally:
+        ex.finish()
+    if status is not None or not np.all(np.isfinite(x)):
+        return None
+    residual = np.max(np.abs(phi.advance(x) - x))
+    return x if residual <= 1e-9 * max(1.0, float(np.max(np.abs(x)))) else None
+
+
 @contextmanager
 def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir):
     """``(map, guess of its rest state)`` for a linearization ``at``; the map's execution is
@@ -61,6 +87,9 @@ def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir
     overrides, x0 = _guess_state(scenario, dict(overrides or {}), at, backend, fmu_dir)
     phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
     try:
+        if at == "target" and has_environment(resolve_parameters(scenario, overrides)):
+            settled = _settled_state(scenario, overrides, backend, fmu_dir, phi)
+            x0 = x0 if settled is None else settled
         yield phi, x0
     finally:
         phi.execution.finish()
