@@ -30,10 +30,13 @@ def add_scenarios(sub) -> None:
 
 
 def cmd_parameters(args) -> int:
+    from ...plant import ENVIRONMENT_PARAMETERS
     from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
     for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
                                                      MODEL_PARAMETERS),
-                         ("controllers", CONTROL_PARAMETERS), ("run", RUN_PARAMETERS)):
+                         ("controllers", CONTROL_PARAMETERS),
+                         ("environment at the tip", ENVIRONMENT_PARAMETERS),
+                         ("run", RUN_PARAMETERS)):
         print(f"[{title}]")
         for p in group:
             print("  " + p.describe())
@@ -65,7 +68,7 @@ def add_build(sub) -> None:
     from ...fmus.build import DEFAULT_DIR, SHELLS
     from ...plant import ARM_PARAMETERS
     bu = add_command(
-        sub, "build", help="build the FMUs (plant, C#1, C#2, law (3), delay line)",
+        sub, "build", help="build the FMUs (plant, C#1, C#2, law (3), delay line, environment)",
         description="Build every FMU (FMI 2.0 co-simulation) into DIR. On linux64 they run in "
                     "any FMI host (a Python host's interpreter, else an embedded libpython >= "
                     "3.11); on other platforms in a Python host. The core travels inside each FMU.",
