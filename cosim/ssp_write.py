@@ -143,7 +143,11 @@ class SspSystem:
             missing = [n for n in system.components if n not in given]
             if missing:
                 raise SspError(f"system {name!r}: no {what} for component {missing[0]!r}")
-        components = [SspComponent(n, fmus[n], c.timing, parameters[n], c.inputs, c.outputs)
+        # an input no connection feeds keeps its start value: no connector (fmpy.ssp would
+        # connect an undeclared-source input connector to whatever it resolved last)
+        fed = {c.target for c in system.connections}
+        components = [SspComponent(n, fmus[n], c.timing, parameters[n],
+                                   [v for v in c.inputs if f"{n}.{v}" in fed], c.outputs)
                       for n, c in system.components.items()]
         connections = [SspConnection(c.source, c.target, c.delay_steps(system.step))
                        for c in system.connections]

@@ -37,7 +37,7 @@ ENVIRONMENT_PARAMETERS = ParameterSet("environment", [
               0.0, low=0.0, high=1e7),
     Parameter("wall_point", "m", "a point of the wall line (world frame x, y)", (0.0, 0.0),
               low=-100.0, high=100.0, kind="vector", size=2),
-    Parameter("wall_normal", "", "normal of the wall pointing into free space (x, y; "
+    Parameter("wall_normal", "1", "normal of the wall pointing into free space (x, y; "
               "normalized)", (-1.0, 0.0), low=-1e3, high=1e3, kind="vector", size=2),
     Parameter("k_h", "N/m, N/m, Nm/rad", "hand: stiffness to the anchor pose per axis "
               "(all 0 with c_h: no hand)", (0.0, 0.0, 0.0), low=0.0, high=1e9, kind="vector",

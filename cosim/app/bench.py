@@ -161,9 +161,13 @@ def _raw_plan(units: dict) -> list[tuple]:
         copies = []
         for i, name in enumerate(u["ins"]):
             src = wiring.get(kind, {}).get(name)
-            if src is None:
-                src = ("plant", name) if kind != "plant" else (
-                    "c2" if name in units["c2"]["outs"] else "c1", name)
+            if src is None and kind != "plant":
+                src = ("plant", name)
+            elif src is None:
+                owner = next((k for k in ("c2", "c1") if name in units[k]["outs"]), None)
+                if owner is None:
+                    continue      # driven by no one (the external wrench): 0, its start value
+                src = (owner, name)
             copies.append((i, units[src[0]]["outbuf"], units[src[0]]["outs"].index(src[1])))
         f = u["fmu"]
         plan.append((copies, u["inbuf"], f.dll.fmi2SetReal, f.dll.fmi2DoStep, f.dll.fmi2GetReal,

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.fmus.build import FMUS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -286,10 +287,13 @@ def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu
 
     page = Collect()
     page.feed((tmp_path / "report.html").read_text())
-    assert len(page.images) == 8 and all(s.startswith("data:image/png;base64,") for s in page.images)
+    # the paper's 8 figures, then the contact force beside the tip error of the 16 wall runs
+    assert len(page.images) == 8 + 16 and all(s.startswith("data:image/png;base64,")
+                                              for s in page.images)
     assert [f"Fig. {n}" for n in range(7, 15)] == [h for h in page.headings if h.startswith("Fig.")]
+    assert "Contact with the world: walls" in page.headings
     rows = (tmp_path / "metrics.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 7 and rows[0].startswith("scenario,verdict,diverged_at,")
+    assert len(rows) == 1 + 7 + 16 and rows[0].startswith("scenario,verdict,diverged_at,")
     assert "stable,trend,envelope_rate,period,amplitude_x" in rows[0]
 
 
@@ -298,7 +302,7 @@ def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
     the problem and exits with the number of problems."""
     import zipfile
     good = wavecosim("validate", "--fmus", fmu_dir)
-    assert good.returncode == 0 and good.stdout.count(": valid") == 5
+    assert good.returncode == 0 and good.stdout.count(": valid") == len(FMUS) == 6
     bad = tmp_path / "bad.fmu"
     with zipfile.ZipFile(Path(fmu_dir) / "c2.fmu") as src, zipfile.ZipFile(bad, "w") as dst:
         for item in src.infolist():

@@ -263,8 +263,9 @@ def test_one_parameter_set_name_carries_every_value(fmu_dir, tmp_path, monkeypat
     expected = {f"{c.name}.{k}": v for c in spec.components for k, v in c.parameters.items()}
     for line in ("delay_c1_u_v_1_to_c2", "delay_c2_v_2_1_to_c1"):
         expected[f"{line}.dt"], expected[f"{line}.T_d"] = 1e-4, 58 * 1e-4
-    # C#1 27, C#2 15, the plant 11, each delay line 2: no name is bound twice
-    assert applied == expected and len(applied) == sum(len(v) for *_, v in sets) == 57
+    # C#1 27, C#2 15, the plant 27 (11 of the robot, 16 of its environment), each delay line
+    # 2: no name is bound twice
+    assert applied == expected and len(applied) == sum(len(v) for *_, v in sets) == 73
     assert {k: type(v) for k, v in applied.items()} == {k: type(v) for k, v in expected.items()}
     assert (applied["c1.T_d"], applied["c2.T_d"], applied["plant.dt"]) == (0.006, 0.006, 1e-4)
     assert (applied["c1.design"], applied["c1.qbar_max_iter"]) == ("VI", 100)

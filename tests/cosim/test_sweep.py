@@ -26,6 +26,7 @@ from wavecosim.cosim.app.critical_delay import critical_delay
 from wavecosim.cosim.app.maps import PLOTTED
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.fmus.build import FMUS
 from wavecosim.parameters import ParameterError, whole_multiple
 
 DASK = Path(sys.executable).with_name("dask")
@@ -154,7 +155,7 @@ def test_local_cluster_equals_serial(serial, tmp_path, fmu_dir, worker_tmp):
     assert summary["where"] == "local Dask cluster (2 worker processes)"
     assert _comparable(_csv(tmp_path / "out" / "sweep.csv")) == _comparable(serial[1])
     copies = list(worker_tmp.glob("wavecosim-fmus-*"))
-    assert len(copies) == 1 and len(list(copies[0].glob("*.fmu"))) == 5
+    assert len(copies) == 1 and len(list(copies[0].glob("*.fmu"))) == len(FMUS)
 
 
 def _stop(proc: subprocess.Popen) -> None:
