@@ -27,24 +27,23 @@ from ...plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_fr
 from ..connection import Connection
 from ..observers import DerivedSignal
 
-__all__ = ["WALL_SCENARIOS", "WALL_X", "has_environment", "plant_parameters",
+__all__ = ["wall_scenarios", "WALL_X", "has_environment", "plant_parameters",
            "wire_environment", "run_contact_metrics", "expected_rest", "rest_pose"]
 
-_START = PlanarArm().forward_kinematics(ARM_PARAMETERS["q0"].default)
+_START = tuple(PlanarArm().forward_kinematics(ARM_PARAMETERS["q0"].default))
 #: The default wall: normal -x through x(q0) + 0.08 m, so the 0.10 m step commands 2 cm into it.
 WALL_X = _START[0] + 0.08
-_WALL = {"wall_point": (WALL_X, _START[1]), "wall_normal": (-1.0, 0.0), "stop": 1.5}
 
-#: (name stem, kind, title, values) of the controllers pushed against the walls.
+#: (name stem, kind, title, values as pairs) of the controllers pushed against the walls.
 _DESIGNS = (
     ("reference-no-delay", "reference", "law (3) on one computer, no delay",
-     {"placement": "none", "T_d": 0.0}),
+     (("placement", "none"), ("T_d", 0.0))),
     ("reference-law-on-c1", "reference", "law (3) on C#1, T_d = 2 ms (converges in free space)",
-     {"placement": "law_on_c1", "T_d": 0.002}),
+     (("placement", "law_on_c1"), ("T_d", 0.002))),
     ("wave-virtual-inertia-0.1", "wave", "wave variables, Section V, M_v = 0.1, T_d = 6 ms",
-     {"design": "V", "M_v": 0.1}),
+     (("design", "V"), ("M_v", 0.1))),
     ("wave-no-virtual-inertia", "wave", "wave variables, Section VI, T_d = 6 ms",
-     {"design": "VI"}),
+     (("design", "VI"),)),
 )
 _WALLS = (("wall", 1e4, "1e4"), ("stiff-wall", 1e6, "1e6"))
 _COUPLINGS = (("", "plant", "in the plant"),
@@ -52,13 +51,16 @@ _COUPLINGS = (("", "plant", "in the plant"),
 _PAPER = ("Sec. VIII: the wave-variable designs are passive, hence robust in interaction with "
           "unknown but passive environments (not shown in the paper).")
 
-#: The wall scenarios, as keyword arguments of `scenarios.Scenario`.
-WALL_SCENARIOS = tuple(
-    {"name": f"{wall}-{stem}{suffix}", "kind": kind, "figures": (),
-     "title": f"{title}; target 2 cm inside a wall of {text} N/m ({how})",
-     "values": {**values, **_WALL, "k_w": k_w, "coupling": coupling}, "paper": _PAPER}
-    for wall, k_w, text in _WALLS for suffix, coupling, how in _COUPLINGS
-    for stem, kind, title, values in _DESIGNS)
+
+def wall_scenarios() -> list[dict]:
+    """The wall scenarios, as keyword arguments of `scenarios.Scenario` (fresh dicts)."""
+    wall = {"wall_point": (WALL_X, _START[1]), "wall_normal": (-1.0, 0.0), "stop": 1.5}
+    return [{"name": f"{name}-{stem}{suffix}", "kind": kind, "figures": (),
+             "title": f"{title}; target 2 cm inside a wall of {text} N/m ({how})",
+             "values": {**dict(values), **wall, "k_w": k_w, "coupling": coupling},
+             "paper": _PAPER}
+            for name, k_w, text in _WALLS for suffix, coupling, how in _COUPLINGS
+            for stem, kind, title, values in _DESIGNS]
 
 
 def has_environment(p: Mapping[str, Any]) -> bool:

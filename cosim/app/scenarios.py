@@ -35,7 +35,7 @@ from ..inprocess import BlockComponent
 from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from ..result import Result
 from ..system import System
-from .contact import WALL_SCENARIOS, has_environment, plant_parameters, run_contact_metrics
+from .contact import has_environment, plant_parameters, run_contact_metrics, wall_scenarios
 from .contact import wire_environment
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
@@ -128,7 +128,7 @@ SCENARIOS: tuple[Scenario, ...] = (
 
 
 #: Every named scenario: the paper's, then the robot against walls (`cosim.app.contact`).
-ALL_SCENARIOS: tuple[Scenario, ...] = SCENARIOS + tuple(Scenario(**s) for s in WALL_SCENARIOS)
+ALL_SCENARIOS: tuple[Scenario, ...] = SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
 
 
 def scenario_names() -> list[str]:
