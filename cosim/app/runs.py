@@ -149,9 +149,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
         checkpoints.discard()
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
+        from .contact_report import draw_contact_run, is_contact_run
         from .report import draw_run
-        written.append(draw_run(result, out / f"{name}.png",
-                                f"{name}: {built.scenario.title}"))
+        draw = draw_contact_run if is_contact_run(result) else draw_run
+        written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
         from .animate import write_html
         written.append(write_html([_motion(name, built, result, verdict["verdict"])],
                                   out / f"{name}.arm.html",
@@ -239,8 +240,9 @@ def add_run(sub) -> None:
 
 def cmd_reproduce(args) -> int:
     from ...fmus.build import ensure_fmus
+    from .contact_report import contact_section
     from .report import draw_paper_figures, write_metrics, write_report
-    from .scenarios import SCENARIOS, build
+    from .scenarios import ALL_SCENARIOS, build
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)
@@ -250,7 +252,7 @@ def cmd_reproduce(args) -> int:
             print(f"FMUs: {Path(paths['plant']).parent}")
     t0 = time.perf_counter()
     results, metrics, failed, builts = {}, {}, [], {}
-    for scenario in SCENARIOS:
+    for scenario in ALL_SCENARIOS:
         built = builts[scenario.name] = build(scenario, overrides, args.backend, args.fmus)
         result, m = _execute(scenario.name, built, None, args, out)
         results[scenario.name], metrics[scenario.name] = result, m
@@ -264,8 +266,8 @@ def cmd_reproduce(args) -> int:
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
-    report = write_report(out, figures, {s.name: s.paper for s in SCENARIOS}, metrics, meta,
-                          animations=arms)
+    report = write_report(out, figures, {s.name: s.paper for s in ALL_SCENARIOS}, metrics, meta,
+                          sections=[contact_section(out, metrics), arms])
     if not args.quiet:
         print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
     for result in failed:
@@ -276,8 +278,9 @@ def cmd_reproduce(args) -> int:
 def add_reproduce(sub) -> None:
     rep = add_command(
         sub, "reproduce",
-        help="run every paper scenario through FMUs; figures, metrics, report.html",
-        description="Build the FMUs if needed, run every scenario through them, and write the "
+        help="run every scenario through FMUs; figures, metrics, report.html",
+        description="Build the FMUs if needed, run every scenario (the paper's, then the walls) "
+                    "through them, and write the "
                     "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
                     "each run's CSV/JSON/PNG and animation (.arm.html), and a self-contained "
                     "report.html with every figure and an animation of every run.",
