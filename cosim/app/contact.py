@@ -27,7 +27,7 @@ from ...plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_fr
 from ..connection import Connection
 from ..observers import DerivedSignal
 
-__all__ = ["wall_scenarios", "WALL_X", "has_environment", "plant_parameters",
+__all__ = ["wall_scenarios", "WALL_X", "has_environment", "drawn_environment", "plant_parameters",
            "wire_environment", "run_contact_metrics", "expected_rest", "rest_pose"]
 
 _START = tuple(PlanarArm().forward_kinematics(ARM_PARAMETERS["q0"].default))
@@ -66,6 +66,20 @@ def wall_scenarios() -> list[dict]:
 def has_environment(p: Mapping[str, Any]) -> bool:
     """Whether the parameters describe an environment that exerts anything."""
     return environment_from(p) is not None
+
+
+def drawn_environment(p: Mapping[str, Any]) -> list[dict]:
+    """The environment as the animation draws it (`arm_motion.environment_from_json`): each
+    wall as ``{"kind": "wall", "point", "normal"}``, a hand as ``{"kind": "anchor", "point"}``;
+    empty when nothing acts."""
+    env = environment_from(p)
+    out = []
+    for e in env.elements if env is not None else ():
+        if isinstance(e, Wall):
+            out.append({"kind": "wall", "point": [e.px, e.py], "normal": [e.nx, e.ny]})
+        else:
+            out.append({"kind": "anchor", "point": [float(v) for v in e.r[:2]]})
+    return out
 
 
 def plant_parameters(p: Mapping[str, Any]) -> Mapping[str, Any]:

@@ -35,7 +35,8 @@ from ..inprocess import BlockComponent
 from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
 from ..result import Result
 from ..system import System
-from .contact import has_environment, plant_parameters, run_contact_metrics, wall_scenarios
+from .contact import (drawn_environment, has_environment, plant_parameters, run_contact_metrics,
+                      wall_scenarios)
 from .contact import wire_environment
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
@@ -197,6 +198,8 @@ class Built:
         if self.energy is not None:
             out["E_channel_min"] = self.energy.minimum
             out["t_E_channel_min"] = self.energy.t_minimum
+        if has_environment(self.parameters):
+            out["environment"] = drawn_environment(self.parameters)
         return out
 
     def metrics(self, result: Result, interrupted: bool = False) -> dict:
