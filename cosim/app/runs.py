@@ -108,8 +108,10 @@ def _linear_check(name: str, built, args) -> dict | None:
     return check
 
 
-def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
-    """Run one system, write CSV, JSON (and PNG); return (result, metrics or None)."""
+def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
+             linear_check: bool = True):
+    """Run one system, write CSV, JSON (and PNG); return (result, metrics or None).
+    ``linear_check``: the set-up check of ``run`` (`_linear_check`)."""
     from ..execution import Execution
     from .progress import Progress
     from .report import describe_verdict
@@ -117,7 +119,7 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True):
     progress = Progress(name, enabled=None if not args.quiet else False)
     check = None
     if built is not None:
-        check = _linear_check(name, built, args)
+        check = _linear_check(name, built, args) if linear_check else None
         execution = built.execution(extra_observers=[progress])
     else:
         settings = verdict_settings(loaded.parameters)    # refused before the run, if bad
@@ -254,7 +256,8 @@ def cmd_reproduce(args) -> int:
     results, metrics, failed, builts = {}, {}, [], {}
     for scenario in ALL_SCENARIOS:
         built = builts[scenario.name] = build(scenario, overrides, args.backend, args.fmus)
-        result, m = _execute(scenario.name, built, None, args, out)
+        # no set-up check: Figs. 8 and law (3) on C#2 are shown diverging on purpose
+        result, m = _execute(scenario.name, built, None, args, out, linear_check=False)
         results[scenario.name], metrics[scenario.name] = result, m
         if result.status == "failed":
             failed.append(result)

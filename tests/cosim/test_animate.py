@@ -318,32 +318,34 @@ ARM_Q0 = (75 * math.pi / 180, -90 * math.pi / 180, -45 * math.pi / 180)
 
 
 def test_report_shows_a_working_animation_of_every_scenario(chromium, tmp_path):
-    """reproduce (in-process, 0.3 s): report.html?t=0.2 in Chromium shows seven animations,
-    one per scenario in order, each with its tip where that run's recorded joints put it at
-    the frame shown (within 1 px); each player started (data-ready) and shows that time."""
-    from wavecosim.cosim.app.scenarios import SCENARIOS
+    """reproduce (in-process, 0.3 s): report.html?t=0.2 holds one animation per scenario (the
+    paper's, then the walls), in order; in Chromium (one screenshot of the whole page), each
+    shows its tip where that run's recorded joints put it at the frame shown (within 1 px);
+    each player started (data-ready) and shows that time."""
+    from wavecosim.cosim.app.scenarios import ALL_SCENARIOS
     out = wavecosim("reproduce", "--backend", "inprocess", "--set", "stop=0.3", "--out",
                     tmp_path, "--quiet")
     assert out.returncode == 0, out.stderr
     report = tmp_path / "report.html"
     widgets = page_data(report.read_text())
-    assert [w["panels"][0]["title"] for w in widgets] == [s.name for s in SCENARIOS]
-    browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 9000),
+    assert [w["panels"][0]["title"] for w in widgets] == [s.name for s in ALL_SCENARIOS]
+    # the whole page in one screenshot (about 25,000 px tall with every scenario)
+    browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 32000),
            screenshot="report.png", read=False)
     found = page_blobs(tmp_path / "report.png", {k: MARKERS[k] for k in ("base", "tip")})
     bases = sorted(found["base"], key=lambda b: b[1])
-    assert len(bases) == len(SCENARIOS)
-    tips, shown = found["tip"], []
-    for scenario, data, base in zip(SCENARIOS, widgets, bases):
+    assert len(bases) == len(ALL_SCENARIOS)
+    shown = []
+    for scenario, data, base in zip(ALL_SCENARIOS, widgets, bases):
         view, times = data["view"], np.array(data["panels"][0]["time"])
         t = times[times <= 0.2 + 1e-9][-1]         # law (3) on C#2 diverged at 0.027 s
         shown.append(f"{t:.4f}")
         _, tip_xy, _ = recorded(read_csv(tmp_path / f"{scenario.name}.csv"), t)
         want = expected_pixel(view, base, tip_xy)
-        nearest = min(tips, key=lambda b: math.dist(b[:2], want))
+        nearest = min(found["tip"], key=lambda b: math.dist(b[:2], want))
         assert_at(nearest, want, HTML_PX, f"{scenario.name} tip")
     dom = browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", dump=True)
-    assert dom.count('data-ready="1"') == len(SCENARIOS)
+    assert dom.count('data-ready="1"') == len(ALL_SCENARIOS)
     assert re.findall(r'class="readout">t = ([0-9.]+) s', dom) == shown
 
 
