@@ -304,11 +304,14 @@ class DelayBlock(Block):
         return list(self.y)
 
     def get_state(self):
-        return (tuple(tuple(v) for v in self.line), self.head, tuple(self.y), tuple(self.u))
+        """The line oldest first (no ring index: every entry is a plain signal value, which
+        the linearization may perturb), the outputs and the inputs."""
+        line = self.line[self.head:] + self.line[:self.head]
+        return (tuple(tuple(v) for v in line), tuple(self.y), tuple(self.u))
 
     def set_state(self, state) -> None:
-        line, head, y, u = state
-        self.line, self.head, self.y, self.u = [list(v) for v in line], head, list(y), list(u)
+        line, y, u = state
+        self.line, self.head, self.y, self.u = [list(v) for v in line], 0, list(y), list(u)
 
 
 #: Block classes by kind.

@@ -95,3 +95,40 @@ def test_unstable_modes_counts_the_roots_outside_the_circle(a, g, D):
     x = rest_state(loop, np.zeros(1 + D))
     expected = int(np.sum(np.abs(loop.roots()) > 1 + 1e-5))
     assert unstable_modes(jacobian(loop, x), loop.layout) == expected
+
+
+def test_a_system_with_delay_components_linearizes_like_one_with_delay_lines(tmp_path):
+    """examples/wave-explicit.toml (Section VI, 6 ms on the master's delay lines) and the same
+    system with the two delays as delay components (5.9 ms each, after the step they take):
+    a delay component's state is its line oldest first (no ring index for the differences to
+    perturb, which made its Jacobian garbage: rho 0 with 24 "neutral" modes). Both spectral
+    radii agree to 1e-6 and do not depend on the difference step (1e-6 vs 1e-7) to 1e-7."""
+    import warnings
+    from pathlib import Path
+    from wavecosim.cosim.app.scenarios import inprocess_component_types
+    from wavecosim.cosim.execution import Execution
+    from wavecosim.cosim.linearize import ExecutionMap, linearize
+    from wavecosim.cosim.scenario_file import load_scenario_file
+    example = Path(__file__).parents[2] / "examples" / "wave-explicit.toml"
+    text = example.read_text()
+    head = text[:text.index("# the delayed link, wave variables only")]
+    head = head.replace('T_d = 0.006\n', 'T_d = 0.006\nT_dblock = 0.0059\n').replace(
+        'order = ["c1", "c2", "plant"]', 'order = ["c1", "d1", "c2", "d2", "plant"]')
+    blocks = "".join(f'[components.{d}]\ntype = "delay"\n[components.{d}.parameters]\n'
+                     f'T_d = {{ param = "T_dblock" }}\n' for d in ("d1", "d2"))
+    links = "".join(f'[[connections]]\nfrom = "{a}"\nto = "{b}"\n' for a, b in (
+        ("c1.u_v[1]", "d1.u[1]"), ("d1.y[1]", "c2.u_2[1]"),
+        ("c2.v_2[1]", "d2.u[1]"), ("d2.y[1]", "c1.v_v[1]")))
+    (tmp_path / "blocks.toml").write_text(head + blocks + links)
+    rho = {}
+    for name, path in (("lines", example), ("blocks", tmp_path / "blocks.toml")):
+        loaded = load_scenario_file(path, types=inprocess_component_types())
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")        # d2 -> c1 is read before d2 steps: known
+            phi = ExecutionMap(Execution(loaded.system))
+        rho[name] = [linearize(phi, eps=eps).rho_modes for eps in (1e-6, 1e-7)]
+        phi.execution.finish()
+    assert rho["blocks"][0] == pytest.approx(rho["lines"][0], rel=1e-6)
+    assert rho["blocks"][0] == pytest.approx(0.999, abs=1e-4)       # -10 1/s at h = 0.1 ms
+    for name in rho:
+        assert rho[name][0] == pytest.approx(rho[name][1], rel=1e-7)
