@@ -274,6 +274,7 @@ class ExecutionMap:
         execution.prepare()
         self.execution = execution
         self._base = execution.save()
+        self._finished = None
         self._algorithm = execution.algorithm
         self.step = execution.system.step
         self.layout = [Segment(owner, name, length, shift=name == "delay line",
@@ -283,12 +284,20 @@ class ExecutionMap:
     def state(self) -> np.ndarray:
         return np.array(self._algorithm.state_vector(), dtype=float)
 
+    def finish(self):
+        """Finish the execution (terminate its components); the first call returns its
+        `Result`, later ones None."""
+        if self._finished is None:
+            self._finished = self.execution.finish()
+            return self._finished
+        return None
+
     def advance(self, x: np.ndarray) -> np.ndarray:
         self.execution.restore(self._base)
         self._algorithm.set_state_vector(x)
         status = self.execution.advance(1)
         if status == "failed":
-            raise LinearizationError(f"the macro step failed: {self.execution.finish().message}")
+            raise LinearizationError(f"the macro step failed: {self.finish().message}")
         return np.array(self._algorithm.state_vector(), dtype=float)
 
 

@@ -117,9 +117,7 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     from .report import describe_verdict
     from .scenarios import verdict_settings
     progress = Progress(name, enabled=None if not args.quiet else False)
-    check = None
     if built is not None:
-        check = _linear_check(name, built, args) if linear_check else None
         execution = built.execution(extra_observers=[progress])
     else:
         settings = verdict_settings(loaded.parameters)    # refused before the run, if bad
@@ -131,6 +129,8 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
         checkpoints = Checkpoints(out / f"{name}.checkpoint", execution, scenario=args.scenario,
                                   backend=args.backend, every=args.checkpoint_every,
                                   resume=args.resume, quiet=args.quiet)
+    # after the checkpoint is accepted: a refused resume says only why
+    check = _linear_check(name, built, args) if built is not None and linear_check else None
     t0 = time.perf_counter()
     result, interrupted = _run_interruptible(execution, checkpoints)
     wall = time.perf_counter() - t0

@@ -59,7 +59,7 @@ def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu
     try:
         return guess.state()
     finally:
-        guess.execution.finish()
+        guess.finish()
 
 
 #: In contact the guess is the scenario's own state after this long (s) when it is at rest
@@ -101,7 +101,7 @@ def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir
                 x0 = x0 if settled is None else settled
         yield phi, x0
     finally:
-        phi.execution.finish()
+        phi.finish()
 
 
 def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
@@ -139,16 +139,17 @@ def start_check(scenario: Scenario | str, parameters: Mapping[str, Any], *, limi
     warning ``run`` gives at set-up: ``checked`` True with ``verdict`` ("converges" or
     "diverges"), ``growth_rate`` (1/s), ``frequency`` (Hz) and ``state_size``; or ``checked``
     False with ``skipped`` saying why (a state longer than ``limit``, or no rest state)."""
+    from ..errors import CosimError
     from ..linearize import LinearizationError
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
-    with _at_rest(scenario, parameters, "start", "inprocess", None) as (phi, x0):
-        size = len(x0)
-        if size > limit:
-            return {"checked": False, "state_size": size,
-                    "skipped": f"state of {size} entries > {limit} (long delays)"}
-        try:
+    try:
+        with _at_rest(scenario, parameters, "start", "inprocess", None) as (phi, x0):
+            size = len(x0)
+            if size > limit:
+                return {"checked": False, "state_size": size,
+                        "skipped": f"state of {size} entries > {limit} (long delays)"}
             lin = linearize(phi, x0)
-        except LinearizationError as exc:
-            return {"checked": False, "state_size": size, "skipped": str(exc)}
+    except (LinearizationError, CosimError) as exc:     # the run itself will say more
+        return {"checked": False, "skipped": f"{type(exc).__name__}: {exc}"}
     return {"checked": True, "state_size": size, "verdict": lin.verdict,
             "growth_rate": lin.growth_rate, "frequency": lin.frequency, "rho": lin.rho_modes}

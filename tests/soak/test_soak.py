@@ -23,13 +23,16 @@ def temp_folders() -> set:
 
 def long_run(fmu_dir, seconds: float) -> tuple[str, int, float]:
     """A fresh process runs Section VI through the FMUs for ``seconds``, recording every ms;
-    returns its status, the rows recorded and its peak resident memory (MB)."""
+    returns its status, the rows recorded and its peak resident memory (MB): VmHWM, the high
+    water mark of its own address space (ru_maxrss would also count the pytest process it was
+    forked from, before exec)."""
     code = (
         "import resource, warnings; warnings.simplefilter('ignore');"
         "from wavecosim.cosim.app.scenarios import run_scenario;"
         f"r = run_scenario('fig13', {{'stop': {seconds}, 'record_every': 10}}, backend='fmu',"
         f" fmu_dir={str(fmu_dir)!r});"
-        "print(r.status, len(r), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+        "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM:')][0];"
+        "print(r.status, len(r), int(hwm.split()[1]) / 1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=1800)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -52,13 +55,16 @@ def test_long_fmu_run_completes_with_bounded_memory(fmu_dir, seconds):
 @pytest.mark.parametrize("runs, growth_mb", [pytest.param(100, 8.0, id="100"),
                                               pytest.param(1000, 15.0, id="1000",
                                                            marks=pytest.mark.soak)])
-def test_many_consecutive_fmu_runs_do_not_leak(fmu_dir, runs, growth_mb):
+def test_many_consecutive_fmu_runs_do_not_leak(fmu_dir, runs, growth_mb, tmp_path, monkeypatch):
     """`runs` consecutive runs in one process (instantiate three FMUs, 0.05 s, free): all
     complete; open file descriptors, extraction folders and sys.path are exactly as before;
     resident memory grows by less than `growth_mb`. Measured on 2026-12-13: +4.7 MB after 100
     runs (allocator and cache warm-up), +0.02 MB from run 100 to 200, +0.7 MB to 300; the
     module of an FMU is imported once per process, not re-executed per instance (pythonfmu's own
     binary did, keeping about 35 kB a run)."""
+    # the FMUs unpack into a folder of this test's own, so other processes' extraction
+    # folders (other test runs on the machine) do not count
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     for _ in range(5):      # warm up: imports, first allocations
         run_scenario("fig13", {"stop": 0.05}, backend="fmu", fmu_dir=fmu_dir)
     fds, folders, path, rss = len(os.listdir("/proc/self/fd")), temp_folders(), list(sys.path), rss_mb()
