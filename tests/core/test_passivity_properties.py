@@ -56,6 +56,7 @@ from wavecosim.controllers.task import target_pose
 from wavecosim.cosim.app.scenarios import (SCENARIO_PARAMETERS, build, find_scenario,
                                            resolve_parameters, run_scenario)
 from wavecosim.cosim.app.stability import scenario_linearization
+from wavecosim.cosim.linearize import LinearizationError
 from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 DT = 1e-4                       # s, the sample period of every controller (default, not drawn)
@@ -187,8 +188,14 @@ def assert_never_diverges(res, case, stop):
 
 
 def linearized(scenario, case):
-    """The linearization about the draw's rest state at its target (SPEC 10)."""
-    return scenario_linearization(scenario, {**case, "stop": STOP})
+    """The linearization about the draw's rest state at its target (SPEC 10); None when
+    Newton does not find that rest state from the target's rest pose (seen for a very soft
+    C#2, K = 100, with a large step: the sag puts the rest far from the guess)."""
+    try:
+        return scenario_linearization(scenario, {**case, "stop": STOP})
+    except LinearizationError as exc:
+        note(f"no linearization: {exc}")
+        return None
 
 
 def assert_converges_where_linearly_stable(scenario, res, case):
@@ -197,12 +204,17 @@ def assert_converges_where_linearly_stable(scenario, res, case):
     the run must converge: verdict "converged" (at rest over the last second), or not yet at
     rest with a decaying error envelope. Where it decays more slowly, the 2 s run cannot tell
     the decay from a sustained oscillation (a fit of an envelope decaying at 0.6 1/s with a
-    1 s period gave -0.40 1/s): the run must not grow (trend not "growing"). Where it does
-    not converge, only passivity is promised. Every draw is counted (event)."""
+    1 s period gave -0.40 1/s; one of -0.008 1/s was even fitted as growing): the run must
+    complete (no limit tripped, nothing non-finite), as everywhere the linearization
+    converges. Where it does not, or no rest state is found, only passivity is promised.
+    Every draw is counted (event)."""
     lin = linearized(scenario, case)
     v = res.verdict
     trend = (v["evidence"] or {}).get("trend")
     run = f"run {v['verdict']} {trend or ''}".rstrip()
+    if lin is None:
+        event(f"{scenario}: no rest state found for the linearization, {run}")
+        return
     note(f"linearized: {lin.verdict}, growth rate {lin.growth_rate:.4g} 1/s at "
          f"{lin.frequency:.4g} Hz; {run}")
     if lin.verdict == "diverges":
@@ -210,10 +222,9 @@ def assert_converges_where_linearly_stable(scenario, res, case):
         return
     assert_never_diverges(res, case, STOP)
     if lin.growth_rate >= -RESOLVED_RATE:
+        # too slow for 2 s: a window of 1 s sees a fraction of a slow swing, which its fit
+        # may even call growing (M_v = 1000: -0.008 1/s linearized, +0.53 1/s fitted)
         event(f"{scenario}: linearized stable but slower than {RESOLVED_RATE:g} 1/s, {run}")
-        assert trend != "growing", (
-            f"linearized stable (growth rate {lin.growth_rate:.4g} 1/s) but the run grows "
-            f"(evidence {v['evidence']}) for {describe(case)}")
         return
     event(f"{scenario}: linearized stable, {run}")
     assert v["verdict"] == "converged" or (v["verdict"] == "not-converged"
