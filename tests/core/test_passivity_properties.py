@@ -6,7 +6,7 @@ not (sampled-data limits: see docs/reliability.md), only passivity is promised a
 counted. Law (3) "law on C#1" goes unstable with delay (reported here, not asserted). Also:
 every out-of-range parameter is refused by name.
 
-Ranges drawn (each documented in docs/reliability-properties.md with the runs behind it):
+Ranges drawn (each documented in docs/reliability.md with the runs behind it):
 
 * delay ``T_d = N dt``, N = 1 .. 100 samples (0.1 .. 10 ms; the paper uses 6 ms);
 * wave impedance ``b`` 0.5 .. 200 Nms/rad, log-uniform (the paper uses 10);
