@@ -378,9 +378,13 @@ def test_gif_of_fig8_frames_and_first_and_last_pose(runs, tmp_path):
     assert math.dist(drawn[0][:2], drawn[1][:2]) > 100
 
 
-@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")
 def test_mp4_where_ffmpeg_exists(runs, tmp_path):
-    """With ffmpeg, --out x.mp4 writes an MP4 (an ISO media file: 'ftyp' at byte 4)."""
+    """With ffmpeg, --out x.mp4 writes an MP4 (an ISO media file: 'ftyp' at byte 4). CI
+    installs ffmpeg (.ci/run) and fails here without it; elsewhere it is skipped."""
+    if shutil.which("ffmpeg") is None:
+        if os.environ.get("CI"):
+            pytest.fail("ffmpeg is not installed; CI needs it (.ci/run: apt-get install ffmpeg)")
+        pytest.skip("ffmpeg is not installed (Debian: apt-get install ffmpeg)")
     out = wavecosim("animate", runs / "fig8.csv", "--out", tmp_path / "fig8.mp4")
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "fig8.mp4").read_bytes()[4:8] == b"ftyp"
