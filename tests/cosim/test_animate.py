@@ -415,3 +415,23 @@ def test_bad_input_is_one_line_naming_what_is_missing_and_exit_2(tmp_path, conte
     assert len(out.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == (["missing.csv"] if content is not None
                                                           else [])
+
+
+def test_a_wall_run_draws_its_wall_and_the_contact_force(tmp_path):
+    """A wall scenario's run (stiff wall, Section VI, 0.3 s in-process) writes the wall into
+    its JSON ("environment": the wall through x(q0) + 0.08 m, normal -x) and its animation
+    carries that wall and the recorded contact force: the force column's largest |F_ext.x|
+    is the run's (above 10 N: the tip reached the wall)."""
+    from wavecosim.cosim.app.contact import WALL_X
+    out = wavecosim("run", "stiff-wall-wave-no-virtual-inertia", "--backend", "inprocess",
+                    "--set", "stop=0.3", "--out", tmp_path, "--quiet", "--no-linear-check")
+    assert out.returncode == 0, out.stderr
+    name = "stiff-wall-wave-no-virtual-inertia"
+    (wall,) = json.loads((tmp_path / f"{name}.json").read_text())["environment"]
+    assert wall["kind"] == "wall" and wall["normal"] == [-1.0, 0.0]
+    assert wall["point"][0] == pytest.approx(WALL_X, abs=1e-12)
+    (data,) = page_data((tmp_path / f"{name}.arm.html").read_text())
+    (drawn,) = data["panels"][0]["environment"]
+    assert drawn["kind"] == "wall" and drawn["point"][0] == pytest.approx(WALL_X, abs=1e-4)
+    columns = read_csv(tmp_path / f"{name}.csv")
+    assert np.max(np.abs(columns["F_ext.x"])) > 10.0
