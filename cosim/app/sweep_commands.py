@@ -167,7 +167,7 @@ def add_commands(subparsers) -> None:
                     "(assuming the verdict changes once). Exit status 1 if a run failed."),
         epilog="examples:\n"
                "  wavecosim critical-delay fig8 --between 0:0.01\n"
-               "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=1.5\n"
+               "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=16\n"
                "  wavecosim critical-delay fig13 --between 0.001:0.05",
         formatter_class=raw)
     cd.add_argument("scenario", help="scenario name or alias (see `wavecosim scenarios`)")
@@ -183,6 +183,7 @@ def add_commands(subparsers) -> None:
     cd.add_argument("--runs-only", action="store_true",
                     help="only the runs, no linearization (the first threshold is then "
                          "bisected too)")
-    _executor_options(cd, "one per placement searched, at most the number of cores; serial "
-                          "for a single search")
+    _executor_options(cd, "one per core for the linearized scan; for the runs one per "
+                          "placement searched, at most the number of cores, serial for a "
+                          "single search")
     cd.set_defaults(func=_cmd_critical_delay)
