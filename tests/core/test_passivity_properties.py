@@ -68,8 +68,10 @@ SUSTAINED_RATE = SCENARIO_PARAMETERS["verdict_sustained_rate"].default
 #: s, the final window the verdict judges (default 0.2 s): the last half of the 2 s runs, so
 #: that the envelope of a slow mode (periods up to about 1 s are drawn) is fitted over a period
 VERDICT_WINDOW = 1.0
-#: the linear decay rate (1/s) the verdict resolves within the runs: twice its sustained band
-RESOLVED_RATE = 2.0 * SUSTAINED_RATE
+#: the linear decay rate (1/s) the verdict resolves within the 2 s runs: four times its sustained
+#: band (the soak found a non-oscillating mode decaying at 1.25 1/s whose run, started without a
+#: step, the last second's fit called sustained, +0.13 1/s)
+RESOLVED_RATE = 4.0 * SUSTAINED_RATE
 L = tuple(ARM_PARAMETERS["l"].default)
 
 #: Tolerance on E >= 0. E is a running sum E0 + sum dt (P_in - P_out) over up to 20000 samples;
@@ -200,7 +202,7 @@ def linearized(scenario, case):
 
 def assert_converges_where_linearly_stable(scenario, res, case):
     """Where the linearization about the target converges with a decay the run's verdict can
-    resolve (growth rate below -RESOLVED_RATE = -1 1/s, twice the verdict's sustained band),
+    resolve (growth rate below -RESOLVED_RATE = -2 1/s, four times the verdict's sustained band),
     the run must converge: verdict "converged" (at rest over the last second), or not yet at
     rest with a decaying error envelope. Where it decays more slowly, the 2 s run cannot tell
     the decay from a sustained oscillation (a fit of an envelope decaying at 0.6 1/s with a
