@@ -160,10 +160,15 @@ def _search(s: DelaySearch, n_lo: int, n_hi: int, hint: int | None) -> Search:
     t = s.stops_converging
     start = t.first if t.first is not None else n_hi   # a run that diverges has stopped converging
     yield from asks(_first(lambda c: c == "diverged", start, n_hi, None, s.diverges))
-    for th in (s.stops_converging, s.diverges):        # sample counts into delays
+    _in_seconds(s)
+    s.outcome = "done"
+
+
+def _in_seconds(s: DelaySearch) -> None:
+    """The thresholds' sample counts (as the search keeps them) as delays, s."""
+    for th in (s.stops_converging, s.diverges):
         th.first = None if th.first is None else _delay(th.first, s.dt)
         th.before = None if th.before is None else _delay(th.before, s.dt)
-    s.outcome = "done"
 
 
 def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
@@ -264,6 +269,7 @@ def _run_searches(executor, scenario: str, searches: Sequence[DelaySearch],
             s.run_time += row["wall_time"] or 0.0
             if kind == "failed":
                 s.outcome, s.error = "failed", f"at T_d = {row['T_d']:g} s: {row['error']}"
+                _in_seconds(s)            # what was found before the failure, in seconds
                 continue
             try:
                 nxt[i] = gens[i].send(kind)

@@ -340,3 +340,17 @@ def test_critical_delay_section_vi_stable_1_to_50_ms(tmp_path, fmu_dir, capsys):
     assert search["stops_converging"]["outcome"] == search["diverges"]["outcome"] == "none"
     assert search["runs"] == [[0.05, "converging", "converged", None, None]]
     assert saved["linearized"] == []
+
+
+def test_critical_delay_with_a_failing_run_exits_1_and_names_it(tmp_path, fmu_dir, capsys):
+    """A run that fails (qbar_max_iter = 1 makes C#1 fail at its first step) ends the search
+    as "failed" naming the component and the delay; the command exits 1 and still writes its
+    JSON, whose thresholds stay unfound."""
+    code = main(["critical-delay", "fig13", "--between", "0.001:0.002", "--runs-only",
+                 "--workers", "0", "--fmus", str(fmu_dir), "--set", "qbar_max_iter=1",
+                 "--set", "stop=0.05", "--out", str(tmp_path)])
+    assert code == 1
+    assert "search failed: at T_d = 0.002 s: component 'c1' failed" in capsys.readouterr().out
+    (search,) = json.loads((tmp_path / "critical_delay.json").read_text())["runs"]["searches"]
+    assert search["outcome"] == "failed" and search["runs"][0][1] == "failed"
+    assert search["stops_converging"]["first"] is None
