@@ -7,6 +7,7 @@ or is interrupted (marked incomplete); see `cli` for the exit codes.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -240,11 +241,48 @@ def add_run(sub) -> None:
     run.set_defaults(func=cmd_run)
 
 
+def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, quiet: bool):
+    """Run one scenario of ``reproduce`` and write its files; return ``(result, metrics,
+    parameters, environment)`` (picklable: it may run in a worker process), or None when
+    interrupted (its results so far are written)."""
+    import argparse
+    from .scenarios import build
+    args = argparse.Namespace(quiet=quiet, backend=backend, checkpoint_every=None, resume=False)
+    built = build(name, overrides, backend, fmus)
+    try:
+        # no set-up check: Figs. 8 and law (3) on C#2 are shown diverging on purpose
+        result, m = _execute(name, built, None, args, Path(out), linear_check=False)
+    except KeyboardInterrupt:
+        return None
+    return result, m, built.parameters, built.summary().get("environment")
+
+
+def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
+    """``_reproduce_one`` of every scenario, in order; on ``jobs`` worker processes when more
+    than one (the runs are independent; each writes its own files)."""
+    call = lambda name: (name, overrides, args.backend, args.fmus, str(out), args.quiet)
+    if jobs <= 1:
+        done = [_reproduce_one(*call(n)) for n in names]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+        pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))
+        try:
+            done = list(pool.map(_reproduce_one, *zip(*[call(n) for n in names])))
+        finally:
+            pool.shutdown(cancel_futures=True)
+    if any(d is None for d in done):
+        raise KeyboardInterrupt
+    return done
+
+
 def cmd_reproduce(args) -> int:
     from ...fmus.build import ensure_fmus
+    from .animate import ending_note, report_section, result_motion
+    from .arm_motion import environment_from_json
     from .contact_report import contact_section
     from .report import draw_paper_figures, write_metrics, write_report
-    from .scenarios import ALL_SCENARIOS, build
+    from .scenarios import ALL_SCENARIOS
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)
@@ -253,19 +291,17 @@ def cmd_reproduce(args) -> int:
         if not args.quiet:
             print(f"FMUs: {Path(paths['plant']).parent}")
     t0 = time.perf_counter()
-    results, metrics, failed, builts = {}, {}, [], {}
-    for scenario in ALL_SCENARIOS:
-        built = builts[scenario.name] = build(scenario, overrides, args.backend, args.fmus)
-        # no set-up check: Figs. 8 and law (3) on C#2 are shown diverging on purpose
-        result, m = _execute(scenario.name, built, None, args, out, linear_check=False)
-        results[scenario.name], metrics[scenario.name] = result, m
-        if result.status == "failed":
-            failed.append(result)
+    names = [s.name for s in ALL_SCENARIOS]
+    done = _reproduce_all(names, overrides, args, out, args.jobs)
+    results = {n: d[0] for n, d in zip(names, done)}
+    metrics = {n: d[1] for n, d in zip(names, done)}
+    failed = [r for r in results.values() if r.status == "failed"]
     figures = draw_paper_figures(results, out)
     write_metrics(metrics, out)
-    from .animate import report_section
-    arms = report_section({name: _motion(name, built, results[name], metrics[name]["verdict"])
-                           for name, built in builts.items() if len(results[name])})
+    arms = report_section({
+        n: result_motion(r, p, title=n, note=ending_note(m["verdict"], r.t_end),
+                         environment=environment_from_json(env))
+        for n, (r, m, p, env) in zip(names, done) if len(r)})
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
@@ -290,5 +326,8 @@ def add_reproduce(sub) -> None:
         examples=["wavecosim reproduce --out out",
                   "wavecosim reproduce --out short --set stop=0.2"])
     rep.add_argument("--out", default="out", help="output folder (default: out)")
+    rep.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
+                     help="run the scenarios on N worker processes (default: one per core; 1: "
+                          "one after the other in this process)")
     add_run_options(rep, "override a parameter in every scenario")
     rep.set_defaults(func=cmd_reproduce)

@@ -350,3 +350,26 @@ def test_output_files_get_the_permissions_of_the_umask(tmp_path, umask):
     modes = {f.name: f.stat().st_mode & 0o777 for f in out.iterdir()}
     assert modes == dict.fromkeys(["fig7.csv", "fig7.json", "fig7.png", "fig7.arm.html"],
                                   0o666 & ~umask)
+
+
+def test_reproduce_on_worker_processes_equals_one_after_the_other(tmp_path, fmu_dir):
+    """reproduce --jobs 2 (its default here: one per core) and --jobs 1 write the same files
+    byte for byte: every run's CSV, JSON but its wall time, PNG and animation, the paper's
+    figures and metrics.csv (short stop time)."""
+    outs = {}
+    for jobs in ("1", "2"):
+        outs[jobs] = tmp_path / f"jobs{jobs}"
+        done = wavecosim("reproduce", "--out", outs[jobs], "--set", "stop=0.05", "--fmus",
+                         fmu_dir, "--jobs", jobs, "--quiet")
+        assert done.returncode == 0, done.stderr
+    names = sorted(p.name for p in outs["1"].iterdir() if p.name != "report.html")
+    assert names == sorted(p.name for p in outs["2"].iterdir() if p.name != "report.html")
+    assert len([n for n in names if n.endswith(".csv")]) == 1 + 23    # metrics.csv + 23 runs
+    for name in names:
+        a, b = (outs[j] / name for j in ("1", "2"))
+        if name.endswith(".json"):
+            ja, jb = json.loads(a.read_text()), json.loads(b.read_text())
+            ja.pop("wall_time"), jb.pop("wall_time")
+            assert ja == jb, name
+        else:
+            assert a.read_bytes() == b.read_bytes(), name
