@@ -6,6 +6,8 @@ sample's inputs and returns its outputs, and ``get_state``/``set_state``.
 
 from .compliance import ComplianceController
 from .joint import WaveJointController
+from .network import (LOSS_POLICIES, NETWORK_PARAMETERS, PASSIVITY_GUARD, PASSIVITY_MODES,
+                      NetworkChannel)
 from .parameters import (CONTROL_PARAMETERS, DESIGNS, LINK_PLACEMENTS, PLACEMENTS, delay_samples,
                          joint_indices)
 from .qbar import QbarConvergenceError, QuasiStaticEstimate
@@ -18,5 +20,6 @@ __all__ = [
     "DelayedReference", "LINK_PLACEMENTS", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
     "ReferenceController", "WaveJointController", "consistent_start", "delay_samples",
     "effective_stiffness", "from_waves", "joint_indices", "reference_law", "stored_energy",
-    "to_waves", "wave_power", "series_spring_offset",
+    "to_waves", "wave_power", "series_spring_offset", "LOSS_POLICIES", "NETWORK_PARAMETERS",
+    "NetworkChannel", "PASSIVITY_GUARD", "PASSIVITY_MODES",
 ]
