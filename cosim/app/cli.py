@@ -14,6 +14,7 @@ animate),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -66,6 +67,10 @@ def main(argv=None) -> int:
         warnings.formatwarning = lambda message, *a, **k: f"wavecosim: warning: {message}\n"
     try:
         return args.func(args)
+    except BrokenPipeError:       # the reader went away (`wavecosim scenarios | head`): quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())          # no second error when Python flushes
+        return 141                                     # 128 + SIGPIPE, as a shell tool would
     except (ParameterError, CosimError, BuildError, ValueError, OSError) as exc:
         if args.debug:
             raise

@@ -373,3 +373,16 @@ def test_reproduce_on_worker_processes_equals_one_after_the_other(tmp_path, fmu_
             assert ja == jb, name
         else:
             assert a.read_bytes() == b.read_bytes(), name
+
+
+def test_a_closed_pipe_ends_the_command_quietly(monkeypatch, capsys):
+    """`wavecosim scenarios | head -1`: when the reader has gone, the command stops with 141
+    (128 + SIGPIPE) and no error message, instead of "wavecosim: error: Broken pipe"."""
+    import io
+    from wavecosim.cosim.app.cli import main
+    r, w = os.pipe()
+    os.close(r)                                   # the reader is gone
+    out = io.TextIOWrapper(os.fdopen(w, "wb", buffering=0), write_through=True)
+    monkeypatch.setattr(sys, "stdout", out)
+    assert main(["scenarios"]) == 141
+    assert capsys.readouterr().err == ""
