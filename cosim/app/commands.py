@@ -213,7 +213,8 @@ def cmd_stability(args) -> int:
         print(f"{scenario.name}, linearized at the rest state at the {args.at} "
               f"({lin.size} states, h = {lin.step:g} s): {lin.verdict}\n"
               f"  spectral radius {lin.rho:.12g}"
-              + (f" ({lin.neutral_modes} neutral mode(s) set aside: {lin.rho_modes:.12g})"
+              + (f" ({lin.neutral_modes} neutral mode(s), |lambda| = 1, set aside; of the "
+                 f"others: {lin.rho_modes:.12g})"
                  if lin.neutral_modes else "")
               + f"\n  growth rate {lin.growth_rate:.6g} 1/s, dominant frequency "
               f"{lin.frequency:.6g} Hz")
