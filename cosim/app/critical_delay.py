@@ -19,13 +19,12 @@ executor (:mod:`.executors`), one run of each at a time.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, Generator, Mapping, Sequence
 
 from ...controllers import LINK_PLACEMENTS as PLACEMENTS
 from .executors import executor as make_executor, fmu_paths
-from .grid import clean
+from .grid import clean, sample_range
 from .sweep import run_points
 
 __all__ = ["critical_delay", "describe_searches", "DelaySearch", "Threshold", "PLACEMENTS",
@@ -198,8 +197,6 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
     scen = find_scenario(scenario)
     fixed = dict(fixed or {})
     lo, hi = map(float, between)
-    if not (0.0 <= lo <= hi):
-        raise ValueError(f"--between {lo:g}:{hi:g}: expected 0 <= lo <= hi (seconds)")
     if "T_d" in fixed:
         raise ValueError("T_d is what critical-delay searches: do not --set it")
     placements = _placements(scen, placements, fixed)
@@ -207,10 +204,7 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
         fixed["stop"] = max(float(resolve_parameters(scen, fixed)["stop"]), LONG_STOP)
     params = resolve_parameters(scen, fixed)
     dt = float(params["dt"])
-    n_lo, n_hi = math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
-    if n_lo > n_hi:
-        raise ValueError(f"--between {lo:g}:{hi:g} holds no whole number of samples of "
-                         f"dt = {dt:g} s")
+    n_lo, n_hi = sample_range(lo, hi, dt)
     executor = make_executor(workers, scheduler)
     paths = fmu_paths(params, fmu_dir)
     linearized = dict(linearized or {})

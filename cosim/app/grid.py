@@ -21,7 +21,7 @@ from typing import Any, Callable, Mapping, Sequence
 from ...parameters import ParameterError, ParameterSet, whole_multiple
 from .options import parse_value
 
-__all__ = ["Linspace", "parse_grid", "grid_points", "point_key", "point_key_value", "clean",
+__all__ = ["sample_range", "Linspace", "parse_grid", "grid_points", "point_key", "point_key_value", "clean",
            "check_axes", "check_whole_samples", "fitting_counts", "SAMPLE_PERIOD"]
 
 #: The declared sample period of every controller (``CONTROL_PARAMETERS``): what a delay must
@@ -29,6 +29,24 @@ __all__ = ["Linspace", "parse_grid", "grid_points", "point_key", "point_key_valu
 SAMPLE_PERIOD = "dt"
 
 _SHOWN = 3   # offending values named in a refusal
+
+
+def sample_range(lo: float, hi: float, dt: float) -> tuple[int, int]:
+    """The whole numbers of samples ``dt`` from ``lo`` to ``hi`` (seconds, both included) as
+    ``(first, last)`` counts.
+
+    Raises
+    ------
+    ValueError
+        Naming the range (``--between LO:HI``): not ``0 <= lo <= hi``, or no whole sample in it.
+    """
+    if not (0.0 <= lo <= hi):
+        raise ValueError(f"--between {lo:g}:{hi:g}: expected 0 <= lo <= hi (seconds)")
+    n_lo, n_hi = math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
+    if n_lo > n_hi:
+        raise ValueError(f"--between {lo:g}:{hi:g} holds no whole number of samples of "
+                         f"dt = {dt:g} s")
+    return n_lo, n_hi
 
 
 def clean(x: float) -> float:

@@ -10,7 +10,6 @@ parameters (e.g. a `K_c` too weak for q2bar) is reported with the reason, not lo
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,7 +17,7 @@ from typing import Any
 from ...parameters import ParameterError
 from ..errors import CosimError
 from ..linearize import LinearizationError
-from .grid import clean
+from .grid import clean, sample_range
 from .scenarios import find_scenario, resolve_parameters
 from .stability import unstable_mode_count
 
@@ -86,7 +85,7 @@ def _range(scenario: str, placement: str | None, lo: float, hi: float, fixed) ->
     if placement is not None:
         base["placement"] = placement
     dt = resolve_parameters(scen, base)["dt"]
-    return scen, base, dt, math.ceil(lo / dt - 1e-9), math.floor(hi / dt + 1e-9)
+    return (scen, base, dt, *sample_range(lo, hi, dt))
 
 
 def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,

@@ -180,3 +180,15 @@ def test_run_warns_at_set_up_when_the_linearization_about_the_start_grows(tmp_pa
     assert checks["off"] is None and "warning" not in errs["off"]
     assert not checks["long"]["checked"] and checks["long"]["state_size"] > LINEAR_CHECK_LIMIT
     assert f"> {LINEAR_CHECK_LIMIT}" in checks["long"]["skipped"] and "warning" not in errs["long"]
+
+
+@pytest.mark.parametrize("between, message", [
+    ("0.00001:0.00002", "--between 1e-05:2e-05 holds no whole number of samples of dt = 0.0001 s"),
+    ("0.003:0.001", "--between 0.003:0.001: expected 0 <= lo <= hi (seconds)")])
+def test_critical_delay_refuses_a_range_without_a_sample_in_one_line(between, message, capsys):
+    """A delay range with no whole sample in it, or reversed, is refused before anything runs
+    (the linearized scan too: it used to fail with an IndexError), exit 2, one line."""
+    assert main(["critical-delay", "fig8", "--placement", "law_on_c1", "--between", between,
+                 "--linear-only", "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"wavecosim: error: {message}\n"
