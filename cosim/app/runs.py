@@ -13,7 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from .options import add_checkpoint_options, add_command, add_run_options, parse_overrides
+from .options import (add_checkpoint_options, add_command, add_run_options, parse_overrides,
+                      positive)
 
 __all__ = ["add_run", "add_reproduce", "versions"]
 
@@ -326,7 +327,8 @@ def add_reproduce(sub) -> None:
         examples=["wavecosim reproduce --out out",
                   "wavecosim reproduce --out short --set stop=0.2"])
     rep.add_argument("--out", default="out", help="output folder (default: out)")
-    rep.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
+    rep.add_argument("--jobs", type=positive(int, "a number of processes"),
+                     default=os.cpu_count() or 1, metavar="N",
                      help="run the scenarios on N worker processes (default: one per core; 1: "
                           "one after the other in this process)")
     add_run_options(rep, "override a parameter in every scenario")

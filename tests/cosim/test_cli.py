@@ -386,3 +386,11 @@ def test_a_closed_pipe_ends_the_command_quietly(monkeypatch, capsys):
     monkeypatch.setattr(sys, "stdout", out)
     assert main(["scenarios"]) == 141
     assert capsys.readouterr().err == ""
+
+
+def test_reproduce_refuses_a_number_of_jobs_below_one(tmp_path):
+    """reproduce --jobs 0: exit 2, naming the option and what it expects; nothing written."""
+    out = wavecosim("reproduce", "--jobs", "0", "--out", tmp_path / "out")
+    assert out.returncode == 2
+    assert "argument --jobs: expected a number of processes > 0, got '0'" in out.stderr
+    assert not (tmp_path / "out").exists()
