@@ -27,8 +27,8 @@ from .executors import executor as make_executor, fmu_paths
 from .grid import clean, sample_range
 from .sweep import run_points
 
-__all__ = ["critical_delay", "describe_searches", "DelaySearch", "Threshold", "PLACEMENTS",
-           "run_class", "LONG_STOP"]
+__all__ = ["critical_delay", "search_placements", "describe_searches", "DelaySearch",
+           "Threshold", "PLACEMENTS", "run_class", "LONG_STOP"]
 
 #: The shortest run, s, unless ``--set stop=`` says otherwise: a run of a few tenths of a
 #: second (fig8 stops at 0.5 s) neither tells a slow decay from a limit cycle nor sees a
@@ -197,9 +197,7 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
     scen = find_scenario(scenario)
     fixed = dict(fixed or {})
     lo, hi = map(float, between)
-    if "T_d" in fixed:
-        raise ValueError("T_d is what critical-delay searches: do not --set it")
-    placements = _placements(scen, placements, fixed)
+    placements = search_placements(scen, placements, fixed)
     if "stop" not in fixed:
         fixed["stop"] = max(float(resolve_parameters(scen, fixed)["stop"]), LONG_STOP)
     params = resolve_parameters(scen, fixed)
@@ -220,9 +218,13 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
     return searches
 
 
-def _placements(scen, placements: Sequence[str] | None, fixed: Mapping[str, Any]) -> list:
+def search_placements(scen, placements: Sequence[str] | None,
+                      fixed: Mapping[str, Any]) -> list:
     """The placements to search: ``[None]`` for a wave scenario, else those given (all by
-    default), each checked."""
+    default), each checked; ``T_d`` and ``placement`` in ``fixed`` refused (the search sets
+    them). Raises ValueError naming the offender."""
+    if "T_d" in fixed:
+        raise ValueError("T_d is what critical-delay searches: do not --set it")
     if scen.kind == "wave":
         if placements and list(placements) != list(PLACEMENTS):
             raise ValueError(f"{scen.name} is a wave-variable scenario: --placement applies to "

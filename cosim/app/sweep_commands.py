@@ -66,13 +66,14 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_critical_delay(args) -> int:
-    from .critical_delay import critical_delay, describe_searches
+    from .critical_delay import critical_delay, describe_searches, search_placements
     from .sweep import jsonable
     from .linear_scan import linear_scans
     from .scenarios import find_scenario
     scen = find_scenario(args.scenario)
-    placements = args.placement or (None if scen.kind == "wave" else PLACEMENTS)
     fixed = parse_overrides(args.set)
+    checked = search_placements(scen, args.placement, fixed)     # before anything runs
+    placements = None if scen.kind == "wave" else checked
     lo, hi = args.between
     if args.linear_only and args.runs_only:
         raise ValueError("--linear-only and --runs-only exclude each other")
@@ -83,8 +84,8 @@ def _cmd_critical_delay(args) -> int:
             workers = os.cpu_count() or 1
             workers = 0 if workers == 1 else workers
         t0 = time.perf_counter()
-        scans = linear_scans(scen.name, placements if placements is not None else [None], lo, hi,
-                             fixed=fixed, workers=workers, scheduler=args.scheduler)
+        scans = linear_scans(scen.name, checked, lo, hi, fixed=fixed, workers=workers,
+                             scheduler=args.scheduler)
         scan_time = time.perf_counter() - t0
     searches, elapsed = [], 0.0
     if not args.linear_only:

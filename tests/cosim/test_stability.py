@@ -192,3 +192,17 @@ def test_critical_delay_refuses_a_range_without_a_sample_in_one_line(between, me
                  "--linear-only", "--workers", "0"]) == 2
     err = capsys.readouterr().err
     assert err == f"wavecosim: error: {message}\n"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["fig13", "--placement", "law_on_c1"],
+     "wave-no-virtual-inertia is a wave-variable scenario: --placement applies to the reference "
+     "law (3) only"),
+    (["fig8", "--set", "T_d=0.003"], "T_d is what critical-delay searches: do not --set it"),
+    (["fig8", "--set", "placement=cross"], "give the placement with --placement, not --set")])
+def test_critical_delay_refuses_what_it_sets_itself_before_the_scan(args, message, capsys):
+    """With --linear-only too (the scan runs first), a placement for a wave scenario, a --set
+    T_d or a --set placement is refused in one line, exit 2, nothing computed."""
+    assert main(["critical-delay", *args, "--between", "0:0.001", "--linear-only",
+                 "--workers", "0"]) == 2
+    assert capsys.readouterr().err == f"wavecosim: error: {message}\n"
