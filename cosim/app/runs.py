@@ -158,7 +158,9 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
         draw = draw_contact_run if is_contact_run(result) else draw_run
         written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
         from .animate import write_html
-        written.append(write_html([_motion(name, built, result, verdict["verdict"])],
+        written.append(write_html([_motion(name, built.parameters,
+                                           built.summary().get("environment"), result,
+                                           verdict["verdict"])],
                                   out / f"{name}.arm.html",
                                   title=f"{name}: {built.scenario.title}"))
     if interrupted is not None:
@@ -174,14 +176,13 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     return result, metrics
 
 
-def _motion(name: str, built, result, verdict: str | None):
-    """The arm's motion in a run of a named scenario, for its animation; the environment is
-    the one its summary declares (`arm_motion.environment_from_json`), if any."""
+def _motion(name: str, parameters, environment, result, verdict: str | None):
+    """The arm's motion in a run of a named scenario, for its animation; ``environment`` as
+    its summary declares it (`arm_motion.environment_from_json`), None for none."""
     from .animate import ending_note, result_motion
     from .arm_motion import environment_from_json
-    return result_motion(result, built.parameters, title=name,
-                         note=ending_note(verdict, result.t_end),
-                         environment=environment_from_json(built.summary().get("environment")))
+    return result_motion(result, parameters, title=name, note=ending_note(verdict, result.t_end),
+                         environment=environment_from_json(environment))
 
 
 def _failed(result) -> int:
@@ -263,7 +264,11 @@ def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
     than one (the runs are independent; each writes its own files)."""
     call = lambda name: (name, overrides, args.backend, args.fmus, str(out), args.quiet)
     if jobs <= 1:
-        done = [_reproduce_one(*call(n)) for n in names]
+        done = []
+        for n in names:                       # Ctrl-C ends the whole command, as in a worker
+            done.append(_reproduce_one(*call(n)))
+            if done[-1] is None:
+                break
     else:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -279,8 +284,7 @@ def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
 
 def cmd_reproduce(args) -> int:
     from ...fmus.build import ensure_fmus
-    from .animate import ending_note, report_section, result_motion
-    from .arm_motion import environment_from_json
+    from .animate import report_section
     from .contact_report import contact_section
     from .report import draw_paper_figures, write_metrics, write_report
     from .scenarios import ALL_SCENARIOS
@@ -299,10 +303,8 @@ def cmd_reproduce(args) -> int:
     failed = [r for r in results.values() if r.status == "failed"]
     figures = draw_paper_figures(results, out)
     write_metrics(metrics, out)
-    arms = report_section({
-        n: result_motion(r, p, title=n, note=ending_note(m["verdict"], r.t_end),
-                         environment=environment_from_json(env))
-        for n, (r, m, p, env) in zip(names, done) if len(r)})
+    arms = report_section({n: _motion(n, p, env, r, m["verdict"])
+                           for n, (r, m, p, env) in zip(names, done) if len(r)})
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}

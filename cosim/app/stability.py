@@ -87,18 +87,19 @@ def _settled_state(scenario: Scenario, overrides: dict, backend: str, fmu_dir, p
 def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir, near=None):
     """``(map, guess of its rest state)`` for a linearization ``at``; the map's execution is
     finished on leaving. ``near`` = ``(rest state, layout)`` of a linearization of the same
-    scenario with other delays: its rest state carried over is the guess (`carry_rest`: a
-    rest state does not depend on the delays), when the layouts allow."""
+    scenario with other delays: its rest state carried over is the guess (`carry_rest`: law
+    (3)'s rest state does not depend on the delays, the wave loop's moves slightly), when the
+    layouts allow."""
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
     overrides = _map_overrides(scenario, dict(overrides or {}), at)
     phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
     try:
         x0 = None if near is None else carry_rest(near[0], near[1], phi.layout)
+        if x0 is None and at == "target" and has_environment(
+                resolve_parameters(scenario, overrides)):
+            x0 = _settled_state(scenario, overrides, backend, fmu_dir, phi)
         if x0 is None:
             x0 = _guess_state(scenario, overrides, at, backend, fmu_dir)
-            if at == "target" and has_environment(resolve_parameters(scenario, overrides)):
-                settled = _settled_state(scenario, overrides, backend, fmu_dir, phi)
-                x0 = x0 if settled is None else settled
         yield phi, x0
     finally:
         phi.finish()
@@ -127,7 +128,7 @@ def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] |
     0 where it converges. Cheaper than the spectrum for long delays.
 
     Returns the count and ``(rest state, layout)``, which a scan passes on as ``near`` to the
-    next delay (the rest state is the same: Newton then starts at it, see `_at_rest`).
+    next delay (Newton then starts at it, see `_at_rest`).
     """
     with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
         x = rest_state(phi, x0)
