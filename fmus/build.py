@@ -43,9 +43,10 @@ DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
 _NATIVE = Path(__file__).resolve().parent / "native"
 
-#: FMU binaries: wavecosim's FMI shell compiled for linux64 (pythonfmu's for other platforms),
-#: or pythonfmu's everywhere.
-SHELLS = ("native", "pythonfmu")
+#: FMU binaries: wavecosim's FMI shell over the Python core compiled for linux64 (pythonfmu's
+#: for other platforms), pythonfmu's everywhere, or the compiled blocks behind wavecosim's shell
+#: for compiled blocks (linux64 only, no Python at run time: `fmus.compiled`).
+SHELLS = ("native", "pythonfmu", "compiled")
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path, module: str
 def source_hash() -> str:
     """Hash of everything that goes into an FMU: a built FMU with another hash is stale."""
     h = hashlib.sha256(_TEMPLATE.encode() + _PRIVATE_INIT.encode())
-    for f in _source_files() + sorted(_NATIVE.glob("*.[ch]")):
+    for f in _source_files() + sorted(_NATIVE.glob("*.[ch]")) + sorted(_NATIVE.glob("model/*.[ch]")):
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
@@ -299,9 +300,10 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         Number of signals through the delay-line FMU.
     kinds : sequence of str, optional
         Build only these block kinds.
-    shell : {"native", "pythonfmu"}
-        The linux64 binary: wavecosim's FMI shell (compiled here; needs a C compiler and the
-        Python headers) or pythonfmu's generic one.
+    shell : {"native", "pythonfmu", "compiled"}
+        The binary: wavecosim's FMI shell over the Python core (linux64, compiled here; needs a
+        C compiler and the Python headers), pythonfmu's generic one, or the compiled flavour
+        (the equations in C, no Python at run time; linux64 only; needs a C compiler).
     """
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
@@ -315,8 +317,13 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         package = private_package(config["source_hash"])
         (tmp / BUILD_CONFIG).write_text(json.dumps(config, indent=1))
         files = [_copy_core(tmp, package), tmp / BUILD_CONFIG]
-        return {spec.kind: _build_fmu(spec, out, tmp, package, files, config)
-                for spec in FMUS if kinds is None or spec.kind in kinds}
+        specs = [spec for spec in FMUS if kinds is None or spec.kind in kinds]
+        objects = None
+        if shell == "compiled":
+            from .compiled import compile_objects
+            objects = compile_objects(tmp / "objects", [spec.kind for spec in specs])
+        return {spec.kind: _build_fmu(spec, out, tmp, package, files, config, objects)
+                for spec in specs}
 
 
 def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, shell: str) -> dict:
@@ -338,15 +345,18 @@ def _description(spec: FmuSpec, config: dict) -> str:
     return (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
             f"Structure: {config['n_links']} links, C#2 joints {config['c2_joints']}"
             + (f", {config['delay_size']} signals" if spec.kind == "delay" else "")
-            + (". linux64: runs in any FMI host (the host's Python, else an "
-               "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
-               if config["shell"] == "native" else
-               ". Runs in any host that provides Python >= 3.11")
-            + " (standard library only); the core travels in resources/.")
+            + (". linux64 only, compiled C (the equations of the Python core, operation for "
+               "operation): runs in any FMI host, no Python needed."
+               if config["shell"] == "compiled" else
+               (". linux64: runs in any FMI host (the host's Python, else an "
+                "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
+                if config["shell"] == "native" else
+                ". Runs in any host that provides Python >= 3.11")
+               + " (standard library only); the core travels in resources/."))
 
 
 def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Path],
-               config: dict) -> Path:
+               config: dict, objects=None) -> Path:
     """Build one FMU into ``out`` (atomically: never a half-written FMU under its name)."""
     module = f"{package}_{spec.kind}"
     script = tmp / f"{module}.py"
@@ -358,6 +368,9 @@ def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Pa
         _build_one(script, building, files)
         if config["shell"] == "native":
             _install_native_shell(building, spec, tmp, module)
+        elif config["shell"] == "compiled":
+            from .compiled import install_compiled
+            install_compiled(building, spec.kind, spec.class_name, tmp, objects, config)
     return target
 
 
