@@ -132,6 +132,7 @@ void wc_arm_mass_matrix(const wc_arm *arm, const double *q, double *M)
 {
     int n = arm->n;
     double c[WC_MAX_LINKS], s[WC_MAX_LINKS];
+    if (n < 1) return;                   /* wc_arm_init refuses it (keeps gcc's flow clear) */
     wc_arm_trig(arm, q, c, s);
     abs_inertia(arm, c, s, M);
     /* column suffix sums, then row suffix sums */
@@ -248,6 +249,7 @@ double wc_arm_kinetic_energy(const wc_arm *arm, const double *q, const double *q
 {
     int n = arm->n;
     double c[WC_MAX_LINKS], s[WC_MAX_LINKS], ad[WC_MAX_LINKS], A[WC_MAX_LINKS * WC_MAX_LINKS];
+    if (n < 1) return 0.0;               /* wc_arm_init refuses it (keeps gcc's flow clear) */
     wc_arm_trig(arm, q, c, s);
     abs_inertia(arm, c, s, A);
     double acc = 0.0;
@@ -324,7 +326,7 @@ void wc_arm_forward_dynamics_n(const wc_arm *arm, const double *q, const double 
     int n = arm->n;
     double c[WC_MAX_LINKS], s[WC_MAX_LINKS], w2[WC_MAX_LINKS], rhs[WC_MAX_LINKS];
     double y[WC_MAX_LINKS], L[WC_MAX_LINKS][WC_MAX_LINKS];
-    if (n < 1) return;                   /* wc_arm_init refuses it; keeps y[0] defined */
+    if (n < 1) return;                   /* wc_arm_init refuses it (keeps gcc's flow clear) */
     wc_arm_trig(arm, q, c, s);
     /* right-hand side in absolute coordinates: Q - s - G, Q = S^-T tau */
     abs_speed2(n, qd, w2);

@@ -1,0 +1,111 @@
+/* C port of the shared rules of fmus/block.py (see block.h). */
+#include "block.h"
+
+#include <math.h>
+#include <stdio.h>
+
+#include "parameters.h"
+#include "pyfmt.h"
+
+void wc_joint_names(const char *prefix, const int *joints, int n, wc_name *out)
+{
+    for (int i = 0; i < n; i++) snprintf(out[i], WC_NAME_MAX, "%s[%d]", prefix, joints[i] + 1);
+}
+
+int wc_check_inputs(const char *kind, int n, const double *u, const wc_name *names,
+                    wc_error *err)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(u[i])) {
+            char v[40];
+            wc_py_repr(u[i], v, sizeof v);
+            return wc_fail(err, "%s: input %s = %s is not finite", kind, names[i], v);
+        }
+    return 0;
+}
+
+int wc_samples_per_step(double h, double dt, const char *who, long long *n, wc_error *err)
+{
+    double k, ratio;
+    int whole = wc_whole_multiple(h, dt, &k, &ratio, err);
+    if (whole < 0) return -1;
+    if (!whole || k < 1)
+        return wc_fail(err, "%s is sampled every dt = %g s: a communication step of %g s is "
+                       "not a whole number of samples (%.6g)", who, dt, h, ratio);
+    *n = (long long)k;
+    return 0;
+}
+
+void wc_sampled_init(wc_sampled *s, double dt)
+{
+    s->dt = dt;
+    s->h = NAN;
+    s->n = 1;
+}
+
+int wc_sampled_check(wc_sampled *s, const char *kind, double h, int n_in, const double *u,
+                     const wc_name *names, long long *n, wc_error *err)
+{
+    if (wc_check_inputs(kind, n_in, u, names, err)) return -1;
+    if (h != s->h) {            /* the step rarely changes: check it once */
+        if (wc_samples_per_step(h, s->dt, kind, &s->n, err)) return -1;
+        s->h = h;
+    }
+    *n = s->n;
+    return 0;
+}
+
+int wc_need_real(const wc_params *p, const char *kind, const char *name, double *out,
+                 wc_error *err)
+{
+    if (wc_param_real(p, name, out) == 0) return 0;
+    return wc_fail(err, "%s: parameter %s (a real) is missing", kind, name);
+}
+
+int wc_need_int(const wc_params *p, const char *kind, const char *name, int *out,
+                wc_error *err)
+{
+    if (wc_param_int(p, name, out) == 0) return 0;
+    return wc_fail(err, "%s: parameter %s (an integer) is missing", kind, name);
+}
+
+int wc_need_vector(const wc_params *p, const char *kind, const char *name, int n, double *out,
+                   wc_error *err)
+{
+    int got = wc_param_vector(p, name, out, n);
+    if (got == n) return 0;
+    return wc_fail(err, "%s: parameter %s has %d values (%s[1]...), expected %d", kind, name,
+                   got, name, n);
+}
+
+const char *wc_need_string(const wc_params *p, const char *kind, const char *name,
+                           wc_error *err)
+{
+    const char *s = wc_param_string(p, name);
+    if (!s) wc_fail(err, "%s: parameter %s (a string) is missing", kind, name);
+    return s;
+}
+
+int wc_read_robot(const wc_params *p, const char *kind, wc_robot *r, wc_error *err)
+{
+    if (wc_need_int(p, kind, "n_links", &r->n, err)) return -1;
+    if (r->n < 1 || r->n > WC_MAX_LINKS)
+        return wc_fail(err, "%s: the arm has %d links; the native model takes 1 to %d", kind,
+                       r->n, WC_MAX_LINKS);
+    if (wc_need_vector(p, kind, "l", r->n, r->l, err)
+        || wc_need_vector(p, kind, "m", r->n, r->m, err)
+        || wc_need_real(p, kind, "g0", &r->g0, err)
+        || wc_need_vector(p, kind, "q0", r->n, r->q0, err)
+        || wc_need_real(p, kind, "dt", &r->dt, err))
+        return -1;
+    return 0;
+}
+
+int wc_read_joints(const wc_params *p, const char *kind, int n, int *c1, int *n1, int *c2,
+                   int *n2, wc_error *err)
+{
+    int joints[WC_MAX_LINKS + 1];
+    int count = wc_param_ints(p, "c2_joints", joints, WC_MAX_LINKS + 1);
+    if (count < 1) return wc_fail(err, "%s: parameter c2_joints[1] (an integer) is missing", kind);
+    return wc_joint_indices(joints, count, n, c1, n1, c2, n2, err);
+}

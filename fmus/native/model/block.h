@@ -1,0 +1,63 @@
+/* C port of the rules of fmus/block.py every block shares: Block.check_inputs, samples_per_step
+ * and SampledBlock's step rule (h = n dt), plus reading a block's parameters from wc_params
+ * (the shell has checked their ranges; a missing one is an error naming it). */
+#ifndef WC_BLOCK_RULES_H
+#define WC_BLOCK_RULES_H
+
+#include "arm.h"
+#include "wc_block.h"
+
+/* longest signal name ("qv_dot[12]", "e_fig.phi") */
+#define WC_NAME_MAX 24
+
+typedef char wc_name[WC_NAME_MAX];
+
+/* joint_names(prefix, joints): "prefix[j+1]" for 0-based joints */
+void wc_joint_names(const char *prefix, const int *joints, int n, wc_name *out);
+
+/* Block.check_inputs: -1 naming the first non-finite input ("c1: input v_v[1] = nan is not
+ * finite") */
+int wc_check_inputs(const char *kind, int n, const double *u, const wc_name *names,
+                    wc_error *err);
+
+/* samples_per_step(h, dt, who): the whole number of samples of dt in h (>= 1), or -1 with the
+ * Python's message */
+int wc_samples_per_step(double h, double dt, const char *who, long long *n, wc_error *err);
+
+/* SampledBlock: a discrete controller; a step of h = n dt runs n samples with the inputs held */
+typedef struct {
+    double dt;
+    double h;           /* the step size last checked (SampledBlock._h), NaN before */
+    long long n;        /* its number of samples (SampledBlock._n) */
+} wc_sampled;
+
+void wc_sampled_init(wc_sampled *s, double dt);
+/* SampledBlock.step's checks: inputs, then h (checked once per new h); *n samples to run */
+int wc_sampled_check(wc_sampled *s, const char *kind, double h, int n_in, const double *u,
+                     const wc_name *names, long long *n, wc_error *err);
+
+/* parameters by FMU variable name: 0, or -1 with "<kind>: parameter <name> is missing" (or
+ * "has k values, expected n") */
+int wc_need_real(const wc_params *p, const char *kind, const char *name, double *out,
+                 wc_error *err);
+int wc_need_int(const wc_params *p, const char *kind, const char *name, int *out,
+                wc_error *err);
+int wc_need_vector(const wc_params *p, const char *kind, const char *name, int n, double *out,
+                   wc_error *err);
+const char *wc_need_string(const wc_params *p, const char *kind, const char *name,
+                           wc_error *err);
+
+/* the robot's parameters every controller block takes (fmus/block.py ROBOT: l, m, g0, q0, dt,
+ * with the number of links n_links): for a controller, l and m are its model of the robot */
+typedef struct {
+    int n;
+    double l[WC_MAX_LINKS], m[WC_MAX_LINKS], g0, q0[WC_MAX_LINKS], dt;
+} wc_robot;
+
+int wc_read_robot(const wc_params *p, const char *kind, wc_robot *r, wc_error *err);
+
+/* c2_joints[1..] and joint_indices: C#1's and C#2's 0-based joints of an n-link arm */
+int wc_read_joints(const wc_params *p, const char *kind, int n, int *c1, int *n1, int *c2,
+                   int *n2, wc_error *err);
+
+#endif

@@ -1,0 +1,165 @@
+/* C port of ComplianceBlock (fmus/blocks.py): C#1, Section V or VI (parameter design).
+ *
+ * Inputs q[j], qd[j] of C#1's joints and the received wave v_v[i]; outputs tau[j], u_v[i],
+ * qv[i], qv_dot[i], q2bar[i], tau_v2[i], e_fig.x|y|phi, e_ctrl.x|y|phi, P_port. Starts at the
+ * consistent equilibrium of q0. The state is ComplianceController.get_state as doubles.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "block.h"
+#include "compliance.h"
+#include "start.h"
+#include "task.h"
+
+#define KIND "c1"
+
+typedef struct {
+    wc_block base;
+    wc_sampled sampled;
+    wc_robot robot;
+    wc_arm model;
+    int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
+    wc_start start;
+    double r_d[3], T_d, Kd[3], Dd[3], b, K, M_v, qbar_tol;
+    int design, qbar_max_iter;
+    wc_compliance core;
+    wc_name names[3 * WC_MAX_LINKS];
+    double u_start[3 * WC_MAX_LINKS];
+    double u[3 * WC_MAX_LINKS], y[6 * WC_MAX_LINKS + 7];
+} c1_block;
+
+static void outputs(c1_block *k)
+{
+    const wc_compliance *c = &k->core;
+    int n1 = k->n1, n2 = k->n2;
+    double *y = k->y;
+    memcpy(y, c->tau, sizeof(double) * (size_t)n1);
+    y += n1;
+    const double *parts[] = {c->u, c->qv_used, c->qv_dot_used, c->q2bar, c->tau_v2};
+    for (int i = 0; i < 5; i++) {
+        memcpy(y, parts[i], sizeof(double) * (size_t)n2);
+        y += n2;
+    }
+    memcpy(y, c->e_fig, sizeof c->e_fig);
+    memcpy(y + 3, c->e_ctrl, sizeof c->e_ctrl);
+    y[6] = c->power;
+}
+
+/* ComplianceBlock.reset: a new controller at the consistent start, the inputs at their start */
+static int restart(c1_block *k, wc_error *err)
+{
+    const wc_start *cs = &k->start;
+    if (wc_compliance_init(&k->core, &k->model, k->c1, k->n1, k->c2, k->n2, k->design, k->Kd,
+                           k->Dd, k->r_d, k->b, k->T_d, k->K, k->M_v, k->robot.dt, cs->qv,
+                           NULL, cs->tau1, cs->u_v, NULL, k->qbar_tol, k->qbar_max_iter, err))
+        return -1;
+    memcpy(k->u, k->u_start, sizeof(double) * (size_t)k->base.n_in);
+    outputs(k);
+    return 0;
+}
+
+static wc_block *create(const wc_params *p, wc_error *err)
+{
+    c1_block *k = calloc(1, sizeof *k);
+    if (!k) {
+        wc_fail(err, KIND ": out of memory");
+        return NULL;
+    }
+    wc_robot *r = &k->robot;
+    const char *design;
+    if (wc_read_robot(p, KIND, r, err)
+        || wc_arm_init(&k->model, r->n, r->l, r->m, r->g0, err)
+        || wc_read_joints(p, KIND, r->n, k->c1, &k->n1, k->c2, &k->n2, err)
+        || wc_need_real(p, KIND, "T_d", &k->T_d, err)
+        || wc_need_vector(p, KIND, "Kd", 3, k->Kd, err)
+        || wc_need_vector(p, KIND, "Dd", 3, k->Dd, err)
+        || wc_need_real(p, KIND, "b", &k->b, err) || wc_need_real(p, KIND, "K", &k->K, err)
+        || wc_need_real(p, KIND, "M_v", &k->M_v, err)
+        || wc_need_real(p, KIND, "qbar_tol", &k->qbar_tol, err)
+        || wc_need_int(p, KIND, "qbar_max_iter", &k->qbar_max_iter, err)
+        || !(design = wc_need_string(p, KIND, "design", err))
+        || wc_design(design, &k->design, err))
+        goto fail;
+    double r_step[3], pose0[3];
+    if (wc_need_vector(p, KIND, "r_step", 3, r_step, err)) goto fail;
+    int n1 = k->n1, n2 = k->n2;
+    wc_consistent_start(&k->model, r->q0, k->c1, n1, k->c2, n2, k->b, k->K, k->T_d, r->dt,
+                        &k->start);
+    wc_arm_forward_kinematics(&k->model, r->q0, pose0);
+    wc_target_pose(pose0, r_step, k->r_d);
+    wc_joint_names("q", k->c1, n1, k->names);
+    wc_joint_names("qd", k->c1, n1, k->names + n1);
+    wc_joint_names("v_v", k->c2, n2, k->names + 2 * n1);
+    for (int i = 0; i < n1; i++) {
+        k->u_start[i] = r->q0[k->c1[i]];
+        k->u_start[n1 + i] = 0.0;
+    }
+    memcpy(k->u_start + 2 * n1, k->start.v_2, sizeof(double) * (size_t)n2);
+    k->base.type = &wc_c1_type;
+    k->base.n_in = 2 * n1 + n2;
+    k->base.n_out = n1 + 5 * n2 + 7;
+    k->base.u = k->u;
+    k->base.y = k->y;
+    wc_sampled_init(&k->sampled, r->dt);
+    if (restart(k, err)) goto fail;
+    return &k->base;
+fail:
+    free(k);
+    return NULL;
+}
+
+static void destroy(wc_block *b) { free(b); }
+
+static void reset(wc_block *b)
+{
+    wc_error ignored;
+    restart((c1_block *)b, &ignored);     /* it succeeded at create: it cannot fail now */
+}
+
+static int initialize(wc_block *b, wc_error *err)
+{
+    (void)b;
+    (void)err;
+    return 0;
+}
+
+static int step(wc_block *b, double h, wc_error *err)
+{
+    c1_block *k = (c1_block *)b;
+    long long n;
+    if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
+    int n1 = k->n1, rc = 0;
+    for (long long i = 0; i < n && rc == 0; i++)
+        rc = wc_compliance_step(&k->core, k->u, k->u + n1, k->u + 2 * n1, err);
+    outputs(k);
+    return rc;
+}
+
+static size_t state_size(const wc_block *b)
+{
+    return sizeof(double) * (size_t)wc_compliance_state_size(&((const c1_block *)b)->core);
+}
+
+/* through a local copy: the shell's buffer need not be aligned for doubles */
+static void get_state(const wc_block *b, void *buf)
+{
+    const wc_compliance *c = &((const c1_block *)b)->core;
+    double s[8 * WC_MAX_LINKS + 7];
+    wc_compliance_get_state(c, s);
+    memcpy(buf, s, sizeof(double) * (size_t)wc_compliance_state_size(c));
+}
+
+static int set_state(wc_block *b, const void *buf, wc_error *err)
+{
+    (void)err;
+    c1_block *k = (c1_block *)b;
+    double s[8 * WC_MAX_LINKS + 7];
+    memcpy(s, buf, sizeof(double) * (size_t)wc_compliance_state_size(&k->core));
+    wc_compliance_set_state(&k->core, s);
+    outputs(k);
+    return 0;
+}
+
+const wc_block_type wc_c1_type = {"c1", "sampled", create, destroy, reset, initialize, step,
+                                  state_size, get_state, set_state};

@@ -1,0 +1,283 @@
+/* C port of controllers/compliance.py (ComplianceController, solve_small). */
+#include "compliance.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "wave.h"
+
+#define COPY(dst, src, n) memcpy((dst), (src), sizeof(double) * (size_t)(n))
+
+void wc_solve_small(int n, const double *A, const double *y, double *x)
+{
+    if (n < 1) return;
+    if (n == 1) {
+        x[0] = y[0] / A[0];
+        return;
+    }
+    double M[WC_MAX_LINKS][WC_MAX_LINKS + 1], tmp[WC_MAX_LINKS + 1];
+    for (int i = 0; i < n; i++) {
+        COPY(M[i], &A[i * n], n);
+        M[i][n] = y[i];
+    }
+    for (int c = 0; c < n; c++) {
+        int p = c;               /* max(range(c, n), key=abs): the first largest */
+        for (int r = c + 1; r < n; r++)
+            if (fabs(M[r][c]) > fabs(M[p][c])) p = r;
+        if (p != c) {
+            COPY(tmp, M[c], n + 1);
+            COPY(M[c], M[p], n + 1);
+            COPY(M[p], tmp, n + 1);
+        }
+        double piv = M[c][c];
+        for (int r = c + 1; r < n; r++) {
+            double f = M[r][c] / piv;
+            if (f != 0.0)        /* Python's `if f:` (NaN is true) */
+                for (int k = c; k <= n; k++) M[r][k] -= f * M[c][k];
+        }
+    }
+    for (int r = n - 1; r >= 0; r--) {
+        double acc = M[r][n];
+        for (int k = r + 1; k < n; k++) acc -= M[r][k] * x[k];
+        x[r] = acc / M[r][r];
+    }
+}
+
+int wc_design(const char *design, int *out, wc_error *err)
+{
+    if (design && strcmp(design, "V") == 0) {
+        *out = WC_DESIGN_V;
+        return 0;
+    }
+    if (design && strcmp(design, "VI") == 0) {
+        *out = WC_DESIGN_VI;
+        return 0;
+    }
+    return wc_fail(err, "C#1 parameter 'design' (C#1 design: 'V' (virtual inertia, Sec. V) or "
+                   "'VI' (none, Sec. VI)) = '%s': expected one of 'V', 'VI'",
+                   design ? design : "");
+}
+
+int wc_compliance_init(wc_compliance *c, const wc_arm *model, const int *c1, int n1,
+                       const int *c2, int n2, int design, const double Kd[3],
+                       const double Dd[3], const double r_d[3], double b, double T_d, double K,
+                       double M_v, double dt, const double *qv0, const double *qv_dot0,
+                       const double *tau0, const double *u0, const double *q2bar0,
+                       double qbar_tol, int qbar_max_iter, wc_error *err)
+{
+    memset(c, 0, sizeof *c);
+    c->model = model;
+    c->n1 = n1;
+    c->n2 = n2;
+    memcpy(c->c1, c1, sizeof(int) * (size_t)n1);
+    memcpy(c->c2, c2, sizeof(int) * (size_t)n2);
+    c->design = design;
+    COPY(c->Kd, Kd, 3);
+    COPY(c->Dd, Dd, 3);
+    COPY(c->r_d, r_d, 3);
+    c->b = b;
+    c->T_d = T_d;
+    c->K = K;
+    c->M_v = M_v;
+    c->dt = dt;
+    c->Kc = wc_effective_stiffness(T_d, b, K);
+    if (wc_qbar_init(&c->qbar, model, c1, n1, c2, n2, c->Kc, qbar_tol, qbar_max_iter, err))
+        return -1;
+    COPY(c->qv, qv0, n2);
+    if (qv_dot0) COPY(c->qv_dot, qv_dot0, n2);
+    COPY(c->q2bar, q2bar0 ? q2bar0 : qv0, n2);
+    c->r = sqrt(2.0 * b);
+    if (tau0) COPY(c->tau, tau0, n1);
+    if (u0) COPY(c->u, u0, n2);
+    COPY(c->qv_used, c->qv, n2);
+    COPY(c->qv_dot_used, c->qv_dot, n2);
+    return 0;
+}
+
+/* steps 1-2 of SPEC section 4: q2bar (17) with g and f at (q1, q2bar); Jbar, fbar at
+ * (q1, q_v). Nothing of the state changes before q2bar has converged. */
+static int common(wc_compliance *c, const double *q1, const double *q1dot, double *gbar,
+                  double *Jx, double *Jy, double *Jp, double e[3], wc_error *err)
+{
+    const wc_arm *model = c->model;
+    int n1 = c->n1, n2 = c->n2;
+    double *q = c->q, *qd = c->qd, *qv = c->qv;
+    for (int i = 0; i < n1; i++) {
+        q[c->c1[i]] = q1[i];
+        qd[c->c1[i]] = q1dot[i];
+    }
+    for (int i = 0; i < n2; i++) q[c->c2[i]] = qv[i];
+    /* warm start: the previous q2bar moved with q_v (dq2bar/dq_v is about 1) */
+    double x0[WC_MAX_LINKS], q2bar[WC_MAX_LINKS], ft[3], fb[3];
+    for (int i = 0; i < n2; i++) x0[i] = c->q2bar[i] + qv[i] - c->qv_used[i];
+    if (wc_qbar_solve_with_gravity(&c->qbar, q1, qv, x0, q2bar, gbar, ft, err)) return -1;
+    COPY(c->q2bar, q2bar, n2);
+    wc_arm_kinematics(model, q, fb, Jx, Jy, Jp);
+    const double *r_d = c->r_d;
+    e[0] = r_d[0] - fb[0];
+    e[1] = r_d[1] - fb[1];
+    e[2] = r_d[2] - fb[2];
+    COPY(c->e_ctrl, e, 3);
+    c->e_fig[0] = r_d[0] - ft[0];
+    c->e_fig[1] = r_d[1] - ft[1];
+    c->e_fig[2] = r_d[2] - ft[2];
+    COPY(c->qv_used, qv, n2);
+    return 0;
+}
+
+static int step_v(wc_compliance *c, const double *q1, const double *q1dot, const double *v_v,
+                  wc_error *err)
+{
+    const int *c1 = c->c1, *c2 = c->c2;
+    const double *Kd = c->Kd, *Dd = c->Dd;
+    double b = c->b, r = c->r;
+    int n = c->model->n, n1 = c->n1, n2 = c->n2;
+    double gbar[WC_MAX_LINKS], Jx[WC_MAX_LINKS], Jy[WC_MAX_LINKS], Jp[WC_MAX_LINKS], e[3];
+    if (common(c, q1, q1dot, gbar, Jx, Jy, Jp, e, err)) return -1;
+    double *qd = c->qd, *qvd = c->qv_dot;
+    for (int i = 0; i < n2; i++) qd[c2[i]] = qvd[i];
+    double vx = 0.0, vy = 0.0, vp = 0.0;
+    for (int j = 0; j < n; j++) {
+        vx += Jx[j] * qd[j];
+        vy += Jy[j] * qd[j];
+        vp += Jp[j] * qd[j];
+    }
+    double wx = Kd[0] * e[0] - Dd[0] * vx;
+    double wy = Kd[1] * e[1] - Dd[1] * vy;
+    double wp = Kd[2] * e[2] - Dd[2] * vp;
+    /* (20): [tau_1; tau_v1] = gbar - Jbar^T D_d Jbar [q1dot; qv_dot] + Jbar^T K_d (r_d - fbar) */
+    double tau_full[WC_MAX_LINKS];
+    for (int j = 0; j < n; j++) tau_full[j] = gbar[j] + Jx[j] * wx + Jy[j] * wy + Jp[j] * wp;
+    for (int i = 0; i < n1; i++) c->tau[i] = tau_full[c1[i]];
+    double power = 0.0, inv_m = 1.0 / c->M_v, dt = c->dt, new_qvd[WC_MAX_LINKS];
+    COPY(c->qv_dot_used, qvd, n2);
+    for (int i = 0; i < n2; i++) {
+        double t2 = b * qvd[i] - r * v_v[i];                          /* (11) */
+        c->tau_v2[i] = t2;
+        c->u[i] = (b * qvd[i] + t2) / r;                              /* (12) */
+        power += t2 * qvd[i];
+        new_qvd[i] = qvd[i] + dt * inv_m * (tau_full[c2[i]] - t2);    /* (4), semi-implicit */
+    }
+    for (int i = 0; i < n2; i++) c->qv[i] += dt * new_qvd[i];
+    COPY(c->qv_dot, new_qvd, n2);
+    c->power = power;
+    return 0;
+}
+
+static int step_vi(wc_compliance *c, const double *q1, const double *q1dot, const double *v_v,
+                   wc_error *err)
+{
+    const int *c1 = c->c1, *c2 = c->c2;
+    const double *Kd = c->Kd, *Dd = c->Dd;
+    double b = c->b, r = c->r;
+    int n1 = c->n1, n2 = c->n2;
+    double gbar[WC_MAX_LINKS], Jx[WC_MAX_LINKS], Jy[WC_MAX_LINKS], Jp[WC_MAX_LINKS], e[3];
+    if (common(c, q1, q1dot, gbar, Jx, Jy, Jp, e, err)) return -1;
+    /* task velocity produced by C#1's joints, and s = Jbar^T K_d (r_d - fbar) */
+    double v1x = 0.0, v1y = 0.0, v1p = 0.0;
+    for (int i = 0; i < n1; i++) {
+        int j = c1[i];
+        v1x += Jx[j] * q1dot[i];
+        v1y += Jy[j] * q1dot[i];
+        v1p += Jp[j] * q1dot[i];
+    }
+    double kx = Kd[0] * e[0], ky = Kd[1] * e[1], kp = Kd[2] * e[2];
+    double dx = Dd[0] * v1x, dy = Dd[1] * v1y, dp = Dd[2] * v1p;
+    /* (25): qv_dot = (b I + Dbar_22)^-1 (sqrt(2b) v_v + gbar_2 + s_2 - Dbar_21 q1dot) */
+    double base[WC_MAX_LINKS], rhs[WC_MAX_LINKS], A[WC_MAX_LINKS * WC_MAX_LINKS];
+    double qvd[WC_MAX_LINKS];
+    for (int i = 0; i < n2; i++) {
+        int j = c2[i];
+        base[i] = gbar[j] + Jx[j] * (kx - dx) + Jy[j] * (ky - dy) + Jp[j] * (kp - dp);
+    }
+    for (int i = 0; i < n2; i++) rhs[i] = r * v_v[i] + base[i];
+    for (int a = 0; a < n2; a++)
+        for (int k = 0; k < n2; k++) {
+            int ja = c2[a], jc = c2[k];
+            A[a * n2 + k] = (a == k ? b : 0.0) + Dd[0] * Jx[ja] * Jx[jc]
+                            + Dd[1] * Jy[ja] * Jy[jc] + Dd[2] * Jp[ja] * Jp[jc];
+        }
+    wc_solve_small(n2, A, rhs, qvd);
+    /* (24): tau_v2 = gbar_2 + s_2 - Dbar_21 q1dot - Dbar_22 qv_dot */
+    double w2x = 0.0, w2y = 0.0, w2p = 0.0;
+    for (int i = 0; i < n2; i++) {
+        int j = c2[i];
+        w2x += Jx[j] * qvd[i];
+        w2y += Jy[j] * qvd[i];
+        w2p += Jp[j] * qvd[i];
+    }
+    double ex = Dd[0] * w2x, ey = Dd[1] * w2y, ep = Dd[2] * w2p;
+    for (int i = 0; i < n2; i++) {
+        int j = c2[i];
+        c->tau_v2[i] = base[i] - (Jx[j] * ex + Jy[j] * ey + Jp[j] * ep);
+    }
+    /* (23): tau_1 = gbar_1 + s_1 - Dbar_11 q1dot - Dbar_12 qv_dot */
+    for (int i = 0; i < n1; i++) {
+        int j = c1[i];
+        c->tau[i] = gbar[j] + Jx[j] * (kx - dx - ex) + Jy[j] * (ky - dy - ey)
+                    + Jp[j] * (kp - dp - ep);
+    }
+    for (int i = 0; i < n2; i++) c->u[i] = (b * qvd[i] + c->tau_v2[i]) / r;   /* (12) */
+    double power = 0.0, dt = c->dt;
+    for (int i = 0; i < n2; i++) {
+        power += c->tau_v2[i] * qvd[i];
+        c->qv[i] += dt * qvd[i];
+    }
+    COPY(c->qv_dot, qvd, n2);
+    COPY(c->qv_dot_used, qvd, n2);
+    c->power = power;
+    return 0;
+}
+
+int wc_compliance_step(wc_compliance *c, const double *q1, const double *q1dot,
+                       const double *v_v, wc_error *err)
+{
+    return c->design == WC_DESIGN_V ? step_v(c, q1, q1dot, v_v, err)
+                                    : step_vi(c, q1, q1dot, v_v, err);
+}
+
+int wc_compliance_state_size(const wc_compliance *c) { return 7 * c->n2 + c->n1 + 7; }
+
+static double *put(double *s, const double *v, int n)
+{
+    COPY(s, v, n);
+    return s + n;
+}
+
+static const double *take(const double *s, double *v, int n)
+{
+    COPY(v, s, n);
+    return s + n;
+}
+
+void wc_compliance_get_state(const wc_compliance *c, double *s)
+{
+    int n1 = c->n1, n2 = c->n2;
+    s = put(s, c->qv, n2);
+    s = put(s, c->qv_dot, n2);
+    s = put(s, c->q2bar, n2);
+    s = put(s, c->tau, n1);
+    s = put(s, c->u, n2);
+    s = put(s, c->qv_used, n2);
+    s = put(s, c->qv_dot_used, n2);
+    s = put(s, c->tau_v2, n2);
+    s = put(s, c->e_fig, 3);
+    s = put(s, c->e_ctrl, 3);
+    *s = c->power;
+}
+
+void wc_compliance_set_state(wc_compliance *c, const double *s)
+{
+    int n1 = c->n1, n2 = c->n2;
+    s = take(s, c->qv, n2);
+    s = take(s, c->qv_dot, n2);
+    s = take(s, c->q2bar, n2);
+    s = take(s, c->tau, n1);
+    s = take(s, c->u, n2);
+    s = take(s, c->qv_used, n2);
+    s = take(s, c->qv_dot_used, n2);
+    s = take(s, c->tau_v2, n2);
+    s = take(s, c->e_fig, 3);
+    s = take(s, c->e_ctrl, 3);
+    c->power = *s;
+}
