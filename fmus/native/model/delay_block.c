@@ -2,7 +2,8 @@
  * its step k, output y[i] is the input u[i] it received at its step k - N, N = T_d/dt. At reset
  * the line is filled with the current inputs, which are also the outputs before the first step.
  * State (DelayBlock.get_state): the line oldest first, then y, then u. */
-#include "wc_block.h"
+#include "block.h"
+#include "parameters.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -48,8 +49,8 @@ static wc_block *create(const wc_params *p, wc_error *err)
         wc_fail(err, "delay: delay_size = %d, expected at least 1", size);
         return NULL;
     }
-    long N = wc_delay_samples(T_d, dt, err);
-    if (N < 0) return NULL;
+    long long N;
+    if (wc_delay_samples(T_d, dt, &N, err)) return NULL;
     delay_block *d = calloc(1, sizeof *d);
     if (!d) return NULL;
     wc_block *b = &d->base;
@@ -63,7 +64,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     d->line = calloc((size_t)(N * size) + 1, sizeof(double));
     if (!b->u || !b->y || !d->line) {
         destroy(b);
-        wc_fail(err, "delay: out of memory for a line of %ld x %d", N, size);
+        wc_fail(err, "delay: out of memory for a line of %lld x %d", N, size);
         return NULL;
     }
     reset(b);
@@ -80,10 +81,10 @@ static int initialize(wc_block *b, wc_error *err)
 static int step(wc_block *b, double h, wc_error *err)
 {
     delay_block *d = (delay_block *)b;
-    long n = wc_samples_per_step(h, d->dt, "delay", err);
-    if (!n) return -1;
+    long long n;
+    if (wc_samples_per_step(h, d->dt, "delay", &n, err)) return -1;
     size_t row = (size_t)d->size * sizeof(double);
-    for (long k = 0; k < n; k++) {
+    for (long long k = 0; k < n; k++) {
         if (d->N == 0) {
             memcpy(b->y, b->u, row);
             continue;

@@ -42,17 +42,6 @@ typedef struct {
 /* printf into err->text; returns -1 so that `return wc_fail(err, ...)` reads naturally */
 int wc_fail(wc_error *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
-/* ---- helpers for the blocks (wc_block_util.c; added after the interface was fixed) ---------- */
-
-/* parameters.py whole_multiple: the whole number n of `unit` in `value` (with ratio =
- * value/unit), or -1 when value/unit is farther than 1e-9 max(1, |n|) from one */
-long wc_whole_multiple(double value, double unit, double *ratio);
-/* fmus/block.py samples_per_step: the number of samples of period dt in a communication step
- * h (>= 1), or 0 with StepError's message ("<who> is sampled every dt = ...") */
-long wc_samples_per_step(double h, double dt, const char *who, wc_error *err);
-/* controllers/parameters.py delay_samples: N = T_d/dt, or -1 with the ParameterError's message */
-long wc_delay_samples(double T_d, double dt, wc_error *err);
-
 /* ---- blocks ------------------------------------------------------------------------------ */
 typedef struct wc_block wc_block;
 typedef struct wc_block_type wc_block_type;

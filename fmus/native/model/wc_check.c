@@ -2,6 +2,7 @@
  * the declarations fmus/compiled.py generates from the Parameter objects: the same order, the
  * same ranges and the same messages ("block parameter 'b' (wave impedance) = -1 Nms/rad: out
  * of range, expected 0 < b <= 1e+06"). */
+#include "parameters.h"
 #include "wc_fmu.h"
 
 #include <ctype.h>
@@ -92,7 +93,8 @@ int wc_check_parameters(const wc_model *model, const wc_values *v, wc_error *err
     const wc_declared *Td = find(decl, n_decl, "T_d"), *dt = find(decl, n_decl, "dt");
     double T = Td ? v->reals[Td->first_vr] : cross_defaults[0];
     double h = dt ? v->reals[dt->first_vr] : cross_defaults[1];
-    if (wc_delay_samples(T, h, err) < 0) return -1;
+    long long N;
+    if (wc_delay_samples(T, h, &N, err)) return -1;
     /* plant/environment.py unit_length(wall_normal) */
     const wc_declared *n = find(decl, n_decl, "wall_normal");
     double nx = n ? v->reals[n->first_vr] : cross_defaults[2];
