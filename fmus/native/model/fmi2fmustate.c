@@ -47,8 +47,10 @@ static int restore(Instance *m, const State *st, wc_error *err)
 {
     wc_state s;
     int rc = wc_state_from_json(st->json, st->size, MODEL.variables, MODEL.n_params, &s, err);
-    if (!rc && s.n_inputs != MODEL.n_in)
-        rc = wc_fail(err, "the state has %zu inputs, this FMU has %zu", s.n_inputs, MODEL.n_in);
+    if (!rc && (s.n_inputs != MODEL.n_in || s.n_params_found != MODEL.n_params))
+        rc = wc_fail(err, "the state has %zu parameter values and %zu inputs, this FMU has %zu "
+                     "parameter values and %zu inputs", s.n_params_found, s.n_inputs, MODEL.n_params,
+                     MODEL.n_in);
     if (!rc) {
         rc = wc_params_copy(&m->v, &s.params);
         memcpy(&m->v.reals[MODEL.in0], s.inputs, MODEL.n_in * sizeof(double));

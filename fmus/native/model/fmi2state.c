@@ -49,7 +49,10 @@ static void put_double(buffer *b, double x)
     char s[40];
     if (isnan(x)) snprintf(s, sizeof s, "NaN");
     else if (isinf(x)) snprintf(s, sizeof s, x > 0 ? "Infinity" : "-Infinity");
-    else snprintf(s, sizeof s, "%.17g", x);
+    else {
+        snprintf(s, sizeof s, "%.17g", x);
+        if (!strpbrk(s, ".e")) strcat(s, ".0");   /* a float to JSON readers, not an int */
+    }
     puts_(b, s);
 }
 
@@ -233,6 +236,8 @@ static int read_doubles(reader *r, double **out, size_t *n)
     }
 }
 
+/* the parameter values, by value reference; s->n_params_found is how many there were (the
+ * caller compares it with the FMU's) */
 static int read_parameters(reader *r, const wc_variable *vars, size_t n_params, wc_state *s)
 {
     if (expect(r, '[')) return -1;
@@ -241,42 +246,43 @@ static int read_parameters(reader *r, const wc_variable *vars, size_t n_params, 
     skip(r);
     if (r->p < r->end && *r->p == ']') {
         r->p++;
-    } else {
-        for (;; k++) {
-            if (k >= n_params)
-                return wc_fail(r->err, "the state has more than %zu parameter values, this FMU "
-                               "has %zu", n_params, n_params);
-            if (vars[k].type == 'I') {
-                double x;
-                if (read_number(r, &x)) return -1;
-                s->params.ints[k] = (int)x;
-            } else {
-                if (read_string(r, text, sizeof text)) return -1;
-                if (vars[k].type == 'R') {
-                    char *stop;
-                    s->params.reals[k] = strtod(text, &stop);
-                    if (*stop || !*text)
-                        return wc_fail(r->err, "not a state of a wavecosim FMU (parameter %s = "
-                                       "'%s' is not a hexadecimal float)", vars[k].name, text);
-                } else {
-                    free(s->params.strings[k]);
-                    s->params.strings[k] = strdup(text);
-                }
-            }
-            skip(r);
-            if (r->p < r->end && *r->p == ',') {
-                r->p++;
-                continue;
-            }
-            k++;
-            if (expect(r, ']')) return -1;
-            break;
-        }
+        s->n_params_found = 0;
+        return 0;
     }
-    if (k != n_params)
-        return wc_fail(r->err, "the state has %zu parameter values, this FMU has %zu", k,
-                       n_params);
-    return 0;
+    for (;; k++) {
+        skip(r);
+        char type = k < n_params ? vars[k].type : '?';
+        if (r->p < r->end && *r->p == '"') {
+            if (read_string(r, text, sizeof text)) return -1;
+            if (type == 'R') {
+                char *stop;
+                s->params.reals[k] = strtod(text, &stop);
+                if (*stop || !*text)
+                    return wc_fail(r->err, "not a state of a wavecosim FMU (parameter %s = '%s' "
+                                   "is not a hexadecimal float)", vars[k].name, text);
+            } else if (type == 'S') {
+                free(s->params.strings[k]);
+                s->params.strings[k] = strdup(text);
+            } else if (type == 'I') {
+                return wc_fail(r->err, "not a state of a wavecosim FMU (parameter %s = '%s' is "
+                               "not an integer)", vars[k].name, text);
+            }
+        } else {
+            double x;
+            if (read_number(r, &x)) return -1;
+            if (type == 'I') s->params.ints[k] = (int)x;
+            else if (type != '?')
+                return wc_fail(r->err, "not a state of a wavecosim FMU (parameter %s is a "
+                               "number, expected a string)", vars[k].name);
+        }
+        skip(r);
+        if (r->p < r->end && *r->p == ',') {
+            r->p++;
+            continue;
+        }
+        s->n_params_found = k + 1;
+        return expect(r, ']');
+    }
 }
 
 int wc_state_from_json(const char *text, size_t size, const wc_variable *vars, size_t n_params,

@@ -71,6 +71,7 @@ typedef struct {
     size_t n_inputs;
     wc_values params;           /* parameter values, by value reference (first n_params) */
     size_t n_params;
+    size_t n_params_found;      /* read: how many parameter values the JSON had */
     double t;
     int running;
 } wc_state;
