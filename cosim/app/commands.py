@@ -55,7 +55,8 @@ def cmd_build(args) -> int:
     from ...fmus.build import build_fmus
     joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
     joint_indices(joints, args.links)           # refuses an impossible structure by name
-    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=args.shell)
+    shell = "compiled" if args.native else args.shell
+    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=shell)
     if not args.quiet:
         for kind, path in paths.items():
             print(f"{kind:10s} {path}")
@@ -73,6 +74,7 @@ def add_build(sub) -> None:
                     "any FMI host (a Python host's interpreter, else an embedded libpython >= "
                     "3.11); on other platforms in a Python host. The core travels inside each FMU.",
         examples=["wavecosim build --out build/fmus",
+                  "wavecosim build --native --out build/fmus-native",
                   "wavecosim build --links 4 --c2-joints 1,2 --out fmus4"])
     links = len(ARM_PARAMETERS["l"].default)
     joints = ",".join(map(str, CONTROL_PARAMETERS["c2_joints"].default))
@@ -82,11 +84,16 @@ def add_build(sub) -> None:
                     help=f"number of links of the arm, fixed in the FMUs (default {links})")
     bu.add_argument("--c2-joints", default=joints, metavar="J[,J...]",
                     help=f"joints driven by C#2, 1 = base, fixed in the FMUs (default {joints})")
-    bu.add_argument("--shell", choices=SHELLS, default=SHELLS[0],
-                    help="the FMUs' linux64 binary: wavecosim's FMI shell, compiled now (needs "
-                         "gcc and the Python headers; failures return fmi2Error), or pythonfmu's "
-                         f"generic one (failures return fmi2Discard or fmi2Fatal) (default "
-                         f"{SHELLS[0]})")
+    flavour = bu.add_mutually_exclusive_group()
+    flavour.add_argument("--shell", choices=SHELLS, default=SHELLS[0],
+                         help="the FMUs' binary: 'native' is wavecosim's FMI shell over the "
+                              "Python core, compiled now (needs gcc and the Python headers; "
+                              "failures return fmi2Error); 'pythonfmu' pythonfmu's generic one "
+                              "(failures return fmi2Discard or fmi2Fatal); 'compiled' the "
+                              "equations in C, no Python at run time (linux64 only; needs gcc) "
+                              f"(default {SHELLS[0]})")
+    flavour.add_argument("--native", action="store_true",
+                         help="the same as --shell compiled: FMUs that need no Python")
     bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
     bu.set_defaults(func=cmd_build)
 
