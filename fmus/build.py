@@ -33,6 +33,7 @@ from typing import Sequence
 
 from ..cosim.files import atomic_path
 from .blocks import BLOCKS
+from .compiled import BuildError, compile_objects, install_compiled
 from .shell import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
@@ -115,10 +116,6 @@ class {class_name}(Fmi2Slave):
 
 class MissingFmuError(FileNotFoundError):
     """An FMU the run needs is not where it was asked for."""
-
-
-class BuildError(RuntimeError):
-    """An FMU could not be built (no C compiler, no Python headers, a compiler error)."""
 
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
@@ -320,7 +317,6 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         specs = [spec for spec in FMUS if kinds is None or spec.kind in kinds]
         objects = None
         if shell == "compiled":
-            from .compiled import compile_objects
             objects = compile_objects(tmp / "objects", [spec.kind for spec in specs])
         return {spec.kind: _build_fmu(spec, out, tmp, package, files, config, objects)
                 for spec in specs}
@@ -369,7 +365,6 @@ def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Pa
         if config["shell"] == "native":
             _install_native_shell(building, spec, tmp, module)
         elif config["shell"] == "compiled":
-            from .compiled import install_compiled
             install_compiled(building, spec.kind, spec.class_name, tmp, objects, config)
     return target
 

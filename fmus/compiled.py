@@ -29,8 +29,15 @@ from ..cosim.files import atomic_path
 from .blocks import BLOCK_PARAMETERS, BLOCKS
 from .shell import BUILD_CONFIG
 
-__all__ = ["BLOCK_SOURCES", "MODEL_DIR", "compile_objects", "install_compiled", "tables_source",
-           "CFLAGS"]
+__all__ = ["BLOCK_SOURCES", "MODEL_DIR", "BuildError", "compile_objects", "install_compiled",
+           "tables_source", "CFLAGS"]
+
+
+class BuildError(RuntimeError):
+    """An FMU could not be built (no C compiler, no Python headers, a compiler error).
+
+    Defined here, where the compiled flavour needs it, and exported by `fmus.build` (which
+    imports this module, not the other way round)."""
 
 MODEL_DIR = Path(__file__).resolve().parent / "native" / "model"
 _NATIVE = MODEL_DIR.parent
@@ -49,7 +56,6 @@ _KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c"}
 
 
 def _compiler():
-    from .build import BuildError
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if not cc:
         raise BuildError("no C compiler found (gcc, cc or $CC): the compiled FMUs are built "
@@ -58,7 +64,6 @@ def _compiler():
 
 
 def _run(cmd: list[str], what: str) -> None:
-    from .build import BuildError
     try:
         done = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as exc:
@@ -71,7 +76,6 @@ def _run(cmd: list[str], what: str) -> None:
 def compile_objects(dest: Path, kinds: Sequence[str]) -> list[Path]:
     """Compile every C file of fmus/native/model (the shell, the blocks, the ports) once into
     ``dest``; BuildError if a kind has no compiled block yet."""
-    from .build import BuildError
     missing = [k for k in kinds if not (MODEL_DIR / BLOCK_SOURCES[k]).is_file()]
     if missing:
         raise BuildError("no compiled block for " + ", ".join(missing) + " (expected "

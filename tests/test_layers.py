@@ -43,7 +43,8 @@ def layer(module: str) -> str:
     if parts[0] in ("plant", "controllers"):
         return parts[0]
     if parts[0] == "fmus":
-        return "fmu-build" if parts[1:2] == ["build"] else "fmu"
+        # build and compiled (the compiled flavour's build) run at build time, never in an FMU
+        return "fmu-build" if parts[1:2] in (["build"], ["compiled"]) else "fmu"
     if parts[0] == "cosim":
         return "app" if parts[1:2] == ["app"] else "engine"
     raise AssertionError(f"module {module} is in no layer: add it to the rules of this test")
