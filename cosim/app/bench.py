@@ -1,5 +1,6 @@
 """Side-by-side benchmark: this master (FMUs and in-process), libcosim, fmpy.ssp and a bare loop
-of raw FMI calls, on the same FMUs and the Section VI scenario.
+of raw FMI calls, on the same FMUs and the Section VI scenario; each FMU engine twice, on the
+Python FMUs and on the compiled ones (``-compiled``: `fmus.compiled`, no Python at run time).
 
 Every (engine, repetition) runs in a fresh subprocess, interleaved, so that each gets its own
 peak resident memory and none warms another's caches; the time measured is set-up, run and
@@ -31,12 +32,14 @@ from .options import add_bench_options
 __all__ = ["ENGINES", "TARGETS", "main", "run_benchmark"]
 
 SCENARIO = "wave-no-virtual-inertia"
-ENGINES = ("ours-fmu", "ours-inprocess", "libcosim", "fmpy.ssp", "raw-fmi")
+ENGINES = ("ours-fmu", "ours-inprocess", "libcosim", "fmpy.ssp", "raw-fmi", "ours-compiled",
+           "libcosim-compiled", "fmpy.ssp-compiled", "raw-fmi-compiled")
 #: Agreement with ours-fmu required before timing is reported: (q_v [rad], e_x [m]).
 #: libcosim and fmpy.ssp step in parallel (Jacobi): one extra step on the local loops, and
 #: fmpy.ssp starts its inputs at 0.0 (see tests/cosim/test_ssp.py, which proves both exactly).
 TOLERANCE = {"ours-inprocess": (1e-10, 1e-10), "libcosim": (1e-4, 1e-4),
-             "fmpy.ssp": (5e-3, 5e-3)}
+             "fmpy.ssp": (5e-3, 5e-3), "ours-compiled": (1e-10, 1e-10),
+             "libcosim-compiled": (1e-4, 1e-4), "fmpy.ssp-compiled": (5e-3, 5e-3)}
 TARGETS = (
     ("ours-fmu at least 3x faster than libcosim", "libcosim", 3.0),
     ("ours-fmu at least 1.5x faster than fmpy.ssp", "fmpy.ssp", 1.5),
@@ -50,8 +53,11 @@ def _peak_rss_mb() -> float:
 # -- one engine, in a worker process ---------------------------------------------------------
 
 def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
+    """One run of an engine; a "-compiled" one is the same engine on the compiled FMUs (the
+    caller passes their folder and package)."""
     warnings.simplefilter("ignore")
     n = int(round(stop / 1e-4))
+    engine = {"ours-compiled": "ours-fmu"}.get(engine, engine.removesuffix("-compiled"))
     if engine in ("ours-fmu", "ours-inprocess"):
         from .scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
@@ -92,7 +98,8 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
         qv = res["c1.qv[1]"]
         x = np.concatenate([[0.0], res["plant.x"] - res["plant.x"][0]])   # row i is t_i+1
     elif engine == "raw-fmi":
-        wall, qv, x = _raw_loop(stop, fmu_dir)
+        from .bench_raw import raw_loop
+        wall, qv, x = raw_loop(stop, fmu_dir)
     else:
         raise SystemExit(f"unknown engine {engine!r}")
     m = min(len(qv), len(x), n - 1)
@@ -121,99 +128,6 @@ def _fmpy_parameters(ssp: str):
     return pset
 
 
-def _raw_unit(kind: str, fmu_dir: str, p: dict) -> dict:
-    """One FMU of the floor, instantiated and initialized, with its preallocated buffers."""
-    from ctypes import c_double, c_uint
-
-    import fmpy
-    from fmpy.fmi2 import FMU2Slave
-
-    from ...fmus.blocks import fmu_parameter_values
-    path = str(Path(fmu_dir) / f"{kind}.fmu")
-    md = fmpy.read_model_description(path)
-    d = fmpy.extract(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=kind)
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    var = {v.name: v for v in md.modelVariables}
-    for name, value in fmu_parameter_values(kind, p).items():
-        v = var[name]
-        getattr(fmu, f"set{v.type}")([v.valueReference], [value])
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    ins = [v.name for v in md.modelVariables if v.causality == "input"]
-    outs = [v.name for v in md.modelVariables if v.causality == "output"]
-    unit = dict(fmu=fmu, dir=d, ins=ins, outs=outs,
-                in_vr=(c_uint * len(ins))(*(var[x].valueReference for x in ins)),
-                out_vr=(c_uint * len(outs))(*(var[x].valueReference for x in outs)),
-                inbuf=(c_double * len(ins))(), outbuf=(c_double * len(outs))())
-    fmu.fmi2GetReal(fmu.component, unit["out_vr"], len(outs), unit["outbuf"])
-    return unit
-
-
-def _raw_plan(units: dict) -> list[tuple]:
-    """Per FMU: the input copies from the producers' output buffers and the binary's own
-    functions, as the master calls them (no fmpy wrapper)."""
-    wiring = {"c1": {"v_v[1]": ("c2", "v_2[1]")}, "c2": {"u_2[1]": ("c1", "u_v[1]")}}
-    plan = []
-    for kind, u in units.items():
-        copies = []
-        for i, name in enumerate(u["ins"]):
-            src = wiring.get(kind, {}).get(name)
-            if src is None and kind != "plant":
-                src = ("plant", name)
-            elif src is None:
-                owner = next((k for k in ("c2", "c1") if name in units[k]["outs"]), None)
-                if owner is None:
-                    continue      # driven by no one (the external wrench): 0, its start value
-                src = (owner, name)
-            copies.append((i, units[src[0]]["outbuf"], units[src[0]]["outs"].index(src[1])))
-        f = u["fmu"]
-        plan.append((copies, u["inbuf"], f.dll.fmi2SetReal, f.dll.fmi2DoStep, f.dll.fmi2GetReal,
-                     f.component,
-                     u["in_vr"], len(u["ins"]), u["out_vr"], len(u["outs"]), u["outbuf"]))
-    return plan
-
-
-def _raw_loop(stop: float, fmu_dir: str):
-    """The FMI calls this master makes, and nothing else: per step and FMU one fmi2SetReal of
-    all inputs (copied from the producers' output buffers), one fmi2DoStep, one fmi2GetReal
-    of all outputs; preallocated ctypes buffers; no recording, no delay lines (the wave
-    signals pass straight through, so its physics is not the scenario's: it is a floor)."""
-    import shutil
-
-    from ...fmus.blocks import resolve
-    p = resolve({})
-    h = 1e-4
-    n = int(round(stop / h))
-    t0 = time.perf_counter()
-    units = {kind: _raw_unit(kind, fmu_dir, p) for kind in ("c1", "c2", "plant")}
-    plan = _raw_plan(units)
-    qi = units["c1"]["outs"].index("qv[1]")
-    xi = units["plant"]["outs"].index("x")
-    qv, x = np.empty(n), np.empty(n)
-    x0 = units["plant"]["outbuf"][xi]
-    c1buf, pbuf = units["c1"]["outbuf"], units["plant"]["outbuf"]
-    for k in range(n):
-        t = k * h
-        for copies, inbuf, setr, step, getr, comp, in_vr, nin, out_vr, nout, outbuf in plan:
-            for i, src, j in copies:
-                inbuf[i] = src[j]
-            if setr(comp, in_vr, nin, inbuf) > 1 or step(comp, t, h, 1) > 1 \
-                    or getr(comp, out_vr, nout, outbuf) > 1:
-                raise RuntimeError(f"an FMI call failed at t = {t}")
-        qv[k] = c1buf[qi]      # two numbers per step, for the sanity check only
-        x[k] = pbuf[xi] - x0
-    for u in units.values():
-        u["fmu"].terminate()
-        u["fmu"].freeInstance()
-    wall = time.perf_counter() - t0
-    for u in units.values():
-        shutil.rmtree(u["dir"], ignore_errors=True)
-    return wall, qv, x
-
-
 # -- the benchmark ---------------------------------------------------------------------------
 
 def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
@@ -223,6 +137,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     from ...fmus.build import build_fmus
 
     from .ssp_export import export_ssp
+
+    def compiled(engine):
+        return engine.endswith("-compiled")
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_") as tmp:
         tmp = Path(tmp)
@@ -231,6 +148,10 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
             build_fmus(fmu_dir)
         ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "system.ssp", scheme="jacobi",
                              fmu_dir=fmu_dir))
+        native_dir = str(tmp / "compiled")
+        build_fmus(native_dir, shell="compiled")
+        native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
+                                    scheme="jacobi", fmu_dir=native_dir))
         runs: dict[str, list] = {e: [] for e in ENGINES}
         series = {}
         for rep in range(repeat):
@@ -238,7 +159,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 say(f"run {rep + 1}/{repeat}: {engine}")
                 npz = tmp / f"{engine}-{rep}.npz"
                 cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench", "--worker", engine, "--stop",
-                       repr(stop), "--fmus", fmu_dir, "--ssp", ssp, "--result", str(npz)]
+                       repr(stop), "--fmus", native_dir if compiled(engine) else fmu_dir,
+                       "--ssp", native_ssp if compiled(engine) else ssp, "--result", str(npz)]
                 proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
                 if proc.returncode != 0:
                     raise RuntimeError(f"benchmark engine {engine} failed:\n{proc.stderr[-3000:]}")
@@ -323,6 +245,16 @@ def _targets(table, long) -> list[dict]:
     add("ours-fmu at least 1.5x faster than fmpy.ssp", table["fmpy.ssp"]["median_s"] / ours, 1.5, "higher")
     add("ours-fmu no more than 1.25x the raw-FMI floor", ours / table["raw-fmi"]["median_s"], 1.25, "lower")
     add("FMU run no more than 1.5x the in-process run", ours / table["ours-inprocess"]["median_s"], 1.5, "lower")
+    # issue 18: the compiled FMUs
+    native = table["ours-compiled"]["median_s"]
+    add("ours with compiled FMUs at least 20x faster than with the Python FMUs", ours / native,
+        20.0, "higher")
+    add("ours-compiled at least 3x faster than libcosim on the compiled FMUs",
+        table["libcosim-compiled"]["median_s"] / native, 3.0, "higher")
+    add("ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
+        table["fmpy.ssp-compiled"]["median_s"] / native, 3.0, "higher")
+    add("ours-compiled no more than 1.5x the raw-FMI floor on the compiled FMUs (a Python loop)",
+        native / table["raw-fmi-compiled"]["median_s"], 1.5, "lower")
     add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")

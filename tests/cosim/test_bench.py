@@ -7,7 +7,8 @@ from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report, run_ben
 
 
 def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
-    """0.05 s simulated, one run per engine: all five engines ran in their own process, their
+    """0.05 s simulated, one run per engine: all nine engines (five, and four of them again on
+    the compiled FMUs) ran in their own process, their
     results agree with ours within each engine's stated tolerance (in-process identical), the
     JSON holds the table and the targets, and the printed table names every engine."""
     out = tmp_path / "bench.json"
@@ -18,9 +19,10 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
         tol_qv, tol_x = TOLERANCE[engine]
         assert agreement["max_abs_diff_qv"] <= tol_qv and agreement["max_abs_diff_x"] <= tol_x
     assert report["agreement"]["ours-inprocess"]["max_abs_diff_qv"] == 0.0
+    assert report["agreement"]["ours-compiled"]["max_abs_diff_qv"] == 0.0   # bit for bit
     for row in report["engines"].values():
         assert row["median_s"] > 0 and row["peak_rss_mb"] > 10
     saved = json.loads(out.read_text())
-    assert saved["steps"] == 500 and len(saved["targets"]) == 5
+    assert saved["steps"] == 500 and len(saved["targets"]) == 9
     text = format_report(report)
     assert all(engine in text for engine in ENGINES)
