@@ -11,6 +11,7 @@ from pathlib import Path
 import fmpy
 import pytest
 
+from wavecosim.cosim.app.contact import plant_parameters
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.latency import plan_links
 from wavecosim.fmus.blocks import fmu_parameter_values
@@ -56,7 +57,9 @@ def write_spec(built, tmp: Path) -> tuple[Path, list[str]]:
         var = {v.name: v for v in md.modelVariables}
         vr.update({f"{comp.name}.{v.name}": v.valueReference for v in md.modelVariables
                    if v.causality == "output"})
-        for name, value in fmu_parameter_values(fmu.stem, p).items():
+        # the plant's parameters are the scenario's but for a held environment's (none inside)
+        values = plant_parameters(p) if fmu.stem == "plant" else p
+        for name, value in fmu_parameter_values(fmu.stem, values).items():
             v = var[name]
             lines.append(f"{v.type.lower()} {comp.name} {v.valueReference} "
                          + (repr(float(value)) if v.type == "Real" else str(value)))
@@ -77,10 +80,12 @@ def write_spec(built, tmp: Path) -> tuple[Path, list[str]]:
 
 
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "wave-virtual-inertia-0.1",
-                                  "reference-cross", "stiff-wall-wave-no-virtual-inertia"])
+                                  "reference-cross", "stiff-wall-wave-no-virtual-inertia",
+                                  "wall-wave-no-virtual-inertia-held"])
 def test_scenario_in_a_host_without_python_equals_wavecosims_run(compiled_dir, host, tmp_path,
                                                                  name):
-    """0.3 s of the scenario (3000 steps; the stiff wall is met inside the plant) in the C host,
+    """0.3 s of the scenario (3000 steps; a stiff wall met inside the plant, a wall as an FMU of
+    its own whose wrench the plant holds) in the C host,
     with no Python mapped in its process (checked there, in /proc/self/maps) and none on its
     paths: every recorded column that is an FMU output (joints, torques, waves, errors...) after
     every step equals wavecosim's master run through the same FMUs exactly (%.17g round-trips a
