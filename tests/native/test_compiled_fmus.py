@@ -68,7 +68,8 @@ def test_every_compiled_fmu_passes_fmpy_validation(compiled_dir, kind):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_the_archive_carries_no_python_and_the_description_says_so(compiled_dir, fmu_dir, kind):
+def test_the_archive_carries_no_python_and_the_description_says_so(compiled_dir, fmu_dir, kind,
+                                                                  tmp_path):
     """One linux64 binary with no Python in it (no Py symbol, no libpython needed), resources
     with only the build configuration (flavour "compiled"); the model description's variables
     (names, types, causalities, starts, units) and capability flags are those of the Python
@@ -78,7 +79,7 @@ def test_the_archive_carries_no_python_and_the_description_says_so(compiled_dir,
     with zipfile.ZipFile(path) as z:
         assert sorted(z.namelist()) == sorted(["modelDescription.xml", f"binaries/linux64/{ident}.so",
                                                "resources/wavecosim_build.json"])
-        so = compiled_dir.parent / f"{ident}-check.so"
+        so = tmp_path / f"{ident}.so"   # never over a library another test has loaded
         so.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
     dynamic = subprocess.run(["readelf", "-d", "--dyn-syms", str(so)], capture_output=True,
                              text=True, check=True).stdout
