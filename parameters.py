@@ -85,9 +85,9 @@ class Parameter:
         Bounds of every element; ``None`` means unbounded.
     low_open, high_open : bool
         Whether the bound itself is excluded (``low_open=True`` means ``> low``).
-    kind : {"real", "int", "vector", "choice", "ints"}
+    kind : {"real", "int", "vector", "choice", "ints", "text"}
         "vector" is a tuple of reals, "ints" a tuple of integers, "choice" a string
-        from ``choices``.
+        from ``choices``, "text" any string (a file name; "" for none).
     size : int or None
         Required length of a vector, when fixed by the declaration itself.
     optional : bool
@@ -112,6 +112,8 @@ class Parameter:
         """The valid range in words, e.g. ``b > 0`` or ``one of 'V', 'VI'``."""
         if self.kind == "choice":
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "text":
+            return "a file name, or '' for none"
         name = self.name + ("[i]" if self.kind in ("vector", "ints") else "")
         parts = []
         if self.low is not None:
@@ -134,7 +136,7 @@ class Parameter:
     # -- validation -------------------------------------------------------
     def _error(self, value: Any, owner: str, why: str) -> ParameterError:
         where = f"{owner} " if owner else ""
-        unit = f" {self.unit}" if self.unit and self.kind not in ("choice",) else ""
+        unit = f" {self.unit}" if self.unit and self.kind not in ("choice", "text") else ""
         return ParameterError(
             f"{where}parameter '{self.name}' ({self.doc}) = {_fmt(value)}{unit}: {why}",
             parameter=self.name, value=value, owner=owner)
@@ -166,6 +168,10 @@ class Parameter:
                 near = closest(str(value), self.choices)
                 hint = f" (did you mean {', '.join(repr(c) for c in near)}?)" if near else ""
                 raise self._error(value, owner, f"expected {self.range_text()}{hint}")
+            return value
+        if self.kind == "text":
+            if not isinstance(value, str):
+                raise self._error(value, owner, f"expected {self.range_text()}")
             return value
         if self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, (int, float)):

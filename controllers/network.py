@@ -45,10 +45,10 @@ PASSIVITY_GUARD = 4.0 * sys.float_info.epsilon
 NETWORK_PARAMETERS = ParameterSet("network", [
     Parameter("jitter", "s", "half-width of the uniform per-packet delay jitter around T_d "
               "(a whole number of samples)", 0.0, low=0.0, high=10.0),
-    Parameter("delay_min", "s", "smallest per-packet delay; none = one sample", None, low=0.0,
-              low_open=True, high=10.0, optional=True),
-    Parameter("delay_max", "s", "largest per-packet delay; none = T_d + jitter", None, low=0.0,
-              low_open=True, high=20.0, optional=True),
+    Parameter("delay_min", "s", "smallest per-packet delay; 0 = one sample (the least a link "
+              "can carry)", 0.0, low=0.0, high=10.0),
+    Parameter("delay_max", "s", "largest per-packet delay; 0 = T_d + jitter", 0.0, low=0.0,
+              high=20.0),
     Parameter("loss", "", "probability that a packet is lost (Bernoulli, independent)", 0.0,
               low=0.0, high=1.0),
     Parameter("p_gb", "", "Gilbert-Elliott probability per packet good -> bad (packets are lost "
@@ -90,9 +90,10 @@ class NetworkChannel:
     dt : float
         Sample period [s] (declared in ``CONTROL_PARAMETERS``).
     T_d : float
-        Nominal one-way delay [s], a whole number ``N >= 1`` of samples.
+        Nominal one-way delay [s] of the link, a whole number ``>= hidden + 1`` of samples.
     w0 : sequence of float
-        The wave that fills the line at the start: ``N`` packets with send indices ``-N .. -1``
+        The wave that fills the line at the start: ``N = T_d/dt - hidden`` packets with send
+        indices ``-N .. -1``
         that arrive at samples ``0 .. N-1`` (never jittered nor lost). They count as sent
         before sample 0, in ``sent`` and in the energies the packets carry. Its length is the
         packet width (one wave per C#2 joint).
@@ -101,6 +102,11 @@ class NetworkChannel:
     trace : sequence of int, optional
         Per-packet delays in samples, used instead of the jitter for packets 0, 1, ...
         (repeated from its start when exhausted), clipped to the bounds.
+    hidden : int, optional
+        Samples of every packet's delay that lie outside the channel: the steps the stepping
+        scheme adds on the connections into and out of it. ``T_d``, the jitter, the bounds and
+        the trace are those of the whole link; the channel holds each packet ``hidden``
+        samples less (so the least delay a link can carry is ``hidden + 1`` samples).
 
     Raises
     ------
@@ -122,62 +128,20 @@ class NetworkChannel:
     ``raw_received - sent`` so far, 0 unless the network on its own made energy).
     """
 
-    __slots__ = ("dt", "N", "width", "n_min", "n_max", "J", "trace", "loss", "p_gb", "p_bg",
+    __slots__ = ("dt", "hidden", "link", "N", "width", "n_min", "n_max", "J", "trace", "loss", "p_gb", "p_bg",
                  "hold", "passive", "seed", "_rng", "k", "_arrivals", "last_index", "last_value",
                  "bad", "sent", "received", "raw_received", "heard", "removed", "generated_peak",
                  "n_sent", "n_lost", "n_used", "n_dropped", "n_empty", "n_clipped", "_zero")
 
     def __init__(self, dt: float, T_d: float, w0: Sequence[float] = (0.0,),
-                 params: Mapping[str, Any] | None = None, *, trace: Sequence[int] | None = None):
+                 params: Mapping[str, Any] | None = None, *, trace: Sequence[int] | None = None,
+                 hidden: int = 0):
         p = NETWORK_PARAMETERS.validate(params)
         self.dt = CONTROL_PARAMETERS["dt"].validate(dt, "network")
-        N = delay_samples(T_d, self.dt)
-        if N < 1:
-            raise ParameterError(
-                f"network parameter 'T_d' = {T_d:g} s: expected at least one sample period "
-                f"dt = {self.dt:g} s (a packet arrives at the earliest one sample after it is sent)",
-                parameter="T_d", value=T_d, owner="network")
-        self.N = N
-        self.J = _samples("jitter", p["jitter"], self.dt)
-        self.n_min = 1 if p["delay_min"] is None else _samples("delay_min", p["delay_min"], self.dt)
-        self.n_max = (N + self.J if p["delay_max"] is None
-                      else _samples("delay_max", p["delay_max"], self.dt))
-        if self.n_min < 1:
-            raise ParameterError(
-                f"network parameter 'delay_min' = {p['delay_min']:g} s: expected at least one "
-                f"sample period dt = {self.dt:g} s", parameter="delay_min",
-                value=p["delay_min"], owner="network")
-        if not self.n_min <= N <= self.n_max:
-            name, value = ("delay_max", p["delay_max"]) if N > self.n_max else ("delay_min",
-                                                                              p["delay_min"])
-            raise ParameterError(
-                f"network parameter '{name}' = {value:g} s: expected delay_min <= T_d <= "
-                f"delay_max, with T_d = {T_d:g} s ({self.n_min * self.dt:g} <= {T_d:g} <= "
-                f"{self.n_max * self.dt:g} s)", parameter=name, value=value, owner="network")
-        if p["loss"] > 0.0 and p["p_gb"] > 0.0:
-            raise ParameterError(
-                f"network parameters 'loss' = {p['loss']:g} and 'p_gb' = {p['p_gb']:g}: expected "
-                f"one loss model, Bernoulli (loss > 0) or Gilbert-Elliott (p_gb > 0), not both",
-                parameter="loss", value=p["loss"], owner="network")
-        if trace is not None:
-            if self.J:
-                raise ParameterError(
-                    f"network parameter 'jitter' = {p['jitter']:g} s: expected 0 with a delay "
-                    f"trace (the trace gives every packet's delay)", parameter="jitter",
-                    value=p["jitter"], owner="network")
-            trace = tuple(trace)
-            bad = [d for d in trace if isinstance(d, bool) or not isinstance(d, int) or d < 1]
-            if not trace or bad:
-                raise ParameterError(
-                    f"network delay trace: expected whole numbers of samples >= 1, got "
-                    f"{bad[0] if bad else 'an empty trace'!r}", parameter="trace",
-                    value=bad[0] if bad else trace, owner="network")
-        self.trace = trace
-        self.loss, self.p_gb, self.p_bg = p["loss"], p["p_gb"], p["p_bg"]
-        self.hold = p["loss_policy"] == "hold"
-        self.passive = p["passivity"] == "on"
-        self.seed = p["seed"]
-        self._rng = random.Random(self.seed)
+        self.hidden = int(hidden)
+        self._delays(p, T_d)
+        self._losses(p)
+        self.trace = self._trace(trace, p)
         w0 = tuple(float(x) for x in w0)
         if not w0:
             raise ParameterError("network initial wave 'w0': expected at least one value",
@@ -188,6 +152,7 @@ class NetworkChannel:
         self.sent = 0.0
         self._arrivals: dict[int, list[tuple[int, tuple[float, ...], float]]] = {}
         e0 = _energy(self.dt, w0)
+        N = self.N
         for i in range(-N, 0):
             self.sent += e0
             self._arrivals[i + N] = [(i, w0, self.sent)]
@@ -199,6 +164,68 @@ class NetworkChannel:
         self.generated_peak = 0.0
         self.n_sent = self.n_lost = self.n_used = self.n_dropped = self.n_empty = 0
         self.n_clipped = 0
+
+    def _delays(self, p: Mapping[str, Any], T_d: float) -> None:
+        """The delay model in whole samples: nominal, jitter, bounds (all of the whole link,
+        ``hidden`` samples of which lie outside the channel)."""
+        link = delay_samples(T_d, self.dt)
+        least = self.hidden + 1
+        if link < least:
+            raise ParameterError(
+                f"network parameter 'T_d' = {T_d:g} s: expected at least {least} sample "
+                f"period(s) dt = {self.dt:g} s (a packet arrives at the earliest one sample "
+                f"after it is sent" + (f", and the stepping scheme adds {self.hidden}"
+                                       if self.hidden else "") + ")",
+                parameter="T_d", value=T_d, owner="network")
+        self.link = link
+        self.N = link - self.hidden           # samples the channel itself holds a packet
+        self.J = _samples("jitter", p["jitter"], self.dt)
+        self.n_min = least if not p["delay_min"] else _samples("delay_min", p["delay_min"], self.dt)
+        self.n_max = (link + self.J if not p["delay_max"]
+                      else _samples("delay_max", p["delay_max"], self.dt))
+        if self.n_min < least:
+            raise ParameterError(
+                f"network parameter 'delay_min' = {p['delay_min']:g} s: expected at least "
+                f"{least} sample period(s) dt = {self.dt:g} s" + (
+                    f" (the stepping scheme adds {self.hidden} to every packet)"
+                    if self.hidden else ""),
+                parameter="delay_min", value=p["delay_min"], owner="network")
+        if not self.n_min <= link <= self.n_max:
+            name, value = ("delay_max", p["delay_max"]) if link > self.n_max else ("delay_min",
+                                                                                 p["delay_min"])
+            raise ParameterError(
+                f"network parameter '{name}' = {value:g} s: expected delay_min <= T_d <= "
+                f"delay_max, with T_d = {T_d:g} s ({self.n_min * self.dt:g} <= {T_d:g} <= "
+                f"{self.n_max * self.dt:g} s)", parameter=name, value=value, owner="network")
+
+    def _losses(self, p: Mapping[str, Any]) -> None:
+        if p["loss"] > 0.0 and p["p_gb"] > 0.0:
+            raise ParameterError(
+                f"network parameters 'loss' = {p['loss']:g} and 'p_gb' = {p['p_gb']:g}: expected "
+                f"one loss model, Bernoulli (loss > 0) or Gilbert-Elliott (p_gb > 0), not both",
+                parameter="loss", value=p["loss"], owner="network")
+        self.loss, self.p_gb, self.p_bg = p["loss"], p["p_gb"], p["p_bg"]
+        self.hold = p["loss_policy"] == "hold"
+        self.passive = p["passivity"] == "on"
+        self.seed = p["seed"]
+        self._rng = random.Random(self.seed)
+
+    def _trace(self, trace: Sequence[int] | None, p: Mapping[str, Any]):
+        if trace is None:
+            return None
+        if self.J:
+            raise ParameterError(
+                f"network parameter 'jitter' = {p['jitter']:g} s: expected 0 with a delay "
+                f"trace (the trace gives every packet's delay)", parameter="jitter",
+                value=p["jitter"], owner="network")
+        trace = tuple(trace)
+        bad = [d for d in trace if isinstance(d, bool) or not isinstance(d, int) or d < 1]
+        if not trace or bad:
+            raise ParameterError(
+                f"network delay trace: expected whole numbers of samples >= 1, got "
+                f"{bad[0] if bad else 'an empty trace'!r}", parameter="trace",
+                value=bad[0] if bad else trace, owner="network")
+        return trace
 
     # -- one sample --------------------------------------------------------------------------
     def step(self, w: Sequence[float]) -> tuple[float, ...]:
@@ -254,13 +281,14 @@ class NetworkChannel:
         return out
 
     def _delay(self, k: int) -> int:
+        """Samples packet k spends in the channel (its link delay less the hidden part)."""
         if self.trace is not None:
             n = self.trace[k % len(self.trace)]
         elif self.J:
-            n = self.N + self._rng.randint(-self.J, self.J)
+            n = self.link + self._rng.randint(-self.J, self.J)
         else:
             return self.N
-        return min(max(n, self.n_min), self.n_max)
+        return min(max(n, self.n_min), self.n_max) - self.hidden
 
     def _lost(self) -> bool:
         if self.p_gb > 0.0:

@@ -9,12 +9,12 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from ..controllers import CONTROL_PARAMETERS, delay_samples, joint_indices
+from ..controllers import CONTROL_PARAMETERS, NETWORK_PARAMETERS, delay_samples, joint_indices
 from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
 from ..plant.environment import unit_length
 from ..parameters import ParameterError, whole_multiple
 
-__all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
+__all__ = ["MODEL_PARAMETERS", "LINK_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
            "samples_per_step", "StepError"]
 
 #: The controllers' own model of the robot; none means "the same as the plant" (model error).
@@ -25,10 +25,20 @@ MODEL_PARAMETERS = ParameterSet("model", [
               low=0.0, low_open=True, high=1e5, kind="vector", optional=True),
 ])
 
-#: Every parameter a block can take: robot, controllers' model, controllers, environment.
+#: What the wiring (not the user) sets on a network block, and the trace file.
+LINK_PARAMETERS = ParameterSet("network", [
+    Parameter("latency_added", "", "steps of delay the stepping scheme adds on the connections "
+              "into and out of the network block (set by the wiring: the link keeps T_d)", 0,
+              low=0, high=10**6, kind="int"),
+    Parameter("delay_trace", "", "file of per-packet delays in s (one per line, '#' comments), "
+              "used in turn instead of the jitter; '' for none", "", kind="text"),
+])
+
+#: Every parameter a block can take: robot, controllers' model, controllers, environment,
+#: network.
 BLOCK_PARAMETERS = ParameterSet(
     "block", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS)
-    + list(ENVIRONMENT_PARAMETERS))
+    + list(ENVIRONMENT_PARAMETERS) + list(NETWORK_PARAMETERS) + list(LINK_PARAMETERS))
 
 
 class StepError(ValueError):

@@ -27,10 +27,12 @@ from ..plant.tip_wrench import pose_and_twist
 from ..plant.environment import PHYSICAL
 from .block import (BLOCK_PARAMETERS, MODEL_PARAMETERS, ROBOT, Block, SampledBlock, StepError,
                     resolve, samples_per_step)
+from .network_block import NetworkBlock
 from .signals import TASK, TWIST, joint_names, wrench_names
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "EnvironmentBlock",
+           "NetworkBlock",
            "BLOCKS",
            "samples_per_step", "StepError", "fmu_parameter_values"]
 
@@ -316,7 +318,7 @@ class DelayBlock(Block):
 
 #: Block classes by kind.
 BLOCKS = {cls.kind: cls for cls in (PlantBlock, ComplianceBlock, WaveJointBlock, ReferenceBlock,
-                                     DelayBlock, EnvironmentBlock)}
+                                     DelayBlock, EnvironmentBlock, NetworkBlock)}
 
 
 def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:
@@ -337,7 +339,7 @@ def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:
                 out[f"{name}[{i + 1}]"] = float(x)
         elif spec.kind == "int":
             out[name] = int(value)
-        elif spec.kind == "choice":
+        elif spec.kind in ("choice", "text"):
             out[name] = str(value)
         else:
             out[name] = float(value)

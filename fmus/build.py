@@ -1,4 +1,5 @@
-"""Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line, environment.
+"""Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line, environment,
+network channel.
 
 pythonfmu writes each FMU (model description, resources, its generic binaries); on linux64 the
 binary is then replaced by wavecosim's own FMI shell, `fmus/native/fmi2shell.c`, compiled here
@@ -64,6 +65,7 @@ FMUS = (
     FmuSpec("delay", "delay.fmu", "WavecosimDelay", "delay line"),
     FmuSpec("environment", "environment.fmu", "WavecosimEnvironment",
             "environment at the tip (wall, hand)"),
+    FmuSpec("network", "network.fmu", "WavecosimNetwork", "network channel (one direction)"),
 )
 
 # The generated script. pythonfmu's loader looks for the literal "class X(Fmi2Slave):".
@@ -122,7 +124,8 @@ class BuildError(RuntimeError):
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
 _SOURCES = [("", ("parameters.py",)), ("plant", None), ("controllers", None),
-            ("fmus", ("__init__.py", "block.py", "blocks.py", "shell.py", "signals.py"))]
+            ("fmus", ("__init__.py", "block.py", "blocks.py", "network_block.py", "shell.py",
+                       "signals.py"))]
 
 #: The ``__init__`` of the private copy (the package's own one is not carried).
 _PRIVATE_INIT = '''"""wavecosim's core, private to the FMU that carries it (built from sources {hash})."""
@@ -329,7 +332,10 @@ def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, shell: str)
         base = ARM_PARAMETERS.defaults()
         defaults = {"l": [base["l"][0]] * n_links, "m": [base["m"][0]] * n_links,
                     "q0": [0.2] * n_links}
+    # the network FMU carries any group of one scenario's delayed signals: at most the angles and
+    # rates of every joint (law (3)); the wave loop uses |C#2| of them, the rest stay 0
     return {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
+            "network_size": 2 * n_links,
             "defaults": defaults, "source_hash": source_hash(), "shell": shell}
 
 
@@ -337,7 +343,8 @@ def _description(spec: FmuSpec, config: dict) -> str:
     """The model description's ``description``: what the FMU is and what it needs to run."""
     return (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
             f"Structure: {config['n_links']} links, C#2 joints {config['c2_joints']}"
-            + (f", {config['delay_size']} signals" if spec.kind == "delay" else "")
+            + (f", {config[spec.kind + '_size']} signals" if spec.kind in ("delay", "network")
+               else "")
             + (". linux64: runs in any FMI host (the host's Python, else an "
                "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
                if config["shell"] == "native" else

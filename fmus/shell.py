@@ -92,7 +92,9 @@ class BlockShell:
 
     def _make(self, p: dict):
         cls = BLOCKS[self.kind]
-        return cls(p, size=self.config["delay_size"]) if self.kind == "delay" else cls(p)
+        if self.kind in ("delay", "network"):
+            return cls(p, size=self.config[f"{self.kind}_size"])
+        return cls(p)
 
     def _add(self, var, value, unit: str = "") -> int:
         vr = len(self.slave.vars)
@@ -115,7 +117,7 @@ class BlockShell:
             value = p[name]
             fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                          initial=Fmi2Initial.exact)
-            if spec.kind == "choice":
+            if spec.kind in ("choice", "text"):
                 vr = self._add(String(name, description=spec.doc, **fixed), value)
                 self.params.append((name, 0, [vr]))
             elif spec.kind == "int":

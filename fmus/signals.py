@@ -40,11 +40,17 @@ SIGNALS = {
     "P_port": ("W", "power into the wave channel at this port (out of it for C#2)"),
     "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
     "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
+    "E_sent": ("J", "wave energy sent into this direction of the network since the start"),
+    "E_received": ("J", "wave energy delivered by this direction of the network"),
+    "E_removed": ("J", "wave energy the passivity controller removed"),
+    "E_generated": ("J", "energy the network alone delivered beyond what was sent"),
+    "n_lost": ("", "packets lost so far"),
 }
 #: Wrenches on the tip (world frame), by name stem: force x, y [N] and moment phi [Nm].
 _WRENCHES = {"F_ext": "external wrench on the tip (world frame), held over the step",
              "F_env": "wrench of the environment evaluated inside the plant, on the tip"}
-_DELAY_SIGNALS = {"u": ("", "delay-line input"), "y": ("", "delay-line output: the input T_d earlier")}
+_DELAY_SIGNALS = {"u": ("", "delay-line or network input"),
+                  "y": ("", "delay-line or network output: the input T_d earlier")}
 
 
 def signal_info(name: str) -> tuple[str, str]:

@@ -30,12 +30,16 @@ def add_scenarios(sub) -> None:
 
 
 def cmd_parameters(args) -> int:
+    from ...controllers import NETWORK_PARAMETERS
+    from ...fmus.block import LINK_PARAMETERS
     from ...plant import ENVIRONMENT_PARAMETERS
     from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
     for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
                                                      MODEL_PARAMETERS),
                          ("controllers", CONTROL_PARAMETERS),
                          ("environment at the tip", ENVIRONMENT_PARAMETERS),
+                         ("network between the computers", list(NETWORK_PARAMETERS)
+                          + list(LINK_PARAMETERS)),
                          ("run", RUN_PARAMETERS)):
         print(f"[{title}]")
         for p in group:

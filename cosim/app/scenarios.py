@@ -38,6 +38,7 @@ from ..system import System
 from .contact import (drawn_environment, has_environment, plant_parameters, run_contact_metrics,
                       wall_scenarios)
 from .contact import wire_environment
+from .network import check_network_parameters, network_requested, wire_network
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "ALL_SCENARIOS", "find_scenario",
@@ -158,13 +159,15 @@ def resolve_parameters(scenario: Scenario, overrides: Mapping[str, Any] | None =
     closest valid ones), resolved by :func:`resolve_values`."""
     overrides = dict(overrides or {})
     SCENARIO_PARAMETERS.check_names(overrides)
+    check_network_parameters(overrides)
     return resolve_values({**scenario.values, **overrides})
 
 
 # -- components from a resolved parameter dict (also the scenario-file component types) ------
 
-def _component(kind: str) -> Callable[[str, Mapping[str, Any]], BlockComponent]:
-    return lambda name, p: BlockComponent(name, BLOCKS[kind](p))
+def _component(kind: str) -> Callable[..., BlockComponent]:
+    """``(name, p, *structure) -> component`` (the network's width is its structure)."""
+    return lambda name, p, *structure: BlockComponent(name, BLOCKS[kind](p, *structure))
 
 
 #: Component types of scenario files (``type = "plant"`` etc.) -> block kinds; their parameters
@@ -372,7 +375,9 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
         raise ConfigurationError(f"scenario {scenario.name!r} has unknown kind {scenario.kind!r}")
     p = resolve_parameters(scenario, overrides)
     if backend == "fmu":
-        make = {kind: (lambda name, p, kind=kind: _fmu(kind, name, p, fmu_dir)) for kind in BLOCKS}
+        # an FMU's structure is fixed when it is built (the network FMU is wide enough)
+        make = {kind: (lambda name, p, *structure, kind=kind: _fmu(kind, name, p, fmu_dir))
+                for kind in BLOCKS}
     else:
         make = {kind: _component(kind) for kind in BLOCKS}
     wave = scenario.kind == "wave"
@@ -382,17 +387,21 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     wiring = _Wiring(p)
     watch = [f"plant.{v}" for v in plant.outputs]
     comps = (_wire_wave if wave else _wire_reference)(wiring, make, p, plant)
-    derived = [_e_true(facts.r_d), *wire_environment(wiring, make, p, comps)]
+    derived = [_e_true(facts.r_d), *wire_environment(wiring, make, p, comps),
+               *wire_network(wiring, make, p, comps, scenario.kind)]
     if wave:
         derived.append(_energy(p["dt"], facts.start.E0))
-        watch += [f"c1.{v}" for v in comps[0].outputs]
+        c1 = next(c for c in comps if c.name == "c1")
+        watch += [f"c1.{v}" for v in c1.outputs]
     system = System(comps, wiring.connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
                     parameters={"scenario": scenario.name, **p})
     observers = _observers(p, wiring.columns, watch)
     energy = None
     if wave:
-        energy = ChannelEnergyMonitor("E_channel")
+        # a passive channel never goes below zero: stop there, unless a network is on the
+        # link, whose energy may (that is what it is run for): then report, and run on
+        energy = ChannelEnergyMonitor("E_channel", floor=None if network_requested(p) else -1e-9)
         observers.append(energy)
     return Built(scenario, p, system, derived, observers, facts.r_d, energy, facts)
 

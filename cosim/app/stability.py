@@ -24,6 +24,7 @@ from ...plant import PlanarArm
 from ..linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
                          rest_state, unstable_modes)
 from .contact import has_environment, rest_pose
+from .network import refuse_linearization
 from .scenarios import Scenario, build, find_scenario, resolve_parameters
 
 __all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count"]
@@ -92,6 +93,7 @@ def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir
     layouts allow."""
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
     overrides = _map_overrides(scenario, dict(overrides or {}), at)
+    refuse_linearization(resolve_parameters(scenario, overrides))
     phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
     try:
         x0 = None if near is None else carry_rest(near[0], near[1], phi.layout)

@@ -253,7 +253,9 @@ def test_state_save_restore_continues_bit_for_bit(params):
     ({"params": {"loss": 0.1, "p_gb": 0.1}}, "loss", ["0.1", "not both"]),
     ({"params": {"seed": -1}}, "seed", ["-1", "0 <= seed"]),
     ({"params": {"jiter": 1e-4}}, "jiter", ["closest: jitter"]),
-    ({"T_d": 0.0}, "T_d", ["= 0 s", "at least one sample"]),
+    ({"T_d": 0.0}, "T_d", ["= 0 s", "at least 1 sample"]),
+    ({"T_d": 2e-4, "hidden": 2}, "T_d", ["= 0.0002 s", "at least 3 sample", "scheme adds 2"]),
+    ({"params": {"delay_min": 1e-4}, "hidden": 1}, "delay_min", ["0.0001", "at least 2 sample"]),
     ({"trace": (1, 0)}, "trace", ["samples >= 1", "0"]),
     ({"trace": (1,), "params": {"jitter": 1e-4}}, "jitter", ["expected 0 with a delay trace"]),
 ])

@@ -172,6 +172,10 @@ def parts(name, overrides, backend, fmu_dir):
 @pytest.mark.parametrize("name, overrides, k, status", [
     ("fig13", {"stop": 0.3}, 1234, "complete"),     # the wave loop, its channel energy
     ("fig8", {}, 1500, "unstable"),                 # law (3) on C#1 with delays: diverges
+    # a jittered, bursty-lossy network with the passivity controller: packets in flight, the
+    # generators' states, the energies
+    ("fig13", {"stop": 0.3, "jitter": 3e-3, "p_gb": 0.02, "p_bg": 0.3, "passivity": "on",
+               "seed": 4}, 1234, "complete"),
 ])
 def test_save_run_restore_run_again_is_bit_for_bit(backend, fmu_dir, name, overrides, k, status):
     """Save at step k, run to the end, restore (through pickle, as a checkpoint does), run to

@@ -36,7 +36,13 @@ def component(fmu_dir, kind, values=None, name=None):
 
 
 def make_block(kind, p):
-    return BLOCKS[kind](p, size=1) if kind == "delay" else BLOCKS[kind](p)
+    """The block an FMU of the default build wraps (the delay line 1 wide, the network
+    2 n_links wide)."""
+    if kind == "delay":
+        return BLOCKS[kind](p, size=1)
+    if kind == "network":
+        return BLOCKS[kind](p, size=2 * len(p["l"]))
+    return BLOCKS[kind](p)
 
 
 def wobble(block, rng, scale=0.05):

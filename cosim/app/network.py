@@ -1,0 +1,127 @@
+"""Imperfect networks in a scenario (SPEC 9): the delayed connections of the link go through
+network components (`fmus.network_block`, one per direction) when a network parameter asks
+for it, and the result gains the network's monitors.
+
+Every delayed connection of a scenario crosses the link between the two computers (the wave
+channel; law (3)'s joint signals and torques). They are grouped by (sender, receiver): each
+group becomes one network component ``net_<sender>_<receiver>`` that sends the group's signals
+as one packet per sample, stepped just before the receiver. The connections into and out of it
+carry the steps the stepping scheme adds on them anyway (the latency rule, `cosim.latency`: one
+step out of a sampled component that has not stepped yet), declared as their delays, and the
+block is told their sum (``latency_added``), which it holds every packet less: the link keeps exactly ``T_d`` (and with a constant delay, no loss and the passivity
+controller off, the run equals the one without network components bit for bit).
+
+Without any network parameter the scenario keeps its plain delayed connections (the master's
+delay lines): nothing changes.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from ...controllers.network import NETWORK_PARAMETERS
+from ...fmus.block import LINK_PARAMETERS
+from ...parameters import ParameterError
+from ..connection import Connection
+from ..errors import ConfigurationError
+from ..latency import canonical_algorithm, effective_latency, newest_lag
+from ..observers import DerivedSignal
+
+__all__ = ["NETWORK_NAMES", "network_requested", "check_network_parameters", "wire_network",
+           "refuse_linearization"]
+
+#: The parameters that describe the network (any one of them off its default asks for it).
+NETWORK_NAMES = NETWORK_PARAMETERS.names() + ("delay_trace",)
+
+
+def network_requested(p: Mapping[str, Any]) -> bool:
+    """Whether a resolved parameter dict puts network components on the link."""
+    return any(p[name] != _default(name) for name in NETWORK_NAMES)
+
+
+def check_network_parameters(overrides: Mapping[str, Any]) -> None:
+    """Refuse what the wiring sets itself (``latency_added``; its default is let through: a
+    whole parameter dict of an earlier run carries it)."""
+    if overrides.get("latency_added", 0) != 0:
+        raise ParameterError(
+            f"scenario parameter 'latency_added' = {overrides['latency_added']!r}: set by the "
+            "wiring of each network component (the steps the stepping scheme adds), not by hand",
+            parameter="latency_added", value=overrides["latency_added"], owner="scenario")
+
+
+def refuse_linearization(p: Mapping[str, Any]) -> None:
+    """The linearization has no network: raise ConfigurationError when ``p`` asks for one."""
+    if network_requested(p):
+        given = ", ".join(f"{n} = {p[n]!r}" for n in NETWORK_NAMES
+                          if p[n] != _default(n))
+        raise ConfigurationError(
+            f"linearization: the network ({given}) is not part of the linearized loop (random "
+            "per-packet delays and losses, and the passivity controller, are neither linear nor "
+            "time-invariant); linearize the scenario without network parameters, and judge the "
+            "network by runs (wavecosim run / sweep)")
+
+
+def _default(name: str):
+    return (NETWORK_PARAMETERS[name].default if name in NETWORK_PARAMETERS
+            else LINK_PARAMETERS[name].default)
+
+
+def _check_link(p: Mapping[str, Any], kind: str) -> None:
+    given = [n for n in NETWORK_NAMES if p[n] != _default(n)]
+    if p["T_d"] == 0 or (kind == "reference" and p["placement"] == "none"):
+        raise ParameterError(
+            f"network parameter '{given[0]}' = {p[given[0]]!r}: this scenario has no link "
+            f"between the computers (T_d = {p['T_d']:g} s, placement {p['placement']!r}); a "
+            "network needs T_d > 0 and, for law (3), a placement other than 'none'",
+            parameter=given[0], value=p[given[0]], owner="scenario")
+    if kind == "reference" and p["passivity"] == "on":
+        raise ParameterError(
+            "network parameter 'passivity' = 'on': the passivity controller acts on wave "
+            "variables; law (3) sends joint angles, rates and torques, whose squares are no "
+            "energy (use it with the wave-variable scenarios)", parameter="passivity",
+            value="on", owner="scenario")
+
+
+def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> list:
+    """Put network components on the delayed connections of ``wiring`` (``comps`` in stepping
+    order, changed in place) when ``p`` asks for a network; return the derived signals (the
+    totals ``E_removed``, ``E_generated``, ``n_lost``), none otherwise."""
+    if not network_requested(p):
+        return []
+    _check_link(p, kind)
+    groups: dict[tuple[str, str], list[Connection]] = {}
+    kept = []
+    for c in wiring.connections:
+        if c.delay > 0:
+            groups.setdefault((c.source_parts[0], c.target_parts[0]), []).append(c)
+        else:
+            kept.append(c)
+    order = [c.name for c in comps]
+    for sender, receiver in groups:
+        order.insert(order.index(receiver), f"net_{sender}_{receiver}")
+    timing = {c.name: c.timing for c in comps}
+    algorithm = canonical_algorithm(p["algorithm"])
+    names = []
+    for (sender, receiver), links in groups.items():
+        name = f"net_{sender}_{receiver}"
+        at = order.index(name)
+        # the steps the scheme adds on the way in and out, declared as the connections' delays
+        into = effective_latency(0, newest_lag(timing[sender], order.index(sender) < at,
+                                               algorithm))
+        out = effective_latency(0, newest_lag("sampled", at < order.index(receiver), algorithm))
+        comps.insert([c.name for c in comps].index(receiver),
+                     make["network"](name, {**p, "latency_added": into + out}, len(links)))
+        step = p["dt"]
+        for i, c in enumerate(links):
+            kept.append(Connection(c.source, f"{name}.u[{i + 1}]", into * step))
+            kept.append(Connection(f"{name}.y[{i + 1}]", c.target, out * step))
+        for monitor in ("E_removed", "E_generated", "n_lost"):
+            wiring.columns[f"{name}.{monitor}"] = f"{name}.{monitor}"
+        names.append(name)
+    wiring.connections[:] = kept
+    totals = []
+    for monitor in ("E_removed", "E_generated", "n_lost"):
+        wiring.columns[monitor] = monitor
+        totals.append(DerivedSignal.from_function(
+            [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),)))
+    return totals

@@ -1,0 +1,109 @@
+"""The network block: one direction of an imperfect link (`controllers.network`) behind named
+scalar inputs and outputs, so a scenario can put it on any of its delayed connections and an
+FMU importer can run it like the delay line.
+
+Standard library and the core packages only: this module travels inside every FMU.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from ..controllers.network import NETWORK_PARAMETERS, NetworkChannel
+from ..parameters import ParameterError, whole_multiple
+from .block import LINK_PARAMETERS, Block, samples_per_step
+
+__all__ = ["NetworkBlock", "LINK_PARAMETERS", "NETWORK_MONITORS", "read_delay_trace"]
+
+#: The block's monitors after its signals, all cumulative since the start, in J.
+NETWORK_MONITORS = ("E_sent", "E_received", "E_removed", "E_generated", "n_lost")
+
+
+def read_delay_trace(path: str, dt: float) -> tuple[int, ...]:
+    """Per-packet delays of a trace file, in whole samples of ``dt``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, the line and the value when it cannot be read or is not a whole
+        number of samples.
+    """
+    def bad(why: str, value=path) -> ParameterError:
+        return ParameterError(f"network parameter 'delay_trace' = {path!r}: {why}",
+                              parameter="delay_trace", value=value, owner="network")
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise bad(f"cannot be read ({exc.strerror or exc})") from None
+    out = []
+    for number, line in enumerate(lines, 1):
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            continue
+        try:
+            value = float(text)
+        except ValueError:
+            raise bad(f"line {number}: {text!r} is not a delay in s", text) from None
+        n, ratio = whole_multiple(value, dt)
+        if n is None or n < 1:
+            raise bad(f"line {number}: {value:g} s is not a whole number >= 1 of sample periods "
+                      f"dt = {dt:g} s ({ratio:.6g})", value)
+        out.append(n)
+    if not out:
+        raise bad("holds no delay")
+    return tuple(out)
+
+
+class NetworkBlock(Block):
+    """One direction of the link for ``size`` signals, sent as one packet per sample: after its
+    step k, output ``y[i]`` is what the receiver uses at sample k (SPEC 9: delay, jitter, loss,
+    newest-wins, hold/zero, passivity controller). At initialization the line is filled with the
+    inputs, which are also the outputs before the first step; with a constant delay, no loss
+    and the passivity controller off it is the delay line. Monitors: ``E_sent``,
+    ``E_received``, ``E_removed`` (by the passivity controller), ``E_generated`` (what the
+    network alone delivered beyond what was sent, ``max(0, raw received - sent)``), ``n_lost``."""
+
+    kind = "network"
+    parameters = ("dt", "T_d") + NETWORK_PARAMETERS.names() + LINK_PARAMETERS.names()
+    description = ("Network channel (one direction): per-packet delay constant, uniformly "
+                   "jittered or from a trace, Bernoulli or Gilbert-Elliott loss, newest packet "
+                   "wins, hold or zero on loss, and the wave-domain passivity controller.")
+
+    def __init__(self, p, size: int = 1):
+        super().__init__(p)
+        self.size = int(size)
+        self.trace = (read_delay_trace(p["delay_trace"], p["dt"]) if p["delay_trace"] else None)
+        self._declare([f"u[{i + 1}]" for i in range(self.size)],
+                      [f"y[{i + 1}]" for i in range(self.size)] + list(NETWORK_MONITORS))
+        self.reset()
+
+    def reset(self, fill: Sequence[float] | None = None) -> None:
+        p = self.p
+        fill = list(self.u if fill is None else fill)
+        self.channel = NetworkChannel(
+            p["dt"], p["T_d"], fill, {name: p[name] for name in NETWORK_PARAMETERS.names()},
+            trace=self.trace, hidden=p["latency_added"])
+        self.y = fill
+
+    def initialize(self) -> None:
+        self.reset(fill=self.u)    # the line starts filled with the input's initial value
+
+    def step(self, h: float) -> None:
+        self.check_inputs()
+        step = self.channel.step
+        for _ in range(samples_per_step(h, self.p["dt"], self.kind)):
+            self.y = step(self.u)
+
+    def get_outputs(self) -> list[float]:
+        c = self.channel
+        return [*self.y, c.sent, c.received, c.removed, max(0.0, c.raw_received - c.sent),
+                float(c.n_lost)]
+
+    def get_state(self):
+        return (self.channel.get_state(), tuple(self.y), tuple(self.u))
+
+    def set_state(self, state) -> None:
+        channel, y, u = state
+        self.channel.set_state(channel)
+        self.y, self.u = list(y), list(u)

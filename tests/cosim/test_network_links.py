@@ -1,0 +1,141 @@
+"""Networks on a scenario's link (SPEC 9, issue 17): network components in place of the delayed
+connections, their equality with the delay lines, the FMU, the monitors, and the refusals."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from wavecosim.cosim.app.scenarios import build
+from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.parameters import ParameterError
+
+from tests.cosim.test_cli import wavecosim
+
+
+def run(name, overrides, backend="inprocess", fmu_dir=None):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        built = build(name, overrides, backend, fmu_dir)
+        result = built.execution().run()
+    # the steps the scheme adds around a network component are declared: no hidden latency
+    assert not [w for w in caught if "net_" in str(w.message)], [str(w.message) for w in caught]
+    return built, result
+
+
+def same(a, b) -> bool:
+    """Every column of ``a`` (those of the run without network) equal in ``b`` bit for bit."""
+    return all(np.array_equal(a.column(c), b.column(c)) for c in a.columns)
+
+
+_WAVE = [("fig13", {}), ("fig13", {"algorithm": "jacobi"}), ("wave-virtual-inertia-0.1", {})]
+_LAW3 = [("reference-law-on-c1", {"T_d": 0.002}), ("reference-cross", {}),
+         ("reference-law-on-c2", {"algorithm": "jacobi"})]
+_ZERO, _CONTROLLER = {"loss_policy": "zero"}, {"passivity": "on"}
+
+
+@pytest.mark.parametrize("name, extra, network",
+                         [(n, e, _ZERO) for n, e in _WAVE + _LAW3]
+                         + [(n, e, _CONTROLLER) for n, e in _WAVE])   # law (3): refused, below
+def test_a_constant_delay_network_equals_the_delay_lines_bit_for_bit(name, extra, network):
+    """With no jitter and no loss the network components (here asked for by a policy that
+    never applies, or by the passivity controller, which never clips) deliver what the delay
+    lines delivered: every recorded column equal bit for bit, under both schemes (the steps
+    the scheme adds are taken off the channel), and the controller removed nothing."""
+    _, plain = run(name, {"stop": 0.2, **extra})
+    built, networked = run(name, {"stop": 0.2, **extra, **network})
+    assert any(c.startswith("net_") for c in built.system.components)
+    assert same(plain, networked)
+    assert networked.column("E_removed")[-1] == 0.0
+    assert networked.column("n_lost")[-1] == 0.0
+
+
+def test_the_network_fmus_equal_the_in_process_blocks_bit_for_bit(fmu_dir):
+    """Jitter, bursty loss and the passivity controller, seeded: network.fmu (one per direction)
+    and the in-process blocks give the same run, every column bit for bit."""
+    over = {"stop": 0.2, "jitter": 3e-3, "p_gb": 0.02, "p_bg": 0.3, "passivity": "on", "seed": 9}
+    _, a = run("fig13", over)
+    _, b = run("fig13", over, "fmu", fmu_dir)
+    assert np.array_equal(a.data, b.data) and a.columns == b.columns
+    assert a.column("n_lost")[-1] > 0 and a.column("E_removed")[-1] > 0
+
+
+def test_the_seed_makes_a_run_reproducible_and_another_seed_changes_it():
+    over = {"stop": 0.1, "jitter": 3e-3, "loss": 0.05}
+    _, a = run("fig13", {**over, "seed": 1})
+    _, b = run("fig13", {**over, "seed": 1})
+    _, c = run("fig13", {**over, "seed": 2})
+    assert np.array_equal(a.data, b.data)
+    assert not np.array_equal(a.column("e_true.x"), c.column("e_true.x"))
+
+
+def test_bernoulli_loss_loses_its_share_of_the_packets():
+    """5 % loss over 2 directions x 3000 packets: n_lost within 4 standard deviations of 300."""
+    _, r = run("fig13", {"stop": 0.3, "loss": 0.05, "seed": 5})
+    n, p = 2 * 3000, 0.05
+    assert abs(r.column("n_lost")[-1] - n * p) <= 4 * math.sqrt(n * p * (1 - p))
+
+
+def test_with_the_controller_the_channel_energy_never_goes_below_its_rounding():
+    """A network that makes the channel generate energy without the controller (jitter and loss
+    with hold: E_channel goes below zero) keeps it >= -1e-12 J with the controller on, and the
+    controller removed more energy than the network generated beyond the start's."""
+    over = {"stop": 1.0, "jitter": 3e-3, "loss": 0.05, "seed": 0}
+    _, off = run("fig13", over)
+    _, on = run("fig13", {**over, "passivity": "on"})
+    assert off.column("E_channel").min() < -1e-3          # the network alone generates energy
+    assert off.column("E_generated").max() > 1e-3
+    assert on.column("E_channel").min() >= -1e-12
+    assert on.column("E_removed")[-1] > 1e-3
+
+
+def test_network_monitors_are_recorded_per_direction_and_in_total():
+    built, r = run("fig13", {"stop": 0.05, "loss": 0.1, "seed": 3})
+    for m in ("E_removed", "E_generated", "n_lost"):
+        assert np.array_equal(r.column(m), r.column(f"net_c1_c2.{m}") + r.column(f"net_c2_c1.{m}"))
+
+
+@pytest.mark.parametrize("name, overrides, words", [
+    ("fig8", {"passivity": "on"}, ["'passivity' = 'on'", "wave variables", "law (3)"]),
+    ("reference-no-delay", {"loss": 0.1}, ["'loss' = 0.1", "no link", "T_d = 0 s"]),
+    ("fig13", {"latency_added": 2}, ["'latency_added' = 2", "set by the wiring"]),
+    ("fig13", {"T_d": 1e-4, "algorithm": "jacobi", "loss": 0.1},
+     ["'T_d' = 0.0001 s", "at least 3 sample", "scheme adds 2"]),
+    ("fig13", {"jitter": 1.5e-4}, ["'jitter'", "whole number of sample periods"]),
+    ("fig13", {"loss_policy": "drop"}, ["'loss_policy'", "one of 'hold', 'zero'"]),
+])
+def test_bad_network_settings_are_refused_by_name(name, overrides, words):
+    with pytest.raises((ParameterError, ConfigurationError)) as err:
+        build(name, {"stop": 0.01, **overrides}, "inprocess")
+    for w in words:
+        assert w in str(err.value), str(err.value)
+
+
+def test_a_delay_trace_file_is_read_and_a_bad_line_is_named(tmp_path):
+    """A trace of per-packet delays (s): 6 ms everywhere equals the constant delay bit for bit;
+    a line that is no whole number of samples is named with its number and value."""
+    good = tmp_path / "trace.txt"
+    good.write_text("# per-packet delays [s]\n" + "0.006\n" * 7)
+    _, plain = run("fig13", {"stop": 0.05})
+    _, traced = run("fig13", {"stop": 0.05, "delay_trace": str(good)})
+    assert same(plain, traced)
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0.006\n0.00615\n")
+    with pytest.raises(ParameterError) as err:
+        build("fig13", {"delay_trace": str(bad)}, "inprocess")
+    assert "line 2" in str(err.value) and "0.00615" in str(err.value)
+    with pytest.raises(ParameterError) as err:
+        build("fig13", {"delay_trace": str(tmp_path / "missing.txt")}, "inprocess")
+    assert "missing.txt" in str(err.value) and "cannot be read" in str(err.value)
+
+
+def test_the_linearization_refuses_a_network_and_run_says_why_it_skipped_its_check(tmp_path):
+    out = wavecosim("stability", "fig13", "--set", "loss=0.1")
+    assert out.returncode == 2 and "linearization: the network (loss = 0.1)" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    from wavecosim.cosim.app.stability import start_check
+    check = start_check("fig13", {"jitter": 3e-3}, limit=1500)
+    assert check["checked"] is False and "the network (jitter = 0.003)" in check["skipped"]
