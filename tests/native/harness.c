@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "arm.h"
+#include "pyrandom.h"
 #include "wc_block.h"
 
 enum { H_REAL, H_INT, H_STRING };
@@ -14,6 +15,7 @@ static const wc_block_type *type_of(const char *kind)
     if (strcmp(kind, "c1") == 0) return &wc_c1_type;
     if (strcmp(kind, "c2") == 0) return &wc_c2_type;
     if (strcmp(kind, "reference") == 0) return &wc_reference_type;
+    if (strcmp(kind, "network") == 0) return &wc_network_type;
     return NULL;
 }
 
@@ -99,3 +101,4 @@ int h_set_state(wc_block *b, const void *buf, char *err, int err_size)
 }
 
 size_t h_arm_size(void) { return sizeof(wc_arm); }
+size_t h_pyrandom_size(void) { return sizeof(wc_pyrandom); }

@@ -32,13 +32,15 @@ from wavecosim.plant import PlanarArm
 
 #: The agreement every output must reach (issue 18).
 TOL = 1e-12
+#: Signals of the network blocks under test (the FMU's is 2 n_links: any width will do).
+NETWORK_SIZE = 2
 
 HERE = Path(__file__).resolve().parent
 MODEL = HERE.parents[1] / "fmus" / "native" / "model"
 #: The C files of the controllers' blocks (part B of issue 18) and the parameter table.
 SOURCES = ("arm.c", "block.c", "parameters.c", "pyfmt.c", "task.c", "wave.c", "qbar.c", "start.c",
            "compliance.c", "joint.c", "reference.c", "c1_block.c", "c2_block.c",
-           "reference_block.c", "wc_params.c")
+           "reference_block.c", "pyrandom.c", "network.c", "network_block.c", "wc_params.c")
 #: As the FMUs are built: the Python's arithmetic, no contraction into fused multiply-adds.
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror", "-fPIC",
           "-shared")
@@ -78,6 +80,12 @@ def _signatures(lib: ctypes.CDLL) -> ctypes.CDLL:
         "wc_to_waves": (None, [D, I, DP, DP, DP, DP]),
         "wc_from_waves": (None, [D, I, DP, DP, DP, DP]),
         "wc_solve_small": (None, [I, DP, DP, DP]),
+        "h_pyrandom_size": (ctypes.c_size_t, []),
+        "wc_pyrandom_seed": (None, [P, ctypes.c_uint64]),
+        "wc_pyrandom_uint32": (ctypes.c_uint32, [P]),
+        "wc_pyrandom_random": (D, [P]),
+        "wc_pyrandom_getrandbits": (ctypes.c_uint64, [P, I]),
+        "wc_pyrandom_randint": (ctypes.c_int64, [P, ctypes.c_int64, ctypes.c_int64]),
         "wc_py_repr": (None, [D, ctypes.c_char_p, ctypes.c_size_t]),
         "wc_delay_samples": (I, [D, D, ctypes.POINTER(ctypes.c_longlong), P]),
         "wc_samples_per_step": (I, [D, D, ctypes.c_char_p, ctypes.POINTER(ctypes.c_longlong),
@@ -103,6 +111,7 @@ def native_parameters(kind: str, p) -> dict:
     structure (n_links, c2_joints[k])."""
     values = fmu_parameter_values(kind, p)
     values["n_links"] = len(p["l"])
+    values["network_size"] = NETWORK_SIZE
     for i, j in enumerate(p["c2_joints"]):
         values[f"c2_joints[{i + 1}]"] = int(j)
     return values
@@ -147,6 +156,10 @@ class NativeBlock:
 
     def outputs(self) -> list[float]:
         return self._y[:self.n_out]
+
+    def initialize(self) -> None:
+        if self.lib.h_initialize(self.b, self._err, 1024):
+            raise NativeError(self._err.value.decode())
 
     def step(self, h: float) -> None:
         if self.lib.h_step(self.b, h, self._err, 1024):
@@ -687,3 +700,129 @@ def test_python_float_repr(lib):
         if buf.value.decode() != repr(v):
             wrong.append((repr(v), buf.value.decode()))
     assert not wrong, wrong[:5]
+
+
+# ---- the network line: CPython's random.Random, NetworkChannel, NetworkBlock ----------------
+
+def test_python_random_streams(lib):
+    """pyrandom.c draws what random.Random(seed) draws: 32-bit words across the regeneration of
+    the state, random(), getrandbits(0..64) and randint over small and huge ranges, for seeds
+    of one and two 32-bit words."""
+    state = ctypes.create_string_buffer(lib.h_pyrandom_size())
+    for seed in (0, 1, 42, 12345, 2**31 - 1, 2**32 + 7, 2**63 + 11):
+        py = random.Random(seed)
+        lib.wc_pyrandom_seed(state, seed)
+        words = [lib.wc_pyrandom_uint32(state) for _ in range(700)]
+        assert words == [py.getrandbits(32) for _ in range(700)], seed
+        floats = [lib.wc_pyrandom_random(state) for _ in range(500)]
+        assert floats == [py.random() for _ in range(500)], seed
+        for k in range(65):
+            assert lib.wc_pyrandom_getrandbits(state, k) == py.getrandbits(k), (seed, k)
+        for J in (1, 2, 3, 7, 1000, 2**40):
+            ints = [lib.wc_pyrandom_randint(state, -J, J) for _ in range(300)]
+            assert ints == [py.randint(-J, J) for _ in range(300)], (seed, J)
+
+
+def network_pair(lib, values: dict, w0):
+    p = resolve(values)
+    py = BLOCKS["network"](p, size=NETWORK_SIZE)
+    nat = NativeBlock(lib, "network", native_parameters("network", p))
+    for b in (py, nat):
+        b.set_inputs(w0)
+        b.initialize()
+    return py, nat
+
+
+def write_trace(path: Path, rng: random.Random, dt: float = 1e-4) -> str:
+    lines = ["# per-packet delays in s", ""]
+    lines += [f"  {rng.randint(1, 90) * dt!r}   # packet" if rng.random() < 0.3
+              else repr(rng.randint(1, 90) * dt) for _ in range(300)]
+    path.write_text("\r\n".join(lines) + "\n", encoding="utf-8")
+    return str(path)
+
+
+#: name -> (network parameters, communication step in samples)
+NETWORK = {
+    "network constant delay": ({}, 1),
+    "network jitter": ({"jitter": 0.002}, 1),
+    "network jitter, passivity": ({"jitter": 0.003, "passivity": "on"}, 1),
+    "network Bernoulli loss, zero": ({"loss": 0.2, "loss_policy": "zero"}, 1),
+    "network Gilbert-Elliott, jitter, passivity": ({"p_gb": 0.05, "p_bg": 0.3, "jitter": 0.001,
+                                                    "passivity": "on"}, 1),
+    "network bounds": ({"jitter": 0.004, "delay_min": 0.004, "delay_max": 0.007}, 1),
+    "network latency_added 1, jitter": ({"latency_added": 1, "jitter": 0.001}, 1),
+    "network latency_added 2, loss, zero": ({"latency_added": 2, "loss": 0.1,
+                                             "loss_policy": "zero"}, 1),
+    "network trace": ({"delay_trace": "TRACE"}, 1),
+    "network trace, passivity, latency_added 1": ({"delay_trace": "TRACE", "passivity": "on",
+                                                   "latency_added": 1}, 1),
+    "network h = 3 dt, jitter, loss": ({"jitter": 0.002, "loss": 0.05, "seed": 2**31 - 1}, 3),
+}
+
+
+@pytest.mark.parametrize("name", list(NETWORK))
+def test_network_block_equals_python(lib, tmp_path, name):
+    """The network block fed 3000 samples of noisy waves: every output (the waves and the
+    monitors) within TOL; a saved state replays bit for bit."""
+    values, n = NETWORK[name]
+    rng = random.Random(len(name))
+    traced = values.get("delay_trace") == "TRACE"
+    if traced:
+        values = {**values, "delay_trace": write_trace(tmp_path / "trace.txt", rng)}
+    w0 = [0.7, -1.3][:NETWORK_SIZE]
+    py, nat = network_pair(lib, values, w0)
+    record(name, difference(py.get_outputs(), nat.outputs()), len(py.outputs))
+    d, count, saved, replay, later = 0.0, 0, None, [], []
+    for k in range(3000 // n):
+        u = [w + math.sin(0.01 * k + i) + rng.gauss(0.0, 0.3) for i, w in enumerate(w0)]
+        for b in (py, nat):
+            b.set_inputs(u)
+            b.step(n * 1e-4)
+        out = py.get_outputs()
+        d, count = max(d, difference(out, nat.outputs())), count + len(out)
+        if k == 1500 // n:
+            saved = nat.get_state()
+        elif saved is not None:
+            replay.append(u)
+            later.append(nat.outputs())
+    record(name, d, count)
+    c = py.channel      # the run exercised what it names
+    assert (c.n_clipped > 0) == (values.get("passivity") == "on"), c.n_clipped
+    assert (c.n_lost > 0) == any(values.get(x) for x in ("loss", "p_gb")), c.n_lost
+    assert (c.n_dropped > 0) == bool(values.get("jitter") or traced), c.n_dropped
+    nat.set_state(saved)
+    for u, out in zip(replay, later):
+        nat.set_inputs(u)
+        nat.step(n * 1e-4)
+        assert nat.outputs() == out
+
+
+def test_network_refusals_in_python_words(lib, tmp_path):
+    """What NetworkChannel and read_delay_trace refuse, the C refuses in the same words."""
+    def trace(name: str, text: str) -> str:
+        (tmp_path / name).write_text(text, encoding="utf-8")
+        return str(tmp_path / name)
+    cases = [{"latency_added": 60}, {"T_d": 0.0}, {"jitter": 0.00015},
+             {"delay_min": 0.00005}, {"delay_min": 0.0001, "latency_added": 1},
+             {"delay_max": 0.005}, {"delay_min": 0.007}, {"loss": 0.1, "p_gb": 0.1},
+             {"jitter": 0.001, "delay_trace": trace("ok.txt", "0.001\n")},
+             {"delay_trace": str(tmp_path / "missing.txt")},
+             {"delay_trace": str(tmp_path)},
+             {"delay_trace": trace("text.txt", "0.001\n\n two ms # no\n")},
+             {"delay_trace": trace("half.txt", "0.001\n0.00015\n")},
+             {"delay_trace": trace("zero.txt", "0.0\n")},
+             {"delay_trace": trace("none.txt", "# nothing\n\n")},
+             {"delay_trace": trace("quote's.txt", "x")}]
+    for values in cases:
+        p = resolve(values)
+        a, b = refusals(lambda: BLOCKS["network"](p, size=NETWORK_SIZE),
+                        lambda: NativeBlock(lib, "network", native_parameters("network", p)))
+        assert b == a, values
+    py, nat = network_pair(lib, {}, [0.0] * NETWORK_SIZE)
+    for h in (1.5e-4, 0.0):
+        a, b = refusals(lambda: py.step(h), lambda: nat.step(h))
+        assert b == a and "not a whole number of samples" in b
+    py.set_inputs([1.0, math.inf])
+    nat.set_inputs([1.0, math.inf])
+    a, b = refusals(lambda: py.step(1e-4), lambda: nat.step(1e-4))
+    assert b == a == "network: input u[2] = inf is not finite"

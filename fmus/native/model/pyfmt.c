@@ -91,3 +91,28 @@ void wc_py_int_list(const int *x, int n, char *buf, size_t size)
         k += (size_t)snprintf(buf + k, size - k, "%s%d", i ? ", " : "", x[i]);
     if (k < size) snprintf(buf + k, size - k, "]");
 }
+
+void wc_py_str_repr(const char *s, char *buf, size_t size)
+{
+    char quote = strchr(s, '\'') && !strchr(s, '"') ? '"' : '\'';
+    size_t k = 0;
+#define PUT(...) \
+    k += (size_t)snprintf(k < size ? buf + k : NULL, k < size ? size - k : 0, __VA_ARGS__)
+    PUT("%c", quote);
+    for (const unsigned char *c = (const unsigned char *)s; *c && k < size; c++) {
+        if (*c == quote || *c == '\\')
+            PUT("\\%c", *c);
+        else if (*c == '\n')
+            PUT("\\n");
+        else if (*c == '\r')
+            PUT("\\r");
+        else if (*c == '\t')
+            PUT("\\t");
+        else if (*c < 0x20 || *c == 0x7f)
+            PUT("\\x%02x", *c);
+        else
+            PUT("%c", *c);
+    }
+    PUT("%c", quote);
+#undef PUT
+}

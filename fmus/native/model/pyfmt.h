@@ -15,4 +15,8 @@ void wc_py_list(const double *x, int n, char *buf, size_t size);
 /* repr(list(x)) of ints: "[1, 2]" */
 void wc_py_int_list(const int *x, int n, char *buf, size_t size);
 
+/* repr(s) of a str given as UTF-8: single quotes unless s holds ' and no ", backslash escapes
+ * for the quote, \\, \n, \r, \t and other control characters (non-ASCII kept as is) */
+void wc_py_str_repr(const char *s, char *buf, size_t size);
+
 #endif

@@ -1,0 +1,67 @@
+/* C port of controllers/network.py: NetworkChannel, one direction of an imperfect link (SPEC
+ * section 9): per-packet delay constant, jittered (CPython's random.Random, pyrandom.c) or from
+ * a trace, clipped to the bounds; Bernoulli or Gilbert-Elliott loss; the newest packet wins;
+ * hold or zero when nothing new arrived; the wave-domain passivity controller. */
+#ifndef WC_NETWORK_H
+#define WC_NETWORK_H
+
+#include <stddef.h>
+
+#include "pyrandom.h"
+#include "wc_block.h"
+
+/* the values of NETWORK_PARAMETERS (ranges checked by the shell) */
+typedef struct {
+    double jitter, delay_min, delay_max, loss, p_gb, p_bg;
+    int hold;         /* loss_policy 'hold' (1) or 'zero' (0) */
+    int passive;      /* passivity 'on' (1) or 'off' (0) */
+    long long seed;
+} wc_network_params;
+
+/* PASSIVITY_GUARD = 4 eps */
+#define WC_PASSIVITY_GUARD (4.0 * 2.220446049250313e-16)
+
+typedef struct {
+    double dt;
+    long long hidden, link, N, J, n_min, n_max;
+    long long *trace;               /* per-packet delays in samples (NULL: none) */
+    int n_trace;
+    double loss, p_gb, p_bg;
+    int hold, passive;
+    long long seed;
+    int width;
+    /* the state: everything below, and the packets in flight */
+    wc_pyrandom rng;
+    long long k, last_index;
+    int bad;
+    double sent, received, raw_received, heard, removed, generated_peak;
+    long long n_sent, n_lost, n_used, n_dropped, n_empty, n_clipped;
+    double *last_value;             /* width */
+    /* packets in flight: a pool of `cap` packets, listed per arrival sample in `slots` rings
+     * (every packet in flight arrives within slots - 1 samples, so each slot holds one sample's
+     * arrivals); free ones in a list */
+    int cap, slots, free_head;
+    int *head, *next;               /* slots, cap: -1 ends a list */
+    long long *index;               /* cap: send index */
+    double *S, *wave;               /* cap, cap x width: energy sent up to it, its waves */
+} wc_network;
+
+/* NetworkChannel(dt, T_d, w0 (width), params, trace=, hidden=): 0, or -1 with the Python's
+ * message. wc_network_free releases it (also after a failure). */
+int wc_network_init(wc_network *c, double dt, double T_d, int width, const double *w0,
+                    const wc_network_params *p, const long long *trace, int n_trace,
+                    long long hidden, wc_error *err);
+void wc_network_free(wc_network *c);
+
+/* sample k: out = the wave the receiver uses now; then w is sent as packet k */
+void wc_network_step(wc_network *c, const double *w, double *out);
+
+/* sent - received */
+double wc_network_in_transit(const wc_network *c);
+
+/* the state as bytes (fixed size for a channel) */
+size_t wc_network_state_size(const wc_network *c);
+void wc_network_get_state(const wc_network *c, unsigned char *buf);
+void wc_network_set_state(wc_network *c, const unsigned char *buf);
+
+#endif

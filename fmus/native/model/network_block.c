@@ -1,0 +1,298 @@
+/* C port of fmus/network_block.py: NetworkBlock (one direction of the link for `size` signals,
+ * one packet per sample) and read_delay_trace.
+ *
+ * Inputs u[1..size], outputs y[1..size] then the monitors E_sent, E_received, E_removed,
+ * E_generated, n_lost. Parameters: those of NetworkBlock.parameters, with the structure's
+ * network_size (the number of signals). State: the channel's (network.c), then y, then u.
+ */
+#include <ctype.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "block.h"
+#include "network.h"
+#include "parameters.h"
+#include "pyfmt.h"
+
+#define KIND "network"
+
+typedef struct {
+    wc_block base;
+    int size;
+    double dt, T_d;
+    wc_network_params params;
+    long long hidden, *trace;
+    int n_trace;
+    wc_network channel;
+    wc_name *names;
+} network_block;
+
+static int is_space(int c) { return isspace(c) || (c >= 0x1c && c <= 0x1f); }
+
+/* float(text) for the texts a trace holds: a decimal number (with '_' between digits), inf,
+ * nan; 0 if Python's float would refuse it */
+static int py_float(const char *text, double *out)
+{
+    char clean[256];
+    size_t n = 0, len = strlen(text);
+    if (len >= sizeof clean) return 0;
+    for (size_t i = 0; i < len; i++) {
+        if (text[i] == '_') {
+            if (i == 0 || i + 1 == len || !isdigit((unsigned char)text[i - 1])
+                || !isdigit((unsigned char)text[i + 1]))
+                return 0;
+            continue;
+        }
+        if (text[i] == 'x' || text[i] == 'X' || text[i] == '(') return 0;   /* no hex, nan(..) */
+        clean[n++] = text[i];
+    }
+    clean[n] = '\0';
+    char *end;
+    errno = 0;
+    *out = strtod(clean, &end);
+    return n > 0 && *end == '\0';
+}
+
+/* read_delay_trace(path, dt): per-packet delays in whole samples of dt */
+static int read_delay_trace(const char *path, double dt, long long **trace, int *n_trace,
+                            wc_error *err)
+{
+    char where[1200];
+    wc_py_str_repr(path, where, sizeof where);
+#define BAD(...)                                                                                \
+    do {                                                                                        \
+        char why[800];                                                                          \
+        snprintf(why, sizeof why, __VA_ARGS__);                                                 \
+        wc_fail(err, "network parameter 'delay_trace' = %s: %s", where, why);                   \
+        goto fail;                                                                              \
+    } while (0)
+    char *text = NULL;
+    long long *out = NULL;
+    int count = 0, cap = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f) BAD("cannot be read (%s)", strerror(errno));
+    size_t size = 0, got;
+    char chunk[4096];
+    while ((got = fread(chunk, 1, sizeof chunk, f)) > 0) {
+        char *grown = realloc(text, size + got + 1);
+        if (!grown) {
+            fclose(f);
+            BAD("cannot be read (out of memory)");
+        }
+        text = grown;
+        memcpy(text + size, chunk, got);
+        size += got;
+    }
+    int failed = ferror(f) ? errno : 0;
+    fclose(f);
+    if (failed) BAD("cannot be read (%s)", strerror(failed));
+    if (!text) text = calloc(1, 1);
+    if (!text) BAD("cannot be read (out of memory)");
+    text[size] = '\0';
+    int number = 0;
+    for (char *line = text; line && line <= text + size;) {
+        /* str.splitlines: \n, \r\n, \r, \v, \f, \x1c-\x1e end a line */
+        char *stop = line;
+        while (*stop && !strchr("\n\r\v\f\x1c\x1d\x1e", *stop)) stop++;
+        char *after = NULL;
+        if (*stop) after = stop + (stop[0] == '\r' && stop[1] == '\n' ? 2 : 1);
+        if (!*stop && stop == line) break;           /* the end (no empty last line) */
+        *stop = '\0';
+        number++;
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        while (is_space((unsigned char)*line)) line++;
+        char *e = line + strlen(line);
+        while (e > line && is_space((unsigned char)e[-1])) *--e = '\0';
+        if (*line) {
+            double value, n, ratio;
+            if (!py_float(line, &value)) {
+                char shown[400];
+                wc_py_str_repr(line, shown, sizeof shown);
+                BAD("line %d: %s is not a delay in s", number, shown);
+            }
+            int whole = wc_whole_multiple(value, dt, &n, &ratio, err);
+            if (whole < 0) goto fail;
+            if (!whole || n < 1)
+                BAD("line %d: %g s is not a whole number >= 1 of sample periods dt = %g s (%.6g)",
+                    number, value, dt, ratio);
+            if (count == cap) {
+                cap = cap ? 2 * cap : 64;
+                long long *grown = realloc(out, sizeof(long long) * (size_t)cap);
+                if (!grown) BAD("cannot be read (out of memory)");
+                out = grown;
+            }
+            out[count++] = (long long)n;
+        }
+        line = after;
+    }
+    if (!count) BAD("holds no delay");
+#undef BAD
+    free(text);
+    *trace = out;
+    *n_trace = count;
+    return 0;
+fail:
+    free(text);
+    free(out);
+    return -1;
+}
+
+/* NetworkBlock.reset(fill): a new channel whose line is filled with `fill` */
+static int restart(network_block *k, const double *fill, wc_error *err)
+{
+    wc_network_free(&k->channel);
+    if (wc_network_init(&k->channel, k->dt, k->T_d, k->size, fill, &k->params, k->trace,
+                        k->n_trace, k->hidden, err))
+        return -1;
+    memmove(k->base.y, fill, sizeof(double) * (size_t)k->size);
+    return 0;
+}
+
+static void monitors(network_block *k)
+{
+    const wc_network *c = &k->channel;
+    double *m = k->base.y + k->size, generated = c->raw_received - c->sent;
+    m[0] = c->sent;
+    m[1] = c->received;
+    m[2] = c->removed;
+    m[3] = generated > 0.0 ? generated : 0.0;     /* max(0.0, raw_received - sent) */
+    m[4] = (double)c->n_lost;
+}
+
+static void destroy(wc_block *b)
+{
+    network_block *k = (network_block *)b;
+    wc_network_free(&k->channel);
+    free(k->trace);
+    free(k->names);
+    free(b->u);
+    free(b->y);
+    free(k);
+}
+
+/* a choice of two, in the declaration's order: *out = 1 for the first */
+static int choice(const wc_params *p, const char *name, const char *yes, const char *no,
+                  int *out, wc_error *err)
+{
+    const char *s = wc_need_string(p, KIND, name, err);
+    if (!s) return -1;
+    if (strcmp(s, yes) && strcmp(s, no))     /* the shell checks the choices: not reached */
+        return wc_fail(err, "network parameter '%s' = '%s': expected one of '%s', '%s'", name, s,
+                       yes, no);
+    *out = strcmp(s, yes) == 0;
+    return 0;
+}
+
+static wc_block *create(const wc_params *p, wc_error *err)
+{
+    network_block *k = calloc(1, sizeof *k);
+    if (!k) {
+        wc_fail(err, KIND ": out of memory");
+        return NULL;
+    }
+    wc_block *b = &k->base;
+    wc_network_params *np = &k->params;
+    int seed, hidden;
+    const char *trace;
+    if (wc_need_int(p, KIND, "network_size", &k->size, err)
+        || wc_need_real(p, KIND, "dt", &k->dt, err) || wc_need_real(p, KIND, "T_d", &k->T_d, err)
+        || wc_need_real(p, KIND, "jitter", &np->jitter, err)
+        || wc_need_real(p, KIND, "delay_min", &np->delay_min, err)
+        || wc_need_real(p, KIND, "delay_max", &np->delay_max, err)
+        || wc_need_real(p, KIND, "loss", &np->loss, err)
+        || wc_need_real(p, KIND, "p_gb", &np->p_gb, err)
+        || wc_need_real(p, KIND, "p_bg", &np->p_bg, err)
+        || choice(p, "loss_policy", "hold", "zero", &np->hold, err)
+        || choice(p, "passivity", "on", "off", &np->passive, err)
+        || wc_need_int(p, KIND, "seed", &seed, err)
+        || wc_need_int(p, KIND, "latency_added", &hidden, err)
+        || !(trace = wc_need_string(p, KIND, "delay_trace", err)))
+        goto fail;
+    if (k->size < 1) {
+        wc_fail(err, KIND ": network_size = %d, expected at least 1 signal", k->size);
+        goto fail;
+    }
+    np->seed = seed;
+    k->hidden = hidden;
+    if (*trace && read_delay_trace(trace, k->dt, &k->trace, &k->n_trace, err)) goto fail;
+    b->type = &wc_network_type;
+    b->n_in = k->size;
+    b->n_out = k->size + 5;
+    b->u = calloc((size_t)b->n_in, sizeof(double));      /* start values 0 */
+    b->y = calloc((size_t)b->n_out, sizeof(double));
+    k->names = calloc((size_t)k->size, sizeof(wc_name));
+    if (!b->u || !b->y || !k->names) {
+        wc_fail(err, KIND ": out of memory");
+        goto fail;
+    }
+    for (int i = 0; i < k->size; i++) snprintf(k->names[i], WC_NAME_MAX, "u[%d]", i + 1);
+    if (restart(k, b->u, err)) goto fail;
+    monitors(k);
+    return b;
+fail:
+    destroy(b);
+    return NULL;
+}
+
+static void reset(wc_block *b)
+{
+    network_block *k = (network_block *)b;
+    wc_error ignored;
+    restart(k, b->u, &ignored);      /* as at create (the same parameters): it cannot fail */
+    monitors(k);
+}
+
+static int initialize(wc_block *b, wc_error *err)
+{
+    network_block *k = (network_block *)b;
+    if (restart(k, b->u, err)) return -1;    /* the line starts filled with the inputs */
+    monitors(k);
+    return 0;
+}
+
+static int step(wc_block *b, double h, wc_error *err)
+{
+    network_block *k = (network_block *)b;
+    long long n;
+    if (wc_check_inputs(KIND, b->n_in, b->u, k->names, err)
+        || wc_samples_per_step(h, k->dt, KIND, &n, err))
+        return -1;
+    for (long long i = 0; i < n; i++) wc_network_step(&k->channel, b->u, b->y);
+    monitors(k);
+    return 0;
+}
+
+static size_t state_size(const wc_block *b)
+{
+    const network_block *k = (const network_block *)b;
+    return wc_network_state_size(&k->channel) + 2 * sizeof(double) * (size_t)k->size;
+}
+
+static void get_state(const wc_block *b, void *buf)
+{
+    const network_block *k = (const network_block *)b;
+    unsigned char *out = buf;
+    size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
+    wc_network_get_state(&k->channel, out);
+    memcpy(out + n, b->y, row);
+    memcpy(out + n + row, b->u, row);
+}
+
+static int set_state(wc_block *b, const void *buf, wc_error *err)
+{
+    (void)err;
+    network_block *k = (network_block *)b;
+    const unsigned char *in = buf;
+    size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
+    wc_network_set_state(&k->channel, in);
+    memcpy(b->y, in + n, row);
+    memcpy(b->u, in + n + row, row);
+    monitors(k);
+    return 0;
+}
+
+const wc_block_type wc_network_type = {"network", "sampled", create, destroy, reset, initialize,
+                                       step, state_size, get_state, set_state};
