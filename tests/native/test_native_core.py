@@ -790,6 +790,12 @@ def test_network_block_equals_python(lib, tmp_path, name):
     assert (c.n_clipped > 0) == (values.get("passivity") == "on"), c.n_clipped
     assert (c.n_lost > 0) == any(values.get(x) for x in ("loss", "p_gb")), c.n_lost
     assert (c.n_dropped > 0) == bool(values.get("jitter") or traced), c.n_dropped
+    floats = struct.unpack(f"{len(saved) // 8}d", saved)
+    assert len(saved) % 8 == 0 and all(map(math.isfinite, floats))   # a vector of numbers
+    broken = list(floats)
+    broken[2] = 0.5                       # the Gilbert-Elliott state: 0 or 1
+    with pytest.raises(NativeError, match=r"network: not a state of this channel \(entry 2"):
+        nat.set_state(pack(broken))
     nat.set_state(saved)
     for u, out in zip(replay, later):
         nat.set_inputs(u)

@@ -114,11 +114,12 @@ int wc_network_init(wc_network *c, double dt, double T_d, int width, const doubl
     c->slots = (int)D + 1;
     c->cap = (int)D + 2;
     c->last_value = calloc((size_t)width, sizeof(double));
-    c->head = malloc(sizeof(int) * (size_t)c->slots);
-    c->next = malloc(sizeof(int) * (size_t)c->cap);
-    c->index = malloc(sizeof(long long) * (size_t)c->cap);
-    c->S = malloc(sizeof(double) * (size_t)c->cap);
-    c->wave = malloc(sizeof(double) * (size_t)c->cap * (size_t)width);
+    /* zeroed: the state lists free packets too */
+    c->head = calloc((size_t)c->slots, sizeof(int));
+    c->next = calloc((size_t)c->cap, sizeof(int));
+    c->index = calloc((size_t)c->cap, sizeof(long long));
+    c->S = calloc((size_t)c->cap, sizeof(double));
+    c->wave = calloc((size_t)c->cap * (size_t)width, sizeof(double));
     if (!c->last_value || !c->head || !c->next || !c->index || !c->S || !c->wave)
         return wc_fail(err, "network: out of memory for %d packets in flight", c->cap);
     for (int s = 0; s < c->slots; s++) c->head[s] = -1;
@@ -256,59 +257,98 @@ void wc_network_step(wc_network *c, const double *w, double *out)
 
 double wc_network_in_transit(const wc_network *c) { return c->sent - c->received; }
 
-/* ---- state: the scalars, the generator, the last wave and the whole packet pool --------- */
+/* ---- state: plain doubles (integers are exact in them up to 2^53), so that a shell may treat
+ * it as a vector of numbers: the counters and energies, the generator's words, the last wave
+ * and the whole packet pool ------------------------------------------------------------ */
 
-#define FIELDS(X)                                                                               \
-    X(rng) X(k) X(last_index) X(bad) X(sent) X(received) X(raw_received) X(heard) X(removed)   \
-    X(generated_peak) X(n_sent) X(n_lost) X(n_used) X(n_dropped) X(n_empty) X(n_clipped)       \
-    X(free_head)
-#define SIZE_OF(f) +sizeof(((wc_network *)0)->f)
+enum { N_SCALARS = 17 };
 
-static size_t arrays(const wc_network *c, void **where, size_t *sizes)
+size_t wc_network_state_size(const wc_network *c)
 {
-    size_t w = (size_t)c->width, cap = (size_t)c->cap;
-    void *p[] = {c->last_value, c->head, c->next, c->index, c->S, c->wave};
-    size_t s[] = {w * sizeof(double), (size_t)c->slots * sizeof(int), cap * sizeof(int),
-                  cap * sizeof(long long), cap * sizeof(double), cap * w * sizeof(double)};
-    size_t total = 0;
-    for (int i = 0; i < 6; i++) {
-        if (where) where[i] = p[i];
-        if (sizes) sizes[i] = s[i];
-        total += s[i];
-    }
-    return total;
+    size_t cap = (size_t)c->cap, w = (size_t)c->width;
+    return sizeof(double) * (N_SCALARS + WC_MT_N + w + (size_t)c->slots + 3 * cap + cap * w);
 }
 
-size_t wc_network_state_size(const wc_network *c) { return 0 FIELDS(SIZE_OF) + arrays(c, 0, 0); }
-
-void wc_network_get_state(const wc_network *c, unsigned char *buf)
+void wc_network_get_state(const wc_network *c, double *s)
 {
-#define PUT(f)                                                                                  \
-    memcpy(buf, &c->f, sizeof c->f);                                                            \
-    buf += sizeof c->f;
-    FIELDS(PUT)
-#undef PUT
-    void *where[6];
-    size_t sizes[6];
-    arrays(c, where, sizes);
-    for (int i = 0; i < 6; i++) {
-        memcpy(buf, where[i], sizes[i]);
-        buf += sizes[i];
-    }
+    double scalars[N_SCALARS] = {
+        (double)c->k, (double)c->last_index, c->bad, c->rng.index, c->sent, c->received,
+        c->raw_received, c->heard, c->removed, c->generated_peak, (double)c->n_sent,
+        (double)c->n_lost, (double)c->n_used, (double)c->n_dropped, (double)c->n_empty,
+        (double)c->n_clipped, c->free_head};
+    memcpy(s, scalars, sizeof scalars);
+    s += N_SCALARS;
+    for (int i = 0; i < WC_MT_N; i++) *s++ = c->rng.mt[i];
+    memcpy(s, c->last_value, sizeof(double) * (size_t)c->width);
+    s += c->width;
+    for (int i = 0; i < c->slots; i++) *s++ = c->head[i];
+    for (int i = 0; i < c->cap; i++) *s++ = c->next[i];
+    for (int i = 0; i < c->cap; i++) *s++ = (double)c->index[i];
+    memcpy(s, c->S, sizeof(double) * (size_t)c->cap);
+    s += c->cap;
+    memcpy(s, c->wave, sizeof(double) * (size_t)c->cap * (size_t)c->width);
 }
 
-void wc_network_set_state(wc_network *c, const unsigned char *buf)
+/* an integer entry within [low, high], or -1 */
+static int whole(double v, double low, double high, long long *out)
 {
-#define TAKE(f)                                                                                 \
-    memcpy(&c->f, buf, sizeof c->f);                                                            \
-    buf += sizeof c->f;
-    FIELDS(TAKE)
-#undef TAKE
-    void *where[6];
-    size_t sizes[6];
-    arrays(c, where, sizes);
-    for (int i = 0; i < 6; i++) {
-        memcpy(where[i], buf, sizes[i]);
-        buf += sizes[i];
-    }
+    if (!(v >= low && v <= high) || v != (double)(long long)v) return -1;
+    *out = (long long)v;
+    return 0;
+}
+
+int wc_network_set_state(wc_network *c, const double *s, wc_error *err)
+{
+    const double big = 9007199254740992.0;      /* 2^53 */
+    long long v[N_SCALARS];
+    /* which scalars are integers, and their ranges */
+    const double low[N_SCALARS] = {0, -big, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1};
+    const double high[N_SCALARS] = {big, big, 1, WC_MT_N, 0, 0, 0, 0, 0, 0, big, big, big, big,
+                                    big, big, c->cap - 1};
+    for (int i = 0; i < N_SCALARS; i++)
+        if (high[i] > 0 && whole(s[i], low[i], high[i], &v[i]))
+            return wc_fail(err, "network: not a state of this channel (entry %d = %g)", i, s[i]);
+    const double *mt = s + N_SCALARS, *rest = mt + WC_MT_N + c->width;
+    long long x;
+    for (int i = 0; i < WC_MT_N; i++)
+        if (whole(mt[i], 0, 4294967295.0, &x))
+            return wc_fail(err, "network: not a state of this channel (generator word %d = %g)",
+                           i, mt[i]);
+    for (int i = 0; i < c->slots + c->cap; i++)
+        if (whole(rest[i], -1, c->cap - 1, &x))
+            return wc_fail(err, "network: not a state of this channel (packet link %d = %g)", i,
+                           rest[i]);
+    for (int i = 0; i < c->cap; i++)
+        if (whole(rest[c->slots + c->cap + i], -big, big, &x))
+            return wc_fail(err, "network: not a state of this channel (send index %d = %g)", i,
+                           rest[c->slots + c->cap + i]);
+    c->k = v[0];
+    c->last_index = v[1];
+    c->bad = (int)v[2];
+    c->rng.index = (int)v[3];
+    c->sent = s[4];
+    c->received = s[5];
+    c->raw_received = s[6];
+    c->heard = s[7];
+    c->removed = s[8];
+    c->generated_peak = s[9];
+    c->n_sent = v[10];
+    c->n_lost = v[11];
+    c->n_used = v[12];
+    c->n_dropped = v[13];
+    c->n_empty = v[14];
+    c->n_clipped = v[15];
+    c->free_head = (int)v[16];
+    for (int i = 0; i < WC_MT_N; i++) c->rng.mt[i] = (uint32_t)mt[i];
+    memcpy(c->last_value, mt + WC_MT_N, sizeof(double) * (size_t)c->width);
+    for (int i = 0; i < c->slots; i++) c->head[i] = (int)rest[i];
+    rest += c->slots;
+    for (int i = 0; i < c->cap; i++) c->next[i] = (int)rest[i];
+    rest += c->cap;
+    for (int i = 0; i < c->cap; i++) c->index[i] = (long long)rest[i];
+    rest += c->cap;
+    memcpy(c->S, rest, sizeof(double) * (size_t)c->cap);
+    rest += c->cap;
+    memcpy(c->wave, rest, sizeof(double) * (size_t)c->cap * (size_t)c->width);
+    return 0;
 }

@@ -59,9 +59,11 @@ void wc_network_step(wc_network *c, const double *w, double *out);
 /* sent - received */
 double wc_network_in_transit(const wc_network *c);
 
-/* the state as bytes (fixed size for a channel) */
+/* the state as doubles (a fixed number for a channel, given in bytes): counters and energies,
+ * the generator's 624 words, the last wave and the packet pool; integers are exact. set_state
+ * refuses entries that cannot be this channel's (-1 with a message) */
 size_t wc_network_state_size(const wc_network *c);
-void wc_network_get_state(const wc_network *c, unsigned char *buf);
-void wc_network_set_state(wc_network *c, const unsigned char *buf);
+void wc_network_get_state(const wc_network *c, double *s);
+int wc_network_set_state(wc_network *c, const double *s, wc_error *err);
 
 #endif

@@ -271,27 +271,35 @@ static size_t state_size(const wc_block *b)
     return wc_network_state_size(&k->channel) + 2 * sizeof(double) * (size_t)k->size;
 }
 
+/* the channel's doubles, y, u (DelayBlock's order); through an aligned copy */
 static void get_state(const wc_block *b, void *buf)
 {
     const network_block *k = (const network_block *)b;
-    unsigned char *out = buf;
     size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
-    wc_network_get_state(&k->channel, out);
-    memcpy(out + n, b->y, row);
-    memcpy(out + n + row, b->u, row);
+    double *s = malloc(n + 2 * row);
+    if (!s) return;             /* the shell allocated the buffer; nothing better to do */
+    wc_network_get_state(&k->channel, s);
+    memcpy((char *)s + n, b->y, row);
+    memcpy((char *)s + n + row, b->u, row);
+    memcpy(buf, s, n + 2 * row);
+    free(s);
 }
 
 static int set_state(wc_block *b, const void *buf, wc_error *err)
 {
-    (void)err;
     network_block *k = (network_block *)b;
-    const unsigned char *in = buf;
     size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
-    wc_network_set_state(&k->channel, in);
-    memcpy(b->y, in + n, row);
-    memcpy(b->u, in + n + row, row);
-    monitors(k);
-    return 0;
+    double *s = malloc(n + 2 * row);
+    if (!s) return wc_fail(err, KIND ": out of memory");
+    memcpy(s, buf, n + 2 * row);
+    int rc = wc_network_set_state(&k->channel, s, err);
+    if (!rc) {
+        memcpy(b->y, (char *)s + n, row);
+        memcpy(b->u, (char *)s + n + row, row);
+        monitors(k);
+    }
+    free(s);
+    return rc;
 }
 
 const wc_block_type wc_network_type = {"network", "sampled", create, destroy, reset, initialize,
