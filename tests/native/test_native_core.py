@@ -417,8 +417,9 @@ def pair(lib, kind: str, values: dict | None = None, p: dict | None = None):
 
 
 def refusals(python_call, native_call) -> tuple[str, str]:
-    """The messages with which the Python and the C refuse the same thing (both must)."""
-    with pytest.raises(ValueError) as py:
+    """The messages with which the Python and the C refuse the same thing (both must; the
+    Python's round raises OverflowError on an infinity)."""
+    with pytest.raises((ValueError, OverflowError)) as py:
         python_call()
     with pytest.raises(NativeError) as nat:
         native_call()
@@ -442,7 +443,8 @@ def test_non_finite_input_refused_in_python_words(lib, kind):
             assert nat.get_state() == before
 
 
-@pytest.mark.parametrize("h", [1.5e-4, 0.0, -1e-4, 0.5e-4, 2.5e-4, 1e-4 * (1 + 1e-8), 7.0001e-4])
+@pytest.mark.parametrize("h", [1.5e-4, 0.0, -1e-4, 0.5e-4, 2.5e-4, 1e-4 * (1 + 1e-8), 7.0001e-4,
+                               math.nan, math.inf, -math.inf])
 def test_step_not_whole_samples_refused_in_python_words(lib, h):
     for kind in ("c1", "c2", "reference"):
         py, nat = pair(lib, kind)
