@@ -8,7 +8,9 @@ communication point (a Jacobi scheme: libcosim's fixed-step algorithm, fmpy.ssp)
 step of latency to every connection out of a sampled component. The writer compensates inside
 the delay line: its delay is ``N_d = D - L1 - L2``, where ``L1`` and ``L2`` are the latencies the
 target scheme adds on ``P -> X`` and ``X -> C`` (computed with the master's own rule,
-`cosim.algorithm`), so the connection keeps exactly ``D`` steps. ``scheme="gauss-seidel"`` is
+`cosim.algorithm`), so the connection keeps exactly ``D`` steps. A connection whose delay is
+exactly the latency the scheme adds on it anyway (one step out of a sampled component that has
+not stepped yet) is written as a plain connection. ``scheme="gauss-seidel"`` is
 for sequential engines (this master), which then reproduce the direct run exactly.
 
 Package layout: ``SystemStructure.ssd`` at the root (components, connectors, connections,
@@ -294,6 +296,12 @@ def _insert_delay_lines(system, comps, connections):
     pending: list[tuple[str, tuple]] = []
     taken = set(comps)
     line = system.delay_line
+    scheme = canonical_algorithm(system.scheme)
+    pos = {name: i for i, name in enumerate(system.order)}
+    # a delay the scheme adds anyway on the direct connection needs no delay line
+    connections = [(src, var, dst, dvar, 0 if d == effective_latency(0, newest_lag(
+        comps[src].timing, pos[src] < pos[dst], scheme)) else d)
+        for src, var, dst, dvar, d in connections]
     for name in system.order:
         order.append(name)
         for src, var, dst, dvar, d in connections:

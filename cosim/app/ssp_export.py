@@ -2,7 +2,8 @@
 
 The scenario is built in-process for its components, connections and stepping order; each
 component becomes an instance of its block's FMU with the block's FMU parameter values (an
-environment coupled as a component is an instance of ``environment.fmu``), every
+environment coupled as a component is an instance of ``environment.fmu``, a network on the
+link is the scenario's instances of ``network.fmu``, built for the target scheme), every
 delayed connection (the wave channel, or the joint angles and torques of law (3)) goes through
 an instance of ``delay.fmu``, and the engine writer (`cosim.ssp_write`) compensates each delay
 line for the target scheme, so the link keeps exactly ``T_d``. What no delay line can remove is
@@ -22,6 +23,7 @@ from ...fmus.build import ensure_fmus
 from ...fmus.blocks import fmu_parameter_values
 from ..latency import canonical_algorithm
 from ..ssp_write import DelayLine, SspLayout, SspSystem, write_ssp
+from .network import network_requested
 from .scenarios import Scenario, build, find_scenario
 
 __all__ = ["export_ssp"]
@@ -55,6 +57,10 @@ def export_ssp(scenario: Scenario | str, overrides: Mapping[str, Any] | None = N
     if isinstance(scenario, str):
         scenario = find_scenario(scenario)
     built = build(scenario, overrides, backend="inprocess")
+    if network_requested(built.parameters) and built.parameters["algorithm"] != scheme:
+        # each network block takes off the steps the scheme adds around it: those of the
+        # engines the package is for
+        built = build(scenario, {**(overrides or {}), "algorithm": scheme}, backend="inprocess")
     system, p = built.system, built.parameters
     out = Path(out) if out is not None else Path(f"{scenario.name}.ssp")
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])

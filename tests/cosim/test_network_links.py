@@ -139,3 +139,52 @@ def test_the_linearization_refuses_a_network_and_run_says_why_it_skipped_its_che
     from wavecosim.cosim.app.stability import start_check
     check = start_check("fig13", {"jitter": 3e-3}, limit=1500)
     assert check["checked"] is False and "the network (jitter = 0.003)" in check["skipped"]
+
+
+# -- SSP export: this master and libcosim ----------------------------------------------------
+
+NET = {"stop": 0.2, "jitter": 3e-3, "p_gb": 0.02, "p_bg": 0.3, "passivity": "on", "seed": 7}
+
+
+@pytest.mark.parametrize("scheme", ["gauss-seidel", "jacobi"])
+def test_an_exported_network_scenario_reimports_bit_for_bit(fmu_dir, tmp_path, scheme):
+    """The package holds the two network.fmu instances (built for the target scheme) and no
+    delay line; run by this master it equals the direct run with that scheme bit for bit."""
+    from wavecosim.cosim.app.ssp_export import export_ssp
+    from tests.cosim.test_ssp import run_package
+    path = export_ssp("fig13", NET, tmp_path / "net.ssp", scheme=scheme, fmu_dir=fmu_dir)
+    res = run_package(path)
+    _, ref = run("fig13", {**NET, "algorithm": scheme})
+    import zipfile
+    ssd = zipfile.ZipFile(path).read("SystemStructure.ssd").decode()
+    assert "resources/network.fmu" in ssd and "resources/delay.fmu" not in ssd
+    assert res.status == ref.status == "complete" and len(res) == len(ref)
+    for ours, theirs in [(f"plant.q[{i}]", f"q[{i}]") for i in (1, 2, 3)] + [
+            ("c1.qv[1]", "qv[1]"), ("net_c1_c2.E_removed", "net_c1_c2.E_removed"),
+            ("net_c2_c1.n_lost", "net_c2_c1.n_lost")]:
+        assert np.array_equal(res.column(ours), ref.column(theirs)), ours
+
+
+def test_libcosim_runs_the_network_as_this_master_runs_it_with_jacobi(fmu_dir, tmp_path):
+    """libcosim on the exported Jacobi package (seeded jitter, bursty loss, the passivity
+    controller) equals this master's Jacobi run: the packets lost per direction exactly, the
+    energy removed, q_v and the tip to 1e-12 (libcosim steps in integer ns, so its h is 1e-4
+    to within one ulp and the waves differ in the last bits)."""
+    from wavecosim.cosim.app.ssp_export import export_ssp
+    from tests.cosim.test_ssp import libcosim_run
+    path = export_ssp("fig13", NET, tmp_path / "net.ssp", scheme="jacobi", fmu_dir=fmu_dir)
+    sig = [("c1", "qv[1]"), ("plant", "x"), ("net_c1_c2", "n_lost"), ("net_c2_c1", "n_lost"),
+           ("net_c1_c2", "E_removed"), ("net_c2_c1", "E_removed")]
+    lib = libcosim_run(path, sig, stop=NET["stop"])
+    _, ours = run("fig13", {**NET, "algorithm": "jacobi"})
+    n = len(lib["plant.x"]) - 1
+    assert n >= len(ours) - 1
+    # libcosim step s: a sampled output of sample s-1 (our row s-1); the plant's state at t_s
+    for name in ("net_c1_c2.n_lost", "net_c2_c1.n_lost"):          # the same draws
+        assert np.array_equal(lib[name][1:n + 1], ours.column(name)[:n]), name
+    for name in ("net_c1_c2.E_removed", "net_c2_c1.E_removed"):    # the same clipping
+        assert np.max(np.abs(lib[name][1:n + 1] - ours.column(name)[:n])) < 1e-12, name
+    assert ours.column("n_lost")[-1] > 10 and ours.column("E_removed")[-1] > 0
+    assert np.max(np.abs(lib["c1.qv[1]"][1:n + 1] - ours.column("qv[1]")[:n])) < 1e-12
+    r_d = ours.column("e_true.x")[0] + lib["plant.x"][0]
+    assert np.max(np.abs((r_d - lib["plant.x"][:n]) - ours.column("e_true.x")[:n])) < 1e-12

@@ -105,8 +105,9 @@ def test_reimported_package_equals_the_direct_run(packages, direct, scheme):
         assert np.array_equal(res.column(ours), ref.column(theirs)), ours
 
 
-def libcosim_run(path, signals):
-    """Run the package in libcosim; return {signal: samples} with step 0 = initial values."""
+def libcosim_run(path, signals, stop=STOP):
+    """Run the package in libcosim until ``stop``; return {signal: samples} with step 0 =
+    initial values."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -118,15 +119,16 @@ def libcosim_run(path, signals):
     for slave, var in signals:
         refs[(slave, var)] = next(v.reference for v in ex.slave_variables(index[slave])
                                   if v.name.decode() == var)
-    obs = CosimObserver.create_time_series(buffer_size=STEPS + 10)
+    steps_ = int(round(stop / 1e-4))
+    obs = CosimObserver.create_time_series(buffer_size=steps_ + 10)
     ex.add_observer(obs)
     for (slave, var), ref in refs.items():
         obs.start_time_series(index[slave], ref, CosimVariableType.REAL)
-    assert ex.simulate_until(int(round(STOP * 1e9)))
+    assert ex.simulate_until(int(round(stop * 1e9)))
     out = {}
     for (slave, var), ref in refs.items():
         _, steps, values = obs.time_series_real_samples(index[slave], ref, from_step=0,
-                                                        sample_count=STEPS + 5)
+                                                        sample_count=steps_ + 5)
         assert list(steps[:3]) == [0, 1, 2]
         out[f"{slave}.{var}"] = np.array(values)
     return out
@@ -423,6 +425,16 @@ def test_writer_compensates_each_delay_line_for_the_scheme(toy, scheme, order, s
                             ("a", "y", names[1], "in"), (names[1], "out", "b", "u2")]
 
 
+@pytest.mark.parametrize("scheme, order", [("jacobi", ["a", "b"]), ("gauss-seidel", ["b", "a"])])
+def test_a_delay_the_scheme_adds_anyway_is_a_plain_connection(toy, scheme, order):
+    """One step out of a sampled component that has not stepped yet is what the scheme gives
+    a direct connection: no delay line (which would add two under Jacobi), the link as is."""
+    layout = layout_ssp(replace(toy, scheme=scheme, order=order,
+                                connections=[SspConnection("a.y", "b.u1", 1)]))
+    assert layout.delays == [] and layout.order == order
+    assert layout.links == [("a", "y", "b", "u1")]
+
+
 def test_writer_writes_the_package(toy, tmp_path):
     """Members: the SSD, each FMU file once under resources/ by its file name, no page when
     none is given; values typed Real, Boolean, String, Integer; one parameter-set name; the
@@ -468,10 +480,6 @@ def _component(system, name, **change):
      "connection a.y -> b.u1: delay must be a whole number of steps >= 0, not 1.5"),
     (lambda s: replace(s, delay_line=None),
      "connection a.y -> b.u1: delayed 3 steps, but no delay-line FMU is given"),
-    (lambda s: replace(s, connections=[SspConnection("a.y", "b.u1", 1)]),
-     "system 'toy': connection a.y -> b.u1: cannot export its delay of 1 steps for jacobi: "
-     "the scheme itself adds 2 steps on the way through a delay line; use a delay of at least "
-     "2 steps"),
     (lambda s: replace(s, order=["a"]), "system 'toy': stepping order misses component 'b'"),
     (lambda s: replace(s, order=["a", "b", "a"]), "stepping order lists 'a' twice"),
     (lambda s: replace(s, order=["a", "bb"]), "stepping order names no component 'bb'; closest: b"),
