@@ -2,8 +2,9 @@
 
 One :class:`NetworkChannel` is one direction of the link. It carries one packet per sample:
 packet k is sent at sample k and arrives at sample ``k + N_k`` with ``N_k >= 1`` (constant
-``N = T_d/dt``, or ``N + j_k`` with seeded uniform jitter, or from a trace of per-packet
-delays, clipped to declared bounds), unless it is lost (Bernoulli or Gilbert-Elliott). At each
+``N = T_d/dt``, or ``N + j_k`` with seeded uniform jitter, or a congestion sawtooth
+``n_min + floor((k mod cycle) fill) (+ j_k)``, or from a trace of per-packet delays, clipped to
+declared bounds), unless it is lost (Bernoulli or Gilbert-Elliott). At each
 sample the receiver uses the newest packet by send index that has arrived; older late arrivals
 are dropped; with nothing new the loss policy holds the last wave or sends a zero wave.
 
@@ -49,6 +50,10 @@ NETWORK_PARAMETERS = ParameterSet("network", [
               "can carry)", 0.0, low=0.0, high=10.0),
     Parameter("delay_max", "s", "largest per-packet delay; 0 = T_d + jitter", 0.0, low=0.0,
               high=20.0),
+    Parameter("queue_fill", "", "congestion: each packet's delay exceeds the previous one's by "
+              "this many samples, from delay_min up to delay_max, where the queue flushes and "
+              "it starts again (a sawtooth; jitter is added on top); 0 = no congestion", 0.0,
+              low=0.0, high=10.0),
     Parameter("loss", "", "probability that a packet is lost (Bernoulli, independent)", 0.0,
               low=0.0, high=1.0),
     Parameter("p_gb", "", "Gilbert-Elliott probability per packet good -> bad (packets are lost "
@@ -128,7 +133,7 @@ class NetworkChannel:
     ``raw_received - sent`` so far, 0 unless the network on its own made energy).
     """
 
-    __slots__ = ("dt", "hidden", "link", "N", "width", "n_min", "n_max", "J", "trace", "loss", "p_gb", "p_bg",
+    __slots__ = ("dt", "hidden", "link", "N", "width", "fill", "cycle", "n_min", "n_max", "J", "trace", "loss", "p_gb", "p_bg",
                  "hold", "passive", "seed", "_rng", "k", "_arrivals", "last_index", "last_value",
                  "bad", "sent", "received", "raw_received", "heard", "removed", "generated_peak",
                  "n_sent", "n_lost", "n_used", "n_dropped", "n_empty", "n_clipped", "_zero")
@@ -180,6 +185,7 @@ class NetworkChannel:
         self.link = link
         self.N = link - self.hidden           # samples the channel itself holds a packet
         self.J = _samples("jitter", p["jitter"], self.dt)
+        self.fill = p["queue_fill"]
         self.n_min = least if not p["delay_min"] else _samples("delay_min", p["delay_min"], self.dt)
         self.n_max = (link + self.J if not p["delay_max"]
                       else _samples("delay_max", p["delay_max"], self.dt))
@@ -197,6 +203,8 @@ class NetworkChannel:
                 f"network parameter '{name}' = {value:g} s: expected delay_min <= T_d <= "
                 f"delay_max, with T_d = {T_d:g} s ({self.n_min * self.dt:g} <= {T_d:g} <= "
                 f"{self.n_max * self.dt:g} s)", parameter=name, value=value, owner="network")
+        # the congestion sawtooth: packets per cycle from delay_min to delay_max
+        self.cycle = (math.ceil((self.n_max - self.n_min + 1) / self.fill) if self.fill else 0)
 
     def _losses(self, p: Mapping[str, Any]) -> None:
         if p["loss"] > 0.0 and p["p_gb"] > 0.0:
@@ -213,11 +221,12 @@ class NetworkChannel:
     def _trace(self, trace: Sequence[int] | None, p: Mapping[str, Any]):
         if trace is None:
             return None
-        if self.J:
-            raise ParameterError(
-                f"network parameter 'jitter' = {p['jitter']:g} s: expected 0 with a delay "
-                f"trace (the trace gives every packet's delay)", parameter="jitter",
-                value=p["jitter"], owner="network")
+        for name in ("jitter", "queue_fill"):
+            if p[name]:
+                raise ParameterError(
+                    f"network parameter '{name}' = {p[name]:g}: expected 0 with a delay trace "
+                    f"(the trace gives every packet's delay)", parameter=name, value=p[name],
+                    owner="network")
         trace = tuple(trace)
         bad = [d for d in trace if isinstance(d, bool) or not isinstance(d, int) or d < 1]
         if not trace or bad:
@@ -284,6 +293,10 @@ class NetworkChannel:
         """Samples packet k spends in the channel (its link delay less the hidden part)."""
         if self.trace is not None:
             n = self.trace[k % len(self.trace)]
+        elif self.fill:
+            n = self.n_min + math.floor((k % self.cycle) * self.fill)
+            if self.J:
+                n += self._rng.randint(-self.J, self.J)
         elif self.J:
             n = self.link + self._rng.randint(-self.J, self.J)
         else:

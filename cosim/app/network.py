@@ -125,3 +125,56 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
         totals.append(DerivedSignal.from_function(
             [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),)))
     return totals
+
+
+# -- the network scenarios -------------------------------------------------------------------
+
+#: (stem, title, values) of the networks the scenarios put on a 6 ms link.
+NETWORKS = (
+    ("jitter", "per-packet delay 3-9 ms (uniform)", {"jitter": 0.003}),
+    ("loss5", "5 % of the packets lost at random", {"loss": 0.05}),
+    ("burst", "bursty loss: Gilbert-Elliott, 1 % good -> bad, 10 % bad -> good (9 % lost in "
+              "bursts of 10 on average)", {"p_gb": 0.01, "p_bg": 0.1}),
+)
+#: The congestion that drives a wave loop unstable without the passivity controller: the
+#: queue fills at half a sample per packet from 2 to 30 ms, then flushes (a 56 ms sawtooth).
+QUEUE = {"queue_fill": 0.5, "delay_min": 0.002, "delay_max": 0.03}
+#: The wave design it destabilizes: Section V with a large virtual inertia, a stiff and lightly
+#: damped C#2 (found by a search over designs; README "Networks").
+QUEUE_DESIGN = {"design": "V", "M_v": 1.0, "K": 3000.0, "B": 5.0, "b": 10.0}
+_PAPER = ("Not in the paper (its refs [7], [10]): wave variables are passive for a constant "
+          "delay only; jitter, loss and reordering can make the channel generate energy, which "
+          "the passivity controller of SPEC 9 removes.")
+
+
+def network_scenarios() -> list[dict]:
+    """The network scenarios, as keyword arguments of `scenarios.Scenario` (fresh dicts):
+    Section VI on each network with hold or zero and the controller off or on; law (3) on C#1
+    on the same networks (hold), at 6 ms and at 2 ms (where it converges with a constant
+    delay); the congestion case with the controller off and on."""
+    out = []
+    for stem, title, values in NETWORKS:
+        for policy in ("hold", "zero"):
+            for pc in ("off", "on"):
+                out.append({"name": f"network-VI-{stem}-{policy}-pc-{pc}", "kind": "wave",
+                            "title": f"Section VI, T_d = 6 ms: {title}; {policy} on loss, "
+                                     f"passivity controller {pc}",
+                            "values": {"design": "VI", "stop": 2.0, **values,
+                                       "loss_policy": policy, "passivity": pc}})
+    for stem, title, values in NETWORKS:
+        for T_d, scale in ((0.006, 1.0), (0.002, 1.0 / 3.0)):
+            net = {k: (v * scale if k == "jitter" else v) for k, v in values.items()}
+            span = (f"per-packet delay {1e3 * (T_d - net['jitter']):g}-"
+                    f"{1e3 * (T_d + net['jitter']):g} ms" if "jitter" in net else title)
+            out.append({"name": f"network-law3-{1e3 * T_d:g}ms-{stem}", "kind": "reference",
+                        "title": f"law (3) on C#1, T_d = {1e3 * T_d:g} ms: {span}; hold on loss",
+                        "values": {"placement": "law_on_c1", "T_d": T_d, "stop": 2.0, **net}})
+    for pc in ("off", "on"):
+        out.append({"name": f"network-queue-V-pc-{pc}", "kind": "wave",
+                    "title": f"Section V (M_v = 1, K = 3000, B = 5): congestion sawtooth 2-30 ms "
+                             f"around T_d = 6 ms, hold; passivity controller {pc}",
+                    "values": {**QUEUE_DESIGN, **QUEUE, "stop": 6.0, "verdict_window": 2.0,
+                               "verdict_fit_periods": 50, "passivity": pc}})
+    for s in out:
+        s.update(figures=(), paper=_PAPER)
+    return out

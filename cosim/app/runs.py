@@ -154,8 +154,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
         from .contact_report import draw_contact_run, is_contact_run
+        from .network_report import draw_network_run, is_network_run
         from .report import draw_run
-        draw = draw_contact_run if is_contact_run(result) else draw_run
+        draw = (draw_network_run if is_network_run(result) else
+                draw_contact_run if is_contact_run(result) else draw_run)
         written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
         from .animate import write_html
         written.append(write_html([_motion(name, built.parameters,
@@ -286,6 +288,7 @@ def cmd_reproduce(args) -> int:
     from ...fmus.build import ensure_fmus
     from .animate import report_section
     from .contact_report import contact_section
+    from .network_report import network_section
     from .report import draw_paper_figures, write_metrics, write_report
     from .scenarios import ALL_SCENARIOS
     out = Path(args.out)
@@ -309,7 +312,8 @@ def cmd_reproduce(args) -> int:
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
     report = write_report(out, figures, {s.name: s.paper for s in ALL_SCENARIOS}, metrics, meta,
-                          sections=[contact_section(out, metrics), arms])
+                          sections=[contact_section(out, metrics),
+                                    network_section(out, metrics), arms])
     if not args.quiet:
         print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
     for result in failed:

@@ -38,7 +38,7 @@ from ..system import System
 from .contact import (drawn_environment, has_environment, plant_parameters, run_contact_metrics,
                       wall_scenarios)
 from .contact import wire_environment
-from .network import check_network_parameters, network_requested, wire_network
+from .network import check_network_parameters, network_requested, network_scenarios, wire_network
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
            "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "ALL_SCENARIOS", "find_scenario",
@@ -129,8 +129,10 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 
 
-#: Every named scenario: the paper's, then the robot against walls (`cosim.app.contact`).
-ALL_SCENARIOS: tuple[Scenario, ...] = SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
+#: Every named scenario: the paper's, then the robot against walls (`cosim.app.contact`), then
+#: imperfect networks on the link (`cosim.app.network`).
+ALL_SCENARIOS: tuple[Scenario, ...] = (SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
+                                       + tuple(Scenario(**s) for s in network_scenarios()))
 
 
 def scenario_names() -> list[str]:
@@ -226,6 +228,9 @@ class Built:
             sag = series_spring_offset(facts.model, q_end, facts.c2, facts.start.Kc)[0]
         out = run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
                           t_end=result.t_end, sag_expected=sag)
+        if network_requested(self.parameters) and len(result):
+            from .network_report import network_facts
+            out["network"] = network_facts(result)
         if has_environment(self.parameters) and len(result):
             out["contact"] = run_contact_metrics(result, self.parameters, self.facts,
                                                  self.scenario.kind, verdict_settings(
