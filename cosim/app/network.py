@@ -11,6 +11,9 @@ step out of a sampled component that has not stepped yet), declared as their del
 block is told their sum (``latency_added``), which it holds every packet less: the link keeps exactly ``T_d`` (and with a constant delay, no loss and the passivity
 controller off, the run equals the one without network components bit for bit).
 
+The directions draw from their own generators, seeded ``seed``, ``seed + 1``... in the order
+the groups are laid (C#1 -> C#2 before C#2 -> C#1 for the wave loop).
+
 Without any network parameter the scenario keeps its plain delayed connections (the master's
 delay lines): nothing changes.
 """
@@ -109,8 +112,11 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
         into = effective_latency(0, newest_lag(timing[sender], order.index(sender) < at,
                                                algorithm))
         out = effective_latency(0, newest_lag("sampled", at < order.index(receiver), algorithm))
+        # each direction draws from its own generator: the seed, then the next ones
+        seed = (p["seed"] + len(names)) % (NETWORK_PARAMETERS["seed"].high + 1)
         comps.insert([c.name for c in comps].index(receiver),
-                     make["network"](name, {**p, "latency_added": into + out}, len(links)))
+                     make["network"](name, {**p, "latency_added": into + out, "seed": int(seed)},
+                                     len(links)))
         step = p["dt"]
         for i, c in enumerate(links):
             kept.append(Connection(c.source, f"{name}.u[{i + 1}]", into * step))

@@ -83,7 +83,7 @@ def test_with_the_controller_the_channel_energy_never_goes_below_its_rounding():
     """A network that makes the channel generate energy without the controller (jitter and loss
     with hold: E_channel goes below zero) keeps it >= -1e-12 J with the controller on, and the
     controller removed more energy than the network generated beyond the start's."""
-    over = {"stop": 1.0, "jitter": 3e-3, "loss": 0.05, "seed": 0}
+    over = {"stop": 1.0, "jitter": 4e-3, "loss": 0.05, "seed": 4}
     _, off = run("fig13", over)
     _, on = run("fig13", {**over, "passivity": "on"})
     assert off.column("E_channel").min() < -1e-3          # the network alone generates energy
@@ -188,3 +188,38 @@ def test_libcosim_runs_the_network_as_this_master_runs_it_with_jacobi(fmu_dir, t
     assert np.max(np.abs(lib["c1.qv[1]"][1:n + 1] - ours.column("qv[1]")[:n])) < 1e-12
     r_d = ours.column("e_true.x")[0] + lib["plant.x"][0]
     assert np.max(np.abs((r_d - lib["plant.x"][:n]) - ours.column("e_true.x")[:n])) < 1e-12
+
+
+# -- what the scenarios show ------------------------------------------------------------------
+
+def test_the_congestion_drives_section_v_unstable_without_the_controller_and_not_with_it():
+    """network-queue-V (README "Networks"): without the controller the error envelope grows
+    (the verdict says growing, y swings past 0.1 m in the last 2 s) while the channel makes
+    more than 100 J; with it the channel stays passive (E_channel >= 0) and the motion calms
+    (envelope decaying, |e_true.y| below 0.1 m)."""
+    runs = {}
+    for pc in ("off", "on"):
+        built, r = run(f"network-queue-V-pc-{pc}", {})
+        runs[pc] = (built.metrics(r), r)
+    (m_off, off), (m_on, on) = runs["off"], runs["on"]
+    last = off.column("time") >= 4.0
+    assert m_off["evidence"]["trend"] == "growing" and m_off["evidence"]["envelope_rate"] > 0.1
+    assert np.max(np.abs(off.column("e_true.y")[last])) > 0.1
+    assert off.column("E_channel").min() < -100.0 and off.column("E_generated").max() > 100.0
+    assert on.column("E_channel").min() >= -1e-12 and on.column("E_removed")[-1] > 0.1
+    assert m_on["evidence"]["trend"] == "decaying"
+    assert np.max(np.abs(on.column("e_true.y")[last])) < 0.1
+
+
+def test_zero_on_loss_costs_the_static_torque_hold_keeps_it():
+    """Section VI, 5 % loss: with hold the arm rests where it rests with a constant delay (the
+    series spring's sag, 3.96 mm in y) to 0.1 mm; with zero each lost packet drops the wave that
+    carries C#2's gravity torque, and the arm sags more than 20 mm (passive, but wrong)."""
+    _, plain = run("fig13", {"stop": 2.0})
+    _, hold = run("network-VI-loss5-hold-pc-off", {})
+    _, zero = run("network-VI-loss5-zero-pc-off", {})
+    sag = plain.column("e_true.y")[-1]
+    assert 3e-3 < sag < 5e-3
+    assert abs(hold.column("e_true.y")[-1] - sag) < 1e-4
+    assert zero.column("e_true.y")[-1] > 0.02
+    assert zero.column("E_channel").min() >= -1e-12
