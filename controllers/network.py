@@ -46,8 +46,8 @@ PASSIVITY_GUARD = 4.0 * sys.float_info.epsilon
 NETWORK_PARAMETERS = ParameterSet("network", [
     Parameter("jitter", "s", "half-width of the uniform per-packet delay jitter around T_d "
               "(a whole number of samples)", 0.0, low=0.0, high=10.0),
-    Parameter("delay_min", "s", "smallest per-packet delay; 0 = one sample (the least a link "
-              "can carry)", 0.0, low=0.0, high=10.0),
+    Parameter("delay_min", "s", "smallest per-packet delay; 0 = the least the link can carry "
+              "(one sample more than the stepping scheme adds around the channel)", 0.0, low=0.0, high=10.0),
     Parameter("delay_max", "s", "largest per-packet delay; 0 = T_d + jitter", 0.0, low=0.0,
               high=20.0),
     Parameter("queue_fill", "", "congestion: each packet's delay exceeds the previous one's by "
@@ -64,7 +64,8 @@ NETWORK_PARAMETERS = ParameterSet("network", [
               "'zero'", "hold", kind="choice", choices=LOSS_POLICIES),
     Parameter("passivity", "", "passivity controller on the received waves", "off",
               kind="choice", choices=PASSIVITY_MODES),
-    Parameter("seed", "", "seed of the channel's own random generator", 0, low=0,
+    Parameter("seed", "", "seed of the channel's own random generator (a scenario's second "
+              "direction takes seed + 1)", 0, low=0,
               high=2.0 ** 31 - 1, kind="int"),
 ])
 

@@ -8,8 +8,9 @@ group becomes one network component ``net_<sender>_<receiver>`` that sends the g
 as one packet per sample, stepped just before the receiver. The connections into and out of it
 carry the steps the stepping scheme adds on them anyway (the latency rule, `cosim.latency`: one
 step out of a sampled component that has not stepped yet), declared as their delays, and the
-block is told their sum (``latency_added``), which it holds every packet less: the link keeps exactly ``T_d`` (and with a constant delay, no loss and the passivity
-controller off, the run equals the one without network components bit for bit).
+block is told their sum (``latency_added``), which it holds every packet less: the link keeps
+exactly ``T_d`` (and with a constant delay, no loss and the passivity controller off, the run
+equals the one without network components bit for bit).
 
 The directions draw from their own generators, seeded ``seed``, ``seed + 1``... in the order
 the groups are laid (C#1 -> C#2 before C#2 -> C#1 for the wave loop).
@@ -85,6 +86,27 @@ def _check_link(p: Mapping[str, Any], kind: str) -> None:
             value="on", owner="scenario")
 
 
+def _groups(connections) -> tuple[dict[tuple[str, str], list[Connection]], list[Connection]]:
+    """The delayed connections by (sender, receiver), in the order they come, and the rest."""
+    groups: dict[tuple[str, str], list[Connection]] = {}
+    kept = []
+    for c in connections:
+        if c.delay > 0:
+            groups.setdefault((c.source_parts[0], c.target_parts[0]), []).append(c)
+        else:
+            kept.append(c)
+    return groups, kept
+
+
+def _added(order: list[str], timing: Mapping[str, str], sender: str, name: str, receiver: str,
+           algorithm: str) -> tuple[int, int]:
+    """Steps the scheme adds on ``sender -> name`` and ``name -> receiver`` (both undelayed)."""
+    at = order.index(name)
+    into = effective_latency(0, newest_lag(timing[sender], order.index(sender) < at, algorithm))
+    out = effective_latency(0, newest_lag("sampled", at < order.index(receiver), algorithm))
+    return into, out
+
+
 def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> list:
     """Put network components on the delayed connections of ``wiring`` (``comps`` in stepping
     order, changed in place) when ``p`` asks for a network; return the derived signals (the
@@ -92,13 +114,7 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
     if not network_requested(p):
         return []
     _check_link(p, kind)
-    groups: dict[tuple[str, str], list[Connection]] = {}
-    kept = []
-    for c in wiring.connections:
-        if c.delay > 0:
-            groups.setdefault((c.source_parts[0], c.target_parts[0]), []).append(c)
-        else:
-            kept.append(c)
+    groups, kept = _groups(wiring.connections)
     order = [c.name for c in comps]
     for sender, receiver in groups:
         order.insert(order.index(receiver), f"net_{sender}_{receiver}")
@@ -107,26 +123,21 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
     names = []
     for (sender, receiver), links in groups.items():
         name = f"net_{sender}_{receiver}"
-        at = order.index(name)
-        # the steps the scheme adds on the way in and out, declared as the connections' delays
-        into = effective_latency(0, newest_lag(timing[sender], order.index(sender) < at,
-                                               algorithm))
-        out = effective_latency(0, newest_lag("sampled", at < order.index(receiver), algorithm))
+        into, out = _added(order, timing, sender, name, receiver, algorithm)
         # each direction draws from its own generator: the seed, then the next ones
         seed = (p["seed"] + len(names)) % (NETWORK_PARAMETERS["seed"].high + 1)
         comps.insert([c.name for c in comps].index(receiver),
                      make["network"](name, {**p, "latency_added": into + out, "seed": int(seed)},
                                      len(links)))
-        step = p["dt"]
-        for i, c in enumerate(links):
-            kept.append(Connection(c.source, f"{name}.u[{i + 1}]", into * step))
-            kept.append(Connection(f"{name}.y[{i + 1}]", c.target, out * step))
-        for monitor in ("E_removed", "E_generated", "n_lost"):
-            wiring.columns[f"{name}.{monitor}"] = f"{name}.{monitor}"
+        for i, c in enumerate(links):       # the added steps declared as the delays
+            kept.append(Connection(c.source, f"{name}.u[{i + 1}]", into * p["dt"]))
+            kept.append(Connection(f"{name}.y[{i + 1}]", c.target, out * p["dt"]))
         names.append(name)
     wiring.connections[:] = kept
     totals = []
     for monitor in ("E_removed", "E_generated", "n_lost"):
+        for name in names:
+            wiring.columns[f"{name}.{monitor}"] = f"{name}.{monitor}"
         wiring.columns[monitor] = monitor
         totals.append(DerivedSignal.from_function(
             [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),)))
