@@ -25,6 +25,7 @@ from typing import Any, Mapping
 
 from ...controllers.network import NETWORK_PARAMETERS
 from ...fmus.block import LINK_PARAMETERS
+from ...fmus.network_block import read_delay_trace
 from ...parameters import ParameterError
 from ..connection import Connection
 from ..errors import ConfigurationError
@@ -78,6 +79,8 @@ def _check_link(p: Mapping[str, Any], kind: str) -> None:
             f"between the computers (T_d = {p['T_d']:g} s, placement {p['placement']!r}); a "
             "network needs T_d > 0 and, for law (3), a placement other than 'none'",
             parameter=given[0], value=p[given[0]], owner="scenario")
+    if p["delay_trace"]:
+        read_delay_trace(p["delay_trace"], p["dt"])    # refused before any component is made
     if kind == "reference" and p["passivity"] == "on":
         raise ParameterError(
             "network parameter 'passivity' = 'on': the passivity controller acts on wave "

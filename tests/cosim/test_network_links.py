@@ -132,6 +132,16 @@ def test_a_delay_trace_file_is_read_and_a_bad_line_is_named(tmp_path):
     assert "missing.txt" in str(err.value) and "cannot be read" in str(err.value)
 
 
+def test_the_command_line_refuses_a_bad_trace_before_anything_runs(tmp_path):
+    out = wavecosim("run", "fig13", "--set", f"delay_trace={tmp_path / 'none.txt'}", "--out",
+                    tmp_path)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [
+        f"wavecosim: error: network parameter 'delay_trace' = '{tmp_path / 'none.txt'}': cannot "
+        "be read (No such file or directory)"]
+    assert not list(tmp_path.glob("fig13*"))
+
+
 def test_the_linearization_refuses_a_network_and_run_says_why_it_skipped_its_check(tmp_path):
     out = wavecosim("stability", "fig13", "--set", "loss=0.1")
     assert out.returncode == 2 and "linearization: the network (loss = 0.1)" in out.stderr
