@@ -759,6 +759,9 @@ NETWORK = {
     "network trace, passivity, latency_added 1": ({"delay_trace": "TRACE", "passivity": "on",
                                                    "latency_added": 1}, 1),
     "network h = 3 dt, jitter, loss": ({"jitter": 0.002, "loss": 0.05, "seed": 2**31 - 1}, 3),
+    "network congestion": ({"queue_fill": 0.5, "delay_min": 0.004, "delay_max": 0.009}, 1),
+    "network congestion, jitter, passivity": ({"queue_fill": 2.0, "jitter": 0.001,
+                                               "passivity": "on", "latency_added": 1}, 1),
 }
 
 
@@ -791,7 +794,7 @@ def test_network_block_equals_python(lib, tmp_path, name):
     c = py.channel      # the run exercised what it names
     assert (c.n_clipped > 0) == (values.get("passivity") == "on"), c.n_clipped
     assert (c.n_lost > 0) == any(values.get(x) for x in ("loss", "p_gb")), c.n_lost
-    assert (c.n_dropped > 0) == bool(values.get("jitter") or traced), c.n_dropped
+    assert (c.n_dropped > 0) == bool(values.get("jitter") or values.get("queue_fill") or traced), c.n_dropped
     floats = struct.unpack(f"{len(saved) // 8}d", saved)
     assert len(saved) % 8 == 0 and all(map(math.isfinite, floats))   # a vector of numbers
     broken = list(floats)
@@ -814,6 +817,7 @@ def test_network_refusals_in_python_words(lib, tmp_path):
              {"delay_min": 0.00005}, {"delay_min": 0.0001, "latency_added": 1},
              {"delay_max": 0.005}, {"delay_min": 0.007}, {"loss": 0.1, "p_gb": 0.1},
              {"jitter": 0.001, "delay_trace": trace("ok.txt", "0.001\n")},
+             {"queue_fill": 0.5, "delay_trace": trace("ok.txt", "0.001\n")},
              {"delay_trace": str(tmp_path / "missing.txt")},
              {"delay_trace": str(tmp_path)},
              {"delay_trace": trace("text.txt", "0.001\n\n two ms # no\n")},

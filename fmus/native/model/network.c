@@ -47,6 +47,7 @@ static int delays(wc_network *c, const wc_network_params *p, double T_d, wc_erro
     c->link = link;
     c->N = link - c->hidden;              /* samples the channel itself holds a packet */
     if (samples("jitter", p->jitter, dt, &c->J, err)) return -1;
+    c->fill = p->queue_fill;
     c->n_min = least;
     if (p->delay_min && samples("delay_min", p->delay_min, dt, &c->n_min, err)) return -1;
     c->n_max = link + c->J;
@@ -65,6 +66,8 @@ static int delays(wc_network *c, const wc_network_params *p, double T_d, wc_erro
                        high ? "delay_max" : "delay_min", high ? p->delay_max : p->delay_min,
                        T_d, (double)c->n_min * dt, T_d, (double)c->n_max * dt);
     }
+    /* the congestion sawtooth: packets per cycle from delay_min to delay_max */
+    c->cycle = c->fill ? ceil((double)(c->n_max - c->n_min + 1) / c->fill) : 0.0;
     return 0;
 }
 
@@ -90,9 +93,12 @@ int wc_network_init(wc_network *c, double dt, double T_d, int width, const doubl
     wc_pyrandom_seed(&c->rng, (uint64_t)p->seed);
     /* _trace */
     if (trace) {
-        if (c->J)
-            return wc_fail(err, "network parameter 'jitter' = %g s: expected 0 with a delay "
-                           "trace (the trace gives every packet's delay)", p->jitter);
+        const char *names[] = {"jitter", "queue_fill"};
+        const double values[] = {p->jitter, p->queue_fill};
+        for (int i = 0; i < 2; i++)
+            if (values[i])
+                return wc_fail(err, "network parameter '%s' = %g: expected 0 with a delay trace "
+                               "(the trace gives every packet's delay)", names[i], values[i]);
         if (n_trace < 1)
             return wc_fail(err, "network delay trace: expected whole numbers of samples >= 1, "
                            "got 'an empty trace'");
@@ -161,7 +167,12 @@ static long long delay_of(wc_network *c, long long k)
     long long n;
     if (c->trace)
         n = c->trace[k % c->n_trace];
-    else if (c->J)
+    else if (c->fill) {
+        /* k mod cycle (a cycle beyond any k that a long long holds never wraps) */
+        long long in_cycle = c->cycle > 9e18 ? k : k % (long long)c->cycle;
+        n = c->n_min + (long long)floor((double)in_cycle * c->fill);
+        if (c->J) n += wc_pyrandom_randint(&c->rng, -c->J, c->J);
+    } else if (c->J)
         n = c->link + wc_pyrandom_randint(&c->rng, -c->J, c->J);
     else
         return c->N;

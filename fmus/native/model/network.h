@@ -1,6 +1,6 @@
 /* C port of controllers/network.py: NetworkChannel, one direction of an imperfect link (SPEC
- * section 9): per-packet delay constant, jittered (CPython's random.Random, pyrandom.c) or from
- * a trace, clipped to the bounds; Bernoulli or Gilbert-Elliott loss; the newest packet wins;
+ * section 9): per-packet delay constant, jittered (CPython's random.Random, pyrandom.c), a
+ * congestion sawtooth (plus jitter) or from a trace, clipped to the bounds; Bernoulli or Gilbert-Elliott loss; the newest packet wins;
  * hold or zero when nothing new arrived; the wave-domain passivity controller. */
 #ifndef WC_NETWORK_H
 #define WC_NETWORK_H
@@ -12,7 +12,7 @@
 
 /* the values of NETWORK_PARAMETERS (ranges checked by the shell) */
 typedef struct {
-    double jitter, delay_min, delay_max, loss, p_gb, p_bg;
+    double jitter, delay_min, delay_max, queue_fill, loss, p_gb, p_bg;
     int hold;         /* loss_policy 'hold' (1) or 'zero' (0) */
     int passive;      /* passivity 'on' (1) or 'off' (0) */
     long long seed;
@@ -24,6 +24,7 @@ typedef struct {
 typedef struct {
     double dt;
     long long hidden, link, N, J, n_min, n_max;
+    double fill, cycle;             /* the congestion sawtooth: queue_fill, packets per cycle */
     long long *trace;               /* per-packet delays in samples (NULL: none) */
     int n_trace;
     double loss, p_gb, p_bg;
