@@ -1,5 +1,6 @@
-"""The C core of the native controller blocks (fmus/native/model: arm, controllers, the c1, c2
-and reference blocks) against the Python core, step by step.
+"""The C core of the native controller and network blocks (fmus/native/model: arm, controllers,
+CPython's random.Random, the network channel, the c1, c2, reference and network blocks) against
+the Python core, step by step.
 
 The C files and tests/native/harness.c are compiled once per session into a test library driven
 through ctypes. Every C block runs beside its Python block (`fmus.blocks.BLOCKS`) in a closed
