@@ -45,14 +45,14 @@ _NATIVE = MODEL_DIR.parent
 #: The adapter of each block kind (the C port of its class in fmus/blocks.py).
 BLOCK_SOURCES = {"plant": "plant_block.c", "c1": "c1_block.c", "c2": "c2_block.c",
                  "reference": "reference_block.c", "delay": "delay_block.c",
-                 "environment": "environment_block.c"}
+                 "environment": "environment_block.c", "network": "network_block.c"}
 
 #: Every C file is compiled with these: IEEE arithmetic in the Python's order.
 CFLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11", "-fPIC",
           "-fvisibility=hidden", "-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra",
           "-Wno-unused-parameter"]
 
-_KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c"}
+_KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c", "text": "t"}
 
 
 def _compiler():
@@ -180,7 +180,8 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
         f"    .declared = declared, .n_declared = {len(declared)},",
         f"    .cross_defaults = {{{cross}}},",
         f"    .n_links = {config['n_links']}, .n_c2 = {len(joints)}, "
-        f".delay_size = {config['delay_size']}, .c2_joints = c2_joints,",
+        f".delay_size = {config['delay_size']}, .network_size = {config.get('network_size', 0)},",
+        "    .c2_joints = c2_joints,",
         "};", ""]
     return "\n".join(lines)
 

@@ -122,7 +122,8 @@ int wc_params_equal(const wc_values *a, const wc_values *b)
 }
 
 /* The block's parameters by FMU variable name, and the structure fixed at build time: ints
- * n_links, c2_joints[1..] and delay_size. */
+ * n_links, c2_joints[1..], delay_size and network_size (the signals of the delay and network
+ * blocks). */
 static wc_params *parameters_of(const wc_values *v)
 {
     wc_params *p = wc_params_new();
@@ -140,6 +141,7 @@ static wc_params *parameters_of(const wc_values *v)
         rc = wc_params_set_int(p, key, MODEL.c2_joints[i]);
     }
     if (!rc) rc = wc_params_set_int(p, "delay_size", MODEL.delay_size);
+    if (!rc) rc = wc_params_set_int(p, "network_size", MODEL.network_size);
     if (rc) {
         wc_params_free(p);
         return NULL;

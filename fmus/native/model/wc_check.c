@@ -13,7 +13,7 @@
 /* Parameter._fmt of the given value: "%g" for a real, "(a, b)" for a vector, 'text', 5 */
 static void format_value(const wc_declared *d, const wc_values *v, char *out, size_t size)
 {
-    if (d->kind == 'c') {
+    if (d->kind == 'c' || d->kind == 't') {
         const char *s = v->strings[d->first_vr] ? v->strings[d->first_vr] : "";
         snprintf(out, size, strchr(s, '\'') && !strchr(s, '"') ? "\"%s\"" : "'%s'", s);
     } else if (d->kind == 'i') {
@@ -33,7 +33,7 @@ static int fail(const wc_declared *d, const wc_values *v, const char *why, wc_er
 {
     char value[512];
     format_value(d, v, value, sizeof value);
-    int unit = d->unit[0] && d->kind != 'c';
+    int unit = d->unit[0] && d->kind != 'c' && d->kind != 't';
     return wc_fail(err, "%s%sparameter '%s' (%s) = %s%s%s: %s", d->owner, d->owner[0] ? " " : "",
                    d->name, d->doc, value, unit ? " " : "", unit ? d->unit : "", why);
 }
@@ -56,6 +56,7 @@ static int check_real(const wc_declared *d, double x, const wc_values *v, wc_err
 
 static int check_one(const wc_declared *d, const wc_values *v, wc_error *err)
 {
+    if (d->kind == 't') return 0;   /* any text (a file name, '' for none): an FMU string is one */
     if (d->kind == 'c') {
         const char *s = v->strings[d->first_vr] ? v->strings[d->first_vr] : "";
         for (int i = 0; i < d->n_choices; i++)

@@ -24,7 +24,7 @@ typedef struct {
 typedef struct {
     const char *name, *owner, *doc, *unit;
     const char *range_text;     /* Parameter.range_text() */
-    char kind;                  /* 'r'eal, 'i'nt, 'v'ector, 'c'hoice */
+    char kind;                  /* 'r'eal, 'i'nt, 'v'ector, 'c'hoice, 't'ext (any string) */
     int first_vr, size;         /* its FMU variables: first value reference, count */
     int has_low, has_high, low_open, high_open;
     double low, high;
@@ -41,7 +41,7 @@ typedef struct {
     const wc_declared *declared;
     int n_declared;
     double cross_defaults[4];   /* T_d, dt, wall_normal[1..2]: for a block without them */
-    int n_links, n_c2, delay_size;
+    int n_links, n_c2, delay_size, network_size;
     const int *c2_joints;
 } wc_model;
 

@@ -1,0 +1,365 @@
+/* C port of controllers/network.py (NetworkChannel, _energy, _samples). */
+#include "network.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "parameters.h"
+
+/* _energy: dt |w|^2 / 2 (sender and receiver use this one formula) */
+static double energy(double dt, int width, const double *w)
+{
+    double s = 0.0;
+    for (int i = 0; i < width; i++) s += w[i] * w[i];
+    return 0.5 * dt * s;
+}
+
+/* _samples: value/dt as a whole number, or the Python's refusal */
+static int samples(const char *name, double value, double dt, long long *n, wc_error *err)
+{
+    double k, ratio;
+    int whole = wc_whole_multiple(value, dt, &k, &ratio, err);
+    if (whole < 0) return -1;
+    if (!whole)
+        return wc_fail(err, "network parameter '%s' = %g s is not a whole number of sample "
+                       "periods dt = %g s (%s/dt = %.6g)", name, value, dt, name, ratio);
+    *n = (long long)k;
+    return 0;
+}
+
+/* _delays: nominal, jitter and bounds in whole samples (of the whole link, `hidden` of which
+ * lie outside the channel) */
+static int delays(wc_network *c, const wc_network_params *p, double T_d, wc_error *err)
+{
+    double dt = c->dt;
+    long long link, least = c->hidden + 1;
+    if (wc_delay_samples(T_d, dt, &link, err)) return -1;
+    if (link < least) {
+        char added[80] = "";
+        if (c->hidden) snprintf(added, sizeof added, ", and the stepping scheme adds %lld",
+                                c->hidden);
+        return wc_fail(err, "network parameter 'T_d' = %g s: expected at least %lld sample "
+                       "period(s) dt = %g s (a packet arrives at the earliest one sample after "
+                       "it is sent%s)", T_d, least, dt, added);
+    }
+    c->link = link;
+    c->N = link - c->hidden;              /* samples the channel itself holds a packet */
+    if (samples("jitter", p->jitter, dt, &c->J, err)) return -1;
+    c->fill = p->queue_fill;
+    c->n_min = least;
+    if (p->delay_min && samples("delay_min", p->delay_min, dt, &c->n_min, err)) return -1;
+    c->n_max = link + c->J;
+    if (p->delay_max && samples("delay_max", p->delay_max, dt, &c->n_max, err)) return -1;
+    if (c->n_min < least) {
+        char added[80] = "";
+        if (c->hidden) snprintf(added, sizeof added, " (the stepping scheme adds %lld to every "
+                                "packet)", c->hidden);
+        return wc_fail(err, "network parameter 'delay_min' = %g s: expected at least %lld "
+                       "sample period(s) dt = %g s%s", p->delay_min, least, dt, added);
+    }
+    if (!(c->n_min <= link && link <= c->n_max)) {
+        int high = link > c->n_max;
+        return wc_fail(err, "network parameter '%s' = %g s: expected delay_min <= T_d <= "
+                       "delay_max, with T_d = %g s (%g <= %g <= %g s)",
+                       high ? "delay_max" : "delay_min", high ? p->delay_max : p->delay_min,
+                       T_d, (double)c->n_min * dt, T_d, (double)c->n_max * dt);
+    }
+    /* the congestion sawtooth: packets per cycle from delay_min to delay_max */
+    c->cycle = c->fill ? ceil((double)(c->n_max - c->n_min + 1) / c->fill) : 0.0;
+    return 0;
+}
+
+int wc_network_init(wc_network *c, double dt, double T_d, int width, const double *w0,
+                    const wc_network_params *p, const long long *trace, int n_trace,
+                    long long hidden, wc_error *err)
+{
+    memset(c, 0, sizeof *c);
+    c->dt = dt;
+    c->hidden = hidden;
+    if (delays(c, p, T_d, err)) return -1;
+    /* _losses */
+    if (p->loss > 0.0 && p->p_gb > 0.0)
+        return wc_fail(err, "network parameters 'loss' = %g and 'p_gb' = %g: expected one loss "
+                       "model, Bernoulli (loss > 0) or Gilbert-Elliott (p_gb > 0), not both",
+                       p->loss, p->p_gb);
+    c->loss = p->loss;
+    c->p_gb = p->p_gb;
+    c->p_bg = p->p_bg;
+    c->hold = p->hold;
+    c->passive = p->passive;
+    c->seed = p->seed;
+    wc_pyrandom_seed(&c->rng, (uint64_t)p->seed);
+    /* _trace */
+    if (trace) {
+        const char *names[] = {"jitter", "queue_fill"};
+        const double values[] = {p->jitter, p->queue_fill};
+        for (int i = 0; i < 2; i++)
+            if (values[i])
+                return wc_fail(err, "network parameter '%s' = %g: expected 0 with a delay trace "
+                               "(the trace gives every packet's delay)", names[i], values[i]);
+        if (n_trace < 1)
+            return wc_fail(err, "network delay trace: expected whole numbers of samples >= 1, "
+                           "got 'an empty trace'");
+        for (int i = 0; i < n_trace; i++)
+            if (trace[i] < 1)
+                return wc_fail(err, "network delay trace: expected whole numbers of samples "
+                               ">= 1, got %lld", trace[i]);
+        c->trace = malloc(sizeof(long long) * (size_t)n_trace);
+        if (!c->trace) return wc_fail(err, "network: out of memory");
+        memcpy(c->trace, trace, sizeof(long long) * (size_t)n_trace);
+        c->n_trace = n_trace;
+    }
+    if (width < 1)
+        return wc_fail(err, "network initial wave 'w0': expected at least one value");
+    c->width = width;
+    /* every packet in flight arrives within D = n_max - hidden samples (N <= D) */
+    long long D = c->n_max - c->hidden;
+    if (D + 2 > 100000000LL) return wc_fail(err, "network: a delay of %lld samples is too long", D);
+    c->slots = (int)D + 1;
+    c->cap = (int)D + 2;
+    c->last_value = calloc((size_t)width, sizeof(double));
+    /* zeroed: the state lists free packets too */
+    c->head = calloc((size_t)c->slots, sizeof(int));
+    c->next = calloc((size_t)c->cap, sizeof(int));
+    c->index = calloc((size_t)c->cap, sizeof(long long));
+    c->S = calloc((size_t)c->cap, sizeof(double));
+    c->wave = calloc((size_t)c->cap * (size_t)width, sizeof(double));
+    if (!c->last_value || !c->head || !c->next || !c->index || !c->S || !c->wave)
+        return wc_fail(err, "network: out of memory for %d packets in flight", c->cap);
+    for (int s = 0; s < c->slots; s++) c->head[s] = -1;
+    for (int i = 0; i < c->cap; i++) c->next[i] = i + 1 < c->cap ? i + 1 : -1;
+    c->free_head = 0;
+    /* the start: N packets sent before sample 0, arriving at samples 0 .. N-1 */
+    double e0 = energy(dt, width, w0);
+    for (long long i = -c->N; i < 0; i++) {
+        c->sent += e0;
+        int slot = c->free_head;
+        c->free_head = c->next[slot];
+        c->index[slot] = i;
+        c->S[slot] = c->sent;
+        memcpy(c->wave + (size_t)slot * (size_t)width, w0, sizeof(double) * (size_t)width);
+        long long arrival = i + c->N;
+        c->next[slot] = c->head[arrival % c->slots];
+        c->head[arrival % c->slots] = slot;
+    }
+    c->last_index = -c->N - 1;
+    memcpy(c->last_value, w0, sizeof(double) * (size_t)width);
+    return 0;
+}
+
+void wc_network_free(wc_network *c)
+{
+    free(c->trace);
+    free(c->last_value);
+    free(c->head);
+    free(c->next);
+    free(c->index);
+    free(c->S);
+    free(c->wave);
+    memset(c, 0, sizeof *c);
+}
+
+/* _delay: samples packet k spends in the channel (its link delay less the hidden part) */
+static long long delay_of(wc_network *c, long long k)
+{
+    long long n;
+    if (c->trace)
+        n = c->trace[k % c->n_trace];
+    else if (c->fill) {
+        /* k mod cycle (a cycle beyond any k that a long long holds never wraps) */
+        long long in_cycle = c->cycle > 9e18 ? k : k % (long long)c->cycle;
+        n = c->n_min + (long long)floor((double)in_cycle * c->fill);
+        if (c->J) n += wc_pyrandom_randint(&c->rng, -c->J, c->J);
+    } else if (c->J)
+        n = c->link + wc_pyrandom_randint(&c->rng, -c->J, c->J);
+    else
+        return c->N;
+    if (n < c->n_min) n = c->n_min;
+    if (n > c->n_max) n = c->n_max;
+    return n - c->hidden;
+}
+
+/* _lost: Gilbert-Elliott when p_gb > 0 (one transition per packet, starting good), else
+ * Bernoulli when loss > 0 */
+static int lost(wc_network *c)
+{
+    if (c->p_gb > 0.0) {
+        if (c->bad) {
+            if (wc_pyrandom_random(&c->rng) < c->p_bg) c->bad = 0;
+        } else if (wc_pyrandom_random(&c->rng) < c->p_gb)
+            c->bad = 1;
+        return c->bad;
+    }
+    return c->loss > 0.0 && wc_pyrandom_random(&c->rng) < c->loss;
+}
+
+void wc_network_step(wc_network *c, const double *w, double *out)
+{
+    long long k = c->k;
+    double dt = c->dt;
+    int width = c->width;
+    size_t row = sizeof(double) * (size_t)width;
+    /* receive: the newest arrival wins, older ones (and any older than the last used) drop;
+     * the order within a sample's arrivals changes nothing (a maximum, and a count) */
+    int slot = (int)(k % c->slots), newest = -1, n_arrived = 0;
+    for (int i = c->head[slot]; i >= 0; i = c->next[i]) {
+        n_arrived++;
+        if (c->S[i] > c->heard) c->heard = c->S[i];
+        if (c->index[i] > c->last_index && (newest < 0 || c->index[i] > c->index[newest]))
+            newest = i;
+    }
+    c->n_dropped += n_arrived - (newest >= 0);
+    if (newest >= 0) {
+        c->last_index = c->index[newest];
+        memcpy(c->last_value, c->wave + (size_t)newest * (size_t)width, row);
+        memcpy(out, c->last_value, row);
+        c->n_used++;
+    } else {
+        c->n_empty++;
+        if (c->hold)
+            memcpy(out, c->last_value, row);
+        else
+            memset(out, 0, row);
+    }
+    /* the slot's packets back to the free list */
+    for (int i = c->head[slot], nxt; i >= 0; i = nxt) {
+        nxt = c->next[i];
+        c->next[i] = c->free_head;
+        c->free_head = i;
+    }
+    c->head[slot] = -1;
+    double e = energy(dt, width, out);
+    c->raw_received += e;
+    if (c->passive && !(c->received + e <= c->heard + WC_PASSIVITY_GUARD * c->heard)) {
+        double left = c->heard - c->received;
+        if (left > 0.0 && e > 0.0) {
+            double scale = sqrt(left / e);   /* |w'| = sqrt(2 left / dt) = |w| sqrt(left / e) */
+            for (int i = 0; i < width; i++) out[i] = out[i] * scale;
+        } else
+            memset(out, 0, row);
+        double e_clipped = energy(dt, width, out);
+        c->removed += e - e_clipped;
+        e = e_clipped;
+        c->n_clipped++;
+    }
+    c->received += e;
+    /* send packet k */
+    c->sent += energy(dt, width, w);
+    c->n_sent++;
+    long long delay = delay_of(c, k);
+    if (lost(c))
+        c->n_lost++;
+    else {
+        int p = c->free_head;        /* never -1: at most cap - 1 packets are in flight here */
+        c->free_head = c->next[p];
+        c->index[p] = k;
+        c->S[p] = c->sent;
+        memcpy(c->wave + (size_t)p * (size_t)width, w, row);
+        int to = (int)((k + delay) % c->slots);
+        c->next[p] = c->head[to];
+        c->head[to] = p;
+    }
+    if (c->raw_received - c->sent > c->generated_peak)
+        c->generated_peak = c->raw_received - c->sent;
+    c->k = k + 1;
+}
+
+double wc_network_in_transit(const wc_network *c) { return c->sent - c->received; }
+
+/* ---- state: plain doubles (integers are exact in them up to 2^53), so that a shell may treat
+ * it as a vector of numbers: the counters and energies, the generator's words, the last wave
+ * and the whole packet pool ------------------------------------------------------------ */
+
+enum { N_SCALARS = 17 };
+
+size_t wc_network_state_size(const wc_network *c)
+{
+    size_t cap = (size_t)c->cap, w = (size_t)c->width;
+    return sizeof(double) * (N_SCALARS + WC_MT_N + w + (size_t)c->slots + 3 * cap + cap * w);
+}
+
+void wc_network_get_state(const wc_network *c, double *s)
+{
+    double scalars[N_SCALARS] = {
+        (double)c->k, (double)c->last_index, c->bad, c->rng.index, c->sent, c->received,
+        c->raw_received, c->heard, c->removed, c->generated_peak, (double)c->n_sent,
+        (double)c->n_lost, (double)c->n_used, (double)c->n_dropped, (double)c->n_empty,
+        (double)c->n_clipped, c->free_head};
+    memcpy(s, scalars, sizeof scalars);
+    s += N_SCALARS;
+    for (int i = 0; i < WC_MT_N; i++) *s++ = c->rng.mt[i];
+    memcpy(s, c->last_value, sizeof(double) * (size_t)c->width);
+    s += c->width;
+    for (int i = 0; i < c->slots; i++) *s++ = c->head[i];
+    for (int i = 0; i < c->cap; i++) *s++ = c->next[i];
+    for (int i = 0; i < c->cap; i++) *s++ = (double)c->index[i];
+    memcpy(s, c->S, sizeof(double) * (size_t)c->cap);
+    s += c->cap;
+    memcpy(s, c->wave, sizeof(double) * (size_t)c->cap * (size_t)c->width);
+}
+
+/* an integer entry within [low, high], or -1 */
+static int whole(double v, double low, double high, long long *out)
+{
+    if (!(v >= low && v <= high) || v != (double)(long long)v) return -1;
+    *out = (long long)v;
+    return 0;
+}
+
+int wc_network_set_state(wc_network *c, const double *s, wc_error *err)
+{
+    const double big = 9007199254740992.0;      /* 2^53 */
+    long long v[N_SCALARS];
+    /* which scalars are integers, and their ranges */
+    const double low[N_SCALARS] = {0, -big, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1};
+    const double high[N_SCALARS] = {big, big, 1, WC_MT_N, 0, 0, 0, 0, 0, 0, big, big, big, big,
+                                    big, big, c->cap - 1};
+    for (int i = 0; i < N_SCALARS; i++)
+        if (high[i] > 0 && whole(s[i], low[i], high[i], &v[i]))
+            return wc_fail(err, "network: not a state of this channel (entry %d = %g)", i, s[i]);
+    const double *mt = s + N_SCALARS, *rest = mt + WC_MT_N + c->width;
+    long long x;
+    for (int i = 0; i < WC_MT_N; i++)
+        if (whole(mt[i], 0, 4294967295.0, &x))
+            return wc_fail(err, "network: not a state of this channel (generator word %d = %g)",
+                           i, mt[i]);
+    for (int i = 0; i < c->slots + c->cap; i++)
+        if (whole(rest[i], -1, c->cap - 1, &x))
+            return wc_fail(err, "network: not a state of this channel (packet link %d = %g)", i,
+                           rest[i]);
+    for (int i = 0; i < c->cap; i++)
+        if (whole(rest[c->slots + c->cap + i], -big, big, &x))
+            return wc_fail(err, "network: not a state of this channel (send index %d = %g)", i,
+                           rest[c->slots + c->cap + i]);
+    c->k = v[0];
+    c->last_index = v[1];
+    c->bad = (int)v[2];
+    c->rng.index = (int)v[3];
+    c->sent = s[4];
+    c->received = s[5];
+    c->raw_received = s[6];
+    c->heard = s[7];
+    c->removed = s[8];
+    c->generated_peak = s[9];
+    c->n_sent = v[10];
+    c->n_lost = v[11];
+    c->n_used = v[12];
+    c->n_dropped = v[13];
+    c->n_empty = v[14];
+    c->n_clipped = v[15];
+    c->free_head = (int)v[16];
+    for (int i = 0; i < WC_MT_N; i++) c->rng.mt[i] = (uint32_t)mt[i];
+    memcpy(c->last_value, mt + WC_MT_N, sizeof(double) * (size_t)c->width);
+    for (int i = 0; i < c->slots; i++) c->head[i] = (int)rest[i];
+    rest += c->slots;
+    for (int i = 0; i < c->cap; i++) c->next[i] = (int)rest[i];
+    rest += c->cap;
+    for (int i = 0; i < c->cap; i++) c->index[i] = (long long)rest[i];
+    rest += c->cap;
+    memcpy(c->S, rest, sizeof(double) * (size_t)c->cap);
+    rest += c->cap;
+    memcpy(c->wave, rest, sizeof(double) * (size_t)c->cap * (size_t)c->width);
+    return 0;
+}
