@@ -49,6 +49,10 @@ def failing_init(folder, kind, values):
     ("reference", {"Kd[3]": 1e8}, "'Kd' (Cartesian stiffness diag(x, y, phi)) = (1000, 1000, 1e+08)"),
     ("delay", {"dt": 0.0}, "parameter 'dt' (sample period of every controller) = 0"),
     ("environment", {"c_h[2]": -1.0}, "'c_h' (hand: damping of the tip twist per axis) = (0, -1, 0)"),
+    ("network", {"loss": 1.5}, "parameter 'loss'"),
+    ("network", {"loss_policy": "holds"}, "(did you mean 'hold'"),
+    ("network", {"delay_trace": "/nonexistent/trace.txt"}, "'delay_trace' = '/nonexistent/trace.txt': "
+                                                          "cannot be read"),
 ])
 def test_bad_parameter_is_logged_as_the_python_flavour_logs_it(compiled_dir, fmu_dir, kind,
                                                                values, needle):
@@ -59,7 +63,8 @@ def test_bad_parameter_is_logged_as_the_python_flavour_logs_it(compiled_dir, fmu
     assert ours == failing_init(fmu_dir, kind, values)
 
 
-@pytest.mark.parametrize("kind", ["plant", "c1", "c2", "reference", "delay", "environment"])
+@pytest.mark.parametrize("kind", ["plant", "c1", "c2", "reference", "delay", "environment",
+                                  "network"])
 def test_nan_input_fails_the_step_naming_it_as_the_python_flavour(compiled_dir, fmu_dir, kind):
     """A NaN on the second input (the delay line's only one): fmi2DoStep returns fmi2Error,
     logged with the input's name, the time and the step, as the Python flavour logs it."""

@@ -25,7 +25,9 @@ HAND = {"k_h": (50.0, 80.0, 2.0), "c_h": (5.0, 4.0, 0.3), "r_h": (0.7, 0.1, -1.0
 CASES = [("plant", {}), ("plant", WALL), ("plant", HAND), ("plant", {**WALL, **HAND}),
          ("c1", {}), ("c1", {"design": "V", "M_v": 1.0}), ("c2", {"B": 55.0}),
          ("reference", {}), ("delay", {"T_d": 0.0003}), ("delay", {"T_d": 0.0}),
-         ("environment", {**WALL, **HAND})]
+         ("environment", {**WALL, **HAND}),
+         ("network", {"jitter": 3e-4, "loss": 0.05, "passivity": "on", "seed": 11}),
+         ("network", {"p_gb": 0.05, "p_bg": 0.3, "loss_policy": "zero", "latency_added": 1})]
 
 
 def path_of(folder, kind):
@@ -39,7 +41,10 @@ def component(folder, kind, values=None, name=None):
 
 
 def make_block(kind, p):
-    return BLOCKS[kind](p, size=1) if kind == "delay" else BLOCKS[kind](p)
+    """The block twin of an FMU of the paper's structure (a 1-signal delay line, a network of
+    2 n = 6 signals)."""
+    sizes = {"delay": 1, "network": 2 * len(p["l"])}
+    return BLOCKS[kind](p, size=sizes[kind]) if kind in sizes else BLOCKS[kind](p)
 
 
 def started(folder, kind, values=None):
@@ -139,12 +144,14 @@ def test_plant_in_contact_moves_and_the_wall_pushes(compiled_dir):
         comp.terminate()
 
 
-@pytest.mark.parametrize("kind, values", CASES[::2])
+@pytest.mark.parametrize("kind, values", CASES[::2] + CASES[-1:])
 def test_state_round_trip_and_state_vector_equal_the_python_flavour(compiled_dir, fmu_dir,
                                                                      kind, values):
     """fmi2GetFMUstate after 30 steps, 30 more, fmi2SetFMUstate: the same 30 again replay
     identically; so does the serialized state. The state vector (the floats of the JSON state)
-    equals the Python flavour's after the same steps, element for element."""
+    equals the Python flavour's after the same steps, element for element; not for the network
+    block, whose C state holds its integers (generator, counters, packet times) as doubles in a
+    fixed layout where the Python's holds ints and a variable list of packets in flight."""
     comp, block = started(compiled_dir, kind, values)
     python, _ = started(fmu_dir, kind, values)
     rows = inputs(block, random.Random(7), 60, wrench=5.0)
@@ -153,7 +160,8 @@ def test_state_round_trip_and_state_vector_equal_the_python_flavour(compiled_dir
             for c in (comp, python):
                 c.set_inputs(rows[k])
                 c.do_step(k * DT, DT)
-        assert comp.state_vector() == python.state_vector()
+        if kind != "network":
+            assert comp.state_vector() == python.state_vector()
         handle = comp._fmu.getFMUstate()
         blob = comp.get_state()
 
@@ -171,9 +179,10 @@ def test_state_round_trip_and_state_vector_equal_the_python_flavour(compiled_dir
         comp._fmu.freeFMUstate(handle)
         comp.set_state(blob)
         assert replay() == first
-        perturbed = [x + 1e-3 for x in comp.state_vector()]    # written back through json
-        comp.set_state_vector(perturbed)
-        assert comp.state_vector() == perturbed
+        if kind != "network":   # its vector holds integers too (see above)
+            perturbed = [x + 1e-3 for x in comp.state_vector()]    # written back through json
+            comp.set_state_vector(perturbed)
+            assert comp.state_vector() == perturbed
     finally:
         comp.terminate()
         python.terminate()
