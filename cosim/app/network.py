@@ -179,7 +179,7 @@ def network_scenarios() -> list[dict]:
                 out.append({"name": f"network-VI-{stem}-{policy}-pc-{pc}", "kind": "wave",
                             "title": f"Section VI, T_d = 6 ms: {title}; {policy} on loss, "
                                      f"passivity controller {pc}",
-                            "values": {"design": "VI", "stop": 2.0, **values,
+                            "values": {"design": "VI", "stop": 1.0, **values,
                                        "loss_policy": policy, "passivity": pc}})
     for stem, title, values in NETWORKS:
         for T_d, scale in ((0.006, 1.0), (0.002, 1.0 / 3.0)):
@@ -188,7 +188,7 @@ def network_scenarios() -> list[dict]:
                     f"{1e3 * (T_d + net['jitter']):g} ms" if "jitter" in net else title)
             out.append({"name": f"network-law3-{1e3 * T_d:g}ms-{stem}", "kind": "reference",
                         "title": f"law (3) on C#1, T_d = {1e3 * T_d:g} ms: {span}; hold on loss",
-                        "values": {"placement": "law_on_c1", "T_d": T_d, "stop": 2.0, **net}})
+                        "values": {"placement": "law_on_c1", "T_d": T_d, "stop": 1.0, **net}})
     for pc in ("off", "on"):
         out.append({"name": f"network-queue-V-pc-{pc}", "kind": "wave",
                     "title": f"Section V (M_v = 1, K = 3000, B = 5): congestion sawtooth 2-30 ms "

@@ -226,8 +226,8 @@ def test_zero_on_loss_costs_the_static_torque_hold_keeps_it():
     series spring's sag, 3.96 mm in y) to 0.1 mm; with zero each lost packet drops the wave that
     carries C#2's gravity torque, and the arm sags more than 20 mm (passive, but wrong)."""
     _, plain = run("fig13", {"stop": 2.0})
-    _, hold = run("network-VI-loss5-hold-pc-off", {})
-    _, zero = run("network-VI-loss5-zero-pc-off", {})
+    _, hold = run("network-VI-loss5-hold-pc-off", {"stop": 2.0})
+    _, zero = run("network-VI-loss5-zero-pc-off", {"stop": 2.0})
     sag = plain.column("e_true.y")[-1]
     assert 3e-3 < sag < 5e-3
     assert abs(hold.column("e_true.y")[-1] - sag) < 1e-4
