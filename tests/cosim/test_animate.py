@@ -319,7 +319,7 @@ ARM_Q0 = (75 * math.pi / 180, -90 * math.pi / 180, -45 * math.pi / 180)
 
 def test_report_shows_a_working_animation_of_every_scenario(chromium, tmp_path):
     """reproduce (in-process, 0.3 s): report.html?t=0.2 holds one animation per scenario (the
-    paper's, then the walls), in order; in Chromium (one screenshot of the whole page), each
+    paper's, then the walls and the networks), in order; in Chromium (one screenshot of the whole page), each
     shows its tip where that run's recorded joints put it at the frame shown (within 1 px);
     each player started (data-ready) and shows that time."""
     from wavecosim.cosim.app.scenarios import ALL_SCENARIOS
@@ -329,8 +329,8 @@ def test_report_shows_a_working_animation_of_every_scenario(chromium, tmp_path):
     report = tmp_path / "report.html"
     widgets = page_data(report.read_text())
     assert [w["panels"][0]["title"] for w in widgets] == [s.name for s in ALL_SCENARIOS]
-    # the whole page in one screenshot (about 25,000 px tall with every scenario)
-    browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 32000),
+    # the whole page in one screenshot (about 50,000 px tall with every scenario)
+    browse(chromium, tmp_path, f"{report.as_uri()}?t=0.2", size=(1100, 60000),
            screenshot="report.png", read=False)
     found = page_blobs(tmp_path / "report.png", {k: MARKERS[k] for k in ("base", "tip")})
     bases = sorted(found["base"], key=lambda b: b[1])

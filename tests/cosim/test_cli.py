@@ -287,13 +287,15 @@ def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu
 
     page = Collect()
     page.feed((tmp_path / "report.html").read_text())
-    # the paper's 8 figures, then the contact force beside the tip error of the 16 wall runs
-    assert len(page.images) == 8 + 16 and all(s.startswith("data:image/png;base64,")
+    # the paper's 8 figures, the contact force beside the tip error of the 16 wall runs, the
+    # energies beside it of the 20 network runs
+    assert len(page.images) == 8 + 16 + 20 and all(s.startswith("data:image/png;base64,")
                                               for s in page.images)
     assert [f"Fig. {n}" for n in range(7, 15)] == [h for h in page.headings if h.startswith("Fig.")]
     assert "Contact with the world: walls" in page.headings
+    assert "Imperfect networks between the computers" in page.headings
     rows = (tmp_path / "metrics.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 7 + 16 and rows[0].startswith("scenario,verdict,diverged_at,")
+    assert len(rows) == 1 + 7 + 16 + 20 and rows[0].startswith("scenario,verdict,diverged_at,")
     assert "stable,trend,envelope_rate,period,amplitude_x" in rows[0]
 
 
@@ -302,7 +304,7 @@ def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
     the problem and exits with the number of problems."""
     import zipfile
     good = wavecosim("validate", "--fmus", fmu_dir)
-    assert good.returncode == 0 and good.stdout.count(": valid") == len(FMUS) == 6
+    assert good.returncode == 0 and good.stdout.count(": valid") == len(FMUS) == 7
     bad = tmp_path / "bad.fmu"
     with zipfile.ZipFile(Path(fmu_dir) / "c2.fmu") as src, zipfile.ZipFile(bad, "w") as dst:
         for item in src.infolist():
@@ -364,7 +366,7 @@ def test_reproduce_on_worker_processes_equals_one_after_the_other(tmp_path, fmu_
         assert done.returncode == 0, done.stderr
     names = sorted(p.name for p in outs["1"].iterdir() if p.name != "report.html")
     assert names == sorted(p.name for p in outs["2"].iterdir() if p.name != "report.html")
-    assert len([n for n in names if n.endswith(".csv")]) == 1 + 23    # metrics.csv + 23 runs
+    assert len([n for n in names if n.endswith(".csv")]) == 1 + 43    # metrics.csv + 43 runs
     for name in names:
         a, b = (outs[j] / name for j in ("1", "2"))
         if name.endswith(".json"):
