@@ -190,8 +190,9 @@ def test_outputs_read_during_initialization_follow_the_parameters(compiled_dir, 
 
 
 def test_foreign_or_broken_serialized_states_are_refused(compiled_dir):
-    """Bytes that are no state, a state of another shape and a state with other counts: fmi2Error
-    with what is wrong; a good state afterwards works."""
+    """Bytes that are no state, a state cut short, a state of another shape and a state with
+    other counts: fmi2Error with what is wrong; a good state afterwards works. (The reader never
+    reads past the bytes given: checked once under AddressSanitizer.)"""
     comp, block = started(compiled_dir, "c2")
     fmu = comp._fmu
     try:
@@ -200,6 +201,10 @@ def test_foreign_or_broken_serialized_states_are_refused(compiled_dir):
         with pytest.raises(FMICallException):
             fmu.deSerializeFMUstate(b"not a state")
         assert any("not a state of a wavecosim FMU" in line for line in comp.log), list(comp.log)
+        comp.log.clear()
+        with pytest.raises(FMICallException):     # cut after a comma: a number is missing
+            fmu.deSerializeFMUstate(good[:good.index(b", ") + 2])
+        assert any("a number expected, found ''" in line for line in comp.log), list(comp.log)
         foreign = fmu.deSerializeFMUstate(b'{"block": [], "inputs": [1.0, 2.0], "parameters": '
                                           b'[], "t": "0x0p+0", "running": true}')
         comp.log.clear()

@@ -153,6 +153,20 @@ static int word(reader *r, const char *w)
     return 0;
 }
 
+/* four hexadecimal digits (the buffer need not end in a NUL) */
+static int hex4(const char *p, unsigned *code)
+{
+    *code = 0;
+    for (int i = 0; i < 4; i++) {
+        char c = p[i];
+        int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+              : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+        if (d < 0) return 0;
+        *code = *code * 16 + (unsigned)d;
+    }
+    return 1;
+}
+
 /* a JSON string into out (ASCII escapes and \uXXXX below 0x800), NUL-terminated */
 static int read_string(reader *r, char *out, size_t size)
 {
@@ -163,7 +177,7 @@ static int read_string(reader *r, char *out, size_t size)
         if (c == '\\' && r->p < r->end) {
             char e = *r->p++;
             unsigned code = 0;
-            if (e == 'u' && r->end - r->p >= 4 && sscanf(r->p, "%4x", &code) == 1) {
+            if (e == 'u' && r->end - r->p >= 4 && hex4(r->p, &code)) {
                 r->p += 4;
                 if (code < 0x80) {
                     c = (char)code;
@@ -194,15 +208,19 @@ static int read_number(reader *r, double *x)
     else {
         char tmp[64];
         size_t n = 0;
-        while (r->p + n < r->end && n + 1 < sizeof tmp && strchr("+-0123456789.eE", r->p[n])) {
+        while (r->p + n < r->end && n + 1 < sizeof tmp && r->p[n]
+               && strchr("+-0123456789.eE", r->p[n])) {
             tmp[n] = r->p[n];
             n++;
         }
         tmp[n] = '\0';
         char *stop;
         *x = strtod(tmp, &stop);
-        if (!n || *stop) return wc_fail(r->err, "not a state of a wavecosim FMU (a number "
-                                        "expected, found '%.20s')", r->p);
+        if (!n || *stop) {
+            int shown = r->end - r->p < 20 ? (int)(r->end - r->p) : 20;   /* no NUL at the end */
+            return wc_fail(r->err, "not a state of a wavecosim FMU (a number expected, found "
+                           "'%.*s')", shown, r->p);
+        }
         r->p += n;
     }
     return 0;
