@@ -11,10 +11,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from wavecosim.cosim.app.contact import plant_parameters
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.latency import plan_links
-from wavecosim.fmus.blocks import fmu_parameter_values
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -54,15 +52,15 @@ def write_spec(built, tmp: Path) -> tuple[Path, list[str]]:
             z.extractall(folder)
         lines.append(f"fmu {comp.name} {folder.resolve()} {md.coSimulation.modelIdentifier} "
                      f"{md.guid}")
-        var = {v.name: v for v in md.modelVariables}
         vr.update({f"{comp.name}.{v.name}": v.valueReference for v in md.modelVariables
                    if v.causality == "output"})
-        # the plant's parameters are the scenario's but for a held environment's (none inside)
-        values = plant_parameters(p) if fmu.stem == "plant" else p
-        for name, value in fmu_parameter_values(fmu.stem, values).items():
-            v = var[name]
-            lines.append(f"{v.type.lower()} {comp.name} {v.valueReference} "
-                         + (repr(float(value)) if v.type == "Real" else str(value)))
+        # the values the master sets on this instance (the wiring's own too, e.g. a network's
+        # latency_added; a plant without the environment that is an FMU of its own)
+        for name, type_, ref, value in comp._parameters:
+            if value == "":
+                continue   # the spec cannot write an empty string: it is the start value anyway
+            lines.append(f"{type_.lower()} {comp.name} {ref} "
+                         + (repr(float(value)) if type_ == "Real" else str(value)))
     for link in plan_links(order, system.connections, system.step, "gauss-seidel"):
         src, dst = order[link.producer], order[link.consumer]
         out_vr = vr[f"{src.name}.{src.outputs[link.output]}"]
@@ -81,11 +79,12 @@ def write_spec(built, tmp: Path) -> tuple[Path, list[str]]:
 
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "wave-virtual-inertia-0.1",
                                   "reference-cross", "stiff-wall-wave-no-virtual-inertia",
-                                  "wall-wave-no-virtual-inertia-held"])
+                                  "wall-wave-no-virtual-inertia-held",
+                                  "network-VI-burst-zero-pc-on"])
 def test_scenario_in_a_host_without_python_equals_wavecosims_run(compiled_dir, host, tmp_path,
                                                                  name):
     """0.3 s of the scenario (3000 steps; a stiff wall met inside the plant, a wall as an FMU of
-    its own whose wrench the plant holds) in the C host,
+    its own whose wrench the plant holds, a lossy network FMU per direction) in the C host,
     with no Python mapped in its process (checked there, in /proc/self/maps) and none on its
     paths: every recorded column that is an FMU output (joints, torques, waves, errors...) after
     every step equals wavecosim's master run through the same FMUs exactly (%.17g round-trips a
