@@ -23,8 +23,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import platform
 import shutil
 import subprocess
+import sys
 import sysconfig
 import tempfile
 import zipfile
@@ -49,6 +51,13 @@ _NATIVE = Path(__file__).resolve().parent / "native"
 #: for other platforms), pythonfmu's everywhere, or the compiled blocks behind wavecosim's shell
 #: for compiled blocks (linux64 only, no Python at run time: `fmus.compiled`).
 SHELLS = ("native", "pythonfmu", "compiled")
+#: The flavour of the FMUs the runs build for themselves (``ensure_fmus`` without a folder:
+#: run, reproduce, sweep, export-ssp): on linux64 the compiled one, no Python inside and equal
+#: to the Python core bit for bit on every scenario (tests/native), 3.5x faster a run; elsewhere
+#: the Python core behind this platform's shell. ``wavecosim build`` keeps building the Python
+#: flavour by default, whose FMUs also carry pythonfmu's binaries for other platforms.
+RUN_SHELL = ("compiled" if sys.platform.startswith("linux") and platform.machine() in
+             ("x86_64", "AMD64") else "native")
 
 
 @dataclass(frozen=True)
@@ -254,21 +263,23 @@ def ensure_fmus(out: str | Path | None = None, *, n_links: int = 3,
     out = Path(out) if explicit else structure_dir(n_links, c2_joints)
     paths = fmu_paths(out)
     want = {"n_links": n_links, "c2_joints": list(c2_joints)}
+    if not explicit:
+        want["shell"] = RUN_SHELL
     for kind, path in paths.items():
         if not path.is_file():
             if explicit:
                 raise MissingFmuError(f"FMU {path} not found: build the FMUs with "
                                       f"`wavecosim build --out {out}`")
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints)
+            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
         config = read_config(path)
         if any(config.get(k) != v for k, v in want.items()):
             if explicit:
                 raise MissingFmuError(
                     f"FMU {path} was built for {config.get('n_links')} links and C#2 joints "
                     f"{config.get('c2_joints')}, the run needs {n_links} and {list(c2_joints)}")
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints)
+            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
         if not explicit and config.get("source_hash") != source_hash():
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints)
+            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
     return paths
 
 
