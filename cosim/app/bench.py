@@ -168,7 +168,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 runs[engine].append((float(data["wall"]), float(data["rss"])))
                 series[engine] = (data["qv"], data["x"])
         agreement = _agreement(series)
-        long = _long_run(fmu_dir, say) if long_run else None
+        long = _long_run(fmu_dir, say, native_dir) if long_run else None
     steps = int(round(stop / 1e-4))
     ref = statistics.median(w for w, _ in runs["ours-fmu"])
     table = {}
@@ -204,9 +204,10 @@ def _agreement(series) -> dict:
     return out
 
 
-def _long_run(fmu_dir, say) -> dict:
+def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
     """60 s simulated through FMUs, recording every millisecond: peak resident memory; and the
-    wall time of ``wavecosim reproduce`` from built FMUs."""
+    wall time of ``wavecosim reproduce`` from built FMUs (``reproduce_fmus``: the compiled
+    ones, which reproduce builds for itself on linux64)."""
     say("60 s run (memory)")
     code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
             "from wavecosim.cosim.app.scenarios import build;"
@@ -219,12 +220,12 @@ def _long_run(fmu_dir, say) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"60 s run failed:\n{proc.stderr[-3000:]}")
     status, rows, wall, rss = proc.stdout.split()
-    say("wavecosim reproduce with built FMUs")
+    say("wavecosim reproduce with built (compiled) FMUs")
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_reproduce_") as out:
         t0 = time.perf_counter()
         rep = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--out", out,
-                              "--fmus", str(fmu_dir), "--quiet"], capture_output=True, text=True,
-                             timeout=3600)
+                              "--fmus", str(reproduce_fmus), "--quiet"], capture_output=True,
+                             text=True, timeout=3600)
         reproduce_s = time.perf_counter() - t0
     if rep.returncode != 0:
         raise RuntimeError(f"reproduce failed:\n{rep.stderr[-3000:]}")
