@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..result import Result
-from .report import _error_axes, _fmt, _img, _pyplot, _save, verdict_cell
+from .report import _error_axes, _fmt, _img, _pyplot, _save, time_axes, verdict_cell
 
 __all__ = ["is_contact_run", "draw_contact_run", "contact_section", "CONTACT_COLUMNS"]
 
@@ -26,10 +26,7 @@ def _force_axes(ax, result: Result) -> None:
     t = result.column("time")
     ax.plot(t, result.column("F_ext.x"), "k-", lw=1.2, label="F_ext.x [N]")
     ax.plot(t, result.column("F_ext.y"), "b--", lw=1.2, label="F_ext.y [N]")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("contact force on the tip [N]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    time_axes(ax, "contact force on the tip [N]")
 
 
 def draw_contact_run(result: Result, path: str | Path, title: str) -> Path:

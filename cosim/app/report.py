@@ -67,25 +67,28 @@ def _pyplot():
     return plt
 
 
+def time_axes(ax, ylabel: str) -> None:
+    """Finish an axes of signals over time as every figure of a run does: labels, grid,
+    legend."""
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
 def _error_axes(ax, result: Result, signal: str) -> None:
     t = result.column("time")
     ax.plot(t, result.column(f"{signal}.x"), "k-", lw=1.2, label="x [m]")
     ax.plot(t, result.column(f"{signal}.y"), "b--", lw=1.2, label="y [m]")
     ax.plot(t, result.column(f"{signal}.phi"), "r:", lw=1.5, label="phi [rad]")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"error {_ERROR_LABEL[signal]}")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    time_axes(ax, f"error {_ERROR_LABEL[signal]}")
 
 
 def _joint_axes(ax, result: Result, joint: int) -> None:
     t = result.column("time")
     ax.plot(t, result.column(f"q[{joint}]"), "k-", lw=1.2, label=f"q2 = q[{joint}] (real)")
     ax.plot(t, result.column(f"qv[{joint}]"), "b--", lw=1.2, label=f"q_v[{joint}] (virtual, C#1)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("joint angle [rad]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    time_axes(ax, "joint angle [rad]")
 
 
 def _c2_joint(result: Result) -> int:

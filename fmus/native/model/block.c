@@ -3,9 +3,19 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "parameters.h"
 #include "pyfmt.h"
+
+int wc_initialize_nothing(wc_block *b, wc_error *err)
+{
+    (void)b;
+    (void)err;
+    return 0;
+}
+
+void wc_destroy_free(wc_block *b) { free(b); }
 
 void wc_joint_names(const char *prefix, const int *joints, int n, wc_name *out)
 {

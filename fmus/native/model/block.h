@@ -12,6 +12,11 @@
 
 typedef char wc_name[WC_NAME_MAX];
 
+/* Block.initialize's default: nothing (the inputs now hold their initial values) */
+int wc_initialize_nothing(wc_block *b, wc_error *err);
+/* the destroy of a block allocated in one piece */
+void wc_destroy_free(wc_block *b);
+
 /* joint_names(prefix, joints): "prefix[j+1]" for 0-based joints */
 void wc_joint_names(const char *prefix, const int *joints, int n, wc_name *out);
 

@@ -109,19 +109,10 @@ fail:
     return NULL;
 }
 
-static void destroy(wc_block *b) { free(b); }
-
 static void reset(wc_block *b)
 {
     wc_error ignored;
     restart((c1_block *)b, &ignored);     /* it succeeded at create: it cannot fail now */
-}
-
-static int initialize(wc_block *b, wc_error *err)
-{
-    (void)b;
-    (void)err;
-    return 0;
 }
 
 static int step(wc_block *b, double h, wc_error *err)
@@ -161,5 +152,5 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
     return 0;
 }
 
-const wc_block_type wc_c1_type = {"c1", "sampled", create, destroy, reset, initialize, step,
-                                  state_size, get_state, set_state};
+const wc_block_type wc_c1_type = {"c1", "sampled", create, wc_destroy_free, reset,
+                                  wc_initialize_nothing, step, state_size, get_state, set_state};

@@ -83,16 +83,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     return &k->base;
 }
 
-static void destroy(wc_block *b) { free(b); }
-
 static void reset(wc_block *b) { restart((c2_block *)b); }
-
-static int initialize(wc_block *b, wc_error *err)
-{
-    (void)b;
-    (void)err;
-    return 0;
-}
 
 static int step(wc_block *b, double h, wc_error *err)
 {
@@ -131,5 +122,5 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
     return 0;
 }
 
-const wc_block_type wc_c2_type = {"c2", "sampled", create, destroy, reset, initialize, step,
-                                  state_size, get_state, set_state};
+const wc_block_type wc_c2_type = {"c2", "sampled", create, wc_destroy_free, reset,
+                                  wc_initialize_nothing, step, state_size, get_state, set_state};

@@ -1,6 +1,7 @@
 /* C port of fmus/blocks.py EnvironmentBlock: the environment as a component of its own. Inputs
  * the tip pose x, y, phi and twist xd, yd, phid; outputs the wrench F_ext.x|y|phi it exerts on
  * the tip, computed from the inputs at the start of each step (sampled). State: its inputs. */
+#include "block.h"
 #include "environment.h"
 
 #include <stdlib.h>
@@ -21,8 +22,6 @@ static void compute(environment_block *e)
     }
     wc_environment_wrench(&e->env, e->u, e->u + 3, e->y);
 }
-
-static void destroy(wc_block *b) { free(b); }
 
 static void reset(wc_block *b)
 {
@@ -87,7 +86,7 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
 }
 
 const wc_block_type wc_environment_type = {
-    .kind = "environment", .timing = "sampled", .create = create, .destroy = destroy,
+    .kind = "environment", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
     .reset = reset, .initialize = initialize, .step = step, .state_size = state_size,
     .get_state = get_state, .set_state = set_state,
 };

@@ -45,8 +45,6 @@ static void reset(wc_block *b)
     outputs(k);
 }
 
-static void destroy(wc_block *b) { free(b); }
-
 static wc_block *create(const wc_params *p, wc_error *err)
 {
     plant_block *k = calloc(1, sizeof *k);
@@ -68,12 +66,6 @@ static wc_block *create(const wc_params *p, wc_error *err)
     b->y = k->y;
     reset(b);
     return b;
-}
-
-static int initialize(wc_block *b, wc_error *err)
-{
-    (void)b, (void)err;   /* Block.initialize: nothing */
-    return 0;
 }
 
 static int step(wc_block *b, double h, wc_error *err)
@@ -127,7 +119,7 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
 }
 
 const wc_block_type wc_plant_type = {
-    .kind = KIND, .timing = "continuous", .create = create, .destroy = destroy, .reset = reset,
-    .initialize = initialize, .step = step, .state_size = state_size, .get_state = get_state,
-    .set_state = set_state,
+    .kind = KIND, .timing = "continuous", .create = create, .destroy = wc_destroy_free,
+    .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_size = state_size,
+    .get_state = get_state, .set_state = set_state,
 };
