@@ -109,6 +109,26 @@ class FixedStepAlgorithm:
         self._plan_probes(probes)
         self._step = self._step_gauss_seidel if self.algorithm == GAUSS_SEIDEL else self._step_jacobi
 
+    @property
+    def units(self) -> list[_Unit]:
+        """The per-component plans, in stepping order (what a compiled loop is made from)."""
+        return self._units
+
+    @property
+    def delay_lines(self) -> list[tuple[DelayLine, int, int, Connection]]:
+        """Each delay line with its producer (unit index), output index and connection."""
+        return self._lines
+
+    @property
+    def start(self) -> float:
+        """t_0 in s."""
+        return self._start
+
+    @property
+    def step_size(self) -> float:
+        """h in s."""
+        return self._h
+
     def _plan_link(self, link: Link) -> None:
         """Give the link's consumer its source: the producer's newest output, or a delay line."""
         producer, consumer = self._units[link.producer], self._units[link.consumer]

@@ -251,6 +251,15 @@ class Component(ABC):
         """
         self.set_state(with_state_floats(self.get_state(), values, f"component {self.name!r}"))
 
+    def fmi_functions(self) -> tuple | None:
+        """What a compiled loop (`cosim.compiled_loop`) calls instead of `set_inputs`,
+        `do_step` and `get_outputs`: ``(instance, fmi2SetReal, fmi2DoStep, fmi2GetReal,
+        input value references, output value references)`` (addresses and ctypes arrays of
+        fmi2ValueReference in `inputs` / `outputs` order), after `setup`; with them
+        ``call_error(call, status, t, h)`` gives the error the component would raise for a
+        failed call. None (the default): only the Python loop can step this component."""
+        return None
+
     @abstractmethod
     def terminate(self) -> None:
         """Free all resources; must be idempotent (called in every case)."""

@@ -22,6 +22,17 @@ A run in parts
 algorithm's: components, delay lines, last outputs; every observer's and derived signal's)
 as an `ExecutionState`, and `restore` puts it back into a prepared execution of the same
 system, which then continues bit for bit as the uninterrupted run would.
+
+Two loops, one behaviour
+------------------------
+The steps are taken by the algorithm's Python loop, or, when every component is an FMU
+whose state can be saved and every derived signal and observer has a block method
+(`cosim.blocks`), by the compiled loop (`cosim.compiled_loop`): up to `blocks.CHUNK` steps in
+C per call, then the derived signals and the observers on the block as arrays. Every result,
+stop, failure and saved state is the same bit for bit (tests/cosim/test_compiled_loop.py); an
+interrupt is taken between two blocks instead of two steps. ``loop`` chooses: "auto" (the
+compiled loop when it can, `loop_reason` saying why not), "compiled" (a ConfigurationError
+if it cannot), "python".
 """
 
 from __future__ import annotations
@@ -30,6 +41,8 @@ import warnings
 from collections.abc import Sequence
 
 from .algorithm import FixedStepAlgorithm
+from .blocks import BlockRun, block_capable
+from .compiled_loop import CompiledLoop
 from .connection import Connection
 from .errors import ComponentError, ConfigurationError, StateError
 from .observers import Recorder, RunInfo
@@ -38,7 +51,12 @@ from .execution_state import ExecutionState
 from .signal_plan import SignalPlan
 from .system import System
 
-__all__ = ["Execution"]
+__all__ = ["Execution", "LOOPS"]
+
+#: How the steps are taken: "auto" (compiled when it can, else Python), "compiled", "python".
+LOOPS = ("auto", "compiled", "python")
+#: Fewer steps than this in one `advance` take the Python loop (a block costs a checkpoint).
+MIN_BLOCK_RUN = 64
 
 
 class _Interrupted(KeyboardInterrupt):
@@ -59,6 +77,9 @@ class Execution:
         component output at every sample is added.
     derived : sequence of DerivedSignal
         Evaluated in this order at each sample, before the observers.
+    loop : {"auto", "compiled", "python"}
+        Who takes the steps (see the module docstring); `loop_used` and `loop_reason` say
+        which did, once prepared.
 
     Warns
     -----
@@ -66,8 +87,16 @@ class Execution:
         For each connection whose effective latency differs from its delay.
     """
 
-    def __init__(self, system: System, observers: Sequence = (), derived: Sequence = ()):
+    def __init__(self, system: System, observers: Sequence = (), derived: Sequence = (),
+                 loop: str = "auto"):
+        if loop not in LOOPS:
+            raise ConfigurationError(f"execution: loop must be one of {', '.join(LOOPS)}, "
+                                     f"not {loop!r}")
         system.validate()
+        self.loop = loop
+        self.loop_used: str | None = None     # "compiled" or "python", once prepared
+        self.loop_reason = ""                 # why the Python loop, when loop is "auto"
+        self._blocks: BlockRun | None = None
         self.system = system
         self._interrupt = False
         self._live = False             # prepared, and not finished: components set up
@@ -88,6 +117,7 @@ class Execution:
         signals = SignalPlan(components, system.components, self.derived, self.observers)
         self._derived_plan = signals.derived
         self._observer_plan = signals.observers
+        self._signals = signals
         self._n_values = signals.size
         self._algorithm = FixedStepAlgorithm(
             components, system.connections, start=system.start, step=system.step,
@@ -182,6 +212,7 @@ class Execution:
         self._live = True
         try:
             self._algorithm.setup()   # an interrupt requested meanwhile is seen before step 0
+            self._choose_loop()
         except ComponentError as exc:
             self._end(FAILED, str(exc), exc, at_boundary=False)
         except KeyboardInterrupt as exc:
@@ -189,6 +220,54 @@ class Execution:
         except BaseException:
             self._close()
             raise
+
+    def _choose_loop(self) -> None:
+        """The compiled loop in blocks (`cosim.blocks`) when ``loop`` allows it and everything
+        takes part, else the Python loop (``loop="compiled"``: a ConfigurationError saying
+        what does not take part)."""
+        self._blocks = None
+        reason = loop = None
+        if self.loop == "python":
+            reason = "the Python loop was asked for"
+        else:
+            loop = CompiledLoop.plan(self._algorithm)
+            reason = loop if isinstance(loop, str) else self._block_refusal()
+            if reason is None:
+                signals = self._signals
+                self._blocks = BlockRun(
+                    self._algorithm, loop, list(zip(self.derived, signals.derived_slots)),
+                    list(zip(self.observers, signals.observer_slots)),
+                    [(first, count) for _, _, first, count in signals.derived], signals.size)
+        if reason is not None and self.loop == "compiled":
+            raise ConfigurationError(f"execution: the compiled loop cannot run this system: "
+                                     f"{reason}")
+        self.loop_used = "python" if self._blocks is None else "compiled"
+        self.loop_reason = reason or ""
+
+    def _block_refusal(self) -> str | None:
+        """Why the derived signals, observers or components cannot run in blocks (or None)."""
+        for d in self.derived:
+            if not block_capable(d, "compute", "compute_block"):
+                return f"derived signal {d!r} has no compute_block"
+            try:
+                d.get_state()
+            except Exception as exc:         # a stop inside a block restores it
+                return f"derived signal {d!r} cannot save its state ({exc})"
+        for o in self.observers:
+            if not (block_capable(o, "observe", "observe_block")
+                    and block_capable(o, "observe", "stop_in_block")):
+                return f"observer {type(o).__name__} has no observe_block and stop_in_block"
+        for c in self._components:
+            # a stop inside a block rewinds to a checkpoint (fmi2 state, serialized)
+            if not (getattr(c, "can_get_set_state", False)
+                    and getattr(c, "can_serialize_state", False)):
+                return f"component {c.name!r} cannot get, set and serialize its state"
+        return None
+
+    def _take_interrupt(self) -> None:
+        if self._interrupt:       # requested between two steps, never inside an FMU call
+            self._interrupt = False       # taken
+            raise _Interrupted
 
     def _end(self, status: str, message: str, failure: BaseException | None, *,
              at_boundary: bool = True) -> None:
@@ -223,11 +302,20 @@ class Execution:
         derived_plan, observer_plan = self._derived_plan, self._observer_plan
         completed = self._k
         stop = min(self.n_steps, completed + max(0, int(n)))
+        blocks = self._blocks if stop - completed >= MIN_BLOCK_RUN else None
         try:
+            if blocks is not None:
+                blocks.completed = completed
+                try:
+                    reason = blocks.advance(stop, self._take_interrupt)
+                finally:
+                    completed = blocks.completed
+                if reason:
+                    self._k = completed
+                    self._end(UNSTABLE, str(reason), None)
+                    return UNSTABLE
             for k in range(completed, stop):
-                if self._interrupt:       # requested between two steps, never inside an FMU call
-                    self._interrupt = False       # taken
-                    raise _Interrupted
+                self._take_interrupt()
                 algorithm.step(k)
                 completed = k + 1
                 t = start + k * h

@@ -237,6 +237,22 @@ class FmuComponent(Component):
         return self._error(what, RuntimeError(f"{what.split('(')[0]} failed with status "
                                               f"{status} ({label})"))
 
+    def fmi_functions(self) -> tuple | None:
+        """The instance, the binary's fmi2SetReal / fmi2DoStep / fmi2GetReal and the value
+        references, for a compiled loop (see `Component.fmi_functions`); None before setup."""
+        if self._fmu is None:
+            return None
+        dll = self._fmu.dll
+        address = [ctypes.cast(getattr(dll, f), ctypes.c_void_p).value
+                   for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")]
+        return (self._fmu.component, *address, self._in_vr, self._out_vr)
+
+    def call_error(self, call: str, status: int, t: float, h: float) -> FmuError:
+        """The error `set_inputs`, `do_step` or `get_outputs` raises when `call`
+        (fmi2SetReal, fmi2DoStep, fmi2GetReal) returns `status` at t with step h."""
+        return self._status(f"fmi2DoStep(t={t:.10g}, h={h!r})" if call == "fmi2DoStep" else call,
+                            status)
+
     def set_inputs(self, values: list[float]) -> None:
         self._in_values[:] = values
         setr, _, _, comp, n_in, _ = self._hot or self._raw()
@@ -248,7 +264,7 @@ class FmuComponent(Component):
         _, step, _, comp, _, _ = self._hot or self._raw()
         status = step(comp, t, h, fmi2True)
         if status > 1:
-            raise self._status(f"fmi2DoStep(t={t:.10g}, h={h!r})", status)
+            raise self.call_error("fmi2DoStep", status, t, h)
 
     def get_outputs(self) -> list[float]:
         _, _, getr, comp, _, n_out = self._hot or self._raw()

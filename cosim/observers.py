@@ -143,6 +143,19 @@ class Recorder(Observer):
             self._rows = row + 1
         return None
 
+    def stop_in_block(self, k0: int, times, rows) -> None:
+        return None             # a recorder never stops a run
+
+    def observe_block(self, k0: int, times, rows) -> None:
+        """`observe` on each row: rows k0 + i with ``(k0 + i) % every == 0`` are recorded."""
+        first = (-k0) % self.every
+        picked = slice(first, len(times), self.every)
+        n = len(range(first, len(times), self.every))
+        row = self._rows
+        self._data[row:row + n, 0] = times[picked]
+        self._data[row:row + n, 1:] = rows[picked]
+        self._rows = row + n
+
     def get_state(self) -> tuple[int, np.ndarray]:
         """``(rows, the rows so far)`` (a copy)."""
         return (self._rows, self._data[: self._rows].copy())
@@ -202,6 +215,21 @@ class DivergenceStop(Observer):
                 return f"{self.signals[i]} = {v:.6g} exceeds the limit {limit:g} at t = {t:.10g} s"
         return None
 
+    def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
+        """The first row where `observe` stops, and its reason (from `observe` itself)."""
+        bad = ~np.isfinite(rows).all(axis=1)
+        for i, limit in self._bounded:
+            column = rows[:, i]
+            bad |= (column > limit) | (-column > limit)
+        hits = np.flatnonzero(bad)
+        if not len(hits):
+            return None
+        i = int(hits[0])
+        return i, self.observe(k0 + i, float(times[i]), [float(v) for v in rows[i]])
+
+    def observe_block(self, k0: int, times, rows) -> None:
+        pass                    # each sample is judged on its own: nothing kept
+
     def get_state(self) -> None:
         """Nothing: each sample is judged on its own."""
         return None
@@ -245,9 +273,36 @@ class ChannelEnergyMonitor(Observer):
         if not e >= self.minimum:  # also true while minimum is NaN
             self.minimum, self.t_minimum = e, t
         if self.floor is not None and e < self.floor:
-            return (f"{self.signals[0]} = {e:.6g} J fell below {self.floor:g} J at t = {t:.10g} s: "
-                    f"the wave channel generated energy (passivity violated)")
+            return self._violation(e, t)
         return None
+
+    def _violation(self, e: float, t: float) -> str:
+        return (f"{self.signals[0]} = {e:.6g} J fell below {self.floor:g} J at t = {t:.10g} s: "
+                f"the wave channel generated energy (passivity violated)")
+
+    def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
+        if self.floor is None:
+            return None
+        hits = np.flatnonzero(rows[:, 0] < self.floor)
+        if not len(hits):
+            return None
+        i = int(hits[0])
+        return i, self._violation(float(rows[i, 0]), float(times[i]))
+
+    def observe_block(self, k0: int, times, rows) -> None:
+        """The minimum over the rows, as `observe` keeps it sample by sample (the first of
+        equal minima; a NaN resets it, so a block with NaNs goes sample by sample)."""
+        e = rows[:, 0]
+        if not len(e):
+            return
+        if np.isnan(e).any():
+            for t, v in zip(times, e):
+                if not v >= self.minimum:
+                    self.minimum, self.t_minimum = float(v), float(t)
+            return
+        i = int(np.argmin(e))
+        if not e[i] >= self.minimum:
+            self.minimum, self.t_minimum = float(e[i]), float(times[i])
 
     def get_state(self) -> tuple[float, float]:
         """``(minimum, t_minimum)``."""
@@ -311,17 +366,23 @@ class DerivedSignal:
         *,
         get_state: Callable[[], object] | None = None,
         set_state: Callable[[object], None] | None = None,
+        block: Callable[[np.ndarray], Sequence[np.ndarray]] | None = None,
     ) -> "DerivedSignal":
         """Wrap ``fn(values) -> outputs`` as a derived signal.
 
         A signal that keeps state (``fn`` is a closure over an accumulator) gives ``reset()``
         and, to be saved with the execution, ``get_state()`` and ``set_state(state)``.
+        ``block(columns) -> outputs`` is ``fn`` on m samples at once (an (m, n) array in, one
+        array of m values per name out, the state left as after m calls of ``fn``: the same
+        numbers, see `cosim.blocks`); with it the signal runs in the compiled loop's blocks.
         """
         if (get_state is None) != (set_state is None):
             raise ConfigurationError(f"DerivedSignal {tuple(names)}: give both get_state and "
                                      f"set_state, or neither")
         signal = cls(names, signals)
         signal.compute = fn
+        if block is not None:
+            signal.compute_block = block
         if reset is not None:
             signal.reset = reset
         if get_state is not None:

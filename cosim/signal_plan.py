@@ -39,6 +39,8 @@ class SignalPlan:
     derived : list of (DerivedSignal, gather, int, int)
         Each derived signal with the gather of its inputs, its first slot and its count.
     observers : list of (Observer, gather)
+    derived_slots, observer_slots : list of list of int
+        The slots each derived signal / observer reads (what the gathers gather).
     size : int
         Length of the signal vector.
     """
@@ -55,10 +57,11 @@ class SignalPlan:
             if name in wanted:
                 self._resolve(name, "")
         self.size = len(self.probes)
+        self.derived_slots: list[list[int]] = []
         self.derived = [self._plan_derived(d) for d in derived]
-        self.observers = [
-            (o, gather([self._resolve(name, repr(o)) for name in o.signals])) for o in observers
-        ]
+        self.observer_slots = [[self._resolve(name, repr(o)) for name in o.signals]
+                               for o in observers]
+        self.observers = [(o, gather(slots)) for o, slots in zip(observers, self.observer_slots)]
 
     def _resolve(self, name: str, reader: str) -> int:
         """Slot of `name` (a component output becomes a probe when first read)."""
@@ -77,6 +80,7 @@ class SignalPlan:
         """Resolve what `d` reads, then give its new names consecutive slots."""
         # Reading before defining: a derived signal sees only earlier ones.
         reads = [self._resolve(name, repr(d)) for name in d.signals]
+        self.derived_slots.append(reads)
         first = self.size
         for name in d.names:
             # A dotted name is fine unless it could be read as "component.variable".

@@ -93,7 +93,8 @@ def _port_energy(held: bool, source: str) -> DerivedSignal:
     return DerivedSignal.from_function(
         ["E_env"], [f"{source}.{a}" for a in TASK] + [f"plant.{a}" for a in TASK],
         lambda v: (acc.update(v[:n], v[n:]),), acc.reset,
-        get_state=acc.get_state, set_state=acc.set_state)
+        get_state=acc.get_state, set_state=acc.set_state,
+        block=lambda columns: (acc.update_block(columns[:, :n], columns[:, n:]),))
 
 
 def wire_environment(wiring, make, p: Mapping[str, Any], comps: list) -> list:

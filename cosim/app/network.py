@@ -143,8 +143,17 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
             wiring.columns[f"{name}.{monitor}"] = f"{name}.{monitor}"
         wiring.columns[monitor] = monitor
         totals.append(DerivedSignal.from_function(
-            [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),)))
+            [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),),
+            block=_column_sum))
     return totals
+
+
+def _column_sum(columns):
+    """``sum`` of each row, added in the same order from the same 0 (a block's totals)."""
+    total = 0.0 + columns[:, 0]
+    for j in range(1, columns.shape[1]):
+        total = total + columns[:, j]
+    return (total,)
 
 
 # -- the network scenarios -------------------------------------------------------------------

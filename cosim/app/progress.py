@@ -90,6 +90,17 @@ class Progress(_Line, Observer):
         self._draw(k + 1, now)
         return None
 
+    def stop_in_block(self, k0: int, times, rows) -> None:
+        return None
+
+    def observe_block(self, k0: int, times, rows) -> None:
+        """A block's last sample, if the bar is due (a block is a few milliseconds)."""
+        if self.enabled and len(times):
+            now = time.perf_counter()
+            if now - self.t0 >= self.delay and now - self.last >= self.refresh:
+                self.last = now
+                self._draw(k0 + len(times), now)
+
     def _draw(self, done: int, now: float) -> None:
         n = max(1, self.info.n_steps)
         rate = done / max(now - self.t0, 1e-9)

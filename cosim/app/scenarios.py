@@ -256,16 +256,18 @@ def verdict_settings(parameters: Mapping[str, Any]) -> dict:
 
 
 def _e_true(r_d) -> DerivedSignal:
+    # on a block, the same formula on the columns (task_error only subtracts)
     return DerivedSignal.from_function(
         [f"e_true.{a}" for a in TASK], [f"plant.{a}" for a in TASK],
-        lambda v: task_error(r_d, v))
+        lambda v: task_error(r_d, v), block=lambda columns: task_error(r_d, columns.T))
 
 
 def _energy(dt: float, E0: float) -> DerivedSignal:
     acc = ChannelEnergy(dt, E0)
     return DerivedSignal.from_function(
         ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset,
-        get_state=acc.get_state, set_state=acc.set_state)
+        get_state=acc.get_state, set_state=acc.set_state,
+        block=lambda columns: (acc.update_block(columns[:, 0], columns[:, 1]),))
 
 
 BACKENDS = ("fmu", "inprocess")

@@ -10,12 +10,15 @@
  *               0 fmi2DoStep returns fmi2Error    1 fmi2DoStep returns fmi2Discard
  *               2 fmi2Terminate returns fmi2Error (fail_at is then unused)
  *               3 fmi2ExitInitializationMode returns fmi2Error
+ * Its state (u, t, steps and the parameters) can be got, set and serialized, so the engine's
+ * compiled loop, which rewinds to a stop inside a block, takes it as it takes any FMU.
  *
  * Build: gcc -shared -fPIC -O2 -I fmus/native -o <modelIdentifier>.so faulty_fmu.c
  */
 
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fmi2_types.h"   /* fmus/native: the FMI 2.0 types, shared with the FMU shell */
@@ -212,6 +215,54 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
     return fmi2Error;
 }
 
+/* ---- the state: what the next steps depend on (so the compiled loop can rewind) ---- */
+typedef struct {
+    double u, time;
+    int steps, fail_at, nan_at, mode;
+} Saved;
+
+EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Model *m = (Model *)c;
+    Saved *s = *state ? (Saved *)*state : malloc(sizeof(Saved));
+    if (!s) return fmi2Error;
+    *s = (Saved){m->u, m->time, m->steps, m->fail_at, m->nan_at, m->mode};
+    *state = s;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    Model *m = (Model *)c;
+    const Saved *s = (const Saved *)state;
+    if (!s) return fmi2Error;
+    m->u = s->u; m->time = s->time; m->steps = s->steps;
+    m->fail_at = s->fail_at; m->nan_at = s->nan_at; m->mode = s->mode;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    if (state) { free(*state); *state = NULL; }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
+    (void)c; (void)s;
+    *n = sizeof(Saved);
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
+    (void)c;
+    if (!s || n < sizeof(Saved)) return fmi2Error;
+    memcpy(b, s, sizeof(Saved));
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
+    (void)c;
+    if (n != sizeof(Saved)) return fmi2Error;
+    Saved *saved = malloc(sizeof(Saved));
+    if (!saved) return fmi2Error;
+    memcpy(saved, b, sizeof(Saved));
+    *s = saved;
+    return fmi2OK;
+}
+
 /* ---- optional capabilities: declared false in the model description ---- */
 #define UNSUPPORTED(c, what)                                                                   \
     do {                                                                                        \
@@ -219,18 +270,6 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
         return fmi2Error;                                                                       \
     } while (0)
 
-EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; UNSUPPORTED(c, "fmi2GetFMUstate"); }
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)s; UNSUPPORTED(c, "fmi2SetFMUstate"); }
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; UNSUPPORTED(c, "fmi2FreeFMUstate"); }
-EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
-    (void)s; (void)n; UNSUPPORTED(c, "fmi2SerializedFMUstateSize");
-}
-EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; UNSUPPORTED(c, "fmi2SerializeFMUstate");
-}
-EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
-    (void)b; (void)n; (void)s; UNSUPPORTED(c, "fmi2DeSerializeFMUstate");
-}
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference z[], size_t nz,
                                                const fmi2ValueReference v[], size_t nv,
                                                const fmi2Real dv[], fmi2Real dz[]) {

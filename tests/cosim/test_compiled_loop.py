@@ -1,0 +1,237 @@
+"""The compiled loop (cosim/compiled_loop.c, driven block by block by cosim/blocks.py) against the
+Python loop it stands in for: the same runs bit for bit (every recorded value, status, message,
+steps), the same end at a stop or a failure inside a block (the state saved there equal too, so
+the rewind to the stop is exact), the block methods of the observers and derived signals equal
+to their per-sample methods, and the cases that keep the Python loop saying why."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.cosim.loops import assert_same_run, assert_same_state  # noqa: F401
+from wavecosim.cosim import blocks
+from wavecosim.cosim.app.scenarios import ALL_SCENARIOS, build
+from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.execution import Execution
+from wavecosim.cosim.observers import ChannelEnergyMonitor, DivergenceStop, Observer, Recorder
+
+
+def execution(built, loop: str) -> Execution:
+    return Execution(built.system, observers=built.observers, derived=built.derived, loop=loop)
+
+
+def both(name: str, overrides: dict, fmu_dir=None):
+    """The scenario run by the Python loop and by the compiled loop (fresh builds)."""
+    out = []
+    for loop in ("python", "compiled"):
+        ex = execution(build(name, overrides, backend="fmu", fmu_dir=fmu_dir), loop)
+        out.append((ex, ex.run()))
+    assert out[0][0].loop_used == "python" and out[1][0].loop_used == "compiled"
+    return out
+
+
+@pytest.fixture
+def small_blocks(monkeypatch):
+    """Blocks of 700 steps and a checkpoint every 2100: short runs cross many blocks, and a
+    stop replays from a checkpoint that is not the block's start."""
+    monkeypatch.setattr(blocks, "CHUNK", 700)
+    monkeypatch.setattr(blocks, "REWIND", 2100)
+
+
+# -- every scenario ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", [s.name for s in ALL_SCENARIOS])
+def test_every_scenario_runs_the_same_in_the_compiled_loop(name, small_blocks):
+    """Every scenario, whole (1 to 6 s: 14 to 86 blocks of 700 steps), through the compiled
+    FMUs: the compiled loop's result equals the Python loop's in every recorded value, its
+    status, message, step count and end time (a divergence stop included), and the channel
+    energy monitor's minimum and its time are equal too."""
+    (px, p), (cx, c) = both(name, {})
+    assert_same_run(p, c)
+    assert p.steps >= 2 * blocks.CHUNK
+    for a, b in zip(px.observers, cx.observers):
+        if isinstance(a, ChannelEnergyMonitor):
+            assert (a.minimum, a.t_minimum) == (b.minimum, b.t_minimum)
+
+
+@pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "reference-cross",
+                                  "network-VI-burst-zero-pc-on"])
+def test_python_fmus_run_the_same_in_the_compiled_loop(fmu_dir, name, small_blocks):
+    """The compiled loop calls the Python flavour's FMUs (pythonfmu) as it calls the compiled
+    ones: 0.2 s, equal to the Python loop bit for bit."""
+    (_, p), (_, c) = both(name, {"stop": 0.2}, fmu_dir)
+    assert_same_run(p, c)
+
+
+@pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "wall-wave-no-virtual-inertia-held",
+                                  "network-VI-jitter-hold-pc-on", "reference-law-on-c1"])
+def test_jacobi_runs_the_same_in_the_compiled_loop(name, small_blocks):
+    """Under Jacobi (every input set from the outputs after step k-1, then every step) the
+    compiled loop equals the Python loop bit for bit (0.5 s; law (3) on C#1 diverging)."""
+    (_, p), (_, c) = both(name, {"stop": 0.5, "algorithm": "jacobi"})
+    assert p.meta["algorithm"] == "jacobi"
+    assert_same_run(p, c)
+
+
+# -- a stop or a failure inside a block -------------------------------------------------------
+
+def test_a_divergence_inside_a_block_ends_where_the_python_loop_ends_it(small_blocks):
+    """Law (3) on C#1 at T_d = 6 ms diverges: the tip error passes 1 m at t = 0.2936 s, inside
+    a block (2800..3499) whose checkpoint is at step 2100. Both loops end "unstable" at the same
+    sample with the same reason and the same rows, and the state saved at the stop (serialized
+    FMU states, last outputs, delay lines, probes, derived signals, observers) is equal: the
+    rewind from the checkpoint replayed exactly to the stop."""
+    runs = []
+    for loop in ("python", "compiled"):
+        ex = execution(build("reference-law-on-c1", {"stop": 1.0}), loop)
+        ex.prepare()
+        assert ex.advance(ex.n_steps) == "unstable"
+        runs.append(ex)
+    assert runs[1].loop_used == "compiled"
+    k = runs[0].step_index
+    assert k == 2937 and k > blocks.REWIND and k % blocks.CHUNK not in (0, blocks.CHUNK - 1)
+    assert_same_state(*runs)
+    p, c = (ex.finish() for ex in runs)
+    assert p.message == "e_true.x = 1.00954 exceeds the limit 1 at t = 0.2936 s"
+    assert_same_run(p, c)
+
+
+# -- state and interrupts ---------------------------------------------------------------------
+
+def test_saved_in_the_compiled_loop_and_restored_it_continues_bit_for_bit(small_blocks):
+    """Section VI, 0.6 s: advanced 2345 steps (three blocks and a part), saved, restored into a
+    fresh execution and advanced to the end, the result equals the uninterrupted compiled run
+    and the Python loop's."""
+    whole = execution(build("wave-no-virtual-inertia", {"stop": 0.6}), "compiled").run()
+    first = execution(build("wave-no-virtual-inertia", {"stop": 0.6}), "compiled")
+    first.prepare()
+    first.advance(2345)
+    state = first.save()
+    first.finish()
+    second = execution(build("wave-no-virtual-inertia", {"stop": 0.6}), "compiled")
+    second.prepare()
+    second.restore(state)
+    second.advance(second.n_steps)
+    assert_same_run(whole, second.finish())
+    (_, p), _ = both("wave-no-virtual-inertia", {"stop": 0.6})
+    assert_same_run(whole, p)
+
+
+class _InterruptAt(Observer):
+    """Asks its execution to stop once it has seen sample `k` (a signal handler would)."""
+
+    signals = ()
+
+    def __init__(self, k):
+        self.k, self.execution = k, None
+
+    def observe(self, k, t, values):
+        if k >= self.k:
+            self.execution.interrupt()
+
+    def stop_in_block(self, k0, times, rows):
+        return None
+
+    def observe_block(self, k0, times, rows):
+        if k0 + len(times) - 1 >= self.k:
+            self.execution.interrupt()
+
+    def get_state(self):
+        return None
+
+    def set_state(self, state):
+        pass
+
+
+def test_an_interrupt_is_taken_between_two_blocks_and_the_run_can_go_on(small_blocks):
+    """interrupt() during block 2 (samples 700..1399) is taken before block 3: the run ends
+    "failed", interrupted at t = 0.14 s after 1400 steps, its state at that step boundary can
+    be saved, and restored it continues to the uninterrupted result bit for bit."""
+    built = build("wave-virtual-inertia-0.1", {"stop": 0.5})
+    stopper = _InterruptAt(1000)
+    ex = Execution(built.system, observers=[*built.observers, stopper], derived=built.derived,
+                   loop="compiled")
+    stopper.execution = ex
+    ex.prepare()
+    assert ex.advance(ex.n_steps) == "failed" and ex.step_index == 1400
+    state = ex.save()
+    with pytest.raises(KeyboardInterrupt):
+        ex.finish()
+    again = build("wave-virtual-inertia-0.1", {"stop": 0.5})
+    quiet = _InterruptAt(10 ** 9)
+    rest = Execution(again.system, observers=[*again.observers, quiet], derived=again.derived,
+                     loop="compiled")
+    rest.prepare()
+    rest.restore(state)
+    rest.advance(rest.n_steps)
+    whole = execution(build("wave-virtual-inertia-0.1", {"stop": 0.5}), "python").run()
+    assert_same_run(whole, rest.finish())
+
+
+# -- what keeps the Python loop ---------------------------------------------------------------
+
+def test_in_process_components_keep_the_python_loop_and_say_why():
+    """In-process blocks have no FMI functions: "auto" runs the Python loop and names the first
+    component; "compiled" refuses with that reason; an unknown loop name is refused."""
+    built = build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess")
+    ex = execution(built, "auto")
+    assert ex.run().status == "complete"
+    assert ex.loop_used == "python"
+    assert ex.loop_reason.startswith("component 'c1'") and "no FMI functions" in ex.loop_reason
+    with pytest.raises(ConfigurationError, match="compiled loop cannot run this system: "
+                                                 "component 'c1'"):
+        execution(build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess"),
+                  "compiled").run()
+    with pytest.raises(ConfigurationError, match="loop must be one of auto, compiled, python, "
+                                                 "not 'fast'"):
+        execution(built, "fast")
+
+
+# -- the block methods equal the per-sample ones ----------------------------------------------
+
+def per_sample(observer, k0, times, rows):
+    """What `observe` says sample by sample: the first stop (row, reason) or None."""
+    for i, (t, row) in enumerate(zip(times, rows)):
+        said = observer.observe(k0 + i, float(t), [float(v) for v in row])
+        if said:
+            return i, said
+    return None
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_block_methods_equal_the_per_sample_methods_on_random_blocks(seed):
+    """Random blocks (normal values, a few NaN and inf, values past the limits) at a random
+    first sample: DivergenceStop and ChannelEnergyMonitor find the same first stop with the
+    same reason as `observe` sample by sample; up to it the recorder (every 1 to 7) and the
+    monitor keep the same rows and minimum."""
+    rng = np.random.default_rng(seed)
+    m, k0 = int(rng.integers(1, 400)), int(rng.integers(0, 10_000))
+    rows = rng.normal(size=(m, 3)) * 0.3
+    for _ in range(int(rng.integers(0, 3))):
+        rows[rng.integers(0, m), rng.integers(0, 3)] = rng.choice([np.nan, np.inf, -np.inf, 5.0])
+    times = 1e-4 * np.arange(k0, k0 + m, dtype=np.float64)
+    every = int(rng.integers(1, 8))
+
+    def fresh():
+        rec = Recorder(["a", "b", "c"], every=every)
+        rec.start(type("Info", (), {"n_steps": k0 + m})())
+        return (rec, DivergenceStop({"a": 1.0, "b": 0.8}, ["c"]),
+                ChannelEnergyMonitor("a", floor=-0.5))
+
+    one, block = fresh(), fresh()
+    stops = [per_sample(o, k0, times, rows) for o in one[1:]]
+    assert [o.stop_in_block(k0, times, rows) for o in block[1:]] == stops
+    ends = [s[0] + 1 for s in stops if s is not None]
+    n = min(ends) if ends else m
+    for i in range(n):
+        one[0].observe(k0 + i, float(times[i]), list(rows[i]))
+    for o in block:
+        o.observe_block(k0, times[:n], rows[:n])
+    per_sample(one[2], k0, times[:n], rows[:n])  # the monitor's minimum, sample by sample
+    assert np.array_equal(one[0].data, block[0].data, equal_nan=True)
+    assert (one[2].minimum, one[2].t_minimum) == (block[2].minimum, block[2].t_minimum) or \
+        (math.isnan(one[2].minimum) and math.isnan(block[2].minimum)
+         and one[2].t_minimum == block[2].t_minimum)
