@@ -1,6 +1,8 @@
 """Side-by-side benchmark: this master (FMUs and in-process), libcosim, fmpy.ssp and a bare loop
 of raw FMI calls, on the same FMUs and the Section VI scenario; each FMU engine twice, on the
-Python FMUs and on the compiled ones (``-compiled``: `fmus.compiled`, no Python at run time).
+Python FMUs and on the compiled ones (``-compiled``: `fmus.compiled`, no Python at run time);
+and the floor of the compiled FMUs, ``c-floor-compiled``: the plain C master c_cosim.c making
+the same FMI calls with the same delay lines and nothing else (`bench_floor`).
 
 Every (engine, repetition) runs in a fresh subprocess, interleaved, so that each gets its own
 peak resident memory and none warms another's caches; the time measured is set-up, run and
@@ -33,7 +35,7 @@ __all__ = ["ENGINES", "TARGETS", "main", "run_benchmark"]
 
 SCENARIO = "wave-no-virtual-inertia"
 ENGINES = ("ours-fmu", "ours-inprocess", "libcosim", "fmpy.ssp", "raw-fmi", "ours-compiled",
-           "libcosim-compiled", "fmpy.ssp-compiled", "raw-fmi-compiled")
+           "libcosim-compiled", "fmpy.ssp-compiled", "raw-fmi-compiled", "c-floor-compiled")
 #: Agreement with ours-fmu required before timing is reported: (q_v [rad], e_x [m]).
 #: libcosim and fmpy.ssp step in parallel (Jacobi): one extra step on the local loops, and
 #: fmpy.ssp starts its inputs at 0.0 (see tests/cosim/test_ssp.py, which proves both exactly).
@@ -62,8 +64,10 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
         from .scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
         t0 = time.perf_counter()
-        res = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution().run()
+        execution = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution()
+        res = execution.run()
         wall = time.perf_counter() - t0
+        loop = execution.loop_used
         qv, x = res.column("qv[1]"), res.column("e_true.x")
         x = x[0] - x          # displacement of the tip in x, from its start
         assert res.status == "complete", res.message
@@ -100,10 +104,16 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     elif engine == "raw-fmi":
         from .bench_raw import raw_loop
         wall, qv, x = raw_loop(stop, fmu_dir)
+    elif engine == "c-floor":
+        from .bench_floor import c_floor
+        from .scenarios import build
+        wall = c_floor(build(SCENARIO, {"stop": stop}, backend="fmu", fmu_dir=fmu_dir))
+        qv = x = np.empty(0)     # prints nothing; tests/native/test_compiled_host.py: exact
     else:
         raise SystemExit(f"unknown engine {engine!r}")
     m = min(len(qv), len(x), n - 1)
-    np.savez(out, qv=np.asarray(qv[:m]), x=np.asarray(x[:m]), wall=wall, rss=_peak_rss_mb())
+    np.savez(out, qv=np.asarray(qv[:m]), x=np.asarray(x[:m]), wall=wall, rss=_peak_rss_mb(),
+             loop=locals().get("loop") or "")
 
 
 def _fmpy_parameters(ssp: str):
@@ -153,6 +163,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
                                     scheme="jacobi", fmu_dir=native_dir))
         runs: dict[str, list] = {e: [] for e in ENGINES}
+        loops: dict[str, str] = {}
         series = {}
         for rep in range(repeat):
             for engine in ENGINES:
@@ -166,6 +177,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                     raise RuntimeError(f"benchmark engine {engine} failed:\n{proc.stderr[-3000:]}")
                 data = np.load(npz)
                 runs[engine].append((float(data["wall"]), float(data["rss"])))
+                loops[engine] = str(data["loop"])
                 series[engine] = (data["qv"], data["x"])
         agreement = _agreement(series)
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
@@ -178,6 +190,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         table[engine] = {"median_s": med, "min_s": min(walls), "max_s": max(walls),
                          "ratio_to_ours_fmu": med / ref, "real_time_factor": stop / med,
                          "peak_rss_mb": max(r for _, r in values)}
+        if loops.get(engine):
+            table[engine]["loop"] = loops[engine]     # ours: who took the steps
     report = {
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
         "simulated_s": stop, "steps": steps, "repeat": repeat, "engines": table,
@@ -254,8 +268,8 @@ def _targets(table, long) -> list[dict]:
         table["libcosim-compiled"]["median_s"] / native, 3.0, "higher")
     add("ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
         table["fmpy.ssp-compiled"]["median_s"] / native, 3.0, "higher")
-    add("ours-compiled no more than 1.5x the raw-FMI floor on the compiled FMUs (a Python loop)",
-        native / table["raw-fmi-compiled"]["median_s"], 1.5, "lower")
+    add("ours-compiled no more than 1.5x a C loop of the same FMI calls (c_cosim.c)",
+        native / table["c-floor-compiled"]["median_s"], 1.5, "lower")
     add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
@@ -284,7 +298,8 @@ def format_report(r: dict) -> str:
     for engine, t in r["engines"].items():
         span = f"{t['median_s']:.3f} [{t['min_s']:.3f}-{t['max_s']:.3f}]"
         lines.append(f"{engine:16s} {span:>22s} {t['ratio_to_ours_fmu']:12.2f} "
-                     f"{t['real_time_factor']:12.2f} {t['peak_rss_mb']:12.1f}")
+                     f"{t['real_time_factor']:12.2f} {t['peak_rss_mb']:12.1f}"
+                     + (f"  ({t['loop']} loop)" if t.get("loop") else ""))
     lines.append("agreement with ours-fmu: " + "; ".join(
         f"{e} |dq_v| {a['max_abs_diff_qv']:.2g}, |dx| {a['max_abs_diff_x']:.2g}"
         for e, a in r["agreement"].items()))

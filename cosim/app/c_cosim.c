@@ -2,8 +2,8 @@
  * a whole wavecosim scenario through the FMUs the way a non-Python tool would (Simulink, Dymola,
  * a C++ engine), so that each FMU's shell has to start, or share, an embedded interpreter.
  *
- * Usage: c_cosim <spec file>. The spec, one item a line (written by tests/fmus/test_hosts.py
- * from wavecosim's own plan of the same system):
+ * Usage: c_cosim <spec file>. The spec, one item a line (written by cosim/app/bench_floor.py's
+ * write_spec from wavecosim's own plan of the same system):
  *
  *   step <h>                          communication step, s
  *   steps <n>                         number of steps
@@ -265,6 +265,7 @@ int main(int argc, char **argv) {
                 l->ring[l->head] = f->out[l->out_index];
             }
         }
+        if (!n_print) continue;     /* nothing printed: the benchmark's floor */
         for (int p = 0; p < n_print; p++)
             printf(p ? " %.17g" : "%.17g", fmus[print_fmu[p]].out[print_index[p]]);
         putchar('\n');

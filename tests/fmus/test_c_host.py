@@ -16,6 +16,8 @@ from fmpy.fmi2 import FMU2Slave
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
+#: c_cosim.c (the plain C master, also the benchmark's floor) and host_log.h live in the package
+APP = ROOT / "cosim" / "app"
 NATIVE = ROOT / "fmus" / "native"
 N_STEPS = 100
 H = 1e-4   # the communication step, s; the controllers' sample period dt is 1e-4 s as well
@@ -28,7 +30,7 @@ def build_host(tmp_path: Path) -> Path:
         raise AssertionError("gcc not found on PATH: it is needed to compile tests/fmus/c_host.c, "
                              "the non-Python FMI host of this test (install gcc)")
     host = tmp_path / "c_host"
-    done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE}", "-o",
+    done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE}", f"-I{APP}", "-o",
                            str(host), str(HERE / "c_host.c"), "-ldl"],
                           capture_output=True, text=True)
     assert done.returncode == 0, f"compiling c_host.c failed:\n{done.stderr}"
@@ -145,10 +147,10 @@ def build_cosim(tmp_path: Path) -> Path:
     """Compile c_cosim.c, the C co-simulation master, with warnings as errors."""
     gcc = shutil.which("gcc")
     if not gcc:
-        raise AssertionError("gcc not found on PATH: it is needed to compile tests/fmus/c_cosim.c")
+        raise AssertionError("gcc not found on PATH: it is needed to compile cosim/app/c_cosim.c")
     host = tmp_path / "c_cosim"
     done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE}", "-o",
-                           str(host), str(HERE / "c_cosim.c"), "-ldl"],
+                           str(host), str(APP / "c_cosim.c"), "-ldl"],
                           capture_output=True, text=True)
     assert done.returncode == 0, f"compiling c_cosim.c failed:\n{done.stderr}"
     assert_not_python(host)

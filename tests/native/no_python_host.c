@@ -1,6 +1,6 @@
 /* A C co-simulation host with no Python anywhere in the process, for the compiled FMUs.
  *
- * It is tests/fmus/c_cosim.c (wavecosim's master semantics in plain C: instantiate, initialize,
+ * It is cosim/app/c_cosim.c (wavecosim's master semantics in plain C: instantiate, initialize,
  * step FMU by FMU with the delayed links of the spec, print the chosen outputs after every
  * step), whose main() runs first; then, with every FMU library still loaded (c_cosim frees the
  * instances but never unloads a library), this program reads /proc/self/maps and says how many

@@ -1,4 +1,4 @@
-"""The compiled FMUs in a process with no Python: no_python_host.c (tests/fmus/c_cosim.c's
+"""The compiled FMUs in a process with no Python: no_python_host.c (cosim/app/c_cosim.c's
 master in plain C, which then checks /proc/self/maps for libpython) runs whole scenarios through
 them, and every printed value after every step equals wavecosim's own run of the same system."""
 
@@ -11,6 +11,7 @@ from pathlib import Path
 import fmpy
 import pytest
 
+from wavecosim.cosim.app.bench_floor import write_spec
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.latency import plan_links
 
@@ -25,7 +26,7 @@ def host(tmp_path_factory) -> Path:
         raise AssertionError("gcc not found on PATH: it compiles tests/native/no_python_host.c")
     exe = tmp_path_factory.mktemp("host") / "no_python_host"
     done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'fmus' / 'native'}",
-                           f"-I{ROOT / 'tests' / 'fmus'}", "-o", str(exe),
+                           f"-I{ROOT / 'cosim' / 'app'}", "-o", str(exe),
                            str(HERE / "no_python_host.c"), "-ldl"], capture_output=True, text=True)
     assert done.returncode == 0, f"compiling no_python_host.c failed:\n{done.stderr}"
     assert exe.read_bytes()[:4] == b"\x7fELF"
@@ -33,48 +34,6 @@ def host(tmp_path_factory) -> Path:
                              text=True, check=True).stdout
     assert "libpython" not in dynamic and " Py" not in dynamic   # linked to no Python
     return exe
-
-
-def write_spec(built, tmp: Path) -> tuple[Path, list[str]]:
-    """c_cosim's spec of a built scenario: its FMUs unpacked, their parameters, every connection
-    with the delay-line depth of wavecosim's own plan, and every recorded column that is a
-    component's output to print (the format is in tests/fmus/c_cosim.c); returns the spec and
-    those columns."""
-    system, p = built.system, built.parameters
-    order = [system.components[name] for name in system.stepping_order]
-    lines = [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
-    vr = {}
-    for comp in order:
-        fmu = Path(comp.path)
-        md = fmpy.read_model_description(str(fmu))
-        folder = tmp / f"fmu-{comp.name}"
-        with zipfile.ZipFile(fmu) as z:
-            z.extractall(folder)
-        lines.append(f"fmu {comp.name} {folder.resolve()} {md.coSimulation.modelIdentifier} "
-                     f"{md.guid}")
-        vr.update({f"{comp.name}.{v.name}": v.valueReference for v in md.modelVariables
-                   if v.causality == "output"})
-        # the values the master sets on this instance (the wiring's own too, e.g. a network's
-        # latency_added; a plant without the environment that is an FMU of its own)
-        for name, type_, ref, value in comp._parameters:
-            if value == "":
-                continue   # the spec cannot write an empty string: it is the start value anyway
-            lines.append(f"{type_.lower()} {comp.name} {ref} "
-                         + (repr(float(value)) if type_ == "Real" else str(value)))
-    for link in plan_links(order, system.connections, system.step, "gauss-seidel"):
-        src, dst = order[link.producer], order[link.consumer]
-        out_vr = vr[f"{src.name}.{src.outputs[link.output]}"]
-        in_vr = next(v.valueReference for v in fmpy.read_model_description(str(dst.path))
-                     .modelVariables if v.name == dst.inputs[link.input])
-        lines.append(f"link {src.name} {out_vr} {dst.name} {in_vr} {link.back}")
-    recorder = built.observers[0]
-    printed = [(column, signal) for column, signal in zip(recorder.columns[1:], recorder.signals)
-               if signal in vr]
-    lines += [f"print {signal.split('.', 1)[0]} {vr[signal]}" for _, signal in printed]
-    spec = tmp / "spec.txt"
-    spec.write_text("\n".join(lines) + "\n")
-    return spec, [(column, system.components[signal.split(".", 1)[0]].timing)
-                  for column, signal in printed]
 
 
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "wave-virtual-inertia-0.1",

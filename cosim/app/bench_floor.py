@@ -1,0 +1,101 @@
+"""The benchmark's compiled floor: ``c_cosim.c`` (beside this file), a plain C Gauss-Seidel
+master with wavecosim's semantics (instantiate, parameters, initialization, delay lines, per
+step and FMU one fmi2SetReal, fmi2DoStep, fmi2GetReal) and nothing else: no recording, no
+derived signals, no observers. It runs the very system `scenarios.build` makes, from the spec
+`write_spec` writes; tests/native/test_compiled_host.py proves that it steps it exactly as this
+master does (every output after every step equal)."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+import fmpy
+
+from ..latency import plan_links
+
+__all__ = ["SOURCE", "write_spec", "c_floor"]
+
+SOURCE = Path(__file__).with_name("c_cosim.c")
+NATIVE = Path(__file__).resolve().parents[2] / "fmus" / "native"
+
+
+def write_spec(built, folder: Path, *, unpack: bool = True,
+               printed: bool = True) -> tuple[Path, list[tuple[str, str]]]:
+    """c_cosim's spec of a built scenario (the format is in c_cosim.c): its FMUs unpacked
+    into ``folder`` (``unpack``), the parameter values the master sets on each instance (the
+    wiring's too), every connection with the delay-line depth of wavecosim's own plan, and
+    (``printed``) every recorded column that is a component's output; returns the spec and
+    those columns with their component's timing."""
+    system = built.system
+    order = [system.components[name] for name in system.stepping_order]
+    lines = [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
+    vr = {}
+    for comp in order:
+        md = fmpy.read_model_description(str(comp.path))
+        target = folder / f"fmu-{comp.name}"
+        if unpack:
+            with zipfile.ZipFile(comp.path) as z:
+                z.extractall(target)
+        lines.append(f"fmu {comp.name} {target.resolve()} {md.coSimulation.modelIdentifier} "
+                     f"{md.guid}")
+        vr.update({f"{comp.name}.{v.name}": v.valueReference for v in md.modelVariables
+                   if v.causality in ("input", "output")})
+        for name, type_, ref, value in comp._parameters:
+            if value == "":
+                continue   # the spec cannot write an empty string: it is the start value anyway
+            lines.append(f"{type_.lower()} {comp.name} {ref} "
+                         + (repr(float(value)) if type_ == "Real" else str(value)))
+    for link in plan_links(order, system.connections, system.step, "gauss-seidel"):
+        src, dst = order[link.producer], order[link.consumer]
+        lines.append(f"link {src.name} {vr[f'{src.name}.{src.outputs[link.output]}']} "
+                     f"{dst.name} {vr[f'{dst.name}.{dst.inputs[link.input]}']} {link.back}")
+    recorder = built.observers[0]
+    shown = [(column, signal) for column, signal in zip(recorder.columns[1:], recorder.signals)
+             if signal in vr and printed]
+    lines += [f"print {signal.split('.', 1)[0]} {vr[signal]}" for _, signal in shown]
+    spec = folder / "spec.txt"
+    spec.write_text("\n".join(lines) + "\n")
+    return spec, [(column, system.components[signal.split(".", 1)[0]].timing)
+                  for column, signal in shown]
+
+
+def _library(folder: Path):
+    """c_cosim.c compiled as a shared library whose ``c_cosim_main`` is its main."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if not cc:
+        raise RuntimeError("no C compiler (gcc, cc or $CC): the benchmark's compiled floor "
+                           "is built from c_cosim.c")
+    lib = folder / "libc_cosim.so"
+    done = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-Dmain=c_cosim_main",
+                           f"-I{NATIVE}", f"-I{SOURCE.parent}", "-o", str(lib), str(SOURCE),
+                           "-ldl"], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"compiling {SOURCE.name} failed:\n{done.stderr}")
+    return ctypes.CDLL(str(lib))
+
+
+def c_floor(built) -> float:
+    """The wall time of c_cosim on a built system: its FMUs unpacked (as this master's set-up
+    does), then loaded, instantiated, initialized, stepped to the stop and freed in C. The
+    compilation and the spec are made before the clock starts."""
+    with tempfile.TemporaryDirectory(prefix="wavecosim_floor_") as tmp:
+        tmp = Path(tmp)
+        lib = _library(tmp)
+        spec, _ = write_spec(built, tmp, unpack=False, printed=False)
+        argv = (ctypes.c_char_p * 3)(b"c_cosim", str(spec).encode(), None)
+        t0 = time.perf_counter()
+        for comp in built.system.components.values():
+            with zipfile.ZipFile(comp.path) as z:
+                z.extractall(tmp / f"fmu-{comp.name}")
+        rc = lib.c_cosim_main(2, argv)
+        wall = time.perf_counter() - t0
+    if rc != 0:
+        raise RuntimeError(f"c_cosim exited with {rc}")
+    return wall
