@@ -4,6 +4,7 @@ variable's type."""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import fmpy
@@ -15,21 +16,37 @@ __all__ = ["read_model_description", "real_interface", "check_value"]
 
 
 def read_model_description(name: str, path: Path):
-    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise)."""
+    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise).
+
+    Read once per file version and process (keyed by the resolved path, inode, size and
+    modification time): a sweep builds the same FMUs hundreds of times. The object is shared: read it only.
+    """
     if not path.is_file():
         raise ConfigurationError(f"component {name!r}: FMU file {str(path)!r} does not exist")
-    check_archive(path, f"component {name!r}: FMU")
+    stat = path.stat()
     try:
-        md = fmpy.read_model_description(str(path))
-    except Exception as exc:
-        raise ConfigurationError(
-            f"component {name!r}: the model description of {str(path)!r} does not "
-            f"parse: {exc}") from None
+        md = _parsed(str(path.resolve()), (stat.st_ino, stat.st_size, stat.st_mtime_ns),
+                     str(path))
+    except ConfigurationError as exc:     # ArchiveError too: the same class, named
+        raise type(exc)(f"component {name!r}: {exc}") from None
     if md.fmiVersion != "2.0" or md.coSimulation is None:
         raise ConfigurationError(
             f"component {name!r}: {path.name} must be an FMI 2.0 co-simulation FMU "
             f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
     return md
+
+
+@functools.lru_cache(maxsize=256)
+def _parsed(path: str, version: tuple, shown: str):
+    """The checked archive's parsed model description (``version``: inode, size and
+    modification time, which only key the cache;
+    ``shown``: the path as the caller gave it, for the messages)."""
+    check_archive(Path(shown), "FMU")
+    try:
+        return fmpy.read_model_description(path)
+    except Exception as exc:
+        raise ConfigurationError(f"the model description of {shown!r} does not parse: "
+                                 f"{exc}") from None
 
 
 def real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:

@@ -217,10 +217,13 @@ class DivergenceStop(Observer):
 
     def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
         """The first row where `observe` stops, and its reason (from `observe` itself)."""
-        bad = ~np.isfinite(rows).all(axis=1)
+        total = rows.sum()     # not finite iff a value is not (or the sum overflows)
+        if total - total == 0.0:
+            bad = np.zeros(len(rows), dtype=bool)
+        else:
+            bad = ~np.isfinite(rows).all(axis=1)
         for i, limit in self._bounded:
-            column = rows[:, i]
-            bad |= (column > limit) | (-column > limit)
+            bad |= np.abs(rows[:, i]) > limit     # v > limit or -v > limit; NaN: neither
         hits = np.flatnonzero(bad)
         if not len(hits):
             return None

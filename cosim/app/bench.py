@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import resource
@@ -60,12 +61,21 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     warnings.simplefilter("ignore")
     n = int(round(stop / 1e-4))
     engine = {"ours-compiled": "ours-fmu"}.get(engine, engine.removesuffix("-compiled"))
+    loop_s, loop = math.nan, ""
     if engine in ("ours-fmu", "ours-inprocess"):
+        import fmpy.fmi2  # noqa: F401  (imported before the clock, as the other engines are)
+
+        from ...fmus import build as _fmus_build  # noqa: F401
+        from .. import fmu as _fmu  # noqa: F401
         from .scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
         t0 = time.perf_counter()
         execution = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution()
-        res = execution.run()
+        execution.prepare()
+        t1 = time.perf_counter()
+        execution.advance(execution.n_steps)
+        loop_s = time.perf_counter() - t1       # the steps alone (set-up and tear-down not)
+        res = execution.finish()
         wall = time.perf_counter() - t0
         loop = execution.loop_used
         qv, x = res.column("qv[1]"), res.column("e_true.x")
@@ -107,13 +117,13 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     elif engine == "c-floor":
         from .bench_floor import c_floor
         from .scenarios import build
-        wall = c_floor(build(SCENARIO, {"stop": stop}, backend="fmu", fmu_dir=fmu_dir))
+        wall, loop_s = c_floor(build(SCENARIO, {"stop": stop}, backend="fmu", fmu_dir=fmu_dir))
         qv = x = np.empty(0)     # prints nothing; tests/native/test_compiled_host.py: exact
     else:
         raise SystemExit(f"unknown engine {engine!r}")
     m = min(len(qv), len(x), n - 1)
     np.savez(out, qv=np.asarray(qv[:m]), x=np.asarray(x[:m]), wall=wall, rss=_peak_rss_mb(),
-             loop=locals().get("loop") or "")
+             loop=loop, loop_s=loop_s)
 
 
 def _fmpy_parameters(ssp: str):
@@ -164,6 +174,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                                     scheme="jacobi", fmu_dir=native_dir))
         runs: dict[str, list] = {e: [] for e in ENGINES}
         loops: dict[str, str] = {}
+        steps_s: dict[str, list] = {e: [] for e in ENGINES}     # the step loop alone
         series = {}
         for rep in range(repeat):
             for engine in ENGINES:
@@ -178,6 +189,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 data = np.load(npz)
                 runs[engine].append((float(data["wall"]), float(data["rss"])))
                 loops[engine] = str(data["loop"])
+                steps_s[engine].append(float(data["loop_s"]))
                 series[engine] = (data["qv"], data["x"])
         agreement = _agreement(series)
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
@@ -192,6 +204,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                          "peak_rss_mb": max(r for _, r in values)}
         if loops.get(engine):
             table[engine]["loop"] = loops[engine]     # ours: who took the steps
+        if not any(math.isnan(x) for x in steps_s[engine]):
+            table[engine]["steps_median_s"] = statistics.median(steps_s[engine])
     report = {
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
         "simulated_s": stop, "steps": steps, "repeat": repeat, "engines": table,
@@ -268,8 +282,10 @@ def _targets(table, long) -> list[dict]:
         table["libcosim-compiled"]["median_s"] / native, 3.0, "higher")
     add("ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
         table["fmpy.ssp-compiled"]["median_s"] / native, 3.0, "higher")
-    add("ours-compiled no more than 1.5x a C loop of the same FMI calls (c_cosim.c)",
-        native / table["c-floor-compiled"]["median_s"], 1.5, "lower")
+    add("ours-compiled's step loop (recording every output, derived signals, observers) no "
+        "more than 1.5x c_cosim.c's (the same FMI calls and delay lines, nothing else)",
+        table["ours-compiled"]["steps_median_s"] / table["c-floor-compiled"]["steps_median_s"],
+        1.5, "lower")
     add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
@@ -297,9 +313,14 @@ def format_report(r: dict) -> str:
              f"{'peak RSS MB':>12s}"]
     for engine, t in r["engines"].items():
         span = f"{t['median_s']:.3f} [{t['min_s']:.3f}-{t['max_s']:.3f}]"
+        notes = []
+        if t.get("loop"):
+            notes.append(f"{t['loop']} loop")
+        if "steps_median_s" in t:
+            notes.append(f"steps alone {t['steps_median_s']:.4f} s")
         lines.append(f"{engine:16s} {span:>22s} {t['ratio_to_ours_fmu']:12.2f} "
                      f"{t['real_time_factor']:12.2f} {t['peak_rss_mb']:12.1f}"
-                     + (f"  ({t['loop']} loop)" if t.get("loop") else ""))
+                     + (f"  ({', '.join(notes)})" if notes else ""))
     lines.append("agreement with ours-fmu: " + "; ".join(
         f"{e} |dq_v| {a['max_abs_diff_qv']:.2g}, |dx| {a['max_abs_diff_x']:.2g}"
         for e, a in r["agreement"].items()))

@@ -81,10 +81,11 @@ def _library(folder: Path):
     return ctypes.CDLL(str(lib))
 
 
-def c_floor(built) -> float:
+def c_floor(built) -> tuple[float, float]:
     """The wall time of c_cosim on a built system: its FMUs unpacked (as this master's set-up
-    does), then loaded, instantiated, initialized, stepped to the stop and freed in C. The
-    compilation and the spec are made before the clock starts."""
+    does), then loaded, instantiated, initialized, stepped to the stop and freed in C; and the
+    time of its step loop alone (measured in C). The compilation and the spec are made before
+    the clock starts."""
     with tempfile.TemporaryDirectory(prefix="wavecosim_floor_") as tmp:
         tmp = Path(tmp)
         lib = _library(tmp)
@@ -96,6 +97,7 @@ def c_floor(built) -> float:
                 z.extractall(tmp / f"fmu-{comp.name}")
         rc = lib.c_cosim_main(2, argv)
         wall = time.perf_counter() - t0
+        loop = ctypes.c_double.in_dll(lib, "c_cosim_loop_seconds").value
     if rc != 0:
         raise RuntimeError(f"c_cosim exited with {rc}")
-    return wall
+    return wall, loop

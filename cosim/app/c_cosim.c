@@ -31,9 +31,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "fmi2_types.h"
 #include "host_log.h"
+
+/* the wall time of the step loop alone (the benchmark's floor reads it when it loads this file
+ * as a library) */
+double c_cosim_loop_seconds;
 
 #define MAX_FMUS 16
 #define MAX_VARS 256
@@ -251,6 +256,8 @@ int main(int argc, char **argv) {
     for (int i = 0; i < n_links; i++)
         for (int j = 0; j < links[i].size; j++)
             links[i].ring[j] = fmus[links[i].src].out[links[i].out_index];
+    struct timespec loop_start, loop_end;
+    clock_gettime(CLOCK_MONOTONIC, &loop_start);
     for (long k = 0; k < steps; k++) {
         double t = (double)k * h;
         for (int i = 0; i < n_fmus; i++) {
@@ -270,6 +277,9 @@ int main(int argc, char **argv) {
             printf(p ? " %.17g" : "%.17g", fmus[print_fmu[p]].out[print_index[p]]);
         putchar('\n');
     }
+    clock_gettime(CLOCK_MONOTONIC, &loop_end);
+    c_cosim_loop_seconds = (double)(loop_end.tv_sec - loop_start.tv_sec)
+                           + 1e-9 * (double)(loop_end.tv_nsec - loop_start.tv_nsec);
     for (int i = 0; i < n_fmus; i++) {
         check(&fmus[i], "fmi2Terminate", fmus[i].terminate(fmus[i].c));
         fmus[i].free_instance(fmus[i].c);
