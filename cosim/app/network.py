@@ -159,9 +159,12 @@ NETWORKS = (
 #: The congestion that drives a wave loop unstable without the passivity controller: the
 #: queue fills at half a sample per packet from 2 to 30 ms, then flushes (a 56 ms sawtooth).
 QUEUE = {"queue_fill": 0.5, "delay_min": 0.002, "delay_max": 0.03}
-#: The wave design it destabilizes: Section V with a large virtual inertia, a stiff and lightly
-#: damped C#2 (found by a search over designs; README "Networks").
-QUEUE_DESIGN = {"design": "V", "M_v": 1.0, "K": 3000.0, "B": 5.0, "b": 10.0}
+#: The wave design it destabilizes: Fig. 10's (Section V, M_v = 1, B = 40, b = 10) with a ten
+#: times stiffer C#2 (K = 10000), on an arm in the horizontal plane (g0 = 0, SCARA-like: no
+#: static gravity torque for the waves to carry, whose clipping by the controller would make
+#: the arm drift). Its lightly damped mode grows at 8.8 Hz, half the sawtooth's 17.8 Hz: a
+#: parametric resonance (found by `benchmarks/network_unstable_search.py`; README "Networks").
+UNSTABLE_DESIGN = {"g0": 0.0, "design": "V", "M_v": 1.0, "K": 10000.0, "B": 40.0, "b": 10.0}
 _PAPER = ("Not in the paper (its refs [7], [10]): wave variables are passive for a constant "
           "delay only; jitter, loss and reordering can make the channel generate energy, which "
           "the passivity controller of SPEC 9 removes.")
@@ -171,7 +174,7 @@ def network_scenarios() -> list[dict]:
     """The network scenarios, as keyword arguments of `scenarios.Scenario` (fresh dicts):
     Section VI on each network with hold or zero and the controller off or on; law (3) on C#1
     on the same networks (hold), at 6 ms and at 2 ms (where it converges with a constant
-    delay); the congestion case with the controller off and on."""
+    delay); the congestion case that diverges without the controller and converges with it."""
     out = []
     for stem, title, values in NETWORKS:
         for policy in ("hold", "zero"):
@@ -190,11 +193,12 @@ def network_scenarios() -> list[dict]:
                         "title": f"law (3) on C#1, T_d = {1e3 * T_d:g} ms: {span}; hold on loss",
                         "values": {"placement": "law_on_c1", "T_d": T_d, "stop": 1.0, **net}})
     for pc in ("off", "on"):
-        out.append({"name": f"network-queue-V-pc-{pc}", "kind": "wave",
-                    "title": f"Section V (M_v = 1, K = 3000, B = 5): congestion sawtooth 2-30 ms "
-                             f"around T_d = 6 ms, hold; passivity controller {pc}",
-                    "values": {**QUEUE_DESIGN, **QUEUE, "stop": 6.0, "verdict_window": 2.0,
-                               "verdict_fit_periods": 50, "passivity": pc}})
+        out.append({"name": f"network-unstable-queue-V-pc-{pc}", "kind": "wave",
+                    "title": f"Section V in the horizontal plane (g0 = 0; M_v = 1, K = 10000, "
+                             f"B = 40): congestion sawtooth 2-30 ms around T_d = 6 ms, hold; "
+                             f"passivity controller {pc}",
+                    "values": {**UNSTABLE_DESIGN, **QUEUE, "stop": 6.0, "verdict_window": 2.0,
+                               "passivity": pc}})
     for s in out:
         s.update(figures=(), paper=_PAPER)
     return out

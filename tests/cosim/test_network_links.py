@@ -202,23 +202,47 @@ def test_libcosim_runs_the_network_as_this_master_runs_it_with_jacobi(fmu_dir, t
 
 # -- what the scenarios show ------------------------------------------------------------------
 
-def test_the_congestion_drives_section_v_unstable_without_the_controller_and_not_with_it():
-    """network-queue-V (README "Networks"): without the controller the error envelope grows
-    (the verdict says growing, y swings past 0.1 m in the last 2 s) while the channel makes
-    more than 100 J; with it the channel stays passive (E_channel >= 0) and the motion calms
-    (envelope decaying, |e_true.y| below 0.1 m)."""
+def test_the_congestion_diverges_without_the_controller_and_converges_with_it():
+    """network-unstable-queue-V (README "Networks"), judged by the product's own verdict
+    (`Built.metrics`: `run_verdict` with the scenario's settings, the last 2 s of 6 s judged).
+
+    Without the controller the run is stopped as unstable (|e_true.y| past the 1 m limit, at
+    1.53 s; asserted: before 2.5 s) while the network generates energy (1774 J; asserted: more
+    than 500 J, the channel below -500 J). With it the run converges: over the last 2 s every
+    tip error stays within 1e-8 m or rad of a constant (asserted: 1e-6, a hundredth of the
+    verdict's tolerance 1e-4) and the joints are slower than 2.5e-7 rad/s (asserted: 1e-4,
+    the tolerance 0.01 divided by 100); the channel energy never goes below zero (-3.6e-13 J,
+    rounding: asserted >= -1e-9 J); the controller removes 0.15 J (asserted > 0.05 J); the arm
+    rests 1.3 mm from the target in y (the position drift clipping leaves; asserted < 5 mm)."""
     runs = {}
     for pc in ("off", "on"):
-        built, r = run(f"network-queue-V-pc-{pc}", {})
+        built, r = run(f"network-unstable-queue-V-pc-{pc}", {})
         runs[pc] = (built.metrics(r), r)
     (m_off, off), (m_on, on) = runs["off"], runs["on"]
-    last = off.column("time") >= 4.0
-    assert m_off["evidence"]["trend"] == "growing" and m_off["evidence"]["envelope_rate"] > 0.1
-    assert np.max(np.abs(off.column("e_true.y")[last])) > 0.1
-    assert off.column("E_channel").min() < -100.0 and off.column("E_generated").max() > 100.0
-    assert on.column("E_channel").min() >= -1e-12 and on.column("E_removed")[-1] > 0.1
-    assert m_on["evidence"]["trend"] == "decaying"
-    assert np.max(np.abs(on.column("e_true.y")[last])) < 0.1
+    assert m_off["verdict"] == "diverged" and m_off["diverged_at"] < 2.5
+    assert abs(off.column("e_true.y")[-1]) > 1.0 or abs(off.column("e_true.x")[-1]) > 1.0
+    assert off.column("E_channel").min() < -500.0 and off.column("E_generated").max() > 500.0
+    assert off.column("E_removed")[-1] == 0.0 and off.column("n_lost")[-1] == 0.0
+    assert m_on["verdict"] == "converged", m_on["evidence"]
+    assert max(m_on["evidence"]["error_spread"].values()) < 1e-6
+    assert m_on["evidence"]["max_speed"] < 1e-4
+    assert on.column("E_channel").min() >= -1e-9 and on.column("E_removed")[-1] > 0.05
+    assert abs(on.column("e_true.y")[-1]) < 5e-3 and abs(on.column("e_true.x")[-1]) < 5e-3
+
+
+def test_in_the_vertical_plane_the_controller_clips_the_gravity_wave_and_the_arm_drifts():
+    """The same pair with gravity (g0 = 9.81, the paper's vertical plane): without the
+    controller it diverges as well, but with it the arm does not come to rest: the wave that
+    carries C#2's static gravity torque is cut whenever the queue fills (the receiver delivers
+    it longer than the energy it has heard covers), so q_v drifts from q2 and the tip with it
+    (48 mm in y at 6 s, 28 mm at 3 s, 6 mm/s; asserted: more than 10 mm at 3 s). Why the
+    case is a horizontal (SCARA-like) arm."""
+    built, r = run("network-unstable-queue-V-pc-on", {"g0": 9.81, "stop": 3.0,
+                                                      "verdict_window": 1.0})
+    m = built.metrics(r)
+    assert m["verdict"] == "not-converged"
+    assert abs(r.column("e_true.y")[-1]) > 0.01
+    assert r.column("E_channel").min() >= -1e-9 and r.column("E_removed")[-1] > 0.1
 
 
 def test_zero_on_loss_costs_the_static_torque_hold_keeps_it():
