@@ -61,21 +61,6 @@ class ChannelEnergy:
         self.E += self.dt * (power_in - power_out)
         return self.E
 
-    def update_block(self, power_in, power_out):
-        """`update` on m samples at once (numpy arrays): the energy after each, the same
-        numbers (the products elementwise, then one running sum in order, as m calls of
-        `update` add). Only the engine's block runs call it; an FMU never does (and numpy
-        is not among what an FMU carries)."""
-        import numpy as np
-
-        steps = np.empty(len(power_in) + 1)
-        steps[0] = self.E
-        np.multiply(self.dt, np.subtract(power_in, power_out), out=steps[1:])
-        energy = np.add.accumulate(steps)[1:]
-        if len(energy):
-            self.E = float(energy[-1])
-        return energy
-
     def get_state(self) -> float:
         """The stored energy E (restoring it replays bit for bit)."""
         return self.E

@@ -7,6 +7,7 @@ Files are written atomically (a temporary file in the same directory, then
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,7 @@ import numpy as np
 from .errors import closest_hint
 from .files import atomic_write
 
-__all__ = ["Result", "COMPLETE", "UNSTABLE", "FAILED"]
+__all__ = ["strict_json", "Result", "COMPLETE", "UNSTABLE", "FAILED"]
 
 COMPLETE = "complete"
 UNSTABLE = "unstable"
@@ -32,6 +33,21 @@ def _json_default(value: object) -> object:
     if isinstance(value, Path):
         return str(value)
     raise TypeError(f"result metadata value {value!r} of type {type(value).__name__} is not JSON serialisable")
+
+
+def strict_json(value: object) -> object:
+    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively: what
+    ``json.dumps(..., allow_nan=False)`` accepts and every JSON reader reads (a strict one
+    refuses the NaN and Infinity that ``json`` writes by default)."""
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return strict_json(value.tolist())
+    return value
 
 
 @dataclass
@@ -110,10 +126,12 @@ class Result:
         }
 
     def to_json(self, path: str | os.PathLike, extra: dict | None = None) -> Path:
-        """Write `summary()` (plus `extra`, whose keys win) as JSON."""
+        """Write `summary()` (plus `extra`, whose keys win) as strict JSON: a number that is not
+        finite (a ratio with nothing to divide by, a run that ended before a measure could be
+        taken) is written as null, which every JSON reader accepts."""
         content = self.summary()
         content.update(extra or {})
-        text = json.dumps(content, indent=2, default=_json_default)
+        text = json.dumps(strict_json(content), indent=2, default=_json_default, allow_nan=False)
         return atomic_write(path, lambda f: f.write(text + "\n"))
 
     def __repr__(self) -> str:

@@ -206,36 +206,6 @@ class PortEnergy:
         self._F, self._r = tuple(F), tuple(r)
         return self.E
 
-    def update_block(self, F, r):
-        """`update` on m samples at once ((m, n) numpy arrays of wrenches and poses): ``E_env``
-        after each, the same numbers (each step's work summed over the axes in order from 0,
-        then one running sum in order). Only the engine's block runs call it; an FMU never does
-        (and numpy is not among what an FMU carries)."""
-        import numpy as np
-
-        m = len(F)
-        if m == 0:
-            return np.empty(0)
-        if self._F is None:      # the first sample of a run does no work
-            Fs, rs, work = F, r, np.zeros(m)
-            into = work[1:]
-        else:
-            Fs, rs, work = np.vstack([self._F, F]), np.vstack([self._r, r]), np.empty(m)
-            into = work
-        w = Fs[:-1] if self.held else (Fs[:-1] + Fs[1:]) * 0.5
-        dr = rs[1:] - rs[:-1]
-        total = 0.0 + w[:, 0] * dr[:, 0]
-        for j in range(1, w.shape[1]):
-            total = total + w[:, j] * dr[:, j]
-        into[:] = total
-        steps = np.empty(m + 1)
-        steps[0] = self.E
-        steps[1:] = work
-        energy = np.add.accumulate(steps)[1:]
-        self.E = float(energy[-1])
-        self._F, self._r = tuple(float(x) for x in F[-1]), tuple(float(x) for x in r[-1])
-        return energy
-
     def get_state(self) -> tuple:
         return (self.E, self._F, self._r)
 

@@ -206,6 +206,7 @@ def cmd_stability(args) -> int:
     import json
 
     from ..files import atomic_write
+    from ..result import strict_json
     from .scenarios import find_scenario
     from .stability import scenario_linearization
     scenario = find_scenario(args.scenario)
@@ -217,9 +218,9 @@ def cmd_stability(args) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write(out / f"{scenario.name}.stability.json",
-                     lambda f: f.write(json.dumps(report, indent=1) + "\n"))
+                     lambda f: f.write(json.dumps(strict_json(report), indent=1) + "\n"))
     if args.json:
-        print(json.dumps(report, indent=1))
+        print(json.dumps(strict_json(report), indent=1))
     else:
         print(f"{scenario.name}, linearized at the rest state at the {args.at} "
               f"({lin.size} states, h = {lin.step:g} s): {lin.verdict}\n"

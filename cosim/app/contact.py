@@ -21,6 +21,7 @@ from typing import Any, Mapping
 
 from ...controllers.contact import compliance_rest_pose, wave_rest_state
 from ...controllers.contact_metrics import contact_metrics
+from ...controllers.running_sums import port_energy_block
 from ...controllers.task import inverse_kinematics
 from ...fmus.signals import TASK, TWIST, wrench_names
 from ...plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
@@ -94,7 +95,7 @@ def _port_energy(held: bool, source: str) -> DerivedSignal:
         ["E_env"], [f"{source}.{a}" for a in TASK] + [f"plant.{a}" for a in TASK],
         lambda v: (acc.update(v[:n], v[n:]),), acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
-        block=lambda columns: (acc.update_block(columns[:, :n], columns[:, n:]),))
+        block=lambda columns: (port_energy_block(acc, columns[:, :n], columns[:, n:]),))
 
 
 def wire_environment(wiring, make, p: Mapping[str, Any], comps: list) -> list:

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 from ...controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
+from ...controllers.running_sums import channel_energy_block
 from ...controllers.task import task_error
 from ...fmus.blocks import BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, fmu_parameter_values, resolve
 from ...fmus.signals import TASK
@@ -267,7 +268,7 @@ def _energy(dt: float, E0: float) -> DerivedSignal:
     return DerivedSignal.from_function(
         ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
-        block=lambda columns: (acc.update_block(columns[:, 0], columns[:, 1]),))
+        block=lambda columns: (channel_energy_block(acc, columns[:, 0], columns[:, 1]),))
 
 
 BACKENDS = ("fmu", "inprocess")

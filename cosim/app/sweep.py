@@ -31,6 +31,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from ..errors import ConfigurationError
 from ..files import atomic_write
+from ..result import strict_json
 from .executors import Calls, Dask, Serial, executor as make_executor, fmu_paths, local_fmu_dir
 from .grid import check_axes, grid_points, point_key
 from .maps import draw_sweep
@@ -189,7 +190,7 @@ def _write_all(path: Path, header: Sequence[str], rows: Iterable[Mapping[str, An
 
 
 def _write_summary(path: Path, summary: Mapping[str, Any]) -> None:
-    atomic_write(path, lambda f: json.dump(summary, f, indent=1))
+    atomic_write(path, lambda f: json.dump(strict_json(summary), f, indent=1, allow_nan=False))
 
 
 # -- sweep ------------------------------------------------------------------------------------

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ...controllers import LINK_PLACEMENTS as PLACEMENTS
 from ..files import atomic_write
+from ..result import strict_json
 from .options import parse_overrides
 
 __all__ = ["add_commands"]
@@ -106,9 +107,9 @@ def _cmd_critical_delay(args) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write(out / "critical_delay.json",
-                     lambda f: json.dump(report, f, indent=1, default=str))
+                     lambda f: json.dump(strict_json(report), f, indent=1, default=str))
     if args.json:
-        print(json.dumps(report, indent=1, default=str))
+        print(json.dumps(strict_json(report), indent=1, default=str))
     elif not args.quiet:
         print("\n".join(s.describe() for s in scans))
         if scans:

@@ -286,6 +286,23 @@ def test_csv_json_atomic_round_trip(tmp_path):
     assert content["columns"] == ["time", "c.y", "id.y"] and content["scenario"] == "unit"
 
 
+def test_json_is_strict_non_finite_numbers_are_null(tmp_path):
+    """A NaN or an infinity in the summary (a ratio with nothing to divide by) is written as
+    null, nested or not, so a strict JSON reader (one that refuses NaN) reads the file; finite
+    numbers keep their exact value."""
+    result = Execution(System([Counter("c")], step=H, stop=3 * H)).run()
+    path = result.to_json(tmp_path / "run.json", extra={
+        "ratio": float("nan"), "nested": {"a": [1.5, float("inf"), np.float64(-np.inf)]},
+        "exact": 0.1 + 0.2})
+
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+
+    content = json.loads(path.read_text(), parse_constant=refuse)
+    assert content["ratio"] is None and content["nested"] == {"a": [1.5, None, None]}
+    assert content["exact"] == 0.1 + 0.2
+
+
 def test_atomic_write_failure_keeps_old_file(tmp_path):
     """A writer failing half-way leaves the previous file intact and no temporary file."""
     target = tmp_path / "run.csv"
