@@ -1,5 +1,6 @@
 """A run in blocks of steps: the compiled loop (`cosim.compiled_loop`) takes up to `CHUNK`
-steps at a time, writing every sample into a row of an array, and the derived signals and the
+steps at a time, writing every sample into an array (a row of samples per signal, so that
+each signal's samples are contiguous), and the derived signals and the
 observers then see the block as arrays, with the same results as sample by sample.
 
 The block protocol
@@ -54,12 +55,14 @@ def block_capable(obj, scalar: str, block: str) -> bool:
 
 
 def _columns(slots: list[int]):
-    """``(block, n) -> block[:n, slots]``, a view when the slots are consecutive."""
+    """``(block, n) ->`` the (n, len(slots)) samples of those signals: ``block[slots, :n].T``
+    (the block holds a row per signal, so each signal's samples are contiguous), a view when
+    the slots are consecutive."""
     if slots and slots == list(range(slots[0], slots[0] + len(slots))):
         a, b = slots[0], slots[0] + len(slots)
-        return lambda block, n: block[:n, a:b]
+        return lambda block, n: block[a:b, :n].T
     index = np.asarray(slots, dtype=np.intp)
-    return lambda block, n: block[:n].take(index, axis=1)
+    return lambda block, n: block[index, :n].T
 
 
 class BlockRun:
@@ -85,7 +88,7 @@ class BlockRun:
         self._derived = [(d, _columns(slots), first, count)
                          for (d, slots), (first, count) in zip(derived, outputs)]
         self._observers = [(o, _columns(slots)) for o, slots in observers]
-        self._block = np.zeros((CHUNK, n_values), dtype=np.float64)
+        self._block = np.zeros((n_values, CHUNK), dtype=np.float64)   # a row per signal
         self.completed = 0
         self._checkpoint = None
 
@@ -106,15 +109,16 @@ class BlockRun:
             done, failure = self.loop.run(k0, min(CHUNK, stop - k0), block)
             times = start + np.arange(k0, k0 + done, dtype=np.float64) * h
             self._derive(done)
-            first = self._first_stop(k0, times, done)
+            seen = [columns(block, done) for _, columns in self._observers]   # gathered once
+            first = self._first_stop(k0, times, seen)
             if first is not None:
-                seen, reason = first[0] + 1, first[1]
-                if seen < done or failure is not None:
-                    self._back_to(k0 + seen, saved, seen)
-                self._observe(k0, times, seen)
-                self.completed = k0 + seen
+                n, reason = first[0] + 1, first[1]
+                if n < done or failure is not None:
+                    self._back_to(k0 + n, saved, n)
+                self._observe(k0, times, [rows[:n] for rows in seen], n)
+                self.completed = k0 + n
                 return reason
-            self._observe(k0, times, done)
+            self._observe(k0, times, seen, done)
             self.completed = k0 + done
             if failure is not None:
                 raise failure
@@ -127,26 +131,26 @@ class BlockRun:
             if len(out) != count:
                 raise ConfigurationError(f"{d!r} returned {len(out)} values for {count} names")
             for i, column in enumerate(out):
-                block[:n, first + i] = column
+                block[first + i, :n] = column
 
-    def _first_stop(self, k0: int, times, n: int) -> tuple[int, str] | None:
+    def _first_stop(self, k0: int, times, seen: list) -> tuple[int, str] | None:
         best = None
-        for observer, columns in self._observers:
-            said = observer.stop_in_block(k0, times, columns(self._block, n))
+        for (observer, _), rows in zip(self._observers, seen):
+            said = observer.stop_in_block(k0, times, rows)
             if said is not None and (best is None or said[0] < best[0]):
                 best = said
         return best
 
-    def _observe(self, k0: int, times, n: int) -> None:
-        for observer, columns in self._observers:
-            observer.observe_block(k0, times[:n], columns(self._block, n))
+    def _observe(self, k0: int, times, seen: list, n: int) -> None:
+        for (observer, _), rows in zip(self._observers, seen):
+            observer.observe_block(k0, times[:n], rows)
 
-    def _back_to(self, k: int, saved: list, seen: int) -> None:
+    def _back_to(self, k: int, saved: list, n: int) -> None:
         """The derived signals to sample k-1 (from their state at the block's start) and the
         algorithm to step k (from the checkpoint, replayed)."""
         for (d, *_), state in zip(self._derived, saved):
             d.set_state(state)
-        self._derive(seen)
+        self._derive(n)
         at, state = self._checkpoint
         self.algorithm.set_state(state)
         done, failure = self.loop.run(at, k - at)

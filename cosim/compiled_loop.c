@@ -8,7 +8,7 @@
  * unconnected inputs keep their start values), one fmi2SetReal, one fmi2DoStep, one fmi2GetReal,
  * the pushes into the unit's delay lines and the probes read after the step. Under Jacobi every
  * unit's inputs are set first, from the outputs after step k-1. After each step the probe sample
- * is copied into the next row of `rows` (if given). A call returning more than fmi2Warning stops
+ * is copied into the next column of `signals` (if given). A call returning more than fmi2Warning stops
  * the loop: `failure` names the step, unit, stage and status, and the state is what the Python
  * loop leaves (units before the failing one have stepped; a failed fmi2GetReal leaves the unit's
  * outputs as they were).
@@ -98,11 +98,12 @@ static int step_unit(const wc_unit *u, wc_line *lines, double t, double h, doubl
     return -1;
 }
 
-/* Steps k0 .. k0+n-1; returns how many completed. rows: n x row_stride doubles (or NULL), the
- * sample after step k0+i written to row i (its first n_probes entries). */
+/* Steps k0 .. k0+n-1; returns how many completed. signals (or NULL): one row of `stride`
+ * samples per signal, probe p of the sample after step k0+i written to signals[p*stride + i]
+ * (each signal's samples contiguous, as the observers read them). */
 long wc_advance(const wc_unit *units, int n_units, wc_line *lines, int jacobi, double start,
-                double h, long k0, long n, double *sample, int n_probes, double *rows,
-                long row_stride, wc_failure *failure) {
+                double h, long k0, long n, double *sample, int n_probes, double *signals,
+                long stride, wc_failure *failure) {
     failure->status = 0;
     for (long i = 0; i < n; i++) {
         long k = k0 + i;
@@ -129,7 +130,8 @@ long wc_advance(const wc_unit *units, int n_units, wc_line *lines, int jacobi, d
                 if (stage >= 0) goto failed;
             }
         }
-        if (rows) memcpy(rows + i * row_stride, sample, (size_t)n_probes * sizeof(double));
+        if (signals)            /* signal p of step k0+i at signals[p * stride + i] */
+            for (int p = 0; p < n_probes; p++) signals[p * stride + i] = sample[p];
         continue;
     failed:
         failure->step = k;

@@ -6,7 +6,7 @@
 fmi2SetReal / fmi2DoStep / fmi2GetReal, value references, input and output buffers, feeds,
 direct links, pushes and probes, and the delay lines. `CompiledLoop.run` takes the algorithm's
 state into the C buffers (last outputs, input vectors, delay lines, probe sample), steps k0 ..
-k0+n-1 in C writing each sample into a row of a block, and puts the state back: between two
+k0+n-1 in C writing each sample into a column of a block (a row per signal), and puts the state back: between two
 calls the algorithm's Python objects hold the whole state as always (so `get_state`,
 `state_vector` and the Python loop go on from there, bit for bit).
 
@@ -26,6 +26,8 @@ import subprocess
 import tempfile
 from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
 from pathlib import Path
+
+import numpy as np
 
 from .errors import ComponentError
 
@@ -206,9 +208,10 @@ class CompiledLoop:
         sample = self._algorithm.sample
         sample[:] = self._sample[:len(sample)]
 
-    def run(self, k0: int, n: int, rows=None) -> tuple[int, ComponentError | None]:
-        """Steps k0 .. k0+n-1; sample k0+i into row i of ``rows`` (a C-contiguous float64
-        array of at least n rows whose first columns are the probes; None: not kept).
+    def run(self, k0: int, n: int, signals=None) -> tuple[int, ComponentError | None]:
+        """Steps k0 .. k0+n-1; probe p of sample k0+i into ``signals[p, i]`` (a C-contiguous
+        float64 array, one row per signal of at least n samples, the probes first; None: not
+        kept).
 
         Returns
         -------
@@ -218,11 +221,15 @@ class CompiledLoop:
         """
         algorithm = self._algorithm
         self._take()
-        if rows is None:
+        if signals is None:
             address, stride = None, 0
         else:
-            assert rows.flags.c_contiguous and rows.dtype == "float64" and rows.shape[0] >= n
-            address, stride = rows.ctypes.data, rows.shape[1]
+            if not (signals.flags.c_contiguous and signals.dtype == np.float64
+                    and signals.shape[0] >= len(algorithm.sample) and signals.shape[1] >= n):
+                raise ValueError(f"compiled loop: signals must be a C-contiguous float64 array "
+                                 f"of at least ({len(algorithm.sample)}, {n}), not "
+                                 f"{signals.dtype} {signals.shape}")
+            address, stride = signals.ctypes.data, signals.shape[1]
         done = self._lib.wc_advance(self._units, len(self._buffers), self._lines, self._jacobi,
                                     algorithm.start, algorithm.step_size, k0, n, self._sample,
                                     len(algorithm.sample), address, stride, self._failure)
