@@ -93,10 +93,16 @@ def pair(label: str, scenario: str, values: dict) -> list[dict]:
     return rows
 
 
+#: The earlier congestion pair (`network-queue-V`, replaced by `network-unstable-queue-V`):
+#: the same network and run, Section V with M_v 1, K 3000, B 5, b 10.
+OLD_QUEUE = {"M_v": 1.0, "K": 3000.0, "B": 5.0, "b": 10.0}
+
+
 def stage_gravity():
     for g0 in (9.81, 0.0):
-        yield (f"queue-V g0={g0}", "network-queue-V-pc-off", {"g0": g0})
-        yield (f"queue-V g0={g0} stop=12", "network-queue-V-pc-off", {"g0": g0, "stop": 12.0})
+        yield (f"queue-V g0={g0}", "network-unstable-queue-V-pc-off", {**OLD_QUEUE, "g0": g0})
+        yield (f"queue-V g0={g0} stop=12", "network-unstable-queue-V-pc-off",
+               {**OLD_QUEUE, "g0": g0, "stop": 12.0})
 
 
 def stage_designs():
