@@ -64,6 +64,34 @@ def _route_log(env, instance_name, status, category, message) -> None:
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
 
 
+class FMU2SlaveTable(FMU2Slave):
+    """fmpy's FMU2Slave with the signatures of its FMI functions read once per process.
+
+    fmpy reads them with `inspect` at every instantiation (about 3 ms an FMU: a quarter of a
+    sweep point's time); they are facts about fmpy's class, the same for every instance, so the
+    first instance's table (name, argument names and types, result type of each function) is
+    kept and later instances only look their functions up in their own library. Should fmpy's
+    internals not be the expected ones, fmpy's own loading runs. (The name starts with FMU2:
+    fmpy tells the FMI version of its functions from the class name.)
+    """
+
+    _table: tuple | None = None
+
+    def _loadFunctions(self) -> None:
+        table = FMU2SlaveTable._table
+        if table is None or not isinstance(getattr(self, "_functions", None), dict):
+            super()._loadFunctions()
+            functions = getattr(self, "_functions", None)
+            if isinstance(functions, dict) and functions:
+                FMU2SlaveTable._table = tuple((name, tuple(f.argnames), tuple(f.argtypes), f.restype)
+                                      for name, f in functions.items())
+            return
+        for name, argnames, argtypes, restype in table:
+            c_fun = getattr(self.dll, name)
+            c_fun.argnames, c_fun.argtypes, c_fun.restype = list(argnames), list(argtypes), restype
+            self._functions[name] = c_fun
+
+
 class FmuError(CosimError, RuntimeError):
     """An FMI call failed; the message ends with the FMU's recent log messages."""
 
@@ -184,7 +212,7 @@ class FmuComponent(Component):
             self._unzipdir = str(safe_extract(self.path, tempfile.mkdtemp(prefix="wavecosim_fmu_"),
                                               f"component {self.name!r}: FMU"))
             stage = "load"
-            self._fmu = FMU2Slave(
+            self._fmu = FMU2SlaveTable(
                 guid=md.guid, unzipDirectory=self._unzipdir,
                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
             stage = "fmi2Instantiate"

@@ -20,6 +20,7 @@ sampled blocks, refused otherwise), state get/set and serialization of the whole
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -245,9 +246,18 @@ def structure_dir(n_links: int = 3, c2_joints: Sequence[int] = (1,), root=DEFAUL
 
 
 def read_config(path: str | Path) -> dict:
-    """The build configuration stored in an FMU."""
+    """The build configuration stored in an FMU (read once per file version and process:
+    every run checks its FMUs' configurations; a fresh dict each call)."""
+    stat = os.stat(path)
+    return json.loads(_config_text(str(Path(path).resolve()),
+                                   (stat.st_ino, stat.st_size, stat.st_mtime_ns)))
+
+
+@functools.lru_cache(maxsize=64)
+def _config_text(path: str, version: tuple) -> bytes:
+    """The configuration's JSON in the FMU at ``path`` (``version`` only keys the cache)."""
     with zipfile.ZipFile(path) as z:
-        return json.loads(z.read(f"resources/{BUILD_CONFIG}"))
+        return z.read(f"resources/{BUILD_CONFIG}")
 
 
 def ensure_fmus(out: str | Path | None = None, *, n_links: int = 3,

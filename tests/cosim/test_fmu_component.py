@@ -212,3 +212,33 @@ def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
             fmu.state_vector()
     finally:
         fmu.terminate()
+
+
+def test_fmi_functions_are_declared_as_fmpy_declares_them(fmu_dir, tmp_path):
+    """The component's loader keeps fmpy's table of FMI functions after the first instance
+    (fmpy reads the signatures with inspect at every instantiation): a later instance gets the
+    same functions (every fmi2 name fmpy loads) with the same argument names, argument types
+    and result types as fmpy's own FMU2Slave gives the same FMU; both instantiate."""
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    from wavecosim.cosim.fmu import FMU2SlaveTable
+    path = str(fmu_dir / "c2.fmu")
+    md = fmpy.read_model_description(path)
+    folder = fmpy.extract(path, str(tmp_path / "c2"))
+    kw = dict(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier)
+    slaves = [FMU2Slave(**kw), FMU2SlaveTable(**kw), FMU2SlaveTable(**kw)]
+    assert FMU2SlaveTable._table is not None
+
+    def table(slave):
+        return {name: (list(f.argnames), list(f.argtypes), f.restype)
+                for name, f in slave._functions.items()}
+
+    ours = table(slaves[2])
+    theirs = table(slaves[0])
+    assert {n: v for n, v in ours.items() if theirs.get(n) != v} == {}
+    assert ours == theirs and len(ours) >= 30 and "fmi2DoStep" in ours
+    for slave in slaves:
+        slave.instantiate()
+        slave.freeInstance()
+        slave.freeLibrary()
