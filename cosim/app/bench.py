@@ -278,6 +278,9 @@ def _targets(table, long) -> list[dict]:
     native = table["ours-compiled"]["median_s"]
     add("ours with compiled FMUs at least 20x faster than with the Python FMUs", ours / native,
         20.0, "higher")
+    add("the same, the step loops alone (set-up and tear-down, the same for both, left out)",
+        table["ours-fmu"]["steps_median_s"] / table["ours-compiled"]["steps_median_s"], 20.0,
+        "higher")
     add("ours-compiled at least 3x faster than libcosim on the compiled FMUs",
         table["libcosim-compiled"]["median_s"] / native, 3.0, "higher")
     add("ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",

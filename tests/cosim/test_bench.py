@@ -29,6 +29,6 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
     for row in report["engines"].values():
         assert row["median_s"] > 0 and row["peak_rss_mb"] > 10
     saved = json.loads(out.read_text())
-    assert saved["steps"] == 500 and len(saved["targets"]) == 9
+    assert saved["steps"] == 500 and len(saved["targets"]) == 10
     text = format_report(report)
     assert all(engine in text for engine in ENGINES)

@@ -214,16 +214,18 @@ def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
         fmu.terminate()
 
 
-def test_fmi_functions_are_declared_as_fmpy_declares_them(fmu_dir, tmp_path):
+def test_fmi_functions_are_declared_as_fmpy_declares_them(tmp_path):
     """The component's loader keeps fmpy's table of FMI functions after the first instance
     (fmpy reads the signatures with inspect at every instantiation): a later instance gets the
     same functions (every fmi2 name fmpy loads) with the same argument names, argument types
-    and result types as fmpy's own FMU2Slave gives the same FMU; both instantiate."""
+    and result types as fmpy's own FMU2Slave gives the same FMU (the compiled C#2: no Python
+    inside to share the process's); all instantiate."""
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
     from wavecosim.cosim.fmu import FMU2SlaveTable
-    path = str(fmu_dir / "c2.fmu")
+    from wavecosim.fmus.build import ensure_fmus
+    path = str(ensure_fmus()["c2"])
     md = fmpy.read_model_description(path)
     folder = fmpy.extract(path, str(tmp_path / "c2"))
     kw = dict(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier)
@@ -238,7 +240,8 @@ def test_fmi_functions_are_declared_as_fmpy_declares_them(fmu_dir, tmp_path):
     theirs = table(slaves[0])
     assert {n: v for n, v in ours.items() if theirs.get(n) != v} == {}
     assert ours == theirs and len(ours) >= 30 and "fmi2DoStep" in ours
-    for slave in slaves:
+    for slave in slaves:      # one library (one folder) under the three: freed once, at the end
         slave.instantiate()
+    for slave in slaves:
         slave.freeInstance()
-        slave.freeLibrary()
+    slaves[0].freeLibrary()
