@@ -63,7 +63,10 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     engine = {"ours-compiled": "ours-fmu"}.get(engine, engine.removesuffix("-compiled"))
     loop_s, loop = math.nan, ""
     if engine in ("ours-fmu", "ours-inprocess"):
-        import fmpy.fmi2  # noqa: F401  (imported before the clock, as the other engines are)
+        # imported before the clock, as the other engines' are (fmpy.ssp's imports lxml too)
+        import fmpy.fmi2  # noqa: F401
+        import fmpy.model_description  # noqa: F401
+        import lxml.etree  # noqa: F401
 
         from ...fmus import build as _fmus_build  # noqa: F401
         from .. import fmu as _fmu  # noqa: F401
