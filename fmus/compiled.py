@@ -55,12 +55,35 @@ CFLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11", "-fPIC",
 _KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c", "text": "t"}
 
 
+#: The cross compiler of the win64 binary (MinGW-w64; Debian: gcc-mingw-w64-x86-64), and what
+#: differs from the linux64 flags: no -fPIC or visibility (a DLL exports what is marked
+#: __declspec(dllexport), see fmi2_types.h), MinGW's own C99 printf (the Microsoft runtime's has
+#: no %zu and writes exponents with three digits: the logged messages and the JSON state must
+#: read as on linux64), libgcc linked in (a user's Windows has no libgcc DLL).
+WIN64_CC = "x86_64-w64-mingw32-gcc"
+WIN64_CFLAGS = [f for f in CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")] + [
+    "-D__USE_MINGW_ANSI_STDIO=1"]
+WIN64_LDFLAGS = ["-static-libgcc", "-s"]
+
+
 def _compiler():
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if not cc:
         raise BuildError("no C compiler found (gcc, cc or $CC): the compiled FMUs are built "
                          "from C sources; install gcc, or build another flavour (--shell)")
     return cc
+
+
+def platforms() -> dict[str, tuple[str, list[str], list[str], str]]:
+    """The platforms the compiled FMUs get a binary for: (compiler, compile flags, link flags,
+    binary suffix) by FMI platform name. linux64 always; win64 when the MinGW-w64 cross
+    compiler is installed (``$WAVECOSIM_WIN64_CC`` names another; set it empty to leave win64
+    out)."""
+    out = {"linux64": (_compiler(), CFLAGS, [], ".so")}
+    cross = os.environ.get("WAVECOSIM_WIN64_CC", WIN64_CC)
+    if cross and shutil.which(cross):
+        out["win64"] = (cross, WIN64_CFLAGS, WIN64_LDFLAGS, ".dll")
+    return out
 
 
 def _run(cmd: list[str], what: str) -> None:
@@ -73,22 +96,25 @@ def _run(cmd: list[str], what: str) -> None:
                          f"{done.stderr.strip()}")
 
 
-def compile_objects(dest: Path, kinds: Sequence[str]) -> list[Path]:
-    """Compile every C file of fmus/native/model (the shell, the blocks, the ports) once into
-    ``dest``; BuildError if a kind has no compiled block yet."""
+def compile_objects(dest: Path, kinds: Sequence[str]) -> dict[str, list[Path]]:
+    """Compile every C file of fmus/native/model (the shell, the blocks, the ports) once per
+    platform (`platforms`) into ``dest/<platform>``; BuildError if a kind has no compiled block
+    yet."""
     missing = [k for k in kinds if not (MODEL_DIR / BLOCK_SOURCES[k]).is_file()]
     if missing:
         raise BuildError("no compiled block for " + ", ".join(missing) + " (expected "
                          + ", ".join(f"fmus/native/model/{BLOCK_SOURCES[k]}" for k in missing)
                          + "): build that kind with another flavour (--shell)")
-    cc = _compiler()
-    dest.mkdir(parents=True, exist_ok=True)
-    objects = []
-    for source in sorted(MODEL_DIR.glob("*.c")):
-        obj = dest / (source.stem + ".o")
-        _run([cc, *CFLAGS, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-c", str(source), "-o", str(obj)],
-             f"fmus/native/model/{source.name}")
-        objects.append(obj)
+    objects: dict[str, list[Path]] = {}
+    for platform, (cc, flags, _, _) in platforms().items():
+        folder = dest / platform
+        folder.mkdir(parents=True, exist_ok=True)
+        objects[platform] = []
+        for source in sorted(MODEL_DIR.glob("*.c")):
+            obj = folder / (source.stem + ".o")
+            _run([cc, *flags, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-c", str(source), "-o",
+                  str(obj)], f"fmus/native/model/{source.name} for {platform}")
+            objects[platform].append(obj)
     return objects
 
 
@@ -186,27 +212,34 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
     return "\n".join(lines)
 
 
-def _link(dest: Path, tables: Path, objects: Sequence[Path], what: str) -> None:
-    cc = _compiler()
-    _run([cc, "-shared", *CFLAGS, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-Wl,--no-undefined",
-          "-Wl,--gc-sections", "-o", str(dest), str(tables), *map(str, objects), "-lm"], what)
+def _link(platform: str, dest: Path, tables: Path, objects: Sequence[Path], what: str) -> None:
+    cc, flags, ldflags, _ = platforms()[platform]
+    _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-Wl,--no-undefined",
+          "-Wl,--gc-sections", *ldflags, "-o", str(dest), str(tables), *map(str, objects), "-lm"],
+         f"{what} for {platform}")
 
 
 def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
-                     objects: Sequence[Path], config: dict) -> None:
-    """Turn the pythonfmu-built ``fmu`` into a compiled one: the linux64 library of its block
-    as its only binary, its resources reduced to the build configuration."""
+                     objects: dict[str, Sequence[Path]], config: dict) -> None:
+    """Turn the pythonfmu-built ``fmu`` into a compiled one: the library of its block for each
+    platform of ``objects`` (linux64, and win64 when cross-compiled) as its only binaries, its
+    resources reduced to the build configuration."""
     with zipfile.ZipFile(fmu) as z:
         entries = [(info, z.read(info)) for info in z.infolist()]
     md_text = next(data for info, data in entries if info.filename == "modelDescription.xml")
     tables = build_dir / f"{class_name}_tables.c"
     tables.write_text(tables_source(md_text, kind, config, class_name))
-    so = build_dir / f"{class_name}.so"
-    _link(so, tables, objects, f"the compiled FMU {class_name}")
+    binaries = {}
+    for platform, objs in objects.items():
+        suffix = platforms()[platform][3]
+        binaries[platform] = build_dir / platform / f"{class_name}{suffix}"
+        binaries[platform].parent.mkdir(parents=True, exist_ok=True)
+        _link(platform, binaries[platform], tables, objs, f"the compiled FMU {class_name}")
     keep = {"modelDescription.xml", f"resources/{BUILD_CONFIG}"}
     with atomic_path(fmu, suffix=".fmu") as rebuilt, \
             zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
         for info, data in entries:
             if info.filename in keep:
                 z.writestr(info, data)
-        z.write(so, f"binaries/linux64/{class_name}.so")
+        for platform, binary in binaries.items():
+            z.write(binary, f"binaries/{platform}/{binary.name}")

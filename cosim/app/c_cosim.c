@@ -26,8 +26,8 @@
  * beside it)
  */
 
-#include <dlfcn.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,6 +35,40 @@
 
 #include "fmi2_types.h"
 #include "host_log.h"
+
+/* The platform's library loading and clock: POSIX, or Windows (the win64 binaries, tested
+ * under Wine: tests/native/test_win64.py). */
+#if defined(_WIN32)
+#include <windows.h>
+#define PLATFORM "win64"
+#define LIBRARY_SUFFIX ".dll"
+static void *dlopen(const char *path, int flags) { (void)flags; return (void *)LoadLibraryA(path); }
+static void *dlsym(void *lib, const char *name) {
+    return (void *)(uintptr_t)GetProcAddress((HMODULE)lib, name);
+}
+static const char *dlerror(void) {
+    static char text[64];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#define RTLD_NOW 0
+#define RTLD_LOCAL 0
+static double seconds_now(void) {
+    LARGE_INTEGER count, rate;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&rate);
+    return (double)count.QuadPart / (double)rate.QuadPart;
+}
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define LIBRARY_SUFFIX ".so"
+static double seconds_now(void) {
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+}
+#endif
 
 /* the wall time of the step loop alone (the benchmark's floor reads it when it loads this file
  * as a library) */
@@ -132,7 +166,7 @@ static size_t slot(fmi2ValueReference *vrs, size_t *n, fmi2ValueReference vr) {
 
 static void load(Fmu *f) {
     char path[2200], resources[1200];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", f->dir, f->id);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" LIBRARY_SUFFIX, f->dir, f->id);
     snprintf(resources, sizeof resources, "file://%s/resources", f->dir);
     f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!f->lib) {
@@ -256,8 +290,7 @@ int main(int argc, char **argv) {
     for (int i = 0; i < n_links; i++)
         for (int j = 0; j < links[i].size; j++)
             links[i].ring[j] = fmus[links[i].src].out[links[i].out_index];
-    struct timespec loop_start, loop_end;
-    clock_gettime(CLOCK_MONOTONIC, &loop_start);
+    double loop_start = seconds_now();
     for (long k = 0; k < steps; k++) {
         double t = (double)k * h;
         for (int i = 0; i < n_fmus; i++) {
@@ -277,9 +310,7 @@ int main(int argc, char **argv) {
             printf(p ? " %.17g" : "%.17g", fmus[print_fmu[p]].out[print_index[p]]);
         putchar('\n');
     }
-    clock_gettime(CLOCK_MONOTONIC, &loop_end);
-    c_cosim_loop_seconds = (double)(loop_end.tv_sec - loop_start.tv_sec)
-                           + 1e-9 * (double)(loop_end.tv_nsec - loop_start.tv_nsec);
+    c_cosim_loop_seconds = seconds_now() - loop_start;
     for (int i = 0; i < n_fmus; i++) {
         check(&fmus[i], "fmi2Terminate", fmus[i].terminate(fmus[i].c));
         fmus[i].free_instance(fmus[i].c);

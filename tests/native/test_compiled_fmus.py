@@ -14,6 +14,7 @@ from fmpy.validation import validate_fmu
 from wavecosim.cosim.fmu import FmuComponent, FmuError
 from wavecosim.fmus.blocks import BLOCKS, fmu_parameter_values, resolve
 from wavecosim.fmus.build import FMUS, read_config, source_hash
+from wavecosim.fmus.compiled import platforms
 
 KINDS = [spec.kind for spec in FMUS]
 DT = 1e-4
@@ -75,15 +76,17 @@ def test_every_compiled_fmu_passes_fmpy_validation(compiled_dir, kind):
 @pytest.mark.parametrize("kind", KINDS)
 def test_the_archive_carries_no_python_and_the_description_says_so(compiled_dir, fmu_dir, kind,
                                                                   tmp_path):
-    """One linux64 binary with no Python in it (no Py symbol, no libpython needed), resources
-    with only the build configuration (flavour "compiled"); the model description's variables
-    (names, types, causalities, starts, units) and capability flags are those of the Python
-    flavour, its description says what runs it."""
+    """One linux64 binary with no Python in it (no Py symbol, no libpython needed), and a win64
+    DLL exactly when the MinGW-w64 cross compiler was there to build it (tests/native/
+    test_win64.py checks it), resources with only the build configuration (flavour
+    "compiled"); the model description's variables (names, types, causalities, starts, units)
+    and capability flags are those of the Python flavour, its description says what runs it."""
     path = path_of(compiled_dir, kind)
     ident = next(s.class_name for s in FMUS if s.kind == kind)
+    win64 = [f"binaries/win64/{ident}.dll"] if "win64" in platforms() else []
     with zipfile.ZipFile(path) as z:
         assert sorted(z.namelist()) == sorted(["modelDescription.xml", f"binaries/linux64/{ident}.so",
-                                               "resources/wavecosim_build.json"])
+                                               "resources/wavecosim_build.json", *win64])
         so = tmp_path / f"{ident}.so"   # never over a library another test has loaded
         so.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
     dynamic = subprocess.run(["readelf", "-d", "--dyn-syms", str(so)], capture_output=True,
