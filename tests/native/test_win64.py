@@ -30,8 +30,8 @@ def _require(tool: str) -> str:
     if path is None:
         if os.environ.get("CI"):
             pytest.fail(f"{tool} is not installed; CI needs it (.ci/run: apt-get install "
-                        f"gcc-mingw-w64-x86-64 wine64)")
-        pytest.skip(f"{tool} is not installed (apt-get install gcc-mingw-w64-x86-64 wine64)")
+                        f"gcc-mingw-w64-x86-64 wine wine64)")
+        pytest.skip(f"{tool} is not installed (apt-get install gcc-mingw-w64-x86-64 wine wine64)")
     return path
 
 
