@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import ConfigurationError
 
-__all__ = ["BlockRun", "block_capable", "CHUNK", "REWIND"]
+__all__ = ["BlockRun", "block_capable", "refusal", "CHUNK", "REWIND"]
 
 #: Steps per block (one call into C, then the observers on the block).
 CHUNK = 4096
@@ -52,6 +52,29 @@ def block_capable(obj, scalar: str, block: str) -> bool:
     has = next((c for c in mro if block in vars(c)), None)
     return (owner is not None and has is not None and issubclass(has, owner)
             and vars(has)[block] is not None)
+
+
+def refusal(derived, observers, components) -> str | None:
+    """Why a run cannot go in blocks (None if it can): a derived signal without
+    ``compute_block`` or whose state cannot be saved (a stop inside a block restores it), an
+    observer without ``observe_block`` and ``stop_in_block``, a component whose state cannot
+    be got, set and serialized (a stop inside a block rewinds to a checkpoint)."""
+    for d in derived:
+        if not block_capable(d, "compute", "compute_block"):
+            return f"derived signal {d!r} has no compute_block"
+        try:
+            d.get_state()
+        except Exception as exc:
+            return f"derived signal {d!r} cannot save its state ({exc})"
+    for o in observers:
+        if not (block_capable(o, "observe", "observe_block")
+                and block_capable(o, "observe", "stop_in_block")):
+            return f"observer {type(o).__name__} has no observe_block and stop_in_block"
+    for c in components:
+        if not (getattr(c, "can_get_set_state", False)
+                and getattr(c, "can_serialize_state", False)):
+            return f"component {c.name!r} cannot get, set and serialize its state"
+    return None
 
 
 def _columns(slots: list[int]):

@@ -41,7 +41,7 @@ import warnings
 from collections.abc import Sequence
 
 from .algorithm import FixedStepAlgorithm
-from .blocks import BlockRun, block_capable
+from .blocks import BlockRun, refusal
 from .compiled_loop import CompiledLoop
 from .connection import Connection
 from .errors import ComponentError, ConfigurationError, StateError
@@ -231,7 +231,8 @@ class Execution:
             reason = "the Python loop was asked for"
         else:
             loop = CompiledLoop.plan(self._algorithm)
-            reason = loop if isinstance(loop, str) else self._block_refusal()
+            reason = loop if isinstance(loop, str) else refusal(self.derived, self.observers,
+                                                             self._components)
             if reason is None:
                 signals = self._signals
                 self._blocks = BlockRun(
@@ -243,26 +244,6 @@ class Execution:
                                      f"{reason}")
         self.loop_used = "python" if self._blocks is None else "compiled"
         self.loop_reason = reason or ""
-
-    def _block_refusal(self) -> str | None:
-        """Why the derived signals, observers or components cannot run in blocks (or None)."""
-        for d in self.derived:
-            if not block_capable(d, "compute", "compute_block"):
-                return f"derived signal {d!r} has no compute_block"
-            try:
-                d.get_state()
-            except Exception as exc:         # a stop inside a block restores it
-                return f"derived signal {d!r} cannot save its state ({exc})"
-        for o in self.observers:
-            if not (block_capable(o, "observe", "observe_block")
-                    and block_capable(o, "observe", "stop_in_block")):
-                return f"observer {type(o).__name__} has no observe_block and stop_in_block"
-        for c in self._components:
-            # a stop inside a block rewinds to a checkpoint (fmi2 state, serialized)
-            if not (getattr(c, "can_get_set_state", False)
-                    and getattr(c, "can_serialize_state", False)):
-                return f"component {c.name!r} cannot get, set and serialize its state"
-        return None
 
     def _take_interrupt(self) -> None:
         if self._interrupt:       # requested between two steps, never inside an FMU call
