@@ -53,12 +53,16 @@ def check_archive(path: str | Path, what: str = "archive") -> list[str]:
     return [i.filename for i in infos]
 
 
-def safe_extract(path: str | Path, target: str | Path, what: str = "archive") -> Path:
-    """Extract a checked archive into ``target`` (which must exist); nothing lands outside."""
+def safe_extract(path: str | Path, target: str | Path, what: str = "archive",
+                 skip=None) -> Path:
+    """Extract a checked archive into ``target`` (which must exist); nothing lands outside.
+    ``skip(name)`` true leaves that member out (an FMU's binaries for other platforms)."""
     check_archive(path, what)
     target = Path(target).resolve()
     with zipfile.ZipFile(path) as z:
         for info in z.infolist():
+            if skip is not None and skip(info.filename):
+                continue
             dest = (target / info.filename).resolve()
             if target != dest and target not in dest.parents:   # belt and braces
                 raise ArchiveError(f"{what} {str(path)!r} refused: member {info.filename!r} "

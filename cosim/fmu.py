@@ -64,6 +64,14 @@ def _route_log(env, instance_name, status, category, message) -> None:
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
 
 
+def _other_platform(name: str) -> bool:
+    """A member of an FMU that this process never loads: a binary for another platform (an
+    FMU carries one folder per platform; unpacking them all doubled the set-up of a compiled
+    FMU with its win64 DLL)."""
+    parts = name.split("/")
+    return len(parts) > 2 and parts[0] == "binaries" and parts[1] != fmpy.platform
+
+
 class FMU2SlaveTable(FMU2Slave):
     """fmpy's FMU2Slave with the signatures of its FMI functions read once per process.
 
@@ -210,7 +218,8 @@ class FmuComponent(Component):
         stage = "extract"
         try:
             self._unzipdir = str(safe_extract(self.path, tempfile.mkdtemp(prefix="wavecosim_fmu_"),
-                                              f"component {self.name!r}: FMU"))
+                                              f"component {self.name!r}: FMU",
+                                              skip=_other_platform))
             stage = "load"
             self._fmu = FMU2SlaveTable(
                 guid=md.guid, unzipDirectory=self._unzipdir,

@@ -245,3 +245,33 @@ def test_fmi_functions_are_declared_as_fmpy_declares_them(tmp_path):
     for slave in slaves:
         slave.freeInstance()
     slaves[0].freeLibrary()
+
+
+def test_only_this_platforms_binaries_are_unpacked(tmp_path, monkeypatch):
+    """An FMU with binaries for linux64 and win64 (the compiled flavour with MinGW-w64, or
+    pythonfmu's): the folder the component unpacks during a run holds binaries/linux64 and
+    not binaries/win64 (never loaded here), and the run works."""
+    import tempfile
+    import zipfile
+
+    from wavecosim.fmus.build import ensure_fmus
+    source = ensure_fmus()["c2"]
+    fmu = tmp_path / "c2.fmu"
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(fmu, "w") as out:
+        for info in src.infolist():
+            out.writestr(info, src.read(info))
+        if not any(n.startswith("binaries/win64/") for n in src.namelist()):
+            out.writestr("binaries/win64/WavecosimC2.dll", b"MZ not loaded here")
+    folder = tmp_path / "unpacked"
+    folder.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(folder))
+    component = FmuComponent("c2", fmu)
+    component.setup(0.0, 1e-4)
+    try:
+        (unpacked,) = folder.iterdir()
+        assert sorted(p.name for p in (unpacked / "binaries").iterdir()) == ["linux64"]
+        component.exit_initialization()
+        component.do_step(0.0, 1e-4)
+        assert len(component.get_outputs()) == len(component.outputs)
+    finally:
+        component.terminate()
