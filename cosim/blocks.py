@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled_loop import CompiledLoop
 from .errors import ConfigurationError
 
 __all__ = ["BlockRun", "block_capable", "refusal", "CHUNK", "REWIND"]
@@ -105,6 +106,19 @@ class BlockRun:
     n_values : int
         Width of the signal vector.
     """
+
+    @classmethod
+    def plan(cls, algorithm, derived, observers, signals, components) -> "BlockRun | str":
+        """The block run of a set-up algorithm with its compiled loop, or a str saying why
+        there is none (`CompiledLoop.plan`'s reason, or `refusal`'s); ``signals`` is the
+        execution's `SignalPlan`."""
+        loop = CompiledLoop.plan(algorithm)
+        reason = loop if isinstance(loop, str) else refusal(derived, observers, components)
+        if reason is not None:
+            return reason
+        return cls(algorithm, loop, list(zip(derived, signals.derived_slots)),
+                   list(zip(observers, signals.observer_slots)),
+                   [(first, count) for _, _, first, count in signals.derived], signals.size)
 
     def __init__(self, algorithm, loop, derived, observers, outputs, n_values):
         self.algorithm, self.loop = algorithm, loop

@@ -41,8 +41,7 @@ import warnings
 from collections.abc import Sequence
 
 from .algorithm import FixedStepAlgorithm
-from .blocks import BlockRun, refusal
-from .compiled_loop import CompiledLoop
+from .blocks import BlockRun
 from .connection import Connection
 from .errors import ComponentError, ConfigurationError, StateError
 from .observers import Recorder, RunInfo
@@ -225,20 +224,16 @@ class Execution:
         """The compiled loop in blocks (`cosim.blocks`) when ``loop`` allows it and everything
         takes part, else the Python loop (``loop="compiled"``: a ConfigurationError saying
         what does not take part)."""
-        self._blocks = None
-        reason = loop = None
+        self._blocks = reason = None
         if self.loop == "python":
             reason = "the Python loop was asked for"
         else:
-            loop = CompiledLoop.plan(self._algorithm)
-            reason = loop if isinstance(loop, str) else refusal(self.derived, self.observers,
-                                                             self._components)
-            if reason is None:
-                signals = self._signals
-                self._blocks = BlockRun(
-                    self._algorithm, loop, list(zip(self.derived, signals.derived_slots)),
-                    list(zip(self.observers, signals.observer_slots)),
-                    [(first, count) for _, _, first, count in signals.derived], signals.size)
+            run = BlockRun.plan(self._algorithm, self.derived, self.observers, self._signals,
+                                self._components)
+            if isinstance(run, str):
+                reason = run
+            else:
+                self._blocks = run
         if reason is not None and self.loop == "compiled":
             raise ConfigurationError(f"execution: the compiled loop cannot run this system: "
                                      f"{reason}")
