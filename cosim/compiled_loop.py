@@ -75,7 +75,11 @@ def library():
     there is none (no compiler, the compiler failed)."""
     if _library:
         return _library[0]
-    source = SOURCE.read_bytes()
+    try:
+        source = SOURCE.read_bytes()
+    except OSError as exc:           # an install without the package data
+        _library.append(f"the compiled loop's source {SOURCE} cannot be read: {exc}")
+        return _library[0]
     digest = hashlib.sha256(source + " ".join(CFLAGS).encode()).hexdigest()[:16]
     path = _cache_dir() / f"compiled_loop-{digest}.so"
     if not path.exists():
