@@ -6,13 +6,12 @@ the functions that draw (through `cosim.app.report`).
 
 from __future__ import annotations
 
-import html
 import textwrap
 from pathlib import Path
 from typing import Mapping
 
 from ..result import Result
-from .report import _error_axes, _fmt, _img, _pyplot, _save, time_axes, verdict_cell
+from .report import _error_axes, _fmt, _pyplot, _save, runs_table, time_axes
 
 __all__ = ["is_contact_run", "draw_contact_run", "contact_section", "CONTACT_COLUMNS"]
 
@@ -63,19 +62,14 @@ def _cell(c: Mapping, key: str, unit: str, scale: float) -> str:
 def contact_section(out: Path, metrics: Mapping[str, dict]) -> str:
     """The report's section on contact: the table of every run with contact metrics and the
     figures ``out/<name>.png`` that exist. Empty when no run had an environment."""
-    esc = html.escape
-    runs = {name: m for name, m in metrics.items() if m and m.get("contact")}
-    if not runs:
+    def cell(facts, i):
+        key, _, unit, scale = CONTACT_COLUMNS[i]
+        return _cell(facts, key, unit, scale)
+
+    body = runs_table(out, metrics, "contact", [label for _, label, _, _ in CONTACT_COLUMNS],
+                      cell, "contact")
+    if body is None:
         return ""
-    header = "".join(f"<th>{esc(label)}</th>" for _, label, _, _ in CONTACT_COLUMNS)
-    rows = "".join(
-        f"<tr><td>{esc(name)}</td><td>{esc(verdict_cell(m))}</td>"
-        + "".join(f"<td>{esc(_cell(m['contact'], key, unit, scale))}</td>"
-                  for key, _, unit, scale in CONTACT_COLUMNS) + "</tr>"
-        for name, m in runs.items())
-    figures = "".join(f'<figure class="contact">{_img(Path(out) / f"{name}.png")}'
-                      f"<figcaption>{esc(name)}</figcaption></figure>"
-                      for name in runs if (Path(out) / f"{name}.png").is_file())
     return f"""<h2>Contact with the world: walls</h2>
 <p>The tip pushed against a wall (normal -x, 2 cm inside the target; SPEC section 8). Steady
 values are means over the final verdict window; the equilibrium is computed independently of
@@ -83,7 +77,4 @@ the run (law (3): K_d (r_d - r) + F_ext = 0; the wave designs: C#1's torques at 
 series spring q_v - q2 = K_c^-1 tau_v2 of (21) and the plant's statics). "-held": the wall is a
 component whose wrench the plant holds over each step; the last column is the energy the
 coupling made (zero for an exact lossless wall).</p>
-<table><tr><th>scenario</th><th>verdict</th>{header}</tr>{rows}</table>
-<style>figure.contact {{ margin: 1em 0; }} figure.contact img {{ width: 100%; }}</style>
-<div class="contact-figures">{figures}</div>
-"""
+{body}"""

@@ -6,13 +6,12 @@ draw (through `cosim.app.report`).
 
 from __future__ import annotations
 
-import html
 import textwrap
 from pathlib import Path
 from typing import Mapping
 
 from ..result import Result
-from .report import _error_axes, _fmt, _img, _pyplot, _save, time_axes, verdict_cell
+from .report import _error_axes, _fmt, _pyplot, _save, runs_table, time_axes
 
 __all__ = ["is_network_run", "draw_network_run", "network_section", "network_facts"]
 
@@ -78,19 +77,14 @@ NETWORK_COLUMNS = (("final_e_y", "final e_true.y", "m"), ("E_channel_min", "min 
 def network_section(out: Path, metrics: Mapping[str, dict]) -> str:
     """The report's section on networks: the table of every run with network facts and the
     figures ``out/<name>.png`` that exist. Empty when no run had a network."""
-    esc = html.escape
-    runs = {name: m for name, m in metrics.items() if m and m.get("network")}
-    if not runs:
+    def cell(facts, i):
+        key, _, unit = NETWORK_COLUMNS[i]
+        return _fmt(facts.get(key), unit)
+
+    body = runs_table(out, metrics, "network", [label for _, label, _ in NETWORK_COLUMNS],
+                      cell, "network")
+    if body is None:
         return ""
-    header = "".join(f"<th>{esc(label)}</th>" for _, label, _ in NETWORK_COLUMNS)
-    rows = "".join(
-        f"<tr><td>{esc(name)}</td><td>{esc(verdict_cell(m))}</td>"
-        + "".join(f"<td>{esc(_fmt(m['network'].get(key), unit))}</td>"
-                  for key, _, unit in NETWORK_COLUMNS) + "</tr>"
-        for name, m in runs.items())
-    figures = "".join(f'<figure class="network">{_img(Path(out) / f"{name}.png")}'
-                      f"<figcaption>{esc(name)}</figcaption></figure>"
-                      for name in runs if (Path(out) / f"{name}.png").is_file())
     return f"""<h2 id="networks">Imperfect networks between the computers</h2>
 <p>The link between C#1 and C#2 jitters, loses packets in random or bursty patterns, or
 congests (SPEC section 9): one packet per sample, the newest packet wins, a missing one is
@@ -99,7 +93,4 @@ received waves so that no direction delivers more energy than was sent. E_channe
 stored in the channel (it never goes below zero while the channel is passive); "generated" is
 what the network alone delivered beyond what was sent, "removed" what the controller took off.
 Law (3) sends joint angles and torques: no waves, no controller.</p>
-<table><tr><th>scenario</th><th>verdict</th>{header}</tr>{rows}</table>
-<style>figure.network {{ margin: 1em 0; }} figure.network img {{ width: 100%; }}</style>
-<div class="network-figures">{figures}</div>
-"""
+{body}"""

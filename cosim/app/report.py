@@ -255,6 +255,30 @@ def write_metrics(metrics: Mapping[str, dict], out: Path) -> tuple[Path, Path]:
     return csv, md
 
 
+def runs_table(out: Path, metrics: Mapping[str, dict], key: str, labels, cell,
+               kind: str) -> str | None:
+    """The table of every run whose metrics have ``key`` (scenario, verdict, then
+    ``cell(metrics[key], i)`` under each of ``labels``) and their figures ``out/<name>.png``
+    that exist, as a report section's body (figures of class ``kind``); None when no run has
+    ``key`` (the wall and network sections)."""
+    esc = html.escape
+    runs = {name: m for name, m in metrics.items() if m and m.get(key)}
+    if not runs:
+        return None
+    header = "".join(f"<th>{esc(label)}</th>" for label in labels)
+    rows = "".join(
+        f"<tr><td>{esc(name)}</td><td>{esc(verdict_cell(m))}</td>"
+        + "".join(f"<td>{esc(cell(m[key], i))}</td>" for i in range(len(labels))) + "</tr>"
+        for name, m in runs.items())
+    figures = "".join(f'<figure class="{kind}">{_img(Path(out) / f"{name}.png")}'
+                      f"<figcaption>{esc(name)}</figcaption></figure>"
+                      for name in runs if (Path(out) / f"{name}.png").is_file())
+    return f"""<table><tr><th>scenario</th><th>verdict</th>{header}</tr>{rows}</table>
+<style>figure.{kind} {{ margin: 1em 0; }} figure.{kind} img {{ width: 100%; }}</style>
+<div class="{kind}-figures">{figures}</div>
+"""
+
+
 def _img(path: Path) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
     return f'<img alt="{html.escape(Path(path).name)}" src="data:image/png;base64,{data}">'
