@@ -27,12 +27,13 @@ NATIVE = Path(__file__).resolve().parents[2] / "fmus" / "native"
 
 
 def write_spec(built, folder: Path, *, unpack: bool = True,
-               printed: bool = True) -> tuple[Path, list[tuple[str, str]]]:
+               printed=True) -> tuple[Path, list[tuple[str, str]]]:
     """c_cosim's spec of a built scenario (the format is in c_cosim.c): its FMUs unpacked
     into ``folder`` (``unpack``), the parameter values the master sets on each instance (the
     wiring's too), every connection with the delay-line depth of wavecosim's own plan, and
-    (``printed``) every recorded column that is a component's output; returns the spec and
-    those columns with their component's timing."""
+    the recorded columns to print: with ``printed`` True every one that is a component's
+    output, with a collection of column names those, with False none; returns the spec and
+    the printed columns (in the recorder's order) with their component's timing."""
     system = built.system
     order = [system.components[name] for name in system.stepping_order]
     lines = [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
@@ -58,7 +59,7 @@ def write_spec(built, folder: Path, *, unpack: bool = True,
                      f"{dst.name} {vr[f'{dst.name}.{dst.inputs[link.input]}']} {link.back}")
     recorder = built.observers[0]
     shown = [(column, signal) for column, signal in zip(recorder.columns[1:], recorder.signals)
-             if signal in vr and printed]
+             if signal in vr and (printed is True or (printed and column in printed))]
     lines += [f"print {signal.split('.', 1)[0]} {vr[signal]}" for _, signal in shown]
     spec = folder / "spec.txt"
     spec.write_text("\n".join(lines) + "\n")

@@ -158,34 +158,14 @@ def build_cosim(tmp_path: Path) -> Path:
 
 
 def write_spec(built, tmp_path: Path) -> tuple[Path, list[str]]:
-    """The spec c_cosim runs: the FMUs of a built scenario (each unpacked), their parameter
-    values, every connection with the delay-line depth wavecosim's own plan gives it, and the
-    plant's joints to print; returns the spec and the printed columns."""
-    from wavecosim.cosim.latency import plan_links
-    from wavecosim.fmus.blocks import fmu_parameter_values
-    system, p = built.system, built.parameters
-    order = [system.components[name] for name in system.stepping_order]
-    mds, lines = {}, [f"step {system.step!r}", f"steps {round(system.stop / system.step)}"]
-    for comp in order:
-        kind = Path(comp.path).stem
-        fmu = Path(comp.path)
-        md = mds[comp.name] = fmpy.read_model_description(str(fmu))
-        unzipped = unpack(fmu, tmp_path / f"fmu-{comp.name}")
-        lines.append(f"fmu {comp.name} {unzipped} {md.coSimulation.modelIdentifier} {md.guid}")
-        var = {v.name: v for v in md.modelVariables}
-        for name, value in fmu_parameter_values(kind, p).items():
-            v = var[name]
-            lines.append(f"{v.type.lower()} {comp.name} {v.valueReference} "
-                         + (repr(float(value)) if v.type == "Real" else str(value)))
-    vr = {(c, v.name): v.valueReference for c, md in mds.items() for v in md.modelVariables}
-    for link in plan_links(order, system.connections, system.step, "gauss-seidel"):
-        src, dst = order[link.producer], order[link.consumer]
-        lines.append(f"link {src.name} {vr[src.name, src.outputs[link.output]]} {dst.name} "
-                     f"{vr[dst.name, dst.inputs[link.input]]} {link.back}")
-    columns = [f"{x}[{i + 1}]" for x in ("q", "qd") for i in range(len(p["l"]))]
-    lines += [f"print plant {vr['plant', c]}" for c in columns]
-    spec = tmp_path / "spec.txt"
-    spec.write_text("\n".join(lines) + "\n")
+    """The spec c_cosim runs (`cosim.app.bench_floor.write_spec`: the FMUs unpacked, the
+    parameter values the master set, every connection with the delay-line depth of wavecosim's
+    own plan), printing the plant's joints; returns the spec and the printed columns."""
+    from wavecosim.cosim.app.bench_floor import write_spec as spec_of
+    joints = {f"{x}[{i + 1}]" for x in ("q", "qd") for i in range(len(built.parameters["l"]))}
+    spec, printed = spec_of(built, tmp_path, printed=joints)
+    columns = [column for column, _ in printed]
+    assert set(columns) == joints
     return spec, columns
 
 
