@@ -13,7 +13,9 @@ as ``compute`` would after the m samples. An observer takes part with
 ``observe_block(k0, times, rows)``, which does what ``observe`` does on each row. Both must be
 defined where ``observe`` / ``compute`` is (a subclass that overrides ``observe`` alone does
 not take part). `block_capable` checks this; `Execution` runs in blocks only when every derived
-signal and every observer takes part, and keeps its Python loop otherwise.
+signal and every observer takes part, and keeps its Python loop otherwise. ``columns`` and
+``rows`` are views into the run's buffers (not to be written), valid during the call only (the next block overwrites them:
+copy what must be kept); each signal's samples are contiguous in them (``rows[:, j]``).
 
 A stop inside a block
 ---------------------
@@ -37,6 +39,9 @@ __all__ = ["BlockRun", "block_capable", "refusal", "CHUNK", "REWIND"]
 
 #: Steps per block (one call into C, then the observers on the block).
 CHUNK = 4096
+#: Padding of a block's rows, in samples: rows CHUNK apart (32 KiB) all fall in one set of
+#: the L1 cache, so that the loop's writes of a sample (one per row) evicted each other.
+PAD = 8
 #: Steps between two checkpoints of the algorithm (the most a stop inside a block replays).
 REWIND = 8 * CHUNK
 
@@ -78,15 +83,32 @@ def refusal(derived, observers, components) -> str | None:
     return None
 
 
-def _columns(slots: list[int]):
-    """``(block, n) ->`` the (n, len(slots)) samples of those signals: ``block[slots, :n].T``
-    (the block holds a row per signal, so each signal's samples are contiguous), a view when
-    the slots are consecutive."""
+def _columns(slots: list[int], width: int):
+    """``(block, n) ->`` the (n, len(slots)) samples of those signals, ``block[slots, :n].T``
+    (the block holds a row per signal, ``width`` samples wide, so each signal's samples are
+    contiguous, and so are they in what this returns, read down a column): a view of the
+    block when the slots are consecutive, else gathered into a buffer of its own, made (and
+    touched) once and refilled at every block (a fresh array per block and observer made
+    the page faults of new memory a third of the observers' time). What it returns is valid
+    until the next block."""
     if slots and slots == list(range(slots[0], slots[0] + len(slots))):
         a, b = slots[0], slots[0] + len(slots)
         return lambda block, n: block[a:b, :n].T
     index = np.asarray(slots, dtype=np.intp)
-    return lambda block, n: block[index, :n].T
+    buffer = _touched((len(index), width))
+
+    def gathered(block, n):
+        np.take(block, index, axis=0, out=buffer, mode="clip")   # whole rows: the fast path
+        return buffer[:, :n].T
+    return gathered
+
+
+def _touched(shape) -> np.ndarray:
+    """A float64 array of zeros whose memory has been written (np.zeros maps it lazily: each
+    4 KiB page would fault at its first write inside the step loop)."""
+    a = np.empty(shape, dtype=np.float64)
+    a.fill(0.0)
+    return a
 
 
 class BlockRun:
@@ -122,10 +144,11 @@ class BlockRun:
 
     def __init__(self, algorithm, loop, derived, observers, outputs, n_values):
         self.algorithm, self.loop = algorithm, loop
-        self._derived = [(d, _columns(slots), first, count)
+        width = CHUNK + PAD
+        self._derived = [(d, _columns(slots, width), first, count)
                          for (d, slots), (first, count) in zip(derived, outputs)]
-        self._observers = [(o, _columns(slots)) for o, slots in observers]
-        self._block = np.zeros((n_values, CHUNK), dtype=np.float64)   # a row per signal
+        self._observers = [(o, _columns(slots, width)) for o, slots in observers]
+        self._block = _touched((n_values, width))        # a row per signal
         self.completed = 0
         self._checkpoint = None
 

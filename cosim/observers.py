@@ -107,8 +107,9 @@ class Recorder(Observer):
 
     Notes
     -----
-    Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated once
-    in `start`.
+    Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated (and touched) once
+    in `start` and kept a row per column (each column's samples contiguous, as a block run delivers them
+    and as `Result.column` reads them); `data` is the (rows, columns) view of it.
     """
 
     def __init__(self, columns: Mapping[str, str] | Sequence[str], every: int = 1):
@@ -127,19 +128,23 @@ class Recorder(Observer):
         self.columns: tuple[str, ...] = ("time", *names)
         self.signals = tuple(signals)
         self.every = every
-        self._data = np.empty((0, len(self.columns)))
+        self._store = np.empty((len(self.columns), 0))     # a row per column
         self._rows = 0
 
     def start(self, info: RunInfo) -> None:
         rows = -(-info.n_steps // self.every)  # ceil
-        self._data = np.empty((rows, len(self.columns)), dtype=np.float64)
+        self._store = np.empty((len(self.columns), rows), dtype=np.float64)
+        # touched now, before the first step: new memory costs a page fault per 4 KiB at its
+        # first write (2-5 us each on a VM; a third of a compiled 2 s run's observer time),
+        # which belongs to the set-up of a run, not to its steps
+        self._store.fill(0.0)
         self._rows = 0
 
     def observe(self, k: int, t: float, values: Sequence[float]) -> None:
         if k % self.every == 0:
             row = self._rows
-            self._data[row, 0] = t
-            self._data[row, 1:] = values
+            self._store[0, row] = t
+            self._store[1:, row] = values
             self._rows = row + 1
         return None
 
@@ -152,13 +157,13 @@ class Recorder(Observer):
         picked = slice(first, len(times), self.every)
         n = len(range(first, len(times), self.every))
         row = self._rows
-        self._data[row:row + n, 0] = times[picked]
-        self._data[row:row + n, 1:] = rows[picked]
+        self._store[0, row:row + n] = times[picked]
+        self._store[1:, row:row + n] = rows[picked].T
         self._rows = row + n
 
     def get_state(self) -> tuple[int, np.ndarray]:
-        """``(rows, the rows so far)`` (a copy)."""
-        return (self._rows, self._data[: self._rows].copy())
+        """``(rows, the rows so far)`` (a copy, shape (rows, 1 + ncolumns))."""
+        return (self._rows, self.data.copy())
 
     def set_state(self, state) -> None:
         rows, data = state
@@ -166,18 +171,18 @@ class Recorder(Observer):
             raise StateError(
                 f"Recorder: the state has {rows} rows of shape {np.shape(data)}; this run has "
                 f"room for {self.capacity} rows of {len(self.columns)} columns")
-        self._data[:rows] = data
+        self._store[:, :rows] = np.asarray(data).T
         self._rows = rows
 
     @property
     def data(self) -> np.ndarray:
         """The recorded rows (a view), shape (rows, 1 + ncolumns)."""
-        return self._data[: self._rows]
+        return self._store[:, : self._rows].T
 
     @property
     def capacity(self) -> int:
         """Rows allocated for the run."""
-        return self._data.shape[0]
+        return self._store.shape[1]
 
 
 class DivergenceStop(Observer):
@@ -217,8 +222,13 @@ class DivergenceStop(Observer):
 
     def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
         """The first row where `observe` stops, and its reason (from `observe` itself)."""
+        if not len(rows):
+            return None
         total = rows.sum()     # not finite iff a value is not (or the sum overflows)
         if total - total == 0.0:
+            if not any(rows[:, i].max() > limit or -rows[:, i].min() > limit
+                       for i, limit in self._bounded):
+                return None    # the usual block: all finite, all within (no temporaries)
             bad = np.zeros(len(rows), dtype=bool)
         else:
             bad = ~np.isfinite(rows).all(axis=1)
