@@ -5,6 +5,7 @@ variable's type."""
 from __future__ import annotations
 
 import functools
+import zipfile
 from pathlib import Path
 
 import fmpy
@@ -43,10 +44,41 @@ def _parsed(path: str, version: tuple, shown: str):
     ``shown``: the path as the caller gave it, for the messages)."""
     check_archive(Path(shown), "FMU")
     try:
-        return fmpy.read_model_description(path)
+        return _read_validated(path)
     except Exception as exc:
         raise ConfigurationError(f"the model description of {shown!r} does not parse: "
                                  f"{exc}") from None
+
+
+def _read_validated(path: str):
+    """What ``fmpy.read_model_description(path)`` returns, with its validation (the XML
+    schema, then fmpy's own checks of the description), but the FMI 2.0 schema compiled once
+    per process: fmpy compiles it at every call, 2 ms of a run's 20 ms set-up for each FMU."""
+    from fmpy.model_description import ValidationError
+    from fmpy.validation import validate_model_description
+    from lxml import etree
+
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read("modelDescription.xml"))
+    if root.get("fmiVersion") != "2.0":
+        return fmpy.read_model_description(path)      # fmpy's own way for any other version
+    schema = _fmi2_schema()
+    if not schema.validate(root):
+        raise ValidationError([f"{e.level_name} (line {e.line}, column {e.column}): {e.message}"
+                               for e in schema.error_log])
+    md = fmpy.read_model_description(path, validate=False)
+    problems = validate_model_description(md)
+    if problems:
+        raise ValidationError(problems)
+    return md
+
+
+@functools.lru_cache(maxsize=1)
+def _fmi2_schema():
+    """fmpy's FMI 2.0 model-description schema, compiled (the same file fmpy validates with)."""
+    from lxml import etree
+    return etree.XMLSchema(file=str(Path(fmpy.__file__).parent / "schema" / "fmi2"
+                                    / "fmi2ModelDescription.xsd"))
 
 
 def real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import os
 import textwrap
 import warnings
@@ -275,3 +276,45 @@ def test_only_this_platforms_binaries_are_unpacked(tmp_path, monkeypatch):
         assert len(component.get_outputs()) == len(component.outputs)
     finally:
         component.terminate()
+
+
+def test_model_description_is_validated_as_fmpy_validates_it(tmp_path):
+    """The model description is checked against the FMI 2.0 schema (compiled once per process)
+    and by fmpy's own checks, as ``fmpy.read_model_description`` does: a variable without a
+    name (schema) and a variable name given twice (fmpy's check) are each refused naming the
+    FMU and the problem; the unchanged description reads to what fmpy reads."""
+    import zipfile
+
+    import fmpy
+
+    from wavecosim.cosim.fmu_description import read_model_description
+    from wavecosim.fmus.build import ensure_fmus
+    source = ensure_fmus()["c2"]
+    with zipfile.ZipFile(source) as z:
+        xml = z.read("modelDescription.xml").decode()
+
+    def fmu_with(name, text):
+        path = tmp_path / name
+        with zipfile.ZipFile(source) as src, zipfile.ZipFile(path, "w") as out:
+            for info in src.infolist():
+                out.writestr(info, text.encode() if info.filename == "modelDescription.xml"
+                             else src.read(info))
+        return path
+
+    first = xml.index('<ScalarVariable name="')
+    nameless = xml[:first] + '<ScalarVariable ' + xml[first:].split(" ", 2)[2]
+    with pytest.raises(ConfigurationError, match=r"(?s)component 'c2': the model description of "
+                       r".*nameless\.fmu' does not parse: .*ERROR \(line \d+, column \d+\): "
+                       r"Element 'ScalarVariable': The attribute 'name' is required"):
+        read_model_description("c2", fmu_with("nameless.fmu", nameless))
+    names = [part.split('"', 1)[0] for part in xml.split('<ScalarVariable name="')[1:]]
+    twice = xml.replace(f'name="{names[1]}"', f'name="{names[0]}"', 1)
+    with pytest.raises(ConfigurationError, match=rf'(?s)does not parse: .*The variable name '
+                       rf'"{re.escape(names[0])}" \(line \d+\) is not unique'):
+        read_model_description("c2", fmu_with("twice.fmu", twice))
+    ours = read_model_description("c2", fmu_with("same.fmu", xml))
+    theirs = fmpy.read_model_description(str(source))
+    assert ours.guid == theirs.guid
+    assert ([(v.name, v.valueReference, v.causality, v.type, v.start) for v in ours.modelVariables]
+            == [(v.name, v.valueReference, v.causality, v.type, v.start)
+                for v in theirs.modelVariables])
