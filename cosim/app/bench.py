@@ -2,12 +2,18 @@
 of raw FMI calls, on the same FMUs and the Section VI scenario; each FMU engine twice, on the
 Python FMUs and on the compiled ones (``-compiled``: `fmus.compiled`, no Python at run time);
 and the floor of the compiled FMUs, ``c-floor-compiled``: the plain C master c_cosim.c making
-the same FMI calls with the same delay lines and nothing else (`bench_floor`).
+the same FMI calls with the same delay lines and nothing else (`bench_floor`). Then the sweep of
+issue 18's target, the README's ``wavecosim sweep`` command (:data:`SWEEP_GRID`), once on each
+flavour of FMUs.
 
 Every (engine, repetition) runs in a fresh subprocess, interleaved, so that each gets its own
 peak resident memory and none warms another's caches; the time measured is set-up, run and
 tear-down of the simulation, not the interpreter start or the imports. Results are checked to
 agree (within the stated tolerance of each engine's stepping scheme) before any time is printed.
+The sweeps run the same way (one ``wavecosim sweep`` subprocess each, the two flavours
+interleaved); the time the target uses is the sweep's own (``wall_time`` of its summary.json:
+cluster start-up, the points, cluster close), and both flavours' rows must agree point by point
+(:func:`_sweep_agreement`) before it is reported.
 
 Run: ``python benchmarks/compare.py`` or ``wavecosim bench`` (``--help`` for the options).
 """
@@ -27,6 +33,7 @@ import tempfile
 import time
 import warnings
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -47,6 +54,24 @@ TARGETS = (
     ("ours-fmu at least 3x faster than libcosim", "libcosim", 3.0),
     ("ours-fmu at least 1.5x faster than fmpy.ssp", "fmpy.ssp", 1.5),
 )
+
+#: Issue 18's sweep target, the README's command: ``wavecosim sweep fig13 --grid b=5:50:10 --grid
+#: K=300:3000:10 --set stop=0.5 --workers 2`` (100 points on a local Dask cluster of 2 worker
+#: processes), at least :data:`SWEEP_SPEEDUP` times faster with the compiled FMUs.
+SWEEP_SCENARIO = "fig13"
+SWEEP_GRID = ("b=5:50:10", "K=300:3000:10")
+SWEEP_STOP = 0.5
+SWEEP_WORKERS = 2
+SWEEP_SPEEDUP = 10.0
+#: The flavours of FMUs the sweep runs on, in the order each repetition runs them.
+SWEEP_FLAVOURS = ("python", "compiled")
+#: The numeric columns of a sweep row that must agree between the two flavours, to
+#: :data:`SWEEP_TOLERANCE` (absolute; the compiled FMUs equal the Python core to 1e-12 on every
+#: recorded column, so this bound is not loose); ``status`` and ``verdict`` must be identical.
+SWEEP_METRICS = ("settling_time_x", "overshoot_x", "peak_abs_y", "steady_state_x",
+                 "steady_state_y", "steady_state_phi", "min_channel_energy", "envelope_rate",
+                 "t_end")
+SWEEP_TOLERANCE = 1e-9
 
 
 def _peak_rss_mb() -> float:
@@ -154,9 +179,16 @@ def _fmpy_parameters(ssp: str):
 # -- the benchmark ---------------------------------------------------------------------------
 
 def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
-                  out: str | None = None, long_run: bool = True, quiet: bool = False) -> dict:
+                  out: str | None = None, long_run: bool = True, quiet: bool = False,
+                  sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None
+                  ) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
-    return (and optionally write as JSON) the timings, ratios, real-time factors and memory."""
+    return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
+
+    ``sweep``: also time the sweep of issue 18's target on both flavours of FMUs
+    (:func:`_sweeps`, ``repeat`` times each, interleaved); ``sweep_grid``: ``(grid strings,
+    stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a smaller one).
+    """
     from ...fmus.build import build_fmus
 
     from .ssp_export import export_ssp
@@ -195,6 +227,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 steps_s[engine].append(float(data["loop_s"]))
                 series[engine] = (data["qv"], data["x"])
         agreement = _agreement(series)
+        grid, sweep_stop = sweep_grid or (SWEEP_GRID, SWEEP_STOP)
+        sweeps = (_sweeps({"python": fmu_dir, "compiled": native_dir}, list(grid), sweep_stop,
+                          repeat, tmp, say) if sweep else None)
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
     steps = int(round(stop / 1e-4))
     ref = statistics.median(w for w, _ in runs["ours-fmu"])
@@ -212,7 +247,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     report = {
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
         "simulated_s": stop, "steps": steps, "repeat": repeat, "engines": table,
-        "agreement": agreement, "targets": _targets(table, long), "long_run": long,
+        "agreement": agreement, "targets": _targets(table, long, sweeps), "long_run": long,
+        "sweep": sweeps,
     }
     if out:
         from ..files import atomic_write
@@ -233,6 +269,108 @@ def _agreement(series) -> dict:
             raise RuntimeError(f"{engine} disagrees with ours-fmu: |dq_v| = {dq:.3g} rad (tol "
                                f"{tol_qv:g}), |dx| = {dx:.3g} m (tol {tol_x:g}); no time reported")
     return out
+
+
+def _sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, tmp: Path,
+            say) -> dict:
+    """Time ``wavecosim sweep`` of :data:`SWEEP_SCENARIO` over ``grid`` at ``stop`` on a local
+    Dask cluster of :data:`SWEEP_WORKERS` workers, on each flavour's FMU folder (``folders``,
+    by :data:`SWEEP_FLAVOURS`), ``repeat`` times each, interleaved, one subprocess each.
+
+    Each run gives three times: the sweep's own wall time (``wall_time`` of its summary.json:
+    cluster start-up, the points, cluster close; the one the target uses), the command's (the
+    subprocess: interpreter start, imports and the heat maps too) and the runs' work (the sum of
+    the ``wall_time`` column of its sweep.csv). Every run's rows must agree with those of the
+    other flavour in the same repetition (:func:`_sweep_agreement`) before any time is returned.
+    """
+    from .sweep import CSV_NAME, SUMMARY_NAME, read_rows
+
+    times: dict[str, dict[str, list[float]]] = {
+        f: {"sweep_wall_s": [], "command_wall_s": [], "work_s": []} for f in SWEEP_FLAVOURS}
+    counts, points, max_diff = {}, None, 0.0
+    for rep in range(repeat):
+        rows = {}
+        for flavour in SWEEP_FLAVOURS:
+            say(f"sweep {rep + 1}/{repeat}: {flavour} FMUs")
+            out = tmp / f"sweep-{flavour}-{rep}"
+            cmd = [sys.executable, "-m", "wavecosim", "sweep", SWEEP_SCENARIO]
+            for g in grid:
+                cmd += ["--grid", g]
+            cmd += ["--set", f"stop={stop!r}", "--workers", str(SWEEP_WORKERS),
+                    "--fmus", folders[flavour], "--out", str(out), "--quiet"]
+            t0 = time.perf_counter()
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+            command_s = time.perf_counter() - t0
+            if proc.returncode != 0:
+                raise RuntimeError(f"sweep on the {flavour} FMUs ({folders[flavour]}) failed:\n"
+                                   f"{proc.stderr[-3000:]}")
+            summary = json.loads((out / SUMMARY_NAME).read_text(encoding="utf-8"))
+            if summary.get("state") != "finished" or summary.get("rows") != summary["points"]:
+                raise RuntimeError(f"sweep on the {flavour} FMUs ({out}) did not finish: state "
+                                   f"{summary.get('state')!r}, {summary.get('rows')} rows of "
+                                   f"{summary['points']} points")
+            rows[flavour] = read_rows(out / CSV_NAME)
+            times[flavour]["sweep_wall_s"].append(float(summary["wall_time"]))
+            times[flavour]["command_wall_s"].append(command_s)
+            times[flavour]["work_s"].append(sum(float(r["wall_time"]) for r in rows[flavour]
+                                                if r["wall_time"]))
+            counts[flavour] = {k: summary[k] for k in
+                               ("converged", "not_converged", "diverged", "failed")}
+            points = summary["points"]
+        max_diff = max(max_diff, _sweep_agreement(rows["python"], rows["compiled"]))
+    stats = {f: {k: {"median": statistics.median(v), "min": min(v), "max": max(v)}
+                 for k, v in t.items()} for f, t in times.items()}
+    for f in SWEEP_FLAVOURS:
+        stats[f]["verdicts"] = counts[f]
+    return {"scenario": SWEEP_SCENARIO, "grid": grid, "stop": stop, "points": points,
+            "workers": SWEEP_WORKERS, "repeat": repeat, "flavours": stats,
+            "agreement": {"max_abs_diff": max_diff, "tolerance": SWEEP_TOLERANCE,
+                          "columns": ["status", "verdict", *SWEEP_METRICS]}}
+
+
+def _sweep_agreement(python_rows: Sequence[Mapping[str, str]],
+                     compiled_rows: Sequence[Mapping[str, str]]) -> float:
+    """The largest absolute difference of :data:`SWEEP_METRICS` between the two flavours' rows
+    (as `sweep.read_rows` gives them: text; an empty cell on both sides counts as equal, as does
+    "nan"); the points must be the same, in the same order, with identical ``status`` and
+    ``verdict``.
+
+    Raises RuntimeError naming the point and the column that disagree (then no sweep time is
+    reported: the two sweeps did not do the same work).
+    """
+    from .sweep import COLUMNS
+
+    if len(python_rows) != len(compiled_rows):
+        raise RuntimeError(f"sweeps disagree: {len(python_rows)} rows with the Python FMUs, "
+                           f"{len(compiled_rows)} with the compiled ones; no sweep time reported")
+    worst = 0.0
+    for p, c in zip(python_rows, compiled_rows):
+        names = [k for k in p if k not in COLUMNS]        # the grid values
+        where = ", ".join(f"{k}={p[k]}" for k in names)
+        if [c.get(k) for k in names] != [p[k] for k in names]:
+            other = ", ".join(f"{k}={c.get(k)}" for k in names)
+            raise RuntimeError(f"sweeps disagree: point {where} with the Python FMUs where the "
+                               f"compiled ones have {other}; no sweep time reported")
+        for col in ("status", "verdict"):
+            if p.get(col) != c.get(col):
+                raise RuntimeError(f"sweeps disagree at {where}: {col} {p.get(col)!r} with the "
+                                   f"Python FMUs, {c.get(col)!r} with the compiled ones; no "
+                                   f"sweep time reported")
+        for col in SWEEP_METRICS:
+            a, b = p.get(col) or "", c.get(col) or ""
+            if a == b:            # both empty, or the same text
+                continue
+            if not (a and b):
+                d = math.inf
+            else:
+                x, y = float(a), float(b)
+                d = 0.0 if (math.isnan(x) and math.isnan(y)) or x == y else abs(x - y)
+            if not d <= SWEEP_TOLERANCE:
+                raise RuntimeError(f"sweeps disagree at {where}: {col} {a or 'empty'} with the "
+                                   f"Python FMUs, {b or 'empty'} with the compiled ones (|diff| "
+                                   f"{d:.3g}, tol {SWEEP_TOLERANCE:g}); no sweep time reported")
+            worst = max(worst, d)
+    return worst
 
 
 def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
@@ -264,7 +402,7 @@ def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
             "reproduce_s": reproduce_s}
 
 
-def _targets(table, long) -> list[dict]:
+def _targets(table, long, sweep=None) -> list[dict]:
     ours = table["ours-fmu"]["median_s"]
     rows = []
 
@@ -296,7 +434,19 @@ def _targets(table, long) -> list[dict]:
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
         add("wavecosim reproduce from built FMUs under 30 s", long["reproduce_s"], 30.0, "lower")
+    if sweep is not None:     # issue 18: the sweep (its own wall time; the command's is reported)
+        walls = {f: sweep["flavours"][f]["sweep_wall_s"]["median"] for f in SWEEP_FLAVOURS}
+        add(f"{sweep['points']}-point sweep ({_sweep_label(sweep)}) at least "
+            f"{SWEEP_SPEEDUP:g}x faster with the compiled FMUs (the sweep's wall time)",
+            walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
     return rows
+
+
+def _sweep_label(sweep: dict) -> str:
+    """E.g. "fig13 b x K, stop 0.5 s, 2 Dask workers"."""
+    axes = " x ".join(g.split("=", 1)[0] for g in sweep["grid"])
+    return (f"{sweep['scenario']} {axes}, stop {sweep['stop']:g} s, {sweep['workers']} Dask "
+            f"workers")
 
 
 def _machine() -> str:
@@ -335,6 +485,18 @@ def format_report(r: dict) -> str:
         lines.append(f"60 s run, recording every ms: {lg['status']}, {lg['rows']} rows, "
                      f"{lg['wall_s']:.1f} s wall, peak RSS {lg['peak_rss_mb']:.0f} MB; "
                      f"wavecosim reproduce: {lg['reproduce_s']:.1f} s")
+    if r.get("sweep"):
+        sw = r["sweep"]
+        lines.append(f"sweep, {sw['points']} points ({_sweep_label(sw)}; {sw['repeat']} "
+                     f"interleaved runs each, median [min-max]; rows agree, max |diff| "
+                     f"{sw['agreement']['max_abs_diff']:.2g}):")
+        for f in SWEEP_FLAVOURS:
+            t = sw["flavours"][f]
+            span = ", ".join(f"{label} {t[k]['median']:.2f} [{t[k]['min']:.2f}-{t[k]['max']:.2f}] s"
+                             for label, k in (("sweep", "sweep_wall_s"),
+                                              ("command", "command_wall_s"),
+                                              ("work", "work_s")))
+            lines.append(f"  {f + ' FMUs':14s} {span}")
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
                      f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"
@@ -344,7 +506,8 @@ def format_report(r: dict) -> str:
 
 def run_from_args(args) -> int:
     report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
-                           long_run=not args.skip_long, quiet=args.quiet)
+                           long_run=not args.skip_long, quiet=args.quiet,
+                           sweep=not args.skip_sweep)
     print(format_report(report))
     return 0
 

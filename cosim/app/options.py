@@ -95,4 +95,6 @@ def add_bench_options(ap) -> None:
     ap.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
     ap.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
     ap.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
+    ap.add_argument("--skip-sweep", action="store_true",
+                    help="skip the 100-point sweep on both flavours of FMUs")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
