@@ -261,17 +261,21 @@ def _config_text(path: str, version: tuple) -> bytes:
 
 
 def ensure_fmus(out: str | Path | None = None, *, n_links: int = 3,
-                c2_joints: Sequence[int] = (1,)) -> dict[str, Path]:
+                c2_joints: Sequence[int] = (1,), kinds: Sequence[str] | None = None
+                ) -> dict[str, Path]:
     """Paths of FMUs for this structure, building them first when needed.
 
     With ``out`` None, the default folder of the structure is used and (re)built when an FMU
     is missing, stale (built from other sources) or of another structure. An explicit ``out``
     is taken as given: a missing FMU there raises :class:`MissingFmuError` naming the command
-    that builds it.
+    that builds it. ``kinds`` (default: every kind) are the FMUs checked and returned (a
+    scenario's component checks its own FMU, not the seven); a rebuild builds them all.
     """
     explicit = out is not None
     out = Path(out) if explicit else structure_dir(n_links, c2_joints)
     paths = fmu_paths(out)
+    if kinds is not None:
+        paths = {kind: paths[kind] for kind in kinds}
     want = {"n_links": n_links, "c2_joints": list(c2_joints)}
     if not explicit:
         want["shell"] = RUN_SHELL
@@ -280,17 +284,24 @@ def ensure_fmus(out: str | Path | None = None, *, n_links: int = 3,
             if explicit:
                 raise MissingFmuError(f"FMU {path} not found: build the FMUs with "
                                       f"`wavecosim build --out {out}`")
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
+            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
+                                     shell=RUN_SHELL), kinds)
         config = read_config(path)
         if any(config.get(k) != v for k, v in want.items()):
             if explicit:
                 raise MissingFmuError(
                     f"FMU {path} was built for {config.get('n_links')} links and C#2 joints "
                     f"{config.get('c2_joints')}, the run needs {n_links} and {list(c2_joints)}")
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
+            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
+                                     shell=RUN_SHELL), kinds)
         if not explicit and config.get("source_hash") != source_hash():
-            return build_fmus(out, n_links=n_links, c2_joints=c2_joints, shell=RUN_SHELL)
+            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
+                                     shell=RUN_SHELL), kinds)
     return paths
+
+
+def _kinds(paths: dict[str, Path], kinds: Sequence[str] | None) -> dict[str, Path]:
+    return paths if kinds is None else {kind: paths[kind] for kind in kinds}
 
 
 def _version() -> str:

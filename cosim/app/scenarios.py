@@ -279,7 +279,7 @@ def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     from ...fmus.build import ensure_fmus
 
     from ..fmu import FmuComponent
-    paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])
+    paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"], kinds=(kind,))
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)
 

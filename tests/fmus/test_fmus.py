@@ -369,3 +369,17 @@ def test_other_structure_builds_and_matches_inprocess(tmp_path):
                           "--c2-joints", "1,2", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "'c2_joints' = [1, 2]" in bad.stderr
+
+
+def test_ensure_fmus_checks_the_kinds_asked_for(fmu_dir, tmp_path):
+    """``ensure_fmus(out, kinds=...)`` checks and returns those FMUs only (a scenario's
+    component its own): a folder holding c1.fmu alone serves ``kinds=("c1",)``, while the
+    whole set from it is refused naming the first missing FMU and the command that builds it."""
+    import shutil
+
+    from wavecosim.fmus.build import MissingFmuError, ensure_fmus
+    shutil.copy(fmu_dir / "c1.fmu", tmp_path / "c1.fmu")
+    assert ensure_fmus(tmp_path, kinds=("c1",)) == {"c1": tmp_path / "c1.fmu"}
+    with pytest.raises(MissingFmuError, match=r"FMU .*\.fmu not found: build the FMUs with "
+                       r"`wavecosim build --out "):
+        ensure_fmus(tmp_path)
