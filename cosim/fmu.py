@@ -17,8 +17,6 @@ import ctypes
 import itertools
 import json
 import shutil
-import sys
-import tempfile
 import weakref
 from collections import deque
 from collections.abc import Mapping
@@ -38,11 +36,10 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
-from .archive import safe_extract
+from . import fmu_library
 from .component import CONTINUOUS, Component, state_floats, with_state_floats
 from .errors import ConfigurationError, CosimError, StateError, closest_hint
 from .fmu_description import check_value, read_model_description, real_interface
-from .pythonfmu_release import release_pythonfmu_library
 
 __all__ = ["FmuComponent", "FmuError"]
 
@@ -62,42 +59,6 @@ def _route_log(env, instance_name, status, category, message) -> None:
 
 # kept referenced for the life of the process: C code holds a pointer to it
 _LOGGER = fmi2CallbackLoggerTYPE(_route_log)
-
-
-def _other_platform(name: str) -> bool:
-    """A member of an FMU that this process never loads: a binary for another platform (an
-    FMU carries one folder per platform; unpacking them all doubled the set-up of a compiled
-    FMU with its win64 DLL)."""
-    parts = name.split("/")
-    return len(parts) > 2 and parts[0] == "binaries" and parts[1] != fmpy.platform
-
-
-class FMU2SlaveTable(FMU2Slave):
-    """fmpy's FMU2Slave with the signatures of its FMI functions read once per process.
-
-    fmpy reads them with `inspect` at every instantiation (about 3 ms an FMU: a quarter of a
-    sweep point's time); they are facts about fmpy's class, the same for every instance, so the
-    first instance's table (name, argument names and types, result type of each function) is
-    kept and later instances only look their functions up in their own library. Should fmpy's
-    internals not be the expected ones, fmpy's own loading runs. (The name starts with FMU2:
-    fmpy tells the FMI version of its functions from the class name.)
-    """
-
-    _table: tuple | None = None
-
-    def _loadFunctions(self) -> None:
-        table = FMU2SlaveTable._table
-        if table is None or not isinstance(getattr(self, "_functions", None), dict):
-            super()._loadFunctions()
-            functions = getattr(self, "_functions", None)
-            if isinstance(functions, dict) and functions:
-                FMU2SlaveTable._table = tuple((name, tuple(f.argnames), tuple(f.argtypes), f.restype)
-                                      for name, f in functions.items())
-            return
-        for name, argnames, argtypes, restype in table:
-            c_fun = getattr(self.dll, name)
-            c_fun.argnames, c_fun.argtypes, c_fun.restype = list(argnames), list(argtypes), restype
-            self._functions[name] = c_fun
 
 
 class FmuError(CosimError, RuntimeError):
@@ -217,13 +178,13 @@ class FmuComponent(Component):
         self.log.clear()
         stage = "extract"
         try:
-            self._unzipdir = str(safe_extract(self.path, tempfile.mkdtemp(prefix="wavecosim_fmu_"),
-                                              f"component {self.name!r}: FMU",
-                                              skip=_other_platform))
-            stage = "load"
-            self._fmu = FMU2SlaveTable(
-                guid=md.guid, unzipDirectory=self._unzipdir,
-                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+            self._fmu = fmu_library.take(self.path, md, self.name)
+            if self._fmu is None:
+                stage = "extract"
+                self._unzipdir = fmu_library.unpack(self.path, f"component {self.name!r}: FMU")
+                stage = "load"
+                self._fmu = fmu_library.load(self._unzipdir, self.path, md, self.name)
+            self._unzipdir = self._fmu.unzipDirectory
             stage = "fmi2Instantiate"
             self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
             stage = "fmi2SetupExperiment"
@@ -414,12 +375,7 @@ class FmuComponent(Component):
         if fmu is not None:
             if fmu.component is not None:
                 fmu.fmi2FreeInstance(fmu.component)
-            release_pythonfmu_library(fmu.dll)
-            fmu.freeLibrary()
-        if self._unzipdir is not None:
-            # pythonfmu put the FMU's resources folder on sys.path at instantiation; take it
-            # off again, or a thousand runs leave a thousand dead entries on every import
-            resources = str(Path(self._unzipdir) / "resources")
-            sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+            fmu_library.unload(fmu)            # kept loaded for the next instance, or freed
+        elif self._unzipdir is not None:       # unpacked, but the binary did not load
             shutil.rmtree(self._unzipdir, ignore_errors=True)
-            self._unzipdir = None
+        self._unzipdir = None

@@ -21,6 +21,7 @@ axes (line plots for a one-axis grid, :mod:`.maps`) show the main metrics.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import os
@@ -31,6 +32,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from ..errors import ConfigurationError
 from ..files import atomic_write
+from ..fmu_library import keep_loaded, keeping_loaded
 from ..result import strict_json
 from .executors import Calls, Dask, Serial, executor as make_executor, fmu_paths, local_fmu_dir
 from .grid import check_axes, grid_points, point_key
@@ -135,14 +137,33 @@ def _lost_row(args: tuple, exc: BaseException) -> dict:
     return row
 
 
+def _on_worker(task, *args) -> dict:
+    """``task(*args)`` in a worker process, which keeps the FMUs it loads loaded for the rest of
+    its life (`cosim.fmu_library.keep_loaded`): its every task runs the same FMUs."""
+    keep_loaded()
+    return task(*args)
+
+
 def run_points(executor: Serial | Dask, calls: Calls) -> Iterator[tuple[Any, dict]]:
     """``(tag, row)`` of :func:`run_point` for each ``(tag, args)`` of ``calls``, as they finish.
 
+    From one point to the next a process keeps its FMUs loaded (`cosim.fmu_library`: a fresh
+    instance each run, without unpacking and loading again): this process while the
+    iteration lasts (serial), a worker for its life.
     Workers get the task by reference and look it up by module name: ``__package__`` is this
     package's name also where the module was loaded under another (``python -m``).
     """
-    task = import_module(f"{__package__}.sweep").run_point
+    module = import_module(f"{__package__}.sweep")
+    if isinstance(executor, Serial):
+        return _keeping_loaded(executor.run(module.run_point, calls, _lost_row))
+    task = functools.partial(module._on_worker, module.run_point)
+    task.__name__ = "run_point"            # the Dask keys' prefix
     return executor.run(task, calls, _lost_row)
+
+
+def _keeping_loaded(rows: Iterator) -> Iterator:
+    with keeping_loaded():
+        yield from rows
 
 
 # -- CSV --------------------------------------------------------------------------------------

@@ -224,7 +224,7 @@ def test_fmi_functions_are_declared_as_fmpy_declares_them(tmp_path):
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from wavecosim.cosim.fmu import FMU2SlaveTable
+    from wavecosim.cosim.fmu_library import FMU2SlaveTable
     from wavecosim.fmus.build import ensure_fmus
     path = str(ensure_fmus()["c2"])
     md = fmpy.read_model_description(path)

@@ -1,0 +1,191 @@
+"""An FMU's binary, unpacked and loaded for an instance, and given back when the instance is
+freed: `take` (a kept one), else `unpack` and `load`; then `unload`. The loaded object is fmpy's
+FMU2Slave (`FMU2SlaveTable`).
+
+By default every instance unpacks its FMU into a folder of its own, loads the binary from
+there, and at the end frees the library and removes the folder: nothing is left behind. Within
+`keeping_loaded` (a sweep: hundreds of runs of the same FMUs in one process) a freed instance's
+library stays loaded with its folder, and the next instance of the same FMU file (same path,
+inode, size and modification time) takes it: a fresh fmi2Instantiate on the loaded binary, so
+no state passes from one run to the next, without unpacking, loading and removing again (about
+a quarter of a compiled sweep point). Two live instances never share one: a second instance
+while the first runs loads its own, as always. What is kept is freed (library unloaded, folder
+removed) at the end of the outermost `keeping_loaded`, or at exit for a process that keeps
+them for its whole life (`keep_loaded`: a sweep's worker).
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+
+from .archive import safe_extract
+from .pythonfmu_release import release_pythonfmu_library
+
+__all__ = ["FMU2SlaveTable", "take", "unpack", "load", "unload", "keeping_loaded",
+           "keep_loaded", "kept"]
+
+#: At most this many loaded, unused FMUs are kept per FMU file (one per instance a run has).
+KEEP_PER_FILE = 4
+
+
+def _other_platform(name: str) -> bool:
+    """A member of an FMU that this process never loads: a binary for another platform (an
+    FMU carries one folder per platform; unpacking them all doubled the set-up of a compiled
+    FMU with its win64 DLL)."""
+    parts = name.split("/")
+    return len(parts) > 2 and parts[0] == "binaries" and parts[1] != fmpy.platform
+
+
+class FMU2SlaveTable(FMU2Slave):
+    """fmpy's FMU2Slave with the signatures of its FMI functions read once per process.
+
+    fmpy reads them with `inspect` at every instantiation (about 3 ms an FMU: a quarter of a
+    sweep point's time); they are facts about fmpy's class, the same for every instance, so the
+    first instance's table (name, argument names and types, result type of each function) is
+    kept and later instances only look their functions up in their own library. Should fmpy's
+    internals not be the expected ones, fmpy's own loading runs. (The name starts with FMU2:
+    fmpy tells the FMI version of its functions from the class name.)
+    """
+
+    _table: tuple | None = None
+
+    def _loadFunctions(self) -> None:
+        table = FMU2SlaveTable._table
+        if table is None or not isinstance(getattr(self, "_functions", None), dict):
+            super()._loadFunctions()
+            functions = getattr(self, "_functions", None)
+            if isinstance(functions, dict) and functions:
+                FMU2SlaveTable._table = tuple((name, tuple(f.argnames), tuple(f.argtypes), f.restype)
+                                              for name, f in functions.items())
+            return
+        for name, argnames, argtypes, restype in table:
+            c_fun = getattr(self.dll, name)
+            c_fun.argnames, c_fun.argtypes, c_fun.restype = list(argnames), list(argtypes), restype
+            self._functions[name] = c_fun
+
+
+class _Kept:
+    """The loaded FMUs no instance uses, by FMU file version (this process's only)."""
+
+    def __init__(self):
+        self.depth = 0             # nesting of keeping_loaded
+        self.for_life = False      # keep_loaded: until exit
+        self.free: dict[tuple, list[FMU2SlaveTable]] = {}
+        self.pid = os.getpid()
+
+    @property
+    def on(self) -> bool:
+        return self.for_life or self.depth > 0
+
+
+_kept = _Kept()
+
+
+def _key(path: Path, guid: str) -> tuple:
+    stat = path.stat()
+    return (str(path.resolve()), stat.st_ino, stat.st_size, stat.st_mtime_ns, guid)
+
+
+def take(path: Path, md, instance_name: str) -> FMU2SlaveTable | None:
+    """A kept loaded FMU of this file version, named for its next instance, or None (none
+    kept, or not `keeping_loaded`)."""
+    if not _kept.on:
+        return None
+    if _kept.pid != os.getpid():   # a forked child: its parent's folders are not its own
+        _kept.free.clear()
+        _kept.pid = os.getpid()
+    free = _kept.free.get(_key(path, md.guid))
+    if not free:
+        return None
+    fmu = free.pop()
+    fmu.instanceName = instance_name
+    return fmu
+
+
+def unpack(path: Path, what: str) -> str:
+    """The FMU unpacked into a new folder of its own (this platform's binaries only)."""
+    folder = tempfile.mkdtemp(prefix="wavecosim_fmu_")
+    try:
+        return str(safe_extract(path, folder, what, skip=_other_platform))
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+
+
+def load(unzipdir: str, path: Path, md, instance_name: str) -> FMU2SlaveTable:
+    """The binary of the FMU unpacked in ``unzipdir`` loaded (not instantiated)."""
+    fmu = FMU2SlaveTable(guid=md.guid, unzipDirectory=unzipdir,
+                         modelIdentifier=md.coSimulation.modelIdentifier,
+                         instanceName=instance_name)
+    fmu._wavecosim_key = _key(path, md.guid)
+    return fmu
+
+
+def unload(fmu: FMU2SlaveTable) -> None:
+    """Give back a loaded FMU whose instance has been freed: kept while `keeping_loaded` (up
+    to `KEEP_PER_FILE` per file), else its library freed and its folder removed. Never raises."""
+    # pythonfmu put the FMU's resources folder on sys.path at instantiation; take it off
+    # again, or a thousand runs leave a thousand dead entries on every import
+    resources = str(Path(fmu.unzipDirectory) / "resources")
+    sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+    fmu.component = None
+    if _kept.on and _kept.pid == os.getpid():
+        free = _kept.free.setdefault(getattr(fmu, "_wavecosim_key", None), [])
+        if len(free) < KEEP_PER_FILE:
+            free.append(fmu)
+            return
+    _free(fmu)
+
+
+def _free(fmu: FMU2SlaveTable) -> None:
+    try:
+        release_pythonfmu_library(fmu.dll)
+        fmu.freeLibrary()
+    except Exception:    # a library that will not unload: its folder goes all the same
+        pass
+    shutil.rmtree(fmu.unzipDirectory, ignore_errors=True)
+
+
+def kept() -> int:
+    """How many loaded FMUs are kept now (unused, ready for the next instance)."""
+    return sum(len(v) for v in _kept.free.values())
+
+
+def _free_kept() -> None:
+    if _kept.pid != os.getpid():
+        return
+    free, _kept.free = _kept.free, {}
+    for fmus in free.values():
+        for fmu in fmus:
+            _free(fmu)
+
+
+@contextlib.contextmanager
+def keeping_loaded():
+    """Within: freed instances leave their FMU loaded for the next instance of the same file
+    (see the module docstring); at the end of the outermost one, unless `keep_loaded` made it
+    the process's way, everything kept is freed."""
+    _kept.depth += 1
+    try:
+        yield
+    finally:
+        _kept.depth -= 1
+        if not _kept.on:
+            _free_kept()
+
+
+def keep_loaded() -> None:
+    """Keep loaded FMUs for the rest of this process's life (freed at exit): what a sweep's
+    worker process does, whose every task is a run of the same FMUs."""
+    if not _kept.for_life:
+        _kept.for_life = True
+        atexit.register(_free_kept)
