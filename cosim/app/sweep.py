@@ -51,6 +51,18 @@ COLUMNS = ("status", "stable", "verdict", "trend", "envelope_rate", "t_end", "se
 CSV_NAME = "sweep.csv"
 SUMMARY_NAME = "summary.json"
 
+#: The default executor (neither ``workers`` nor ``scheduler`` given) first runs up to
+#: PROBE_POINTS points in this process, or as many as take PROBE_SECONDS, then starts a local
+#: Dask cluster for the rest only if that saves time: a cluster costs about DASK_COST_S to
+#: start and stop (measured 2026-12-16 on 2 cores: importing distributed 0.45 s, the cluster
+#: 0.6 s, its workers' first imports 0.2 s, closing it 0.3 s), and a point on one of its
+#: workers takes about 1 / DASK_EFFICIENCY of its time here (the scheduler and this process
+#: share the cores: 19.5 ms against 13 ms for a compiled Section VI point of 0.5 s).
+PROBE_POINTS = 3
+PROBE_SECONDS = 0.25
+DASK_COST_S = 1.5
+DASK_EFFICIENCY = 0.7
+
 
 # -- the task ---------------------------------------------------------------------------------
 
@@ -235,8 +247,11 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
     fixed : mapping, optional
         Overrides of every point (``--set``), validated before anything runs.
     workers, scheduler :
-        ``workers=0``: serial; ``workers=N`` (default: number of cores): a local Dask cluster
-        of N worker processes; ``scheduler="tcp://host:port"``: an existing cluster.
+        ``workers=0``: serial; ``workers=N``: a local Dask cluster of N worker processes;
+        ``scheduler="tcp://host:port"``: an existing cluster. Neither (the default): the
+        first points run in this process, the rest on a local cluster of one worker per core
+        if that takes less time than here, its start-up included (see `PROBE_POINTS`;
+        ``summary["executor_choice"]`` says what was measured and chosen).
     resume : bool
         Keep the rows of an existing ``sweep.csv`` and run only the missing points. Without
         it an existing ``sweep.csv`` is refused, never overwritten.
@@ -263,6 +278,7 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
     t0 = time.perf_counter()
     scen, fixed, axes, params = _validated(scenario, axes, fixed)
     executor = make_executor(workers, scheduler)
+    choose = workers is None and scheduler is None     # the default: see PROBE_POINTS
     names = [n for n, _ in axes]
     header = [*names, *COLUMNS]
     points = grid_points(axes)
@@ -283,19 +299,28 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
 
     progress = SweepProgress(f"sweep {scen.name}", len(todo), stream,
                              enabled=False if quiet else None)
+    def took(row: dict) -> None:
+        rows.append(row)
+        summary["run"] += 1
+        progress.update(summary["run"])
+        if on_row is not None:
+            on_row(row)
+
     state = "aborted by an error"
     try:
-        with executor, open(csv_path, "a", encoding="utf-8", newline="") as f:
-            summary["where"], summary["workers"] = executor.where, executor.workers
-            if todo:
-                shared = executor.share(paths)
-                calls = [(i, (scen.name, p, shared, fixed)) for i, p in enumerate(todo)]
-                for row in _stream(executor, calls, f, header):
-                    rows.append(row)
-                    summary["run"] += 1
-                    progress.update(summary["run"])
-                    if on_row is not None:
-                        on_row(row)
+        # this process keeps its FMUs loaded from point to point until the sweep ends
+        with keeping_loaded(), open(csv_path, "a", encoding="utf-8", newline="") as f:
+            left = todo
+            if choose and todo:
+                left, executor, summary["executor_choice"] = _probe(
+                    scen.name, todo, paths, fixed, f, header, took)
+            with executor:
+                summary["where"], summary["workers"] = executor.where, executor.workers
+                if left:
+                    shared = executor.share(paths)
+                    calls = [(i, (scen.name, p, shared, fixed)) for i, p in enumerate(left)]
+                    for row in _stream(executor, calls, f, header):
+                        took(row)
         state = "finished"
     except KeyboardInterrupt:
         state = "interrupted"
@@ -308,6 +333,43 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
             summary["plots"] = [str(p) for p in draw_sweep(rows, axes, out, scen.kind)]
         _write_summary(summary_path, summary)
     return summary
+
+
+def _probe(scenario: str, todo: list, paths: Mapping[str, Any], fixed, f, header,
+           took: Callable[[dict], None]) -> tuple[list, Serial | Dask, dict]:
+    """The default executor's choice: the first points run here (each row written and passed
+    to ``took``), then the points left, the executor for them, and why (see PROBE_POINTS):
+    this process if running them here takes no longer than a local cluster would, else a
+    local cluster of one worker per core."""
+    serial, times, began = Serial(), [], time.perf_counter()
+    shared = serial.share(paths)
+    stream = _stream(serial, [(i, (scenario, p, shared, fixed))
+                              for i, p in enumerate(todo[:PROBE_POINTS])], f, header)
+    try:
+        for row in stream:
+            took(row)
+            times.append(row["wall_time"])
+            if time.perf_counter() - began >= PROBE_SECONDS:
+                break
+    finally:
+        stream.close()
+    left = todo[len(times):]
+    cores = os.cpu_count() or 1
+    point = times[-1]            # the last: the first pays this process's first-run costs
+    here = len(left) * point
+    there = DASK_COST_S + len(left) * point / (cores * DASK_EFFICIENCY)
+    why = {"probe_points": len(times), "point_s": point, "left": len(left), "cores": cores,
+           "estimate_here_s": here, "estimate_dask_s": there}
+    if left and cores > 1 and there < here:
+        return left, Dask(workers=cores), {**why, "chosen": "dask"}
+    if not left:
+        where = "serial (in this process): every point ran among the first"
+    else:
+        where = (f"serial (in this process): a point takes {point * 1e3:.3g} ms, the "
+                 f"{len(left)} left about {here:.3g} s here, {there:.3g} s on a local Dask "
+                 f"cluster of {cores} workers (its start and stop included); --workers N "
+                 f"to use one")
+    return left, Serial(where), {**why, "chosen": "serial"}
 
 
 def _validated(scenario: str, axes: Sequence[tuple[str, Sequence]],

@@ -149,7 +149,8 @@ def add_commands(subparsers) -> None:
     sw.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default: sweep)")
     sw.add_argument("--resume", action="store_true",
                     help="keep the rows of an existing DIR/sweep.csv, run only missing points")
-    _executor_options(sw, "number of cores")
+    _executor_options(sw, "the first points run here, the rest on one worker per core if "
+                          "that is faster, its start-up included")
     sw.set_defaults(func=_cmd_sweep)
 
     cd = subparsers.add_parser(

@@ -160,6 +160,43 @@ def test_local_cluster_equals_serial(serial, tmp_path, fmu_dir, worker_tmp):
     assert len(copies) == 1 and len(list(copies[0].glob("*.fmu"))) == len(FMUS)
 
 
+def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
+        serial, tmp_path, fmu_dir, worker_tmp, monkeypatch):
+    """Neither workers nor scheduler: the first points run here and decide. The 2x2 sweep's
+    points take milliseconds, so running the rest here beats a cluster's start-up: serial,
+    the three probe points and the estimates in the summary (here = left x point, the cluster
+    = DASK_COST_S + left x point / (cores x DASK_EFFICIENCY)), rows equal to the serial ones.
+    With a cluster made to cost nothing to start, the same sweep sends the point left to a
+    local cluster of one worker per core, every point once, the same rows; on one core it
+    stays here whatever the cost."""
+    out = tmp_path / "short"
+    summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True, plots=False)
+    choice, cores = summary["executor_choice"], os.cpu_count() or 1
+    assert choice["chosen"] == "serial" and choice["probe_points"] == sw.PROBE_POINTS == 3
+    assert choice["left"] == 1 and choice["cores"] == cores
+    assert choice["estimate_here_s"] == pytest.approx(choice["point_s"], rel=1e-12)
+    assert choice["estimate_dask_s"] == pytest.approx(
+        sw.DASK_COST_S + choice["point_s"] / (cores * sw.DASK_EFFICIENCY), rel=1e-12)
+    assert summary["where"].startswith("serial (in this process): a point takes ")
+    assert summary["where"].endswith(f"on a local Dask cluster of {cores} workers (its start "
+                                     f"and stop included); --workers N to use one")
+    assert _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
+    if cores > 1:
+        monkeypatch.setattr(sw, "DASK_COST_S", 0.0)
+        out = tmp_path / "long"
+        summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True,
+                           plots=False)
+        assert summary["executor_choice"]["chosen"] == "dask"
+        assert summary["where"] == f"local Dask cluster ({cores} worker processes)"
+        assert summary["run"] == 4 and _comparable(_csv(out / "sweep.csv")) == \
+            _comparable(serial[1])
+    monkeypatch.setattr(sw, "DASK_COST_S", 0.0)
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    summary = sw.sweep("fig13", AXES, tmp_path / "one-core", fixed=FIXED, fmu_dir=fmu_dir,
+                       quiet=True, plots=False)
+    assert summary["executor_choice"]["chosen"] == "serial" and summary["run"] == 4
+
+
 def _stop(proc: subprocess.Popen) -> None:
     if proc.poll() is None:
         proc.terminate()
