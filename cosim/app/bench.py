@@ -56,12 +56,12 @@ TARGETS = (
 )
 
 #: Issue 18's sweep target, the README's command: ``wavecosim sweep fig13 --grid b=5:50:10 --grid
-#: K=300:3000:10 --set stop=0.5 --workers 2`` (100 points on a local Dask cluster of 2 worker
-#: processes), at least :data:`SWEEP_SPEEDUP` times faster with the compiled FMUs.
+#: K=300:3000:10 --set stop=0.5`` (100 points; the default executor: a local Dask cluster of a
+#: worker per core, unless the first points show the sweep is done sooner here, see
+#: `sweep.PROBE_POINTS`), at least :data:`SWEEP_SPEEDUP` times faster with the compiled FMUs.
 SWEEP_SCENARIO = "fig13"
 SWEEP_GRID = ("b=5:50:10", "K=300:3000:10")
 SWEEP_STOP = 0.5
-SWEEP_WORKERS = 2
 SWEEP_SPEEDUP = 10.0
 #: The flavours of FMUs the sweep runs on, in the order each repetition runs them.
 SWEEP_FLAVOURS = ("python", "compiled")
@@ -273,12 +273,13 @@ def _agreement(series) -> dict:
 
 def _sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, tmp: Path,
             say) -> dict:
-    """Time ``wavecosim sweep`` of :data:`SWEEP_SCENARIO` over ``grid`` at ``stop`` on a local
-    Dask cluster of :data:`SWEEP_WORKERS` workers, on each flavour's FMU folder (``folders``,
+    """Time ``wavecosim sweep`` of :data:`SWEEP_SCENARIO` over ``grid`` at ``stop`` (its default
+    executor, which each run's ``where`` names), on each flavour's FMU folder (``folders``,
     by :data:`SWEEP_FLAVOURS`), ``repeat`` times each, interleaved, one subprocess each.
 
     Each run gives three times: the sweep's own wall time (``wall_time`` of its summary.json:
-    cluster start-up, the points, cluster close; the one the target uses), the command's (the
+    the choice of executor, a cluster's start-up, the points, its close; the one the target
+    uses), the command's (the
     subprocess: interpreter start, imports and the heat maps too) and the runs' work (the sum of
     the ``wall_time`` column of its sweep.csv). Every run's rows must agree with those of the
     other flavour in the same repetition (:func:`_sweep_agreement`) before any time is returned.
@@ -287,7 +288,7 @@ def _sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, 
 
     times: dict[str, dict[str, list[float]]] = {
         f: {"sweep_wall_s": [], "command_wall_s": [], "work_s": []} for f in SWEEP_FLAVOURS}
-    counts, points, max_diff = {}, None, 0.0
+    counts, where, points, max_diff = {}, {}, None, 0.0
     for rep in range(repeat):
         rows = {}
         for flavour in SWEEP_FLAVOURS:
@@ -296,8 +297,8 @@ def _sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, 
             cmd = [sys.executable, "-m", "wavecosim", "sweep", SWEEP_SCENARIO]
             for g in grid:
                 cmd += ["--grid", g]
-            cmd += ["--set", f"stop={stop!r}", "--workers", str(SWEEP_WORKERS),
-                    "--fmus", folders[flavour], "--out", str(out), "--quiet"]
+            cmd += ["--set", f"stop={stop!r}", "--fmus", folders[flavour], "--out", str(out),
+                    "--quiet"]
             t0 = time.perf_counter()
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
             command_s = time.perf_counter() - t0
@@ -317,13 +318,15 @@ def _sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, 
             counts[flavour] = {k: summary[k] for k in
                                ("converged", "not_converged", "diverged", "failed")}
             points = summary["points"]
+            where.setdefault(flavour, set()).add(summary["where"].split(":", 1)[0])
         max_diff = max(max_diff, _sweep_agreement(rows["python"], rows["compiled"]))
     stats = {f: {k: {"median": statistics.median(v), "min": min(v), "max": max(v)}
                  for k, v in t.items()} for f, t in times.items()}
     for f in SWEEP_FLAVOURS:
         stats[f]["verdicts"] = counts[f]
+        stats[f]["where"] = " / ".join(sorted(where[f]))     # e.g. "local Dask cluster (2 ...)"
     return {"scenario": SWEEP_SCENARIO, "grid": grid, "stop": stop, "points": points,
-            "workers": SWEEP_WORKERS, "repeat": repeat, "flavours": stats,
+            "repeat": repeat, "flavours": stats,
             "agreement": {"max_abs_diff": max_diff, "tolerance": SWEEP_TOLERANCE,
                           "columns": ["status", "verdict", *SWEEP_METRICS]}}
 
@@ -443,10 +446,9 @@ def _targets(table, long, sweep=None) -> list[dict]:
 
 
 def _sweep_label(sweep: dict) -> str:
-    """E.g. "fig13 b x K, stop 0.5 s, 2 Dask workers"."""
+    """E.g. "fig13 b x K, stop 0.5 s, default executor"."""
     axes = " x ".join(g.split("=", 1)[0] for g in sweep["grid"])
-    return (f"{sweep['scenario']} {axes}, stop {sweep['stop']:g} s, {sweep['workers']} Dask "
-            f"workers")
+    return f"{sweep['scenario']} {axes}, stop {sweep['stop']:g} s, default executor"
 
 
 def _machine() -> str:
@@ -496,7 +498,7 @@ def format_report(r: dict) -> str:
                              for label, k in (("sweep", "sweep_wall_s"),
                                               ("command", "command_wall_s"),
                                               ("work", "work_s")))
-            lines.append(f"  {f + ' FMUs':14s} {span}")
+            lines.append(f"  {f + ' FMUs':14s} {span}; {t['where']}")
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
                      f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"

@@ -44,7 +44,9 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
 
     sweep = saved["sweep"]
     assert (sweep["grid"], sweep["stop"]) == tuple(SMALL_SWEEP)
-    assert sweep["points"] == 4 and sweep["workers"] == 2
+    assert sweep["points"] == 4
+    assert all(sweep["flavours"][f]["where"] == "serial (in this process)"   # milliseconds a point
+               for f in ("python", "compiled"))
     assert set(sweep["flavours"]) == set(SWEEP_FLAVOURS)
     python, compiled = (sweep["flavours"][f] for f in ("python", "compiled"))
     assert python["verdicts"] == compiled["verdicts"]                # checked point by point
@@ -54,7 +56,7 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
         for times in ("sweep_wall_s", "command_wall_s", "work_s"):
             assert flavour[times]["median"] > 0
     target = saved["targets"][-1]
-    assert target["target"].startswith("4-point sweep (fig13 b x K, stop 0.05 s, 2 Dask workers)")
+    assert target["target"].startswith("4-point sweep (fig13 b x K, stop 0.05 s, default executor)")
     assert target["limit"] == 10.0
     assert "sweep, 4 points" in text and "compiled FMUs" in text and "python FMUs" in text
 
