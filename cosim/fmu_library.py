@@ -18,10 +18,14 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import ctypes
+import inspect
 import os
 import shutil
 import sys
 import tempfile
+import types
+import typing
 from pathlib import Path
 
 import fmpy
@@ -49,16 +53,20 @@ class FMU2SlaveTable(FMU2Slave):
     """fmpy's FMU2Slave with the signatures of its FMI functions read once per process.
 
     fmpy reads them with `inspect` at every instantiation (about 3 ms an FMU: a quarter of a
-    sweep point's time); they are facts about fmpy's class, the same for every instance, so the
-    first instance's table (name, argument names and types, result type of each function) is
-    kept and later instances only look their functions up in their own library. Should fmpy's
-    internals not be the expected ones, fmpy's own loading runs. (The name starts with FMU2:
+    sweep point's time); they are facts about fmpy's class, the same for every instance, so
+    they are read once (name, argument names and types, result type of each function), from
+    the functions' own annotations as fmpy's loader interprets them (`_annotated_table`, a
+    tenth of inspect's time: a fresh process's set-up is 20 ms), and later instances only
+    look their functions up in their own library. Should fmpy's functions not be annotated
+    as expected, fmpy's own loading runs and its table is kept. (The name starts with FMU2:
     fmpy tells the FMI version of its functions from the class name.)
     """
 
     _table: tuple | None = None
 
     def _loadFunctions(self) -> None:
+        if FMU2SlaveTable._table is None:
+            FMU2SlaveTable._table = _annotated_table(FMU2Slave)
         table = FMU2SlaveTable._table
         if table is None or not isinstance(getattr(self, "_functions", None), dict):
             super()._loadFunctions()
@@ -71,6 +79,32 @@ class FMU2SlaveTable(FMU2Slave):
             c_fun = getattr(self.dll, name)
             c_fun.argnames, c_fun.argtypes, c_fun.restype = list(argnames), list(argtypes), restype
             self._functions[name] = c_fun
+
+
+def _annotated_table(cls) -> tuple | None:
+    """What fmpy's ``_loadFunctions`` makes of each ``fmi2*`` method of ``cls`` (its members
+    in name order; the argument types are the annotations, a union's first member; a result
+    annotated ``bytes`` is ``c_char_p``, ``int`` is ``c_int``), read from the functions'
+    ``__annotations__`` instead of `inspect`; None where that reading would not be fmpy's
+    (a method without annotations, string annotations, keyword-only or variable arguments):
+    then fmpy's own loading decides (tests/cosim/test_fmu_component.py compares the two)."""
+    table = []
+    for name in sorted(n for n in dir(cls) if n.startswith("fmi2")):
+        fn = getattr(cls, name)
+        code = getattr(fn, "__code__", None)
+        notes = getattr(fn, "__annotations__", None)
+        if code is None or notes is None or code.co_kwonlyargcount or code.co_flags & 0x0C:
+            return None                      # 0x0C: *args or **kwargs
+        names = code.co_varnames[1:code.co_argcount]      # self first
+        if any(n not in notes or isinstance(notes[n], str) for n in names) \
+                or isinstance(notes.get("return"), str):
+            return None
+        argtypes = tuple(typing.get_args(notes[n])[0] if isinstance(notes[n], types.UnionType)
+                         else notes[n] for n in names)
+        result = notes.get("return", inspect.Signature.empty)
+        result = ctypes.c_char_p if result is bytes else ctypes.c_int if result is int else result
+        table.append((name, tuple(names), argtypes, result))
+    return tuple(table) or None
 
 
 class _Kept:

@@ -216,15 +216,16 @@ def test_fmu_whose_serialized_state_is_not_json_has_no_state_vector(tmp_path):
 
 
 def test_fmi_functions_are_declared_as_fmpy_declares_them(tmp_path):
-    """The component's loader keeps fmpy's table of FMI functions after the first instance
-    (fmpy reads the signatures with inspect at every instantiation): a later instance gets the
+    """The component's loader reads fmpy's table of FMI functions once, from the functions'
+    annotations (fmpy reads the signatures with inspect at every instantiation; the table read
+    so equals fmpy's entry for entry): a later instance gets the
     same functions (every fmi2 name fmpy loads) with the same argument names, argument types
     and result types as fmpy's own FMU2Slave gives the same FMU (the compiled C#2: no Python
     inside to share the process's); all instantiate."""
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from wavecosim.cosim.fmu_library import FMU2SlaveTable
+    from wavecosim.cosim.fmu_library import FMU2SlaveTable, _annotated_table
     from wavecosim.fmus.build import ensure_fmus
     path = str(ensure_fmus()["c2"])
     md = fmpy.read_model_description(path)
@@ -241,6 +242,10 @@ def test_fmi_functions_are_declared_as_fmpy_declares_them(tmp_path):
     theirs = table(slaves[0])
     assert {n: v for n, v in ours.items() if theirs.get(n) != v} == {}
     assert ours == theirs and len(ours) >= 30 and "fmi2DoStep" in ours
+    # the table read from the annotations (not inspect) is fmpy's, entry for entry
+    annotated = _annotated_table(FMU2Slave)
+    assert annotated is not None
+    assert {name: (list(a), list(t), r) for name, a, t, r in annotated} == theirs
     for slave in slaves:      # one library (one folder) under the three: freed once, at the end
         slave.instantiate()
     for slave in slaves:
