@@ -226,7 +226,7 @@ def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path, module: str
         for info, data in entries:
             if info.filename != binary:
                 z.writestr(info, data)
-        z.write(so, binary)
+        z.write(so, binary, zipfile.ZIP_STORED)     # stored: unpacking it is a copy
 
 
 def source_hash() -> str:

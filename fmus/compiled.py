@@ -241,5 +241,5 @@ def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
         for info, data in entries:
             if info.filename in keep:
                 z.writestr(info, data)
-        for platform, binary in binaries.items():
-            z.write(binary, f"binaries/{platform}/{binary.name}")
+        for platform, binary in binaries.items():    # stored: unpacking it is a copy
+            z.write(binary, f"binaries/{platform}/{binary.name}", zipfile.ZIP_STORED)
