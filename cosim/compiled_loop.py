@@ -24,11 +24,12 @@ import os
 import shutil
 import subprocess
 import tempfile
-from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
+from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_void_p
 from pathlib import Path
 
 import numpy as np
 
+from .cache import cache_dir
 from .errors import ComponentError
 
 __all__ = ["CompiledLoop", "library", "STAGES"]
@@ -60,13 +61,6 @@ class _Failure(Structure):
     _fields_ = [("step", c_long), ("unit", c_int), ("stage", c_int), ("status", c_int)]
 
 
-def _cache_dir() -> Path:
-    if os.environ.get("WAVECOSIM_CACHE"):
-        return Path(os.environ["WAVECOSIM_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "wavecosim"
-
-
 _library: list = []      # [ctypes.CDLL or the reason there is none], once per process
 
 
@@ -81,7 +75,7 @@ def library():
         _library.append(f"the compiled loop's source {SOURCE} cannot be read: {exc}")
         return _library[0]
     digest = hashlib.sha256(source + " ".join(CFLAGS).encode()).hexdigest()[:16]
-    path = _cache_dir() / f"compiled_loop-{digest}.so"
+    path = cache_dir() / f"compiled_loop-{digest}.so"
     if not path.exists():
         reason = _compile(path)
         if reason:

@@ -5,12 +5,14 @@ variable's type."""
 from __future__ import annotations
 
 import functools
+import hashlib
 import zipfile
 from pathlib import Path
 
 import fmpy
 
 from .archive import check_archive
+from .cache import load_pickle, store_pickle
 from .errors import ConfigurationError
 
 __all__ = ["read_model_description", "real_interface", "check_value"]
@@ -53,13 +55,34 @@ def _parsed(path: str, version: tuple, shown: str):
 def _read_validated(path: str):
     """What ``fmpy.read_model_description(path)`` returns, with its validation (the XML
     schema, then fmpy's own checks of the description), but the FMI 2.0 schema compiled once
-    per process: fmpy compiles it at every call, 2 ms of a run's 20 ms set-up for each FMU."""
+    per process (fmpy compiles it at every call), and the description of an FMI 2.0 FMU read
+    once per machine: kept in the user's cache (`cosim.cache`) under a digest of the XML and
+    fmpy's version, which a fresh process unpickles in a third of the time of parsing and
+    validating it (6 ms of a compiled run's 20 ms set-up, three FMUs)."""
+    from fmpy.model_description import ModelDescription
+
+    with zipfile.ZipFile(path) as z:
+        xml = z.read("modelDescription.xml")
+    key = hashlib.sha256(xml + f"|fmpy {fmpy.__version__}|{_FORMAT}".encode()).hexdigest()[:32]
+    md = load_pickle("model-descriptions", key, ModelDescription)
+    if md is None:
+        md = _parse_validated(path, xml)
+        if md.fmiVersion == "2.0":
+            store_pickle("model-descriptions", key, md)
+    return md
+
+
+#: Changes when what `_parse_validated` makes of a description changes (the cache's key).
+_FORMAT = 1
+
+
+def _parse_validated(path: str, xml: bytes):
+    """`fmpy.read_model_description` with its validation, the schema compiled once."""
     from fmpy.model_description import ValidationError
     from fmpy.validation import validate_model_description
     from lxml import etree
 
-    with zipfile.ZipFile(path) as z:
-        root = etree.fromstring(z.read("modelDescription.xml"))
+    root = etree.fromstring(xml)
     if root.get("fmiVersion") != "2.0":
         return fmpy.read_model_description(path)      # fmpy's own way for any other version
     schema = _fmi2_schema()

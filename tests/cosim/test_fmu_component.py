@@ -323,3 +323,48 @@ def test_model_description_is_validated_as_fmpy_validates_it(tmp_path):
     assert ([(v.name, v.valueReference, v.causality, v.type, v.start) for v in ours.modelVariables]
             == [(v.name, v.valueReference, v.causality, v.type, v.start)
                 for v in theirs.modelVariables])
+
+
+def test_model_descriptions_are_kept_in_the_user_cache(tmp_path, monkeypatch):
+    """A fresh process (the in-process cache cleared) reads an FMU's description once per
+    machine: the first read stores it in $WAVECOSIM_CACHE/model-descriptions (one entry), the
+    next is served from there without parsing (fmpy's parser not called) and equals fmpy's
+    own reading; a damaged entry is parsed and stored again; a cache that cannot be written
+    changes nothing but the speed."""
+    import fmpy
+
+    from wavecosim.cosim import fmu_description
+    from wavecosim.cosim.fmu_description import read_model_description
+    from wavecosim.fmus.build import ensure_fmus
+    path = ensure_fmus()["c2"]
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("WAVECOSIM_CACHE", str(cache))
+    parses = []
+    real = fmu_description._parse_validated
+    monkeypatch.setattr(fmu_description, "_parse_validated",
+                        lambda *a: parses.append(a) or real(*a))
+
+    def fresh_read():
+        fmu_description._parsed.cache_clear()
+        return read_model_description("c2", path)
+
+    first = fresh_read()
+    (entry,) = (cache / "model-descriptions").iterdir()
+    assert len(parses) == 1
+    second = fresh_read()
+    assert len(parses) == 1                       # served from the cache
+    theirs = fmpy.read_model_description(str(path))
+    for md in (first, second):
+        assert md.guid == theirs.guid and md.coSimulation.modelIdentifier == \
+            theirs.coSimulation.modelIdentifier
+        assert [(v.name, v.valueReference, v.causality, v.type, v.start, v.variability)
+                for v in md.modelVariables] == \
+            [(v.name, v.valueReference, v.causality, v.type, v.start, v.variability)
+             for v in theirs.modelVariables]
+    entry.write_bytes(b"not a pickle")
+    assert fresh_read().guid == theirs.guid and len(parses) == 2
+    assert entry.read_bytes() != b"not a pickle"  # stored again
+    monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "a-file"))
+    (tmp_path / "a-file").write_text("in the way of a folder")
+    assert fresh_read().guid == theirs.guid and len(parses) == 3
+    fmu_description._parsed.cache_clear()
