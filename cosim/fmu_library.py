@@ -24,6 +24,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import types
 import typing
 from pathlib import Path
@@ -115,6 +116,7 @@ class _Kept:
         self.for_life = False      # keep_loaded: until exit
         self.free: dict[tuple, list[FMU2SlaveTable]] = {}
         self.pid = os.getpid()
+        self.lock = threading.Lock()   # a worker with several threads runs several points
 
     @property
     def on(self) -> bool:
@@ -134,13 +136,15 @@ def take(path: Path, md, instance_name: str) -> FMU2SlaveTable | None:
     kept, or not `keeping_loaded`)."""
     if not _kept.on:
         return None
-    if _kept.pid != os.getpid():   # a forked child: its parent's folders are not its own
-        _kept.free.clear()
-        _kept.pid = os.getpid()
-    free = _kept.free.get(_key(path, md.guid))
-    if not free:
-        return None
-    fmu = free.pop()
+    key = _key(path, md.guid)
+    with _kept.lock:
+        if _kept.pid != os.getpid():   # a forked child: its parent's folders are not its own
+            _kept.free.clear()
+            _kept.pid = os.getpid()
+        free = _kept.free.get(key)
+        if not free:
+            return None
+        fmu = free.pop()
     fmu.instanceName = instance_name
     return fmu
 
@@ -172,11 +176,13 @@ def unload(fmu: FMU2SlaveTable) -> None:
     resources = str(Path(fmu.unzipDirectory) / "resources")
     sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
     fmu.component = None
-    if _kept.on and _kept.pid == os.getpid():
-        free = _kept.free.setdefault(getattr(fmu, "_wavecosim_key", None), [])
-        if len(free) < KEEP_PER_FILE:
-            free.append(fmu)
-            return
+    key = getattr(fmu, "_wavecosim_key", None)
+    if key is not None and _kept.on:
+        with _kept.lock:
+            free = _kept.free.setdefault(key, []) if _kept.pid == os.getpid() else None
+            if free is not None and len(free) < KEEP_PER_FILE:
+                free.append(fmu)
+                return
     _free(fmu)
 
 
@@ -195,9 +201,10 @@ def kept() -> int:
 
 
 def _free_kept() -> None:
-    if _kept.pid != os.getpid():
-        return
-    free, _kept.free = _kept.free, {}
+    with _kept.lock:
+        if _kept.pid != os.getpid():
+            return
+        free, _kept.free = _kept.free, {}
     for fmus in free.values():
         for fmu in fmus:
             _free(fmu)
