@@ -50,7 +50,7 @@ _NATIVE = Path(__file__).resolve().parent / "native"
 
 #: FMU binaries: wavecosim's FMI shell over the Python core compiled for linux64 (pythonfmu's
 #: for other platforms), pythonfmu's everywhere, or the compiled blocks behind wavecosim's shell
-#: for compiled blocks (linux64 only, no Python at run time: `fmus.compiled`).
+#: for compiled blocks (linux64, win64 with MinGW-w64; no Python at run time: `fmus.compiled`).
 SHELLS = ("native", "pythonfmu", "compiled")
 #: The flavour of the FMUs the runs build for themselves (``ensure_fmus`` without a folder:
 #: run, reproduce, sweep, export-ssp): on linux64 the compiled one, no Python inside and equal
@@ -335,7 +335,8 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
     shell : {"native", "pythonfmu", "compiled"}
         The binary: wavecosim's FMI shell over the Python core (linux64, compiled here; needs a
         C compiler and the Python headers), pythonfmu's generic one, or the compiled flavour
-        (the equations in C, no Python at run time; linux64 only; needs a C compiler).
+        (the equations in C, no Python at run time; linux64, and win64 when MinGW-w64 is
+        installed; needs a C compiler).
     """
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
@@ -380,8 +381,9 @@ def _description(spec: FmuSpec, config: dict) -> str:
             f"Structure: {config['n_links']} links, C#2 joints {config['c2_joints']}"
             + (f", {config[spec.kind + '_size']} signals" if spec.kind in ("delay", "network")
                else "")
-            + (". linux64 only, compiled C (the equations of the Python core, operation for "
-               "operation): runs in any FMI host, no Python needed."
+            + (". Compiled C (the equations of the Python core, operation for operation), for "
+               "the platforms under binaries/ (linux64, and win64 when built with MinGW-w64): "
+               "runs in any FMI host, no Python needed."
                if config["shell"] == "compiled" else
                (". linux64: runs in any FMI host (the host's Python, else an "
                 "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"

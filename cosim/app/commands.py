@@ -94,7 +94,8 @@ def add_build(sub) -> None:
                               "Python core, compiled now (needs gcc and the Python headers; "
                               "failures return fmi2Error); 'pythonfmu' pythonfmu's generic one "
                               "(failures return fmi2Discard or fmi2Fatal); 'compiled' the "
-                              "equations in C, no Python at run time (linux64 only; needs gcc) "
+                              "equations in C, no Python at run time (linux64, and win64 with "
+                              "MinGW-w64; needs gcc) "
                               f"(default {SHELLS[0]})")
     flavour.add_argument("--native", action="store_true",
                          help="the same as --shell compiled: FMUs that need no Python")
