@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any, Generator, Mapping, Sequence
 
 from ...controllers import LINK_PLACEMENTS as PLACEMENTS
+from ..fmu_library import keeping_loaded
 from .executors import executor as make_executor, fmu_paths
 from .grid import clean, sample_range
 from .sweep import run_points
@@ -210,7 +211,7 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
                             linearized.get(p)) for p in placements]
     gens = [_search(s, n_lo, n_hi, None if s.linearized is None else round(s.linearized / dt))
             for s in searches]
-    with executor:
+    with executor, keeping_loaded():     # this process: the FMUs loaded from run to run
         shared = executor.share(paths)
         for s in searches:
             s.where = executor.where
