@@ -2,11 +2,14 @@
 
 Every member name is checked before anything is extracted: no absolute paths, drive letters,
 backslashes or ``..`` segments, no links; extraction writes each member itself, inside the
-target folder, after resolving its path.
+target folder (a fresh one: no link can be there, and no member may be one), after normalising
+its path.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import stat
 import zipfile
 from pathlib import Path, PurePosixPath
@@ -38,40 +41,48 @@ def _bad_member(info: zipfile.ZipInfo) -> str | None:
 
 def check_archive(path: str | Path, what: str = "archive") -> list[str]:
     """Names of the members of a zip archive; ArchiveError if it is unreadable or unsafe."""
+    with _checked(path, what) as z:
+        return [i.filename for i in z.infolist()]
+
+
+def _checked(path: str | Path, what: str) -> zipfile.ZipFile:
+    """The archive, open, every member checked (ArchiveError naming the first bad one)."""
     path = Path(path)
     try:
-        with zipfile.ZipFile(path) as z:
-            infos = z.infolist()
+        z = zipfile.ZipFile(path)
     except FileNotFoundError:
         raise ArchiveError(f"{what} {str(path)!r} does not exist") from None
     except (zipfile.BadZipFile, OSError) as exc:
         raise ArchiveError(f"{what} {str(path)!r} is not a readable zip archive: {exc}") from None
-    for info in infos:
+    for info in z.infolist():
         bad = _bad_member(info)
         if bad:
+            z.close()
             raise ArchiveError(f"{what} {str(path)!r} refused: {bad}")
-    return [i.filename for i in infos]
+    return z
 
 
 def safe_extract(path: str | Path, target: str | Path, what: str = "archive",
                  skip=None) -> Path:
     """Extract a checked archive into ``target`` (which must exist); nothing lands outside.
-    ``skip(name)`` true leaves that member out (an FMU's binaries for other platforms)."""
-    check_archive(path, what)
+    ``skip(name)`` true leaves that member out (an FMU's binaries for other platforms).
+    The archive is opened once and each folder made once (an FMU is unpacked at every run)."""
     target = Path(target).resolve()
-    with zipfile.ZipFile(path) as z:
+    root = str(target)
+    made = {root}
+    with _checked(path, what) as z:
         for info in z.infolist():
             if skip is not None and skip(info.filename):
                 continue
-            dest = (target / info.filename).resolve()
-            if target != dest and target not in dest.parents:   # belt and braces
+            dest = os.path.normpath(os.path.join(root, info.filename))
+            if dest != root and not dest.startswith(root + os.sep):    # belt and braces
                 raise ArchiveError(f"{what} {str(path)!r} refused: member {info.filename!r} "
                                    f"resolves outside the extraction folder")
-            if info.is_dir():
-                dest.mkdir(parents=True, exist_ok=True)
-                continue
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            with z.open(info) as src, open(dest, "wb") as out:
-                while chunk := src.read(1 << 20):
-                    out.write(chunk)
+            folder = dest if info.is_dir() else os.path.dirname(dest)
+            if folder not in made:
+                os.makedirs(folder, exist_ok=True)
+                made.add(folder)
+            if not info.is_dir():
+                with z.open(info) as src, open(dest, "wb") as out:
+                    shutil.copyfileobj(src, out, 1 << 20)
     return target
