@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from wavecosim.cosim.app.bench import (ENGINES, SWEEP_FLAVOURS, SWEEP_TOLERANCE, TOLERANCE,
-                                       _sweep_agreement, format_report, run_benchmark)
+from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report, run_benchmark
+from wavecosim.cosim.app.bench_sweep import SWEEP_FLAVOURS, SWEEP_TOLERANCE, sweep_agreement
 
 #: The sweep stage at test size: 2 x 2 points, 0.05 s each, still on a 2-worker Dask cluster.
 SMALL_SWEEP = (["b=5:50:2", "K=300:3000:2"], 0.05)
@@ -78,25 +78,25 @@ def test_sweep_agreement_refuses_a_disagreement():
     rows = _rows()
     other = _rows()
     other[0]["wall_time"] = "9.9"
-    assert _sweep_agreement(rows, other) == 0.0
+    assert sweep_agreement(rows, other) == 0.0
     other[1]["envelope_rate"] = repr(-11.66 + 1e-12)
-    assert 0.0 < _sweep_agreement(rows, other) <= SWEEP_TOLERANCE
+    assert 0.0 < sweep_agreement(rows, other) <= SWEEP_TOLERANCE
 
     other = _rows()
     other[1]["verdict"] = "converged"
     with pytest.raises(RuntimeError, match=r"K=600.0: verdict 'not-converged'"):
-        _sweep_agreement(rows, other)
+        sweep_agreement(rows, other)
     other = _rows()
     other[1]["min_channel_energy"] = repr(0.0031 + 1e-6)
     with pytest.raises(RuntimeError, match=r"b=5.0, K=600.0: min_channel_energy"):
-        _sweep_agreement(rows, other)
+        sweep_agreement(rows, other)
     other = _rows()
     other[0]["overshoot_x"] = "0.01"
     with pytest.raises(RuntimeError, match=r"K=300.0: overshoot_x empty with the Python"):
-        _sweep_agreement(rows, other)
+        sweep_agreement(rows, other)
     other = _rows()
     other[1]["K"] = "900.0"
     with pytest.raises(RuntimeError, match=r"point b=5.0, K=600.0 .* b=5.0, K=900.0"):
-        _sweep_agreement(rows, other)
+        sweep_agreement(rows, other)
     with pytest.raises(RuntimeError, match=r"2 rows with the Python FMUs, 1 with"):
-        _sweep_agreement(rows, other[:1])
+        sweep_agreement(rows, other[:1])
