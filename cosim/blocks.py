@@ -14,8 +14,9 @@ as ``compute`` would after the m samples. An observer takes part with
 defined where ``observe`` / ``compute`` is (a subclass that overrides ``observe`` alone does
 not take part). `block_capable` checks this; `Execution` runs in blocks only when every derived
 signal and every observer takes part, and keeps its Python loop otherwise. ``columns`` and
-``rows`` are views into the run's buffers (not to be written), valid during the call only (the next block overwrites them:
-copy what must be kept); each signal's samples are contiguous in them (``rows[:, j]``).
+``rows`` are views into the run's buffers (not to be written), valid during the call only
+(the next block overwrites them: copy what must be kept); each signal's samples are
+contiguous in them (``rows[:, j]``).
 
 A stop inside a block
 ---------------------

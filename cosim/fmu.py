@@ -180,7 +180,6 @@ class FmuComponent(Component):
         try:
             self._fmu = fmu_library.take(self.path, md, self.name)
             if self._fmu is None:
-                stage = "extract"
                 self._unzipdir = fmu_library.unpack(self.path, f"component {self.name!r}: FMU")
                 stage = "load"
                 self._fmu = fmu_library.load(self._unzipdir, self.path, md, self.name)
@@ -354,7 +353,9 @@ class FmuComponent(Component):
         self.set_state(json.dumps(state).encode("utf-8"))
 
     def terminate(self) -> None:
-        """fmi2Terminate, free the instance, delete the extracted folder (idempotent)."""
+        """fmi2Terminate, free the instance and give its binary back: unloaded and its folder
+        deleted, or kept loaded for the next instance within `fmu_library.keeping_loaded`
+        (idempotent)."""
         error = None
         try:
             if self._fmu is not None and self._initialized:

@@ -73,8 +73,9 @@ class FMU2SlaveTable(FMU2Slave):
             super()._loadFunctions()
             functions = getattr(self, "_functions", None)
             if isinstance(functions, dict) and functions:
-                FMU2SlaveTable._table = tuple((name, tuple(f.argnames), tuple(f.argtypes), f.restype)
-                                              for name, f in functions.items())
+                FMU2SlaveTable._table = tuple(
+                    (name, tuple(f.argnames), tuple(f.argtypes), f.restype)
+                    for name, f in functions.items())
             return
         for name, argnames, argtypes, restype in table:
             c_fun = getattr(self.dll, name)

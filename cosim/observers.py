@@ -108,8 +108,9 @@ class Recorder(Observer):
     Notes
     -----
     Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated (and touched) once
-    in `start` and kept a row per column (each column's samples contiguous, as a block run delivers them
-    and as `Result.column` reads them); `data` is the (rows, columns) view of it.
+    in `start` and kept a row per column (each column's samples contiguous, as a block run
+    delivers them and as `Result.column` reads them); `data` is the (rows, columns) view of
+    it.
     """
 
     def __init__(self, columns: Mapping[str, str] | Sequence[str], every: int = 1):

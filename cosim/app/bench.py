@@ -170,8 +170,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
 
     ``sweep``: also time the sweep of issue 18's target on both flavours of FMUs
-    (:func:`.bench_sweep.sweeps`, ``repeat`` times each, interleaved); ``sweep_grid``: ``(grid strings,
-    stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a smaller one).
+    (:func:`.bench_sweep.sweeps`, ``repeat`` times each, interleaved); ``sweep_grid``:
+    ``(grid strings, stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a
+    smaller one).
     """
     from ...fmus.build import build_fmus
 
