@@ -312,6 +312,8 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
         with keeping_loaded(), open(csv_path, "a", encoding="utf-8", newline="") as f:
             left = todo
             if choose and todo:
+                executor = Serial()   # the first points run here; a cluster, if any, after
+                summary["where"] = executor.where
                 left, executor, summary["executor_choice"] = _probe(
                     scen.name, todo, paths, fixed, f, header, took)
             with executor:

@@ -190,6 +190,15 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
         assert summary["where"] == f"local Dask cluster ({cores} worker processes)"
         assert summary["run"] == 4 and _comparable(_csv(out / "sweep.csv")) == \
             _comparable(serial[1])
+    def interrupt(row):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):     # Ctrl-C among the first points: kept, no cluster
+        sw.sweep("fig13", AXES, tmp_path / "cut", fixed=FIXED, fmu_dir=fmu_dir, quiet=True,
+                 plots=False, on_row=interrupt)
+    cut = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    assert (cut["state"], cut["rows"], cut["where"]) == ("interrupted", 1,
+                                                         "serial (in this process)")
+    assert "dask" not in cut and len(_csv(tmp_path / "cut" / "sweep.csv")) == 1
     monkeypatch.setattr(sw, "DASK_COST_S", 0.0)
     monkeypatch.setattr(os, "cpu_count", lambda: 1)
     summary = sw.sweep("fig13", AXES, tmp_path / "one-core", fixed=FIXED, fmu_dir=fmu_dir,
