@@ -350,14 +350,16 @@ def _probe(scenario: str, todo: list, paths: Mapping[str, Any], fixed, f, header
     try:
         for row in stream:
             took(row)
-            times.append(row["wall_time"])
+            times.append((row["wall_time"], row["status"] != "failed"))
             if time.perf_counter() - began >= PROBE_SECONDS:
                 break
     finally:
         stream.close()
     left = todo[len(times):]
     cores = os.cpu_count() or 1
-    point = times[-1]            # the last: the first pays this process's first-run costs
+    # the last that ran (the first pays this process's first-run costs; a refused point's
+    # millisecond says nothing of the others)
+    point = next((t for t, ran in reversed(times) if ran), times[-1][0])
     here = len(left) * point
     there = DASK_COST_S + len(left) * point / (cores * DASK_EFFICIENCY)
     why = {"probe_points": len(times), "point_s": point, "left": len(left), "cores": cores,

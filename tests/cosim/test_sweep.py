@@ -206,6 +206,20 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
     assert summary["executor_choice"]["chosen"] == "serial" and summary["run"] == 4
 
 
+def test_default_executor_estimates_from_a_point_that_ran(tmp_path, fmu_dir):
+    """Points refused in a millisecond (b = -1) say nothing of the others' time: the estimate
+    is the wall time of the last probe point that ran (here the third, b = 5)."""
+    out = tmp_path / "out"
+    summary = sw.sweep("fig13", [("b", [-1, 5]), ("T_d", [0.002, 0.006])], out, fixed=FIXED,
+                       fmu_dir=fmu_dir, quiet=True, plots=False)
+    rows = {(r["b"], r["T_d"]): r for r in _csv(out / "sweep.csv")}
+    assert rows[("-1", "0.002")]["status"] == rows[("-1", "0.006")]["status"] == "failed"
+    choice = summary["executor_choice"]
+    assert choice["probe_points"] == 3
+    assert choice["point_s"] == float(rows[("5", "0.002")]["wall_time"])
+    assert choice["point_s"] > 10 * float(rows[("-1", "0.006")]["wall_time"])
+
+
 def _stop(proc: subprocess.Popen) -> None:
     if proc.poll() is None:
         proc.terminate()
