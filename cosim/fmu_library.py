@@ -27,6 +27,7 @@ import tempfile
 import threading
 import types
 import typing
+from collections import OrderedDict
 from pathlib import Path
 
 import fmpy
@@ -38,8 +39,11 @@ from .pythonfmu_release import release_pythonfmu_library
 __all__ = ["FMU2SlaveTable", "take", "unpack", "load", "unload", "keeping_loaded",
            "keep_loaded", "kept"]
 
-#: At most this many loaded, unused FMUs are kept per FMU file (one per instance a run has).
+#: At most this many loaded, unused FMUs are kept per FMU file (one per instance a run has),
+#: and KEEP_TOTAL in all (a long-lived worker serving sweeps of ever new builds): the files
+#: used longest ago go first.
 KEEP_PER_FILE = 4
+KEEP_TOTAL = 32
 
 
 def _other_platform(name: str) -> bool:
@@ -115,7 +119,7 @@ class _Kept:
     def __init__(self):
         self.depth = 0             # nesting of keeping_loaded
         self.for_life = False      # keep_loaded: until exit
-        self.free: dict[tuple, list[FMU2SlaveTable]] = {}
+        self.free: OrderedDict[tuple, list[FMU2SlaveTable]] = OrderedDict()   # oldest first
         self.pid = os.getpid()
         self.lock = threading.Lock()   # a worker with several threads runs several points
 
@@ -140,12 +144,14 @@ def take(path: Path, md, instance_name: str) -> FMU2SlaveTable | None:
     key = _key(path, md.guid)
     with _kept.lock:
         if _kept.pid != os.getpid():   # a forked child: its parent's folders are not its own
-            _kept.free.clear()
+            _kept.free = OrderedDict()
             _kept.pid = os.getpid()
         free = _kept.free.get(key)
         if not free:
             return None
         fmu = free.pop()
+        if not free:
+            del _kept.free[key]
     fmu.instanceName = instance_name
     return fmu
 
@@ -171,20 +177,29 @@ def load(unzipdir: str, path: Path, md, instance_name: str) -> FMU2SlaveTable:
 
 def unload(fmu: FMU2SlaveTable) -> None:
     """Give back a loaded FMU whose instance has been freed: kept while `keeping_loaded` (up
-    to `KEEP_PER_FILE` per file), else its library freed and its folder removed. Never raises."""
+    to `KEEP_PER_FILE` per file and `KEEP_TOTAL` in all, the file used longest ago giving way),
+    else its library freed and its folder removed. Never raises."""
     # pythonfmu put the FMU's resources folder on sys.path at instantiation; take it off
     # again, or a thousand runs leave a thousand dead entries on every import
     resources = str(Path(fmu.unzipDirectory) / "resources")
     sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
     fmu.component = None
     key = getattr(fmu, "_wavecosim_key", None)
+    evicted = [fmu]
     if key is not None and _kept.on:
         with _kept.lock:
             free = _kept.free.setdefault(key, []) if _kept.pid == os.getpid() else None
             if free is not None and len(free) < KEEP_PER_FILE:
                 free.append(fmu)
-                return
-    _free(fmu)
+                _kept.free.move_to_end(key)
+                evicted = []
+                while sum(len(v) for v in _kept.free.values()) > KEEP_TOTAL:
+                    oldest = next(iter(_kept.free))      # never empty: emptied ones go
+                    evicted.append(_kept.free[oldest].pop(0))
+                    if not _kept.free[oldest]:
+                        del _kept.free[oldest]
+    for old in evicted:
+        _free(old)
 
 
 def _free(fmu: FMU2SlaveTable) -> None:
@@ -205,7 +220,7 @@ def _free_kept() -> None:
     with _kept.lock:
         if _kept.pid != os.getpid():
             return
-        free, _kept.free = _kept.free, {}
+        free, _kept.free = _kept.free, OrderedDict()
     for fmus in free.values():
         for fmu in fmus:
             _free(fmu)

@@ -141,3 +141,31 @@ def test_a_process_that_keeps_loaded_fmus_for_life_frees_them_at_exit(fmu_dir, t
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["complete", "3", "3"]
     assert unpacked(tmp_path) == []
+
+
+def test_at_most_keep_total_are_kept_the_file_used_longest_ago_giving_way(fmu_dir, tmp_path,
+                                                                           private_tmp,
+                                                                           monkeypatch):
+    """With room for 2 kept FMUs in all, three FMU files used one after the other: the first
+    file's is freed (library unloaded, folder removed) when the third's comes back, the two
+    used last stay kept."""
+    monkeypatch.setattr(fmu_library, "KEEP_TOTAL", 2)
+    paths = []
+    for i in range(3):
+        path = tmp_path / f"c2-{i}.fmu"
+        path.write_bytes((fmu_dir / "c2.fmu").read_bytes())
+        paths.append(path)
+    folders = []
+    with fmu_library.keeping_loaded():
+        for i, path in enumerate(paths):
+            fmu = FmuComponent(f"c{i}", path)
+            fmu.setup(0.0, 1e-4)
+            folders.append(Path(fmu._unzipdir))
+            fmu.terminate()
+            assert fmu_library.kept() == min(i + 1, 2)
+        assert not folders[0].exists() and folders[1].is_dir() and folders[2].is_dir()
+        again = FmuComponent("again", paths[1])
+        again.setup(0.0, 1e-4)
+        assert Path(again._unzipdir) == folders[1]       # still kept, taken again
+        again.terminate()
+    assert fmu_library.kept() == 0 and unpacked(private_tmp) == []
