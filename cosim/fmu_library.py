@@ -8,10 +8,11 @@ there, and at the end frees the library and removes the folder: nothing is left 
 library stays loaded with its folder, and the next instance of the same FMU file (same path,
 inode, size and modification time) takes it: a fresh fmi2Instantiate on the loaded binary, so
 no state passes from one run to the next, without unpacking, loading and removing again (about
-a quarter of a compiled sweep point). Two live instances never share one: a second instance
-while the first runs loads its own, as always. What is kept is freed (library unloaded, folder
-removed) at the end of the outermost `keeping_loaded`, or at exit for a process that keeps
-them for its whole life (`keep_loaded`: a sweep's worker).
+half of a compiled sweep point). Two live instances never share one: a second instance
+while the first runs loads its own, as always. What is kept (at most `KEEP_PER_FILE` per file,
+`KEEP_TOTAL` in all) is freed (library unloaded, folder removed) at the end of the outermost
+`keeping_loaded`, or at exit for a process that keeps them for its whole life (`keep_loaded`:
+a sweep's worker). Safe to use from several threads.
 """
 
 from __future__ import annotations
