@@ -168,7 +168,9 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
     = DASK_COST_S + left x point / (cores x DASK_EFFICIENCY)), rows equal to the serial ones.
     With a cluster made to cost nothing to start, the same sweep sends the point left to a
     local cluster of one worker per core, every point once, the same rows; on one core it
-    stays here whatever the cost."""
+    stays here whatever the cost. (PROBE_SECONDS made long: the count of probe points is the
+    test's, not the machine's; with none at all the probe stops after one point.)"""
+    monkeypatch.setattr(sw, "PROBE_SECONDS", 600.0)
     out = tmp_path / "short"
     summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True, plots=False)
     choice, cores = summary["executor_choice"], os.cpu_count() or 1
@@ -204,11 +206,16 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
     summary = sw.sweep("fig13", AXES, tmp_path / "one-core", fixed=FIXED, fmu_dir=fmu_dir,
                        quiet=True, plots=False)
     assert summary["executor_choice"]["chosen"] == "serial" and summary["run"] == 4
+    monkeypatch.setattr(sw, "PROBE_SECONDS", 0.0)
+    summary = sw.sweep("fig13", AXES, tmp_path / "no-time", fixed=FIXED, fmu_dir=fmu_dir,
+                       quiet=True, plots=False)
+    assert summary["executor_choice"]["probe_points"] == 1 and summary["run"] == 4
 
 
-def test_default_executor_estimates_from_a_point_that_ran(tmp_path, fmu_dir):
+def test_default_executor_estimates_from_a_point_that_ran(tmp_path, fmu_dir, monkeypatch):
     """Points refused in a millisecond (b = -1) say nothing of the others' time: the estimate
     is the wall time of the last probe point that ran (here the third, b = 5)."""
+    monkeypatch.setattr(sw, "PROBE_SECONDS", 600.0)     # three probe points on any machine
     out = tmp_path / "out"
     summary = sw.sweep("fig13", [("b", [-1, 5]), ("T_d", [0.002, 0.006])], out, fixed=FIXED,
                        fmu_dir=fmu_dir, quiet=True, plots=False)
