@@ -16,7 +16,7 @@ from pathlib import Path, PurePosixPath
 
 from .errors import ConfigurationError
 
-__all__ = ["ArchiveError", "check_archive", "safe_extract"]
+__all__ = ["ArchiveError", "check_archive", "open_checked", "safe_extract"]
 
 
 class ArchiveError(ConfigurationError):
@@ -41,12 +41,13 @@ def _bad_member(info: zipfile.ZipInfo) -> str | None:
 
 def check_archive(path: str | Path, what: str = "archive") -> list[str]:
     """Names of the members of a zip archive; ArchiveError if it is unreadable or unsafe."""
-    with _checked(path, what) as z:
+    with open_checked(path, what) as z:
         return [i.filename for i in z.infolist()]
 
 
-def _checked(path: str | Path, what: str) -> zipfile.ZipFile:
-    """The archive, open, every member checked (ArchiveError naming the first bad one)."""
+def open_checked(path: str | Path, what: str = "archive") -> zipfile.ZipFile:
+    """The archive, open (close it, e.g. ``with``), every member checked (ArchiveError naming
+    the first bad one): to check it and read from it with one opening."""
     path = Path(path)
     try:
         z = zipfile.ZipFile(path)
@@ -70,7 +71,7 @@ def safe_extract(path: str | Path, target: str | Path, what: str = "archive",
     target = Path(target).resolve()
     root = str(target)
     made = {root}
-    with _checked(path, what) as z:
+    with open_checked(path, what) as z:
         for info in z.infolist():
             if skip is not None and skip(info.filename):
                 continue

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import zipfile
 from pathlib import Path
 
 import fmpy
 
-from .archive import check_archive
+from .archive import ArchiveError, open_checked
 from .cache import load_pickle, store_pickle
 from .errors import ConfigurationError
 
@@ -44,16 +43,20 @@ def _parsed(path: str, version: tuple, shown: str):
     """The checked archive's parsed model description (``version``: inode, size and
     modification time, which only key the cache;
     ``shown``: the path as the caller gave it, for the messages)."""
-    check_archive(Path(shown), "FMU")
     try:
-        return _read_validated(path)
+        with open_checked(Path(shown), "FMU") as z:   # checked and read with one opening
+            xml = z.read("modelDescription.xml")
+        return _read_validated(path, xml)
+    except ArchiveError:
+        raise                      # unreadable or unsafe: its own message
     except Exception as exc:
         raise ConfigurationError(f"the model description of {shown!r} does not parse: "
                                  f"{exc}") from None
 
 
-def _read_validated(path: str):
-    """What ``fmpy.read_model_description(path)`` returns, with its validation (the XML
+def _read_validated(path: str, xml: bytes):
+    """What ``fmpy.read_model_description(path)`` returns (``xml``: its modelDescription.xml,
+    read with the archive's check), with its validation (the XML
     schema, then fmpy's own checks of the description), but the FMI 2.0 schema compiled once
     per process (fmpy compiles it at every call), and the description of an FMI 2.0 FMU read
     once per machine: kept in the user's cache (`cosim.cache`) under a digest of the XML and
@@ -61,8 +64,6 @@ def _read_validated(path: str):
     validating it (6 ms of a compiled run's 20 ms set-up, three FMUs)."""
     from fmpy.model_description import ModelDescription
 
-    with zipfile.ZipFile(path) as z:
-        xml = z.read("modelDescription.xml")
     key = hashlib.sha256(xml + f"|fmpy {fmpy.__version__}|{_FORMAT}".encode()).hexdigest()[:32]
     md = load_pickle("model-descriptions", key, ModelDescription)
     if md is None:
