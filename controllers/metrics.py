@@ -24,8 +24,10 @@ SETTLING_BAND = 0.02
 #: The verdicts of a run, in the order of how far it got.
 VERDICTS = ("converged", "not-converged", "diverged", "failed", "interrupted")
 
-#: How the error envelope of a run that did not converge evolves.
-TRENDS = ("decaying", "growing", "sustained")
+#: How the error of a run that did not converge evolves: an envelope that decays or grows, an
+#: oscillation whose envelope is flat (a limit cycle), or an error that moves on without
+#: oscillating and with no significant trend in its speed (a drift).
+TRENDS = ("decaying", "growing", "sustained", "drifting")
 
 #: Run status (``cosim.result``) -> verdict, for runs that did not complete.
 _STATUS_VERDICT = {"unstable": "diverged", "failed": "failed", "interrupted": "interrupted"}
@@ -264,14 +266,21 @@ def run_verdict(t: np.ndarray, errors: Mapping[str, np.ndarray], speeds: Sequenc
     * if it oscillates with at least two periods in the window (:func:`oscillation_period`),
       its envelope is fitted from one peak per period over the last ``fit_periods`` periods
       (or the window, if longer) by :func:`envelope_rate`;
-    * otherwise (a mode slower than the window, or none) the rate of its dominant mode is
-      fitted over the window (:func:`dominant_mode`).
+    * otherwise, if its dominant mode over the window (:func:`dominant_mode`) oscillates (a
+      period longer than the window), that mode's rate and period;
+    * otherwise (no oscillation: the error creeps towards or away from a final value) the rate
+      of that approach: :func:`envelope_rate` of the error's speed over ``1/8`` pieces of the
+      window, which every exponential mode shares with its own speed and no offset disturbs.
 
-    The trend is ``decaying`` (rate < 0) or ``growing`` (rate > 0), unless ``|rate|`` is at
-    most ``sustained_rate`` or at most twice its standard error (an irregular envelope with no
-    significant trend): then ``sustained`` (a limit cycle, or a steady drift), and the
-    amplitude of every error (half its range over the window) is given with the period. A
-    bounded oscillation is never converged.
+    An oscillation (the first two cases) is ``decaying`` (rate < 0) or ``growing`` (rate > 0),
+    unless ``|rate|`` is at most ``sustained_rate`` or at most twice its standard error (an
+    irregular envelope with no significant trend): then ``sustained`` (a limit cycle), and
+    the amplitude of every error (half its range over the window) is given with the period.
+    An error that does not oscillate is never sustained: ``decaying`` while its speed falls
+    (rate < 0), ``growing`` while it rises, and ``drifting`` when the rate is within twice its
+    standard error (it moves on at no significantly changing pace, e.g. pushed by lost
+    packets); only one that does not move at all over the window (no rate to fit) is called
+    ``sustained``. A bounded oscillation is never converged.
 
     Parameters
     ----------
@@ -345,9 +354,19 @@ def run_verdict(t: np.ndarray, errors: Mapping[str, np.ndarray], speeds: Sequenc
             (rate, stderr), fitted = fit, [float(t[over][0]), float(t[-1])]
     else:
         mode = dominant_mode(tw, e[inside])
-        if mode is not None:
-            rate, period = mode[0], (1.0 / mode[1] if mode[1] > 0 else None)
-    if rate is None or abs(rate) <= sustained_rate or abs(rate) <= 2 * stderr:
+        if mode is not None and mode[1] > 0:
+            rate, period = mode[0], 1.0 / mode[1]
+        else:
+            # no oscillation: a two-mode fit of a creeping tail may pick a spurious slow root
+            # (-0.21 1/s where the tail's speed falls at -2.9 1/s, the linearization's rate)
+            fit = envelope_rate(tw, e[inside])
+            if fit is not None:
+                rate, stderr = fit
+    if rate is None:
+        trend = "sustained"
+    elif abs(rate) <= 2 * stderr:
+        trend = "sustained" if period is not None else "drifting"
+    elif period is not None and abs(rate) <= sustained_rate:
         trend = "sustained"
     else:
         trend = "decaying" if rate < 0 else "growing"

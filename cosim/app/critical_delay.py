@@ -3,8 +3,8 @@
 For each placement of law (3), or for the wave-variable loop, :func:`critical_delay` finds two
 thresholds over whole numbers of samples of the one-way delay ``T_d``, from the runs' verdicts
 (`controllers.metrics.run_verdict`): each run is *converging* (converged, or not yet at rest
-with a decaying error envelope), *not converging* (a growing or sustained envelope: the loop
-has lost stability, the run is still bounded) or *diverged* (a limit tripped).
+with a decaying error envelope), *not converging* (a growing, sustained or drifting error: the
+loop has lost stability, the run is still bounded) or *diverged* (a limit tripped).
 
 * **stops converging**: the smallest delay whose run is not converging. Given the linearized
   critical delay (:mod:`.linear_scan`) it is checked first there and one sample below; only if
@@ -42,7 +42,7 @@ CLASSES = ("converging", "not-converging", "diverged", "failed")
 
 def run_class(row: Mapping[str, Any]) -> str:
     """``converging`` (converged, or not converged with a decaying error envelope),
-    ``not-converging`` (growing or sustained), ``diverged`` or ``failed``, from a sweep row."""
+    ``not-converging`` (growing, sustained or drifting), ``diverged`` or ``failed``, from a sweep row."""
     verdict = row["verdict"]
     if verdict == "converged" or (verdict == "not-converged" and row["trend"] == "decaying"):
         return "converging"
@@ -282,8 +282,8 @@ def describe_searches(scenario: str, searches: Sequence[DelaySearch], fixed=None
     others = ", ".join(f"{k}={v}" for k, v in (fixed or {}).items()) or "none"
     lines = [f"{scenario}: the scenario's own runs (stop = {s0.stop:g} s), over "
              f"[{s0.lo * 1e3:g}, {s0.hi * 1e3:g}] ms in whole samples (dt = {s0.dt * 1e3:g} ms)",
-             "  stops converging = the error envelope no longer decays (growing or sustained); "
-             "diverges = a limit tripped (|e_true.x| or |e_true.y| above diverge_limit) before "
+             "  stops converging = the error envelope no longer decays (growing, sustained or "
+             "drifting); diverges = a limit tripped (|e_true.x| or |e_true.y| above diverge_limit) before "
              "stop",
              "  each found at the linearized critical delay if the runs either side agree with "
              "it, else by bisection (which assumes the verdict changes once)",

@@ -175,10 +175,19 @@ def describe_verdict(v: Mapping, t_end: float | None = None) -> str:
     rate_text = "not fitted" if rate is None else f"{rate:+.3g} 1/s"
     period_text = "" if period is None else f", period {period * 1e3:.3g} ms"
     short = "" if ev.get("full_window") else " (the run is shorter than the window)"
+    if ev["trend"] == "sustained" and period is None:
+        return (f"not converged{at}: no motion of the error to fit, amplitude "
+                f"{_amplitudes(ev['amplitude'])} (from {ev['axis']}; joints up to "
+                f"{ev['max_speed']:.2g} rad/s){short}")
     if ev["trend"] == "sustained":
         return (f"not converged{at}: sustained oscillation{period_text}, amplitude "
                 f"{_amplitudes(ev['amplitude'])} (envelope rate {rate_text}, from "
                 f"{ev['axis']}){short}")
+    if ev["trend"] == "drifting":
+        error = ev.get("envelope_rate_error")
+        spread = "" if error is None else f" +- {error:.3g}"
+        return (f"not converged{at}: the error drifts, no oscillation and no significant trend "
+                f"in its speed ({rate_text}{spread}, from {ev['axis']}){short}")
     return (f"not converged{at}: error envelope still {ev['trend']} at {rate_text} (from "
             f"{ev['axis']}{period_text}){short}")
 
@@ -351,8 +360,10 @@ phi [rad].</p>
 <h2>Metrics</h2>
 <p>Verdict: <b>converged</b> when, over the final window, the true tip error stays within its
 tolerance of a constant (a steady sag is rest) and every joint is nearly still; <b>not
-converged</b> otherwise, with the trend of the error envelope (decaying, growing, or sustained:
-a limit cycle, with its amplitude and period); <b>diverged</b> when a limit stopped the run
+converged</b> otherwise, with the trend of the error envelope (decaying, growing, sustained:
+an oscillation with a flat envelope, a limit cycle, with its amplitude and period, or drifting:
+no oscillation and no significant trend; an error that creeps without oscillating is decaying
+or growing, never sustained); <b>diverged</b> when a limit stopped the run
 (tolerances: the <code>verdict_*</code> parameters, see <code>wavecosim parameters</code>).
 The step-response metrics are given for converged runs only. True tip error r_d - f(q);
 settling to within 2 % of the 0.1 m step in x.</p>

@@ -92,8 +92,8 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
         The grid values, then :data:`COLUMNS`: ``status`` ("complete", "unstable" or
         "failed"), ``stable`` (``verdict == "converged"``), ``verdict`` ("converged",
         "not-converged", "diverged" or "failed", see `controllers.metrics.run_verdict`),
-        for a run that did not converge its ``trend`` ("decaying", "growing" or "sustained")
-        and ``envelope_rate`` (1/s, the fitted rate of its error envelope), ``t_end`` (s); for converged runs only (else None) ``settling_time_x`` (s, 2 % band;
+        for a run that did not converge its ``trend`` ("decaying", "growing", "sustained" or
+        "drifting") and ``envelope_rate`` (1/s, the fitted rate of its error envelope), ``t_end`` (s); for converged runs only (else None) ``settling_time_x`` (s, 2 % band;
         None also if it did not settle), ``overshoot_x`` (m), ``peak_abs_y`` (m), final
         ``e_true`` as ``steady_state_x/y/phi`` (m, m, rad); ``min_channel_energy`` (J, wave
         runs only), ``wall_time`` (s) and ``error`` (the reason of a failure, else "").

@@ -186,6 +186,56 @@ def test_monotone_and_slow_decays_use_the_dominant_mode():
     assert ev["period"] == pytest.approx(0.68, rel=0.02)
 
 
+@pytest.mark.parametrize("slow, fast, expected", [(-2.9, -20.0, "decaying"),
+                                                   (-0.2, -20.0, "decaying"),
+                                                   (0.2, -20.0, "growing")])
+def test_a_tail_that_does_not_oscillate_is_never_sustained(slow, fast, expected):
+    """A tail creeping to (or from) a final value with no oscillation, over a 1 s window:
+    e_phi = 0.09 + 0.02 exp(slow t) - 0.05 exp(fast t) on [0, 2] s (the Section V soak's
+    draw had this shape: a slow mode at -2.9 1/s after a fast one). Not a limit cycle, whatever
+    the rate: ``decaying`` (or ``growing`` when the slow mode grows), the envelope rate that of
+    the slow mode to 3 % (the speed's envelope over 1/8 pieces of the window: the fast mode is
+    exp(-17) below it by t = 1 s), no period, no amplitude, even where |rate| is inside the
+    0.5 1/s band that makes an oscillation's flat envelope sustained."""
+    t = np.arange(0, 2.0, H)
+    ephi = 0.09 + 0.02 * np.exp(slow * t) - 0.05 * np.exp(fast * t)
+    ev = verdict(t, 0 * t, ephi=ephi, window=1.0)["evidence"]
+    assert (ev["axis"], ev["trend"], ev["period"], ev["amplitude"]) == ("phi", expected, None,
+                                                                         None)
+    assert ev["envelope_rate"] == pytest.approx(slow, rel=0.03)
+
+
+def test_an_irregular_drift_is_drifting_not_sustained_nor_decaying():
+    """An error pushed along by random kicks (a random walk: 2000 steps of +-1e-5 rad, seeded,
+    over the last 0.2 s, as a link that replaces lost packets by zero drifts the arm) and no
+    oscillation: its speed's envelope has no significant trend (|rate| within twice its
+    standard error), so the trend is ``drifting``: neither a limit cycle nor an approach to
+    rest, and never converged (it strays by far more than 1e-4 rad)."""
+    t = np.arange(0, 1.0, H)
+    kicks = np.random.default_rng(7).choice([-1e-5, 1e-5], size=len(t))
+    v = verdict(t, 0 * t, ephi=0.01 + np.cumsum(kicks) + 0.02 * t)
+    ev = v["evidence"]
+    assert v["verdict"] == "not-converged" and ev["axis"] == "phi"
+    assert (ev["trend"], ev["period"], ev["amplitude"]) == ("drifting", None, None)
+    assert abs(ev["envelope_rate"]) <= 2 * ev["envelope_rate_error"]
+
+
+def test_an_error_that_does_not_move_with_a_joint_that_does_is_sustained():
+    """Errors constant over the window (exactly) while a joint still turns at 0.5 rad/s (above
+    the 0.01 rad/s tolerance): not converged, and with no motion of the error to fit (no rate),
+    ``sustained`` with amplitude 0 on every axis."""
+    t = np.arange(0, 1.0, H)
+    v = verdict(t, 0.003 + 0 * t, speeds=[0.5 + 0 * t])
+    ev = v["evidence"]
+    assert v["verdict"] == "not-converged"
+    assert (ev["trend"], ev["envelope_rate"], ev["period"]) == ("sustained", None, None)
+    assert ev["amplitude"] == {"x": 0.0, "y": 0.0, "phi": 0.0}
+    from wavecosim.cosim.app.report import describe_verdict
+    assert describe_verdict(v, 1.0) == ("not converged at t = 1 s: no motion of the error to "
+                                        "fit, amplitude x 0 m, y 0 m, phi 0 rad (from x; joints "
+                                        "up to 0.5 rad/s)")
+
+
 def test_a_run_shorter_than_the_window_is_not_converged():
     """Even at rest, a run of 0.1 s cannot show 0.2 s of rest: not converged, full_window
     false."""
