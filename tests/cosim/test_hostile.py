@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.snapshot import tree
 from wavecosim.cosim.errors import ConfigurationError
 from wavecosim.cosim.fmu import FmuComponent
 
@@ -49,15 +50,24 @@ def test_truncated_fmu_is_refused(fmu_dir, tmp_path):
         FmuComponent("g", garbage)
 
 
-def test_fmu_with_members_outside_is_refused(fmu_dir, tmp_path):
+@pytest.mark.parametrize("member, needle", [("../../outside.txt", "contains '..'"),
+                                             ("{root}/outside.txt", "has an absolute path")])
+def test_fmu_with_members_outside_is_refused(fmu_dir, tmp_path, unpack_root, member, needle):
+    """An FMU with a member outside its folder (``../../``, or an absolute path) is refused,
+    naming the member, and nothing at all is written anywhere in this test's folder but the FMU
+    itself: it unpacks three folders deep in it (``unpack_root``), so an escape would land in
+    it, and the absolute member names a path inside it."""
+    member = member.format(root=tmp_path / "a")
     evil = tmp_path / "evil.fmu"
     with zipfile.ZipFile(Path(fmu_dir) / "c2.fmu") as src, zipfile.ZipFile(evil, "w") as dst:
         for item in src.infolist():
             dst.writestr(item, src.read(item))
-        dst.writestr("../../outside.txt", b"x")
-    with pytest.raises(ConfigurationError, match=r"member '../../outside.txt' contains '..'"):
+        dst.writestr(member, b"x")
+    before = tree(tmp_path)
+    with pytest.raises(ConfigurationError) as err:
         FmuComponent("c2", evil)
-    assert not (tmp_path.parent / "outside.txt").exists()
+    assert f"member '{member}' {needle}" in str(err.value)
+    assert tree(tmp_path) == before
 
 
 @pytest.mark.parametrize("setting, needle", [

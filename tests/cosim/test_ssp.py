@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.snapshot import tree
 from wavecosim.cosim.archive import ArchiveError
 from wavecosim.cosim.component import Component
 from wavecosim.cosim.errors import ConfigurationError
@@ -308,8 +309,7 @@ def edit_ssd(old: bytes, new: bytes):
 
 
 @pytest.mark.parametrize("case, change, message", [
-    ("absolute", lambda n, d: ("/tmp/evil.txt", b"x") if n == "documentation/index.html" else (n, d),
-     "member '/tmp/evil.txt' has an absolute path"),
+    ("absolute", None, "member '{absolute}' has an absolute path"),
     ("dotdot", lambda n, d: ("../../evil.txt", b"x") if n == "documentation/index.html" else (n, d),
      "member '../../evil.txt' contains '..'"),
     ("no-ssd", lambda n, d: None if n == "SystemStructure.ssd" else (n, d),
@@ -326,12 +326,21 @@ def edit_ssd(old: bytes, new: bytes):
     ("outside-source", edit_ssd(b'source="resources/c2.fmu"', b'source="../c2.fmu"'),
      "source '../c2.fmu' must be a relative path inside the package"),
 ])
-def test_malformed_packages_are_refused(packages, tmp_path, case, change, message):
+def test_malformed_packages_are_refused(packages, tmp_path, unpack_root, case, change, message):
+    """Each malformed package is refused with the message naming the offender, and nothing at
+    all is written anywhere in this test's folder but the package itself: the package unpacks
+    three folders deep in it (``unpack_root``), so a ``../../`` member would land inside it,
+    and the absolute member names a path inside it too."""
+    if case == "absolute":
+        target = str(tmp_path / "a" / "evil.txt")
+        change = (lambda n, d: (target, b"x") if n == "documentation/index.html" else (n, d))
+        message = message.format(absolute=target)
     bad = rewrite(packages["jacobi"], tmp_path / f"{case}.ssp", change)
+    before = tree(tmp_path)
     with pytest.raises((SspError, ArchiveError)) as err:
         load_ssp(bad)
     assert message in str(err.value)
-    assert not Path("/tmp/evil.txt").exists() and not (tmp_path.parent.parent / "evil.txt").exists()
+    assert tree(tmp_path) == before
 
 
 def test_fmu_with_unparsable_model_description_is_refused(packages, tmp_path):
