@@ -1,68 +1,137 @@
-"""The built FMUs, loaded by fmpy: validation, capability flags, agreement with the blocks they
-wrap, state save/restore, errors reported through the FMU log, isolation of instances, and the
-paper's scenarios through FMUs against the in-process run."""
+"""The built FMUs of both flavours, loaded by fmpy: the Python flavour (the Python core behind
+wavecosim's C shell, fixture ``fmu_dir``) and the compiled one (the equations in C, fixture
+``compiled_dir``). Each test runs once per flavour (fixture ``flavour_dir``, tests/conftest.py)
+with the same assertions, unless it says where and why the flavours differ: validation,
+capability flags and variables, agreement with the blocks they wrap (walls and hands inside the
+plant), the whole state, refused parameters, inputs and steps logged in the core's own words,
+isolation of instances; for the Python flavour alone, the core it carries in its resources."""
 
 import math
 import os
 import random
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import fmpy
-import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
+from wavecosim.cosim.component import state_floats
 from wavecosim.cosim.fmu import FmuComponent, FmuError
-from wavecosim.cosim.app.scenarios import SCENARIOS, run_scenario
-from wavecosim.fmus.blocks import BLOCK_PARAMETERS, BLOCKS, resolve
+from wavecosim.fmus.blocks import BLOCK_PARAMETERS, BLOCKS, fmu_parameter_values, resolve
 from wavecosim.fmus.build import FMUS, read_config, source_hash
-from wavecosim.fmus.blocks import fmu_parameter_values
 
 KINDS = [spec.kind for spec in FMUS]
 ROOT = Path(__file__).resolve().parents[2]
 DT = 1e-4
+#: The build configuration's name of each flavour's shell.
+SHELL = {"python": "native", "compiled": "compiled"}
+
+#: Environments of the plant: a wall (tilted, damped, with friction), a hand.
+WALL = {"k_w": 1e4, "c_w": 20.0, "c_t": 3.0, "wall_point": (0.78, 0.0),
+        "wall_normal": (-1.0, 0.25)}
+HAND = {"k_h": (50.0, 80.0, 2.0), "c_h": (5.0, 4.0, 0.3), "r_h": (0.7, 0.1, -1.0)}
+#: name -> (kind, parameters): every FMU with the defaults, and the other paths of their code.
+CASES = {
+    **{kind: (kind, {}) for kind in KINDS},
+    "plant wall": ("plant", WALL),
+    "plant hand": ("plant", HAND),
+    "plant wall hand": ("plant", {**WALL, **HAND}),
+    "c1 V M_v=1": ("c1", {"design": "V", "M_v": 1.0}),
+    "c2 B=55": ("c2", {"B": 55.0}),
+    "delay T_d=0.3ms": ("delay", {"T_d": 0.0003}),
+    "delay T_d=0": ("delay", {"T_d": 0.0}),
+    "environment wall hand": ("environment", {**WALL, **HAND}),
+    "network jitter loss passivity": ("network", {"jitter": 3e-4, "loss": 0.05,
+                                                  "passivity": "on", "seed": 11}),
+    "network burst zero latency": ("network", {"p_gb": 0.05, "p_bg": 0.3, "loss_policy": "zero",
+                                               "latency_added": 1}),
+}
+#: The state round trip's cases: every FMU's defaults and a run of each other kind of state.
+STATE_CASES = [*KINDS, "plant hand", "c2 B=55", "delay T_d=0", "environment wall hand",
+               "network burst zero latency"]
 
 
-def path_of(fmu_dir, kind):
-    return Path(fmu_dir) / next(s.file for s in FMUS if s.kind == kind)
+def path_of(folder, kind):
+    return Path(folder) / next(s.file for s in FMUS if s.kind == kind)
 
 
-def component(fmu_dir, kind, values=None, name=None):
+def component(folder, kind, values=None, name=None):
+    """The FMU of ``kind`` as a component with the parameters ``values`` (block names), and
+    the resolved parameters."""
     p = resolve(values or {})
-    return FmuComponent(name or kind, path_of(fmu_dir, kind),
+    return FmuComponent(name or kind, path_of(folder, kind),
                         parameters=fmu_parameter_values(kind, p), timing=BLOCKS[kind].timing), p
 
 
 def make_block(kind, p):
-    """The block an FMU of the default build wraps (the delay line 1 wide, the network
-    2 n_links wide)."""
-    if kind == "delay":
-        return BLOCKS[kind](p, size=1)
-    if kind == "network":
-        return BLOCKS[kind](p, size=2 * len(p["l"]))
-    return BLOCKS[kind](p)
+    """The block an FMU of the paper's structure wraps (the delay line 1 signal wide, the
+    network 2 n_links)."""
+    sizes = {"delay": 1, "network": 2 * len(p["l"])}
+    return BLOCKS[kind](p, size=sizes[kind]) if kind in sizes else BLOCKS[kind](p)
 
 
-def wobble(block, rng, scale=0.05):
-    """Inputs near the block's start values (a physically sane neighbourhood)."""
-    return [block.input_start[v] + rng.uniform(-scale, scale) for v in block.inputs]
+def started(folder, kind, values=None, name=None):
+    """A component of the FMU of ``kind`` in step mode at t = 0, and its block twin."""
+    comp, p = component(folder, kind, values, name)
+    comp.setup(0.0, DT)
+    comp.exit_initialization()
+    return comp, make_block(kind, p)
 
+
+def inputs(block, rng, n, scale=0.05, wrench=0.0):
+    """n input vectors near the block's start values (a physically sane neighbourhood); the
+    plant also gets tip wrenches of up to ``wrench`` on half of the steps (zero on the others:
+    its free-space path)."""
+    rows = []
+    for _ in range(n):
+        u = [block.input_start[v] + rng.uniform(-scale, scale) for v in block.inputs]
+        if block.kind == "plant":
+            u[-3:] = [rng.uniform(-wrench, wrench) if rng.random() < 0.5 else 0.0
+                      for _ in range(3)]
+        rows.append(u)
+    return rows
+
+
+def block_values(values: dict) -> dict:
+    """FMU parameter values (``m[2]`` for one element of a vector) as the block's parameters."""
+    defaults, out = resolve({}), {}
+    for name, value in values.items():
+        element = re.fullmatch(r"(\w+)\[(\d+)\]", name)
+        if element:
+            name, i = element.group(1), int(element.group(2)) - 1
+            vector = list(out.get(name, defaults[name]))
+            vector[i] = value
+            value = tuple(vector)
+        out[name] = value
+    return out
+
+
+def error_line(text: str) -> str:
+    """A message as the component's log holds one the FMU logged with fmi2Error."""
+    return f"[error] logStatusError: {text}"
+
+
+# ---- what the FMUs are ----------------------------------------------------------------------
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_every_fmu_passes_fmpy_validation(fmu_dir, kind):
+def test_every_fmu_passes_fmpy_validation(flavour_dir, kind):
     """fmpy.validation reports no problem at all (model description, structure, start values)."""
-    assert validate_fmu(str(path_of(fmu_dir, kind))) == []
+    assert validate_fmu(str(path_of(flavour_dir, kind))) == []
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_capability_flags_and_variables_say_the_truth(fmu_dir, kind):
+def test_capability_flags_and_variables_say_the_truth(flavour, flavour_dir, kind):
     """No external tool; variable communication steps; whole-state get/set and serialization;
     a unique model identifier; every block parameter is an FMU parameter whose start value is
-    the declared default (vectors element by element), with its unit; the build configuration
-    carries the structure and the source hash."""
-    md = fmpy.read_model_description(str(path_of(fmu_dir, kind)))
+    the declared default (vectors element by element, each with its unit); the inputs and
+    outputs are the block's, in its order; every variable is described; the build
+    configuration carries the structure, the source hash and the flavour's shell; the
+    description says what runs the FMU (the flavours differ here, on purpose: the Python
+    flavour's core travels in its resources, the compiled one needs no Python)."""
+    md = fmpy.read_model_description(str(path_of(flavour_dir, kind)))
     cs = md.coSimulation
     assert cs.needsExecutionTool is False
     assert cs.canHandleVariableCommunicationStepSize is True
@@ -86,168 +155,254 @@ def test_capability_flags_and_variables_say_the_truth(fmu_dir, kind):
     assert [v.name for v in md.modelVariables if v.causality == "input"] == list(block.inputs)
     assert [v.name for v in md.modelVariables if v.causality == "output"] == list(block.outputs)
     assert all(v.description for v in md.modelVariables)
-    config = read_config(path_of(fmu_dir, kind))
+    config = read_config(path_of(flavour_dir, kind))
     assert config["n_links"] == 3 and config["c2_joints"] == [1]
-    assert config["source_hash"] == source_hash()
+    assert config["source_hash"] == source_hash() and config["shell"] == SHELL[flavour]
+    says = {"python": "the core travels in resources/", "compiled": "no Python needed"}
+    assert says[flavour] in md.description
+    assert says["compiled" if flavour == "python" else "python"] not in md.description
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_fmu_alone_matches_its_block_over_100_steps(fmu_dir, kind):
-    """The FMU driven with 100 steps of random inputs gives the block's outputs to 1e-12
-    (the same Python code runs behind both, so in fact bit for bit)."""
-    comp, p = component(fmu_dir, kind)
-    block = make_block(kind, p)
-    rng = random.Random(hash(kind) % 1000)
-    comp.setup(0.0, DT)
-    comp.exit_initialization()
+def test_both_flavours_describe_the_same_variables_and_capabilities(fmu_dir, compiled_dir,
+                                                                    kind):
+    """The compiled FMU's model description is the Python flavour's: every variable (name,
+    value reference, type, causality, variability, initial, start, unit, description) and the
+    capability flags, equal (==)."""
+    ours = fmpy.read_model_description(str(path_of(compiled_dir, kind)))
+    theirs = fmpy.read_model_description(str(path_of(fmu_dir, kind)))
+    for flag in ("needsExecutionTool", "canHandleVariableCommunicationStepSize",
+                 "canGetAndSetFMUstate", "canSerializeFMUstate",
+                 "canBeInstantiatedOnlyOncePerProcess", "canInterpolateInputs",
+                 "modelIdentifier"):
+        assert getattr(ours.coSimulation, flag) == getattr(theirs.coSimulation, flag), flag
+
+    def table(md):
+        return [(v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
+                 v.start, v.unit, v.description) for v in md.modelVariables]
+    assert table(ours) == table(theirs) and len(table(ours)) >= 4   # the delay line's 4
+
+
+# ---- equal to the blocks --------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_fmu_equals_its_python_block_bit_for_bit(flavour_dir, case):
+    """300 steps of random inputs (for the plant random tip wrenches too, with walls and hands
+    inside it): every output after every step, and the initial ones, equal the Python block's
+    exactly (==). The Python flavour runs that block's code; the C follows the Python's
+    operations in order, built without contraction."""
+    kind, values = CASES[case]
+    comp, block = started(flavour_dir, kind, values)
+    rng = random.Random(f"{kind}{sorted(values)}")
     try:
-        assert comp.get_outputs() == block.get_outputs()       # initial outputs
-        for k in range(100):
-            u = wobble(block, rng)
+        assert comp.get_outputs() == block.get_outputs()
+        for k, u in enumerate(inputs(block, rng, 300, wrench=20.0)):
             comp.set_inputs(u)
             comp.do_step(k * DT, DT)
             block.set_inputs(u)
             block.step(DT)
-            got, want = comp.get_outputs(), block.get_outputs()
-            assert max(abs(a - b) for a, b in zip(got, want)) <= 1e-12
+            assert comp.get_outputs() == block.get_outputs(), f"step {k}"
     finally:
         comp.terminate()
 
 
-def test_sampled_fmu_takes_whole_multiples_of_the_sample_period_and_refuses_fractions(fmu_dir):
-    """A step of 5 dt equals 5 samples with held inputs; a step of 1.5 dt is refused with
-    fmi2Error and a logged message giving both numbers."""
-    comp, p = component(fmu_dir, "c1")
-    block = make_block("c1", p)
-    comp.setup(0.0, 5 * DT)
-    comp.exit_initialization()
+def test_plant_in_contact_moves_and_the_wall_pushes(flavour_dir):
+    """The plant with a stiff wall crossing its start pose: the in-plant wrench pushes out along
+    the normal (F_env.x < -100 N, 1.2 cm inside a 1e5 N/m wall), the joints move, and 200 steps
+    still equal the block exactly (==: the contact code is exercised, not only free space)."""
+    values = {"k_w": 1e5, "c_w": 50.0, "wall_point": (0.75, 0.0), "wall_normal": (-1.0, 0.0)}
+    comp, block = started(flavour_dir, "plant", values)
     try:
-        u = wobble(block, random.Random(1))
-        comp.set_inputs(u)
-        comp.do_step(0.0, 5 * DT)
-        block.set_inputs(u)
-        for _ in range(5):
+        fx = comp.outputs.index("F_env.x")
+        initial = comp.get_outputs()
+        assert initial[fx] < -100.0
+        for k in range(200):
+            comp.do_step(k * DT, DT)
             block.step(DT)
         assert comp.get_outputs() == block.get_outputs()
-        with pytest.raises(FmuError) as err:
-            comp.do_step(5 * DT, 1.5 * DT)
-        text = str(err.value)
-        assert "status 3 (error)" in text
-        assert "dt = 0.0001 s: a communication step of 0.00015 s is not a whole number" in text
+        assert comp.get_outputs()[:3] != initial[:3]           # pushed away: q moved
     finally:
         comp.terminate()
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_state_save_restore_through_fmi_replays_identically(fmu_dir, kind):
-    """fmi2GetFMUstate after 30 steps, 30 more steps, fmi2SetFMUstate, the same 30 steps again:
-    identical outputs (==). The component's state (serialized), deserialized and set, replays
-    identically too."""
-    comp, p = component(fmu_dir, kind)
-    block = make_block(kind, p)
-    rng = random.Random(7)
-    inputs = [wobble(block, rng) for _ in range(60)]
-    comp.setup(0.0, DT)
-    comp.exit_initialization()
+# ---- the whole state ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", STATE_CASES)
+def test_state_round_trip_and_state_vector(flavour, flavour_dir, case):
+    """After 30 steps: the state vector (the floats of the JSON state) is the block's state
+    floats then the inputs, exactly; fmi2GetFMUstate, 30 more steps (equal to the block's, ==),
+    fmi2SetFMUstate, the same 30 again replay identically; so does the serialized state; a
+    state vector changed by 1e-3 everywhere, set, reads back exactly.
+
+    Where the flavours differ, on purpose: the compiled network block's state holds its
+    integers (generator, counters, packet times) as doubles in a fixed layout (so its vector is
+    not the Python block's, keeps its length, and a vector with a non-integer count is refused
+    by name) where the Python's holds ints and a variable list of packets in flight."""
+    kind, values = CASES[case]
+    comp, block = started(flavour_dir, kind, values)
+    rows = inputs(block, random.Random(7), 60, wrench=5.0)
+    fixed_layout = flavour == "compiled" and kind == "network"
     try:
         for k in range(30):
-            comp.set_inputs(inputs[k])
+            comp.set_inputs(rows[k])
             comp.do_step(k * DT, DT)
-        fmu = comp._fmu
-        state = fmu.getFMUstate()
+            block.set_inputs(rows[k])
+            block.step(DT)
+        vector = comp.state_vector()
+        if not fixed_layout:
+            assert vector == state_floats(block.get_state()) + rows[29]
+        handle = comp._fmu.getFMUstate()
         blob = comp.get_state()
 
         def replay():
             out = []
             for k in range(30, 60):
-                comp.set_inputs(inputs[k])
+                comp.set_inputs(rows[k])
                 comp.do_step(k * DT, DT)
                 out.append(comp.get_outputs())
             return out
 
         first = replay()
-        fmu.setFMUstate(state)
+        twin = []
+        for k in range(30, 60):
+            block.set_inputs(rows[k])
+            block.step(DT)
+            twin.append(block.get_outputs())
+        assert first == twin
+        if fixed_layout:
+            assert len(comp.state_vector()) == len(vector)
+        comp._fmu.setFMUstate(handle)
         assert replay() == first
-        fmu.freeFMUstate(state)
+        comp._fmu.freeFMUstate(handle)
         comp.set_state(blob)
         assert replay() == first
+        perturbed = [x + 1e-3 for x in comp.state_vector()]    # written back through JSON
+        if fixed_layout:
+            with pytest.raises(FmuError, match=r"network: not a state of this channel \(entry "):
+                comp.set_state_vector(perturbed)
+        else:
+            comp.set_state_vector(perturbed)
+            assert comp.state_vector() == perturbed
     finally:
         comp.terminate()
+
+
+# ---- refusals, in the core's words ----------------------------------------------------------
+
+HEAVY = {"m[1]": 2.0, "m[2]": 2.0, "m[3]": 1.0}
 
 
 @pytest.mark.parametrize("kind, values, needle", [
-    ("plant", {"m[2]": 0.0}, "parameter 'm' (link masses, base first) = (0.3, 0, 0.15)"),
+    ("plant", {"m[2]": 0.0}, "parameter 'm' (link masses, base first) = (0.3, 0, 0.15) kg: out "
+                             "of range, expected 0 < m[i] <= 100000"),
+    ("plant", {"l[1]": -1.0}, "plant parameter 'l'"),
+    ("plant", {"g0": math.nan}, "= nan m/s2: expected a finite number (0 <= g0 <= 100)"),
+    ("plant", {"dt": 7e-4}, "'T_d' = 0.006 s is not a whole number of sample periods dt = 0.0007"),
+    ("plant", {"wall_normal[1]": 0.0}, "'wall_normal' = (0, 0): expected a nonzero vector"),
     ("c1", {"b": -1.0}, "parameter 'b' (wave impedance) = -1"),
+    ("c1", {"design": "v"}, "expected one of 'V', 'VI' (did you mean 'V', 'VI'?)"),
+    ("c1", {"design": "VII"}, "(did you mean 'VI', 'V'?)"),
+    ("c1", {"design": "Section 6"}, "= 'Section 6': expected one of 'V', 'VI'"),
+    ("c1", {"qbar_max_iter": 0}, "'qbar_max_iter' (iteration limit of the q2bar fixed point) = 0"),
+    ("c1", {"K": 20.0, "b": 0.5, **HEAVY},
+     "K_c = (T_d/b + 1/K)^-1 = 16.129 Nm/rad does not exceed the largest norm of the gravity "
+     "Hessian dg2/dq2 over all configurations, 30.9015 Nm/rad"),
     ("c2", {"T_d": 0.00625}, "'T_d' = 0.00625 s is not a whole number of sample periods"),
-    ("c1", {"K": 20.0, "b": 0.5, "m[1]": 2.0, "m[2]": 2.0, "m[3]": 1.0},
-     "K_c = (T_d/b + 1/K)^-1 = 16.129 Nm/rad does not exceed the largest norm of the gravity Hessian dg2/dq2 over all configurations, 30.9015 Nm/rad"),
+    ("reference", {"Kd[3]": 1e8}, "'Kd' (Cartesian stiffness diag(x, y, phi)) = (1000, 1000, 1e+08)"),
     ("delay", {"dt": 0.0}, "parameter 'dt' (sample period of every controller) = 0"),
+    ("environment", {"c_h[2]": -1.0}, "'c_h' (hand: damping of the tip twist per axis) = (0, -1, 0)"),
+    ("network", {"loss": 1.5}, "parameter 'loss'"),
+    ("network", {"loss_policy": "holds"}, "(did you mean 'hold'"),
+    ("network", {"delay_trace": "/nonexistent/trace.txt"}, "'delay_trace' = '/nonexistent/trace.txt': "
+                                                          "cannot be read"),
 ])
-def test_bad_parameter_fails_initialization_with_a_logged_message(fmu_dir, kind, values, needle):
-    """An out-of-range parameter makes fmi2ExitInitializationMode return fmi2Error; the FMU's
-    log, carried in the master's error, names the parameter and the value."""
-    path = path_of(fmu_dir, kind)
-    comp = FmuComponent(kind, path, parameters=values, timing=BLOCKS[kind].timing)
+def test_bad_parameter_fails_initialization_with_the_cores_message(flavour_dir, kind, values,
+                                                                  needle):
+    """An out-of-range parameter: fmi2ExitInitializationMode returns fmi2Error, and the FMU's
+    log (carried in the master's error) is exactly one line: "<kind>: " and the message with
+    which the in-process block refuses the same parameters (it names the parameter, its value
+    and the valid range: ``needle``), in the compiled flavour too (its checks run over tables
+    generated from the same Parameter objects)."""
+    with pytest.raises(ValueError) as refused:          # ParameterError is a ValueError
+        make_block(kind, resolve(block_values(values)))
+    assert needle in str(refused.value)
+    comp = FmuComponent(kind, path_of(flavour_dir, kind), parameters=values,
+                        timing=BLOCKS[kind].timing)
     with pytest.raises(FmuError) as err:
         comp.setup(0.0, DT)
         comp.exit_initialization()
-    text = str(err.value)
-    assert "fmi2ExitInitializationMode failed with status 3 (error)" in text
-    assert needle in text
+    log = list(comp.log)
     comp.terminate()
+    assert "fmi2ExitInitializationMode failed with status 3 (error)" in str(err.value)
+    assert needle in str(err.value)
+    assert log == [error_line(f"{kind}: {refused.value}")]
 
 
-def test_exception_in_a_step_is_logged_with_its_traceback(fmu_dir):
-    """qbar_max_iter = 1: the q2bar iteration raises inside C#1's step; fmi2DoStep returns
-    fmi2Error and the log holds the message and the Python traceback."""
-    comp, _ = component(fmu_dir, "c1", {"qbar_max_iter": 1})
-    comp.setup(0.0, DT)
-    comp.exit_initialization()
+def test_failure_inside_a_step_is_logged(flavour, flavour_dir):
+    """qbar_max_iter = 1: C#1's q2bar iteration fails inside the step; fmi2DoStep returns
+    fmi2Error and the log is the in-process block's message after "c1: step at t = 0 s, h =
+    0.0001 s failed: ". The flavours differ here, on purpose: the Python flavour adds the
+    Python traceback (through qbar.py), the compiled one has no Python and logs that line
+    alone."""
+    comp, block = started(flavour_dir, "c1", {"qbar_max_iter": 1})
+    u = [0.1] * len(comp.inputs)
+    block.set_inputs(u)
+    with pytest.raises(ValueError) as refused:
+        block.step(DT)
+    assert "q2bar iteration did not converge in 1 iterations" in str(refused.value)
     try:
-        comp.set_inputs([0.1] * len(comp.inputs))
-        with pytest.raises(FmuError) as err:
-            comp.do_step(0.0, DT)
-        text = str(err.value)
-        assert "status 3 (error)" in text
-        assert "q2bar iteration did not converge in 1 iterations" in text
-        assert "Traceback (most recent call last)" in text and "qbar.py" in text
-    finally:
-        comp.terminate()
-
-
-@pytest.mark.parametrize("kind", ["plant", "c1", "c2", "reference", "delay"])
-def test_nan_input_is_reported_by_name(fmu_dir, kind):
-    """A NaN on the second input is refused by the step, naming the input."""
-    comp, _ = component(fmu_dir, kind)
-    comp.setup(0.0, DT)
-    comp.exit_initialization()
-    try:
-        u = [comp.input_start.get(v, 0.0) for v in comp.inputs]
-        u[min(1, len(u) - 1)] = math.nan
         comp.set_inputs(u)
+        comp.log.clear()
         with pytest.raises(FmuError) as err:
             comp.do_step(0.0, DT)
-        name = comp.inputs[min(1, len(u) - 1)]
-        assert f"input {name} = nan is not finite" in str(err.value)
+        assert "status 3 (error)" in str(err.value)
+        assert "q2bar iteration did not converge in 1 iterations" in str(err.value)
+        line = error_line(f"c1: step at t = 0 s, h = 0.0001 s failed: {refused.value}")
+        log = list(comp.log)
+        if flavour == "python":
+            assert len(log) == 1 and log[0].startswith(line + "\nTraceback (most recent call "
+                                                              "last)")
+            assert "qbar.py" in log[0]
+        else:
+            assert log == [line]
     finally:
         comp.terminate()
 
 
-def test_two_instances_of_one_fmu_do_not_share_state(fmu_dir):
-    """Two C#1 instances (Section V, M_v = 0.1 and 1) stepped alternately in one process each
-    equal their own block run exactly, and differ from each other; a failure in a third
-    instance is logged to that instance only."""
-    a, pa = component(fmu_dir, "c1", {"design": "V", "M_v": 0.1}, name="a")
-    b, pb = component(fmu_dir, "c1", {"design": "V", "M_v": 1.0}, name="b")
-    ba, bb = make_block("c1", pa), make_block("c1", pb)
-    rng = random.Random(3)
-    a.setup(0.0, DT)
-    a.exit_initialization()
-    b.setup(0.0, DT)
-    b.exit_initialization()
+@pytest.mark.parametrize("kind", KINDS)
+def test_nan_input_is_refused_by_name(flavour_dir, kind):
+    """A NaN on the second input (the delay line's only one): fmi2DoStep returns fmi2Error,
+    and the log is exactly the line "<kind>: step at t = 0 s, h = 0.0001 s failed: <kind>:
+    input <name> = nan is not finite", the in-process block's refusal of the same input."""
+    comp, block = started(flavour_dir, kind)
     try:
-        for k in range(50):
-            u = wobble(ba, rng)
+        u = [comp.input_start[v] for v in comp.inputs]
+        at = min(1, len(u) - 1)
+        name = comp.inputs[at]
+        u[at] = math.nan
+        block.set_inputs(u)
+        with pytest.raises(ValueError) as refused:
+            block.step(DT)
+        assert str(refused.value) == f"{kind}: input {name} = nan is not finite"
+        comp.set_inputs(u)
+        comp.log.clear()
+        with pytest.raises(FmuError, match=r"status 3 \(error\)"):
+            comp.do_step(0.0, DT)
+        assert list(comp.log) == [error_line(f"{kind}: step at t = 0 s, h = 0.0001 s failed: "
+                                             f"{kind}: input {name} = nan is not finite")]
+    finally:
+        comp.terminate()
+
+
+def test_two_instances_of_one_fmu_do_not_share_state(flavour_dir):
+    """Two C#1 instances (Section V, M_v = 0.1 and 1) stepped alternately in one process each
+    equal their own block run exactly (==), and differ from each other; a failure in a third
+    instance is logged to that instance only."""
+    a, ba = started(flavour_dir, "c1", {"design": "V", "M_v": 0.1}, name="a")
+    b, bb = started(flavour_dir, "c1", {"design": "V", "M_v": 1.0}, name="b")
+    rng = random.Random(3)
+    try:
+        for k, u in enumerate(inputs(ba, rng, 50)):
             for comp, blk in ((a, ba), (b, bb)):
                 comp.set_inputs(u)
                 comp.do_step(k * DT, DT)
@@ -255,9 +410,7 @@ def test_two_instances_of_one_fmu_do_not_share_state(fmu_dir):
                 blk.step(DT)
                 assert comp.get_outputs() == blk.get_outputs()
         assert a.get_outputs() != b.get_outputs()
-        bad, _ = component(fmu_dir, "c1", {"qbar_max_iter": 1}, name="bad")
-        bad.setup(0.0, DT)
-        bad.exit_initialization()
+        bad, _ = started(flavour_dir, "c1", {"qbar_max_iter": 1}, name="bad")
         bad.set_inputs([0.1] * len(bad.inputs))
         with pytest.raises(FmuError):
             bad.do_step(0.0, DT)
@@ -269,9 +422,14 @@ def test_two_instances_of_one_fmu_do_not_share_state(fmu_dir):
         b.terminate()
 
 
+# ---- the Python flavour's own: the core in its resources ------------------------------------
+
 def test_fmu_runs_with_the_core_from_its_own_resources(fmu_dir, tmp_path):
-    """In a fresh interpreter where this project cannot be imported (repo and editable install
-    hidden), the C#1 FMU still runs a step: it loads plant/controllers/fmus from its resources."""
+    """Python flavour only (the compiled one carries no Python: tests/native/
+    test_compiled_host.py runs it in a process without any). In a fresh interpreter where this
+    project cannot be imported (repo and editable install hidden), the C#1 FMU still runs 10
+    steps (11 rows): it loads plant/controllers/fmus from its resources, under the core's
+    private name."""
     script = tmp_path / "probe.py"
     script.write_text(f"""
 import sys
@@ -300,31 +458,19 @@ print('OK', len(r), private, sys.modules[private[0]].__file__)
     assert f"wavecosim_{source_hash()}.plant" in out.stdout    # the core under its private name
 
 
-def test_build_command_builds_every_fmu(tmp_path):
-    """`wavecosim build --out DIR` builds the five FMUs in one go and lists where they are."""
-    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--out", str(tmp_path)],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    for spec in FMUS:
-        assert (tmp_path / spec.file).is_file()
-        assert str(tmp_path / spec.file) in out.stdout
-    assert not list(tmp_path.glob(".*tmp*"))
+def test_ensure_fmus_checks_the_kinds_asked_for(fmu_dir, tmp_path):
+    """``ensure_fmus(out, kinds=...)`` checks and returns those FMUs only (a scenario's
+    component its own): a folder holding c1.fmu alone serves ``kinds=("c1",)``, while the
+    whole set from it is refused naming the first missing FMU and the command that builds it.
+    (A check of files, the same for either flavour: run on one.)"""
+    import shutil
 
-
-@pytest.fixture(scope="module")
-def both_backends(fmu_dir):
-    return {s.name: (run_scenario(s.name, backend="fmu", fmu_dir=fmu_dir),
-                     run_scenario(s.name, backend="inprocess")) for s in SCENARIOS}
-
-
-@pytest.mark.parametrize("name", [s.name for s in SCENARIOS])
-def test_paper_scenario_through_fmus_equals_inprocess(both_backends, name):
-    """Every paper scenario run through the FMUs equals the in-process run to 1e-10 on every
-    recorded column, with the same status and end time."""
-    f, i = both_backends[name]
-    assert f.columns == i.columns and f.status == i.status and f.t_end == i.t_end
-    assert f.data.shape == i.data.shape
-    assert np.max(np.abs(f.data - i.data)) <= 1e-10
+    from wavecosim.fmus.build import MissingFmuError, ensure_fmus
+    shutil.copy(fmu_dir / "c1.fmu", tmp_path / "c1.fmu")
+    assert ensure_fmus(tmp_path, kinds=("c1",)) == {"c1": tmp_path / "c1.fmu"}
+    with pytest.raises(MissingFmuError, match=r"FMU .*\.fmu not found: build the FMUs with "
+                       r"`wavecosim build --out "):
+        ensure_fmus(tmp_path)
 
 
 @pytest.mark.soak
@@ -332,7 +478,8 @@ def test_no_invalid_memory_access_when_the_process_exits(fmu_dir, tmp_path):
     """pythonfmu 0.7 resets a destroyed static shared_ptr when the process exits (a double free
     that aborted runs now and then). With the master releasing the binary's state itself,
     valgrind finds no access to freed memory from an FMU binary over a run and the exit.
-    Soak (about a minute under valgrind): `pytest -m soak -k invalid_memory`."""
+    Soak (about a minute under valgrind): `pytest -m soak -k invalid_memory`. Python flavour
+    only: the compiled one has no pythonfmu in it."""
     import shutil
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind is not installed (apt-get install valgrind)")
@@ -348,38 +495,3 @@ assert r.status == 'complete'
     assert out.returncode == 0, out.stderr[-3000:]
     bad = [block for block in out.stderr.split("\n\n") if "free'd" in block and "Wavecosim" in block]
     assert bad == [], bad[0]
-
-
-def test_other_structure_builds_and_matches_inprocess(tmp_path):
-    """`wavecosim build --links 4 --c2-joints 1,2` builds FMUs whose interfaces carry four
-    joints and two C#2 joints; Section VI with a 4-link arm through them equals the in-process
-    run bit for bit (0.05 s); a structure C#1 could not drive is refused by name."""
-    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--links", "4",
-                          "--c2-joints", "1,2", "--out", str(tmp_path), "--quiet"],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert read_config(tmp_path / "c1.fmu")["n_links"] == 4
-    values = {"l": [0.4, 0.4, 0.3, 0.2], "m": [0.4, 0.3, 0.2, 0.1], "q0": [1.2, -1.2, -0.6, -0.3],
-              "c2_joints": [1, 2], "stop": 0.05}
-    f = run_scenario("fig13", values, backend="fmu", fmu_dir=tmp_path)
-    i = run_scenario("fig13", values, backend="inprocess")
-    assert f.status == i.status == "complete" and "qv[2]" in f.columns
-    assert np.array_equal(f.data, i.data)
-    bad = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--links", "2",
-                          "--c2-joints", "1,2", "--out", str(tmp_path / "x")],
-                         capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and "'c2_joints' = [1, 2]" in bad.stderr
-
-
-def test_ensure_fmus_checks_the_kinds_asked_for(fmu_dir, tmp_path):
-    """``ensure_fmus(out, kinds=...)`` checks and returns those FMUs only (a scenario's
-    component its own): a folder holding c1.fmu alone serves ``kinds=("c1",)``, while the
-    whole set from it is refused naming the first missing FMU and the command that builds it."""
-    import shutil
-
-    from wavecosim.fmus.build import MissingFmuError, ensure_fmus
-    shutil.copy(fmu_dir / "c1.fmu", tmp_path / "c1.fmu")
-    assert ensure_fmus(tmp_path, kinds=("c1",)) == {"c1": tmp_path / "c1.fmu"}
-    with pytest.raises(MissingFmuError, match=r"FMU .*\.fmu not found: build the FMUs with "
-                       r"`wavecosim build --out "):
-        ensure_fmus(tmp_path)

@@ -25,21 +25,11 @@ ROOT = Path(__file__).resolve().parents[2]
 NATIVE, APP = ROOT / "fmus" / "native", ROOT / "cosim" / "app"
 
 
-def _require(tool: str) -> str:
-    path = shutil.which(tool)
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail(f"{tool} is not installed; CI needs it (.ci/run: apt-get install "
-                        f"gcc-mingw-w64-x86-64 wine wine64)")
-        pytest.skip(f"{tool} is not installed (apt-get install gcc-mingw-w64-x86-64 wine wine64)")
-    return path
-
-
 @pytest.fixture(scope="module")
-def hosts(tmp_path_factory) -> tuple[Path, Path]:
+def hosts(tmp_path_factory, require_win64_tool) -> tuple[Path, Path]:
     """c_cosim built for linux64 and for win64 (warnings as errors)."""
-    cross, gcc = _require(WIN64_CC), shutil.which("gcc")
-    _require("wine")
+    cross, gcc = require_win64_tool(WIN64_CC), shutil.which("gcc")
+    require_win64_tool("wine")
     folder = tmp_path_factory.mktemp("win64_hosts")
     linux, windows = folder / "c_cosim", folder / "c_cosim.exe"
     for cc, exe, extra in ((gcc, linux, ["-ldl"]), (cross, windows,
@@ -52,12 +42,14 @@ def hosts(tmp_path_factory) -> tuple[Path, Path]:
     return linux, windows
 
 
-def test_every_compiled_fmu_carries_a_win64_dll_needing_only_windows_itself(compiled_dir):
+def test_every_compiled_fmu_carries_a_win64_dll_needing_only_windows_itself(compiled_dir,
+                                                                          require_win64_tool,
+                                                                          tmp_path):
     """Each FMU of the compiled flavour holds binaries/win64/<modelIdentifier>.dll next to the
     linux64 library: a PE file exporting the FMI functions, importing only KERNEL32.dll and
     msvcrt.dll (every Windows has both; libgcc is linked in)."""
-    _require(WIN64_CC)
-    objdump = _require("x86_64-w64-mingw32-objdump")
+    require_win64_tool(WIN64_CC)
+    objdump = require_win64_tool("x86_64-w64-mingw32-objdump")
     fmus = sorted(compiled_dir.glob("*.fmu"))
     assert len(fmus) == 7
     for fmu in fmus:
@@ -67,11 +59,10 @@ def test_every_compiled_fmu_carries_a_win64_dll_needing_only_windows_itself(comp
             assert dll.endswith(".dll") and any(n.startswith("binaries/linux64/") for n in names)
             data = z.read(dll)
         assert data[:2] == b"MZ"
-        path = compiled_dir / f"{fmu.stem}.dll.check"
+        path = tmp_path / f"{fmu.stem}.dll"      # the test's own folder, not the shared FMUs'
         path.write_bytes(data)
         dump = subprocess.run([objdump, "-p", str(path)], capture_output=True, text=True,
                               check=True).stdout
-        path.unlink()
         imported = {line.split(":", 1)[1].strip() for line in dump.splitlines()
                     if "DLL Name:" in line}
         assert imported == {"KERNEL32.dll", "msvcrt.dll"}, (fmu.name, imported)
