@@ -19,21 +19,14 @@ from wavecosim.cosim import fmu_library
 from wavecosim.cosim.app.scenarios import run_scenario
 from wavecosim.cosim.app.sweep import sweep
 from wavecosim.cosim.fmu import FmuComponent
-from wavecosim.fmus.build import build_fmus
 
 RUN = {"stop": 0.05}            # 500 steps of Section VI
 
 
-@pytest.fixture(scope="module")
-def compiled_fmus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("compiled")
-    build_fmus(folder, shell="compiled")
-    return folder
-
-
-@pytest.fixture(params=["python", "compiled"])
-def fmus(request, fmu_dir, compiled_fmus):
-    return fmu_dir if request.param == "python" else compiled_fmus
+@pytest.fixture
+def fmus(flavour_dir):
+    """The FMUs of each flavour (the session's builds, tests/conftest.py)."""
+    return flavour_dir
 
 
 @pytest.fixture

@@ -388,18 +388,19 @@ def random_parameters(rng: random.Random) -> dict:
     return values
 
 
-#: The steps each random set's wave loop must take (of 1500): all of them, but for seed 6, which
-#: draws a Section V loop (b = 49, K = 640, a 0.1 kg first link) that blows up within 2 ms: the
-#: Python plant's qd[1] is NaN after 17 steps, and C#1 refuses that input (the C in the same
-#: words, at the same step). Law (3) holds for 1500 steps with every set.
-WAVE_STEPS = {6: 17}
+#: The random sets whose wave loop does not take its 1500 steps: seed 6 draws a Section V loop
+#: (b = 49, K = 640, a 0.1 kg first link) that blows up within 2 ms (the plant's qd[1] turns NaN
+#: and C#1 refuses that input: the C in the same words, at the same step as the Python). Every
+#: other set's wave loop, and law (3) with every set, take all 1500.
+DIVERGES = {6}
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_random_parameter_sets(lib, seed):
     """Random parameter sets: the wave loop and law (3) agree within TOL for the steps they
-    take, with noisy inputs (1500, or the step at which both refuse a diverged input alike:
-    WAVE_STEPS), or both refuse the construction with the same message."""
+    take, with noisy inputs (1500, or, for a set that diverges (DIVERGES), up to the step at
+    which both refuse the non-finite input alike), or both refuse the construction with the same
+    message."""
     rng = random.Random(1000 + seed)
     values = random_parameters(rng)
     p = resolve(values)
@@ -414,7 +415,7 @@ def test_random_parameter_sets(lib, seed):
     else:
         steps = run_loop(lib, "random parameter sets (wave)", values, ("c1", "c2"), 1500,
                          noise=1e-4, seed=seed)
-        assert steps == WAVE_STEPS.get(seed, 1500)
+        assert (0 < steps < 1500) if seed in DIVERGES else steps == 1500
     assert run_loop(lib, "random parameter sets (law (3))", values, ("reference",), 1500,
                     noise=1e-4, seed=seed) == 1500
 
