@@ -5,8 +5,10 @@ run command's checkpoints."""
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import re
+import select
 import signal
 import subprocess
 import sys
@@ -16,6 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
+from wavecosim.cosim.app.checkpoints import CHUNK_STEPS
 from wavecosim.cosim.app.scenarios import build
 from wavecosim.cosim.errors import StateError
 from wavecosim.cosim.execution import Execution
@@ -273,22 +276,76 @@ def command(*args):
     return [sys.executable, "-m", "wavecosim", *map(str, args)]
 
 
-def stop_midway(args, checkpoint, how):
-    """Start ``wavecosim run ARGS``, wait for a checkpoint beyond the first (written at step
-    0; later ones are larger, holding more rows), then send `how`; return (exit code, stderr)."""
-    proc = subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    first, deadline = None, time.monotonic() + 240
-    while time.monotonic() < deadline:
-        assert proc.poll() is None, f"the run ended before it was stopped: {proc.communicate()}"
-        size = checkpoint.stat().st_size if checkpoint.exists() else None
-        if first is None:
-            first = size
-        elif size is not None and size > first:
+#: The checkpoint after which `stop_midway` holds the run: the third one of
+#: ``--checkpoint-every 0``, which writes one at step 0 and one every CHUNK_STEPS steps.
+PAUSE_STEP = 2 * CHUNK_STEPS
+
+#: ``python -c PAUSING_RUN FD STEP ARGS...`` is ``wavecosim ARGS`` holding still once, right
+#: after its checkpoint at step STEP is written: it says "paused at step STEP" on file
+#: descriptor FD and waits for its standard input to be closed (or for a signal to end it).
+#: Nothing else changes: the run, its checkpoints and its results are the command's own.
+PAUSING_RUN = """
+import os, sys
+from wavecosim.cosim.app import checkpoints
+from wavecosim.cosim.app.cli import main
+
+fd, step = int(sys.argv[1]), int(sys.argv[2])
+write = checkpoints.Checkpoints._write
+
+def write_then_pause(self):
+    write(self)
+    if self.execution.step_index == step and not getattr(self, "paused", False):
+        self.paused = True
+        os.write(fd, f"paused at step {step}\\n".encode())
+        sys.stdin.buffer.read()
+
+checkpoints.Checkpoints._write = write_then_pause
+sys.exit(main(sys.argv[3:]))
+"""
+
+
+def _line_from(fd: int, seconds: float) -> str:
+    """What `fd` gives up to its first newline: less if it is closed first, or if
+    nothing more comes within `seconds` (a guard against a hang only)."""
+    data, deadline = b"", time.monotonic() + seconds
+    while not data.endswith(b"\n"):
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([fd], [], [], left)[0]:
             break
-        time.sleep(0.005)
-    proc.send_signal(how)
-    _, err = proc.communicate(timeout=240)
+        chunk = os.read(fd, 4096)
+        if not chunk:
+            break
+        data += chunk
+    return data.decode()
+
+
+def stop_midway(args, how):
+    """Run ``wavecosim ARGS`` (with ``--checkpoint-every 0``), held still right after its
+    checkpoint at step PAUSE_STEP is written (`PAUSING_RUN`), send `how` while it is held,
+    then let it go on: it cannot have ended before the signal, a SIGKILL leaves that
+    checkpoint as the last one, and a SIGINT is taken before the next step, at PAUSE_STEP.
+    Returns (exit code, stderr)."""
+    said, done = os.pipe()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", PAUSING_RUN, str(done), str(PAUSE_STEP), *map(str, args)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            pass_fds=(done,))
+    finally:
+        os.close(done)
+    try:
+        line = _line_from(said, 300)
+        if line != f"paused at step {PAUSE_STEP}\n":
+            proc.kill()
+            pytest.fail(f"the run did not pause at step {PAUSE_STEP} (it said {line!r}): "
+                        f"{proc.communicate(timeout=300)}")
+        proc.send_signal(how)
+        _, err = proc.communicate(timeout=300)   # closes its stdin: the run goes on
+    finally:
+        os.close(said)
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     return proc.returncode, err
 
 
@@ -302,27 +359,28 @@ def json_without_wall_time(path):
                                                 ("fmu", signal.SIGINT, 130)])
 def test_checkpoint_and_resume_equal_the_uninterrupted_run(tmp_path, fmu_dir, backend, how,
                                                            code):
-    """`run fig13 --checkpoint-every 0` stopped midway (killed: the last periodic checkpoint;
-    Ctrl-C: one written where it stopped), then `run fig13 --resume`: CSV identical byte for
-    byte to the uninterrupted run's, JSON identical but for the wall time, the checkpoint
-    removed once the results are written."""
+    """`run fig13 --checkpoint-every 0` (10000 steps) stopped right after its checkpoint at
+    step 1000 (killed: that checkpoint is the last; Ctrl-C: the run stops before its next
+    step and writes one there, at step 1000, saying so), then `run fig13 --resume`: resumed
+    at step 1000 exactly, CSV identical byte for byte to the uninterrupted run's, JSON
+    identical but for the wall time, the checkpoint removed once the results are written."""
     common = ["fig13", "--set", "stop=1", "--backend", backend, "--fmus", fmu_dir, "--quiet"]
     done = subprocess.run(command("run", *common, "--out", tmp_path / "whole"),
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     out = tmp_path / "parts"
     checkpoint = out / "fig13.checkpoint"
-    returncode, err = stop_midway(["run", *common, "--out", out, "--checkpoint-every", 0],
-                                  checkpoint, how)
+    returncode, err = stop_midway(["run", *common, "--out", out, "--checkpoint-every", 0], how)
     assert returncode == code, err
     if how == signal.SIGINT:
-        assert "written to" in err and "continue with --resume" in err, err
+        assert err.splitlines()[0] == (f"wavecosim: checkpoint at step {PAUSE_STEP} written to "
+                                       f"{checkpoint}: continue with --resume"), err
     resumed = subprocess.run(command("run", *common[:-1], "--out", out, "--resume"),
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     step = re.search(r"resumed from .*fig13.checkpoint at t = \S+ s \(step (\d+) of 10000\)",
                      resumed.stderr)
-    assert step and 0 < int(step.group(1)) < 10000, resumed.stderr
+    assert step and int(step.group(1)) == PAUSE_STEP, resumed.stderr
     assert not checkpoint.exists()
     whole = tmp_path / "whole"
     assert (out / "fig13.csv").read_bytes() == (whole / "fig13.csv").read_bytes()
@@ -336,7 +394,7 @@ def test_a_checkpoint_of_another_run_is_refused_in_one_line(tmp_path, fmu_dir):
     common = ["--set", "stop=1", "--out", tmp_path, "--fmus", fmu_dir]
     checkpoint = tmp_path / "fig13.checkpoint"
     returncode, _ = stop_midway(["run", "fig13", *common, "--backend", "inprocess",
-                                 "--checkpoint-every", 0], checkpoint, signal.SIGKILL)
+                                 "--checkpoint-every", 0], signal.SIGKILL)
     assert returncode == -9
     (tmp_path / "fig8.checkpoint").write_bytes(checkpoint.read_bytes())
     for args, message in [

@@ -1,6 +1,7 @@
 """The progress bar: drawn on a terminal-like stream after the delay, silent otherwise."""
 
 import io
+import math
 
 from wavecosim.cosim.app.progress import Progress, SweepProgress
 from wavecosim.cosim.app.scenarios import build
@@ -12,6 +13,9 @@ class Tty(io.StringIO):
 
 
 def test_progress_draws_time_rate_and_eta_on_a_terminal():
+    """On a terminal, with no delay and no refresh interval, a 0.2 s run (2000 steps) redraws
+    its bar at least 10 times; the last shows the label, the simulated time of the stop, the
+    steps per second and the time left; a newline ends it."""
     stream = Tty()
     built = build("fig13", {"stop": 0.2}, backend="inprocess")
     built.execution(extra_observers=[Progress("fig13", stream=stream, delay=0.0,
@@ -24,12 +28,15 @@ def test_progress_draws_time_rate_and_eta_on_a_terminal():
 
 
 def test_progress_is_silent_when_not_a_terminal_or_short():
+    """Nothing is written on a stream that is not a terminal (even with no delay), nor on a
+    terminal by a run shorter than the delay (an infinite one: whatever the machine's
+    speed)."""
     quiet = io.StringIO()           # not a terminal
     built = build("fig13", {"stop": 0.05}, backend="inprocess")
     built.execution(extra_observers=[Progress("x", stream=quiet, delay=0.0)]).run()
     assert quiet.getvalue() == ""
     short = Tty()                   # a terminal, but the run is shorter than the delay
-    built.execution(extra_observers=[Progress("x", stream=short, delay=60.0)]).run()
+    built.execution(extra_observers=[Progress("x", stream=short, delay=math.inf)]).run()
     assert short.getvalue() == ""
 
 

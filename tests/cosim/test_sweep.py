@@ -160,38 +160,58 @@ def test_local_cluster_equals_serial(serial, tmp_path, fmu_dir, worker_tmp):
     assert len(copies) == 1 and len(list(copies[0].glob("*.fmu"))) == len(FMUS)
 
 
+_RUN_POINTS = sw.run_points
+
+
+def _taking(seconds):
+    """A stand-in for `sw.run_points` (in this process: the rows of the probe, and of a
+    cluster as they come back) whose rows report the wall time ``seconds`` (a number, or a
+    function of the point) instead of their own: the probe's inputs are then the test's, not
+    the machine's speed."""
+    def run_points(executor, calls):
+        for tag, row in _RUN_POINTS(executor, calls):
+            point = {k: row[k] for k in ("b", "T_d")}
+            yield tag, {**row, "wall_time": seconds(point) if callable(seconds) else seconds}
+    return run_points
+
+
 def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
         serial, tmp_path, fmu_dir, worker_tmp, monkeypatch):
-    """Neither workers nor scheduler: the first points run here and decide. The 2x2 sweep's
-    points take milliseconds, so running the rest here beats a cluster's start-up: serial,
-    the three probe points and the estimates in the summary (here = left x point, the cluster
-    = DASK_COST_S + left x point / (cores x DASK_EFFICIENCY)), rows equal to the serial ones.
-    With a cluster made to cost nothing to start, the same sweep sends the point left to a
-    local cluster of one worker per core, every point once, the same rows; on one core it
-    stays here whatever the cost. (PROBE_SECONDS made long: the count of probe points is the
-    test's, not the machine's; with none at all the probe stops after one point.)"""
-    monkeypatch.setattr(sw, "PROBE_SECONDS", 600.0)
+    """Neither workers nor scheduler: the first points run here and decide, from known inputs
+    (every point reported as taking a fixed time, `_taking`; 2 cores; a cluster costing 1 s
+    to start and stop, on which a point takes as long as here): no time limit on the probe, so
+    3 probe points and 1 point left. Points of 0.5 s: that point takes 0.5 s here, 1 + 0.5/2 =
+    1.25 s on a cluster: serial, the summary saying so in those numbers; rows equal to the
+    serial ones. Points of 10 s: 10 s here, 1 + 10/2 = 6 s on a cluster: the point left goes
+    to a local cluster of 2 workers (one per core), every point once, the same rows. On one
+    core it stays here even with a cluster that costs nothing. Ctrl-C among the first points
+    keeps them and starts no cluster; a probe with no time at all stops after one point."""
+    monkeypatch.setattr(sw, "PROBE_SECONDS", math.inf)
+    monkeypatch.setattr(sw, "DASK_COST_S", 1.0)
+    monkeypatch.setattr(sw, "DASK_EFFICIENCY", 1.0)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(sw, "run_points", _taking(0.5))
     out = tmp_path / "short"
     summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True, plots=False)
-    choice, cores = summary["executor_choice"], os.cpu_count() or 1
-    assert choice["chosen"] == "serial" and choice["probe_points"] == sw.PROBE_POINTS == 3
-    assert choice["left"] == 1 and choice["cores"] == cores
-    assert choice["estimate_here_s"] == pytest.approx(choice["point_s"], rel=1e-12)
-    assert choice["estimate_dask_s"] == pytest.approx(
-        sw.DASK_COST_S + choice["point_s"] / (cores * sw.DASK_EFFICIENCY), rel=1e-12)
-    assert summary["where"].startswith("serial (in this process): a point takes ")
-    assert summary["where"].endswith(f"on a local Dask cluster of {cores} workers (its start "
-                                     f"and stop included); --workers N to use one")
+    choice = summary["executor_choice"]
+    assert choice == {"probe_points": 3, "point_s": 0.5, "left": 1, "cores": 2,
+                      "estimate_here_s": pytest.approx(0.5, rel=1e-12),
+                      "estimate_dask_s": pytest.approx(1.25, rel=1e-12), "chosen": "serial"}
+    assert summary["where"] == ("serial (in this process): a point takes 500 ms, the 1 left "
+                                "about 0.5 s here, 1.25 s on a local Dask cluster of 2 workers "
+                                "(its start and stop included); --workers N to use one")
     assert _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
-    if cores > 1:
-        monkeypatch.setattr(sw, "DASK_COST_S", 0.0)
-        out = tmp_path / "long"
-        summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True,
-                           plots=False)
-        assert summary["executor_choice"]["chosen"] == "dask"
-        assert summary["where"] == f"local Dask cluster ({cores} worker processes)"
-        assert summary["run"] == 4 and _comparable(_csv(out / "sweep.csv")) == \
-            _comparable(serial[1])
+
+    monkeypatch.setattr(sw, "run_points", _taking(10.0))
+    out = tmp_path / "long"
+    summary = sw.sweep("fig13", AXES, out, fixed=FIXED, fmu_dir=fmu_dir, quiet=True, plots=False)
+    choice = summary["executor_choice"]
+    assert (choice["chosen"], choice["point_s"], choice["left"]) == ("dask", 10.0, 1)
+    assert (choice["estimate_here_s"], choice["estimate_dask_s"]) == \
+        pytest.approx((10.0, 6.0), rel=1e-12)
+    assert summary["where"] == "local Dask cluster (2 worker processes)"
+    assert summary["run"] == 4 and _comparable(_csv(out / "sweep.csv")) == _comparable(serial[1])
+
     def interrupt(row):
         raise KeyboardInterrupt
     with pytest.raises(KeyboardInterrupt):     # Ctrl-C among the first points: kept, no cluster
@@ -201,11 +221,13 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
     assert (cut["state"], cut["rows"], cut["where"]) == ("interrupted", 1,
                                                          "serial (in this process)")
     assert "dask" not in cut and len(_csv(tmp_path / "cut" / "sweep.csv")) == 1
+
     monkeypatch.setattr(sw, "DASK_COST_S", 0.0)
     monkeypatch.setattr(os, "cpu_count", lambda: 1)
     summary = sw.sweep("fig13", AXES, tmp_path / "one-core", fixed=FIXED, fmu_dir=fmu_dir,
                        quiet=True, plots=False)
-    assert summary["executor_choice"]["chosen"] == "serial" and summary["run"] == 4
+    assert (summary["executor_choice"]["chosen"], summary["executor_choice"]["cores"],
+            summary["run"]) == ("serial", 1, 4)
     monkeypatch.setattr(sw, "PROBE_SECONDS", 0.0)
     summary = sw.sweep("fig13", AXES, tmp_path / "no-time", fixed=FIXED, fmu_dir=fmu_dir,
                        quiet=True, plots=False)
@@ -213,18 +235,22 @@ def test_default_executor_runs_short_sweeps_here_and_long_ones_on_a_cluster(
 
 
 def test_default_executor_estimates_from_a_point_that_ran(tmp_path, fmu_dir, monkeypatch):
-    """Points refused in a millisecond (b = -1) say nothing of the others' time: the estimate
-    is the wall time of the last probe point that ran (here the third, b = 5)."""
-    monkeypatch.setattr(sw, "PROBE_SECONDS", 600.0)     # three probe points on any machine
+    """Points refused (b = -1) say nothing of the others' time: the estimate is the wall time
+    of the last probe point that ran (here the third, b = 5, T_d = 2 ms), not that of a refused
+    one. Each point is reported as taking a time of its own (`_taking`: 1 and 2 ms refused, 300
+    and 400 ms run), so the point that gave the estimate is told by its value, exactly."""
+    reported = {(-1, 0.002): 0.001, (-1, 0.006): 0.002, (5, 0.002): 0.3, (5, 0.006): 0.4}
+    monkeypatch.setattr(sw, "PROBE_SECONDS", math.inf)     # three probe points on any machine
+    monkeypatch.setattr(sw, "run_points", _taking(lambda p: reported[(p["b"], p["T_d"])]))
     out = tmp_path / "out"
     summary = sw.sweep("fig13", [("b", [-1, 5]), ("T_d", [0.002, 0.006])], out, fixed=FIXED,
                        fmu_dir=fmu_dir, quiet=True, plots=False)
     rows = {(r["b"], r["T_d"]): r for r in _csv(out / "sweep.csv")}
-    assert rows[("-1", "0.002")]["status"] == rows[("-1", "0.006")]["status"] == "failed"
+    assert [rows[k]["status"] for k in [("-1", "0.002"), ("-1", "0.006"), ("5", "0.002")]] == \
+        ["failed", "failed", "complete"]
     choice = summary["executor_choice"]
-    assert choice["probe_points"] == 3
-    assert choice["point_s"] == float(rows[("5", "0.002")]["wall_time"])
-    assert choice["point_s"] > 10 * float(rows[("-1", "0.006")]["wall_time"])
+    assert (choice["probe_points"], choice["left"], choice["point_s"]) == (3, 1, 0.3)
+    assert choice["estimate_here_s"] == pytest.approx(0.3, rel=1e-12)
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -235,6 +261,19 @@ def _stop(proc: subprocess.Popen) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout=10)
+
+
+def _scheduler_address(path: Path, seconds: float) -> str:
+    """The address in the scheduler file `path` once it is complete (the scheduler writes it
+    in place: it can be there and still empty, or cut short); `seconds` guard against a
+    hang."""
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            return json.loads(path.read_text())["address"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            assert time.monotonic() < deadline, f"no complete {path} within {seconds:g} s"
+            time.sleep(0.05)
 
 
 def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp, capsys):
@@ -249,19 +288,15 @@ def test_external_scheduler_equals_serial(serial, tmp_path, fmu_dir, worker_tmp,
             [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
              "--scheduler-file", str(sched_file)], env=env, cwd=tmp_path,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        deadline = time.monotonic() + 30
-        while not sched_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert sched_file.exists(), "the scheduler wrote no scheduler file within 30 s"
+        address = _scheduler_address(sched_file, 300)
         # --no-nanny: one process to stop; --host: stay on loopback
         procs.append(subprocess.Popen(
             [str(DASK), "worker", "--scheduler-file", str(sched_file), "--nworkers", "1",
              "--nthreads", "1", "--no-dashboard", "--no-nanny", "--host", "127.0.0.1"],
             env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        address = json.loads(sched_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
-        with Client(address, timeout=30) as client:
-            client.wait_for_workers(1, timeout=30)
+        with Client(address, timeout=300) as client:      # the timeouts guard against a hang
+            client.wait_for_workers(1, timeout=300)
         out = tmp_path / "out"
         code = main(["sweep", "fig13", "--grid", "b=5,20", "--grid", "T_d=0.002,0.006",
                      "--set", "stop=0.1", "--out", str(out), "--scheduler", address,

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import csv
 import importlib
+import json
 import os
 import signal
+import threading
 import time
 from collections import Counter
 from contextlib import contextmanager
+from pathlib import Path
 
 import dask
 import psutil
@@ -74,11 +77,11 @@ def _children() -> dict[int, str]:
 @pytest.fixture
 def _no_new_children(tmp_path, monkeypatch):
     """Workers' temporary files in tmp_path; afterwards no process started by the test is left
-    (given 15 s to exit)."""
+    (given up to 60 s to exit: a guard against a hang, ended as soon as none is left)."""
     monkeypatch.setenv("TMPDIR", str(tmp_path))
     before = set(_children())
     yield
-    deadline = time.monotonic() + 15
+    deadline = time.monotonic() + 60
     while (left := {p: c for p, c in _children().items() if p not in before}) and \
             time.monotonic() < deadline:
         time.sleep(0.2)
@@ -98,40 +101,104 @@ def _kill(pid: int) -> None:
     os.kill(pid, signal.SIGKILL)
 
 
+def _held_once(folder: str):
+    """A stand-in for `sw.run_point` (sent by value to the workers) that holds the first point
+    to start for good: it publishes ``folder/held`` (``{"pid": its worker process, "point": the
+    point}``, written whole before it appears) and waits to be killed. That point's second run
+    waits for ``folder/go``, then runs; every other point runs at once."""
+    def run_point(scenario, point, fmus, fixed=None):
+        held, me = Path(folder) / "held", Path(folder) / f"{os.getpid()}.{id(point)}"
+        me.write_text(json.dumps({"pid": os.getpid(), "point": point}))
+        try:
+            os.link(me, held)                    # fails if a point started before
+            first = True
+        except FileExistsError:
+            first = False
+        finally:
+            me.unlink()
+        if first:
+            threading.Event().wait()             # until its process is killed
+        if json.loads(held.read_text())["point"] == point:
+            deadline = time.monotonic() + SECONDS      # a guard against a hang only
+            while not (Path(folder) / "go").exists():
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"no {folder}/go within {SECONDS} s")
+                time.sleep(0.01)
+        return importlib.import_module("wavecosim.cosim.app.sweep").run_point(
+            scenario, point, fmus, fixed)
+    return run_point
+
+
+def _kill_the_held_worker(folder: Path, outcome: dict) -> None:
+    """Wait for ``folder/held``, check that its pid is one of the cluster's worker processes,
+    SIGKILL it, wait for a worker process the cluster did not have (the nanny's replacement)
+    to answer, then create ``folder/go``; ``outcome`` gets the held point and pid, or the
+    error (the held process is killed then too, so that the sweep ends)."""
+    killed = False
+    try:
+        held, deadline = folder / "held", time.monotonic() + SECONDS   # guards against a hang
+        while not held.exists():
+            assert time.monotonic() < deadline, f"no point started within {SECONDS} s"
+            time.sleep(0.01)
+        outcome.update(json.loads(held.read_text()))
+        client = default_client()
+
+        def pids() -> set[int]:      # of the workers that answer (not a dead one still listed)
+            answers = client.run(os.getpid, on_error="return").values()
+            return {pid for pid in answers if isinstance(pid, int)}
+        before = pids()
+        assert outcome["pid"] in before, (outcome, before)
+        _kill(outcome["pid"])
+        killed = True
+        while not pids() - before:
+            assert time.monotonic() < deadline, f"no replacement worker within {SECONDS} s"
+            time.sleep(0.01)
+    except BaseException as exc:
+        outcome["error"] = exc
+        if not killed and "pid" in outcome:
+            _kill(outcome["pid"])
+    finally:
+        (folder / "go").touch()
+
+
 @pytest.mark.parametrize("workers", [2, 1])
-def test_sweep_survives_a_killed_worker(workers, serial_rows, tmp_path, fmu_dir,
+def test_sweep_survives_a_killed_worker(workers, serial_rows, tmp_path, fmu_dir, monkeypatch,
                                         _no_new_children):
-    """A worker busy with a point is killed after the third row: Dask runs its points on
-    another worker (the nanny's replacement, with a single worker, which also has to get the
-    FMUs again: the killed worker had the only copy), every point is in the CSV exactly once
-    with the serial rows, and the summary counts the lost worker and the retried points."""
-    seen, killed = [], []
+    """The first point to start is held on its worker (`_held_once`) and that worker process
+    is killed (SIGKILL) while it runs it: Dask runs the point again on another worker (with a
+    single worker, the nanny's replacement, which also has to get the FMUs again: the killed
+    worker had the only copy), where it waits until the replacement has joined. Every point is
+    in the CSV exactly once with the serial rows, and the summary counts exactly: 1 worker
+    lost, 1 joined (the replacement), 1 task retried (the held point), no result recomputed
+    (the killed worker had finished no point), none given up, allowed-failures 3 (Dask's
+    default).
 
-    def kill_a_busy_worker(row):
-        seen.append(row)
-        if len(seen) == 3:
-            client = default_client()
-            busy = [a for a, keys in client.processing().items() if keys]
-            assert busy, "no worker busy after 3 of 12 rows"
-            pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
-            _kill(pid)
-            killed.append(pid)
-
-    with _deadline(SECONDS):
-        summary = sw.sweep("fig13", GRID, tmp_path / "out", fixed=FIXED, workers=workers,
-                           fmu_dir=fmu_dir, quiet=True, plots=False, on_row=kill_a_busy_worker)
-    assert len(killed) == 1 and not psutil.pid_exists(killed[0])
+    worker-saturation = 1 gives each worker (one thread) one point at a time, so that the
+    killed worker had the held point only.
+    """
+    folder = tmp_path / "held"
+    folder.mkdir()
+    monkeypatch.setattr(sw, "run_point", _held_once(str(folder)))
+    outcome: dict = {}
+    killer = threading.Thread(target=_kill_the_held_worker, args=(folder, outcome), daemon=True)
+    killer.start()
+    try:
+        with _deadline(SECONDS), dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            summary = sw.sweep("fig13", GRID, tmp_path / "out", fixed=FIXED, workers=workers,
+                               fmu_dir=fmu_dir, quiet=True, plots=False)
+    finally:
+        (folder / "go").touch()
+        killer.join(SECONDS)
+    assert "error" not in outcome, outcome
+    assert not psutil.pid_exists(outcome["pid"])
     rows = _csv(tmp_path / "out" / "sweep.csv")
     assert len(rows) == 12 and set(_points(rows).values()) == {1}
     assert _comparable(rows) == _comparable(serial_rows)
     assert (summary["state"], summary["rows"], summary["run"], summary["failed"]) == \
         ("finished", 12, 12, 0)
     lost = summary["dask"]
-    assert (lost["workers_lost"], lost["tasks_given_up"]) == (1, 0)
-    # the replacement may come after the other worker has run every point left
-    assert lost["workers_joined"] in ({1} if workers == 1 else {0, 1})
-    assert 1 <= lost["tasks_retried"] <= 2     # 1 thread: one point running, maybe one waiting
-    assert lost["allowed_failures"] == 3
+    assert lost == {"workers_lost": 1, "workers_joined": 1, "tasks_retried": 1,
+                    "results_recomputed": 0, "tasks_given_up": 0, "allowed_failures": 3}, lost
 
 
 def test_a_point_that_kills_its_worker_every_time_is_a_failed_row(serial_rows, tmp_path,

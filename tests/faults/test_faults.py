@@ -12,11 +12,15 @@ temporary folder at the same time cannot change the counts.
 import ctypes
 import json
 import os
+import platform
 import re
 import signal
 import subprocess
 import sys
+import termios
+import threading
 import time
+import tty
 import zipfile
 from pathlib import Path
 
@@ -231,75 +235,144 @@ def test_nan_output_stops_the_run_as_unstable(faulty_fmu, private_tmp, timing, t
 
 # -- Ctrl-C ---------------------------------------------------------------------------------------
 
+#: The interrupted run: 1e8 steps of 0.1 ms (finishing them before the progress bar is first
+#: drawn, 1 s in, would take 10 ns a step; a step is several calls into three FMUs), recorded
+#: every 1000 steps (1e5 rows allocated: 22 MB).
+SIGINT_STOP, SIGINT_EVERY, SIGINT_STEPS, SIGINT_H = 1e4, 1000, 10**8, 1e-4
+
+#: write(2)'s number, the first field of /proc/PID/syscall while a thread is in it.
+WRITE_SYSCALL = {"x86_64": 1, "aarch64": 64}
+
+
+def writing_to(pid: int, fd: int) -> bool:
+    """Whether the main thread of process `pid` is inside write(2) to its file descriptor `fd`
+    (/proc/PID/syscall: the call's number and arguments while it is in one, "running" else)."""
+    number = WRITE_SYSCALL.get(platform.machine())
+    if number is None:
+        pytest.fail(f"write(2)'s system call number is not known here ({platform.machine()})")
+    try:
+        fields = Path(f"/proc/{pid}/syscall").read_text().split()
+    except PermissionError:
+        pytest.fail(f"/proc/{pid}/syscall cannot be read (ptrace restricted?): the test needs "
+                    f"it to see the run blocked in its write")
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return len(fields) > 1 and fields[0] == str(number) and int(fields[1], 16) == fd
+
+
 @pytest.fixture(scope="module")
 def interrupted_cli(fmu_dir, tmp_path_factory):
-    """`wavecosim run fig13 --set stop=20` (200000 steps, about 25 s), sent SIGINT once it has
-    been stepping for about 1 s. TMPDIR is a fresh folder, so its extraction folders are exactly
-    the ones this process made."""
+    """`wavecosim run fig13 --set stop=1e4 --set record_every=1000` (`SIGINT_STEPS` steps: it
+    cannot end by itself here) whose stderr is a terminal (a pseudo-terminal) with its output
+    suspended from the start, as Ctrl-S suspends a terminal's: the run steps until its progress
+    bar is first drawn (1 s in) and then stays blocked in that write, mid-run. Once it is seen
+    blocked there (/proc/PID/syscall), SIGINT is sent and the output resumed: the bar is the
+    last thing the run drew before the signal, and what follows it on stderr is what the
+    interrupt made. TMPDIR is a fresh folder, so its extraction folders are exactly the ones
+    this process made."""
     base = tmp_path_factory.mktemp("sigint")
     tmp, out = base / "tmp", base / "out"
     tmp.mkdir()
     env = dict(os.environ, TMPDIR=str(tmp))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "wavecosim", "run", "fig13", "--set", "stop=20", "--out", str(out),
-         "--fmus", str(fmu_dir)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=env, cwd=ROOT)
+    master, slave = os.openpty()
+    tty.setraw(slave)                          # bytes as written: no "\n" -> "\r\n"
+    termios.tcflow(slave, termios.TCOOFF)      # every write to it blocks until TCOON
+    received: list[bytes] = []
+
+    def read_terminal():                       # until the last writer has closed it (EIO)
+        while True:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:
+                return
+            if not chunk:
+                return
+            received.append(chunk)
+
+    proc = reader = None
     try:
-        deadline = time.monotonic() + 30
-        while len(folders(tmp)) < 3:         # c1, c2 and plant extracted: set-up under way
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the run did not start within 30 s"
-            time.sleep(0.05)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "wavecosim", "run", "fig13", "--set", f"stop={SIGINT_STOP:g}",
+             "--set", f"record_every={SIGINT_EVERY}", "--out", str(out), "--fmus",
+             str(fmu_dir)], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave,
+            text=True, env=env, cwd=ROOT)
+        reader = threading.Thread(target=read_terminal, daemon=True)
+        reader.start()
+        deadline = time.monotonic() + 600      # a guard against a hang only
+        while True:
+            if proc.poll() is not None:
+                pytest.fail(f"the run ended by itself (exit {proc.returncode}): "
+                            f"{proc.communicate()[0]}")
+            if writing_to(proc.pid, 2):
+                break
+            assert time.monotonic() < deadline, "no progress bar written within 600 s"
+            time.sleep(0.01)
         during = folders(tmp)
-        time.sleep(1.0)                       # well into the stepping loop
-        assert proc.poll() is None, "the run ended before it was interrupted"
-        sent = time.monotonic()
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=30)
-        stopped = time.monotonic() - sent
+        termios.tcflow(slave, termios.TCOON)
+        stdout, _ = proc.communicate(timeout=600)
+        os.close(slave)                        # the run's copy is closed too: EIO once read
+        slave = None
+        reader.join(timeout=600)
+        assert not reader.is_alive(), "the terminal was not closed"
     finally:
-        if proc.poll() is None:
+        if proc is not None and proc.poll() is None:
             proc.kill()
             proc.communicate()
-    return dict(code=proc.returncode, stdout=stdout, stderr=stderr, out=out, tmp=tmp,
-                during=during, stopped=stopped)
+        if slave is not None:
+            os.close(slave)
+        if reader is not None:
+            reader.join(timeout=60)
+        os.close(master)
+    return dict(code=proc.returncode, stdout=stdout, stderr=b"".join(received).decode(),
+                out=out, tmp=tmp, during=during)
 
 
 def test_sigint_exits_130_with_one_line_and_leaves_no_folders(interrupted_cli):
-    """SIGINT part-way through a 20 s run: exit code 130 within 10 s, nothing on stdout, exactly
-    one line on stderr saying when it stopped and what it wrote, and none of the 3 extraction
-    folders of that process left behind."""
+    """SIGINT mid-run: exit code 130, nothing on stdout; on stderr (a terminal) the progress
+    bar drawn once, the one the run was writing when the signal came, then exactly one line
+    saying when it stopped and what it wrote; and none of the 3 extraction folders of that
+    process left behind. Promptly: it stopped at the first step boundary after the signal,
+    without another step or redraw: the steps it reports are those of the bar (its t = k*h
+    equal to the bar's to the 1 ms the bar shows)."""
     r = interrupted_cli
     assert r["code"] == 130, r["stderr"]
-    assert r["stopped"] < 10.0
     assert r["stdout"] == ""
-    lines = r["stderr"].splitlines()
-    assert len(lines) == 1, r["stderr"]
+    lines = r["stderr"].split("\n")
+    assert len(lines) == 3 and lines[2] == "", r["stderr"]
+    bar = re.fullmatch(rf"\rfig13 \[[#.]{{24}}\] t = (\d+\.\d{{3}})/{SIGINT_STOP:.3f} s  "
+                       r"[\d,]+ steps/s  [\d.]+ s left ", lines[0])
+    assert bar, r["stderr"]
     csv, js = r["out"] / "fig13.csv", r["out"] / "fig13.json"
-    assert re.fullmatch(
-        rf"wavecosim: interrupted at t = [0-9.]+ s after \d+ steps; results so far written to "
-        rf"{re.escape(str(csv))} and {re.escape(str(js))} \(complete: false\)", lines[0])
+    said = re.fullmatch(
+        rf"wavecosim: interrupted at t = [0-9.]+ s after (\d+) steps; results so far written "
+        rf"to {re.escape(str(csv))} and {re.escape(str(js))} \(complete: false\)", lines[1])
+    assert said, r["stderr"]
+    assert f"{int(said.group(1)) * SIGINT_H:.3f}" == bar.group(1)
     assert len(r["during"]) == 3 and folders(r["tmp"]) == []
 
 
 def test_sigint_writes_the_results_so_far_marked_incomplete(interrupted_cli):
     """Requirement "the results so far written and marked incomplete": fig13.json says
-    complete = false, status "failed", message "interrupted at t=<t_end> s"; steps = rows =
-    CSV data rows = N with 0 < N < 200000, t_end = N*h, the CSV's last time (N-1)*h, the same t
-    and N as the stderr line; no temporary file and no figure left in the output folder."""
+    complete = false, status "failed", message "interrupted at t=<t_end> s"; steps = N with
+    0 < N < SIGINT_STEPS, t_end = N*h, rows = CSV data rows = ceil(N/1000) (one every 1000
+    steps), at t = 0, 1000 h, 2000 h, ... exactly, all finite; the same t and N as the stderr
+    line; no temporary file and no figure left in the output folder."""
     r = interrupted_cli
     out = r["out"]
     assert sorted(os.listdir(out)) == ["fig13.csv", "fig13.json"]
     meta = json.loads((out / "fig13.json").read_text())
     n, h = meta["steps"], meta["meta"]["step"]
+    rows = -(-n // SIGINT_EVERY)
     assert (meta["complete"], meta["stable"], meta["status"]) == (False, False, "failed")
-    assert h == 1e-4 and 0 < n < 200000 and meta["rows"] == n
+    assert h == SIGINT_H and 0 < n < SIGINT_STEPS and meta["rows"] == rows
     assert meta["t_end"] == n * h
     assert meta["message"] == f"interrupted at t={meta['t_end']:.10g} s"
     data = np.loadtxt(out / "fig13.csv", delimiter=",", skiprows=1, ndmin=2)
     header = (out / "fig13.csv").read_text().split("\n", 1)[0].split(",")
-    assert header == meta["columns"] and data.shape == (n, len(header))
-    assert data[-1, 0] == (n - 1) * h and np.isfinite(data).all()
+    assert header == meta["columns"] and data.shape == (rows, len(header))
+    assert np.array_equal(data[:, 0], np.arange(rows) * SIGINT_EVERY * h)
+    assert np.isfinite(data).all()
     assert f"interrupted at t = {meta['t_end']:.6g} s after {n} steps;" in r["stderr"]
 
 
