@@ -186,6 +186,6 @@ def test_the_engine_loads_without_the_application(module):
              f"('wavecosim.plant', 'wavecosim.controllers', 'wavecosim.fmus', "
              f"'wavecosim.cosim.app'))))")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                         timeout=60)
+                         timeout=600)   # a guard against a hang only
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"

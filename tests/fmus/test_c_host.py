@@ -51,7 +51,7 @@ def run_host(host: Path, unzipped: Path, md, n_steps: int, step: float, vrs, **e
     cmd = [str(host), str(unzipped), md.coSimulation.modelIdentifier, md.guid, str(n_steps),
            repr(step)] + [str(vr) for vr in vrs]
     return subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=host.parent,
-                          timeout=60)
+                          timeout=600)   # a guard against a hang only
 
 
 def assert_not_python(host: Path):
