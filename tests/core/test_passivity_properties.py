@@ -48,7 +48,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, given, note, settings
+from hypothesis import HealthCheck, assume, event, example, given, note, settings
 from hypothesis import strategies as st
 
 from wavecosim.controllers import QbarConvergenceError, effective_stiffness
@@ -86,7 +86,9 @@ CI = settings(max_examples=20, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.too_slow])
 CI_SHORT = settings(CI, max_examples=15)
 CI_PARAMETERS = settings(CI, max_examples=150)
-SOAK = settings(CI, max_examples=300)       # selected with ``pytest -m soak`` only
+#: selected with ``pytest -m soak`` only; draws anew at every run (a soak explores: a failure
+#: prints the seed that reproduces it), where the CI properties draw the same examples each time
+SOAK = settings(CI, max_examples=300, derandomize=False, print_blob=True)
 
 SECTION_V, SECTION_VI, LAW_3 = "wave-virtual-inertia-0.1", "wave-no-virtual-inertia", "reference-law-on-c1"
 
@@ -160,11 +162,13 @@ def run_wave(scenario, case, stop):
 
 def energy_violation(E):
     """Largest amount by which E[k] falls below -(1e-12 J + 1e-9 max_{j<=k} E[j]), over the
-    finite samples (a diverged run may end in inf/NaN); 0 when E never does."""
+    finite samples (a diverged run may end in inf/NaN); 0 when E never does; inf when not even
+    the first sample is finite (E starts as the finite energy E0 of the lines' initial waves,
+    so there is nothing to judge passivity on: a failure, not a pass)."""
     E = np.asarray(E, dtype=float)
     finite = np.isfinite(E)
-    if not finite.any():
-        return 0.0
+    if not len(E) or not finite[0]:
+        return math.inf
     # a run stops at its first non-finite value, so the finite samples are a prefix
     E = E[: int(np.argmin(finite)) if not finite.all() else len(E)]
     floor = -(E_ABS_TOL + E_REL_TOL * np.maximum.accumulate(np.abs(E)))
@@ -204,7 +208,9 @@ def assert_converges_where_linearly_stable(scenario, res, case):
     """Where the linearization about the target converges with a decay the run's verdict can
     resolve (growth rate below -RESOLVED_RATE = -2 1/s, four times the verdict's sustained band),
     the run must converge: verdict "converged" (at rest over the last second), or not yet at
-    rest with a decaying error envelope. Where it decays more slowly, the 2 s run cannot tell
+    rest with a decaying error envelope; a run that is neither at 2 s (a large nonlinear
+    transient still far from the rest state the linearization describes) is run on for 12 time
+    constants of the linear mode (at most 10 s) and judged there. Where it decays more slowly, the 2 s run cannot tell
     the decay from a sustained oscillation (a fit of an envelope decaying at 0.6 1/s with a
     1 s period gave -0.40 1/s; one of -0.008 1/s was even fitted as growing): the run must
     complete (no limit tripped, nothing non-finite), as everywhere the linearization
@@ -228,11 +234,28 @@ def assert_converges_where_linearly_stable(scenario, res, case):
         # may even call growing (M_v = 1000: -0.008 1/s linearized, +0.53 1/s fitted)
         event(f"{scenario}: linearized stable but slower than {RESOLVED_RATE:g} 1/s, {run}")
         return
-    event(f"{scenario}: linearized stable, {run}")
-    assert v["verdict"] == "converged" or (v["verdict"] == "not-converged"
-                                           and trend == "decaying"), (
+    if not converging(v):
+        # a large transient (a soft C#2, a big step, heavy links) may still be far from the
+        # rest state at 2 s, where the linearization says nothing: judge the run once it has
+        # had time to reach its neighbourhood, 12 time constants of the slowest linear mode
+        # (10 s at most: the resolved rates are faster than 2 1/s)
+        stop = min(STOP + 12.0 / -lin.growth_rate, 10.0)
+        v = run_wave(scenario, case, stop).verdict
+        trend = (v["evidence"] or {}).get("trend")
+        run = f"run {v['verdict']} {trend or ''}".rstrip()
+        event(f"{scenario}: linearized stable, not converging at {STOP:g} s, "
+              f"{run} at {stop:.3g} s")
+    else:
+        event(f"{scenario}: linearized stable, {run}")
+    assert converging(v), (
         f"linearized stable (growth rate {lin.growth_rate:.4g} 1/s) but the run is "
         f"{v['verdict']} ({trend}, evidence {v['evidence']}) for {describe(case)}")
+
+
+def converging(verdict):
+    """Converged, or not yet at rest with a decaying error (the verdict's trend)."""
+    return verdict["verdict"] == "converged" or (
+        verdict["verdict"] == "not-converged" and verdict["evidence"]["trend"] == "decaying")
 
 
 def run_law3(case, stop):
@@ -285,8 +308,17 @@ def check_section_v(case):
     assert_converges_where_linearly_stable(SECTION_V, res, case)
 
 
+#: The Section V soak's draw of 2026-12-19: a soft C#2 (K = 100) and heavy links with a large
+#: step. Linearized rate -2.89 1/s with no oscillation; at 2 s the error still creeps (its
+#: speed falling at -2.9 1/s), once called "sustained" by a spurious slow root (-0.21 1/s).
+SOFT_C2_LARGE_STEP = {"T_d": 0.0001, "b": 1.0, "K": 100.0, "B": 32.05507818140559,
+                      "m": (1.0, 2.7892634001331365, 0.1835194319854191),
+                      "r_step": (-0.09548864191815634, -0.086401909198162, 0.25), "M_v": 1.0}
+
+
 @CI_SHORT
 @given(wave_cases("V"))
+@example(SOFT_C2_LARGE_STEP)
 def test_section_v_is_passive_and_never_diverges(case):
     """Section V with M_v from 0.1 + 4 b dt to 1e4 kg m^2 (log-uniform), other ranges as for
     Section VI: E never below -(1e-12 J + 1e-9 max E); where the linearization about the
@@ -297,6 +329,7 @@ def test_section_v_is_passive_and_never_diverges(case):
 @pytest.mark.soak
 @SOAK
 @given(wave_cases("V"))
+@example(SOFT_C2_LARGE_STEP)
 def test_section_v_is_passive_and_never_diverges_soak(case):
     """The Section V property over 300 draws."""
     check_section_v(case)
@@ -358,36 +391,45 @@ def test_channel_stays_passive_below_the_sampling_limit_soak(design_case):
 # -- law (3) over a fixed grid: the divergence statistics -----------------------------------
 
 def law3_grid(delays, presets, stop):
-    rows = []
+    """Law (3) on C#1 at each delay (samples) and robot preset, over ``stop`` s: each run
+    completes or stops cleanly as unstable (never "failed"), and wherever the linearization
+    about the target converges the run completes (no limit trips). Returns
+    ``{(preset, T_d in ms): status}``; prints the table."""
+    statuses = {}
     for preset in presets:
         for n in delays:
-            law = run_scenario(LAW_3, {"T_d": n / 10000, "preset": preset, "stop": stop},
-                               backend="inprocess")
-            assert law.status in ("complete", "unstable"), (
-                f"law (3) on C#1, T_d = {n / 10:g} ms, preset {preset}: {law.status}: {law.message}")
-            rows.append((preset, n / 10, law.status, law.t_end))
-    diverged = sum(r[2] == "unstable" for r in rows)
-    print(f"\nlaw (3) on C#1, paper step, {stop:g} s: diverged in {diverged} of {len(rows)}",
-          file=sys.stderr)
-    for preset, ms, status, t in rows:
-        print(f"  preset {preset:7s} T_d = {ms:5.1f} ms: {status:8s} t_end = {t:.4f} s",
-              file=sys.stderr)
-    return rows
+            values = {"T_d": n / 10000, "preset": preset}
+            law = run_scenario(LAW_3, {**values, "stop": stop}, backend="inprocess")
+            lin = scenario_linearization(LAW_3, {**values, "stop": stop})
+            where = f"law (3) on C#1, T_d = {n / 10:g} ms, preset {preset}"
+            assert law.status in ("complete", "unstable"), f"{where}: {law.status}: {law.message}"
+            if lin.verdict == "converges":
+                assert law.status == "complete", (
+                    f"{where}: linearized stable (growth rate {lin.growth_rate:.4g} 1/s) but "
+                    f"{law.status} at t = {law.t_end:.4f} s: {law.message}")
+            statuses[(preset, n / 10)] = law.status
+            print(f"  {where}: linearized {lin.verdict} ({lin.growth_rate:+.3g} 1/s), run "
+                  f"{law.status:8s} t_end = {law.t_end:.4f} s", file=sys.stderr)
+    return statuses
 
 
 def test_law3_on_c1_divergence_over_a_grid():
     """Law (3) on C#1 (Fig. 8 placement), default robot, paper step, delays 0.5 .. 10 ms over
-    1 s: prints which runs diverged (reported, not asserted); asserts only that each run either
-    completed or stopped cleanly as unstable, never "failed"."""
-    rows = law3_grid((5, 10, 20, 40, 60, 100), ("default",), 1.0)
-    assert len(rows) == 6
+    1 s: every run completes or stops cleanly as unstable; wherever the linearization converges
+    (below its 3.6 ms threshold) the run completes; at the paper's 6 ms (Fig. 8) and at 10 ms it
+    trips the divergence limit within the second."""
+    statuses = law3_grid((5, 10, 20, 40, 60, 100), ("default",), 1.0)
+    assert statuses[("default", 0.5)] == statuses[("default", 2.0)] == "complete"
+    assert statuses[("default", 6.0)] == statuses[("default", 10.0)] == "unstable"
 
 
 @pytest.mark.soak
 def test_law3_on_c1_divergence_over_a_grid_soak():
-    """The law (3) grid over 1 .. 100 samples of delay, both robot presets, 2 s."""
-    rows = law3_grid((1, 2, 5, 10, 20, 30, 40, 60, 80, 100), ("default", "heavy"), STOP)
-    assert len(rows) == 20
+    """The law (3) grid over 1 .. 100 samples of delay, both robot presets, 2 s: the same
+    promises (linearized stable -> the run completes), and the default robot diverges at 6 and
+    10 ms as in the 1 s grid."""
+    statuses = law3_grid((1, 2, 5, 10, 20, 30, 40, 60, 80, 100), ("default", "heavy"), STOP)
+    assert statuses[("default", 6.0)] == statuses[("default", 10.0)] == "unstable"
 
 
 # -- every out-of-range value is refused by name, never simulated --------------------------
