@@ -133,3 +133,41 @@ def test_law_3_rests_at_the_closed_form_of_spec_8():
     assert math.isclose(-env.wrench(r, (0, 0, 0))[0], 1e4 * 1000 * 0.02 / 11000, rel_tol=1e-12)
     assert round(d * 1e3, 3) == 1.818 and round(1e4 * d, 2) == 18.18
     assert r[1:] == pytest.approx([0.1, -1.0], abs=1e-15)
+
+
+def test_no_reachable_rest_state_is_an_equilibrium_error_naming_the_residual():
+    """Newton's method on ``u^3 - 2u + 2`` from 0 is the textbook 2-cycle 0 -> 1 -> 0 (a
+    superattracting one: N'(0) = f f''/f'^2 = 0, so the difference Jacobian's rounding cannot
+    shake it off): it never converges, and after the 50 iterations (an even number) it sits at
+    u = 0, where the residual is 2. `newton` then raises `EquilibriumError` (an
+    ArithmeticError) saying the residual, the iterations and where it started; through
+    `compliance_rest_pose` the same happens when the environment's wrench makes the x-axis
+    balance that cubic (the y and phi axes are plain springs), starting from the target."""
+    from wavecosim.controllers.contact import EquilibriumError, newton
+    with pytest.raises(EquilibriumError) as err:
+        newton(lambda x: [x[0] ** 3 - 2 * x[0] + 2], [0.0])
+    assert isinstance(err.value, ArithmeticError)
+    assert str(err.value) == "no rest state: residual 2 after 50 Newton iterations from [0.0]"
+    Kd, r_d = (1000.0, 1000.0, 100.0), [0.8, 0.1, -1.0]
+
+    def wrench(r, rdot):
+        u = r[0] - r_d[0]
+        return [u ** 3 - 2 * u + 2 - Kd[0] * (r_d[0] - r[0]), 0.0, 0.0]
+    with pytest.raises(EquilibriumError, match=r"^no rest state: residual 2 after 50 Newton "
+                                               r"iterations from \[0\.8, 0\.1, -1\.0\]$"):
+        compliance_rest_pose(Kd, r_d, wrench)
+
+
+@pytest.mark.xfail(strict=True, reason="controllers.contact.newton's absolute tolerance (1e-13 N, "
+                   "1e-10 N at worst) is below the rounding of k_w d from k_w = 1e7 N/m on (2.7e-10 "
+                   "N there, 1.2e-7 N at 1e9), so the equilibrium against a wall in k_w's declared "
+                   "range (up to 1e9) is refused with EquilibriumError, and `wavecosim run "
+                   "wall-reference-no-delay --set k_w=1e9` ends in a traceback after its run")
+@pytest.mark.parametrize("k_w", [1e7, 1e9])
+def test_law_3_rests_at_the_closed_form_against_the_stiffest_walls_allowed(k_w):
+    """k_w = 1e7 and 1e9 N/m (the top of its declared range): the closed form of SPEC 8 still
+    holds, d = K_d 0.02/(K_d + k_w) inside (2e-6 and 2e-8 m), to 1e-6 relative (far above
+    what the rounding of r, 1e-16 m, can move)."""
+    env = Environment([Wall((0.8, 0.1), (-1.0, 0.0), k_w)])
+    r = compliance_rest_pose((1000.0, 1000.0, 100.0), (0.82, 0.1, -1.0), env.wrench)
+    assert r[0] - 0.8 == pytest.approx(1000 * 0.02 / (1000 + k_w), rel=1e-6)

@@ -219,6 +219,119 @@ def test_jittered_delays_stay_in_bounds_and_cover_them():
     assert min(delays) == 50 and max(delays) == 70
 
 
+# -- congestion sawtooth (queue_fill) -------------------------------------------------------
+
+def sawtooth(n_min, n_max, fill, count):
+    """Per-packet link delays of a congestion sawtooth, written from its definition (README
+    "Networks", the parameter's doc): the first packet's delay is ``delay_min``; each packet's
+    exceeds the previous one's by ``fill`` samples (a fractional fill accumulates, the delay
+    being the whole samples of it); when the next delay would pass ``delay_max`` the queue
+    flushes and the next packet starts again at ``delay_min``. Exact arithmetic (Fraction)."""
+    from fractions import Fraction
+    out, queue = [], Fraction(0)
+    for _ in range(count):
+        if n_min + math.floor(queue) > n_max:        # would pass delay_max: flush
+            queue = Fraction(0)
+        out.append(n_min + math.floor(queue))
+        queue += Fraction(fill)
+    return out
+
+
+def receiver(w0, N, delays, hidden=0):
+    """What a newest-wins receiver with ``hold`` uses at each sample (SPEC 9), packet k
+    carrying the value k and arriving at ``k + delays[k] - hidden``; the start's N packets of
+    ``w0`` arrive at samples 0 .. N-1."""
+    arrivals = {}
+    for k, d in enumerate(delays):
+        arrivals.setdefault(k + d - hidden, []).append(k)
+    out, last, value = [], -N - 1, w0
+    for t in range(len(delays)):
+        newest = max(arrivals.get(t, []) + ([t - N] if t < N else []), default=None)
+        if newest is not None and newest > last:
+            last, value = newest, (w0 if newest < 0 else float(newest))
+        out.append(value)
+    return out
+
+
+@pytest.mark.parametrize("fill, d_min, d_max, N, hidden", [
+    (0.5, 20, 300, 60, 0),      # the README's congestion case: 2 to 30 ms around 6 ms
+    (0.75, 2, 10, 4, 0),
+    (3.0, 2, 10, 5, 1),         # whole-sample steps, a scheme adding one sample
+])
+def test_queue_fill_is_the_congestion_sawtooth_of_its_definition(fill, d_min, d_max, N, hidden):
+    """Three cycles and a half of each sawtooth: every packet's delay (read from the packets
+    in flight right after it is sent, plus the ``hidden`` samples outside the channel) equals
+    the sequence written from the definition (`sawtooth`), and every sample's output equals a
+    newest-wins receiver with ``hold`` fed those delays (`receiver`): while the queue fills
+    nothing is overtaken; at each flush the packets still queued are overtaken by the first
+    ones after it and dropped. For the README's case (fill 0.5 from 2 to 30 ms) the cycle is
+    562 packets (56.2 ms: the README's "every 56 ms") and, away from the flushes, the link
+    forwards two packets for every three samples (samples 101-400 use packets 54-253: packet
+    k arrives at k + 20 + floor(k/2))."""
+    ch = NetworkChannel(DT, N * DT, (-1.0,), {"queue_fill": fill, "delay_min": d_min * DT,
+                                              "delay_max": d_max * DT}, hidden=hidden)
+    expected = sawtooth(d_min, d_max, fill, 4 * math.ceil((d_max - d_min + 1) / fill))
+    cycle = next(k for k in range(1, len(expected)) if expected[k] < expected[k - 1])
+    count = round(3.5 * cycle)
+    expected = expected[:count]
+    delays, out = [], []
+    for k in range(count):
+        out.append(ch.step((float(k),))[0])
+        delays += [t - p[0] + hidden for t, ps in ch.get_state()[1] for p in ps if p[0] == k]
+    assert delays == expected
+    assert out == receiver(-1.0, N - hidden, expected, hidden)
+    assert min(delays) == d_min and d_max - fill < max(delays) <= d_max
+    assert ch.n_dropped > 0 and ch.n_lost == 0
+    if fill == 0.5:
+        assert cycle == 562
+        fresh = NetworkChannel(DT, N * DT, (-1.0,), {"queue_fill": fill, "delay_min": d_min * DT,
+                                                    "delay_max": d_max * DT})
+        for k in range(401):            # samples 101..400: packets 54..253 arrive, no flush
+            fresh.step((float(k),))
+            if k == 100:
+                start = fresh.n_used
+        assert fresh.n_used - start == 200              # 300 samples, 200 packets forwarded
+
+
+def test_network_refuses_an_empty_start_wave_naming_w0():
+    """No wave at all (a packet width of 0) is refused at construction, naming ``w0``."""
+    with pytest.raises(ParameterError) as err:
+        NetworkChannel(DT, 3 * DT, ())
+    assert err.value.parameter == "w0"
+    assert str(err.value) == "network initial wave 'w0': expected at least one value"
+
+
+def test_network_refuses_a_packet_of_the_wrong_width_naming_it():
+    """A packet with another number of waves than ``w0`` (the channel's width) is refused,
+    naming the packet's index and both widths."""
+    ch = NetworkChannel(DT, 3 * DT, (0.5, -0.5))
+    ch.step((1.0, 2.0))
+    with pytest.raises(ValueError) as err:
+        ch.step((1.0,))
+    assert str(err.value) == ("network channel: packet 1 has 1 waves, expected 2 (the width "
+                              "of w0)")
+    with pytest.raises(ValueError, match=r"packet 1 has 3 waves, expected 2"):
+        ch.step((1.0, 2.0, 3.0))
+
+
+@pytest.mark.xfail(strict=True, reason="NetworkChannel.step receives (pops the arrival, counts "
+                   "it used and its energy received) before it checks the packet's width, so a "
+                   "refused step changes the channel's state and energies")
+def test_a_refused_packet_leaves_the_channel_as_it_was():
+    """A refused step changes nothing: the state after it equals the state before, and the
+    same sample stepped again with a packet of the right width gives what it would have."""
+    a = NetworkChannel(DT, 3 * DT, (0.5, -0.5))
+    b = NetworkChannel(DT, 3 * DT, (0.5, -0.5))
+    for ch in (a, b):
+        ch.step((1.0, 2.0))
+    before = a.get_state()
+    with pytest.raises(ValueError):
+        a.step((1.0,))
+    assert a.get_state() == before
+    assert [a.step((3.0, 4.0)) for _ in range(4)] == [b.step((3.0, 4.0)) for _ in range(4)]
+    assert a.received == b.received and a.n_used == b.n_used
+
+
 # -- state ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("params", [

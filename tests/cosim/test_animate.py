@@ -435,3 +435,45 @@ def test_a_wall_run_draws_its_wall_and_the_contact_force(tmp_path):
     assert drawn["kind"] == "wall" and drawn["point"][0] == pytest.approx(WALL_X, abs=1e-4)
     columns = read_csv(tmp_path / f"{name}.csv")
     assert np.max(np.abs(columns["F_ext.x"])) > 10.0
+
+
+def _planar_chain(lengths, q):
+    """Base, joints and tip of a planar chain (relative angles), written out here: the
+    positions the page must store."""
+    points, x, y, angle = [(0.0, 0.0)], 0.0, 0.0, 0.0
+    for l, qi in zip(lengths, q):
+        angle += qi
+        x, y = x + l * math.cos(angle), y + l * math.sin(angle)
+        points.append((x, y))
+    return points
+
+
+@pytest.mark.parametrize("joints, lengths, json_l", [
+    (2, (0.4, 0.25), None),              # no JSON, and not the default robot's 3 links
+    (3, (0.6, 0.4, 0.2), [0.5, 0.5, 0.3]),   # --lengths over the JSON's own
+])
+def test_lengths_give_the_arm_its_links(tmp_path, capsys, joints, lengths, json_l):
+    """``animate RESULT.csv --lengths L1,L2,... --out arm.html``: the page draws the recorded
+    joint angles with those link lengths, for a result without a JSON (here 2 joints, which the
+    default robot could not draw) and over the lengths a JSON beside the CSV names: every
+    frame's base, joints and tip at the positions of that chain (written out in the test), to
+    the 0.1 mm the page stores them to."""
+    from wavecosim.cosim.app.cli import main
+    t = np.linspace(0.0, 0.2, 21)
+    q = np.array([0.3 + 2.0 * t + 0.5 * i * np.sin(7 * t) for i in range(joints)]).T
+    csv = tmp_path / "arm.csv"
+    header = ",".join(["time"] + [f"q[{i + 1}]" for i in range(joints)])
+    np.savetxt(csv, np.column_stack([t, q]), delimiter=",", header=header, comments="")
+    if json_l is not None:
+        csv.with_suffix(".json").write_text(json.dumps({"parameters": {"l": json_l}}))
+    page = tmp_path / "arm.html"
+    code = main(["animate", str(csv), "--lengths", ",".join(map(str, lengths)),
+                 "--out", str(page)])
+    assert code == 0, capsys.readouterr().err
+    assert f"wrote {page} (21 frames in all)" in capsys.readouterr().out
+    (data,) = page_data(page.read_text())
+    panel = data["panels"][0]
+    assert panel["time"] == pytest.approx(t.tolist(), abs=1e-9)
+    for k in range(len(t)):
+        expected = [c for point in _planar_chain(lengths, q[k]) for c in point]
+        assert panel["joints"][k] == pytest.approx(expected, abs=0.6e-4), k

@@ -6,26 +6,46 @@ import json
 
 import pytest
 
-from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report, run_benchmark
+from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report
 from wavecosim.cosim.app.bench_sweep import SWEEP_FLAVOURS, SWEEP_TOLERANCE, sweep_agreement
 
 #: The sweep stage at test size: 2 x 2 points, 0.05 s each, still on a 2-worker Dask cluster.
 SMALL_SWEEP = (["b=5:50:2", "K=300:3000:2"], 0.05)
 
 
-def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
-    """0.05 s simulated, one run per engine: all ten engines (five, four of them again on the
-    compiled FMUs, and the plain C master c_cosim.c on those as the floor) ran in their own
-    process, their results agree with ours within each engine's stated tolerance (in-process
-    identical), ours ran in the compiled loop on either flavour of FMU and in the Python loop
-    in process, the JSON holds the table and the targets, and the printed table names every
-    engine. The sweep stage (a 4-point grid) ran on both flavours, their rows agreed point by
-    point (or run_benchmark would have raised), the sweep's target row follows the others and
-    the printed report has the sweep's lines."""
+def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
+    """``wavecosim bench --stop 0.05 --repeat 1 --skip-long --fmus DIR --out bench.json
+    --quiet`` with the sweep stage at test size (`SMALL_SWEEP` in place of the README's 100
+    points): all ten engines (five, four of them again on the compiled FMUs, and the plain C
+    master c_cosim.c on those as the floor) ran in their own process, their results agree with
+    ours within each engine's stated tolerance (in-process identical), ours ran in the compiled
+    loop on either flavour of FMU and in the Python loop in process; the sweep ran on both
+    flavours and their rows agreed point by point (or the command would have failed).
+
+    No time is asserted against a threshold; the report must be consistent with itself: with
+    one run each, min = median = max; each real-time factor is the simulated 0.05 s over its
+    median and each ratio its median over ours-fmu's (1 for ours); the steps alone take no
+    longer than the whole run they are part of (likewise a sweep's own wall time within its
+    command's, and, run serially, its points' work within the sweep); every target's value is
+    the ratio of the table's medians it names and "met" says whether it is within its limit;
+    each engine's peak memory is reported (measured by its worker process; no bound on it is
+    asserted either: a bare interpreter importing numpy peaks within 2 % of a worker). The
+    JSON file is the printed report's source: the printed table
+    shows each engine's median as the file has it, and one MET/MISS line per target."""
+    import wavecosim.cosim.app.bench as bench
+    from wavecosim.cosim.app.cli import main
+    monkeypatch.setattr(bench, "SWEEP_GRID", SMALL_SWEEP[0])
+    monkeypatch.setattr(bench, "SWEEP_STOP", SMALL_SWEEP[1])
+    monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)
     out = tmp_path / "bench.json"
-    report = run_benchmark(stop=0.05, repeat=1, fmu_dir=str(fmu_dir), out=str(out),
-                           long_run=False, quiet=True, sweep_grid=SMALL_SWEEP)
-    assert set(report["engines"]) == set(ENGINES)
+    assert main(["bench", "--stop", "0.05", "--repeat", "1", "--skip-long", "--fmus",
+                 str(fmu_dir), "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr()
+    assert printed.err == ""                                        # --quiet: no progress lines
+    report = json.loads(out.read_text())
+    assert report["simulated_s"] == 0.05 and report["steps"] == 500 and report["repeat"] == 1
+    assert set(report["engines"]) == set(ENGINES) and report["long_run"] is None
     for engine, agreement in report["agreement"].items():
         tol_qv, tol_x = TOLERANCE[engine]
         assert agreement["max_abs_diff_qv"] <= tol_qv and agreement["max_abs_diff_x"] <= tol_x
@@ -35,14 +55,37 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
                                                            "ours-inprocess")}
     assert loops == {"ours-fmu": "compiled", "ours-compiled": "compiled",
                      "ours-inprocess": "python"}
-    for row in report["engines"].values():
-        assert row["median_s"] > 0 and row["peak_rss_mb"] > 10
-    saved = json.loads(out.read_text())
-    assert saved["steps"] == 500 and len(saved["targets"]) == 11
-    text = format_report(report)
-    assert all(engine in text for engine in ENGINES)
 
-    sweep = saved["sweep"]
+    table = report["engines"]
+    ours = table["ours-fmu"]["median_s"]
+    lines = printed.out.splitlines()
+    for engine, row in table.items():
+        assert row["min_s"] == row["median_s"] == row["max_s"]
+        assert row["real_time_factor"] == pytest.approx(0.05 / row["median_s"], rel=1e-12)
+        assert row["ratio_to_ours_fmu"] == pytest.approx(row["median_s"] / ours, rel=1e-12)
+        if "steps_median_s" in row:
+            assert row["steps_median_s"] <= row["median_s"]
+        assert isinstance(row["peak_rss_mb"], float)
+        (line,) = [x for x in lines if x.split()[:1] == [engine]]
+        assert f"{row['median_s']:.3f} [{row['min_s']:.3f}-{row['max_s']:.3f}]" in line
+    assert table["ours-fmu"]["ratio_to_ours_fmu"] == 1.0
+    assert {"ours-fmu", "ours-inprocess", "ours-compiled", "c-floor-compiled"} <= {
+        e for e, row in table.items() if "steps_median_s" in row}
+
+    targets = {t["target"]: t for t in report["targets"]}
+    assert len(report["targets"]) == 11          # no long run: its two targets left out
+    ratios = {"ours-fmu at least 3x faster than libcosim": table["libcosim"]["median_s"] / ours,
+              "ours-fmu at least 1.5x faster than fmpy.ssp": table["fmpy.ssp"]["median_s"] / ours,
+              "ours-fmu no more than 1.25x the raw-FMI floor": ours / table["raw-fmi"]["median_s"],
+              "real-time factor of the FMU run at least 2": table["ours-fmu"]["real_time_factor"]}
+    for name, value in ratios.items():
+        assert targets[name]["value"] == pytest.approx(value, rel=1e-12), name
+    for t in report["targets"]:
+        lower = "no more than" in t["target"]         # else "at least" (or "the same" as one)
+        assert t["met"] == (t["value"] <= t["limit"] if lower else t["value"] >= t["limit"]), t
+    assert sum(x.startswith(("MET ", "MISS ")) for x in lines) == len(report["targets"])
+
+    sweep = report["sweep"]
     assert (sweep["grid"], sweep["stop"]) == tuple(SMALL_SWEEP)
     assert sweep["points"] == 4
     assert all(sweep["flavours"][f]["where"] == "serial (in this process)"   # milliseconds a point
@@ -54,11 +97,18 @@ def test_benchmark_end_to_end_small(tmp_path, fmu_dir):
     assert 0.0 <= sweep["agreement"]["max_abs_diff"] <= SWEEP_TOLERANCE
     for flavour in (python, compiled):
         for times in ("sweep_wall_s", "command_wall_s", "work_s"):
-            assert flavour[times]["median"] > 0
-    target = saved["targets"][-1]
+            assert flavour[times]["min"] == flavour[times]["median"] == flavour[times]["max"]
+        assert flavour["work_s"]["median"] <= flavour["sweep_wall_s"]["median"] \
+            <= flavour["command_wall_s"]["median"]
+    target = report["targets"][-1]
     assert target["target"].startswith("4-point sweep (fig13 b x K, stop 0.05 s, default executor)")
     assert target["limit"] == 10.0
-    assert "sweep, 4 points" in text and "compiled FMUs" in text and "python FMUs" in text
+    assert target["value"] == pytest.approx(python["sweep_wall_s"]["median"]
+                                            / compiled["sweep_wall_s"]["median"], rel=1e-12)
+    assert "sweep, 4 points" in printed.out and "compiled FMUs" in printed.out
+    assert "python FMUs" in printed.out
+    assert printed.out.rstrip("\n") == format_report(report)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json", "cache"]
 
 
 def _rows():

@@ -6,6 +6,7 @@ contact, a small sweep over k_w and T_d, and the SSP package in libcosim."""
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -226,3 +227,69 @@ def test_ssp_package_with_the_environment_runs_in_libcosim(fmu_dir, tmp_path):
     # a sampled output of libcosim's step s is the one of our sample s-1
     assert np.max(np.abs(lib["env.F_ext.x"][1:n + 1] - ours.column("F_ext.x")[:n])) < 1e-9
     assert math.isfinite(lib["env.F_ext.x"][-1])
+
+
+#: The hand of SPEC 8 (a spring to an anchor, no damping) holding the tool 1 cm above where
+#: the tip starts, per axis k_h = (4000 N/m, 2000 N/m, 50 Nm/rad).
+HAND_K = (4000.0, 2000.0, 50.0)
+HAND_LIFT = 0.01
+
+
+@pytest.mark.parametrize("coupling", ["plant", "component"])
+def test_law_3_held_by_a_hand_rests_at_the_static_force_balance(tmp_path, fmu_dir, coupling):
+    """A scenario file (base reference-no-delay, law (3) without delay) with the hand of
+    `HAND_K` anchored at r_h = r0 + (0, 1 cm, 0), run by ``wavecosim run FILE`` through the
+    FMUs for 1 s: inside plant.fmu (``coupling = "plant"``) and as environment.fmu whose wrench
+    the plant holds over each step (``"component"``).
+
+    At rest law (3) balances the hand per axis, K_d (r_d - r) = k_h (r - r_h) (SPEC 8's check,
+    gravity compensated), so r = (K_d r_d + k_h r_h)/(K_d + k_h): the 10 cm step in x ends
+    2 cm out (e_true.x = 8 cm), y rises 2/3 of the lift (e_true.y = -6.667 mm), phi stays; the
+    wrench is k_h (r_h - r) = (-80 N, +6.667 N, 0). Both to 1e-6 relative (the run's rest:
+    the verdict's 1e-4 window is met by far; measured 1e-10). The JSON's contact metrics say
+    the same force (80.28 N) and the stored energy V = sum k_h (r - r_h)^2/2 = 0.8111 J.
+
+    The energy balance is exact in discrete form (c_h = 0): inside the plant the port energy
+    takes each step's mean wrench, which for a spring telescopes, E_env = V_0 - V_end, so
+    E_env + V_end is the preload V_0 = 2000 * 0.01^2/2 = 0.1 J; the held wrench F(r_k-1) adds
+    exactly sum_k sum_axes k_h (r_k - r_k-1)^2/2 on top (computed here from the recorded tip
+    path). Both to 1e-9 J, against 0.1 J: rounding only."""
+    from wavecosim.cosim.app.cli import main
+    r0 = PlanarArm().forward_kinematics(Q0)
+    r_h = [r0[0], r0[1] + HAND_LIFT, r0[2]]
+    scenario = tmp_path / "hand.toml"
+    scenario.write_text(
+        '[scenario]\nbase = "reference-no-delay"\n[parameters]\n'
+        f"k_h = {list(HAND_K)}\nr_h = [{r_h[0]!r}, {r_h[1]!r}, {r_h[2]!r}]\n"
+        f'coupling = "{coupling}"\nstop = 1.0\n')
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--fmus", str(fmu_dir), "--out", str(out), "--quiet",
+                 "--no-linear-check"]) == 0
+    meta = json.loads((out / "hand.json").read_text())
+    assert meta["verdict"] == "converged" and meta["backend"] == "fmu"
+    assert meta["environment"] == [{"kind": "anchor", "point": r_h[:2]}]
+    header = (out / "hand.csv").read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(out / "hand.csv", delimiter=",", skiprows=1)
+    col = {c: data[:, i] for i, c in enumerate(header)}
+    Kd = (1000.0, 1000.0, 100.0)
+    r_d = [r0[0] + 0.1, r0[1], r0[2]]
+    rest = [(Kd[i] * r_d[i] + HAND_K[i] * r_h[i]) / (Kd[i] + HAND_K[i]) for i in range(3)]
+    F = [HAND_K[i] * (r_h[i] - rest[i]) for i in range(3)]
+    assert rest[0] - r0[0] == pytest.approx(0.02, rel=1e-12) and F[0] == pytest.approx(-80.0)
+    for i, a in enumerate(("x", "y", "phi")):
+        assert col[f"e_true.{a}"][-1] == pytest.approx(r_d[i] - rest[i], rel=1e-6, abs=1e-9)
+        assert col[f"F_ext.{a}"][-1] == pytest.approx(F[i], rel=1e-6, abs=1e-6)
+    contact = meta["metrics"]["contact"]
+    assert contact["steady_force"] == pytest.approx(math.hypot(F[0], F[1]), rel=1e-6)
+    assert contact["expected_force"] == pytest.approx(math.hypot(F[0], F[1]), rel=1e-9)
+    V = lambda r: sum(k * (ri - hi) ** 2 / 2 for k, ri, hi in zip(HAND_K, r, r_h))
+    assert contact["V_env_final"] == pytest.approx(V(rest), rel=1e-6)
+    assert V(rest) == pytest.approx(0.81111, abs=1e-5)
+    path = np.array([r_d[i] - col[f"e_true.{a}"] for i, a in enumerate(("x", "y", "phi"))])
+    held = sum(k / 2 * np.sum(np.diff(p) ** 2) for k, p in zip(HAND_K, path))
+    preload = V(r0)
+    assert preload == pytest.approx(0.1, rel=1e-12)
+    made = contact["E_env_final"] + contact["V_env_final"]
+    expected = preload + (held if coupling == "component" else 0.0)
+    assert abs(made - expected) < 1e-9, (made, expected, held)
+    assert held > 1e-3                 # what the held coupling adds is no rounding error

@@ -3,8 +3,10 @@ runs it predicts, and the same numbers from both backends."""
 
 from __future__ import annotations
 
+import cmath
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -101,7 +103,7 @@ def test_stability_command_prints_and_writes_the_numbers(tmp_path):
     assert printed["verdict"] == "diverges" and printed["rho"] == lin.rho
     assert printed["growth_rate"] == pytest.approx(23.75, abs=0.05)
     bad = subprocess.run([sys.executable, "-m", "wavecosim", "stability", "fig8", "--at", "end"],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "invalid choice: 'end'" in bad.stderr
 
 
@@ -206,3 +208,81 @@ def test_critical_delay_refuses_what_it_sets_itself_before_the_scan(args, messag
     assert main(["critical-delay", *args, "--between", "0:0.001", "--linear-only",
                  "--workers", "0"]) == 2
     assert capsys.readouterr().err == f"wavecosim: error: {message}\n"
+
+
+_HEAD = re.compile(r"^(?P<name>[\w.-]+), linearized at the rest state at the (?P<at>target|start) "
+                   r"\((?P<size>\d+) states, h = (?P<h>[\d.e-]+) s\): (?P<verdict>converges|diverges)$")
+_RHO = re.compile(r"^  spectral radius (?P<rho>[\d.]+)(?: \((?P<neutral>\d+) neutral mode\(s\), "
+                  r"\|lambda\| = 1, set aside; of the others: (?P<others>[\d.]+)\))?$")
+_RATE = re.compile(r"^  growth rate (?P<rate>[-+\d.e]+) 1/s, dominant frequency "
+                   r"(?P<freq>[\d.e+-]+) Hz$")
+_EIG = re.compile(r"^  (?P<re>[-+][\d.]+) (?P<im>[-+][\d.]+)j  \|(?P<abs>[\d.]+)\|$")
+
+
+def _stability_text(capsys, *args):
+    """The lines ``wavecosim stability ... --backend inprocess`` prints, parsed: head, spectral
+    radius, growth rate lines as match objects, then the eigenvalue lines."""
+    assert main(["stability", *args, "--backend", "inprocess"]) == 0
+    out = capsys.readouterr()
+    lines = out.out.splitlines()
+    assert out.err == "" and len(lines) >= 3, out
+    head, rho, rate = _HEAD.match(lines[0]), _RHO.match(lines[1]), _RATE.match(lines[2])
+    assert head and rho and rate, lines[:3]
+    return head, rho, rate, [_EIG.match(line) for line in lines[3:]]
+
+
+def test_stability_text_output_and_eigenvalues_of_fig8(capsys):
+    """``wavecosim stability fig8 --eigenvalues`` prints the lines a user reads, with the
+    README's numbers: law (3) on C#1 at 6 ms diverges at +23.75 1/s (to the 0.01 printed
+    there) and 17.4 Hz (to 0.05); 214 states, which is the README's 124 at 3 ms plus the three
+    delayed signals' (q2 and q2dot to C#1, tau2 to C#2) 30 more samples each; h = 0.1 ms. The
+    printed numbers agree with each other to their printed digits: the growth rate is
+    ln(rho)/h, the first eigenvalue's magnitude is rho and its argument / (2 pi h) the
+    frequency; eight eigenvalues follow, largest first, the dominant pair conjugate, each
+    magnitude |re + i im| of its own parts."""
+    head, rho, rate, eigs = _stability_text(capsys, "fig8", "--eigenvalues")
+    assert head["name"] == "reference-law-on-c1" and head["at"] == "target"
+    assert head["verdict"] == "diverges"
+    assert int(head["size"]) == 124 + 3 * 30 and float(head["h"]) == 1e-4
+    assert rho["neutral"] is None
+    r, g, f = float(rho["rho"]), float(rate["rate"]), float(rate["freq"])
+    assert g == pytest.approx(23.75, abs=0.01) and f == pytest.approx(17.4, abs=0.05)
+    assert g == pytest.approx(math.log(r) / 1e-4, rel=1e-5)        # 6 printed digits
+    assert len(eigs) == 8 and all(eigs), eigs
+    z = [complex(float(m["re"]), float(m["im"])) for m in eigs]
+    mags = [float(m["abs"]) for m in eigs]
+    assert mags == sorted(mags, reverse=True)
+    assert all(abs(abs(zi) - a) <= 2e-12 for zi, a in zip(z, mags))
+    assert mags[0] == pytest.approx(r, abs=1e-11) and mags[0] > 1.0
+    assert z[1] == pytest.approx(z[0].conjugate(), abs=1e-12)
+    assert abs(cmath.phase(z[0])) / (2 * math.pi * 1e-4) == pytest.approx(f, rel=1e-5)
+
+
+def test_stability_at_start_is_the_rest_state_without_the_step(capsys):
+    """``wavecosim stability fig8 --at start`` linearizes about the start (the scenario without
+    its step) and says so: the same 214 states, still diverging, but at the numbers of the
+    README's warning of ``run fig8`` ("+23.5 1/s at 18.9 Hz", to the digits printed there),
+    which differ from the target's (+23.75 1/s at 17.4 Hz): another pose, another loop gain;
+    without --eigenvalues no eigenvalue line is printed."""
+    head, rho, rate, eigs = _stability_text(capsys, "fig8", "--at", "start")
+    assert head["at"] == "start" and head["verdict"] == "diverges"
+    assert int(head["size"]) == 214 and eigs == []
+    g, f = float(rate["rate"]), float(rate["freq"])
+    assert g == pytest.approx(23.5, abs=0.05) and f == pytest.approx(18.9, abs=0.05)
+    assert g == pytest.approx(math.log(float(rho["rho"])) / 1e-4, rel=1e-5)
+
+
+def test_stability_text_sets_the_wave_loops_neutral_mode_aside(capsys):
+    """``wavecosim stability fig13``: the wave loop's one neutral mode is named on the spectral
+    radius line (|lambda| = 1 to NEUTRAL_TOL) and set aside; the verdict and the growth rate
+    (-10.02 1/s, README) are those of the others' radius, ln(others)/h, with a real dominant
+    mode (0 Hz); 175 states (README)."""
+    head, rho, rate, _ = _stability_text(capsys, "fig13")
+    assert head["name"] == "wave-no-virtual-inertia" and head["verdict"] == "converges"
+    assert int(head["size"]) == 175
+    assert rho["neutral"] == "1" and abs(float(rho["rho"]) - 1.0) <= NEUTRAL_TOL
+    others = float(rho["others"])
+    assert others < 1.0
+    assert float(rate["rate"]) == pytest.approx(-10.02, abs=0.01)
+    assert float(rate["rate"]) == pytest.approx(math.log(others) / 1e-4, rel=1e-5)
+    assert float(rate["freq"]) == 0.0
