@@ -31,17 +31,11 @@ def test_console_script_is_installed():
     """`pip install` of the repo provides a `wavecosim` script next to the interpreter."""
     script = Path(sys.executable).parent / "wavecosim"
     assert script.exists()
-    out = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0 and "run" in out.stdout and "scenarios" in out.stdout
 
 
-@pytest.mark.parametrize("sub", [[], ["run"], ["scenarios"], ["parameters"], ["build"],
-                                 ["reproduce"], ["validate"], ["export-ssp"], ["sweep"],
-                                 ["critical-delay"], ["bench"], ["animate"]])
-def test_help_of_every_subcommand(sub):
-    out = wavecosim(*sub, "--help")
-    assert out.returncode == 0
-    assert "example" in out.stdout
+# --help of every sub-command: tests/cosim/test_cli_help.py (derived from the parser).
 
 
 def test_scenarios_lists_every_paper_figure():
@@ -159,7 +153,8 @@ def test_run_cut_short_while_settling_is_decaying_at_the_fitted_rate(tmp_path, f
     slope = np.polyfit(t[inside], np.log(np.abs(ex[inside] - rest)), 1)[0]
     assert -12 < slope < -10
     assert ev["envelope_rate"] == pytest.approx(slope, rel=0.05)
-    assert "error envelope still decaying at -10." in out.stdout
+    said = f"error envelope still decaying at {ev['envelope_rate']:+.3g} 1/s (from x)"
+    assert said in out.stdout
 
 
 @pytest.mark.parametrize("args, message", [

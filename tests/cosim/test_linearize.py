@@ -99,10 +99,13 @@ def test_unstable_modes_counts_the_roots_outside_the_circle(a, g, D):
 
 def test_a_system_with_delay_components_linearizes_like_one_with_delay_lines(tmp_path):
     """examples/wave-explicit.toml (Section VI, 6 ms on the master's delay lines) and the same
-    system with the two delays as delay components (5.9 ms each, after the step they take):
-    a delay component's state is its line oldest first (no ring index for the differences to
-    perturb, which made its Jacobian garbage: rho 0 with 24 "neutral" modes). Both spectral
-    radii agree to 1e-6 and do not depend on the difference step (1e-6 vs 1e-7) to 1e-7."""
+    system with the two delays as delay components, each direction 60 samples as on the lines:
+    C#1 -> C#2 5.9 ms plus the step the component takes; C#2 -> C#1 5.8 ms plus that step plus
+    the one sample C#1 waits, as it steps before the component (Gauss-Seidel order c1, d1, c2,
+    d2, plant). A delay component's state is its line oldest first (no ring index for the
+    differences to perturb, which made its Jacobian garbage: rho 0 with 24 "neutral" modes).
+    Both spectral radii agree to 1e-6 (measured: 6e-8; with 5.9 ms back, 61 samples, they
+    differ by 3e-6) and do not depend on the difference step (1e-6 vs 1e-7) to 1e-7."""
     import warnings
     from pathlib import Path
     from wavecosim.cosim.app.scenarios import inprocess_component_types
@@ -112,10 +115,12 @@ def test_a_system_with_delay_components_linearizes_like_one_with_delay_lines(tmp
     example = Path(__file__).parents[2] / "examples" / "wave-explicit.toml"
     text = example.read_text()
     head = text[:text.index("# the delayed link, wave variables only")]
-    head = head.replace('T_d = 0.006\n', 'T_d = 0.006\nT_dblock = 0.0059\n').replace(
-        'order = ["c1", "c2", "plant"]', 'order = ["c1", "d1", "c2", "d2", "plant"]')
+    head = head.replace('T_d = 0.006\n', 'T_d = 0.006\nT_dout = 0.0059\nT_dback = 0.0058\n'
+                        ).replace('order = ["c1", "c2", "plant"]',
+                                  'order = ["c1", "d1", "c2", "d2", "plant"]')
     blocks = "".join(f'[components.{d}]\ntype = "delay"\n[components.{d}.parameters]\n'
-                     f'T_d = {{ param = "T_dblock" }}\n' for d in ("d1", "d2"))
+                     f'T_d = {{ param = "{p}" }}\n' for d, p in (("d1", "T_dout"),
+                                                               ("d2", "T_dback")))
     links = "".join(f'[[connections]]\nfrom = "{a}"\nto = "{b}"\n' for a, b in (
         ("c1.u_v[1]", "d1.u[1]"), ("d1.y[1]", "c2.u_2[1]"),
         ("c2.v_2[1]", "d2.u[1]"), ("d2.y[1]", "c1.v_v[1]")))
@@ -132,3 +137,92 @@ def test_a_system_with_delay_components_linearizes_like_one_with_delay_lines(tmp
     assert rho["blocks"][0] == pytest.approx(0.999, abs=1e-4)       # -10 1/s at h = 0.1 ms
     for name in rho:
         assert rho[name][0] == pytest.approx(rho[name][1], rel=1e-7)
+
+
+def _rotation(r, theta):
+    c, s = math.cos(theta), math.sin(theta)
+    return r * np.array([[c, -s], [s, c]])
+
+
+class ModesAndDelayedLoop:
+    """A map of ``5 + D`` entries whose spectrum is known in closed form, to put the state past
+    `DENSE_LIMIT` with a real delay loop in it.
+
+    * ``modes`` (24 entries): twelve decoupled 2 x 2 blocks ``r_j R(theta_j)`` about the rest
+      value ``m*``, eigenvalues ``r_j exp(+-i theta_j)``, ``r_j = 1.30 + 0.02 j``,
+      ``theta_j = 2 pi (10 + 7 j) h`` rad (j = 0..11: 10 to 87 Hz at ``h``);
+    * ``y`` (1 entry) closed through a delay line of D entries (oldest first, its oldest read):
+      ``y' - y* = 0.5 (y - y*) - 0.3 (y_(k-D) - y*) + 0.1 (m_0 - m*_0)``. The modes do not
+      read ``y`` or the line, so ``A`` is block triangular: its eigenvalues are those of the
+      modes and the roots of ``z^D (z - 0.5) + 0.3``, all inside the unit circle by Rouche
+      (on ``|z| = 1``, ``|z^D (z - 0.5)| >= 0.5 > 0.3``), hugging it for long lines.
+
+    The rest state ``(m*, y*, y* ...)`` is not zero, so Newton has one step to take (the map is
+    affine: its difference Jacobian is exact to rounding).
+    """
+
+    R = [1.30 + 0.02 * j for j in range(12)]
+
+    def __init__(self, D, h=1e-4):
+        self.D, self.step = D, h
+        self.theta = [2 * math.pi * (10 + 7 * j) * h for j in range(12)]
+        self.C = np.zeros((24, 24))
+        for j, (r, th) in enumerate(zip(self.R, self.theta)):
+            self.C[2 * j:2 * j + 2, 2 * j:2 * j + 2] = _rotation(r, th)
+        self.m_rest = np.linspace(-1.0, 1.0, 24)
+        self.y_rest = 0.25
+        self.layout = [Segment("modes", "m", 24), Segment("loop", "y", 1),
+                       Segment("loop.y -> loop.u", "delay line", D, shift=True, reads=(0,))]
+
+    def state(self):
+        return np.zeros(25 + self.D)
+
+    def rest(self):
+        return np.concatenate([self.m_rest, np.full(1 + self.D, self.y_rest)])
+
+    def advance(self, x):
+        m, y, line = x[:24] - self.m_rest, x[24] - self.y_rest, x[25:] - self.y_rest
+        y_new = 0.5 * y - 0.3 * line[0] + 0.1 * m[0]
+        return np.concatenate([self.C @ m + self.m_rest, [y_new + self.y_rest],
+                               x[26:], [x[24]]])
+
+    def largest(self, k):
+        """The k eigenvalues of largest magnitude, in closed form (conjugate pairs)."""
+        ev = [r * np.exp(s * 1j * th) for r, th in zip(self.R, self.theta) for s in (1, -1)]
+        return sorted(ev, key=lambda z: (-abs(z), -z.imag))[:k]
+
+
+def _by_magnitude_then_sign(ev):
+    return sorted(ev, key=lambda z: (-round(abs(z), 9), -z.imag))
+
+
+def test_past_the_dense_limit_the_sparse_spectrum_equals_the_closed_form_and_the_dense_twin():
+    """A state of DENSE_LIMIT + 125 entries (a delay line of DENSE_LIMIT + 100) takes the
+    sparse eigenvalue path (ARPACK), a twin with a 100-entry line the dense one; both give the
+    closed-form spectrum of `ModesAndDelayedLoop`: the rest state to 1e-11, the 8 largest
+    eigenvalues to 1e-8 (ARPACK's tolerance is 1e-10 relative), hence rho = 1.52 and the growth
+    rate ln(1.52)/h and frequency 87 Hz of the dominant pair to the same digits; and the
+    argument-principle count of growing modes (`unstable_modes`) is exactly the 24 of the modes
+    block, none from the delay loop (Rouche), on the long line as on the short one.
+
+    The modes are placed well outside the loop's roots (0.9996 for the long line against 1.30)
+    because ARPACK converges only on a separated spectrum: a long delay loop's roots crowd just
+    inside the unit circle."""
+    from wavecosim.cosim.linearize import DENSE_LIMIT, unstable_modes
+    results = {}
+    for D in (100, DENSE_LIMIT + 100):
+        loop = ModesAndDelayedLoop(D)
+        lin = linearize(loop)
+        assert lin.size == 25 + D
+        assert np.max(np.abs(lin.rest - loop.rest())) < 1e-11
+        got = _by_magnitude_then_sign(lin.eigenvalues)
+        want = loop.largest(8)
+        assert np.max(np.abs(np.array(got) - np.array(want))) < 1e-8, (D, got, want)
+        assert lin.rho == pytest.approx(1.52, abs=1e-8) and lin.neutral_modes == 0
+        assert lin.growth_rate == pytest.approx(math.log(1.52) / loop.step, rel=1e-8)
+        assert lin.frequency == pytest.approx(87.0, rel=1e-8)
+        assert lin.verdict == "diverges"
+        assert unstable_modes(jacobian(loop, lin.rest), loop.layout) == 24
+        results[D] = got
+    assert lin.size > DENSE_LIMIT
+    assert np.max(np.abs(np.array(results[100]) - np.array(results[DENSE_LIMIT + 100]))) < 1e-8
