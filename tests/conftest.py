@@ -12,8 +12,9 @@ never in the checkout). Two sessions on one machine therefore share nothing, and
 counts ``wavecosim_fmu_*`` folders counts its own session's only. The folder is removed when
 the session passes and kept (its path printed) when it fails.
 
-Hypothesis keeps no example database (it would write ``.hypothesis/`` into the working
-directory): every property test states its own examples and derandomization.
+Hypothesis keeps no example database, and its other files (``HYPOTHESIS_STORAGE_DIRECTORY``)
+go into the session's folder too: every property test states its own examples and
+derandomization.
 
 **The FMUs** are built once per test session into a temporary folder (``fmu_dir``).
 """
@@ -24,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import settings
+from hypothesis import configuration, settings
 
 settings.register_profile("wavecosim-tests", database=None)
 settings.load_profile("wavecosim-tests")
@@ -39,12 +40,15 @@ def pytest_configure(config):
         folder.mkdir(parents=True)
     env = {"HOME": str(home), "XDG_CACHE_HOME": str(home / ".cache"),
            "XDG_CONFIG_HOME": str(home / ".config"),
-           "WAVECOSIM_CACHE": str(home / ".cache" / "wavecosim"), "TMPDIR": str(tmp)}
+           "WAVECOSIM_CACHE": str(home / ".cache" / "wavecosim"), "TMPDIR": str(tmp),
+           "HYPOTHESIS_STORAGE_DIRECTORY": str(base / "hypothesis")}
     _SESSION.update(base=base, env={k: os.environ.get(k) for k in env}, cwd=os.getcwd(),
                     tempdir=tempfile.tempdir)
     os.environ.update(env)
     tempfile.tempdir = str(tmp)
     os.chdir(work)
+    # hypothesis' own files (its cache of the tests' constants) go there too
+    configuration.set_hypothesis_home_dir(base / "hypothesis")
 
 
 def pytest_unconfigure(config):
