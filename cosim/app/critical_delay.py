@@ -42,7 +42,8 @@ CLASSES = ("converging", "not-converging", "diverged", "failed")
 
 def run_class(row: Mapping[str, Any]) -> str:
     """``converging`` (converged, or not converged with a decaying error envelope),
-    ``not-converging`` (growing, sustained or drifting), ``diverged`` or ``failed``, from a sweep row."""
+    ``not-converging`` (growing, sustained or drifting), ``diverged`` or ``failed``, from a
+    sweep row."""
     verdict = row["verdict"]
     if verdict == "converged" or (verdict == "not-converged" and row["trend"] == "decaying"):
         return "converging"
@@ -283,8 +284,8 @@ def describe_searches(scenario: str, searches: Sequence[DelaySearch], fixed=None
     lines = [f"{scenario}: the scenario's own runs (stop = {s0.stop:g} s), over "
              f"[{s0.lo * 1e3:g}, {s0.hi * 1e3:g}] ms in whole samples (dt = {s0.dt * 1e3:g} ms)",
              "  stops converging = the error envelope no longer decays (growing, sustained or "
-             "drifting); diverges = a limit tripped (|e_true.x| or |e_true.y| above diverge_limit) before "
-             "stop",
+             "drifting); diverges = a limit tripped (|e_true.x| or |e_true.y| above "
+             "diverge_limit) before stop",
              "  each found at the linearized critical delay if the runs either side agree with "
              "it, else by bisection (which assumes the verdict changes once)",
              f"  other parameters (b, K, B, M_v, ...) stay at the scenario's values; --set: "
