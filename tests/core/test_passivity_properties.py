@@ -210,9 +210,10 @@ def assert_converges_where_linearly_stable(scenario, res, case):
     the run must converge: verdict "converged" (at rest over the last second), or not yet at
     rest with a decaying error envelope; a run that is neither at 2 s (a large nonlinear
     transient still far from the rest state the linearization describes) is run on for 12 time
-    constants of the linear mode (at most 10 s) and judged there. Where it decays more slowly, the 2 s run cannot tell
-    the decay from a sustained oscillation (a fit of an envelope decaying at 0.6 1/s with a
-    1 s period gave -0.40 1/s; one of -0.008 1/s was even fitted as growing): the run must
+    constants of the linear mode (at most 10 s) and judged there. Where it decays more slowly,
+    the 2 s run cannot tell the decay from a sustained oscillation (a fit of an envelope
+    decaying at 0.6 1/s with a 1 s period gave -0.40 1/s; one of -0.008 1/s was even fitted as
+    growing): the run must
     complete (no limit tripped, nothing non-finite), as everywhere the linearization
     converges. Where it does not, or no rest state is found, only passivity is promised.
     Every draw is counted (event)."""
