@@ -21,6 +21,7 @@ derandomization.
 
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -31,6 +32,11 @@ settings.register_profile("wavecosim-tests", database=None)
 settings.load_profile("wavecosim-tests")
 
 _SESSION: dict = {}
+
+# the shared test modules (``tests.snapshot``, ``tests.fmi2_functions``) under plain ``pytest`` too
+_ROOT = str(Path(__file__).resolve().parents[1])
+if _ROOT not in sys.path:
+    sys.path.insert(0, _ROOT)
 
 
 def pytest_configure(config):

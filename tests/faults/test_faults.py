@@ -34,22 +34,12 @@ from wavecosim.cosim.observers import DivergenceStop, Observer
 from wavecosim.cosim.app.scenarios import run_scenario
 from wavecosim.cosim.system import System
 
+from tests.fmi2_functions import FMI2_FUNCTIONS
+
 ROOT = Path(__file__).resolve().parents[2]
 H = 0.01          # communication step of the faulty-FMU systems, s
 STOP = 0.1        # ten steps
 U = 0.5           # start value of the faulty FMU's input u
-
-FMI2_FUNCTIONS = (
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
-    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
-    "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
-    "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
-    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
-)
 
 
 def folders(tmp: Path) -> list[str]:

@@ -26,19 +26,9 @@ from wavecosim.fmus.blocks import BLOCKS, resolve
 from wavecosim.fmus.build import FMUS, build_fmus, read_config, source_hash
 from wavecosim.fmus.compiled import WIN64_CC
 
+from tests.fmi2_functions import FMI2_FUNCTIONS
 from test_fmus import DT, KINDS, SHELL, error_line, inputs, path_of, started
 
-#: Every function of the FMI 2.0 co-simulation interface (the standard's fmi2Functions.h).
-FMI2_FUNCTIONS = {
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
-    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
-    "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
-    "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
-    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus"}
 #: fmi2StatusKind
 DO_STEP_STATUS, PENDING_STATUS, LAST_SUCCESSFUL_TIME, TERMINATED = range(4)
 OK, ERROR = 0, 3
@@ -93,7 +83,7 @@ def test_the_archive_carries_its_flavours_binaries_and_links_no_python(flavour, 
     exported = {line.split()[7] for line in dynamic.splitlines()
                 if len(line.split()) >= 8 and line.split()[7].startswith("fmi2")
                 and line.split()[6] != "UND"}
-    assert exported == FMI2_FUNCTIONS
+    assert exported == set(FMI2_FUNCTIONS)
     assert read_config(path)["shell"] == SHELL[flavour]
     if dll is not None:
         assert dll[:2] == b"MZ"
