@@ -91,6 +91,16 @@ def fmu_dir(tmp_path_factory):
 
 
 @pytest.fixture
+def private_tmp(tmp_path, monkeypatch) -> Path:
+    """Point `tempfile` (hence the FMUs' extraction folders) at a folder of this test only, so
+    that they can be counted."""
+    folder = tmp_path / "tmp"
+    folder.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(folder))
+    return folder
+
+
+@pytest.fixture
 def unpack_root(tmp_path, monkeypatch):
     """Point `tempfile` (where packages and FMUs are unpacked) three folders deep into this
     test's own folder, so that a member escaping its extraction folder by ``..`` lands in

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -27,15 +26,6 @@ RUN = {"stop": 0.05}            # 500 steps of Section VI
 def fmus(flavour_dir):
     """The FMUs of each flavour (the session's builds, tests/conftest.py)."""
     return flavour_dir
-
-
-@pytest.fixture
-def private_tmp(tmp_path, monkeypatch):
-    """The FMUs unpack into a temporary folder of this test's own, so that they can be counted."""
-    folder = tmp_path / "tmp"
-    folder.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(folder))
-    return folder
 
 
 def unpacked(folder: Path) -> list[str]:

@@ -1,11 +1,10 @@
-"""Fixtures of the fault-injection tests: the faulty C FMU, built once per session, and a private
-temporary folder so that counting ``wavecosim_fmu_*`` folders is not disturbed by other
-processes using the system's temporary folder at the same time."""
+"""Fixtures of the fault-injection tests: the faulty C FMU, built once per session (the private
+temporary folder their counts of ``wavecosim_fmu_*`` folders use, ``private_tmp``, is in
+tests/conftest.py)."""
 
 import shutil
 import subprocess
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -95,13 +94,3 @@ def build_faulty_fmu(folder: Path) -> Path:
 def faulty_fmu(tmp_path_factory) -> Path:
     """The faulty FMU (see faulty_fmu.c), built once per session."""
     return build_faulty_fmu(tmp_path_factory.mktemp("faulty_fmu"))
-
-
-@pytest.fixture
-def private_tmp(tmp_path, monkeypatch) -> Path:
-    """Point `tempfile` (hence the FMUs' extraction folders) at a folder of this test only."""
-    folder = tmp_path / "tmp"
-    folder.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(folder))
-    return folder
-
