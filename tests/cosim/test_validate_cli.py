@@ -13,7 +13,6 @@ import shutil
 import zipfile
 from pathlib import Path
 
-import pytest
 from fmpy.validation import validate_fmu
 
 from wavecosim.cosim.app.cli import main
