@@ -12,7 +12,7 @@ import os
 import platform
 import time
 
-from wavecosim.cosim.app.linear_scan import linear_scans
+from wavecosim.cosim.app.studies.linear_scan import linear_scans
 
 LOOPS = (("fig8", "law_on_c1"), ("fig8", "law_on_c2"), ("fig8", "cross"), ("fig13", None))
 

@@ -26,11 +26,15 @@ Stages (``--stage``) and what they found (2026-12-16, compiled FMUs, one worker)
   (diverged), with gravity, under Jacobi, with 0.5-1 ms jitter or 1 % loss on top of the
   sawtooth, and on irregular sawtooths (every cycle's top drawn in 26-34 ms and its fill in
   0.4-0.6; three seeds, all diverged); sustained for the bounds 1-30 ms (19 mm) and 4-30 ms
-  (0.16 mm) and with 2 ms jitter on top (12 mm); converged (or still decaying) for fill 1 or
-  2, the bounds 2-20, 2-40 or 2-60 ms, zero on loss, a constant delay, iid 3 ms jitter or
-  5 % loss. With the controller every run of the horizontal arm converges but three: M_v
-  0.2 (sustained, 0.2 mm), fill 0.25 and b = 12 (both still decaying at 6 s, b = 12 as
-  without it).
+  (0.16 mm) and with 2 ms jitter on top (15 and 11 mm, seeds 0 and 1); converged (or still
+  decaying) for fill 1 or 2, the bounds 2-20, 2-40 or 2-60 ms, zero on loss, a constant
+  delay, iid 3 ms jitter or 5 % loss. With the controller every run of the horizontal arm
+  converges but four: M_v 0.2 (sustained, 0.2 mm), 2 ms jitter with seed 0 (sustained, 4 mm
+  in y; seed 1 converges), fill 0.25 and b = 12 (both still decaying at 6 s, b = 12 as
+  without it). The probes that draw random numbers (jitter, loss) were re-run on 2026-12-19
+  with the network's generator SplitMix64 (`controllers.rng`; before, CPython's
+  random.Random): the same verdicts but for 2 ms jitter with seed 0 and the controller
+  (converged before); the others draw nothing and are unchanged.
 * ``scan`` (the sawtooth's top 22-40 ms, b 6-11): unstable without the controller for tops
   of 23-34 ms (sawtooth periods 42-64 ms; diverged for 29-33 ms, a limit cycle of 1-50 rad/s
   joint speed for the others), converged with it for every top.
@@ -60,7 +64,7 @@ FIELDS = ("label", "pc", "verdict", "trend", "rate", "rate_err", "axis", "spread
 
 def probe(label: str, scenario: str, values: dict) -> dict:
     """One run: its verdict and the numbers that judge it."""
-    from wavecosim.cosim.app.scenarios import build
+    from wavecosim.cosim.app.system.scenarios import build
     t0 = time.perf_counter()
     built = build(scenario, values, backend="fmu")
     result = built.execution().run()

@@ -4,7 +4,8 @@ One :class:`NetworkChannel` is one direction of the link. It carries one packet 
 packet k is sent at sample k and arrives at sample ``k + N_k`` with ``N_k >= 1`` (constant
 ``N = T_d/dt``, or ``N + j_k`` with seeded uniform jitter, or a congestion sawtooth
 ``n_min + floor((k mod cycle) fill) (+ j_k)``, or from a trace of per-packet delays, clipped to
-declared bounds), unless it is lost (Bernoulli or Gilbert-Elliott). At each
+declared bounds), unless it is lost (Bernoulli or Gilbert-Elliott; the draws come from the
+channel's own generator, SplitMix64 of `controllers.rng`, seeded by its ``seed``). At each
 sample the receiver uses the newest packet by send index that has arrived; older late arrivals
 are dropped; with nothing new the loss policy holds the last wave or sends a zero wave.
 
@@ -22,12 +23,12 @@ directions (the power at a port is ``|u|^2/2 - |v|^2/2``).
 from __future__ import annotations
 
 import math
-import random
 import sys
 from typing import Any, Mapping, Sequence
 
 from ..parameters import Parameter, ParameterError, ParameterSet, whole_multiple
 from .parameters import CONTROL_PARAMETERS, delay_samples
+from .rng import SplitMix64
 
 __all__ = ["NETWORK_PARAMETERS", "LOSS_POLICIES", "PASSIVITY_MODES", "NetworkChannel",
            "PASSIVITY_GUARD"]
@@ -64,8 +65,8 @@ NETWORK_PARAMETERS = ParameterSet("network", [
               "'zero'", "hold", kind="choice", choices=LOSS_POLICIES),
     Parameter("passivity", "", "passivity controller on the received waves", "off",
               kind="choice", choices=PASSIVITY_MODES),
-    Parameter("seed", "", "seed of the channel's own random generator (a scenario's second "
-              "direction takes seed + 1)", 0, low=0,
+    Parameter("seed", "", "seed of the channel's own random generator, SplitMix64 started at "
+              "state = seed (a scenario's second direction takes seed + 1)", 0, low=0,
               high=2.0 ** 31 - 1, kind="int"),
 ])
 
@@ -122,10 +123,13 @@ class NetworkChannel:
     Notes
     -----
     Call :meth:`step` once per sample with the wave sent at that sample; it returns the wave
-    the receiver uses at that sample (from packets sent earlier). Random draws per packet, in
-    this order: the jitter (when ``jitter > 0`` and no trace), then the loss (Bernoulli when
-    ``loss > 0``, or one Gilbert-Elliott transition when ``p_gb > 0``, starting good). ``hold``
-    repeats the wave of the last packet used (before the passivity controller).
+    the receiver uses at that sample (from packets sent earlier). Random draws per packet, from
+    the channel's own SplitMix64 (`controllers.rng`, started at ``state = seed``), in this
+    order: the jitter ``randint(-J, J)`` (when ``jitter > 0`` and no trace; J in samples), then
+    the loss: Bernoulli when ``loss > 0`` (lost if ``random() < loss``), or one Gilbert-Elliott
+    transition when ``p_gb > 0``, starting good (good -> bad if ``random() < p_gb``, bad -> good
+    if ``random() < p_bg``; lost while bad). ``hold`` repeats the wave of the last packet used
+    (before the passivity controller).
 
     Energies (wave domain, same unit as ``dt |w|^2``), all cumulative and including the start:
     ``sent`` (the sender's S), ``received`` (R, what left the channel), ``raw_received`` (what
@@ -217,7 +221,7 @@ class NetworkChannel:
         self.hold = p["loss_policy"] == "hold"
         self.passive = p["passivity"] == "on"
         self.seed = p["seed"]
-        self._rng = random.Random(self.seed)
+        self._rng = SplitMix64(self.seed)
 
     def _trace(self, trace: Sequence[int] | None, p: Mapping[str, Any]):
         if trace is None:

@@ -10,10 +10,11 @@ k0+n-1 in C writing each sample into a column of a block (a row per signal), and
 calls the algorithm's Python objects hold the whole state as always (so `get_state`,
 `state_vector` and the Python loop go on from there, bit for bit).
 
-The library is compiled once per source (gcc or ``$CC``, ``-O2 -ffp-contract=off``, no
-fast-math, so ``t_k = start + k h`` rounds as in Python) into the user's cache
+The library is compiled once per source (`wavecosim.ccompile`: gcc or ``$CC``, ``-O2
+-ffp-contract=off``, no fast-math, warnings as errors, so ``t_k = start + k h`` rounds as in Python) into the user's cache
 (``$XDG_CACHE_HOME/wavecosim``, else ``~/.cache/wavecosim``; ``$WAVECOSIM_CACHE`` overrides);
-without a compiler the engine runs its Python loop, which gives the same results.
+without a compiler the engine runs its per-sample loop, which gives the same results (and says
+so: `cosim.errors.PerSampleLoopNote`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
-import shutil
 import subprocess
 import tempfile
 from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_void_p
@@ -29,13 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import ccompile
 from .cache import cache_dir
 from .errors import ComponentError
 
 __all__ = ["CompiledLoop", "library", "STAGES"]
 
 SOURCE = Path(__file__).with_name("compiled_loop.c")
-CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11", "-fPIC", "-shared")
+CFLAGS = (*ccompile.CFLAGS, *ccompile.LIBRARY_FLAGS)
 #: The stage names of a failure, as the Python loop names them.
 STAGES = ("set_inputs", "do_step", "get_outputs")
 _CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
@@ -96,7 +97,7 @@ def library():
 
 def _compile(path: Path) -> str | None:
     """Compile the loop into ``path`` (atomically); the reason it could not, or None."""
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    cc = ccompile.compiler()
     if not cc:
         return "no C compiler (gcc, cc or $CC) to build the compiled loop"
     tmp = None
@@ -176,7 +177,7 @@ class CompiledLoop:
             f = unit.component.fmi_functions()
             if f is None:
                 return (f"component {unit.component.name!r} ({type(unit.component).__name__}) "
-                        f"offers no FMI functions to a compiled loop")
+                        f"is not an FMU: it has no FMI functions for the compiled loop to call")
             functions.append(f)
         lib = library()
         if isinstance(lib, str):

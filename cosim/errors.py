@@ -19,6 +19,7 @@ __all__ = [
     "ComponentError",
     "StateError",
     "ScenarioFileError",
+    "PerSampleLoopNote",
     "closest_hint",
 ]
 
@@ -140,3 +141,13 @@ class ScenarioFileError(ConfigurationError):
         if key:
             where += f": {key}"
         super().__init__(f"{where}: {message}")
+
+
+class PerSampleLoopNote(UserWarning):
+    """A run that could take its steps in the compiled loop takes them one by one, in the
+    per-sample loop, because of something in the system (a component that is not an FMU or
+    cannot save its state, an observer or derived signal written per sample...) or of the
+    machine (no C compiler): the same results, slower. Issued once per run, naming the
+    offender and why; the command line prints it as ``wavecosim: note: ...`` (`label`)."""
+
+    label = "note"

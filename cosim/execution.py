@@ -3,8 +3,10 @@
 `Execution` validates the system, resolves every name to an index (`cosim.signal_plan`), computes the
 effective latency of each connection (warning where it exceeds the requested
 delay, see `cosim.latency`) and, in `run`, steps k = 0 .. n-1 with
-t_k = start + k*h. After each macro step it evaluates the derived signals and
-calls the observers with sample k. The run ends
+t_k = start + k*h. The derived signals and the observers see the samples in blocks, through
+the one protocol of `cosim.observers` (``compute_block``, ``observe_block``): a block of one
+sample after each macro step in the per-sample loop, of up to `blocks.CHUNK` in the compiled
+loop. The run ends
 
 * ``"complete"`` after the last step,
 * ``"unstable"`` when an observer returns a reason (e.g. `DivergenceStop`),
@@ -25,14 +27,20 @@ system, which then continues bit for bit as the uninterrupted run would.
 
 Two loops, one behaviour
 ------------------------
-The steps are taken by the algorithm's Python loop, or, when every component is an FMU
-whose state can be saved and every derived signal and observer has a block method
-(`cosim.blocks`), by the compiled loop (`cosim.compiled_loop`): up to `blocks.CHUNK` steps in
-C per call, then the derived signals and the observers on the block as arrays. Every result,
-stop, failure and saved state is the same bit for bit (tests/cosim/test_compiled_loop.py); an
-interrupt is taken between two blocks instead of two steps. ``loop`` chooses: "auto" (the
-compiled loop when it can, `loop_reason` saying why not), "compiled" (a ConfigurationError
-if it cannot), "python".
+The steps are taken by the algorithm's per-sample Python loop (the reference), or, when every
+component is an FMU whose state can be saved and every derived signal and observer takes
+blocks (`cosim.blocks.refusal`), by the compiled loop (`cosim.compiled_loop`): up to
+`blocks.CHUNK` steps in C per call, then the derived signals and the observers on the block.
+Both call the same methods (`cosim.observers.SampleBlocks`), and every result, stop, failure
+and saved state is the same bit for bit (tests/cosim/test_compiled_loop.py,
+tests/cosim/test_observer_protocol.py); an interrupt is taken between two blocks instead of two
+steps. ``loop`` chooses: "auto" (the compiled loop when it can), "compiled" (a
+ConfigurationError if it cannot), "python".
+
+When "auto" falls back to the per-sample loop for a run long enough to take blocks (a
+component that is not an FMU, an observer written per sample, no C compiler...), the run says
+so once, when it first advances: a `PerSampleLoopNote` warning naming the offender and why
+(`loop_reason`; the command line prints it as ``wavecosim: note: ...``).
 """
 
 from __future__ import annotations
@@ -40,13 +48,15 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 
+import numpy as np
+
 from .algorithm import FixedStepAlgorithm
 from .blocks import BlockRun
 from .connection import Connection
-from .errors import ComponentError, ConfigurationError, StateError
-from .observers import Recorder, RunInfo
-from .result import COMPLETE, FAILED, UNSTABLE, Result
+from .errors import ComponentError, ConfigurationError, PerSampleLoopNote, StateError
 from .execution_state import ExecutionState
+from .observers import Recorder, RunInfo, SampleBlocks
+from .result import COMPLETE, FAILED, UNSTABLE, Result
 from .signal_plan import SignalPlan
 from .system import System
 
@@ -75,7 +85,7 @@ class Execution:
         `Result.columns` and `Result.data`. Without one, a Recorder of every
         component output at every sample is added.
     derived : sequence of DerivedSignal
-        Evaluated in this order at each sample, before the observers.
+        Evaluated in this order on each block of samples, before the observers.
     loop : {"auto", "compiled", "python"}
         Who takes the steps (see the module docstring); `loop_used` and `loop_reason` say
         which did, once prepared.
@@ -84,6 +94,9 @@ class Execution:
     -----
     UserWarning
         For each connection whose effective latency differs from its delay.
+    PerSampleLoopNote
+        Once per run, from `advance`, when "auto" runs the per-sample loop for a reason of the
+        system (see the module docstring).
     """
 
     def __init__(self, system: System, observers: Sequence = (), derived: Sequence = (),
@@ -94,7 +107,8 @@ class Execution:
         system.validate()
         self.loop = loop
         self.loop_used: str | None = None     # "compiled" or "python", once prepared
-        self.loop_reason = ""                 # why the Python loop, when loop is "auto"
+        self.loop_reason = ""                 # why the per-sample loop, when loop is "auto"
+        self._note: str | None = None         # that reason, until the run has said it
         self._blocks: BlockRun | None = None
         self.system = system
         self._interrupt = False
@@ -102,7 +116,6 @@ class Execution:
         self._k = 0                    # steps completed
         self._ending = None            # (status, message, failure) once the run has ended
         self._at_boundary = True       # the state is that of a step boundary (can be saved)
-        self._values: list[float] = []
         self.n_steps = system.n_steps
         self.derived = list(derived)
         self.observers = list(observers)
@@ -114,10 +127,10 @@ class Execution:
         components = [system.components[name] for name in system.stepping_order]
         self._components = components
         signals = SignalPlan(components, system.components, self.derived, self.observers)
-        self._derived_plan = signals.derived
-        self._observer_plan = signals.observers
         self._signals = signals
-        self._n_values = signals.size
+        # the per-sample loop's blocks: one sample wide
+        self._samples = SampleBlocks(signals, self.derived, self.observers, 1)
+        self._times = np.zeros(1)
         self._algorithm = FixedStepAlgorithm(
             components, system.connections, start=system.start, step=system.step,
             algorithm=system.algorithm, probes=signals.probes)
@@ -207,7 +220,6 @@ class Execution:
         self._k = 0
         self._ending = None
         self._at_boundary = True
-        self._values = [0.0] * self._n_values
         self._live = True
         try:
             self._algorithm.setup()   # an interrupt requested meanwhile is seen before step 0
@@ -224,7 +236,7 @@ class Execution:
         """The compiled loop in blocks (`cosim.blocks`) when ``loop`` allows it and everything
         takes part, else the Python loop (``loop="compiled"``: a ConfigurationError saying
         what does not take part)."""
-        self._blocks = reason = None
+        self._blocks = reason = self._note = None
         if self.loop == "python":
             reason = "the Python loop was asked for"
         else:
@@ -239,6 +251,14 @@ class Execution:
                                      f"{reason}")
         self.loop_used = "python" if self._blocks is None else "compiled"
         self.loop_reason = reason or ""
+        if reason is not None and self.loop == "auto":
+            self._note = reason
+
+    def _say_per_sample(self) -> None:
+        """The note that "auto" runs the per-sample loop, and why (once per run)."""
+        reason, self._note = self._note, None
+        warnings.warn(PerSampleLoopNote(f"the per-sample loop runs this system: {reason}"),
+                      stacklevel=3)     # the caller of advance (run, or the user's code)
 
     def _take_interrupt(self) -> None:
         if self._interrupt:       # requested between two steps, never inside an FMU call
@@ -273,12 +293,14 @@ class Execution:
         start, h = self.system.start, self.system.step
         algorithm = self._algorithm
         sample = algorithm.sample
-        values = self._values
-        n_probes = len(sample)
-        derived_plan, observer_plan = self._derived_plan, self._observer_plan
+        samples = self._samples
+        probes = samples.block[:len(sample), 0]     # sample k, as a block of one
+        times = self._times
         completed = self._k
         stop = min(self.n_steps, completed + max(0, int(n)))
         blocks = self._blocks if stop - completed >= MIN_BLOCK_RUN else None
+        if self._note is not None and stop - completed >= MIN_BLOCK_RUN:
+            self._say_per_sample()
         try:
             if blocks is not None:
                 blocks.completed = completed
@@ -294,20 +316,11 @@ class Execution:
                 self._take_interrupt()
                 algorithm.step(k)
                 completed = k + 1
-                t = start + k * h
-                values[:n_probes] = sample
-                for d, gather, first, count in derived_plan:
-                    out = d.compute(gather(values))
-                    if len(out) != count:
-                        raise ConfigurationError(
-                            f"{d!r} returned {len(out)} values for {count} names")
-                    values[first:first + count] = out
-                reason = None
-                for observer, gather in observer_plan:
-                    said = observer.observe(k, t, gather(values))
-                    if said and reason is None:
-                        reason = said
-                if reason:
+                times[0] = start + k * h
+                probes[:] = sample
+                samples.derive(1)
+                _, reason = samples.observe(k, times, 1)
+                if reason is not None:
                     self._k = completed
                     self._end(UNSTABLE, str(reason), None)
                     return UNSTABLE

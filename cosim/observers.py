@@ -1,23 +1,50 @@
-"""Observers (read-only watchers of a run) and derived signals.
+"""Observers (read-only watchers of a run) and derived signals, on blocks of samples.
 
 Signals
 -------
 An observer declares the names it reads in ``signals``: ``"component.variable"``
 for a component output, or the name of a derived signal (which must not begin
 with a component's name and a dot, e.g. ``e_true.x`` beside a component ``plant``). The
-execution resolves them to indices once. After each completed macro step k it
-calls ``observe(k, t_k, values)`` with sample k of each signal, in the
-observer's own order (for a continuous component that is its output at t_k, for
-a sampled one its output after step k; see `cosim.latency`). Returning a
-non-empty string stops the run as ``"unstable"`` with that reason; all observers
-still see that sample.
+execution resolves them to indices once. Sample k of a signal is, for a continuous component,
+its output at t_k, for a sampled one its output after step k (see `cosim.latency`).
 
-Derived signals
----------------
-A derived signal computes named values from other signals, per sample, before
-the observers run; it may keep state (an accumulator) and is reset at the start
-of each run. Derived signals are evaluated in the order given, so one may read
-the outputs of an earlier one.
+One protocol, on blocks of samples
+----------------------------------
+Derived signals and observers are written once, on a block of consecutive samples, and both
+loops of a run call that one method (`SampleBlocks`): the compiled loop with up to
+`cosim.blocks.CHUNK` samples at a time, the per-sample Python loop (the reference) with one.
+
+* A derived signal: ``compute_block(columns)``, ``columns`` an (m, n) array of its signals
+  over m samples (column j: signal j); it returns one array of m values per name, and leaves
+  its state (an accumulator) as after those m samples. Derived signals are evaluated in the
+  order given, before the observers, so one may read the outputs of an earlier one; they are
+  reset at the start of each run.
+* An observer: ``observe_block(k0, times, rows)``: samples k0 .. k0+m-1, ``times`` their t_k
+  (m,), ``rows`` its signals (m, n). It returns None, or ``(i, reason)`` to stop the run as
+  ``"unstable"`` at row i (the first row where it would stop), having then taken in rows
+  0 .. i only, as it would have seen them one by one.
+
+``columns`` and ``rows`` are views into the run's buffers, not to be written and valid during
+the call only (copy what must be kept); each signal's samples are contiguous (``rows[:, j]``).
+
+A stop
+------
+The run stops after the earliest row where an observer stops; every observer has then seen
+the rows up to it and no further, and among the observers stopping at that row the first in
+order gives the reason, exactly as sample by sample. An observer that never stops says so with
+``stops = False`` (`Recorder`, a progress bar): it is called after the others, with the rows up
+to the stop. The others (``stops = True``, the default) are called first, in order, each with
+the rows up to the earliest stop so far; one that was given rows past a stop found later is
+rewound (`set_state` of what `get_state` returned before the block) and given the rows up to
+it again. So, in blocks, an observer that may stop and is followed by another that may stop
+must have `get_state` and `set_state` (or the per-sample loop runs).
+
+Written per sample
+------------------
+An observer with only the per-sample ``observe(k, t, values)`` (returning a non-empty reason
+to stop), or a derived signal with only ``compute(values)`` (one value per name), written for
+the loop before blocks, still runs, one sample at a time: it forces the per-sample loop, and
+the execution says so (`cosim.errors.PerSampleLoopNote`, once per run).
 
 State
 -----
@@ -29,7 +56,6 @@ decides as the uninterrupted one. An observer that keeps nothing between samples
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -38,7 +64,9 @@ import numpy as np
 from .errors import ConfigurationError, StateError
 
 __all__ = ["RunInfo", "Observer", "Recorder", "DivergenceStop", "ChannelEnergyMonitor",
-           "DerivedSignal"]
+           "DerivedSignal", "SampleBlocks", "per_sample_reason"]
+
+_LARGEST = float(np.finfo(np.float64).max)
 
 
 @dataclass(frozen=True)
@@ -65,17 +93,31 @@ class RunInfo:
     parameters: dict = field(default_factory=dict)
 
 
-class Observer(ABC):
-    """Base class of observers; only `signals` and `observe` are required."""
+class Observer:
+    """Base class of observers: give `signals` and `observe_block` (see the module docstring).
+
+    Attributes
+    ----------
+    signals : tuple of str
+        The signals read, in the order of the columns of ``rows``.
+    stops : bool
+        False for an observer that never stops a run (it is then called after those that
+        may, with the rows up to their stop only, and never rewound).
+    """
 
     signals: tuple[str, ...] = ()
+    stops: bool = True
 
     def start(self, info: RunInfo) -> None:
         """Called once before sample 0."""
 
-    @abstractmethod
-    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
-        """See sample k (time t_k); return a non-empty reason to stop the run."""
+    def observe_block(self, k0: int, times: np.ndarray, rows: np.ndarray
+                      ) -> tuple[int, str] | None:
+        """See samples k0 .. k0+m-1 (``times`` (m,), ``rows`` (m, len(signals))); return None,
+        or ``(i, reason)`` for the first row i where the run must stop, having taken in rows
+        0 .. i only."""
+        raise NotImplementedError(f"observer {type(self).__name__} does not implement "
+                                  f"observe_block")
 
     def finish(self) -> None:
         """Called once after the last sample, also when the run stopped or failed."""
@@ -108,10 +150,12 @@ class Recorder(Observer):
     Notes
     -----
     Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated (and touched) once
-    in `start` and kept a row per column (each column's samples contiguous, as a block run
+    in `start` and kept a row per column (each column's samples contiguous, as a block
     delivers them and as `Result.column` reads them); `data` is the (rows, columns) view of
     it.
     """
+
+    stops = False
 
     def __init__(self, columns: Mapping[str, str] | Sequence[str], every: int = 1):
         if isinstance(columns, Mapping):
@@ -141,19 +185,8 @@ class Recorder(Observer):
         self._store.fill(0.0)
         self._rows = 0
 
-    def observe(self, k: int, t: float, values: Sequence[float]) -> None:
-        if k % self.every == 0:
-            row = self._rows
-            self._store[0, row] = t
-            self._store[1:, row] = values
-            self._rows = row + 1
-        return None
-
-    def stop_in_block(self, k0: int, times, rows) -> None:
-        return None             # a recorder never stops a run
-
     def observe_block(self, k0: int, times, rows) -> None:
-        """`observe` on each row: rows k0 + i with ``(k0 + i) % every == 0`` are recorded."""
+        """Record the rows k0 + i with ``(k0 + i) % every == 0``."""
         first = (-k0) % self.every
         picked = slice(first, len(times), self.every)
         n = len(range(first, len(times), self.every))
@@ -161,6 +194,7 @@ class Recorder(Observer):
         self._store[0, row:row + n] = times[picked]
         self._store[1:, row:row + n] = rows[picked].T
         self._rows = row + n
+        return None             # a recorder never stops a run
 
     def get_state(self) -> tuple[int, np.ndarray]:
         """``(rows, the rows so far)`` (a copy, shape (rows, 1 + ncolumns))."""
@@ -206,43 +240,31 @@ class DivergenceStop(Observer):
         for name in check_finite:
             bounds.setdefault(name, math.inf)
         self.signals = tuple(bounds)
-        self._limits = list(bounds.values())
-        self._bounded = [(i, lim) for i, lim in enumerate(self._limits) if lim != math.inf]
+        self._bounded = [(i, lim) for i, lim in enumerate(bounds.values()) if lim != math.inf]
+        # |v| <= bound for every value of a sample that goes on: the limit, or the largest
+        # float for a signal only checked to be finite (so that an infinity fails too, as a
+        # NaN fails every comparison)
+        self._bounds = np.array([min(lim, _LARGEST) for lim in bounds.values()])
 
-    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
-        total = sum(values)
-        if total - total != 0.0:    # a NaN or an infinity among the values (or an overflow)
-            for i, v in enumerate(values):
-                if not math.isfinite(v):
-                    return f"{self.signals[i]} = {v} is not finite at t = {t:.10g} s"
+    def observe_block(self, k0: int, times, rows) -> tuple[int, str] | None:
+        """The first row with a value not finite or past its limit, and why."""
+        within = np.abs(rows) <= self._bounds       # v > limit or -v > limit: not within
+        if within.all():
+            return None        # the usual block
+        i = int(np.flatnonzero(~within.all(axis=1))[0])
+        return i, self._reason(float(times[i]), [float(v) for v in rows[i]])
+
+    def _reason(self, t: float, values: list[float]) -> str:
+        """Why the run stops at this sample (one that has a value not finite or past its
+        limit): the first value not finite, else the first past its limit."""
+        for name, v in zip(self.signals, values):
+            if not math.isfinite(v):
+                return f"{name} = {v} is not finite at t = {t:.10g} s"
         for i, limit in self._bounded:
             v = values[i]
             if v > limit or -v > limit:
                 return f"{self.signals[i]} = {v:.6g} exceeds the limit {limit:g} at t = {t:.10g} s"
-        return None
-
-    def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
-        """The first row where `observe` stops, and its reason (from `observe` itself)."""
-        if not len(rows):
-            return None
-        total = rows.sum()     # not finite iff a value is not (or the sum overflows)
-        if total - total == 0.0:
-            if not any(rows[:, i].max() > limit or -rows[:, i].min() > limit
-                       for i, limit in self._bounded):
-                return None    # the usual block: all finite, all within (no temporaries)
-            bad = np.zeros(len(rows), dtype=bool)
-        else:
-            bad = ~np.isfinite(rows).all(axis=1)
-        for i, limit in self._bounded:
-            bad |= np.abs(rows[:, i]) > limit     # v > limit or -v > limit; NaN: neither
-        hits = np.flatnonzero(bad)
-        if not len(hits):
-            return None
-        i = int(hits[0])
-        return i, self.observe(k0 + i, float(times[i]), [float(v) for v in rows[i]])
-
-    def observe_block(self, k0: int, times, rows) -> None:
-        pass                    # each sample is judged on its own: nothing kept
+        raise AssertionError(f"DivergenceStop: no reason to stop at t = {t:.10g} s")
 
     def get_state(self) -> None:
         """Nothing: each sample is judged on its own."""
@@ -269,12 +291,14 @@ class ChannelEnergyMonitor(Observer):
     Attributes
     ----------
     minimum, t_minimum : float
-        Smallest energy seen and when (NaN before the first sample).
+        Smallest energy seen and when (NaN before the first sample; a NaN sample resets it:
+        the next sample is the new minimum).
     """
 
     def __init__(self, signal: str = "E_channel", floor: float | None = -1e-9):
         self.signals = (signal,)
         self.floor = floor
+        self.stops = floor is not None
         self.minimum = math.nan
         self.t_minimum = math.nan
 
@@ -282,41 +306,31 @@ class ChannelEnergyMonitor(Observer):
         self.minimum = math.nan
         self.t_minimum = math.nan
 
-    def observe(self, k: int, t: float, values: Sequence[float]) -> str | None:
-        e = values[0]
-        if not e >= self.minimum:  # also true while minimum is NaN
-            self.minimum, self.t_minimum = e, t
-        if self.floor is not None and e < self.floor:
-            return self._violation(e, t)
-        return None
-
-    def _violation(self, e: float, t: float) -> str:
-        return (f"{self.signals[0]} = {e:.6g} J fell below {self.floor:g} J at t = {t:.10g} s: "
-                f"the wave channel generated energy (passivity violated)")
-
-    def stop_in_block(self, k0: int, times, rows) -> tuple[int, str] | None:
-        if self.floor is None:
-            return None
-        hits = np.flatnonzero(rows[:, 0] < self.floor)
-        if not len(hits):
-            return None
-        i = int(hits[0])
-        return i, self._violation(float(rows[i, 0]), float(times[i]))
-
-    def observe_block(self, k0: int, times, rows) -> None:
-        """The minimum over the rows, as `observe` keeps it sample by sample (the first of
-        equal minima; a NaN resets it, so a block with NaNs goes sample by sample)."""
+    def observe_block(self, k0: int, times, rows) -> tuple[int, str] | None:
+        """The minimum over the rows up to the first below the floor (which stops the run)."""
         e = rows[:, 0]
         if not len(e):
-            return
-        if np.isnan(e).any():
+            return None
+        i = int(np.argmin(e))        # the first of equal minima, or the first NaN
+        low = e[i]
+        stop = None
+        if self.floor is not None and not low >= self.floor:    # below, or a NaN among them
+            below = np.flatnonzero(e < self.floor)
+            if len(below):
+                j = int(below[0])
+                stop = j, (f"{self.signals[0]} = {float(e[j]):.6g} J fell below "
+                           f"{self.floor:g} J at t = {float(times[j]):.10g} s: the wave "
+                           f"channel generated energy (passivity violated)")
+                e = e[:j + 1]
+                i = int(np.argmin(e))
+                low = e[i]
+        if math.isnan(low):          # a NaN resets the minimum: the samples in order
             for t, v in zip(times, e):
-                if not v >= self.minimum:
+                if not v >= self.minimum:    # also true while minimum is NaN
                     self.minimum, self.t_minimum = float(v), float(t)
-            return
-        i = int(np.argmin(e))
-        if not e[i] >= self.minimum:
-            self.minimum, self.t_minimum = float(e[i]), float(times[i])
+        elif not low >= self.minimum:
+            self.minimum, self.t_minimum = float(low), float(times[i])
+        return stop
 
     def get_state(self) -> tuple[float, float]:
         """``(minimum, t_minimum)``."""
@@ -327,11 +341,11 @@ class ChannelEnergyMonitor(Observer):
 
 
 class DerivedSignal:
-    """A named computation on other signals, evaluated per sample before observers.
+    """A named computation on other signals, on blocks of samples, evaluated before observers.
 
-    Subclass and override `compute` (and `reset`, `get_state` and `set_state` if it keeps
-    state), or use `from_function`. Any object with the same four members is accepted (and
-    saved by `Execution.save` if it has `get_state` and `set_state` too).
+    Subclass and override `compute_block` (and `reset`, `get_state` and `set_state` if it keeps
+    state), or use `from_function`. Any object with the same members is accepted (and saved by
+    `Execution.save` if it has `get_state` and `set_state` too).
 
     Parameters
     ----------
@@ -366,37 +380,42 @@ class DerivedSignal:
             raise StateError(f"{self!r} keeps state (it has a reset) but cannot save it: "
                              f"give it get_state and set_state")
 
-    def compute(self, values: Sequence[float]) -> Sequence[float]:
-        """Return one value per name from the current values of `signals`."""
-        raise NotImplementedError(f"{type(self).__name__} {self.names} does not implement compute")
+    def compute_block(self, columns: np.ndarray) -> Sequence[np.ndarray]:
+        """One array of m values per name from ``columns``, the (m, len(signals)) samples of
+        `signals`; the state left as after those m samples."""
+        raise NotImplementedError(f"{type(self).__name__} {self.names} does not implement "
+                                  f"compute_block")
 
     @classmethod
     def from_function(
         cls,
         names: Sequence[str],
         signals: Sequence[str],
-        fn: Callable[[Sequence[float]], Sequence[float]],
+        fn: Callable[[Sequence[float]], Sequence[float]] | None = None,
         reset: Callable[[], None] | None = None,
         *,
         get_state: Callable[[], object] | None = None,
         set_state: Callable[[object], None] | None = None,
         block: Callable[[np.ndarray], Sequence[np.ndarray]] | None = None,
     ) -> "DerivedSignal":
-        """Wrap ``fn(values) -> outputs`` as a derived signal.
+        """Wrap ``block(columns) -> outputs`` as a derived signal (see `compute_block`).
 
-        A signal that keeps state (``fn`` is a closure over an accumulator) gives ``reset()``
-        and, to be saved with the execution, ``get_state()`` and ``set_state(state)``.
-        ``block(columns) -> outputs`` is ``fn`` on m samples at once (an (m, n) array in, one
-        array of m values per name out, the state left as after m calls of ``fn``: the same
-        numbers, see `cosim.blocks`); with it the signal runs in the compiled loop's blocks.
+        A signal that keeps state (``block`` is a closure over an accumulator) gives
+        ``reset()`` and, to be saved with the execution, ``get_state()`` and
+        ``set_state(state)``. ``fn(values) -> outputs``, one sample at a time, is the form
+        written before blocks: used only without ``block``, it forces the per-sample loop.
         """
         if (get_state is None) != (set_state is None):
             raise ConfigurationError(f"DerivedSignal {tuple(names)}: give both get_state and "
                                      f"set_state, or neither")
+        if fn is None and block is None:
+            raise ConfigurationError(f"DerivedSignal {tuple(names)}: give block (the function "
+                                     f"on blocks of samples)")
         signal = cls(names, signals)
-        signal.compute = fn
         if block is not None:
             signal.compute_block = block
+        else:
+            signal.compute = fn
         if reset is not None:
             signal.reset = reset
         if get_state is not None:
@@ -405,3 +424,222 @@ class DerivedSignal:
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {', '.join(self.names)} <- {', '.join(self.signals)}>"
+
+
+# -- the protocol, as both loops call it -----------------------------------------------------
+
+def _written_per_sample(obj, block: str, sample: str, base: type) -> bool | None:
+    """False if ``obj``'s nearest definition (the object's own, then its classes' below
+    ``base``) is the block method, True if it is the per-sample one, None if neither."""
+    spaces = [vars(obj)] if hasattr(obj, "__dict__") else []
+    spaces += [vars(c) for c in type(obj).__mro__ if c not in (base, object)]
+    for space in spaces:
+        if space.get(block) is not None:
+            return False
+        if space.get(sample) is not None:
+            return True
+    return None
+
+
+def _name(observer) -> str:
+    return type(observer).__name__
+
+
+def per_sample_reason(derived: Sequence, observers: Sequence) -> str | None:
+    """Why these derived signals and observers must be run sample by sample (None if they
+    can take blocks): one written per sample, a derived signal that cannot save its state (a
+    stop inside a block restores it), an observer that may stop, is followed by another that
+    may, and cannot save its state (a stop by the later one inside a block rewinds it)."""
+    for d in derived:
+        if _written_per_sample(d, "compute_block", "compute", DerivedSignal):
+            return f"derived signal {d!r} is written per sample (compute, no compute_block)"
+        try:
+            d.get_state()
+        except Exception as exc:
+            return f"derived signal {d!r} cannot save its state ({exc})"
+    for o in observers:
+        if _written_per_sample(o, "observe_block", "observe", Observer):
+            return (f"observer {_name(o)} is written per sample (observe(k, t, values), no "
+                    f"observe_block)")
+    stoppers = [o for o in observers if getattr(o, "stops", True)]
+    for o in stoppers[:-1]:
+        try:
+            o.get_state()
+        except Exception as exc:
+            return (f"observer {_name(o)} may stop the run and cannot save its state ({exc}): a "
+                    f"stop by a later observer inside a block would rewind it")
+    return None
+
+
+def _touched(shape) -> np.ndarray:
+    """A float64 array of zeros whose memory has been written (np.zeros maps it lazily: each
+    4 KiB page would fault at its first write inside the step loop)."""
+    a = np.empty(shape, dtype=np.float64)
+    a.fill(0.0)
+    return a
+
+
+def _columns(slots: list[int], width: int):
+    """``(block, n) ->`` the (n, len(slots)) samples of those signals, ``block[slots, :n].T``
+    (the block holds a row per signal, ``width`` samples wide, so each signal's samples are
+    contiguous, and so are they in what this returns, read down a column): a view of the
+    block when the slots are consecutive, else gathered into a buffer of its own, made (and
+    touched) once and refilled at every block (a fresh array per block and observer made
+    the page faults of new memory a third of the observers' time). What it returns is valid
+    until the next block."""
+    if slots and slots == list(range(slots[0], slots[0] + len(slots))):
+        a, b = slots[0], slots[0] + len(slots)
+        return lambda block, n: block[a:b, :n].T
+    if not slots:
+        return lambda block, n: block[0:0, :n].T
+    index = np.asarray(slots, dtype=np.intp)
+    buffer = _touched((len(index), width))
+
+    def gathered(block, n):
+        np.take(block, index, axis=0, out=buffer, mode="clip")   # whole rows: the fast path
+        return buffer[:, :n].T
+    return gathered
+
+
+def _observe_per_sample(observer):
+    """``observe_block`` of an observer written per sample: its ``observe(k, t, values)`` on
+    each row (values as floats), the first non-empty reason stopping at that row."""
+    observe = observer.observe
+
+    def observe_block(k0, times, rows):
+        for i in range(len(times)):
+            said = observe(k0 + i, float(times[i]), [float(v) for v in rows[i]])
+            if said:
+                return i, str(said)
+        return None
+    return observe_block
+
+
+def _compute_per_sample(d, count: int):
+    """``compute_block`` of a derived signal written per sample: its ``compute(values)`` on
+    each row."""
+    compute = d.compute
+
+    def compute_block(columns):
+        out = []
+        for row in columns:
+            values = compute([float(v) for v in row])
+            if len(values) != count:
+                raise ConfigurationError(f"{d!r} returned {len(values)} values for {count} names")
+            out.append(values)
+        return np.array(out, dtype=np.float64).reshape(len(out), count).T
+    return compute_block
+
+
+def _protocol_method(obj, block: str, sample: str, base: type, adapt):
+    """The block method both loops call: ``obj``'s own, or its per-sample one adapted."""
+    per_sample = _written_per_sample(obj, block, sample, base)
+    if per_sample is None:
+        what = "derived signal" if base is DerivedSignal else "observer"
+        raise ConfigurationError(f"{what} {obj!r} has no {block} (nor a per-sample {sample})")
+    return adapt() if per_sample else getattr(obj, block)
+
+
+class SampleBlocks:
+    """The derived signals and observers of one execution on blocks of consecutive samples,
+    as both loops call them: the compiled loop with up to `width` samples per block, the
+    per-sample loop with one (see the module docstring for the protocol and a stop).
+
+    A loop writes the probes of samples k0 .. k0+n-1 into the first rows of `block` (a row
+    per signal of the execution's `SignalPlan`, `width` samples wide), then calls `derive`
+    and `observe`.
+
+    Parameters
+    ----------
+    signals : SignalPlan
+        Where each signal lives.
+    derived, observers : sequence
+        As given to the execution (in its order).
+    width : int
+        Samples per block at most.
+    """
+
+    def __init__(self, signals, derived: Sequence, observers: Sequence, width: int):
+        self.width = width
+        self.block = _touched((signals.size, width))      # a row per signal
+        self.derived = list(derived)
+        self._derived = []
+        for d, slots, (_, _, first, count) in zip(self.derived, signals.derived_slots,
+                                                  signals.derived):
+            compute = _protocol_method(d, "compute_block", "compute", DerivedSignal,
+                                       lambda d=d, count=count: _compute_per_sample(d, count))
+            self._derived.append((compute, _columns(slots, width), first, count, d))
+        stoppers, others = [], []
+        for o, slots in zip(observers, signals.observer_slots):
+            call = _protocol_method(o, "observe_block", "observe", Observer,
+                                    lambda o=o: _observe_per_sample(o))
+            (stoppers if getattr(o, "stops", True) else others).append(
+                (o, call, _columns(slots, width)))
+        # every stopper but the last may be told rows past a later one's stop: rewound
+        self._stoppers = [(o, call, columns, i < len(stoppers) - 1)
+                          for i, (o, call, columns) in enumerate(stoppers)]
+        self._others = others
+
+    def derived_states(self) -> list:
+        """Each derived signal's `get_state`."""
+        return [d.get_state() for d in self.derived]
+
+    def set_derived_states(self, states: list) -> None:
+        for d, state in zip(self.derived, states):
+            d.set_state(state)
+
+    def derive(self, n: int) -> None:
+        """The derived signals on the block's first n samples, their outputs into its rows."""
+        block = self.block
+        for compute, columns, first, count, d in self._derived:
+            out = compute(columns(block, n))
+            if len(out) != count:
+                raise ConfigurationError(f"{d!r} returned {len(out)} values for {count} names")
+            for i, column in enumerate(out):
+                block[first + i, :n] = column
+
+    def observe(self, k0: int, times: np.ndarray, n: int) -> tuple[int, str | None]:
+        """The observers on the block's first n samples (k0 .. k0+n-1 at ``times``).
+
+        Returns
+        -------
+        (int, str or None)
+            The samples the observers took in (n, or up to and with the row of a stop) and
+            the reason of the stop (None: no stop).
+        """
+        block = self.block
+        cut, best = n, None              # rows handed out; (row, reason) of the stop
+        told = []                        # the stoppers called: (call, rows, state before)
+        for o, call, columns, rewound in self._stoppers:
+            rows = columns(block, cut)
+            state = o.get_state() if rewound and cut > 1 else None
+            said = call(k0, times[:cut], rows)
+            if said is not None:
+                i, reason = self._stop(o, said, cut)
+                if best is None or i < best[0]:
+                    if i + 1 < cut:      # the earlier ones saw rows past the stop: rewind
+                        for p, p_call, p_rows, p_state in told:
+                            p.set_state(p_state)
+                            p_call(k0, times[:i + 1], p_rows[:i + 1])
+                    best, cut = (i, reason), i + 1
+            told.append((o, call, rows, state))
+        for o, call, columns in self._others:
+            said = call(k0, times[:cut], columns(block, cut))
+            if said is not None:
+                raise ConfigurationError(f"observer {_name(o)} stopped the run ({said!r}) but "
+                                         f"says it never does (stops = False)")
+        return cut, None if best is None else best[1]
+
+    @staticmethod
+    def _stop(observer, said, m: int) -> tuple[int, str]:
+        """``said`` checked: ``(row, reason)``, 0 <= row < m, the reason a non-empty str."""
+        try:
+            i, reason = said
+            ok = 0 <= int(i) < m and isinstance(reason, str) and reason != ""
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ConfigurationError(
+                f"observer {_name(observer)}: observe_block returned {said!r}; expected None "
+                f"or (row, reason) with 0 <= row < {m} and a non-empty reason")
+        return int(i), reason

@@ -13,6 +13,7 @@ from ..controllers import CONTROL_PARAMETERS, NETWORK_PARAMETERS, delay_samples,
 from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
 from ..plant.environment import unit_length
 from ..parameters import ParameterError, whole_multiple
+from .layout import Layout, Shape
 
 __all__ = ["MODEL_PARAMETERS", "LINK_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
            "samples_per_step", "StepError"]
@@ -105,6 +106,9 @@ class Block:
     kind = ""
     timing = "sampled"
     description = ""
+    #: The block's inputs, outputs and state, declared once (`fmus.layout`): the variable
+    #: names, the slices below and the compiled blocks' offsets (wc_layout.h) derive from it.
+    LAYOUT: Layout
     #: The parameters of :data:`BLOCK_PARAMETERS` the block takes (the others keep their
     #: defaults inside it): its FMU parameters, in this order.
     parameters: tuple[str, ...] = ()
@@ -116,9 +120,19 @@ class Block:
         self.input_start: dict[str, float] = {}
         self.u: list[float] = []
 
-    def _declare(self, inputs, outputs, start: Sequence[float] | None = None):
-        self.inputs, self.outputs = tuple(inputs), tuple(outputs)
+    def _declare(self, shape: Shape, start: Sequence[float] | None = None):
+        """Take the structure: the variable names from :attr:`LAYOUT`, the slices of its
+        groups (``self.at[part][key]``), the inputs' start values (default 0)."""
+        self.shape = shape
+        self.inputs = tuple(self.LAYOUT.names("inputs", shape))
+        self.outputs = tuple(self.LAYOUT.names("outputs", shape))
+        self.at = {part: {key: slice(a, a + size) for key, (a, size)
+                          in self.LAYOUT.offsets(part, shape).items()}
+                   for part in ("inputs", "outputs", "state")}
         start = list(start) if start is not None else [0.0] * len(self.inputs)
+        if len(start) != len(self.inputs):
+            raise ValueError(f"{self.kind}: {len(start)} start values for "
+                             f"{len(self.inputs)} inputs")
         self.input_start = dict(zip(self.inputs, start))
         self.u = list(start)
 

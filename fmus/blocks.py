@@ -2,7 +2,7 @@
 outputs and parameters.
 
 This is the one mapping from the core to co-simulation variables. The master's in-process
-components (`cosim.inprocess`) and the FMUs (`fmus.shell`) both wrap these blocks, so a
+components (`cosim.inprocess`) and the FMUs (`fmus.python_fmu`) both wrap these blocks, so a
 variable means the same thing, is sliced the same way and starts from the same value in both.
 No mathematics here: every formula is in `plant` or `controllers`.
 
@@ -27,8 +27,8 @@ from ..plant.tip_wrench import pose_and_twist
 from ..plant.environment import PHYSICAL
 from .block import (BLOCK_PARAMETERS, MODEL_PARAMETERS, ROBOT, Block, SampledBlock, StepError,
                     resolve, samples_per_step)
+from .layout import POSE, TWIST, WRENCH, Group as G, Layout, Shape
 from .network_block import NetworkBlock
-from .signals import TASK, TWIST, joint_names, wrench_names
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
            "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "EnvironmentBlock",
@@ -52,6 +52,11 @@ class PlantBlock(Block):
     kind = "plant"
     timing = "continuous"
     parameters = ROBOT + PHYSICAL
+    LAYOUT = Layout(
+        inputs=(G("tau", "n"), G("F_ext", WRENCH)),
+        outputs=(G("q", "n"), G("qd", "n"), G("", POSE, c="pose"), G("", TWIST, c="twist"),
+                 G("F_env", WRENCH)),
+        state=(G("q", "n"), G("qd", "n"), G("tau", "n"), G("F_ext", WRENCH)))
     description = ("Planar serial robot arm in a vertical plane (rigid, uniform slender links), "
                    "integrated with classic RK4 and the joint torques held over each step; an "
                    "external tip wrench (input, held) and an environment evaluated at every RK4 "
@@ -61,10 +66,7 @@ class PlantBlock(Block):
         super().__init__(p)
         self.arm = PlanarArm(p["l"], p["m"], p["g0"])
         self.env = environment_from(p)
-        n = self.arm.n
-        self._declare(joint_names("tau", range(n)) + wrench_names("F_ext"),
-                      joint_names("q", range(n)) + joint_names("qd", range(n)) + list(TASK)
-                      + list(TWIST) + wrench_names("F_env"))
+        self._declare(Shape(tuple(range(self.arm.n))))
         self.reset()
 
     def reset(self) -> None:
@@ -109,14 +111,17 @@ class EnvironmentBlock(Block):
 
     kind = "environment"
     parameters = PHYSICAL
-    description = ("Passive environment at the robot's tip (SPEC section 8): a wall (normal "
+    LAYOUT = Layout(inputs=(G("", POSE, c="pose"), G("", TWIST, c="twist")),
+                    outputs=(G("F_ext", WRENCH),),
+                    state=(G("", POSE, c="pose"), G("", TWIST, c="twist")))
+    description = ("Passive environment at the robot's tip: a wall (normal "
                    "spring-damper that never pulls, viscous tangential friction) and a "
                    "spring-damper to an anchor pose; the wrench from the tip pose and twist.")
 
     def __init__(self, p):
         super().__init__(p)
         self.env = environment_from(p)
-        self._declare(list(TASK) + list(TWIST), wrench_names("F_ext"))
+        self._declare(Shape(()))
         self.reset()
 
     def reset(self) -> None:
@@ -124,8 +129,9 @@ class EnvironmentBlock(Block):
         self._compute()
 
     def _compute(self) -> None:
-        u = self.u
-        self.F = [0.0, 0.0, 0.0] if self.env is None else self.env.wrench(u[:3], u[3:])
+        u, at = self.u, self.at["inputs"]
+        self.F = ([0.0, 0.0, 0.0] if self.env is None
+                  else self.env.wrench(u[at["pose"]], u[at["twist"]]))
 
     def initialize(self) -> None:
         self._compute()
@@ -154,6 +160,15 @@ class ComplianceBlock(SampledBlock):
     kind = "c1"
     parameters = ROBOT + ("T_d", "Kd", "Dd", "r_step", "b", "K", "M_v", "design", "qbar_tol",
                            "qbar_max_iter")
+    LAYOUT = Layout(
+        inputs=(G("q", "n1"), G("qd", "n1"), G("v_v", "n2")),
+        outputs=(G("tau", "n1"), G("u_v", "n2"), G("qv", "n2"), G("qv_dot", "n2"),
+                 G("q2bar", "n2"), G("tau_v2", "n2"), G("e_fig", WRENCH), G("e_ctrl", WRENCH),
+                 G("P_port")),
+        # ComplianceController.get_state
+        state=(G("qv", "n2"), G("qv_dot", "n2"), G("q2bar", "n2"), G("tau", "n1"),
+               G("u_v", "n2"), G("qv_used", "n2"), G("qv_dot_used", "n2"), G("tau_v2", "n2"),
+               G("e_fig", WRENCH), G("e_ctrl", WRENCH), G("power")))
     description = ("C#1: Cartesian compliance controller through virtual coordinates q_v coupled "
                    "to C#2's joints by wave variables (Section V with virtual inertia M_v, or "
                    "Section VI without).")
@@ -166,13 +181,10 @@ class ComplianceBlock(SampledBlock):
                                       T_d=p["T_d"], dt=p["dt"])
         self.r_d = target_pose(self.model.forward_kinematics(p["q0"]), p["r_step"])
         c1, c2, q0 = self.c1, self.c2, p["q0"]
-        self.n1 = len(c1)
-        self._declare(
-            joint_names("q", c1) + joint_names("qd", c1) + joint_names("v_v", c2),
-            joint_names("tau", c1) + joint_names("u_v", c2) + joint_names("qv", c2)
-            + joint_names("qv_dot", c2) + joint_names("q2bar", c2) + joint_names("tau_v2", c2)
-            + [f"e_fig.{a}" for a in TASK] + [f"e_ctrl.{a}" for a in TASK] + ["P_port"],
-            start=[q0[j] for j in c1] + [0.0] * len(c1) + list(self.start.v_2))
+        self._declare(Shape(tuple(range(self.model.n)), tuple(c1), tuple(c2)),
+                      start=[q0[j] for j in c1] + [0.0] * len(c1) + list(self.start.v_2))
+        at = self.at["inputs"]
+        self._q, self._qd, self._v = at["q"], at["qd"], at["v_v"]
         self.reset()
 
     def reset(self) -> None:
@@ -184,8 +196,8 @@ class ComplianceBlock(SampledBlock):
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
-        u, n1 = self.u, self.n1
-        self.core.step(u[:n1], u[n1:2 * n1], u[2 * n1:])
+        u = self.u
+        self.core.step(u[self._q], u[self._qd], u[self._v])
 
     def get_outputs(self) -> list[float]:
         c = self.core
@@ -200,6 +212,13 @@ class WaveJointBlock(SampledBlock):
 
     kind = "c2"
     parameters = ROBOT + ("T_d", "b", "K", "B")
+    LAYOUT = Layout(
+        inputs=(G("q", "n2"), G("qd", "n2"), G("u_2", "n2")),
+        outputs=(G("tau", "n2"), G("v_2", "n2"), G("q2d", "n2"), G("q2d_dot", "n2"),
+                 G("P_port")),
+        # WaveJointController.get_state
+        state=(G("q2d", "n2"), G("q2d_used", "n2"), G("q2d_dot", "n2"), G("tau", "n2"),
+               G("v_2", "n2"), G("power")))
     description = ("C#2: PD coupling of its joints to the wave channel (basic wave teleoperator, "
                    "eqs. 9, 10 and corrected 13).")
 
@@ -210,12 +229,10 @@ class WaveJointBlock(SampledBlock):
         self.start = consistent_start(model, p["q0"], c1, self.c2, b=p["b"], K=p["K"],
                                       T_d=p["T_d"], dt=p["dt"])
         c2, q0 = self.c2, p["q0"]
-        self.n2 = len(c2)
-        self._declare(
-            joint_names("q", c2) + joint_names("qd", c2) + joint_names("u_2", c2),
-            joint_names("tau", c2) + joint_names("v_2", c2) + joint_names("q2d", c2)
-            + joint_names("q2d_dot", c2) + ["P_port"],
-            start=[q0[j] for j in c2] + [0.0] * len(c2) + list(self.start.u_v))
+        self._declare(Shape(tuple(range(model.n)), tuple(c1), tuple(c2)),
+                      start=[q0[j] for j in c2] + [0.0] * len(c2) + list(self.start.u_v))
+        at = self.at["inputs"]
+        self._q, self._qd, self._u = at["q"], at["qd"], at["u_2"]
         self.reset()
 
     def reset(self) -> None:
@@ -224,8 +241,8 @@ class WaveJointBlock(SampledBlock):
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
-        u, n = self.u, self.n2
-        self.core.step(u[:n], u[n:2 * n], u[2 * n:])
+        u = self.u
+        self.core.step(u[self._q], u[self._qd], u[self._u])
 
     def get_outputs(self) -> list[float]:
         c = self.core
@@ -239,6 +256,8 @@ class ReferenceBlock(SampledBlock):
 
     kind = "reference"
     parameters = ROBOT + ("Kd", "Dd", "r_step")
+    LAYOUT = Layout(inputs=(G("q", "n"), G("qd", "n")), outputs=(G("tau", "n"),),
+                    state=(G("tau", "n"),))     # ReferenceController.get_state
     description = "Reference Cartesian compliance law (3): gravity compensation, stiffness, damping."
 
     def __init__(self, p):
@@ -247,8 +266,9 @@ class ReferenceBlock(SampledBlock):
         n = self.n = self.model.n
         self.r_d = target_pose(self.model.forward_kinematics(p["q0"]), p["r_step"])
         self.tau0 = self.model.gravity(p["q0"])
-        self._declare(joint_names("q", range(n)) + joint_names("qd", range(n)),
-                      joint_names("tau", range(n)), start=list(p["q0"]) + [0.0] * n)
+        self._declare(Shape(tuple(range(n))), start=list(p["q0"]) + [0.0] * n)
+        at = self.at["inputs"]
+        self._q, self._qd = at["q"], at["qd"]
         self.reset()
 
     def reset(self) -> None:
@@ -257,8 +277,7 @@ class ReferenceBlock(SampledBlock):
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
-        n = self.n
-        self.core.step(self.u[:n], self.u[n:])
+        self.core.step(self.u[self._q], self.u[self._qd])
 
     def get_outputs(self) -> list[float]:
         return list(self.core.tau)
@@ -272,6 +291,9 @@ class DelayBlock(Block):
 
     kind = "delay"
     parameters = ("dt", "T_d")
+    LAYOUT = Layout(inputs=(G("u", "w"),), outputs=(G("y", "w"),),
+                    # the line oldest first (N = T_d/dt rows), the outputs and the inputs
+                    state=(G("line", "w", times="N"), G("y", "w"), G("u", "w")))
     description = ("Delay line: each output is its input delayed by T_d (a whole number of sample "
                    "periods dt), filled at start with the input's initial value.")
 
@@ -279,8 +301,7 @@ class DelayBlock(Block):
         super().__init__(p)
         self.size = int(size)
         self.N = delay_samples(p["T_d"], p["dt"])
-        self._declare([f"u[{i + 1}]" for i in range(self.size)],
-                      [f"y[{i + 1}]" for i in range(self.size)])
+        self._declare(Shape((), w=self.size))
         self.reset()
 
     def reset(self, fill: Sequence[float] | None = None) -> None:

@@ -1,11 +1,13 @@
 """Build the FMUs (FMI 2.0 co-simulation): plant, C#1, C#2, law (3), delay line, environment,
 network channel.
 
-pythonfmu writes each FMU (model description, resources, its generic binaries); on linux64 the
-binary is then replaced by wavecosim's own FMI shell, `fmus/native/fmi2shell.c`, compiled here
-for the FMU (its module, class and GUID built in): it returns fmi2Error where FMI asks for it
-(pythonfmu's binary can only say fmi2Discard or fmi2Fatal) and crosses into Python once per
-step. ``shell="pythonfmu"`` keeps pythonfmu's binary (no C compiler needed).
+pythonfmu writes each FMU (model description, resources, its generic binaries); then the
+linux64 binary is replaced by wavecosim's one FMI shell (`fmus/shell`, compiled by
+`fmus.cbuild` with the FMU's tables) over the FMU's block: the Python flavour's Python block,
+which calls the core in the resources once per step, or the compiled flavour's C block (then
+win64 too, and the Python leaves the resources). The shell returns fmi2Error where FMI asks
+for it (pythonfmu's binary can only say fmi2Discard or fmi2Fatal). ``pythonfmu_binary=True``
+keeps pythonfmu's binary (no C compiler needed).
 
 All Python FMUs in a process share one interpreter and ``sys.modules`` with the host, so each FMU
 carries the core under a package name private to its sources, ``wavecosim_<source hash>``
@@ -26,9 +28,7 @@ import json
 import os
 import platform
 import shutil
-import subprocess
 import sys
-import sysconfig
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -37,28 +37,55 @@ from typing import Sequence
 
 from ..cosim.files import atomic_path
 from .blocks import BLOCKS
-from .compiled import BuildError, compile_objects, install_compiled
-from .shell import BUILD_CONFIG
+from ..ccompile import BuildError
+from .cbuild import compile_objects, install_compiled
+from .python_fmu import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
-           "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "SHELLS",
-           "compile_shell"]
+           "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "FLAVOURS",
+           "RUN_FLAVOUR", "FmuSource", "check_flavour"]
 
 DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
-_NATIVE = Path(__file__).resolve().parent / "native"
+_SHELL_DIR = Path(__file__).resolve().parent / "shell"
+_COMPILED_DIR = Path(__file__).resolve().parent / "compiled"
 
-#: FMU binaries: wavecosim's FMI shell over the Python core compiled for linux64 (pythonfmu's
-#: for other platforms), pythonfmu's everywhere, or the compiled blocks behind wavecosim's shell
-#: for compiled blocks (linux64, win64 with MinGW-w64; no Python at run time: `fmus.compiled`).
-SHELLS = ("native", "pythonfmu", "compiled")
+#: The two flavours of FMUs: ``python`` (the Python core in resources/, behind wavecosim's FMI
+#: shell compiled for linux64, pythonfmu's generic binary for other platforms) and ``compiled``
+#: (the equations in C behind wavecosim's shell, no Python at run time; linux64, and win64 with
+#: MinGW-w64: `fmus.cbuild`).
+FLAVOURS = ("python", "compiled")
 #: The flavour of the FMUs the runs build for themselves (``ensure_fmus`` without a folder:
 #: run, reproduce, sweep, export-ssp): on linux64 the compiled one, no Python inside and equal
-#: to the Python core bit for bit on every scenario (tests/native), 3.5x faster a run; elsewhere
-#: the Python core behind this platform's shell. ``wavecosim build`` keeps building the Python
-#: flavour by default, whose FMUs also carry pythonfmu's binaries for other platforms.
-RUN_SHELL = ("compiled" if sys.platform.startswith("linux") and platform.machine() in
-             ("x86_64", "AMD64") else "native")
+#: to the Python core bit for bit on every scenario (tests/compiled), 3.5x faster a run;
+#: elsewhere the Python one. ``wavecosim build`` builds the Python flavour by default, whose
+#: FMUs also carry pythonfmu's binaries for other platforms.
+RUN_FLAVOUR = ("compiled" if sys.platform.startswith("linux") and platform.machine() in
+               ("x86_64", "AMD64") else "python")
+
+
+def check_flavour(flavour: str) -> str:
+    """``flavour`` if it is one of :data:`FLAVOURS`, else a ValueError naming the valid ones
+    (and the new name of an old spelling)."""
+    if flavour in FLAVOURS:
+        return flavour
+    new = {"native": "python", "pythonfmu": "python (with pythonfmu_binary)"}.get(flavour)
+    raise ValueError(f"flavour = {flavour!r}: expected one of {', '.join(FLAVOURS)}"
+                     + (f" ({flavour!r} is now called {new})" if new else ""))
+
+
+@dataclass(frozen=True)
+class FmuSource:
+    """Where a run takes its FMUs from: an explicit ``folder`` (taken as given, of any flavour
+    unless ``flavour`` is set: then FMUs of another flavour are refused), or, with ``folder``
+    None, the managed folder of ``flavour`` (built when missing or stale). Picklable: it travels
+    to a sweep's workers as a folder name does."""
+    folder: str | None = None
+    flavour: str | None = None
+
+    def __post_init__(self):
+        if self.flavour is not None:
+            check_flavour(self.flavour)
 
 
 @dataclass(frozen=True)
@@ -83,7 +110,7 @@ FMUS = (
 # The generated script. pythonfmu's loader looks for the literal "class X(Fmi2Slave):".
 _TEMPLATE = '''"""wavecosim FMU: {title}. Generated by fmus/build.py; the model is in fmus/blocks.py."""
 from pythonfmu import Fmi2Slave
-from {package}.fmus.shell import BlockShell
+from {package}.fmus.python_fmu import BlockShell
 
 
 class {class_name}(Fmi2Slave):
@@ -132,7 +159,7 @@ class MissingFmuError(FileNotFoundError):
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
 _SOURCES = [("", ("parameters.py",)), ("plant", None), ("controllers", None),
-            ("fmus", ("__init__.py", "block.py", "blocks.py", "network_block.py", "shell.py",
+            ("fmus", ("__init__.py", "block.py", "blocks.py", "layout.py", "network_block.py", "python_fmu.py",
                        "signals.py"))]
 
 #: The ``__init__`` of the private copy (the package's own one is not carried).
@@ -166,73 +193,10 @@ def _copy_core(dest: Path, package: str) -> Path:
     return root
 
 
-def _python_build_info() -> tuple[str, str]:
-    """The Python headers to compile against and the libpython a host without Python loads."""
-    include = sysconfig.get_paths()["include"]
-    if not (Path(include) / "Python.h").is_file():
-        raise BuildError(f"Python.h not found in {include}: install the Python development "
-                         "headers (Debian: python3-dev), or build with --shell pythonfmu")
-    libpython = ""
-    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
-        libdir = sysconfig.get_config_var("LIBDIR") or ""
-        if name and (Path(libdir) / name).is_file():
-            libpython = str(Path(libdir) / name)
-    return include, libpython
-
-
-def compile_shell(dest: Path, *, module: str, class_name: str, guid: str) -> None:
-    """Compile wavecosim's FMI shell for one FMU into ``dest`` (a linux64 shared library)."""
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if not cc:
-        raise BuildError("no C compiler found (gcc, cc or $CC): the FMUs' linux64 binary is "
-                         "compiled when they are built; install gcc, or build with "
-                         "--shell pythonfmu (pythonfmu's binary: failures are reported as "
-                         "fmi2Discard or fmi2Fatal instead of fmi2Error)")
-    include, libpython = _python_build_info()
-
-    def literal(text: str) -> str:
-        return json.dumps(text)   # a C string literal for ASCII text
-
-    cmd = [cc, "-shared", "-fPIC", "-O2", "-std=gnu11", "-fvisibility=hidden",
-           "-Wl,--no-undefined", f"-I{include}", f"-I{_NATIVE}",
-           f"-DWAVECOSIM_MODULE={literal(module)}", f"-DWAVECOSIM_CLASS={literal(class_name)}",
-           f"-DWAVECOSIM_GUID={literal(guid)}", f"-DWAVECOSIM_LIBPYTHON={literal(libpython)}",
-           "-o", str(dest), str(_NATIVE / "fmi2shell.c"), str(_NATIVE / "embed.c"), "-ldl",
-           "-lpthread"]
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True)
-    except OSError as exc:
-        raise BuildError(f"the C compiler {cc!r}{' (from $CC)' if os.environ.get('CC') else ''}"
-                         f" could not be run: {exc.strerror}; install gcc, or build with "
-                         "--shell pythonfmu") from None
-    if done.returncode != 0:
-        raise BuildError(f"compiling the FMU binary for {class_name} failed ({cc} exit "
-                         f"{done.returncode}):\n{done.stderr.strip()}")
-
-
-def _install_native_shell(fmu: Path, spec: FmuSpec, build_dir: Path, module: str) -> None:
-    """Replace pythonfmu's linux64 binary in ``fmu`` by wavecosim's FMI shell."""
-    from xml.etree import ElementTree
-
-    with zipfile.ZipFile(fmu) as z:
-        guid = ElementTree.fromstring(z.read("modelDescription.xml")).get("guid")
-        entries = [(info, z.read(info)) for info in z.infolist()]
-    binary = f"binaries/linux64/{spec.class_name}.so"
-    so = build_dir / f"{spec.class_name}.so"
-    compile_shell(so, module=module, class_name=spec.class_name, guid=guid)
-    with atomic_path(fmu, suffix=".fmu") as rebuilt, \
-            zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
-        for info, data in entries:
-            if info.filename != binary:
-                z.writestr(info, data)
-        z.write(so, binary, zipfile.ZIP_STORED)     # stored: unpacking it is a copy
-
-
 def source_hash() -> str:
     """Hash of everything that goes into an FMU: a built FMU with another hash is stale."""
     h = hashlib.sha256(_TEMPLATE.encode() + _PRIVATE_INIT.encode())
-    for f in _source_files() + sorted(_NATIVE.glob("*.[ch]")) + sorted(_NATIVE.glob("model/*.[ch]")):
+    for f in _source_files() + sorted(_SHELL_DIR.glob("*.[ch]")) + sorted(_COMPILED_DIR.glob("*.[ch]")):
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
@@ -260,44 +224,62 @@ def _config_text(path: str, version: tuple) -> bytes:
         return z.read(f"resources/{BUILD_CONFIG}")
 
 
-def ensure_fmus(out: str | Path | None = None, *, n_links: int = 3,
+def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
                 c2_joints: Sequence[int] = (1,), kinds: Sequence[str] | None = None
                 ) -> dict[str, Path]:
     """Paths of FMUs for this structure, building them first when needed.
 
-    With ``out`` None, the default folder of the structure is used and (re)built when an FMU
-    is missing, stale (built from other sources) or of another structure. An explicit ``out``
-    is taken as given: a missing FMU there raises :class:`MissingFmuError` naming the command
-    that builds it. ``kinds`` (default: every kind) are the FMUs checked and returned (a
-    scenario's component checks its own FMU, not the seven); a rebuild builds them all.
+    With ``out`` None (or an :class:`FmuSource` without a folder), the managed folder of the
+    structure and flavour (:data:`RUN_FLAVOUR` unless the source names one) is used and
+    (re)built when an FMU is missing, stale (built from other sources), of another structure
+    or of another flavour. An explicit folder is taken as given: a missing FMU there raises
+    :class:`MissingFmuError` naming the command that builds it, and so does an FMU of another
+    flavour than the source asks for. ``kinds`` (default: every kind) are the FMUs checked and
+    returned (a scenario's component checks its own FMU, not the seven); a rebuild builds them
+    all.
     """
-    explicit = out is not None
-    out = Path(out) if explicit else structure_dir(n_links, c2_joints)
+    source = out if isinstance(out, FmuSource) else FmuSource(
+        None if out is None else str(out), None)
+    explicit = source.folder is not None
+    flavour = source.flavour or (None if explicit else RUN_FLAVOUR)
+    out = (Path(source.folder) if explicit else
+           structure_dir(n_links, c2_joints, root=managed_root(flavour)))
     paths = fmu_paths(out)
     if kinds is not None:
         paths = {kind: paths[kind] for kind in kinds}
     want = {"n_links": n_links, "c2_joints": list(c2_joints)}
-    if not explicit:
-        want["shell"] = RUN_SHELL
+    if flavour is not None:
+        want["flavour"] = flavour
+    rebuild = lambda: _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,  # noqa: E731
+                                        flavour=flavour), kinds)
     for kind, path in paths.items():
         if not path.is_file():
             if explicit:
                 raise MissingFmuError(f"FMU {path} not found: build the FMUs with "
-                                      f"`wavecosim build --out {out}`")
-            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
-                                     shell=RUN_SHELL), kinds)
+                                      f"`wavecosim build --out {out}"
+                                      + (f" --flavour {flavour}`" if flavour else "`"))
+            return rebuild()
         config = read_config(path)
         if any(config.get(k) != v for k, v in want.items()):
-            if explicit:
+            if not explicit:
+                return rebuild()
+            if config.get("flavour") != want.get("flavour", config.get("flavour")):
                 raise MissingFmuError(
-                    f"FMU {path} was built for {config.get('n_links')} links and C#2 joints "
-                    f"{config.get('c2_joints')}, the run needs {n_links} and {list(c2_joints)}")
-            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
-                                     shell=RUN_SHELL), kinds)
+                    f"FMU {path} is of the {config.get('flavour')} flavour, the run asks for "
+                    f"--flavour {flavour}: build them with `wavecosim build --out {out} "
+                    f"--flavour {flavour}`, or leave out --fmus")
+            raise MissingFmuError(
+                f"FMU {path} was built for {config.get('n_links')} links and C#2 joints "
+                f"{config.get('c2_joints')}, the run needs {n_links} and {list(c2_joints)}")
         if not explicit and config.get("source_hash") != source_hash():
-            return _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,
-                                     shell=RUN_SHELL), kinds)
+            return rebuild()
     return paths
+
+
+def managed_root(flavour: str) -> Path:
+    """The managed folder of a flavour's FMUs for the paper's robot: :data:`DEFAULT_DIR` for
+    :data:`RUN_FLAVOUR`, ``build/fmus-<flavour>`` for the other."""
+    return DEFAULT_DIR if flavour == RUN_FLAVOUR else Path(f"{DEFAULT_DIR}-{flavour}")
 
 
 def _kinds(paths: dict[str, Path], kinds: Sequence[str] | None) -> dict[str, Path]:
@@ -319,7 +301,8 @@ def fmu_paths(out: str | Path = DEFAULT_DIR) -> dict[str, Path]:
 
 def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
                c2_joints: Sequence[int] = (1,), delay_size: int = 1,
-               kinds: Sequence[str] | None = None, shell: str = "native") -> dict[str, Path]:
+               kinds: Sequence[str] | None = None, flavour: str = "python",
+               pythonfmu_binary: bool = False) -> dict[str, Path]:
     """Build the FMUs into ``out`` and return their paths by kind.
 
     Parameters
@@ -332,17 +315,22 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         Number of signals through the delay-line FMU.
     kinds : sequence of str, optional
         Build only these block kinds.
-    shell : {"native", "pythonfmu", "compiled"}
-        The binary: wavecosim's FMI shell over the Python core (linux64, compiled here; needs a
-        C compiler and the Python headers), pythonfmu's generic one, or the compiled flavour
-        (the equations in C, no Python at run time; linux64, and win64 when MinGW-w64 is
-        installed; needs a C compiler).
+    flavour : {"python", "compiled"}
+        ``python``: the Python core behind wavecosim's FMI shell (linux64, compiled here; needs
+        a C compiler and the Python headers); ``compiled``: the equations in C, no Python at run
+        time (linux64, and win64 when MinGW-w64 is installed; needs a C compiler).
+    pythonfmu_binary : bool
+        Python flavour only: keep pythonfmu's generic binary for linux64 too (no C compiler
+        needed; failures are then reported as fmi2Discard or fmi2Fatal, not fmi2Error).
     """
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
-    if shell not in SHELLS:
-        raise ValueError(f"shell = {shell!r}: expected one of {', '.join(SHELLS)}")
-    config = _config(n_links, c2_joints, delay_size, shell)
+    check_flavour(flavour)
+    if pythonfmu_binary and flavour != "python":
+        raise ValueError("pythonfmu_binary applies to the python flavour only (the compiled "
+                         "flavour's binary is the compiled model)")
+    binary = "pythonfmu" if pythonfmu_binary else "wavecosim"
+    config = _config(n_links, c2_joints, delay_size, flavour, binary)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="wavecosim_build_") as tmp:
@@ -352,13 +340,14 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         files = [_copy_core(tmp, package), tmp / BUILD_CONFIG]
         specs = [spec for spec in FMUS if kinds is None or spec.kind in kinds]
         objects = None
-        if shell == "compiled":
-            objects = compile_objects(tmp / "objects", [spec.kind for spec in specs])
+        if binary == "wavecosim":
+            objects = compile_objects(tmp / "objects", [spec.kind for spec in specs], flavour)
         return {spec.kind: _build_fmu(spec, out, tmp, package, files, config, objects)
                 for spec in specs}
 
 
-def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, shell: str) -> dict:
+def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, flavour: str,
+            binary: str) -> dict:
     """The build configuration an FMU carries: its structure, the defaults sized for it, the
     sources it was built from and its binary."""
     from ..plant import ARM_PARAMETERS
@@ -372,7 +361,8 @@ def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, shell: str)
     # rates of every joint (law (3)); the wave loop uses |C#2| of them, the rest stay 0
     return {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
             "network_size": 2 * n_links,
-            "defaults": defaults, "source_hash": source_hash(), "shell": shell}
+            "defaults": defaults, "source_hash": source_hash(), "flavour": flavour,
+            "binary": binary}
 
 
 def _description(spec: FmuSpec, config: dict) -> str:
@@ -384,10 +374,10 @@ def _description(spec: FmuSpec, config: dict) -> str:
             + (". Compiled C (the equations of the Python core, operation for operation), for "
                "the platforms under binaries/ (linux64, and win64 when built with MinGW-w64): "
                "runs in any FMI host, no Python needed."
-               if config["shell"] == "compiled" else
+               if config["flavour"] == "compiled" else
                (". linux64: runs in any FMI host (the host's Python, else an "
                 "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
-                if config["shell"] == "native" else
+                if config["binary"] == "wavecosim" else
                 ". Runs in any host that provides Python >= 3.11")
                + " (standard library only); the core travels in resources/."))
 
@@ -403,10 +393,11 @@ def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Pa
     target = out / spec.file
     with atomic_path(target, suffix=".fmu") as building:
         _build_one(script, building, files)
-        if config["shell"] == "native":
-            _install_native_shell(building, spec, tmp, module)
-        elif config["shell"] == "compiled":
+        if config["flavour"] == "compiled":
             install_compiled(building, spec.kind, spec.class_name, tmp, objects, config)
+        elif config["binary"] == "wavecosim":
+            install_compiled(building, spec.kind, spec.class_name, tmp, objects, config,
+                             python_module=f"{package}.fmus.python_fmu")
     return target
 
 

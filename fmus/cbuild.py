@@ -1,9 +1,9 @@
 """The compiled flavour of the FMUs (issue 18): the block's equations in C behind wavecosim's FMI
-shell for compiled blocks (`fmus/native/model/fmi2model.c`), no Python at run time.
+shell for compiled blocks (`fmus/compiled/fmi2model.c`), no Python at run time.
 
 pythonfmu still writes each FMU first (`fmus.build`), so that the model description, its
 variables, parameters, units and start values have one source: the blocks of `fmus.blocks`
-behind `fmus.shell`. Then this module
+behind `fmus.python_fmu`. Then this module
 
 * generates the FMU's tables (``wc_fmu_tables.c``) from that model description (the variables
   by value reference) and from the Parameter objects of `fmus.blocks.BLOCK_PARAMETERS` (the
@@ -17,40 +17,45 @@ behind `fmus.shell`. Then this module
 
 from __future__ import annotations
 
+import json
 import os
+import sysconfig
 import shutil
-import subprocess
 import zipfile
 from pathlib import Path
 from typing import Sequence
 from xml.etree import ElementTree
 
+from .. import ccompile
+from ..ccompile import BuildError
 from ..cosim.files import atomic_path
 from .blocks import BLOCK_PARAMETERS, BLOCKS
-from .shell import BUILD_CONFIG
+from .python_fmu import BUILD_CONFIG
 
-__all__ = ["BLOCK_SOURCES", "MODEL_DIR", "BuildError", "compile_objects", "install_compiled",
+__all__ = ["LAYOUT_HEADER", "layout_header", "write_layout_header", "BLOCK_SOURCES", "MODEL_DIR", "BuildError", "compile_objects", "install_compiled",
            "tables_source", "CFLAGS"]
 
 
-class BuildError(RuntimeError):
-    """An FMU could not be built (no C compiler, no Python headers, a compiler error).
-
-    Defined here, where the compiled flavour needs it, and exported by `fmus.build` (which
-    imports this module, not the other way round)."""
-
-MODEL_DIR = Path(__file__).resolve().parent / "native" / "model"
-_NATIVE = MODEL_DIR.parent
+MODEL_DIR = Path(__file__).resolve().parent / "compiled"
+_SHELL_DIR = MODEL_DIR.parent / "shell"
 
 #: The adapter of each block kind (the C port of its class in fmus/blocks.py).
 BLOCK_SOURCES = {"plant": "plant_block.c", "c1": "c1_block.c", "c2": "c2_block.c",
                  "reference": "reference_block.c", "delay": "delay_block.c",
                  "environment": "environment_block.c", "network": "network_block.c"}
 
-#: Every C file is compiled with these: IEEE arithmetic in the Python's order.
-CFLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11", "-fPIC",
-          "-fvisibility=hidden", "-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra",
-          "-Wno-unused-parameter"]
+#: The FMI shell's C files (fmus/shell) every FMU links.
+SHELL_SOURCES = ("fmi2model.c", "fmi2instance.c", "fmi2state.c", "fmi2fmustate.c", "wc_check.c",
+                 "wc_params.c", "block_state.c")
+
+#: The Python flavour's own C files (fmus/shell): the Python block and the embedding.
+PYTHON_SOURCES = ("python_block.c", "embed.c")
+
+#: Every C file of an FMU: the project's flags (`wavecosim.ccompile`: the Python's arithmetic,
+#: warnings as errors) and what a library of one FMU adds (only the FMI functions exported,
+#: unused code dropped at the link).
+CFLAGS = [*ccompile.CFLAGS, "-fPIC", "-fvisibility=hidden", "-ffunction-sections",
+          "-fdata-sections"]
 
 _KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c", "text": "t"}
 
@@ -67,11 +72,10 @@ WIN64_LDFLAGS = ["-static-libgcc", "-s"]
 
 
 def _compiler():
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if not cc:
-        raise BuildError("no C compiler found (gcc, cc or $CC): the compiled FMUs are built "
-                         "from C sources; install gcc, or build another flavour (--shell)")
-    return cc
+    return ccompile.compiler(
+        "the FMUs' binaries are built from C sources; install gcc, or build with --flavour "
+        "python --pythonfmu-binary (pythonfmu's binary: failures are reported as fmi2Discard "
+        "or fmi2Fatal instead of fmi2Error)")
 
 
 def platforms() -> dict[str, tuple[str, list[str], list[str], str]]:
@@ -86,36 +90,63 @@ def platforms() -> dict[str, tuple[str, list[str], list[str], str]]:
     return out
 
 
-def _run(cmd: list[str], what: str) -> None:
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True)
-    except OSError as exc:
-        raise BuildError(f"the C compiler {cmd[0]!r} could not be run: {exc.strerror}") from None
-    if done.returncode != 0:
-        raise BuildError(f"compiling {what} failed ({cmd[0]} exit {done.returncode}):\n"
-                         f"{done.stderr.strip()}")
+_run = ccompile.run
 
 
-def compile_objects(dest: Path, kinds: Sequence[str]) -> dict[str, list[Path]]:
-    """Compile every C file of fmus/native/model (the shell, the blocks, the ports) once per
-    platform (`platforms`) into ``dest/<platform>``; BuildError if a kind has no compiled block
-    yet."""
-    missing = [k for k in kinds if not (MODEL_DIR / BLOCK_SOURCES[k]).is_file()]
-    if missing:
-        raise BuildError("no compiled block for " + ", ".join(missing) + " (expected "
-                         + ", ".join(f"fmus/native/model/{BLOCK_SOURCES[k]}" for k in missing)
-                         + "): build that kind with another flavour (--shell)")
+def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled"
+                    ) -> dict[str, list[Path]]:
+    """Compile the C parts of a flavour once per platform into ``dest/<platform>``: the shell
+    (fmus/shell: the FMI functions, the checks, the FMU state) and the compiled model
+    (fmus/compiled: the blocks and the C ports of the core), and for the Python flavour the
+    Python block and the embedding (fmus/shell/python_block.c, embed.c; linux64 only, against
+    this Python's headers). One set of flags (:data:`CFLAGS`, warnings as errors).
+    BuildError if a kind has no compiled block yet."""
+    if flavour == "compiled":
+        missing = [k for k in kinds if not (MODEL_DIR / BLOCK_SOURCES[k]).is_file()]
+        if missing:
+            raise BuildError("no compiled block for " + ", ".join(missing) + " (expected "
+                             + ", ".join(f"fmus/compiled/{BLOCK_SOURCES[k]}" for k in missing)
+                             + "): build that kind with --flavour python")
+    sources = [_SHELL_DIR / s for s in SHELL_SOURCES] + sorted(MODEL_DIR.glob("*.c"))
+    extra: list[str] = []
+    hint = ""
+    targets = platforms()
+    if flavour == "python":
+        include, libpython = _python_build_info()
+        sources += [_SHELL_DIR / s for s in PYTHON_SOURCES]
+        extra = [f"-I{include}", f"-DWAVECOSIM_LIBPYTHON={json.dumps(libpython)}"]
+        targets = {"linux64": targets["linux64"]}
+        hint = ("; install gcc, or build with --flavour python --pythonfmu-binary (pythonfmu's "
+                "binary: failures are reported as fmi2Discard or fmi2Fatal instead of fmi2Error)")
     objects: dict[str, list[Path]] = {}
-    for platform, (cc, flags, _, _) in platforms().items():
+    for platform, (cc, flags, _, _) in targets.items():
         folder = dest / platform
         folder.mkdir(parents=True, exist_ok=True)
         objects[platform] = []
-        for source in sorted(MODEL_DIR.glob("*.c")):
+        for source in sources:
             obj = folder / (source.stem + ".o")
-            _run([cc, *flags, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-c", str(source), "-o",
-                  str(obj)], f"fmus/native/model/{source.name} for {platform}")
+            _run([cc, *flags, *extra, f"-I{MODEL_DIR}", f"-I{_SHELL_DIR}", "-c", str(source),
+                  "-o", str(obj)], f"fmus/{source.parent.name}/{source.name} for {platform}",
+                 hint)
             objects[platform].append(obj)
     return objects
+
+
+def _python_build_info() -> tuple[str, str]:
+    """The Python headers to compile the Python block against, and the libpython a host
+    without Python loads."""
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        raise BuildError(f"Python.h not found in {include}: install the Python development "
+                         "headers (Debian: python3-dev), or build with --flavour python "
+                         "--pythonfmu-binary")
+    libpython = ""
+    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
+        libdir = sysconfig.get_config_var("LIBDIR") or ""
+        if name and (Path(libdir) / name).is_file():
+            libpython = str(Path(libdir) / name)
+    return include, libpython
 
 
 # -- the generated tables ----------------------------------------------------------------
@@ -149,7 +180,8 @@ def _variables(md: ElementTree.Element) -> list[tuple[str, str, str, str | None]
     return out
 
 
-def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str) -> str:
+def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str,
+                  python_module: str | None = None) -> str:
     """The C source of one FMU's tables (the struct ``wc_fmu_model`` of wc_fmu.h)."""
     md = ElementTree.fromstring(md_text)
     variables = _variables(md)
@@ -160,7 +192,7 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
         raise ValueError(f"{class_name}: expected parameters, then inputs, then outputs "
                          f"(causalities {causalities})")
     vr_of = {name: vr for vr, (name, *_) in enumerate(variables)}
-    lines = ['/* Generated by fmus/compiled.py for ' + class_name + ': do not edit. */',
+    lines = ['/* Generated by fmus/cbuild.py for ' + class_name + ': do not edit. */',
              '#include "wc_fmu.h"', '', "static const wc_variable variables[] = {"]
     for name, type_, causality, start in variables:
         real = _c_double(float(start)) if type_ == "R" and start is not None else "0.0"
@@ -200,7 +232,8 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
     lines += [
         "const wc_model wc_fmu_model = {",
         f"    .guid = {_c_string(md.get('guid'))}, .model_identifier = {_c_string(class_name)},",
-        f"    .kind = {_c_string(kind)}, .block_type = &wc_{kind}_type,",
+        f"    .kind = {_c_string(kind)}, .block_type = &wc_"
+        f"{'python' if python_module else kind}_type,",
         f"    .variables = variables, .n_variables = {len(variables)}, .n_params = {n_params},",
         f"    .in0 = {n_params}, .n_in = {n_in}, .out0 = {n_params + n_in}, .n_out = {n_out},",
         f"    .declared = declared, .n_declared = {len(declared)},",
@@ -208,38 +241,72 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
         f"    .n_links = {config['n_links']}, .n_c2 = {len(joints)}, "
         f".delay_size = {config['delay_size']}, .network_size = {config.get('network_size', 0)},",
         "    .c2_joints = c2_joints,",
+        f"    .python_module = {_c_string(python_module)},",
         "};", ""]
     return "\n".join(lines)
 
 
-def _link(platform: str, dest: Path, tables: Path, objects: Sequence[Path], what: str) -> None:
+def _link(platform: str, dest: Path, tables: Path, objects: Sequence[Path], what: str,
+          libs: Sequence[str] = ()) -> None:
     cc, flags, ldflags, _ = platforms()[platform]
-    _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{_NATIVE}", "-Wl,--no-undefined",
-          "-Wl,--gc-sections", *ldflags, "-o", str(dest), str(tables), *map(str, objects), "-lm"],
-         f"{what} for {platform}")
+    _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{_SHELL_DIR}", "-Wl,--no-undefined",
+          "-Wl,--gc-sections", *ldflags, "-o", str(dest), str(tables), *map(str, objects), "-lm",
+          *libs], f"{what} for {platform}")
 
 
 def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
-                     objects: dict[str, Sequence[Path]], config: dict) -> None:
-    """Turn the pythonfmu-built ``fmu`` into a compiled one: the library of its block for each
-    platform of ``objects`` (linux64, and win64 when cross-compiled) as its only binaries, its
-    resources reduced to the build configuration."""
+                     objects: dict[str, Sequence[Path]], config: dict,
+                     python_module: str | None = None) -> None:
+    """Put wavecosim's FMI shell into the pythonfmu-built ``fmu``, one library per platform of
+    ``objects``.
+
+    Compiled flavour (``python_module`` None): the shell over the compiled block of ``kind``
+    (linux64, and win64 when cross-compiled) is the only binary, and the resources are reduced
+    to the build configuration. Python flavour: the shell over the Python block, which calls
+    the core in the resources (module ``python_module``), replaces pythonfmu's linux64 binary;
+    the resources and the other platforms' binaries stay.
+    """
     with zipfile.ZipFile(fmu) as z:
         entries = [(info, z.read(info)) for info in z.infolist()]
     md_text = next(data for info, data in entries if info.filename == "modelDescription.xml")
     tables = build_dir / f"{class_name}_tables.c"
-    tables.write_text(tables_source(md_text, kind, config, class_name))
+    tables.write_text(tables_source(md_text, kind, config, class_name, python_module))
     binaries = {}
+    libs = ["-ldl", "-lpthread"] if python_module else []
     for platform, objs in objects.items():
         suffix = platforms()[platform][3]
         binaries[platform] = build_dir / platform / f"{class_name}{suffix}"
         binaries[platform].parent.mkdir(parents=True, exist_ok=True)
-        _link(platform, binaries[platform], tables, objs, f"the compiled FMU {class_name}")
+        _link(platform, binaries[platform], tables, objs,
+              f"the {'Python' if python_module else 'compiled'} FMU {class_name}", libs)
+    names = {f"binaries/{platform}/{binary.name}" for platform, binary in binaries.items()}
     keep = {"modelDescription.xml", f"resources/{BUILD_CONFIG}"}
     with atomic_path(fmu, suffix=".fmu") as rebuilt, \
             zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
         for info, data in entries:
-            if info.filename in keep:
+            if (info.filename in keep if not python_module else info.filename not in names):
                 z.writestr(info, data)
         for platform, binary in binaries.items():    # stored: unpacking it is a copy
             z.write(binary, f"binaries/{platform}/{binary.name}", zipfile.ZIP_STORED)
+
+
+# -- the blocks' layout in C ---------------------------------------------------------------
+
+#: The compiled blocks' offsets and sizes, generated from the blocks' declarations.
+LAYOUT_HEADER = MODEL_DIR / "wc_layout.h"
+
+
+def layout_header() -> str:
+    """``wc_layout.h`` as the declarations (each block class's LAYOUT) make it."""
+    from .layout import c_header
+    return c_header({kind: cls.LAYOUT for kind, cls in BLOCKS.items()})
+
+
+def write_layout_header() -> Path:
+    """Write :data:`LAYOUT_HEADER` from the declarations (after changing a block's LAYOUT)."""
+    LAYOUT_HEADER.write_text(layout_header())
+    return LAYOUT_HEADER
+
+
+if __name__ == "__main__":
+    print(f"wrote {write_layout_header()}")

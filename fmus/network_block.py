@@ -7,11 +7,13 @@ Standard library and the core packages only: this module travels inside every FM
 
 from __future__ import annotations
 
+import re
 from typing import Sequence
 
 from ..controllers.network import NETWORK_PARAMETERS, NetworkChannel
 from ..parameters import ParameterError, whole_multiple
 from .block import LINK_PARAMETERS, Block, samples_per_step
+from .layout import Group as G, Layout, Shape
 
 __all__ = ["NetworkBlock", "LINK_PARAMETERS", "NETWORK_MONITORS", "read_delay_trace"]
 
@@ -19,8 +21,22 @@ __all__ = ["NetworkBlock", "LINK_PARAMETERS", "NETWORK_MONITORS", "read_delay_tr
 NETWORK_MONITORS = ("E_sent", "E_received", "E_removed", "E_generated", "n_lost")
 
 
+#: One delay of a trace file: a decimal number of seconds (an optional sign, digits with an
+#: optional decimal point or a point and digits, an optional exponent), ASCII only.
+_DELAY = re.compile(rb"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+#: The blanks around a delay (C's isspace less the line end).
+_BLANKS = b" \t\r\v\f"
+
+
 def read_delay_trace(path: str, dt: float) -> tuple[int, ...]:
     """Per-packet delays of a trace file, in whole samples of ``dt``.
+
+    The format (defined here and read alike by ``fmus/compiled/network_block.c``): lines end
+    at ``\\n``; on each, everything from ``#`` on is a comment and the blanks around the rest
+    (space, tab, ``\\r``, ``\\v``, ``\\f``) are ignored; an empty line is skipped; any other
+    line is one delay in seconds, a decimal number as `_DELAY` reads it (``0.006``, ``6e-3``,
+    ``+60E-4``; no ``inf``, ``nan``, hexadecimal nor ``_``), which must be a whole number
+    ``>= 1`` of samples of ``dt``.
 
     Raises
     ------
@@ -29,22 +45,22 @@ def read_delay_trace(path: str, dt: float) -> tuple[int, ...]:
         number of samples.
     """
     def bad(why: str, value=path) -> ParameterError:
-        return ParameterError(f"network parameter 'delay_trace' = {path!r}: {why}",
+        return ParameterError(f"network parameter 'delay_trace' = '{path}': {why}",
                               parameter="delay_trace", value=value, owner="network")
     try:
-        with open(path, encoding="utf-8") as f:
-            lines = f.read().splitlines()
+        with open(path, "rb") as f:
+            data = f.read()
     except OSError as exc:
         raise bad(f"cannot be read ({exc.strerror or exc})") from None
     out = []
-    for number, line in enumerate(lines, 1):
-        text = line.split("#", 1)[0].strip()
+    for number, line in enumerate(data.split(b"\n"), 1):
+        text = line.split(b"#", 1)[0].strip(_BLANKS)
         if not text:
             continue
-        try:
-            value = float(text)
-        except ValueError:
-            raise bad(f"line {number}: {text!r} is not a delay in s", text) from None
+        if not _DELAY.fullmatch(text):
+            shown = text.decode("utf-8", "replace")
+            raise bad(f"line {number}: '{shown}' is not a delay in s", shown)
+        value = float(text)
         n, ratio = whole_multiple(value, dt)
         if n is None or n < 1:
             raise bad(f"line {number}: {value:g} s is not a whole number >= 1 of sample periods "
@@ -65,6 +81,11 @@ class NetworkBlock(Block):
     network alone delivered beyond what was sent, ``max(0, raw received - sent)``), ``n_lost``."""
 
     kind = "network"
+    LAYOUT = Layout(
+        inputs=(G("u", "w"),),
+        outputs=(G("y", "w"), *(G(m) for m in NETWORK_MONITORS)),
+        # NetworkChannel.get_state (the packets in flight: of its own size), outputs, inputs
+        state=(G("channel", "*"), G("y", "w"), G("u", "w")))
     parameters = ("dt", "T_d") + NETWORK_PARAMETERS.names() + LINK_PARAMETERS.names()
     description = ("Network channel (one direction): per-packet delay constant, uniformly "
                    "jittered or from a trace, Bernoulli or Gilbert-Elliott loss, newest packet "
@@ -74,8 +95,7 @@ class NetworkBlock(Block):
         super().__init__(p)
         self.size = int(size)
         self.trace = (read_delay_trace(p["delay_trace"], p["dt"]) if p["delay_trace"] else None)
-        self._declare([f"u[{i + 1}]" for i in range(self.size)],
-                      [f"y[{i + 1}]" for i in range(self.size)] + list(NETWORK_MONITORS))
+        self._declare(Shape((), w=self.size))
         self.reset()
 
     def reset(self, fill: Sequence[float] | None = None) -> None:

@@ -1,8 +1,10 @@
 """The FMI shell, written once for every block: pythonfmu variables, initialization, stepping,
 state and errors. Each FMU's script is a few generated lines that hand their ``Fmi2Slave``
 to a :class:`BlockShell` (see `fmus.build`). On linux64 the FMU's binary is wavecosim's own
-(`fmus/native/fmi2shell.c`), which calls the ``fmi_*`` methods below; other platforms carry
-pythonfmu's generic binary, which calls the pythonfmu methods.
+(`fmus/shell`), whose Python block calls :class:`CoreBlock`; other platforms (and
+``--pythonfmu-binary``) carry pythonfmu's generic binary, which calls the pythonfmu methods of
+:class:`BlockShell`. pythonfmu also writes every FMU's model description from
+:class:`BlockShell`'s variables (both flavours).
 
 Behaviour an importer can rely on:
 
@@ -35,7 +37,7 @@ from pythonfmu.variables import Integer, Real, String
 from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve
 from .signals import signal_info
 
-__all__ = ["BlockShell", "BUILD_CONFIG"]
+__all__ = ["BlockShell", "CoreBlock", "core_block", "BUILD_CONFIG"]
 
 #: Name of the build configuration file in the FMU's resources (structure fixed at build time).
 BUILD_CONFIG = "wavecosim_build.json"
@@ -309,3 +311,99 @@ def _tuples(x):
     """JSON turns tuples into lists; give the block back the tuples it made."""
     return tuple(_tuples(v) for v in x) if isinstance(x, list) else x
 
+
+
+class CoreBlock:
+    """One block of the Python core behind wavecosim's C FMI shell: the callbacks of the
+    shell's Python block type (`fmus/shell/python_block.c`) call these methods. The shell does
+    everything FMI (state machine, checks of calls, value references and parameters, logging,
+    the FMU state); this object only builds, steps and saves the block.
+
+    Parameters
+    ----------
+    kind : str
+        Block kind (key of `fmus.blocks.BLOCKS`).
+    resources : str
+        The FMU's resources folder (its build configuration fixes the structure).
+    values : dict
+        Every parameter value by FMU variable name (``"Kd[1]"``...), as the shell holds them.
+
+    A refusal (a bad parameter, a non-finite input, a step that is no whole number of
+    samples) comes back as the message string; success as None; the outputs are in
+    :attr:`outputs` after every call.
+    """
+
+    def __init__(self, kind: str, resources: str, values: dict):
+        self.kind = kind
+        self.config = BlockShell._read_config(resources)
+        given = {}
+        for name in BLOCKS[kind].parameters:
+            if BLOCK_PARAMETERS[name].kind == "vector":
+                items, i = [], 1
+                while f"{name}[{i}]" in values:
+                    items.append(values[f"{name}[{i}]"])
+                    i += 1
+                given[name] = items
+            else:
+                given[name] = values[name]
+        given["c2_joints"] = tuple(self.config["c2_joints"])
+        cls = BLOCKS[kind]
+        p = resolve(given)
+        self.block = (cls(p, size=self.config[f"{kind}_size"]) if kind in ("delay", "network")
+                      else cls(p))
+        self.input_start = [float(self.block.input_start[v]) for v in self.block.inputs]
+        self.outputs = list(self.block.get_outputs())
+
+    def sizes(self) -> list[int]:
+        return [len(self.block.inputs), len(self.block.outputs)]
+
+    def _publish(self) -> None:
+        self.outputs[:] = self.block.get_outputs()
+
+    def reset(self):
+        self.block.reset()
+        self._publish()
+
+    def initialize(self, u: list):
+        self.block.set_inputs(u)
+        try:
+            self.block.initialize()
+        except Exception as exc:
+            return f"{exc}"
+        self._publish()
+        return None
+
+    def step(self, h: float, u: list):
+        """One communication step with the inputs ``u``: None, or the message of the failure
+        (with the traceback of an unexpected exception)."""
+        block = self.block
+        block.u = u
+        try:
+            block.step(h)
+        except Exception as exc:
+            detail = "" if type(exc).__name__ == "StepError" else "\n" + traceback.format_exc()
+            return f"{exc}{detail}"
+        self.outputs[:] = block.get_outputs()
+        return None
+
+    def get_state(self) -> str:
+        """The block's state as JSON (its floating-point entries are the dynamic state)."""
+        return json.dumps(self.block.get_state())
+
+    def set_state(self, text: str):
+        try:
+            self.block.set_state(_tuples(json.loads(text)))
+        except (TypeError, ValueError) as exc:
+            return f"not a state of a wavecosim {self.kind} block ({type(exc).__name__}: {exc})"
+        self._publish()
+        return None
+
+
+def core_block(kind: str, resources: str, values: dict):
+    """The shell's Python block's constructor: a :class:`CoreBlock`, or the message of why the
+    parameters make none (as the block's construction words it, no traceback: a bad parameter
+    is the user's input, not a fault of the code)."""
+    try:
+        return CoreBlock(kind, resources, values)
+    except Exception as exc:
+        return f"{exc}"

@@ -114,17 +114,17 @@ def unpack_root(tmp_path, monkeypatch):
 
 # ---- the two flavours of the FMUs, for tests that run on both (tests/fmus) --------------------
 
-#: The fixture with each flavour's FMUs: the Python core behind the C shell (fmus/native/
-#: fmi2shell.c), and the equations compiled to C (fmus/native/model, no Python at run time).
+#: The fixture with each flavour's FMUs: the Python core behind the C shell's Python block
+#: (fmus/shell), and the equations compiled to C (fmus/compiled, no Python at run time).
 FLAVOURS = {"python": "fmu_dir", "compiled": "compiled_dir"}
 
 
 @pytest.fixture(scope="session")
 def compiled_dir(tmp_path_factory):
-    """A folder with every FMU of the compiled flavour (`fmus.compiled`), the paper's structure."""
+    """A folder with every FMU of the compiled flavour (`fmus.cbuild`), the paper's structure."""
     from wavecosim.fmus.build import build_fmus
     folder = tmp_path_factory.mktemp("compiled_fmus")
-    build_fmus(folder, shell="compiled")
+    build_fmus(folder, flavour="compiled")
     return folder
 
 

@@ -34,25 +34,40 @@ ALLOWED = {
 }
 
 
+#: The application's folders, by job (cosim/app/<group>/): the command line, the systems it
+#: runs (scenarios, contact, networks, SSP export), the studies over many runs, the report and
+#: its figures, the benchmark.
+APP_GROUPS = ("cli", "system", "studies", "report", "bench")
+#: The folders of C sources (no Python module in them): the one FMI shell and the embedding of
+#: Python, and the compiled flavour's model (the C ports of plant/ and controllers/).
+C_FOLDERS = ("fmus/shell", "fmus/compiled")
+
+
 def layer(module: str) -> str:
     parts = module.split(".")[1:]
-    if parts in ([], ["parameters"]):
+    if parts in ([], ["parameters"], ["ccompile"]):
         return "foundation"
     if parts == ["__main__"]:
         return "main"
     if parts[0] in ("plant", "controllers"):
         return parts[0]
     if parts[0] == "fmus":
-        # build and compiled (the compiled flavour's build) run at build time, never in an FMU
-        return "fmu-build" if parts[1:2] in (["build"], ["compiled"]) else "fmu"
+        # build and cbuild (the one compiler of every C part) run at build time, never in an FMU
+        return "fmu-build" if parts[1:2] in (["build"], ["cbuild"]) else "fmu"
     if parts[0] == "cosim":
-        return "app" if parts[1:2] == ["app"] else "engine"
+        if parts[1:2] != ["app"]:
+            return "engine"
+        if parts[2:] and parts[2] not in APP_GROUPS:
+            raise AssertionError(f"module {module} is in no group of the application "
+                                 f"({', '.join(APP_GROUPS)}): move it into one, or add a "
+                                 "group to the rules of this test")
+        return "app"
     raise AssertionError(f"module {module} is in no layer: add it to the rules of this test")
 
 
 def package_modules() -> dict[str, Path]:
     """Every module the wheel installs, by dotted name."""
-    files = [ROOT / "__init__.py", ROOT / "__main__.py", ROOT / "parameters.py"]
+    files = [ROOT / "__init__.py", ROOT / "__main__.py", ROOT / "parameters.py", ROOT / "ccompile.py"]
     for sub in SUBPACKAGES:
         files += sorted((ROOT / sub).rglob("*.py"))
     out = {}
@@ -99,7 +114,7 @@ GRAPH = {m: [(line, t, absolute) for line, t, absolute in imports(m, p)]
 def test_every_module_is_in_a_layer_and_the_layers_hold():
     """Each import inside the package goes to an allowed layer (the engine never imports the
     robot, the controllers, the FMUs or the application)."""
-    assert len(MODULES) > 40 and "wavecosim.cosim.app.cli" in MODULES
+    assert len(MODULES) > 40 and "wavecosim.cosim.app.cli.cli" in MODULES
     wrong = []
     for module, edges in GRAPH.items():
         for line, target, _ in edges:
@@ -159,9 +174,9 @@ def test_what_an_fmu_carries_imports_only_what_it_carries():
     needed inside an FMU)."""
     carried = {".".join(["wavecosim", *f.relative_to(ROOT).with_suffix("").parts])
                .removesuffix(".__init__") for f in build._source_files()}
-    assert {"wavecosim.fmus.shell", "wavecosim.fmus.blocks", "wavecosim.parameters",
+    assert {"wavecosim.fmus.python_fmu", "wavecosim.fmus.blocks", "wavecosim.parameters",
             "wavecosim.plant.arm", "wavecosim.controllers.qbar"} <= carried
-    reached, todo, outside = set(), ["wavecosim.fmus.shell"], set()
+    reached, todo, outside = set(), ["wavecosim.fmus.python_fmu"], set()
     while todo:
         m = todo.pop()
         if m in reached:
@@ -189,3 +204,19 @@ def test_the_engine_loads_without_the_application(module):
                          timeout=600)   # a guard against a hang only
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_the_c_folders_hold_c_only_and_the_app_groups_exist():
+    """The C sources live in their folders by role (the FMI shell with the embedding, the
+    compiled model), with no Python module among them, and no C file is left elsewhere in
+    fmus/; every group of the application is a package."""
+    for folder in C_FOLDERS:
+        files = sorted(p.name for p in (ROOT / folder).iterdir() if p.is_file())
+        assert files and all(f.endswith((".c", ".h")) for f in files), (folder, files)
+    stray = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "fmus").rglob("*.[ch]")
+                   if str(p.parent.relative_to(ROOT)) not in C_FOLDERS)
+    assert stray == []
+    for group in APP_GROUPS:
+        assert (ROOT / "cosim" / "app" / group / "__init__.py").is_file(), group
+    flat = sorted(p.name for p in (ROOT / "cosim" / "app").glob("*.py") if p.name != "__init__.py")
+    assert flat == []

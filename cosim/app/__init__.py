@@ -1,7 +1,7 @@
-"""The application: the paper's system built on the engine.
+"""The application: the paper's system built on the engine, in five groups by job.
 
-`scenarios` (the catalogue of the paper's scenarios and their wiring), `cli` (the ``wavecosim``
-command line) and its commands, sweeps and the critical-delay search, `report` (figures,
-metrics, report.html), `bench` (the benchmark), `progress` (progress lines), `checkpoints`
-(a long run's checkpoints, and its resume).
+`cli` (the ``wavecosim`` command line: the parser, the sub-commands, their options, progress
+bars and checkpoints), `system` (the scenarios and their wiring, contact, networks, the SSP
+export), `studies` (sweeps, grids, executors, maps, stability, critical delays), `report` (the
+figures, the HTML report, the animated arm) and `bench` (the benchmark).
 """

@@ -6,7 +6,6 @@
 #include <stdlib.h>
 
 #include "parameters.h"
-#include "pyfmt.h"
 
 int wc_initialize_nothing(wc_block *b, wc_error *err)
 {
@@ -26,20 +25,16 @@ int wc_check_inputs(const char *kind, int n, const double *u, const wc_name *nam
                     wc_error *err)
 {
     for (int i = 0; i < n; i++)
-        if (!isfinite(u[i])) {
-            char v[40];
-            wc_py_repr(u[i], v, sizeof v);
-            return wc_fail(err, "%s: input %s = %s is not finite", kind, names[i], v);
-        }
+        if (!isfinite(u[i]))      /* the value by its name: nan, inf or -inf */
+            return wc_fail(err, "%s: input %s = %s is not finite", kind, names[i],
+                           isnan(u[i]) ? "nan" : u[i] > 0 ? "inf" : "-inf");
     return 0;
 }
 
 int wc_samples_per_step(double h, double dt, const char *who, long long *n, wc_error *err)
 {
     double k, ratio;
-    int whole = wc_whole_multiple(h, dt, &k, &ratio, err);
-    if (whole < 0) return -1;
-    if (!whole || k < 1)
+    if (!wc_whole_multiple(h, dt, &k, &ratio) || k < 1)
         return wc_fail(err, "%s is sampled every dt = %g s: a communication step of %g s is "
                        "not a whole number of samples (%.6g)", who, dt, h, ratio);
     *n = (long long)k;

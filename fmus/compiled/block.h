@@ -25,8 +25,8 @@ void wc_joint_names(const char *prefix, const int *joints, int n, wc_name *out);
 int wc_check_inputs(const char *kind, int n, const double *u, const wc_name *names,
                     wc_error *err);
 
-/* samples_per_step(h, dt, who): the whole number of samples of dt in h (>= 1), or -1 with the
- * Python's message */
+/* samples_per_step(h, dt, who): the whole number of samples of dt in h (>= 1), or -1 with a
+ * message naming who, dt, h and h/dt (also for a NaN or infinite h: no whole number) */
 int wc_samples_per_step(double h, double dt, const char *who, long long *n, wc_error *err);
 
 /* SampledBlock: a discrete controller; a step of h = n dt runs n samples with the inputs held */

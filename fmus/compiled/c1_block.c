@@ -2,7 +2,8 @@
  *
  * Inputs q[j], qd[j] of C#1's joints and the received wave v_v[i]; outputs tau[j], u_v[i],
  * qv[i], qv_dot[i], q2bar[i], tau_v2[i], e_fig.x|y|phi, e_ctrl.x|y|phi, P_port. Starts at the
- * consistent equilibrium of q0. The state is ComplianceController.get_state as doubles.
+ * consistent equilibrium of q0. The state is ComplianceController.get_state as doubles. The
+ * variables' and the state's slots are ComplianceBlock.LAYOUT's (wc_layout.h).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -11,6 +12,7 @@
 #include "compliance.h"
 #include "start.h"
 #include "task.h"
+#include "wc_layout.h"
 
 #define KIND "c1"
 
@@ -20,6 +22,7 @@ typedef struct {
     wc_robot robot;
     wc_arm model;
     int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
+    wc_shape shape;
     wc_start start;
     double r_d[3], T_d, Kd[3], Dd[3], b, K, M_v, qbar_tol;
     int design, qbar_max_iter;
@@ -32,18 +35,18 @@ typedef struct {
 static void outputs(c1_block *k)
 {
     const wc_compliance *c = &k->core;
-    int n1 = k->n1, n2 = k->n2;
+    const wc_shape *s = &k->shape;
+    size_t n1 = sizeof(double) * (size_t)k->n1, n2 = sizeof(double) * (size_t)k->n2;
     double *y = k->y;
-    memcpy(y, c->tau, sizeof(double) * (size_t)n1);
-    y += n1;
-    const double *parts[] = {c->u, c->qv_used, c->qv_dot_used, c->q2bar, c->tau_v2};
-    for (int i = 0; i < 5; i++) {
-        memcpy(y, parts[i], sizeof(double) * (size_t)n2);
-        y += n2;
-    }
-    memcpy(y, c->e_fig, sizeof c->e_fig);
-    memcpy(y + 3, c->e_ctrl, sizeof c->e_ctrl);
-    y[6] = c->power;
+    memcpy(y + WC_C1_OUT_TAU(s), c->tau, n1);
+    memcpy(y + WC_C1_OUT_U_V(s), c->u, n2);
+    memcpy(y + WC_C1_OUT_QV(s), c->qv_used, n2);
+    memcpy(y + WC_C1_OUT_QV_DOT(s), c->qv_dot_used, n2);
+    memcpy(y + WC_C1_OUT_Q2BAR(s), c->q2bar, n2);
+    memcpy(y + WC_C1_OUT_TAU_V2(s), c->tau_v2, n2);
+    memcpy(y + WC_C1_OUT_E_FIG(s), c->e_fig, sizeof c->e_fig);
+    memcpy(y + WC_C1_OUT_E_CTRL(s), c->e_ctrl, sizeof c->e_ctrl);
+    y[WC_C1_OUT_P_PORT(s)] = c->power;
 }
 
 /* ComplianceBlock.reset: a new controller at the consistent start, the inputs at their start */
@@ -88,17 +91,20 @@ static wc_block *create(const wc_params *p, wc_error *err)
                         &k->start);
     wc_arm_forward_kinematics(&k->model, r->q0, pose0);
     wc_target_pose(pose0, r_step, k->r_d);
-    wc_joint_names("q", k->c1, n1, k->names);
-    wc_joint_names("qd", k->c1, n1, k->names + n1);
-    wc_joint_names("v_v", k->c2, n2, k->names + 2 * n1);
+    k->shape = (wc_shape){.n = r->n, .n1 = n1, .n2 = n2};
+    const wc_shape *s = &k->shape;
+    wc_joint_names("q", k->c1, n1, k->names + WC_C1_IN_Q(s));
+    wc_joint_names("qd", k->c1, n1, k->names + WC_C1_IN_QD(s));
+    wc_joint_names("v_v", k->c2, n2, k->names + WC_C1_IN_V_V(s));
     for (int i = 0; i < n1; i++) {
-        k->u_start[i] = r->q0[k->c1[i]];
-        k->u_start[n1 + i] = 0.0;
+        k->u_start[WC_C1_IN_Q(s) + i] = r->q0[k->c1[i]];
+        k->u_start[WC_C1_IN_QD(s) + i] = 0.0;
     }
-    memcpy(k->u_start + 2 * n1, k->start.v_2, sizeof(double) * (size_t)n2);
+    memcpy(k->u_start + WC_C1_IN_V_V(s), k->start.v_2, sizeof(double) * (size_t)n2);
     k->base.type = &wc_c1_type;
-    k->base.n_in = 2 * n1 + n2;
-    k->base.n_out = n1 + 5 * n2 + 7;
+    k->base.n_in = WC_C1_N_IN(s);
+    k->base.n_out = WC_C1_N_OUT(s);
+    k->base.n_groups = wc_c1_state_sizes(s, k->base.group_size);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -120,37 +126,39 @@ static int step(wc_block *b, double h, wc_error *err)
     c1_block *k = (c1_block *)b;
     long long n;
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
-    int n1 = k->n1, rc = 0;
+    const wc_shape *s = &k->shape;
+    int rc = 0;
     for (long long i = 0; i < n && rc == 0; i++)
-        rc = wc_compliance_step(&k->core, k->u, k->u + n1, k->u + 2 * n1, err);
+        rc = wc_compliance_step(&k->core, k->u + WC_C1_IN_Q(s), k->u + WC_C1_IN_QD(s),
+                                k->u + WC_C1_IN_V_V(s), err);
     outputs(k);
     return rc;
 }
 
-static size_t state_size(const wc_block *b)
+/* where each group of the declared state (WC_C1_S_*) lives: the shell copies them */
+static double *state_slot(wc_block *b, int g)
 {
-    return sizeof(double) * (size_t)wc_compliance_state_size(&((const c1_block *)b)->core);
-}
-
-/* through a local copy: the shell's buffer need not be aligned for doubles */
-static void get_state(const wc_block *b, void *buf)
-{
-    const wc_compliance *c = &((const c1_block *)b)->core;
-    double s[8 * WC_MAX_LINKS + 7];
-    wc_compliance_get_state(c, s);
-    memcpy(buf, s, sizeof(double) * (size_t)wc_compliance_state_size(c));
-}
-
-static int set_state(wc_block *b, const void *buf, wc_error *err)
-{
-    (void)err;
     c1_block *k = (c1_block *)b;
-    double s[8 * WC_MAX_LINKS + 7];
-    memcpy(s, buf, sizeof(double) * (size_t)wc_compliance_state_size(&k->core));
-    wc_compliance_set_state(&k->core, s);
-    outputs(k);
-    return 0;
+    wc_compliance *c = &k->core;
+    switch (g) {
+    case WC_C1_S_QV: return c->qv;
+    case WC_C1_S_QV_DOT: return c->qv_dot;
+    case WC_C1_S_Q2BAR: return c->q2bar;
+    case WC_C1_S_TAU: return c->tau;
+    case WC_C1_S_U_V: return c->u;
+    case WC_C1_S_QV_USED: return c->qv_used;
+    case WC_C1_S_QV_DOT_USED: return c->qv_dot_used;
+    case WC_C1_S_TAU_V2: return c->tau_v2;
+    case WC_C1_S_E_FIG: return c->e_fig;
+    case WC_C1_S_E_CTRL: return c->e_ctrl;
+    default: return &c->power;          /* WC_C1_S_POWER */
+    }
 }
 
-const wc_block_type wc_c1_type = {"c1", "sampled", create, wc_destroy_free, reset,
-                                  wc_initialize_nothing, step, state_size, get_state, set_state};
+static void restored(wc_block *b) { outputs((c1_block *)b); }
+
+const wc_block_type wc_c1_type = {
+    .kind = "c1", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
+    .restored = restored,
+};

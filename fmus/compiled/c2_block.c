@@ -2,7 +2,8 @@
  *
  * Inputs q[i], qd[i] of C#2's joints and the received wave u_2[i]; outputs tau[i], v_2[i],
  * q2d[i], q2d_dot[i], P_port. Starts at the consistent equilibrium of q0. The state is
- * WaveJointController.get_state as doubles.
+ * WaveJointController.get_state as doubles. The variables' and the state's slots are
+ * WaveJointBlock.LAYOUT's (wc_layout.h).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -10,6 +11,7 @@
 #include "block.h"
 #include "joint.h"
 #include "start.h"
+#include "wc_layout.h"
 
 #define KIND "c2"
 
@@ -19,6 +21,7 @@ typedef struct {
     wc_robot robot;
     wc_arm model;
     int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
+    wc_shape shape;
     wc_start start;
     double T_d, b, K, B;
     wc_joint core;
@@ -30,10 +33,13 @@ typedef struct {
 static void outputs(c2_block *k)
 {
     const wc_joint *c = &k->core;
-    int n = k->n2;
-    const double *parts[] = {c->tau, c->v, c->q2d_used, c->q2d_dot};
-    for (int i = 0; i < 4; i++) memcpy(k->y + i * n, parts[i], sizeof(double) * (size_t)n);
-    k->y[4 * n] = c->power;
+    const wc_shape *s = &k->shape;
+    size_t n2 = sizeof(double) * (size_t)k->n2;
+    memcpy(k->y + WC_C2_OUT_TAU(s), c->tau, n2);
+    memcpy(k->y + WC_C2_OUT_V_2(s), c->v, n2);
+    memcpy(k->y + WC_C2_OUT_Q2D(s), c->q2d_used, n2);
+    memcpy(k->y + WC_C2_OUT_Q2D_DOT(s), c->q2d_dot, n2);
+    k->y[WC_C2_OUT_P_PORT(s)] = c->power;
 }
 
 /* WaveJointBlock.reset */
@@ -65,17 +71,20 @@ static wc_block *create(const wc_params *p, wc_error *err)
     int n2 = k->n2;
     wc_consistent_start(&k->model, r->q0, k->c1, k->n1, k->c2, n2, k->b, k->K, k->T_d, r->dt,
                         &k->start);
-    wc_joint_names("q", k->c2, n2, k->names);
-    wc_joint_names("qd", k->c2, n2, k->names + n2);
-    wc_joint_names("u_2", k->c2, n2, k->names + 2 * n2);
+    k->shape = (wc_shape){.n = r->n, .n1 = k->n1, .n2 = n2};
+    const wc_shape *s = &k->shape;
+    wc_joint_names("q", k->c2, n2, k->names + WC_C2_IN_Q(s));
+    wc_joint_names("qd", k->c2, n2, k->names + WC_C2_IN_QD(s));
+    wc_joint_names("u_2", k->c2, n2, k->names + WC_C2_IN_U_2(s));
     for (int i = 0; i < n2; i++) {
-        k->u_start[i] = r->q0[k->c2[i]];
-        k->u_start[n2 + i] = 0.0;
+        k->u_start[WC_C2_IN_Q(s) + i] = r->q0[k->c2[i]];
+        k->u_start[WC_C2_IN_QD(s) + i] = 0.0;
     }
-    memcpy(k->u_start + 2 * n2, k->start.u_v, sizeof(double) * (size_t)n2);
+    memcpy(k->u_start + WC_C2_IN_U_2(s), k->start.u_v, sizeof(double) * (size_t)n2);
     k->base.type = &wc_c2_type;
-    k->base.n_in = 3 * n2;
-    k->base.n_out = 4 * n2 + 1;
+    k->base.n_in = WC_C2_N_IN(s);
+    k->base.n_out = WC_C2_N_OUT(s);
+    k->base.n_groups = wc_c2_state_sizes(s, k->base.group_size);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -90,37 +99,33 @@ static int step(wc_block *b, double h, wc_error *err)
     c2_block *k = (c2_block *)b;
     long long n;
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
-    int n2 = k->n2;
+    const wc_shape *s = &k->shape;
     for (long long i = 0; i < n; i++)
-        wc_joint_step(&k->core, k->u, k->u + n2, k->u + 2 * n2);
+        wc_joint_step(&k->core, k->u + WC_C2_IN_Q(s), k->u + WC_C2_IN_QD(s),
+                      k->u + WC_C2_IN_U_2(s));
     outputs(k);
     return 0;
 }
 
-static size_t state_size(const wc_block *b)
+/* where each group of the declared state (WC_C2_S_*) lives: the shell copies them */
+static double *state_slot(wc_block *b, int g)
 {
-    return sizeof(double) * (size_t)wc_joint_state_size(&((const c2_block *)b)->core);
-}
-
-/* through a local copy: the shell's buffer need not be aligned for doubles */
-static void get_state(const wc_block *b, void *buf)
-{
-    const wc_joint *c = &((const c2_block *)b)->core;
-    double s[5 * WC_MAX_LINKS + 1];
-    wc_joint_get_state(c, s);
-    memcpy(buf, s, sizeof(double) * (size_t)wc_joint_state_size(c));
-}
-
-static int set_state(wc_block *b, const void *buf, wc_error *err)
-{
-    (void)err;
     c2_block *k = (c2_block *)b;
-    double s[5 * WC_MAX_LINKS + 1];
-    memcpy(s, buf, sizeof(double) * (size_t)wc_joint_state_size(&k->core));
-    wc_joint_set_state(&k->core, s);
-    outputs(k);
-    return 0;
+    wc_joint *c = &k->core;
+    switch (g) {
+    case WC_C2_S_Q2D: return c->q2d;
+    case WC_C2_S_Q2D_USED: return c->q2d_used;
+    case WC_C2_S_Q2D_DOT: return c->q2d_dot;
+    case WC_C2_S_TAU: return c->tau;
+    case WC_C2_S_V_2: return c->v;
+    default: return &c->power;          /* WC_C2_S_POWER */
+    }
 }
 
-const wc_block_type wc_c2_type = {"c2", "sampled", create, wc_destroy_free, reset,
-                                  wc_initialize_nothing, step, state_size, get_state, set_state};
+static void restored(wc_block *b) { outputs((c2_block *)b); }
+
+const wc_block_type wc_c2_type = {
+    .kind = "c2", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
+    .restored = restored,
+};

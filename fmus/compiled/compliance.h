@@ -15,7 +15,7 @@ typedef struct {
     double Kd[3], Dd[3], r_d[3], b, T_d, K, M_v, dt, Kc, r;
     wc_qbar qbar;
     double q[WC_MAX_LINKS], qd[WC_MAX_LINKS];    /* work vectors (no state) */
-    /* the state, in the order of ComplianceController.get_state */
+    /* the state (ComplianceBlock.LAYOUT names its groups; c1_block.c says where each lives) */
     double qv[WC_MAX_LINKS], qv_dot[WC_MAX_LINKS], q2bar[WC_MAX_LINKS];
     double tau[WC_MAX_LINKS], u[WC_MAX_LINKS], qv_used[WC_MAX_LINKS];
     double qv_dot_used[WC_MAX_LINKS], tau_v2[WC_MAX_LINKS];
@@ -40,10 +40,6 @@ int wc_compliance_init(wc_compliance *c, const wc_arm *model, const int *c1, int
 int wc_compliance_step(wc_compliance *c, const double *q1, const double *q1dot,
                        const double *v_v, wc_error *err);
 
-/* the state as 7 n2 + n1 + 7 doubles, in the order of ComplianceController.get_state */
-int wc_compliance_state_size(const wc_compliance *c);
-void wc_compliance_get_state(const wc_compliance *c, double *s);
-void wc_compliance_set_state(wc_compliance *c, const double *s);
 
 /* solve_small: A x = y for an n x n row-major A (Gaussian elimination, partial pivoting) */
 void wc_solve_small(int n, const double *A, const double *y, double *x);

@@ -1,8 +1,10 @@
 /* C port of fmus/blocks.py EnvironmentBlock: the environment as a component of its own. Inputs
  * the tip pose x, y, phi and twist xd, yd, phid; outputs the wrench F_ext.x|y|phi it exerts on
- * the tip, computed from the inputs at the start of each step (sampled). State: its inputs. */
+ * the tip, computed from the inputs at the start of each step (sampled). State: its inputs
+ * (EnvironmentBlock.LAYOUT, placed by wc_layout.h), which the shell saves and restores. */
 #include "block.h"
 #include "environment.h"
+#include "wc_layout.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -11,8 +13,10 @@ typedef struct {
     wc_block base;
     wc_environment env;
     int exists;
-    double u[6], y[3];
+    double u[6], y[3];      /* u: the inputs, which are the state */
 } environment_block;
+
+static const wc_shape shape = {0};
 
 static void compute(environment_block *e)
 {
@@ -20,7 +24,8 @@ static void compute(environment_block *e)
         e->y[0] = e->y[1] = e->y[2] = 0.0;
         return;
     }
-    wc_environment_wrench(&e->env, e->u, e->u + 3, e->y);
+    wc_environment_wrench(&e->env, e->u + WC_ENVIRONMENT_IN_POSE(&shape),
+                          e->u + WC_ENVIRONMENT_IN_TWIST(&shape), e->y);
 }
 
 static void reset(wc_block *b)
@@ -43,9 +48,10 @@ static wc_block *create(const wc_params *p, wc_error *err)
     }
     wc_block *b = &e->base;
     b->type = &wc_environment_type;
-    b->n_in = 6;
-    b->n_out = 3;
+    b->n_in = WC_ENVIRONMENT_N_IN(&shape);
+    b->n_out = WC_ENVIRONMENT_N_OUT(&shape);
     b->u = e->u;
+    b->n_groups = wc_environment_state_sizes(&shape, b->group_size);
     b->y = e->y;
     reset(b);
     return b;
@@ -65,28 +71,18 @@ static int step(wc_block *b, double h, wc_error *err)
     return 0;
 }
 
-static size_t state_size(const wc_block *b)
-{
-    (void)b;
-    return 6 * sizeof(double);
-}
+static void restored(wc_block *b) { compute((environment_block *)b); }
 
-static void get_state(const wc_block *b, void *buf)
+/* where each group of the declared state lives (its inputs): the shell copies them */
+static double *state_slot(wc_block *b, int g)
 {
-    memcpy(buf, ((const environment_block *)b)->u, 6 * sizeof(double));
-}
-
-static int set_state(wc_block *b, const void *buf, wc_error *err)
-{
-    (void)err;
     environment_block *e = (environment_block *)b;
-    memcpy(e->u, buf, 6 * sizeof(double));
-    compute(e);
-    return 0;
+    return e->u + (g == WC_ENVIRONMENT_S_POSE ? WC_ENVIRONMENT_ST_POSE(&shape)
+                                              : WC_ENVIRONMENT_ST_TWIST(&shape));
 }
 
 const wc_block_type wc_environment_type = {
     .kind = "environment", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
-    .reset = reset, .initialize = initialize, .step = step, .state_size = state_size,
-    .get_state = get_state, .set_state = set_state,
+    .reset = reset, .initialize = initialize, .step = step, .state_slot = state_slot,
+    .restored = restored,
 };

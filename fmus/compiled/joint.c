@@ -41,26 +41,3 @@ void wc_joint_step(wc_joint *c, const double *q2, const double *q2dot, const dou
     c->power = power;
 }
 
-int wc_joint_state_size(const wc_joint *c) { return 5 * c->n + 1; }
-
-void wc_joint_get_state(const wc_joint *c, double *s)
-{
-    int n = c->n;
-    COPY(s, c->q2d, n);
-    COPY(s + n, c->q2d_used, n);
-    COPY(s + 2 * n, c->q2d_dot, n);
-    COPY(s + 3 * n, c->tau, n);
-    COPY(s + 4 * n, c->v, n);
-    s[5 * n] = c->power;
-}
-
-void wc_joint_set_state(wc_joint *c, const double *s)
-{
-    int n = c->n;
-    COPY(c->q2d, s, n);
-    COPY(c->q2d_used, s + n, n);
-    COPY(c->q2d_dot, s + 2 * n, n);
-    COPY(c->tau, s + 3 * n, n);
-    COPY(c->v, s + 4 * n, n);
-    c->power = s[5 * n];
-}

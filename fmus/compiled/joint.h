@@ -8,7 +8,7 @@
 typedef struct {
     double b, K, B, dt, r, inv;
     int n;
-    /* the state, in the order of WaveJointController.get_state */
+    /* the state (WaveJointBlock.LAYOUT names its groups; c2_block.c says where each lives) */
     double q2d[WC_MAX_LINKS], q2d_used[WC_MAX_LINKS], q2d_dot[WC_MAX_LINKS];
     double tau[WC_MAX_LINKS], v[WC_MAX_LINKS], power;
 } wc_joint;
@@ -18,9 +18,5 @@ void wc_joint_init(wc_joint *c, double b, double K, double B, double dt, int n,
                    const double *q2d0, const double *tau0, const double *v0);
 /* one sample: inputs q2, q2dot, u2 (n each); outputs in c->tau, c->v and the diagnostics */
 void wc_joint_step(wc_joint *c, const double *q2, const double *q2dot, const double *u2);
-/* the state as 5 n + 1 doubles */
-int wc_joint_state_size(const wc_joint *c);
-void wc_joint_get_state(const wc_joint *c, double *s);
-void wc_joint_set_state(wc_joint *c, const double *s);
 
 #endif

@@ -16,13 +16,11 @@ static double energy(double dt, int width, const double *w)
     return 0.5 * dt * s;
 }
 
-/* _samples: value/dt as a whole number, or the Python's refusal */
+/* _samples: value/dt as a whole number, or the refusal naming the parameter */
 static int samples(const char *name, double value, double dt, long long *n, wc_error *err)
 {
     double k, ratio;
-    int whole = wc_whole_multiple(value, dt, &k, &ratio, err);
-    if (whole < 0) return -1;
-    if (!whole)
+    if (!wc_whole_multiple(value, dt, &k, &ratio))
         return wc_fail(err, "network parameter '%s' = %g s is not a whole number of sample "
                        "periods dt = %g s (%s/dt = %.6g)", name, value, dt, name, ratio);
     *n = (long long)k;
@@ -90,7 +88,7 @@ int wc_network_init(wc_network *c, double dt, double T_d, int width, const doubl
     c->hold = p->hold;
     c->passive = p->passive;
     c->seed = p->seed;
-    wc_pyrandom_seed(&c->rng, (uint64_t)p->seed);
+    wc_rng_seed(&c->rng, (uint64_t)p->seed);     /* state = seed */
     /* _trace */
     if (trace) {
         const char *names[] = {"jitter", "queue_fill"};
@@ -171,9 +169,9 @@ static long long delay_of(wc_network *c, long long k)
         /* k mod cycle (a cycle beyond any k that a long long holds never wraps) */
         long long in_cycle = c->cycle > 9e18 ? k : k % (long long)c->cycle;
         n = c->n_min + (long long)floor((double)in_cycle * c->fill);
-        if (c->J) n += wc_pyrandom_randint(&c->rng, -c->J, c->J);
+        if (c->J) n += wc_rng_randint(&c->rng, -c->J, c->J);
     } else if (c->J)
-        n = c->link + wc_pyrandom_randint(&c->rng, -c->J, c->J);
+        n = c->link + wc_rng_randint(&c->rng, -c->J, c->J);
     else
         return c->N;
     if (n < c->n_min) n = c->n_min;
@@ -187,12 +185,12 @@ static int lost(wc_network *c)
 {
     if (c->p_gb > 0.0) {
         if (c->bad) {
-            if (wc_pyrandom_random(&c->rng) < c->p_bg) c->bad = 0;
-        } else if (wc_pyrandom_random(&c->rng) < c->p_gb)
+            if (wc_rng_random(&c->rng) < c->p_bg) c->bad = 0;
+        } else if (wc_rng_random(&c->rng) < c->p_gb)
             c->bad = 1;
         return c->bad;
     }
-    return c->loss > 0.0 && wc_pyrandom_random(&c->rng) < c->loss;
+    return c->loss > 0.0 && wc_rng_random(&c->rng) < c->loss;
 }
 
 void wc_network_step(wc_network *c, const double *w, double *out)
@@ -269,27 +267,27 @@ void wc_network_step(wc_network *c, const double *w, double *out)
 double wc_network_in_transit(const wc_network *c) { return c->sent - c->received; }
 
 /* ---- state: plain doubles (integers are exact in them up to 2^53), so that a shell may treat
- * it as a vector of numbers: the counters and energies, the generator's words, the last wave
- * and the whole packet pool ------------------------------------------------------------ */
+ * it as a vector of numbers: the counters and energies, the generator's 64-bit state as its
+ * high and low 32-bit halves, the last wave and the whole packet pool ------------------- */
 
-enum { N_SCALARS = 17 };
+enum { N_SCALARS = 18 };
 
 size_t wc_network_state_size(const wc_network *c)
 {
     size_t cap = (size_t)c->cap, w = (size_t)c->width;
-    return sizeof(double) * (N_SCALARS + WC_MT_N + w + (size_t)c->slots + 3 * cap + cap * w);
+    return sizeof(double) * (N_SCALARS + w + (size_t)c->slots + 3 * cap + cap * w);
 }
 
 void wc_network_get_state(const wc_network *c, double *s)
 {
     double scalars[N_SCALARS] = {
-        (double)c->k, (double)c->last_index, c->bad, c->rng.index, c->sent, c->received,
+        (double)c->k, (double)c->last_index, c->bad, (double)(c->rng.state >> 32),
+        (double)(c->rng.state & 0xFFFFFFFFu), c->sent, c->received,
         c->raw_received, c->heard, c->removed, c->generated_peak, (double)c->n_sent,
         (double)c->n_lost, (double)c->n_used, (double)c->n_dropped, (double)c->n_empty,
         (double)c->n_clipped, c->free_head};
     memcpy(s, scalars, sizeof scalars);
     s += N_SCALARS;
-    for (int i = 0; i < WC_MT_N; i++) *s++ = c->rng.mt[i];
     memcpy(s, c->last_value, sizeof(double) * (size_t)c->width);
     s += c->width;
     for (int i = 0; i < c->slots; i++) *s++ = c->head[i];
@@ -313,18 +311,15 @@ int wc_network_set_state(wc_network *c, const double *s, wc_error *err)
     const double big = 9007199254740992.0;      /* 2^53 */
     long long v[N_SCALARS];
     /* which scalars are integers, and their ranges */
-    const double low[N_SCALARS] = {0, -big, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1};
-    const double high[N_SCALARS] = {big, big, 1, WC_MT_N, 0, 0, 0, 0, 0, 0, big, big, big, big,
-                                    big, big, c->cap - 1};
+    const double word = 4294967295.0;           /* 2^32 - 1: a half of the generator's state */
+    const double low[N_SCALARS] = {0, -big, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1};
+    const double high[N_SCALARS] = {big, big, 1, word, word, 0, 0, 0, 0, 0, 0, big, big, big,
+                                    big, big, big, c->cap - 1};
     for (int i = 0; i < N_SCALARS; i++)
         if (high[i] > 0 && whole(s[i], low[i], high[i], &v[i]))
             return wc_fail(err, "network: not a state of this channel (entry %d = %g)", i, s[i]);
-    const double *mt = s + N_SCALARS, *rest = mt + WC_MT_N + c->width;
+    const double *wave = s + N_SCALARS, *rest = wave + c->width;
     long long x;
-    for (int i = 0; i < WC_MT_N; i++)
-        if (whole(mt[i], 0, 4294967295.0, &x))
-            return wc_fail(err, "network: not a state of this channel (generator word %d = %g)",
-                           i, mt[i]);
     for (int i = 0; i < c->slots + c->cap; i++)
         if (whole(rest[i], -1, c->cap - 1, &x))
             return wc_fail(err, "network: not a state of this channel (packet link %d = %g)", i,
@@ -336,22 +331,21 @@ int wc_network_set_state(wc_network *c, const double *s, wc_error *err)
     c->k = v[0];
     c->last_index = v[1];
     c->bad = (int)v[2];
-    c->rng.index = (int)v[3];
-    c->sent = s[4];
-    c->received = s[5];
-    c->raw_received = s[6];
-    c->heard = s[7];
-    c->removed = s[8];
-    c->generated_peak = s[9];
-    c->n_sent = v[10];
-    c->n_lost = v[11];
-    c->n_used = v[12];
-    c->n_dropped = v[13];
-    c->n_empty = v[14];
-    c->n_clipped = v[15];
-    c->free_head = (int)v[16];
-    for (int i = 0; i < WC_MT_N; i++) c->rng.mt[i] = (uint32_t)mt[i];
-    memcpy(c->last_value, mt + WC_MT_N, sizeof(double) * (size_t)c->width);
+    c->rng.state = ((uint64_t)v[3] << 32) | (uint64_t)v[4];
+    c->sent = s[5];
+    c->received = s[6];
+    c->raw_received = s[7];
+    c->heard = s[8];
+    c->removed = s[9];
+    c->generated_peak = s[10];
+    c->n_sent = v[11];
+    c->n_lost = v[12];
+    c->n_used = v[13];
+    c->n_dropped = v[14];
+    c->n_empty = v[15];
+    c->n_clipped = v[16];
+    c->free_head = (int)v[17];
+    memcpy(c->last_value, wave, sizeof(double) * (size_t)c->width);
     for (int i = 0; i < c->slots; i++) c->head[i] = (int)rest[i];
     rest += c->slots;
     for (int i = 0; i < c->cap; i++) c->next[i] = (int)rest[i];

@@ -1,13 +1,15 @@
 /* C port of controllers/network.py: NetworkChannel, one direction of an imperfect link (SPEC
- * section 9): per-packet delay constant, jittered (CPython's random.Random, pyrandom.c), a
- * congestion sawtooth (plus jitter) or from a trace, clipped to the bounds; Bernoulli or Gilbert-Elliott loss; the newest packet wins;
- * hold or zero when nothing new arrived; the wave-domain passivity controller. */
+ * section 9): per-packet delay constant, jittered (drawn from the channel's own SplitMix64,
+ * rng.c, started at state = seed, as controllers/rng.py defines it), a congestion sawtooth
+ * (plus jitter) or from a trace, clipped to the bounds; Bernoulli or Gilbert-Elliott loss; the
+ * newest packet wins; hold or zero when nothing new arrived; the wave-domain passivity
+ * controller. */
 #ifndef WC_NETWORK_H
 #define WC_NETWORK_H
 
 #include <stddef.h>
 
-#include "pyrandom.h"
+#include "rng.h"
 #include "wc_block.h"
 
 /* the values of NETWORK_PARAMETERS (ranges checked by the shell) */
@@ -32,7 +34,7 @@ typedef struct {
     long long seed;
     int width;
     /* the state: everything below, and the packets in flight */
-    wc_pyrandom rng;
+    wc_rng rng;
     long long k, last_index;
     int bad;
     double sent, received, raw_received, heard, removed, generated_peak;
@@ -47,8 +49,9 @@ typedef struct {
     double *S, *wave;               /* cap, cap x width: energy sent up to it, its waves */
 } wc_network;
 
-/* NetworkChannel(dt, T_d, w0 (width), params, trace=, hidden=): 0, or -1 with the Python's
- * message. wc_network_free releases it (also after a failure). */
+/* NetworkChannel(dt, T_d, w0 (width), params, trace=, hidden=): 0, or -1 with a message naming
+ * the parameter, its value and what was expected (the Python's refusals, in C's formats).
+ * wc_network_free releases it (also after a failure). */
 int wc_network_init(wc_network *c, double dt, double T_d, int width, const double *w0,
                     const wc_network_params *p, const long long *trace, int n_trace,
                     long long hidden, wc_error *err);
@@ -61,7 +64,8 @@ void wc_network_step(wc_network *c, const double *w, double *out);
 double wc_network_in_transit(const wc_network *c);
 
 /* the state as doubles (a fixed number for a channel, given in bytes): counters and energies,
- * the generator's 624 words, the last wave and the packet pool; integers are exact. set_state
+ * the generator's state as two 32-bit halves, the last wave and the packet pool; integers are
+ * exact. set_state
  * refuses entries that cannot be this channel's (-1 with a message) */
 size_t wc_network_state_size(const wc_network *c);
 void wc_network_get_state(const wc_network *c, double *s);

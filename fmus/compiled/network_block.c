@@ -5,8 +5,8 @@
  * E_generated, n_lost. Parameters: those of NetworkBlock.parameters, with the structure's
  * network_size (the number of signals). State: the channel's (network.c), then y, then u.
  */
-#include <ctype.h>
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,7 +14,6 @@
 #include "block.h"
 #include "network.h"
 #include "parameters.h"
-#include "pyfmt.h"
 
 #define KIND "network"
 
@@ -29,43 +28,41 @@ typedef struct {
     wc_name *names;
 } network_block;
 
-static int is_space(int c) { return isspace(c) || (c >= 0x1c && c <= 0x1f); }
+/* the blanks around a delay: C's isspace (in the "C" locale) less the line end */
+static int is_blank(int c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
-/* float(text) for the texts a trace holds: a decimal number (with '_' between digits), inf,
- * nan; 0 if Python's float would refuse it */
-static int py_float(const char *text, double *out)
+static int is_digit(int c) { return c >= '0' && c <= '9'; }
+
+/* a delay as fmus/network_block.py's _DELAY defines it: [+-] (digits [. [digits]] | . digits)
+ * [(e|E) [+-] digits], the whole text */
+static int is_delay(const char *t)
 {
-    char clean[256];
-    size_t n = 0, len = strlen(text);
-    if (len >= sizeof clean) return 0;
-    for (size_t i = 0; i < len; i++) {
-        if (text[i] == '_') {
-            if (i == 0 || i + 1 == len || !isdigit((unsigned char)text[i - 1])
-                || !isdigit((unsigned char)text[i + 1]))
-                return 0;
-            continue;
-        }
-        if (text[i] == 'x' || text[i] == 'X' || text[i] == '(') return 0;   /* no hex, nan(..) */
-        clean[n++] = text[i];
+    if (*t == '+' || *t == '-') t++;
+    int before = 0, after = 0;
+    while (is_digit(*t)) t++, before++;
+    if (*t == '.')
+        for (t++; is_digit(*t); t++) after++;
+    if (!before && !after) return 0;
+    if (*t == 'e' || *t == 'E') {
+        t++;
+        if (*t == '+' || *t == '-') t++;
+        if (!is_digit(*t)) return 0;
+        while (is_digit(*t)) t++;
     }
-    clean[n] = '\0';
-    char *end;
-    errno = 0;
-    *out = strtod(clean, &end);
-    return n > 0 && *end == '\0';
+    return *t == '\0';
 }
 
-/* read_delay_trace(path, dt): per-packet delays in whole samples of dt */
+/* read_delay_trace(path, dt): per-packet delays in whole samples of dt, the file's format as
+ * fmus/network_block.py defines it (lines end at \n; '#' comments; blanks around; one decimal
+ * number of seconds per line) */
 static int read_delay_trace(const char *path, double dt, long long **trace, int *n_trace,
                             wc_error *err)
 {
-    char where[1200];
-    wc_py_str_repr(path, where, sizeof where);
 #define BAD(...)                                                                                \
     do {                                                                                        \
         char why[800];                                                                          \
         snprintf(why, sizeof why, __VA_ARGS__);                                                 \
-        wc_fail(err, "network parameter 'delay_trace' = %s: %s", where, why);                   \
+        wc_fail(err, "network parameter 'delay_trace' = '%s': %s", path, why);                  \
         goto fail;                                                                              \
     } while (0)
     char *text = NULL;
@@ -92,30 +89,23 @@ static int read_delay_trace(const char *path, double dt, long long **trace, int 
     if (!text) BAD("cannot be read (out of memory)");
     text[size] = '\0';
     int number = 0;
-    for (char *line = text; line && line <= text + size;) {
-        /* str.splitlines: \n, \r\n, \r, \v, \f, \x1c-\x1e end a line */
-        char *stop = line;
-        while (*stop && !strchr("\n\r\v\f\x1c\x1d\x1e", *stop)) stop++;
-        char *after = NULL;
-        if (*stop) after = stop + (stop[0] == '\r' && stop[1] == '\n' ? 2 : 1);
-        if (!*stop && stop == line) break;           /* the end (no empty last line) */
+    for (char *line = text, *end = text + size; line;) {
+        char *stop = memchr(line, '\n', (size_t)(end - line)), *after = stop ? stop + 1 : NULL;
+        if (!stop) stop = end;
+        char *hash = memchr(line, '#', (size_t)(stop - line));      /* a comment from # on */
+        if (hash) stop = hash;
+        /* a NUL byte before it is no blank nor part of a number: the line is no delay */
+        int nul = memchr(line, '\0', (size_t)(stop - line)) != NULL;
         *stop = '\0';
         number++;
-        char *hash = strchr(line, '#');
-        if (hash) *hash = '\0';
-        while (is_space((unsigned char)*line)) line++;
+        while (is_blank((unsigned char)*line)) line++;
         char *e = line + strlen(line);
-        while (e > line && is_space((unsigned char)e[-1])) *--e = '\0';
-        if (*line) {
+        while (e > line && is_blank((unsigned char)e[-1])) *--e = '\0';
+        if (*line || nul) {
             double value, n, ratio;
-            if (!py_float(line, &value)) {
-                char shown[400];
-                wc_py_str_repr(line, shown, sizeof shown);
-                BAD("line %d: %s is not a delay in s", number, shown);
-            }
-            int whole = wc_whole_multiple(value, dt, &n, &ratio, err);
-            if (whole < 0) goto fail;
-            if (!whole || n < 1)
+            if (nul || !is_delay(line)) BAD("line %d: '%s' is not a delay in s", number, line);
+            value = strtod(line, NULL);
+            if (!wc_whole_multiple(value, dt, &n, &ratio) || n < 1)
                 BAD("line %d: %g s is not a whole number >= 1 of sample periods dt = %g s (%.6g)",
                     number, value, dt, ratio);
             if (count == cap) {
@@ -124,7 +114,7 @@ static int read_delay_trace(const char *path, double dt, long long **trace, int 
                 if (!grown) BAD("cannot be read (out of memory)");
                 out = grown;
             }
-            out[count++] = (long long)n;
+            out[count++] = n < 9e18 ? (long long)n : LLONG_MAX;   /* clipped to delay_max later */
         }
         line = after;
     }
@@ -303,5 +293,8 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
     return rc;
 }
 
-const wc_block_type wc_network_type = {"network", "sampled", create, destroy, reset, initialize,
-                                       step, state_size, get_state, set_state};
+const wc_block_type wc_network_type = {
+    .kind = "network", .timing = "sampled", .create = create, .destroy = destroy,
+    .reset = reset, .initialize = initialize, .step = step, .state_size = state_size,
+    .get_state = get_state, .set_state = set_state,
+};

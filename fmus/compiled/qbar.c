@@ -2,9 +2,17 @@
 #include "qbar.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
-#include "pyfmt.h"
+/* "[x1, x2, ...]" with every x as %.17g (it reads back as the same double) */
+static void list(const double *x, int n, char *buf, size_t size)
+{
+    size_t k = (size_t)snprintf(buf, size, "[");
+    for (int i = 0; i < n && k < size; i++)
+        k += (size_t)snprintf(buf + k, size - k, "%s%.17g", i ? ", " : "", x[i]);
+    if (k < size) snprintf(buf + k, size - k, "]");
+}
 
 int wc_qbar_init(wc_qbar *qb, const wc_arm *model, const int *c1, int n1, const int *c2,
                  int n2, double Kc, double tol, int max_iter, wc_error *err)
@@ -57,8 +65,8 @@ int wc_qbar_solve_with_gravity(wc_qbar *qb, const double *q1, const double *qv,
         memcpy(x, xn, sizeof(double) * (size_t)n2);
     }
     char l1[400], lv[400];
-    wc_py_list(q1, qb->n1, l1, sizeof l1);
-    wc_py_list(qv, n2, lv, sizeof lv);
+    list(q1, qb->n1, l1, sizeof l1);
+    list(qv, n2, lv, sizeof lv);
     return wc_fail(err, "q2bar iteration did not converge in %d iterations (last update %.3g rad "
                    "> tol %g rad) at q1 = %s, q_v = %s", qb->max_iter, delta, tol, l1, lv);
 }

@@ -1,7 +1,8 @@
 /* C port of ReferenceBlock (fmus/blocks.py): law (3) on one computer.
  *
  * Inputs q[i], qd[i] of every joint, outputs tau[i]; the output before the first sample is
- * g(q0) (equilibrium). The state is ReferenceController.get_state (tau) as doubles.
+ * g(q0) (equilibrium). The state is ReferenceController.get_state (tau) as doubles. The
+ * variables' and the state's slots are ReferenceBlock.LAYOUT's (wc_layout.h).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -9,6 +10,7 @@
 #include "block.h"
 #include "reference.h"
 #include "task.h"
+#include "wc_layout.h"
 
 #define KIND "reference"
 
@@ -17,6 +19,7 @@ typedef struct {
     wc_sampled sampled;
     wc_robot robot;
     wc_arm model;
+    wc_shape shape;
     double Kd[3], Dd[3], r_d[3], tau0[WC_MAX_LINKS];
     wc_reference core;
     wc_name names[2 * WC_MAX_LINKS];
@@ -26,7 +29,7 @@ typedef struct {
 
 static void outputs(reference_block *k)
 {
-    memcpy(k->y, k->core.tau, sizeof(double) * (size_t)k->model.n);
+    memcpy(k->y + WC_REFERENCE_OUT_TAU(&k->shape), k->core.tau, sizeof(double) * (size_t)k->model.n);
 }
 
 /* ReferenceBlock.reset */
@@ -59,15 +62,18 @@ static wc_block *create(const wc_params *p, wc_error *err)
     wc_target_pose(pose0, r_step, k->r_d);
     wc_arm_gravity(&k->model, r->q0, k->tau0);
     for (int i = 0; i < n; i++) all[i] = i;
-    wc_joint_names("q", all, n, k->names);
-    wc_joint_names("qd", all, n, k->names + n);
+    k->shape = (wc_shape){.n = n};
+    const wc_shape *s = &k->shape;
+    wc_joint_names("q", all, n, k->names + WC_REFERENCE_IN_Q(s));
+    wc_joint_names("qd", all, n, k->names + WC_REFERENCE_IN_QD(s));
     for (int i = 0; i < n; i++) {
-        k->u_start[i] = r->q0[i];
-        k->u_start[n + i] = 0.0;
+        k->u_start[WC_REFERENCE_IN_Q(s) + i] = r->q0[i];
+        k->u_start[WC_REFERENCE_IN_QD(s) + i] = 0.0;
     }
     k->base.type = &wc_reference_type;
-    k->base.n_in = 2 * n;
-    k->base.n_out = n;
+    k->base.n_in = WC_REFERENCE_N_IN(s);
+    k->base.n_out = WC_REFERENCE_N_OUT(s);
+    k->base.n_groups = wc_reference_state_sizes(s, k->base.group_size);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -82,31 +88,24 @@ static int step(wc_block *b, double h, wc_error *err)
     reference_block *k = (reference_block *)b;
     long long n;
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
-    for (long long i = 0; i < n; i++) wc_reference_step(&k->core, k->u, k->u + k->model.n);
+    const wc_shape *s = &k->shape;
+    for (long long i = 0; i < n; i++)
+        wc_reference_step(&k->core, k->u + WC_REFERENCE_IN_Q(s), k->u + WC_REFERENCE_IN_QD(s));
     outputs(k);
     return 0;
 }
 
-static size_t state_size(const wc_block *b)
+/* where the declared state (one group: tau) lives: the shell copies it */
+static double *state_slot(wc_block *b, int g)
 {
-    return sizeof(double) * (size_t)((const reference_block *)b)->model.n;
+    (void)g;                            /* WC_REFERENCE_S_TAU */
+    return ((reference_block *)b)->core.tau;
 }
 
-static void get_state(const wc_block *b, void *buf)
-{
-    const reference_block *k = (const reference_block *)b;
-    memcpy(buf, k->core.tau, state_size(b));
-}
+static void restored(wc_block *b) { outputs((reference_block *)b); }
 
-static int set_state(wc_block *b, const void *buf, wc_error *err)
-{
-    (void)err;
-    reference_block *k = (reference_block *)b;
-    memcpy(k->core.tau, buf, state_size(b));
-    outputs(k);
-    return 0;
-}
-
-const wc_block_type wc_reference_type = {"reference", "sampled", create, wc_destroy_free,
-                                         reset, wc_initialize_nothing, step, state_size,
-                                         get_state, set_state};
+const wc_block_type wc_reference_type = {
+    .kind = "reference", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
+    .restored = restored,
+};

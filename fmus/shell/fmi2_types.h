@@ -1,6 +1,6 @@
 /* The FMI 2.0 types and callback structure (fmi2TypesPlatform.h, fmi2FunctionTypes.h), written
- * out so that building an FMU needs no header download. Shared by wavecosim's FMU shell
- * (fmi2shell.c) and the fault-injection test FMU (tests/faults/faulty_fmu.c). */
+ * out so that building an FMU needs no header download. Shared by wavecosim's FMI shell
+ * (fmi2model.c and its parts) and the fault-injection test FMU (tests/faults/faulty_fmu.c). */
 #ifndef WAVECOSIM_FMI2_TYPES_H
 #define WAVECOSIM_FMI2_TYPES_H
 

@@ -15,30 +15,41 @@ typedef struct {
 static char *state_json(Instance *m, size_t *size, wc_error *err)
 {
     const wc_block *b = m->block;
-    size_t bytes = b->type->state_size(b);
-    if (bytes % sizeof(double)) {
+    size_t bytes = wc_block_state_size(b);
+    int json = b->type->state_is_json;
+    if (!json && bytes % sizeof(double)) {
         wc_fail(err, "the %s block's state is %zu bytes, not a whole number of doubles",
                 MODEL.kind, bytes);
         return NULL;
     }
+    if (json && bytes == 0) {
+        wc_fail(err, "the %s block gave no state", MODEL.kind);
+        return NULL;
+    }
     wc_state s = {0};
     s.n_block = bytes / sizeof(double);
-    s.block = malloc(bytes + sizeof(double));
-    if (!s.block) {
+    void *buf = malloc(bytes + sizeof(double));
+    if (!buf) {
         wc_fail(err, "out of memory");
         return NULL;
     }
-    b->type->get_state(b, s.block);
+    wc_block_get_state(b, buf);
+    if (json) {
+        ((char *)buf)[bytes] = '\0';
+        s.block_json = buf;
+    } else {
+        s.block = buf;
+    }
     s.inputs = &m->v.reals[MODEL.in0];
     s.n_inputs = MODEL.n_in;
     s.params = m->v;
     s.n_params = MODEL.n_params;
     s.t = m->t;
     s.running = m->running;
-    char *json = wc_state_to_json(&s, MODEL.variables, size);
-    free(s.block);
-    if (!json) wc_fail(err, "out of memory");
-    return json;
+    char *text = wc_state_to_json(&s, MODEL.variables, size);
+    free(buf);
+    if (!text) wc_fail(err, "out of memory");
+    return text;
 }
 
 /* BlockShell.set_state: parameters and inputs, the block again if they were other parameters,
@@ -56,13 +67,19 @@ static int restore(Instance *m, const State *st, wc_error *err)
         memcpy(&m->v.reals[MODEL.in0], s.inputs, MODEL.n_in * sizeof(double));
         if (!rc && !wc_params_equal(&m->v, &m->built)) rc = wc_rebuild(m, err);
     }
-    if (!rc) {
-        size_t bytes = m->block->type->state_size(m->block);
+    if (!rc && m->block->type->state_is_json) {
+        rc = m->block->type->set_state(m->block, s.block_json, err);
+    } else if (!rc && !s.block_is_doubles) {
+        rc = wc_fail(err, "not a state of a wavecosim FMU (its block entry is not a list of "
+                     "numbers)");
+    } else if (!rc) {
+        wc_block *b = m->block;
+        size_t bytes = wc_block_state_size(b);
         if (bytes != s.n_block * sizeof(double))
             rc = wc_fail(err, "the state's block has %zu values, this %s block %zu", s.n_block,
                          MODEL.kind, bytes / sizeof(double));
         else
-            rc = m->block->type->set_state(m->block, s.block, err);
+            rc = wc_block_set_state(b, s.block, err);
     }
     if (!rc) {
         m->t = s.t;

@@ -1,5 +1,5 @@
-/* The instance of a compiled FMU: logging, variable values, building the block, and the checks
- * of calls and value references (after fmus/native/fmi2shell.c, without Python). */
+/* The instance of a wavecosim FMU: logging, variable values, building the block, and the checks
+ * of calls and value references. */
 #include "fmi2instance.h"
 
 #include <stdarg.h>
@@ -12,7 +12,7 @@ const char *const wc_mode_names[] = {"instantiated", "initialization mode", "ste
 const char *const wc_log_categories[N_CATEGORIES] = {"logStatusWarning", "logStatusDiscard",
                                                      "logStatusError", "logStatusFatal", "logAll"};
 
-/* ---- logging (as fmi2shell.c) ------------------------------------------------------------ */
+/* ---- logging -------------------------------------------------------------------------- */
 
 int wc_category_index(const char *category)
 {
@@ -149,6 +149,16 @@ static wc_params *parameters_of(const wc_values *v)
     return p;
 }
 
+/* what an embedded Python ignored of the environment, as a warning of the instance (Python is
+ * loaded when the instance's first block is made, in fmi2Instantiate) */
+static void warn(void *env, const char *text)
+{
+    const Instance *m = (const Instance *)env;
+    if (m->cb.logger)
+        m->cb.logger(m->cb.componentEnvironment, m->name, fmi2Warning, "logStatusWarning",
+                     "fmi2Instantiate: %s", text);   /* Python is loaded by the first block */
+}
+
 /* A block for the parameters set so far, checked as resolve() checks them (fmus/block.py);
  * with `start`, its inputs set and initialized (BlockShell._build). NULL with the message. */
 static wc_block *make_block(const Instance *m, int start, wc_error *err)
@@ -160,7 +170,10 @@ static wc_block *make_block(const Instance *m, int start, wc_error *err)
         wc_fail(err, "out of memory");
         return NULL;
     }
-    wc_block *b = MODEL.block_type->create(p, err);
+    const wc_block_type *type = MODEL.block_type;
+    wc_host host = {m->name, m->resources, MODEL.kind, MODEL.python_module, warn, (void *)m};
+    wc_block *b = type->create_hosted ? type->create_hosted(p, &host, err)
+                                      : type->create(p, err);
     wc_params_free(p);
     if (!b) return NULL;
     if ((size_t)b->n_in != MODEL.n_in || (size_t)b->n_out != MODEL.n_out) {
@@ -220,10 +233,37 @@ void wc_free_instance(Instance *m)
     wc_values_free(&m->v, MODEL.n_variables);
     wc_values_free(&m->built, MODEL.n_variables);
     free(m->name);
+    free(m->resources);
     free(m);
 }
 
-/* ---- checks of calls and value references (as fmi2shell.c) ----------------------------- */
+/* "file:///a/b%20c/" -> "/a/b c" (also file:/a and file://localhost/a); NULL if not a file URI */
+char *wc_uri_to_path(const char *uri)
+{
+    const char *p = uri;
+    if (!p) return NULL;
+    if (strncmp(p, "file://localhost/", 17) == 0) p += 16;
+    else if (strncmp(p, "file:///", 8) == 0) p += 7;
+    else if (strncmp(p, "file:/", 6) == 0) p += 5;
+    else return NULL;
+    char *out = malloc(strlen(p) + 1);
+    if (!out) return NULL;
+    size_t n = 0;
+    for (; *p; p++) {
+        int hi, lo;
+        if (*p == '%' && sscanf(p + 1, "%1x%1x", &hi, &lo) == 2) {
+            out[n++] = (char)(hi * 16 + lo);
+            p += 2;
+        } else {
+            out[n++] = *p;
+        }
+    }
+    while (n > 1 && out[n - 1] == '/') n--;
+    out[n] = '\0';
+    return out;
+}
+
+/* ---- checks of calls and value references ------------------------------------------------ */
 
 int wc_refused(Instance *m, const char *what, unsigned allowed)
 {

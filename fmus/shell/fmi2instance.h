@@ -17,6 +17,7 @@ extern const char *const wc_log_categories[N_CATEGORIES];
 typedef struct {
     fmi2CallbackFunctions cb;   /* a copy: the caller's struct need not outlive the instance */
     char *name;
+    char *resources;            /* the resources folder as a path (NULL: none given) */
     int logging_on, all_categories;
     int category_on[N_CATEGORIES];
     Mode mode;
@@ -30,7 +31,7 @@ typedef struct {
 int wc_category_index(const char *category);
 /* Errors always reach the logger; other messages with logging on and their category enabled. */
 void wc_log(const Instance *m, fmi2Status status, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+    WC_PRINTF(3, 4);
 /* log "what: <err>", enter the error state (unless instantiated); fmi2Error */
 fmi2Status wc_failed(Instance *m, const char *what, const wc_error *err);
 
@@ -48,6 +49,8 @@ int wc_rebuild(Instance *m, wc_error *err);
 /* as after fmi2Instantiate: start values, the default block, time 0 */
 int wc_start_over(Instance *m, wc_error *err);
 void wc_free_instance(Instance *m);
+/* "file:///a/b%20c/" -> "/a/b c" (malloc'd); NULL if not a file: URI */
+char *wc_uri_to_path(const char *uri);
 
 /* a call refused in the current mode (allowed: a bit per Mode), logged */
 int wc_refused(Instance *m, const char *what, unsigned allowed);

@@ -1,11 +1,10 @@
-/* The FMI 2.0 co-simulation functions of wavecosim's compiled FMUs (issue 18): no Python at run
- * time.
+/* The FMI 2.0 co-simulation functions of every wavecosim FMU: the one FMI shell of both flavours.
  *
- * The model is one compiled block (wc_block.h: e.g. delay_block.c over the C ports of plant/
- * and controllers/); the variables and the parameter declarations are the tables fmus/compiled.py
- * generates for the FMU from its modelDescription.xml and from the Parameter objects
- * (wc_fmu_tables.c, the struct wc_fmu_model). The behaviour is that of the Python flavour
- * (fmus/shell.py behind fmus/native/fmi2shell.c), call for call:
+ * The model is one block (wc_block.h): a compiled block (e.g. delay_block.c over the C ports of
+ * plant/ and controllers/, no Python at run time) or the Python block (python_block.c, which
+ * calls the Python core in the FMU's resources). The variables and the parameter declarations
+ * are the tables fmus/cbuild.py generates for the FMU from its modelDescription.xml and from
+ * the Parameter objects (wc_fmu_tables.c, the struct wc_fmu_model). The shell owns:
  *
  *   - every parameter is checked, and the block built, when initialization mode is left; a bad
  *     one is logged naming the parameter, its value and the valid range, and
@@ -19,9 +18,10 @@
  *   - fmi2GetFMUstate/fmi2SetFMUstate and serialization cover the block's whole state, as JSON
  *     (fmi2state.c); fmi2Fatal is never returned.
  *
- * Build (fmus/compiled.py does it): gcc -shared -fPIC -O2 -ffp-contract=off -fvisibility=hidden
+ * Build (fmus/cbuild.py does it): gcc -shared -fPIC -O2 -ffp-contract=off -fvisibility=hidden
  *   -Wl,--no-undefined -o <modelIdentifier>.so fmi2model.c fmi2instance.c fmi2state.c
  *   fmi2fmustate.c wc_check.c wc_params.c wc_fmu_tables.c <the block's sources> -lm
+ *   (the Python block: python_block.c embed.c, against Python's headers, -ldl -lpthread)
  */
 #include <math.h>
 #include <stdio.h>
@@ -62,7 +62,6 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
                                           const fmi2CallbackFunctions *functions,
                                           fmi2Boolean visible, fmi2Boolean loggingOn)
 {
-    (void)resourceLocation;   /* a compiled FMU needs nothing from its resources */
     (void)visible;
     if (!functions) return NULL;
     const char *name = instanceName ? instanceName : "";
@@ -86,6 +85,7 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     if (!m) return NULL;
     memcpy((void *)&m->cb, functions, sizeof(fmi2CallbackFunctions));
     m->name = strdup(name);
+    m->resources = wc_uri_to_path(resourceLocation);   /* the Python flavour's core is there */
     m->logging_on = loggingOn ? 1 : 0;
     m->all_categories = 1;
     m->mode = INSTANTIATED;

@@ -1,4 +1,4 @@
-/* The FMU state of a compiled FMU as JSON, in the layout of fmus/shell.py BlockShell.get_state:
+/* The FMU state of a compiled FMU as JSON, in the layout of fmus/python_fmu.py BlockShell.get_state:
  *
  *   {"block": [...], "inputs": [...], "parameters": [...], "t": "0x1p-4", "running": true}
  *
@@ -91,7 +91,8 @@ char *wc_state_to_json(const wc_state *s, const wc_variable *vars, size_t *size)
     buffer b = {0};
     char hex[40];
     puts_(&b, "{\"block\": ");
-    put_doubles(&b, s->block, s->n_block);
+    if (s->block_json) puts_(&b, s->block_json);   /* a block whose state is one JSON value */
+    else put_doubles(&b, s->block, s->n_block);
     puts_(&b, ", \"inputs\": ");
     put_doubles(&b, s->inputs, s->n_inputs);
     puts_(&b, ", \"parameters\": [");
@@ -303,6 +304,35 @@ static int read_parameters(reader *r, const wc_variable *vars, size_t n_params, 
     }
 }
 
+/* past one JSON value (any type), 0; -1 if the text ends inside it */
+static int skip_value(reader *r)
+{
+    skip(r);
+    int depth = 0, in_string = 0;
+    while (r->p < r->end) {
+        char c = *r->p++;
+        if (in_string) {
+            if (c == '\\' && r->p < r->end) r->p++;
+            else if (c == '"') in_string = 0;
+            if (!in_string && depth == 0) return 0;
+            continue;
+        }
+        if (c == '"') in_string = 1;
+        else if (c == '[' || c == '{') depth++;
+        else if (c == ']' || c == '}') {
+            if (depth == 0) {       /* the end of what holds a plain value */
+                r->p--;
+                return 0;
+            }
+            if (--depth == 0) return 0;
+        } else if (depth == 0 && (c == ',' || c == ' ' || c == '\n' || c == '\t' || c == '\r')) {
+            r->p--;
+            return 0;
+        }
+    }
+    return depth == 0 && !in_string ? 0 : -1;
+}
+
 int wc_state_from_json(const char *text, size_t size, const wc_variable *vars, size_t n_params,
                        wc_state *s, wc_error *err)
 {
@@ -321,7 +351,21 @@ int wc_state_from_json(const char *text, size_t size, const wc_variable *vars, s
         if (read_string(&r, key, sizeof key) || expect(&r, ':')) return -1;
         int rc;
         if (strcmp(key, "block") == 0) {
-            rc = read_doubles(&r, &s->block, &s->n_block);
+            /* the value's text as it is (for a block whose state is JSON), and as doubles when
+             * it is an array of numbers (the compiled blocks) */
+            skip(&r);
+            const char *from = r.p;
+            if (skip_value(&r)) return wc_fail(err, "not a state of a wavecosim FMU (its block "
+                                               "entry is cut short)");
+            s->block_json = malloc((size_t)(r.p - from) + 1);
+            if (!s->block_json) return wc_fail(err, "out of memory reading a state");
+            memcpy(s->block_json, from, (size_t)(r.p - from));
+            s->block_json[r.p - from] = '\0';
+            reader numbers = {from, r.p, text, err};
+            wc_error ignored;
+            numbers.err = &ignored;
+            s->block_is_doubles = read_doubles(&numbers, &s->block, &s->n_block) == 0;
+            rc = 0;
             seen |= 1;
         } else if (strcmp(key, "inputs") == 0) {
             rc = read_doubles(&r, &s->inputs, &s->n_inputs);
@@ -362,6 +406,7 @@ int wc_state_from_json(const char *text, size_t size, const wc_variable *vars, s
 void wc_state_clear(wc_state *s)
 {
     free(s->block);
+    free(s->block_json);
     free(s->inputs);
     if (s->params.strings)
         for (size_t k = 0; k < s->n_params; k++) free(s->params.strings[k]);

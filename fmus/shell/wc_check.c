@@ -1,5 +1,5 @@
 /* The parameter checks of fmus/block.py resolve() and parameters.py Parameter.validate, over
- * the declarations fmus/compiled.py generates from the Parameter objects: the same order, the
+ * the declarations fmus/cbuild.py generates from the Parameter objects: the same order, the
  * same ranges and the same messages ("block parameter 'b' (wave impedance) = -1 Nms/rad: out
  * of range, expected 0 < b <= 1e+06"). */
 #include "parameters.h"

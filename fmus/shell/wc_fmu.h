@@ -1,9 +1,9 @@
-/* The tables fmus/compiled.py generates for one compiled FMU (wc_fmu_tables.h), and the
+/* The tables fmus/cbuild.py generates for one compiled FMU (wc_fmu_tables.h), and the
  * shell's helpers over them. Not part of the block API (wc_block.h): only the FMI shell
  * (fmi2model.c, fmi2state.c, wc_check.c) reads these.
  *
  * The variables are those of the FMU's modelDescription.xml, by value reference (0, 1, ...):
- * parameters first, then the inputs, then the outputs, as fmus/shell.py registers them. The
+ * parameters first, then the inputs, then the outputs, as fmus/python_fmu.py registers them. The
  * declared parameters are those of fmus/blocks.py BLOCK_PARAMETERS the block takes, in that
  * order, with their ranges taken from the Parameter objects (never copied by hand).
  */
@@ -32,7 +32,7 @@ typedef struct {
     int n_choices;
 } wc_declared;
 
-/* One FMU: what fmus/compiled.py generates (wc_fmu_tables.c defines wc_fmu_model). */
+/* One FMU: what fmus/cbuild.py generates (wc_fmu_tables.c defines wc_fmu_model). */
 typedef struct {
     const char *guid, *model_identifier, *kind;
     const wc_block_type *block_type;
@@ -43,6 +43,7 @@ typedef struct {
     double cross_defaults[4];   /* T_d, dt, wall_normal[1..2]: for a block without them */
     int n_links, n_c2, delay_size, network_size;
     const int *c2_joints;
+    const char *python_module;  /* the Python flavour: the module of the core's CoreBlock */
 } wc_model;
 
 extern const wc_model wc_fmu_model;
@@ -63,10 +64,13 @@ int wc_check_parameters(const wc_model *model, const wc_values *v, wc_error *err
 void wc_closest_hint(const char *word, const char *const *choices, int n_choices, char *out,
                      size_t size);
 
-/* The FMU state as JSON (the layout of fmus/shell.py BlockShell.get_state): 0 or -1 + err */
+/* The FMU state as JSON (the layout of fmus/python_fmu.py BlockShell.get_state): 0 or -1 + err */
 typedef struct {
     double *block;              /* n_block doubles (the block's state bytes) */
     size_t n_block;
+    char *block_json;           /* writing: a block's JSON state (NULL: the doubles); reading:
+                                 * the block entry's text, always */
+    int block_is_doubles;       /* reading: the block entry was an array of numbers */
     double *inputs;
     size_t n_inputs;
     wc_values params;           /* parameter values, by value reference (first n_params) */

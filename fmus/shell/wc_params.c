@@ -146,3 +146,17 @@ int wc_fail(wc_error *err, const char *fmt, ...)
     }
     return -1;
 }
+
+size_t wc_params_count(const wc_params *p) { return p->n; }
+
+const char *wc_params_entry(const wc_params *p, size_t i, char *type, double *real, int *integer,
+                            const char **string)
+{
+    if (i >= p->n) return NULL;
+    const wc_entry *e = &p->entries[i];
+    *type = e->type == WC_REAL ? 'R' : e->type == WC_INT ? 'I' : 'S';
+    *real = e->real;
+    *integer = e->integer;
+    *string = e->string;
+    return e->name;
+}

@@ -1,11 +1,11 @@
-/* Test helper of tests/native/test_native_core.py: the native blocks behind a few plain
+/* Test helper of tests/compiled/test_native_core.py: the native blocks behind a few plain
  * functions that ctypes can call (a block by kind from lists of parameter names and values,
  * its inputs, outputs, steps and state). Not part of any FMU. */
 #include <stdio.h>
 #include <string.h>
 
 #include "arm.h"
-#include "pyrandom.h"
+#include "rng.h"
 #include "wc_block.h"
 
 enum { H_REAL, H_INT, H_STRING };
@@ -89,16 +89,18 @@ int h_run(wc_block *b, double h, int n_steps, double *outputs, int *done, char *
     return 0;
 }
 
-size_t h_state_size(const wc_block *b) { return b->type->state_size(b); }
-void h_get_state(const wc_block *b, void *buf) { b->type->get_state(b, buf); }
+/* the state as the shell copies it (fmus/shell/block_state.c: the declared groups, or the
+ * block's own callbacks) */
+size_t h_state_size(const wc_block *b) { return wc_block_state_size(b); }
+void h_get_state(const wc_block *b, void *buf) { wc_block_get_state(b, buf); }
 
 int h_set_state(wc_block *b, const void *buf, char *err, int err_size)
 {
     wc_error e = {{0}};
-    int rc = b->type->set_state(b, buf, &e);
+    int rc = wc_block_set_state(b, buf, &e);
     if (rc) copy_error(&e, err, err_size);
     return rc;
 }
 
 size_t h_arm_size(void) { return sizeof(wc_arm); }
-size_t h_pyrandom_size(void) { return sizeof(wc_pyrandom); }
+size_t h_rng_size(void) { return sizeof(wc_rng); }

@@ -1,6 +1,6 @@
 /* A C co-simulation host with no Python anywhere in the process, for the compiled FMUs.
  *
- * It is cosim/app/c_cosim.c (wavecosim's master semantics in plain C: instantiate, initialize,
+ * It is cosim/app/bench/c_cosim.c (wavecosim's master semantics in plain C: instantiate, initialize,
  * step FMU by FMU with the delayed links of the spec, print the chosen outputs after every
  * step), whose main() runs first; then, with every FMU library still loaded (c_cosim frees the
  * instances but never unloads a library), this program reads /proc/self/maps and says how many
@@ -11,7 +11,7 @@
  * Exit: c_cosim's code, or 3 if a libpython is mapped, 4 if no FMU library is.
  *
  * Build: gcc -O2 -Wall -Wextra -Werror -I fmus/native -I tests/fmus -o no_python_host
- *   tests/native/no_python_host.c -ldl
+ *   tests/compiled/no_python_host.c -ldl
  */
 #define main c_cosim_main
 #include "c_cosim.c"

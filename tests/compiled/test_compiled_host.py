@@ -1,4 +1,4 @@
-"""The compiled FMUs in a process with no Python: no_python_host.c (cosim/app/c_cosim.c's
+"""The compiled FMUs in a process with no Python: no_python_host.c (cosim/app/bench/c_cosim.c's
 master in plain C, which then checks /proc/self/maps for libpython) runs whole scenarios through
 them, and every printed value after every step equals wavecosim's own run of the same system."""
 
@@ -11,8 +11,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from wavecosim.cosim.app.bench_floor import write_spec
-from wavecosim.cosim.app.scenarios import build
+from wavecosim.cosim.app.bench.bench_floor import write_spec
+from wavecosim.cosim.app.system.scenarios import build
 from wavecosim.cosim.latency import plan_links
 
 HERE = Path(__file__).resolve().parent
@@ -23,10 +23,10 @@ ROOT = HERE.parents[1]
 def host(tmp_path_factory) -> Path:
     gcc = shutil.which("gcc")
     if not gcc:   # a failure, not a skip: without it nothing proves the no-Python case
-        raise AssertionError("gcc not found on PATH: it compiles tests/native/no_python_host.c")
+        raise AssertionError("gcc not found on PATH: it compiles tests/compiled/no_python_host.c")
     exe = tmp_path_factory.mktemp("host") / "no_python_host"
-    done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'fmus' / 'native'}",
-                           f"-I{ROOT / 'cosim' / 'app'}", "-o", str(exe),
+    done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'fmus' / 'shell'}",
+                           f"-I{ROOT / 'cosim' / 'app' / 'bench'}", "-o", str(exe),
                            str(HERE / "no_python_host.c"), "-ldl"], capture_output=True, text=True)
     assert done.returncode == 0, f"compiling no_python_host.c failed:\n{done.stderr}"
     assert exe.read_bytes()[:4] == b"\x7fELF"

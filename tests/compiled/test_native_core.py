@@ -1,13 +1,17 @@
-"""The C core of the native controller and network blocks (fmus/native/model: arm, controllers,
-CPython's random.Random, the network channel, the c1, c2, reference and network blocks) against
-the Python core, step by step.
+"""The C core of the native controller and network blocks (fmus/compiled: arm, controllers,
+the network's generator SplitMix64, the network channel, the c1, c2, reference and network
+blocks) against the Python core, step by step.
 
-The C files and tests/native/harness.c are compiled once per session into a test library driven
+The C files and tests/compiled/harness.c are compiled once per session into a test library driven
 through ctypes. Every C block runs beside its Python block (`fmus.blocks.BLOCKS`) in a closed
 loop with the Python plant, fed the same inputs (with seeded noise in some runs); every output of
 every step must agree to TOL = 1e-12, and the session ends with a table of the largest
 differences found (0 means bit for bit, which the C aims at: the Python's operations in the
-Python's order, built with -ffp-contract=off). Errors must carry the Python's message.
+Python's order, built with -ffp-contract=off). The generator is checked against its definition's
+table (tests/core/test_rng.py) and against the Python's. Errors must refuse what the Python
+refuses, in the same words naming the same thing, and with the same values: the C formats its
+numbers with C's printf (%g where the Python prints :g, %.17g where it prints a repr), so the
+values are compared as the floats they read back as (`assert_same_refusal`), not as text.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 import ctypes
 import math
 import random
+import re
 import shutil
 import struct
 import subprocess
@@ -37,11 +42,12 @@ TOL = 1e-12
 NETWORK_SIZE = 2
 
 HERE = Path(__file__).resolve().parent
-MODEL = HERE.parents[1] / "fmus" / "native" / "model"
+MODEL = HERE.parents[1] / "fmus" / "compiled"
 #: The C files of the controllers' blocks (part B of issue 18) and the parameter table.
-SOURCES = ("arm.c", "block.c", "parameters.c", "pyfmt.c", "task.c", "wave.c", "qbar.c", "start.c",
+SOURCES = ("arm.c", "block.c", "parameters.c", "task.c", "wave.c", "qbar.c", "start.c",
            "compliance.c", "joint.c", "reference.c", "c1_block.c", "c2_block.c",
-           "reference_block.c", "pyrandom.c", "network.c", "network_block.c", "wc_params.c")
+           "reference_block.c", "rng.c", "network.c", "network_block.c", "../shell/wc_params.c",
+           "../shell/block_state.c")
 #: As the FMUs are built: the Python's arithmetic, no contraction into fused multiply-adds.
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror", "-fPIC",
           "-shared")
@@ -56,7 +62,7 @@ def build(out_dir: Path) -> ctypes.CDLL:
     if not gcc:   # a failure, not a skip: nothing else proves the C core
         raise AssertionError("gcc not found on PATH: it compiles the native core under test")
     lib = out_dir / "libwcnative.so"
-    cmd = [gcc, *CFLAGS, f"-I{MODEL}", "-o", str(lib), *(str(MODEL / s) for s in SOURCES),
+    cmd = [gcc, *CFLAGS, f"-I{MODEL}", f"-I{MODEL.parent / 'shell'}", "-o", str(lib), *(str(MODEL / s) for s in SOURCES),
            str(HERE / "harness.c"), "-lm"]
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, f"compiling the native core failed:\n{done.stderr}"
@@ -81,13 +87,11 @@ def _signatures(lib: ctypes.CDLL) -> ctypes.CDLL:
         "wc_to_waves": (None, [D, I, DP, DP, DP, DP]),
         "wc_from_waves": (None, [D, I, DP, DP, DP, DP]),
         "wc_solve_small": (None, [I, DP, DP, DP]),
-        "h_pyrandom_size": (ctypes.c_size_t, []),
-        "wc_pyrandom_seed": (None, [P, ctypes.c_uint64]),
-        "wc_pyrandom_uint32": (ctypes.c_uint32, [P]),
-        "wc_pyrandom_random": (D, [P]),
-        "wc_pyrandom_getrandbits": (ctypes.c_uint64, [P, I]),
-        "wc_pyrandom_randint": (ctypes.c_int64, [P, ctypes.c_int64, ctypes.c_int64]),
-        "wc_py_repr": (None, [D, ctypes.c_char_p, ctypes.c_size_t]),
+        "h_rng_size": (ctypes.c_size_t, []),
+        "wc_rng_seed": (None, [P, ctypes.c_uint64]),
+        "wc_rng_next": (ctypes.c_uint64, [P]),
+        "wc_rng_random": (D, [P]),
+        "wc_rng_randint": (ctypes.c_int64, [P, ctypes.c_int64, ctypes.c_int64]),
         "wc_delay_samples": (I, [D, D, ctypes.POINTER(ctypes.c_longlong), P]),
         "wc_samples_per_step": (I, [D, D, ctypes.c_char_p, ctypes.POINTER(ctypes.c_longlong),
                                     P]),
@@ -236,6 +240,49 @@ def record(name: str, d: float, count: int) -> None:
     assert d <= TOL, f"{name}: the C differs from the Python by {d:.3g} > {TOL:g}"
 
 
+# ---- refusals: the same words, the same values ------------------------------------------------
+
+#: A number in a message, as C's printf (%d, %g, %.6g, %.17g) or Python (repr, :g) prints it;
+#: not the digits of a name ("q1", "dg2"; an index such as u[2] counts as a number, alike in both).
+NUMBER = re.compile(r"(?<![\w.])[-+]?(?:nan|inf|(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?)(?![\w.])",
+                    re.IGNORECASE)
+
+
+def words_and_values(message: str) -> tuple[str, list[float]]:
+    """What a refusal says with its numbers replaced by ``#``, and those numbers as floats."""
+    return NUMBER.sub("#", message), [float(x) for x in NUMBER.findall(message)]
+
+
+def same_value(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def assert_same_refusal(python: str, native: str) -> None:
+    """The C refuses what the Python refuses: the same words (the component, the parameter or
+    input named, the kind of refusal, the expected range) and the same values, each read back
+    from both messages as a float and equal. Where the Python prints a value's repr (an input,
+    q1 and q_v) the C prints %.17g: both read back as the value itself; where the Python prints
+    :g or .6g the C prints %g or %.6g, the same rounding of it. The text may differ (0.1 against
+    0.10000000000000001)."""
+    (pw, pv), (nw, nv) = words_and_values(python), words_and_values(native)
+    assert nw == pw, f"the C says\n  {native}\nthe Python\n  {python}"
+    assert len(nv) == len(pv) and all(map(same_value, pv, nv)), (
+        f"the values differ: C {nv}, Python {pv}\n  {native}\n  {python}")
+
+
+def test_refusals_compare_words_and_values():
+    """The comparison itself: equal values in other formats pass, another value, another name
+    or other words fail."""
+    assert_same_refusal("c1: q1 = [0.1, 2.0], u[2] = nan (1e-05)",
+                        "c1: q1 = [0.10000000000000001, 2], u[2] = nan (1.0000000000000001e-05)")
+    for native in ("c1: q1 = [0.1, 2.5], u[2] = nan (1e-05)", "c1: q1 = [0.1, 2.0], u[3] = nan "
+                   "(1e-05)", "c2: q1 = [0.1, 2.0], u[2] = nan (1e-05)",
+                   "c1: q2 = [0.1, 2.0], u[2] = nan (1e-05)", "c1: q1 = [0.1, 2.0], u[2] = inf "
+                   "(1e-05)", "c1: q1 = [0.1], u[2] = nan (1e-05)"):
+        with pytest.raises(AssertionError):
+            assert_same_refusal("c1: q1 = [0.1, 2.0], u[2] = nan (1e-05)", native)
+
+
 # ---- closed loop: Python plant and controllers, each controller shadowed by its C twin -------
 
 def run_loop(lib, name: str, values: dict, kinds, steps: int, h: float | None = None,
@@ -243,7 +290,7 @@ def run_loop(lib, name: str, values: dict, kinds, steps: int, h: float | None = 
     """Run the Python loop (plant, `kinds` controllers, the wave lines), feeding each C block
     the inputs of its Python twin (plus seeded noise); compare every output of every step, and
     the states at the end. A step the Python refuses must be refused by the C with the same
-    message (the run ends there). Returns the number of steps taken."""
+    refusal (`assert_same_refusal`; the run ends there). Returns the number of steps taken."""
     p = resolve(values)
     h = p["dt"] if h is None else h
     rng = random.Random(seed)
@@ -278,7 +325,7 @@ def run_loop(lib, name: str, values: dict, kinds, steps: int, h: float | None = 
             except ValueError as exc:
                 with pytest.raises(NativeError) as refused:
                     nat.step(h)
-                assert str(refused.value) == str(exc)
+                assert_same_refusal(str(exc), str(refused.value))
                 record(name, d, count)
                 return k
             nat.step(h)
@@ -352,7 +399,7 @@ def test_wave_blocks_equal_python(lib, name):
 def test_diverging_loop_refused_alike(lib):
     """C#1 in Section V driving a 4-link arm whose C#2 owns the light last link diverges within
     a few milliseconds (B dt / I > 2 on that joint); the C follows the Python into it within TOL
-    and refuses the first non-finite input with the Python's message."""
+    and refuses the first non-finite input as the Python does (`assert_same_refusal`)."""
     values = {**N4, "design": "V", "c2_joints": (2, 4)}
     steps = run_loop(lib, "V n=4 c2_joints (2, 4), diverging", values, ("c1", "c2"), 2000)
     assert 10 < steps < 100
@@ -409,7 +456,7 @@ def test_random_parameter_sets(lib, seed):
     except ParameterError as exc:       # q2bar refused: the C must refuse it in the same words
         with pytest.raises(NativeError) as refused:
             NativeBlock(lib, "c1", native_parameters("c1", p))
-        assert str(refused.value) == str(exc)
+        assert_same_refusal(str(exc), str(refused.value))
         RESULTS["random sets refused alike"] = (0.0, RESULTS.get("random sets refused alike",
                                                                  (0, 0))[1] + 1)
     else:
@@ -420,7 +467,7 @@ def test_random_parameter_sets(lib, seed):
                     noise=1e-4, seed=seed) == 1500
 
 
-# ---- errors: the Python's refusals, in the Python's words ----------------------------------
+# ---- errors: the Python's refusals, the same words and values ---------------------------------
 
 def pair(lib, kind: str, values: dict | None = None, p: dict | None = None):
     p = resolve(values or {}) if p is None else p
@@ -450,17 +497,28 @@ def test_non_finite_input_refused_in_python_words(lib, kind):
             py.set_inputs(u)
             nat.set_inputs(u)
             a, b = refusals(lambda: py.step(1e-4), lambda: nat.step(1e-4))
-            assert b == a and py.inputs[index] in b
+            assert_same_refusal(a, b)
+            assert f"input {py.inputs[index]} = " in b
             assert nat.get_state() == before
 
 
 @pytest.mark.parametrize("h", [1.5e-4, 0.0, -1e-4, 0.5e-4, 2.5e-4, 1e-4 * (1 + 1e-8), 7.0001e-4,
                                math.nan, math.inf, -math.inf])
 def test_step_not_whole_samples_refused_in_python_words(lib, h):
+    """A step that is no whole number of samples: the same refusal. A NaN or infinite h (no
+    whole number at all) the Python's round refuses in CPython's words ("cannot convert float
+    NaN to integer"); the C with the block's own, naming h: the step, dt, h and h/dt."""
     for kind in ("c1", "c2", "reference"):
         py, nat = pair(lib, kind)
         a, b = refusals(lambda: py.step(h), lambda: nat.step(h))
-        assert b == a, kind
+        if math.isfinite(h):
+            assert_same_refusal(a, b)
+        else:
+            assert a.startswith("cannot convert float")
+            words, values = words_and_values(b)
+            assert words == (f"{kind} is sampled every dt = # s: a communication step of # s is "
+                             "not a whole number of samples (#)"), b
+            assert values[0] == 1e-4 and same_value(values[1], h) and same_value(values[2], h)
 
 
 def test_step_within_whole_tolerance_runs_as_python(lib):
@@ -480,7 +538,8 @@ def test_qbar_refused_at_construction_in_python_words(lib):
     p = resolve({"K": 1.0})
     a, b = refusals(lambda: BLOCKS["c1"](p),
                     lambda: NativeBlock(lib, "c1", native_parameters("c1", p)))
-    assert b == a and "q2bar cannot be computed" in b
+    assert_same_refusal(a, b)
+    assert "q2bar cannot be computed" in b
     py, nat = pair(lib, "c2", p=p)
     record("C#2 with K = 1", difference(py.get_outputs(), nat.outputs()), len(py.outputs))
 
@@ -488,13 +547,17 @@ def test_qbar_refused_at_construction_in_python_words(lib):
 @pytest.mark.parametrize("design", ["V", "VI"])
 def test_qbar_not_converging_in_step_in_python_words(lib, design):
     """qbar_max_iter = 1: the first sample's iteration cannot converge; the message carries
-    q1 and q_v as Python prints them, and the state is the Python's (unchanged)."""
+    q1 and q_v (the C's %.17g reads back as the values the Python's repr shows), and the state
+    is the Python's (unchanged)."""
     py, nat = pair(lib, "c1", {"qbar_max_iter": 1, "design": design, "c2_joints": (1, 2)})
     u = [x + 0.01 * (i + 1) for i, x in enumerate(py.input_start.values())]
     py.set_inputs(u)
     nat.set_inputs(u)
     a, b = refusals(lambda: py.step(1e-4), lambda: nat.step(1e-4))
-    assert b == a and "did not converge in 1 iterations" in b
+    assert_same_refusal(a, b)
+    assert "did not converge in 1 iterations" in b
+    q1 = [float(x) for x in re.search(r"q1 = \[(.*?)\]", b).group(1).split(", ")]
+    assert q1 == [u[i] for i, name in enumerate(py.inputs) if name.startswith("q[")]
     state = flatten(py.get_state())
     record("q2bar refused in a step (state)", difference(state, nat.state_floats()), len(state))
 
@@ -506,7 +569,8 @@ def test_bad_joint_sets_refused_in_python_words(lib, kind, joints):
     p["c2_joints"] = joints
     a, b = refusals(lambda: BLOCKS[kind](p),
                     lambda: NativeBlock(lib, kind, native_parameters(kind, p)))
-    assert b == a and "c2_joints" in b
+    assert_same_refusal(a, b)
+    assert "'c2_joints'" in b
 
 
 def test_unknown_design_and_missing_parameter_refused(lib):
@@ -569,7 +633,7 @@ def test_state_round_trip_and_python_state(lib, kind, values):
     assert nat.outputs() == initial and nat.inputs() == start
 
 
-# ---- the pieces: arm.c, solve_small, the rules and the messages' number formatting -----------
+# ---- the pieces: arm.c, solve_small, the rules -----------------------------------------------
 
 class NativeArm:
     """A wc_arm in a ctypes buffer, with PlanarArm's methods under their Python names."""
@@ -694,46 +758,72 @@ def test_whole_samples_rules_in_python_words(lib):
             try:
                 expected = python()
             except ValueError as exc:
-                assert native() != 0 and err.value.decode() == str(exc)
+                assert native() != 0
+                assert_same_refusal(str(exc), err.value.decode())
             else:
                 assert native() == 0 and n.value == expected
 
 
-def test_python_float_repr(lib):
-    """The messages print floats as Python's repr: 100 000 random bit patterns and the edges."""
-    rng = random.Random(9)
-    buf = ctypes.create_string_buffer(64)
-    values = [0.0, -0.0, 0.1, 100.0, 1e16, 1e15, 9.999999999999999e15, 1e-4, 1e-5, 5e-324,
-              1.7976931348623157e308, 2.0 ** 52, 1 / 3, -2.5e-310, math.nan, math.inf, -math.inf]
-    values += [struct.unpack("d", struct.pack("Q", rng.getrandbits(64)))[0]
-               for _ in range(100_000)]
-    wrong = []
-    for v in values:
-        lib.wc_py_repr(v, buf, 64)
-        if buf.value.decode() != repr(v):
-            wrong.append((repr(v), buf.value.decode()))
-    assert not wrong, wrong[:5]
+# ---- the network line: SplitMix64, NetworkChannel, NetworkBlock --------------------------------
+
+class NativeRng:
+    """A wc_rng (fmus/compiled/rng.c) in a ctypes buffer, with SplitMix64's method names."""
+
+    def __init__(self, lib, seed: int):
+        self.lib = lib
+        self.buf = ctypes.create_string_buffer(lib.h_rng_size())
+        lib.wc_rng_seed(self.buf, seed)
+
+    def next64(self) -> int:
+        return self.lib.wc_rng_next(self.buf)
+
+    def random(self) -> float:
+        return self.lib.wc_rng_random(self.buf)
+
+    def randint(self, lo: int, hi: int) -> int:
+        return self.lib.wc_rng_randint(self.buf, lo, hi)
 
 
-# ---- the network line: CPython's random.Random, NetworkChannel, NetworkBlock ----------------
+def test_rng_gives_the_definitions_table(lib):
+    """rng.c draws the table written from the definition (tests/core/test_rng.py: printed by a
+    transcription of the reference codes, not by this code): the first outputs, doubles and
+    integers in [-3, 3] of seeds 0 and 12345, and a range wide enough to exercise the rejection
+    (the state after it shows that it consumed exactly the reference's draws)."""
+    from tests.core.test_rng import DOUBLES, INTS, NEXT, WIDE
+    for seed in NEXT:
+        g = NativeRng(lib, seed)
+        assert [g.next64() for _ in range(8)] == NEXT[seed]
+        g = NativeRng(lib, seed)
+        assert [g.random() for _ in range(8)] == DOUBLES[seed]
+        g = NativeRng(lib, seed)
+        assert [g.randint(-3, 3) for _ in range(8)] == INTS[seed]
+        values, draws, state = WIDE[seed]
+        g = NativeRng(lib, seed)
+        assert [g.randint(0, 2 ** 62) for _ in range(8)] == values
+        assert struct.unpack("Q", g.buf.raw[:8])[0] == state
 
-def test_python_random_streams(lib):
-    """pyrandom.c draws what random.Random(seed) draws: 32-bit words across the regeneration of
-    the state, random(), getrandbits(0..64) and randint over small and huge ranges, for seeds
-    of one and two 32-bit words."""
-    state = ctypes.create_string_buffer(lib.h_pyrandom_size())
-    for seed in (0, 1, 42, 12345, 2**31 - 1, 2**32 + 7, 2**63 + 11):
-        py = random.Random(seed)
-        lib.wc_pyrandom_seed(state, seed)
-        words = [lib.wc_pyrandom_uint32(state) for _ in range(700)]
-        assert words == [py.getrandbits(32) for _ in range(700)], seed
-        floats = [lib.wc_pyrandom_random(state) for _ in range(500)]
-        assert floats == [py.random() for _ in range(500)], seed
-        for k in range(65):
-            assert lib.wc_pyrandom_getrandbits(state, k) == py.getrandbits(k), (seed, k)
-        for J in (1, 2, 3, 7, 1000, 2**40):
-            ints = [lib.wc_pyrandom_randint(state, -J, J) for _ in range(300)]
-            assert ints == [py.randint(-J, J) for _ in range(300)], (seed, J)
+
+def test_rng_streams_equal_python(lib):
+    """rng.c and controllers/rng.py: the same outputs, doubles and integers, interleaved as the
+    channel draws them, for small and huge seeds and ranges (the 128-bit product of Lemire's
+    method from 32-bit halves in C, Python's integers in Python; ranges up to 2**63 - 1, some
+    rejecting often)."""
+    from wavecosim.controllers.rng import SplitMix64
+    rng = random.Random(5)
+    spans = (0, 1, 2, 6, 20, 60, 1000, 2 ** 32, 2 ** 40, 3 * 2 ** 61, 2 ** 62, 2 ** 63 - 1)
+    for seed in (0, 1, 42, 12345, 2 ** 31 - 1, 2 ** 32 + 7, 2 ** 63 + 11, 2 ** 64 - 1):
+        py, nat = SplitMix64(seed), NativeRng(lib, seed)
+        for _ in range(3000):
+            what = rng.randrange(3)
+            if what == 0:
+                assert nat.next64() == py.next64(), seed
+            elif what == 1:
+                assert nat.random() == py.random(), seed
+            else:
+                span = rng.choice(spans)
+                lo = rng.randint(-2 ** 62, 2 ** 62 - 1 - span) if span < 2 ** 62 else -span // 2
+                assert nat.randint(lo, lo + span) == py.randint(lo, lo + span), (seed, lo, span)
+        assert struct.unpack("Q", nat.buf.raw[:8])[0] == py.getstate()
 
 
 def network_pair(lib, values: dict, w0):
@@ -747,9 +837,16 @@ def network_pair(lib, values: dict, w0):
 
 
 def write_trace(path: Path, rng: random.Random, dt: float = 1e-4) -> str:
+    """A trace of 300 delays in every form the format allows (read_delay_trace): decimal and
+    exponent forms, signs, a leading point, blanks and comments around, CR LF line ends."""
+    forms = (repr, lambda x: f"{x:e}", lambda x: f"+{x:.6f}", lambda x: f"{x:.6f}"[1:],
+             lambda x: f"{x * 1e4:g}E-4", lambda x: f"{x * 1e3:g}e-3")
+    how = random.Random(len(forms))           # the forms: not drawn from rng (the delays)
     lines = ["# per-packet delays in s", ""]
-    lines += [f"  {rng.randint(1, 90) * dt!r}   # packet" if rng.random() < 0.3
-              else repr(rng.randint(1, 90) * dt) for _ in range(300)]
+    for _ in range(300):
+        commented = rng.random() < 0.3
+        x = how.choice(forms)(rng.randint(1, 90) * dt)
+        lines.append(f"  {x}   # packet" if commented else how.choice((x, f"\t{x}\v\f", f"{x}#")))
     path.write_text("\r\n".join(lines) + "\n", encoding="utf-8")
     return str(path)
 
@@ -820,9 +917,11 @@ def test_network_block_equals_python(lib, tmp_path, name):
 
 
 def test_network_refusals_in_python_words(lib, tmp_path):
-    """What NetworkChannel and read_delay_trace refuse, the C refuses in the same words."""
+    """What NetworkChannel and read_delay_trace refuse, the C refuses: the same words, the
+    same values (`assert_same_refusal`); a trace file's lines that are no delay by its format
+    (inf, nan, hexadecimal, '_', a lone exponent or sign, a NUL byte) alike."""
     def trace(name: str, text: str) -> str:
-        (tmp_path / name).write_text(text, encoding="utf-8")
+        (tmp_path / name).write_bytes(text.encode("utf-8"))
         return str(tmp_path / name)
     cases = [{"latency_added": 60}, {"T_d": 0.0}, {"jitter": 0.00015},
              {"delay_min": 0.00005}, {"delay_min": 0.0001, "latency_added": 1},
@@ -836,16 +935,34 @@ def test_network_refusals_in_python_words(lib, tmp_path):
              {"delay_trace": trace("zero.txt", "0.0\n")},
              {"delay_trace": trace("none.txt", "# nothing\n\n")},
              {"delay_trace": trace("quote's.txt", "x")}]
+    for i, line in enumerate(("inf", "-inf", "nan", "1_0e-3", "0x1p-10", "1e", "+", ".", "e-3",
+                              "0.001 0.002", "1,5e-3", "0.001\r0.002")):
+        cases.append({"delay_trace": trace(f"bad{i}.txt", f"0.001\n  {line}  # a comment\n")})
+    cases.append({"delay_trace": trace("huge.txt", "1e300\n-0.001\n")})
     for values in cases:
         p = resolve(values)
         a, b = refusals(lambda: BLOCKS["network"](p, size=NETWORK_SIZE),
                         lambda: NativeBlock(lib, "network", native_parameters("network", p)))
-        assert b == a, values
+        assert_same_refusal(a, b)
+        assert b.startswith("network "), b
+    # a NUL byte before the comment: no delay (the C's message shows the line up to it)
+    for i, line in enumerate(("0.001\x00", "\x00", "\x000.001")):
+        p = resolve({"delay_trace": trace(f"nul{i}.txt", f"0.001\n{line} # \x00\n")})
+        a, b = refusals(lambda: BLOCKS["network"](p, size=NETWORK_SIZE),
+                        lambda: NativeBlock(lib, "network", native_parameters("network", p)))
+        for m in (a, b):
+            assert m.startswith(f"network parameter 'delay_trace' = '{tmp_path}/nul{i}.txt': "
+                                "line 2: '") and m.endswith("' is not a delay in s"), m
+    p = resolve({"delay_trace": trace("nul-comment.txt", "0.001 # \x00\n")})     # accepted
+    assert BLOCKS["network"](p, size=NETWORK_SIZE).trace == (10,)
+    NativeBlock(lib, "network", native_parameters("network", p)).close()
     py, nat = network_pair(lib, {}, [0.0] * NETWORK_SIZE)
     for h in (1.5e-4, 0.0):
         a, b = refusals(lambda: py.step(h), lambda: nat.step(h))
-        assert b == a and "not a whole number of samples" in b
+        assert_same_refusal(a, b)
+        assert "not a whole number of samples" in b
     py.set_inputs([1.0, math.inf])
     nat.set_inputs([1.0, math.inf])
     a, b = refusals(lambda: py.step(1e-4), lambda: nat.step(1e-4))
-    assert b == a == "network: input u[2] = inf is not finite"
+    assert_same_refusal(a, b)
+    assert b == "network: input u[2] = inf is not finite"

@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.bench_floor import write_spec
-from wavecosim.cosim.app.scenarios import build
-from wavecosim.fmus.compiled import WIN64_CC
+from wavecosim.cosim.app.bench.bench_floor import write_spec
+from wavecosim.cosim.app.system.scenarios import build
+from wavecosim.fmus.cbuild import WIN64_CC
 
 ROOT = Path(__file__).resolve().parents[2]
-NATIVE, APP = ROOT / "fmus" / "native", ROOT / "cosim" / "app"
+NATIVE, APP = ROOT / "fmus" / "shell", ROOT / "cosim" / "app" / "bench"
 
 
 @pytest.fixture(scope="module")

@@ -230,7 +230,7 @@ def test_an_error_that_does_not_move_with_a_joint_that_does_is_sustained():
     assert v["verdict"] == "not-converged"
     assert (ev["trend"], ev["envelope_rate"], ev["period"]) == ("sustained", None, None)
     assert ev["amplitude"] == {"x": 0.0, "y": 0.0, "phi": 0.0}
-    from wavecosim.cosim.app.report import describe_verdict
+    from wavecosim.cosim.app.report.report import describe_verdict
     assert describe_verdict(v, 1.0) == ("not converged at t = 1 s: no motion of the error to "
                                         "fit, amplitude x 0 m, y 0 m, phi 0 rad (from x; joints "
                                         "up to 0.5 rad/s)")

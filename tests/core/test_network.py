@@ -10,6 +10,8 @@ What is held to which tolerance:
 * Bernoulli loss count within 4 binomial standard deviations; Gilbert-Elliott mean burst
   length ``1/p_bg`` and loss rate ``p_gb/(p_gb + p_bg)`` within about 4 standard deviations;
 * jittered delays stay inside the declared bounds and take every value of the range;
+* the draws are those of SplitMix64 (`controllers.rng`, tested against its definition in
+  ``test_rng.py``) started at ``state = seed``, jitter then loss per packet: replayed exactly;
 * save/restore mid-stream (through pickle) continues bit for bit;
 * bad parameters: errors naming the parameter, its value and the range;
 * property (hypothesis): with the controller on, the two-direction channel energy
@@ -194,6 +196,37 @@ def test_gilbert_elliott_bursts_last_one_over_p_bg():
     assert abs(mean - 1 / p_bg) < 4 * math.sqrt((1 - p_bg) / p_bg ** 2 / len(bursts))
     # stationary loss rate p_gb/(p_gb + p_bg) = 0.0741; bursts make its sd about 0.0032
     assert abs(sum(flags) / n - p_gb / (p_gb + p_bg)) < 0.013
+
+
+def test_the_draws_are_splitmix64_from_the_seed_in_the_documented_order():
+    """The channel's generator is SplitMix64 started at ``state = seed`` (`controllers.rng`),
+    and per packet it draws the jitter ``randint(-J, J)`` first, then the loss: Bernoulli
+    ``random() < loss``, or one Gilbert-Elliott transition (``random() < p_gb`` when good,
+    ``random() < p_bg`` when bad). Replayed here from a fresh generator of the same seed."""
+    from wavecosim.controllers.rng import SplitMix64
+    N, J, n = 30, 10, 2000
+    for params in ({"jitter": J * DT, "loss": 0.2, "seed": 12345},
+                   {"jitter": J * DT, "p_gb": 0.1, "p_bg": 0.3, "seed": 2 ** 31 - 1},
+                   {"loss": 0.3, "seed": 0}):
+        ch = NetworkChannel(DT, N * DT, (0.0,), params)
+        g, bad, expected = SplitMix64(params["seed"]), False, []
+        for k in range(n):
+            delay = N + g.randint(-J, J) if "jitter" in params else N
+            if "p_gb" in params:
+                bad = (g.random() >= params["p_bg"]) if bad else (g.random() < params["p_gb"])
+                lost = bad
+            else:
+                lost = g.random() < params["loss"]
+            expected.append(None if lost else delay)
+        got = []
+        for k in range(n):
+            lost_before = ch.n_lost
+            ch.step((float(k),))
+            flight = [t - p[0] for t, ps in ch.get_state()[1] for p in ps if p[0] == k]
+            got.append(None if ch.n_lost > lost_before else flight[0])
+        assert got == expected
+        assert ch.get_state()[5] == g.getstate()         # the state is the generator's
+        assert 0 < ch.n_lost < n
 
 
 def test_jittered_delays_stay_in_bounds_and_cover_them():

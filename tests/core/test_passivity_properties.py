@@ -53,9 +53,9 @@ from hypothesis import strategies as st
 
 from wavecosim.controllers import QbarConvergenceError, effective_stiffness
 from wavecosim.controllers.task import target_pose
-from wavecosim.cosim.app.scenarios import (SCENARIO_PARAMETERS, build, find_scenario,
+from wavecosim.cosim.app.system.scenarios import (SCENARIO_PARAMETERS, build, find_scenario,
                                            resolve_parameters, run_scenario)
-from wavecosim.cosim.app.stability import scenario_linearization
+from wavecosim.cosim.app.studies.stability import scenario_linearization
 from wavecosim.cosim.linearize import LinearizationError
 from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 

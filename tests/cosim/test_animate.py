@@ -18,8 +18,8 @@ import sys
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.animate import MARKERS
-from wavecosim.cosim.app.arm_motion import frame_times
+from wavecosim.cosim.app.report.animate import MARKERS
+from wavecosim.cosim.app.report.arm_motion import frame_times
 from wavecosim.plant import PlanarArm
 
 #: Pixel tolerances: Chromium draws the markers where told to within rounding (positions are
@@ -199,7 +199,7 @@ def test_prefixed_columns_of_a_system_written_out_give_the_same_motion(runs):
     """A table whose columns carry component prefixes and no e_true (a system written out
     component by component, an SSP run: plant.q[i], c1.qv[1], c1.e_ctrl.*) gives the same arm,
     virtual arm and, from f(q1, q_v) + e_ctrl, the same target as the named run (1e-12 m)."""
-    from wavecosim.cosim.app.arm_motion import arm_motion
+    from wavecosim.cosim.app.report.arm_motion import arm_motion
     columns = read_csv(runs / "fig13.csv")
     renamed = {"time": columns["time"],
                **{f"plant.q[{i}]": columns[f"q[{i}]"] for i in (1, 2, 3)},
@@ -322,7 +322,7 @@ def test_report_shows_a_working_animation_of_every_scenario(chromium, tmp_path):
     paper's, then the walls and the networks), in order; in Chromium (one screenshot of the whole page), each
     shows its tip where that run's recorded joints put it at the frame shown (within 1 px);
     each player started (data-ready) and shows that time."""
-    from wavecosim.cosim.app.scenarios import ALL_SCENARIOS
+    from wavecosim.cosim.app.system.scenarios import ALL_SCENARIOS
     out = wavecosim("reproduce", "--backend", "inprocess", "--set", "stop=0.3", "--out",
                     tmp_path, "--quiet")
     assert out.returncode == 0, out.stderr
@@ -355,8 +355,8 @@ def test_gif_of_fig8_frames_and_first_and_last_pose(runs, tmp_path):
     2 px), over 100 px apart: the divergence is visible."""
     from PIL import Image
 
-    from wavecosim.cosim.app.animate import file_motion
-    from wavecosim.cosim.app.arm_motion import fit_view
+    from wavecosim.cosim.app.report.animate import file_motion
+    from wavecosim.cosim.app.report.arm_motion import fit_view
     gif = tmp_path / "fig8.gif"
     out = wavecosim("animate", runs / "fig8.csv", "--fps", 10, "--speed", 0.5, "--out", gif)
     assert out.returncode == 0, out.stderr
@@ -422,7 +422,7 @@ def test_a_wall_run_draws_its_wall_and_the_contact_force(tmp_path):
     its JSON ("environment": the wall through x(q0) + 0.08 m, normal -x) and its animation
     carries that wall and the recorded contact force: the force column's largest |F_ext.x|
     is the run's (above 10 N: the tip reached the wall)."""
-    from wavecosim.cosim.app.contact import WALL_X
+    from wavecosim.cosim.app.system.contact import WALL_X
     out = wavecosim("run", "stiff-wall-wave-no-virtual-inertia", "--backend", "inprocess",
                     "--set", "stop=0.3", "--out", tmp_path, "--quiet", "--no-linear-check")
     assert out.returncode == 0, out.stderr
@@ -458,7 +458,7 @@ def test_lengths_give_the_arm_its_links(tmp_path, capsys, joints, lengths, json_
     default robot could not draw) and over the lengths a JSON beside the CSV names: every
     frame's base, joints and tip at the positions of that chain (written out in the test), to
     the 0.1 mm the page stores them to."""
-    from wavecosim.cosim.app.cli import main
+    from wavecosim.cosim.app.cli.cli import main
     t = np.linspace(0.0, 0.2, 21)
     q = np.array([0.3 + 2.0 * t + 0.5 * i * np.sin(7 * t) for i in range(joints)]).T
     csv = tmp_path / "arm.csv"

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from wavecosim.cosim.app.bench import ENGINES, TOLERANCE, format_report
-from wavecosim.cosim.app.bench_sweep import SWEEP_FLAVOURS, SWEEP_TOLERANCE, sweep_agreement
+from wavecosim.cosim.app.bench.bench import ENGINES, TOLERANCE, format_report
+from wavecosim.cosim.app.bench.bench_sweep import SWEEP_FLAVOURS, SWEEP_TOLERANCE, sweep_agreement
 
 #: The sweep stage at test size: 2 x 2 points, 0.05 s each, still on a 2-worker Dask cluster.
 SMALL_SWEEP = (["b=5:50:2", "K=300:3000:2"], 0.05)
@@ -32,8 +32,8 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     asserted either: a bare interpreter importing numpy peaks within 2 % of a worker). The
     JSON file is the printed report's source: the printed table
     shows each engine's median as the file has it, and one MET/MISS line per target."""
-    import wavecosim.cosim.app.bench as bench
-    from wavecosim.cosim.app.cli import main
+    import wavecosim.cosim.app.bench.bench as bench
+    from wavecosim.cosim.app.cli.cli import main
     monkeypatch.setattr(bench, "SWEEP_GRID", SMALL_SWEEP[0])
     monkeypatch.setattr(bench, "SWEEP_STOP", SMALL_SWEEP[1])
     monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))

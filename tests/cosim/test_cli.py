@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.app.system.scenarios import run_scenario
 from wavecosim.fmus.build import FMUS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,7 +47,7 @@ def test_scenarios_lists_every_paper_figure():
 
 
 def test_parameters_lists_every_declared_parameter_with_unit_and_range():
-    from wavecosim.cosim.app.scenarios import SCENARIO_PARAMETERS
+    from wavecosim.cosim.app.system.scenarios import SCENARIO_PARAMETERS
     out = wavecosim("parameters")
     assert out.returncode == 0
     for p in SCENARIO_PARAMETERS:
@@ -209,7 +209,7 @@ def test_explicit_system_file_equals_named_scenario(tmp_path, fmu_dir, backend):
     named scenario fig13 bit for bit, with in-process components and with FMUs; judged on its
     plant's tip pose and joint speeds, its verdict is that of fig13 (converged by 1 s), with the
     same spreads (to 1e-6) and joint speeds."""
-    from wavecosim.cosim.app.scenarios import build
+    from wavecosim.cosim.app.system.scenarios import build
     out = wavecosim("run", ROOT / "examples" / "wave-explicit.toml", "--out", tmp_path,
                     "--backend", backend, "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
@@ -339,7 +339,7 @@ def test_output_files_get_the_permissions_of_the_umask(tmp_path, umask):
     (0644 with umask 022, 0664 with 002), not the 0600 of a temporary file."""
     out = tmp_path / "out"
     done = subprocess.run(
-        [sys.executable, "-c", f"import os, sys; os.umask({umask}); from wavecosim.cosim.app.cli "
+        [sys.executable, "-c", f"import os, sys; os.umask({umask}); from wavecosim.cosim.app.cli.cli "
          "import main; sys.exit(main(sys.argv[1:]))", "run", "fig7", "--backend", "inprocess",
          "--set", "stop=0.01", "--out", str(out), "--quiet"],
         capture_output=True, text=True, timeout=120)
@@ -376,7 +376,7 @@ def test_a_closed_pipe_ends_the_command_quietly(monkeypatch, capsys):
     """`wavecosim scenarios | head -1`: when the reader has gone, the command stops with 141
     (128 + SIGPIPE) and no error message, instead of "wavecosim: error: Broken pipe"."""
     import io
-    from wavecosim.cosim.app.cli import main
+    from wavecosim.cosim.app.cli.cli import main
     r, w = os.pipe()
     os.close(r)                                   # the reader is gone
     out = io.TextIOWrapper(os.fdopen(w, "wb", buffering=0), write_through=True)

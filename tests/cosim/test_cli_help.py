@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from wavecosim.cosim.app.cli import build_parser, main
+from wavecosim.cosim.app.cli.cli import build_parser, main
 
 #: "issue 18", "issues 16, 17", "#26" (not "C#1", a computer of the paper).
 ISSUE = re.compile(r"\bissues?\s*#?\d+|(?<![A-Za-z0-9])#\d+", re.IGNORECASE)
@@ -74,3 +74,31 @@ def test_help_of_every_subcommand_shows_each_declared_option(capsys, name):
             assert str(choice) in text, (action.dest, choice)
     assert re.search(r"^examples?:\n  wavecosim ", text, re.M)
     assert not ISSUE.search(text), ISSUE.search(text)
+
+
+@pytest.mark.parametrize("argv, new", [
+    (["build", "--native"], "--native is now spelled --flavour compiled"),
+    (["build", "--shell", "native"], "--shell native is now spelled --flavour python"),
+    (["build", "--shell", "pythonfmu"],
+     "--shell pythonfmu is now spelled --flavour python --pythonfmu-binary"),
+    (["build", "--shell", "compiled"], "--shell compiled is now spelled --flavour compiled"),
+    (["run", "fig13", "--native"], "--native is now spelled --flavour compiled"),
+])
+def test_old_flavour_spellings_are_refused_with_the_new_name(capsys, argv, new):
+    """The flavours are `python` and `compiled`: the old spellings (`--native`, `--shell
+    native|pythonfmu|compiled`) exit 2 with the new spelling in the message, and no word
+    "native" names a flavour in any command's help."""
+    with pytest.raises(SystemExit) as stop:
+        build_parser().parse_args(argv)
+    assert stop.value.code == 2
+    assert new in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["build", "run", "reproduce", "sweep", "critical-delay",
+                                  "stability", "export-ssp"])
+def test_flavour_option_names_python_and_compiled(capsys, name):
+    """Each command that builds or uses FMUs takes --flavour {python,compiled}; its help never
+    says "native" (counted: zero occurrences)."""
+    text = _help(capsys, [name])
+    assert "--flavour {python,compiled}" in text
+    assert text.lower().count("native") == 0

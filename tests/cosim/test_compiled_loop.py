@@ -1,8 +1,9 @@
 """The compiled loop (cosim/compiled_loop.c, driven block by block by cosim/blocks.py) against the
-Python loop it stands in for: the same runs bit for bit (every recorded value, status, message,
-steps), the same end at a stop or a failure inside a block (the state saved there equal too, so
-the rewind to the stop is exact), the block methods of the observers and derived signals equal
-to their per-sample methods, and the cases that keep the Python loop saying why."""
+per-sample Python loop it stands in for (the reference): the same runs bit for bit (every
+recorded value, status, message, steps, and every observer's and derived signal's state at the
+end), the same end at a stop or a failure inside a block (the state saved there equal too, so
+the rewind to the stop is exact), the observers' one block method giving on a block what it
+gives sample by sample, and the cases that keep the per-sample loop saying why."""
 
 from __future__ import annotations
 
@@ -11,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from tests.cosim.loops import assert_same_run, assert_same_state  # noqa: F401
+from tests.cosim.loops import _same, assert_same_run, assert_same_state
 from wavecosim.cosim import blocks
-from wavecosim.cosim.app.scenarios import ALL_SCENARIOS, build
-from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.app.system.scenarios import ALL_SCENARIOS, build
+from wavecosim.cosim.errors import ConfigurationError, PerSampleLoopNote
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.observers import ChannelEnergyMonitor, DivergenceStop, Observer, Recorder
 
@@ -33,6 +34,25 @@ def both(name: str, overrides: dict, fmu_dir=None):
     return out
 
 
+def assert_same_observers(x: Execution, y: Execution) -> None:
+    """Two executions of one system (finished or not) whose observers and derived signals are
+    in the same state: each one's `get_state` equal (arrays exactly, NaN equal to NaN)."""
+    assert [type(o) for o in x.observers] == [type(o) for o in y.observers]
+    for a, b in zip(x.observers, y.observers):
+        assert _same_state(a.get_state(), b.get_state()), type(a).__name__
+    for a, b in zip(x.derived, y.derived):
+        assert _same_state(a.get_state(), b.get_state()), repr(a)
+
+
+def _same_state(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape
+                and np.array_equal(a, b, equal_nan=True))
+    if isinstance(a, (tuple, list)):
+        return isinstance(b, (tuple, list)) and len(a) == len(b) and all(map(_same_state, a, b))
+    return _same(a, b) or (isinstance(a, float) and isinstance(b, float) and a == b)
+
+
 @pytest.fixture
 def small_blocks(monkeypatch):
     """Blocks of 700 steps and a checkpoint every 2100: short runs cross many blocks, and a
@@ -46,15 +66,19 @@ def small_blocks(monkeypatch):
 @pytest.mark.parametrize("name", [s.name for s in ALL_SCENARIOS])
 def test_every_scenario_runs_the_same_in_the_compiled_loop(name, small_blocks):
     """Every scenario, whole (1 to 6 s: 14 to 86 blocks of 700 steps; those that diverge end
-    at their stop, 270 steps and more), through the compiled FMUs: the compiled loop's result equals the Python loop's in every recorded value, its
-    status, message, step count and end time (a divergence stop included), and the channel
-    energy monitor's minimum and its time are equal too."""
+    at their stop, 270 steps and more), through the compiled FMUs: the compiled loop's result
+    equals the per-sample loop's in every recorded value, its status, message, step count and
+    end time (a divergence stop included), and every observer (the recorder's rows, the
+    divergence stop, the channel energy monitor's minimum and its time) and every derived
+    signal (the energy accumulators) ends in the same state."""
     (px, p), (cx, c) = both(name, {})
     assert_same_run(p, c)
     assert p.status == "complete" or (p.status == "unstable" and p.steps > 100)
-    for a, b in zip(px.observers, cx.observers):
-        if isinstance(a, ChannelEnergyMonitor):
-            assert (a.minimum, a.t_minimum) == (b.minimum, b.t_minimum)
+    assert_same_observers(px, cx)
+    kinds = {type(o) for o in px.observers}
+    assert {Recorder, DivergenceStop} <= kinds
+    kind = next(s.kind for s in ALL_SCENARIOS if s.name == name)
+    assert (ChannelEnergyMonitor in kinds) == (kind == "wave")      # the channel's energy
 
 
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "reference-cross",
@@ -62,8 +86,9 @@ def test_every_scenario_runs_the_same_in_the_compiled_loop(name, small_blocks):
 def test_python_fmus_run_the_same_in_the_compiled_loop(fmu_dir, name, small_blocks):
     """The compiled loop calls the Python flavour's FMUs (pythonfmu) as it calls the compiled
     ones: 0.2 s, equal to the Python loop bit for bit."""
-    (_, p), (_, c) = both(name, {"stop": 0.2}, fmu_dir)
+    (px, p), (cx, c) = both(name, {"stop": 0.2}, fmu_dir)
     assert_same_run(p, c)
+    assert_same_observers(px, cx)
 
 
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "wall-wave-no-virtual-inertia-held",
@@ -71,9 +96,10 @@ def test_python_fmus_run_the_same_in_the_compiled_loop(fmu_dir, name, small_bloc
 def test_jacobi_runs_the_same_in_the_compiled_loop(name, small_blocks):
     """Under Jacobi (every input set from the outputs after step k-1, then every step) the
     compiled loop equals the Python loop bit for bit (0.5 s; law (3) on C#1 diverging)."""
-    (_, p), (_, c) = both(name, {"stop": 0.5, "algorithm": "jacobi"})
+    (px, p), (cx, c) = both(name, {"stop": 0.5, "algorithm": "jacobi"})
     assert p.meta["algorithm"] == "jacobi"
     assert_same_run(p, c)
+    assert_same_observers(px, cx)
 
 
 # -- a stop or a failure inside a block -------------------------------------------------------
@@ -124,16 +150,10 @@ class _InterruptAt(Observer):
     """Asks its execution to stop once it has seen sample `k` (a signal handler would)."""
 
     signals = ()
+    stops = False
 
     def __init__(self, k):
         self.k, self.execution = k, None
-
-    def observe(self, k, t, values):
-        if k >= self.k:
-            self.execution.interrupt()
-
-    def stop_in_block(self, k0, times, rows):
-        return None
 
     def observe_block(self, k0, times, rows):
         if k0 + len(times) - 1 >= self.k:
@@ -171,16 +191,20 @@ def test_an_interrupt_is_taken_between_two_blocks_and_the_run_can_go_on(small_bl
     assert_same_run(whole, rest.finish())
 
 
-# -- what keeps the Python loop ---------------------------------------------------------------
+# -- what keeps the per-sample loop -----------------------------------------------------------
 
 def test_in_process_components_keep_the_python_loop_and_say_why():
-    """In-process blocks have no FMI functions: "auto" runs the Python loop and names the first
-    component; "compiled" refuses with that reason; an unknown loop name is refused."""
+    """In-process blocks have no FMI functions: "auto" runs the per-sample loop, names the first
+    component in `loop_reason` and says so once in a PerSampleLoopNote; "compiled" refuses with
+    that reason; an unknown loop name is refused."""
     built = build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess")
     ex = execution(built, "auto")
-    assert ex.run().status == "complete"
+    with pytest.warns(PerSampleLoopNote) as notes:
+        assert ex.run().status == "complete"
     assert ex.loop_used == "python"
     assert ex.loop_reason.startswith("component 'c1'") and "no FMI functions" in ex.loop_reason
+    assert [str(n.message) for n in notes] == [
+        f"the per-sample loop runs this system: {ex.loop_reason}"]
     with pytest.raises(ConfigurationError, match="compiled loop cannot run this system: "
                                                  "component 'c1'"):
         execution(build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess"),
@@ -190,23 +214,27 @@ def test_in_process_components_keep_the_python_loop_and_say_why():
         execution(built, "fast")
 
 
-# -- the block methods equal the per-sample ones ----------------------------------------------
+# -- a block gives what its samples give one by one -------------------------------------------
 
-def per_sample(observer, k0, times, rows):
-    """What `observe` says sample by sample: the first stop (row, reason) or None."""
-    for i, (t, row) in enumerate(zip(times, rows)):
-        said = observer.observe(k0 + i, float(t), [float(v) for v in row])
-        if said:
-            return i, said
+def one_by_one(observers, k0, times, rows):
+    """The observers given the rows one at a time (blocks of one, as the per-sample loop gives
+    them): the first stop (row, reason; the first observer in order stopping there) or None,
+    every observer having seen the rows up to it."""
+    for i in range(len(rows)):
+        said = [o.observe_block(k0 + i, times[i:i + 1], rows[i:i + 1]) for o in observers]
+        stops = [s for s in said if s is not None]
+        if stops:
+            assert all(s[0] == 0 for s in stops)
+            return i, stops[0][1]
     return None
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_block_methods_equal_the_per_sample_methods_on_random_blocks(seed):
+def test_a_block_gives_what_its_samples_give_one_by_one(seed):
     """Random blocks (normal values, a few NaN and inf, values past the limits) at a random
-    first sample: DivergenceStop and ChannelEnergyMonitor find the same first stop with the
-    same reason as `observe` sample by sample; up to it the recorder (every 1 to 7) and the
-    monitor keep the same rows and minimum."""
+    first sample: DivergenceStop and ChannelEnergyMonitor given the whole block stop at the
+    same row with the same reason as given its rows one at a time (the per-sample loop), and
+    up to it the recorder (every 1 to 7) and the monitor keep the same rows and minimum."""
     rng = np.random.default_rng(seed)
     m, k0 = int(rng.integers(1, 400)), int(rng.integers(0, 10_000))
     rows = rng.normal(size=(m, 3)) * 0.3
@@ -222,16 +250,19 @@ def test_block_methods_equal_the_per_sample_methods_on_random_blocks(seed):
                 ChannelEnergyMonitor("a", floor=-0.5))
 
     one, block = fresh(), fresh()
-    stops = [per_sample(o, k0, times, rows) for o in one[1:]]
-    assert [o.stop_in_block(k0, times, rows) for o in block[1:]] == stops
-    ends = [s[0] + 1 for s in stops if s is not None]
-    n = min(ends) if ends else m
+    expected = one_by_one(one[1:], k0, times, rows)
+    stops = [o.observe_block(k0, times, rows) for o in block[1:]]
+    found = [s for s in stops if s is not None]
+    n = min(s[0] for s in found) + 1 if found else m
+    assert (None if not found else (n - 1, next(r for i, r in found if i == n - 1))) == expected
     for i in range(n):
-        one[0].observe(k0 + i, float(times[i]), list(rows[i]))
-    for o in block:
-        o.observe_block(k0, times[:n], rows[:n])
-    per_sample(one[2], k0, times[:n], rows[:n])  # the monitor's minimum, sample by sample
+        one[0].observe_block(k0 + i, times[i:i + 1], rows[i:i + 1])
+    block[0].observe_block(k0, times[:n], rows[:n])
     assert np.array_equal(one[0].data, block[0].data, equal_nan=True)
-    assert (one[2].minimum, one[2].t_minimum) == (block[2].minimum, block[2].t_minimum) or \
-        (math.isnan(one[2].minimum) and math.isnan(block[2].minimum)
-         and one[2].t_minimum == block[2].t_minimum)
+    # the monitor given the rows up to the stop (a monitor that saw more is rewound to that)
+    monitor = fresh()[2]
+    said = monitor.observe_block(k0, times[:n], rows[:n])
+    assert said is None or said[0] == n - 1
+    assert (one[2].minimum, one[2].t_minimum) == (monitor.minimum, monitor.t_minimum) or \
+        (math.isnan(one[2].minimum) and math.isnan(monitor.minimum)
+         and one[2].t_minimum == monitor.t_minimum)

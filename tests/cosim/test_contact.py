@@ -15,9 +15,9 @@ import pytest
 from scipy.optimize import fsolve
 
 from wavecosim.controllers.contact import wave_rest_state
-from wavecosim.cosim.app.contact import WALL_X
-from wavecosim.cosim.app.scenarios import build, find_scenario
-from wavecosim.cosim.app.stability import scenario_linearization
+from wavecosim.cosim.app.system.contact import WALL_X
+from wavecosim.cosim.app.system.scenarios import build, find_scenario
+from wavecosim.cosim.app.studies.stability import scenario_linearization
 from wavecosim.plant import ARM_PARAMETERS, PlanarArm, Wall
 
 Q0 = list(ARM_PARAMETERS["q0"].default)
@@ -36,7 +36,7 @@ def tip_x(built, result):
 def test_wall_scenarios_are_named_listed_and_carry_the_default_wall():
     """16 scenarios with 'wall' in their name; the wall is x(q0) + 0.08 m (normal -x), so the
     0.10 m step commands 2 cm into it."""
-    from wavecosim.cosim.app.scenarios import ALL_SCENARIOS
+    from wavecosim.cosim.app.system.scenarios import ALL_SCENARIOS
     walls = [s for s in ALL_SCENARIOS if "wall" in s.name]
     assert len(walls) == 16 and find_scenario("stiff-wall-wave-no-virtual-inertia-held")
     x0 = PlanarArm().forward_kinematics(Q0)[0]
@@ -193,8 +193,8 @@ def test_linearization_treats_the_environment_as_state(fmu_dir):
 def test_small_sweep_over_stiffness_and_delay(tmp_path, fmu_dir):
     """`sweep` over k_w and T_d with the verdicts: law (3) on C#1 converges against the soft
     wall at 2 ms and does not against the stiff one (it bounces: a sustained oscillation)."""
-    from wavecosim.cosim.app import sweep as sw
-    from wavecosim.cosim.app.sweep import read_rows
+    from wavecosim.cosim.app.studies import sweep as sw
+    from wavecosim.cosim.app.studies.sweep import read_rows
     summary = sw.sweep("wall-reference-law-on-c1", [("k_w", [1e4, 1e6]), ("T_d", [0.002])],
                        tmp_path / "out", fixed={"stop": 1.0}, workers=0, fmu_dir=fmu_dir,
                        quiet=True, plots=False)
@@ -207,7 +207,7 @@ def test_ssp_package_with_the_environment_runs_in_libcosim(fmu_dir, tmp_path):
     """The stiff wall as environment.fmu in an SSP package: re-imported into this master
     (Gauss-Seidel export) it equals the direct run bit for bit; libcosim runs the Jacobi export
     as this master's Jacobi run to 1e-12 on the tip and the contact force."""
-    from wavecosim.cosim.app.ssp_export import export_ssp
+    from wavecosim.cosim.app.system.ssp_export import export_ssp
     from test_ssp import STOP, libcosim_run, run_package
     name, o = "stiff-wall-reference-no-delay-held", {"stop": STOP}
     gs = export_ssp(name, o, tmp_path / "gs.ssp", scheme="gauss-seidel", fmu_dir=fmu_dir)
@@ -254,7 +254,7 @@ def test_law_3_held_by_a_hand_rests_at_the_static_force_balance(tmp_path, fmu_di
     E_env + V_end is the preload V_0 = 2000 * 0.01^2/2 = 0.1 J; the held wrench F(r_k-1) adds
     exactly sum_k sum_axes k_h (r_k - r_k-1)^2/2 on top (computed here from the recorded tip
     path). Both to 1e-9 J, against 0.1 J: rounding only."""
-    from wavecosim.cosim.app.cli import main
+    from wavecosim.cosim.app.cli.cli import main
     r0 = PlanarArm().forward_kinematics(Q0)
     r_h = [r0[0], r0[1] + HAND_LIFT, r0[2]]
     scenario = tmp_path / "hand.toml"

@@ -1,6 +1,6 @@
 """``wavecosim critical-delay`` as a user runs it: the linearized scan feeding the runs (its
 default mode), several placements in one call, the "lower" outcome, the fall-back to bisection,
-and the refusal of ``--linear-only`` with ``--runs-only`` (cosim/app/critical_delay.py,
+and the refusal of ``--linear-only`` with ``--runs-only`` (cosim/app/studies/critical_delay.py,
 linear_scan.py, sweep_commands.py).
 
 The expectations are the README's thresholds of law (3) with the default robot, which other
@@ -26,8 +26,8 @@ import re
 
 import pytest
 
-from wavecosim.cosim.app.cli import main
-from wavecosim.cosim.app.critical_delay import critical_delay
+from wavecosim.cosim.app.cli.cli import main
+from wavecosim.cosim.app.studies.critical_delay import critical_delay
 
 #: The README's linearized growth rate of law (3) on C#1 just past its critical delay, 3.6 ms
 #: ("+1.29 1/s at 26.4 Hz just past the threshold").

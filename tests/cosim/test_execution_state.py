@@ -18,8 +18,8 @@ import warnings
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.checkpoints import CHUNK_STEPS
-from wavecosim.cosim.app.scenarios import build
+from wavecosim.cosim.app.cli.checkpoints import CHUNK_STEPS
+from wavecosim.cosim.app.system.scenarios import build
 from wavecosim.cosim.errors import StateError
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.observers import DerivedSignal, Recorder
@@ -286,8 +286,8 @@ PAUSE_STEP = 2 * CHUNK_STEPS
 #: Nothing else changes: the run, its checkpoints and its results are the command's own.
 PAUSING_RUN = """
 import os, sys
-from wavecosim.cosim.app import checkpoints
-from wavecosim.cosim.app.cli import main
+from wavecosim.cosim.app.cli import checkpoints
+from wavecosim.cosim.app.cli.cli import main
 
 fd, step = int(sys.argv[1]), int(sys.argv[2])
 write = checkpoints.Checkpoints._write

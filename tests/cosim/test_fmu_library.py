@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from wavecosim.cosim import fmu_library
-from wavecosim.cosim.app.scenarios import run_scenario
-from wavecosim.cosim.app.sweep import sweep
+from wavecosim.cosim.app.system.scenarios import run_scenario
+from wavecosim.cosim.app.studies.sweep import sweep
 from wavecosim.cosim.fmu import FmuComponent
 
 RUN = {"stop": 0.05}            # 500 steps of Section VI
@@ -114,7 +114,7 @@ def test_a_process_that_keeps_loaded_fmus_for_life_frees_them_at_exit(fmu_dir, t
     while the process lives, and the folders are gone once it has exited."""
     env = {**os.environ, "TMPDIR": str(tmp_path)}
     code = ("from wavecosim.cosim import fmu_library; fmu_library.keep_loaded();"
-            "from wavecosim.cosim.app.scenarios import run_scenario;"
+            "from wavecosim.cosim.app.system.scenarios import run_scenario;"
             f"r = run_scenario('fig13', {RUN!r}, backend='fmu', fmu_dir={str(fmu_dir)!r});"
             "import glob, tempfile;"
             "print(r.status, fmu_library.kept(),"

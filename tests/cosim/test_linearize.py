@@ -108,7 +108,7 @@ def test_a_system_with_delay_components_linearizes_like_one_with_delay_lines(tmp
     differ by 3e-6) and do not depend on the difference step (1e-6 vs 1e-7) to 1e-7."""
     import warnings
     from pathlib import Path
-    from wavecosim.cosim.app.scenarios import inprocess_component_types
+    from wavecosim.cosim.app.system.scenarios import inprocess_component_types
     from wavecosim.cosim.execution import Execution
     from wavecosim.cosim.linearize import ExecutionMap, linearize
     from wavecosim.cosim.scenario_file import load_scenario_file

@@ -15,6 +15,9 @@ from tests.cosim.mocks import Accumulator, ContinuousCounter, Counter, Gain, Ide
 
 H = 1e-4
 
+# mock components take the per-sample loop, as they say (tests/cosim/test_observer_protocol.py)
+pytestmark = pytest.mark.filterwarnings("ignore::wavecosim.cosim.errors.PerSampleLoopNote")
+
 
 def counter_identity(delay_steps: int, *, algorithm="gauss-seidel", order=None, n=100) -> System:
     """Counter -> Identity over `delay_steps` steps, n steps of H."""
@@ -170,12 +173,13 @@ def test_recorder_every():
 
 
 def test_derived_signals_chain_and_reset():
-    """A stateful derived sum of counter.y, and a derived signal reading it.
+    """A stateful derived sum of counter.y (written per sample), and a derived signal reading
+    it (on blocks).
 
     acc_k = sum_{i<=k} i = k(k+1)/2, twice_k = 2*acc_k; reset() makes a second
     run start from zero again.
     """
-    twice = DerivedSignal.from_function(["twice"], ["acc"], lambda v: (2.0 * v[0],))
+    twice = DerivedSignal.from_function(["twice"], ["acc"], block=lambda c: (2.0 * c[:, 0],))
     n = 10
     execution, first = run_quietly(counter_identity(1, n=n), derived=[Accumulator(), twice],
                                    observers=[Recorder(["acc", "twice", "id.y"])])

@@ -9,8 +9,8 @@ import warnings
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.scenarios import build
-from wavecosim.cosim.errors import ConfigurationError
+from wavecosim.cosim.app.system.scenarios import build
+from wavecosim.cosim.errors import ConfigurationError, PerSampleLoopNote
 from wavecosim.parameters import ParameterError
 
 from tests.cosim.test_cli import wavecosim
@@ -22,7 +22,10 @@ def run(name, overrides, backend="inprocess", fmu_dir=None):
         built = build(name, overrides, backend, fmu_dir)
         result = built.execution().run()
     # the steps the scheme adds around a network component are declared: no hidden latency
-    assert not [w for w in caught if "net_" in str(w.message)], [str(w.message) for w in caught]
+    # (the note that an in-process run takes the per-sample loop is no latency warning)
+    latency = [w for w in caught if "net_" in str(w.message)
+               and not issubclass(w.category, PerSampleLoopNote)]
+    assert not latency, [str(w.message) for w in latency]
     return built, result
 
 
@@ -72,8 +75,28 @@ def test_the_seed_makes_a_run_reproducible_and_another_seed_changes_it():
     assert not np.array_equal(a.column("e_true.x"), c.column("e_true.x"))
 
 
+def test_each_direction_draws_its_own_stream_seed_and_seed_plus_one():
+    """The wave loop's directions are seeded ``seed`` (C#1 -> C#2) and ``seed + 1`` (C#2 ->
+    C#1), each its own SplitMix64 (`controllers.rng`): with loss alone every packet draws one
+    ``random()``, so each direction's ``n_lost`` column is the running count of ``random() <
+    loss`` of its own stream, replayed here (the two streams differ)."""
+    from wavecosim.controllers.rng import SplitMix64
+    seed, loss = 41, 0.2
+    built, r = run("fig13", {"stop": 0.05, "loss": loss, "seed": seed})
+    for name, own in (("net_c1_c2", seed), ("net_c2_c1", seed + 1)):
+        assert built.system.components[name].block.channel.seed == own
+        column = r.column(f"{name}.n_lost")
+        g = SplitMix64(own)
+        running = np.cumsum([g.random() < loss for _ in range(len(column) + 1)])
+        # row i holds the count after the packets sent up to it: one row behind or level
+        assert any(np.array_equal(column, np.concatenate([[0] * lag, running])[:len(column)])
+                   for lag in (0, 1)), name
+    assert not np.array_equal(r.column("net_c1_c2.n_lost"), r.column("net_c2_c1.n_lost"))
+
+
 def test_bernoulli_loss_loses_its_share_of_the_packets():
-    """5 % loss over 2 directions x 3000 packets: n_lost within 4 standard deviations of 300."""
+    """5 % loss over 2 directions x 3000 packets: n_lost within 4 standard deviations of 300
+    (seed 5: 315 with the new generator, measured on 2026-12-19)."""
     _, r = run("fig13", {"stop": 0.3, "loss": 0.05, "seed": 5})
     n, p = 2 * 3000, 0.05
     assert abs(r.column("n_lost")[-1] - n * p) <= 4 * math.sqrt(n * p * (1 - p))
@@ -82,7 +105,13 @@ def test_bernoulli_loss_loses_its_share_of_the_packets():
 def test_with_the_controller_the_channel_energy_never_goes_below_its_rounding():
     """A network that makes the channel generate energy without the controller (jitter and loss
     with hold: E_channel goes below zero) keeps it >= -1e-12 J with the controller on, and the
-    controller removed more energy than the network generated beyond the start's."""
+    controller removed more energy than the network generated beyond the start's.
+
+    Measured with the new generator (SplitMix64, `controllers.rng`) on 2026-12-19, seed 4:
+    without the controller the channel goes down to -1.27 mJ (asserted: below -1 mJ, not
+    rounding) and the network generates up to 4.18 mJ (asserted: more than 1 mJ); with it the
+    channel never goes below its start, 1.57 mJ, and the controller removes 42.2 mJ (asserted:
+    more than 1 mJ). (With random.Random's stream the channel went down to -5.3 mJ.)"""
     over = {"stop": 1.0, "jitter": 4e-3, "loss": 0.05, "seed": 4}
     _, off = run("fig13", over)
     _, on = run("fig13", {**over, "passivity": "on"})
@@ -146,7 +175,7 @@ def test_the_linearization_refuses_a_network_and_run_says_why_it_skipped_its_che
     out = wavecosim("stability", "fig13", "--set", "loss=0.1")
     assert out.returncode == 2 and "linearization: the network (loss = 0.1)" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
-    from wavecosim.cosim.app.stability import start_check
+    from wavecosim.cosim.app.studies.stability import start_check
     check = start_check("fig13", {"jitter": 3e-3}, limit=1500)
     assert check["checked"] is False and "the network (jitter = 0.003)" in check["skipped"]
 
@@ -160,7 +189,7 @@ NET = {"stop": 0.2, "jitter": 3e-3, "p_gb": 0.02, "p_bg": 0.3, "passivity": "on"
 def test_an_exported_network_scenario_reimports_bit_for_bit(fmu_dir, tmp_path, scheme):
     """The package holds the two network.fmu instances (built for the target scheme) and no
     delay line; run by this master it equals the direct run with that scheme bit for bit."""
-    from wavecosim.cosim.app.ssp_export import export_ssp
+    from wavecosim.cosim.app.system.ssp_export import export_ssp
     from tests.cosim.test_ssp import run_package
     path = export_ssp("fig13", NET, tmp_path / "net.ssp", scheme=scheme, fmu_dir=fmu_dir)
     res = run_package(path)
@@ -180,7 +209,7 @@ def test_libcosim_runs_the_network_as_this_master_runs_it_with_jacobi(fmu_dir, t
     controller) equals this master's Jacobi run: the packets lost per direction exactly, the
     energy removed, q_v and the tip to 1e-12 (libcosim steps in integer ns, so its h is 1e-4
     to within one ulp and the waves differ in the last bits)."""
-    from wavecosim.cosim.app.ssp_export import export_ssp
+    from wavecosim.cosim.app.system.ssp_export import export_ssp
     from tests.cosim.test_ssp import libcosim_run
     path = export_ssp("fig13", NET, tmp_path / "net.ssp", scheme="jacobi", fmu_dir=fmu_dir)
     sig = [("c1", "qv[1]"), ("plant", "x"), ("net_c1_c2", "n_lost"), ("net_c2_c1", "n_lost"),
@@ -213,7 +242,10 @@ def test_the_congestion_diverges_without_the_controller_and_converges_with_it():
     verdict's tolerance 1e-4) and the joints are slower than 2.5e-7 rad/s (asserted: 1e-4,
     the tolerance 0.01 divided by 100); the channel energy never goes below zero (-3.6e-13 J,
     rounding: asserted >= -1e-9 J); the controller removes 0.15 J (asserted > 0.05 J); the arm
-    rests 1.3 mm from the target in y (the position drift clipping leaves; asserted < 5 mm)."""
+    rests 1.3 mm from the target in y (the position drift clipping leaves; asserted < 5 mm).
+    The sawtooth has no jitter and no loss: it draws nothing from the generator, and these
+    numbers are those of random.Random's time (re-measured on 2026-12-19 with SplitMix64:
+    unchanged)."""
     runs = {}
     for pc in ("off", "on"):
         built, r = run(f"network-unstable-queue-V-pc-{pc}", {})
@@ -248,7 +280,9 @@ def test_in_the_vertical_plane_the_controller_clips_the_gravity_wave_and_the_arm
 def test_zero_on_loss_costs_the_static_torque_hold_keeps_it():
     """Section VI, 5 % loss: with hold the arm rests where it rests with a constant delay (the
     series spring's sag, 3.96 mm in y) to 0.1 mm; with zero each lost packet drops the wave that
-    carries C#2's gravity torque, and the arm sags more than 20 mm (passive, but wrong)."""
+    carries C#2's gravity torque, and the arm sags more than 20 mm (passive, but wrong).
+    Measured with the new generator on 2026-12-19 (seed 0, at 2 s): hold 0.006 mm from the
+    sag, zero 30.5 mm, the channel never below its start (1.57 mJ)."""
     _, plain = run("fig13", {"stop": 2.0})
     _, hold = run("network-VI-loss5-hold-pc-off", {"stop": 2.0})
     _, zero = run("network-VI-loss5-zero-pc-off", {"stop": 2.0})

@@ -3,8 +3,12 @@
 import io
 import math
 
-from wavecosim.cosim.app.progress import Progress, SweepProgress
-from wavecosim.cosim.app.scenarios import build
+import pytest
+from wavecosim.cosim.app.cli.progress import Progress, SweepProgress
+from wavecosim.cosim.app.system.scenarios import build
+
+# the in-process runs here take the per-sample loop, as they say: not what is tested
+pytestmark = pytest.mark.filterwarnings("ignore::wavecosim.cosim.errors.PerSampleLoopNote")
 
 
 class Tty(io.StringIO):
@@ -25,6 +29,20 @@ def test_progress_draws_time_rate_and_eta_on_a_terminal():
     last = text.strip().split("\r")[-1]
     assert "fig13 [" in last and "/0.200 s" in last and "steps/s" in last and "s left" in last
     assert text.endswith("\n")
+
+
+def test_progress_is_an_observer_on_blocks_in_the_compiled_loop(fmu_dir):
+    """Through the FMUs the bar is one more observer on blocks (it never stops a run and keeps
+    nothing): the compiled loop runs with it, and it redraws after a block, ending at the stop
+    time with its newline."""
+    stream = Tty()
+    built = build("fig13", {"stop": 0.2}, backend="fmu", fmu_dir=fmu_dir)
+    ex = built.execution(extra_observers=[Progress("fig13", stream=stream, delay=0.0,
+                                                   refresh=0.0)])
+    assert ex.run().status == "complete" and ex.loop_used == "compiled"
+    text = stream.getvalue()
+    last = text.strip().split("\r")[-1]
+    assert "fig13 [" in last and "t = 0.200/0.200 s" in last and text.endswith("\n")
 
 
 def test_progress_is_silent_when_not_a_terminal_or_short():

@@ -10,7 +10,7 @@ from wavecosim.controllers import (CONTROL_PARAMETERS, ChannelEnergy, Compliance
 from wavecosim.controllers.metrics import settling_time
 from wavecosim.controllers.task import target_pose
 from wavecosim.cosim.errors import ConfigurationError
-from wavecosim.cosim.app.scenarios import SCENARIOS, build, find_scenario, resolve_parameters, run_scenario
+from wavecosim.cosim.app.system.scenarios import SCENARIOS, build, find_scenario, resolve_parameters, run_scenario
 from wavecosim.plant import ARM_PARAMETERS, ParameterError, PlanarArm
 
 Q0 = list(ARM_PARAMETERS["q0"].default)
@@ -195,7 +195,7 @@ def test_verdict_tolerances_are_declared_parameters():
     """The verdict's tolerances are run parameters: --set checks them by range, and a
     tolerance tighter than the run can meet turns a converged run into a not converged one
     (fig7 at 1 s still moves about 1e-5 m over its final 0.2 s)."""
-    from wavecosim.cosim.app.scenarios import RUN_PARAMETERS
+    from wavecosim.cosim.app.system.scenarios import RUN_PARAMETERS
     names = [p.name for p in RUN_PARAMETERS if p.name.startswith("verdict_")]
     assert names == ["verdict_window", "verdict_error_tol", "verdict_angle_tol",
                      "verdict_speed_tol", "verdict_sustained_rate", "verdict_fit_periods"]

@@ -21,8 +21,8 @@ from wavecosim.cosim.archive import ArchiveError
 from wavecosim.cosim.component import Component
 from wavecosim.cosim.errors import ConfigurationError
 from wavecosim.cosim.execution import Execution
-from wavecosim.cosim.app.scenarios import run_scenario
-from wavecosim.cosim.app.ssp_export import export_ssp
+from wavecosim.cosim.app.system.scenarios import run_scenario
+from wavecosim.cosim.app.system.ssp_export import export_ssp
 from wavecosim.cosim.ssp import NS, SspError, load_ssp
 from wavecosim.cosim.ssp_write import (DelayLine, SspComponent, SspConnection, SspSystem,
                                        layout_ssp, write_ssp)
@@ -250,7 +250,7 @@ def test_one_parameter_set_name_carries_every_value(fmu_dir, tmp_path, monkeypat
     one named set to the whole system gets their union: exactly the values the export gave the
     writer (each block's FMU parameter values; dt and the compensated T_d = 58 steps of each
     delay line), with their types (Real, Integer, String)."""
-    from wavecosim.cosim.app import ssp_export
+    from wavecosim.cosim.app.system import ssp_export
     given = []
     write = ssp_export.write_ssp
     monkeypatch.setattr(ssp_export, "write_ssp",

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from wavecosim.controllers.task import target_pose
-from wavecosim.cosim.app.scenarios import build, find_scenario
-from wavecosim.cosim.app.stability import _guess_overrides, scenario_linearization
-from wavecosim.cosim.app.cli import main
+from wavecosim.cosim.app.system.scenarios import build, find_scenario
+from wavecosim.cosim.app.studies.stability import _guess_overrides, scenario_linearization
+from wavecosim.cosim.app.cli.cli import main
 from wavecosim.cosim.linearize import NEUTRAL_TOL, ExecutionMap, jacobian
 from wavecosim.plant import PlanarArm
 
@@ -116,7 +116,7 @@ def test_linearized_critical_delay_of_law_3_on_c1_agrees_with_stability_and_long
     """Law (3) "on C#1", every sample of 3.3-3.8 ms: the linearization converges up to 3.5 ms
     and has a growing mode from 3.6 ms on; `stability` says the same on both sides; 8 s runs on
     both sides agree (3.5 ms converges, 3.6 ms does not: the sustained oscillation)."""
-    from wavecosim.cosim.app.linear_scan import linear_scan
+    from wavecosim.cosim.app.studies.linear_scan import linear_scan
     scan = linear_scan("fig8", "law_on_c1", 0.0033, 0.0038)
     assert scan.delays == pytest.approx([0.0033, 0.0034, 0.0035, 0.0036, 0.0037, 0.0038])
     assert scan.intervals() == [(0.0033, 0.0035)] and scan.critical == 0.0036
@@ -132,7 +132,7 @@ def test_linearized_critical_delay_of_law_3_on_c1_agrees_with_stability_and_long
 def test_law_3_on_c2_loses_stability_at_two_samples_and_the_run_diverges_there():
     """Law (3) "on C#2" over 0-0.3 ms: converges at 0 and 0.1 ms only; its run at 0.2 ms
     diverges (stopped by the divergence limit), at 0.1 ms it converges."""
-    from wavecosim.cosim.app.linear_scan import linear_scan
+    from wavecosim.cosim.app.studies.linear_scan import linear_scan
     scan = linear_scan("fig8", "law_on_c2", 0.0, 0.0003)
     assert scan.intervals() == [(0.0, 0.0001)] and scan.critical == 0.0002
     assert _run_verdict({"placement": "law_on_c2", "T_d": 0.0002, "stop": 1.0}) == "diverged"
@@ -161,7 +161,7 @@ def test_run_warns_at_set_up_when_the_linearization_about_the_start_grows(tmp_pa
     rate and frequency of `stability --at start` (same numbers, in the JSON too), 3 ms does
     not (the JSON says converges), --no-linear-check skips it, and 50 ms of delay (a state of
     more than 1500 entries) is skipped with the reason, not computed."""
-    from wavecosim.cosim.app.runs import LINEAR_CHECK_LIMIT
+    from wavecosim.cosim.app.cli.runs import LINEAR_CHECK_LIMIT
     at_start = scenario_linearization("fig8", at="start")
     cases = {"6ms": [], "3ms": ["--set", "T_d=0.003"], "off": ["--no-linear-check"],
              "long": ["--set", "T_d=0.05"]}

@@ -19,12 +19,12 @@ from pathlib import Path
 
 import pytest
 
-from wavecosim.cosim.app import grid
-from wavecosim.cosim.app import sweep as sw
-from wavecosim.cosim.app.cli import main
-from wavecosim.cosim.app.critical_delay import critical_delay
-from wavecosim.cosim.app.maps import PLOTTED
-from wavecosim.cosim.app.scenarios import build
+from wavecosim.cosim.app.studies import grid
+from wavecosim.cosim.app.studies import sweep as sw
+from wavecosim.cosim.app.cli.cli import main
+from wavecosim.cosim.app.studies.critical_delay import critical_delay
+from wavecosim.cosim.app.studies.maps import PLOTTED
+from wavecosim.cosim.app.system.scenarios import build
 from wavecosim.cosim.errors import ConfigurationError
 from wavecosim.fmus.build import FMUS
 from wavecosim.parameters import ParameterError, whole_multiple
@@ -125,7 +125,7 @@ def test_sweep_of_mixed_verdicts_and_its_maps(tmp_path, fmu_dir):
     tripped before 0.5 s); the verdict map shows the three colours, each on about a third of
     its strip, and the metric plots shade the two points that did not converge."""
     from matplotlib.image import imread
-    from wavecosim.cosim.app.maps import VERDICT_COLOURS
+    from wavecosim.cosim.app.studies.maps import VERDICT_COLOURS
     out = tmp_path / "out"
     summary = sw.sweep("fig8", [("T_d", [0.003, 0.004, 0.006])], out, fixed={"stop": 1.0},
                        workers=0, fmu_dir=fmu_dir, quiet=True)

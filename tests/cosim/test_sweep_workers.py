@@ -24,7 +24,7 @@ import psutil
 import pytest
 from distributed import default_client
 
-from wavecosim.cosim.app import sweep as sw
+from wavecosim.cosim.app.studies import sweep as sw
 
 GRID = [("b", [5, 10, 20]), ("T_d", [0.002, 0.003, 0.004, 0.006])]
 FIXED = {"stop": 0.05}
@@ -124,7 +124,7 @@ def _held_once(folder: str):
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"no {folder}/go within {SECONDS} s")
                 time.sleep(0.01)
-        return importlib.import_module("wavecosim.cosim.app.sweep").run_point(
+        return importlib.import_module("wavecosim.cosim.app.studies.sweep").run_point(
             scenario, point, fmus, fixed)
     return run_point
 
@@ -216,7 +216,7 @@ def test_a_point_that_kills_its_worker_every_time_is_a_failed_row(serial_rows, t
     def run_point_or_die(scenario, point, fmus, fixed=None):
         if point == {"b": 5, "T_d": 0.002}:
             os.kill(os.getpid(), signal.SIGKILL)
-        return importlib.import_module("wavecosim.cosim.app.sweep").run_point(
+        return importlib.import_module("wavecosim.cosim.app.studies.sweep").run_point(
             scenario, point, fmus, fixed)
 
     monkeypatch.setattr(sw, "run_point", run_point_or_die)   # sent by value to the workers

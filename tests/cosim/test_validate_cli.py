@@ -1,5 +1,5 @@
 """``wavecosim validate`` without arguments (the default folder, relative to the working
-directory), ``--quiet``, and the exit status when there are many problems (cosim/app/commands.py).
+directory), ``--quiet``, and the exit status when there are many problems (cosim/app/cli/commands.py).
 
 The exit status is the number of problems, capped at 100 (`cmd_validate`: an exit status is
 one byte, and 256 problems must not read as 0). Problems are counted by fmpy's validator, which
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fmpy.validation import validate_fmu
 
-from wavecosim.cosim.app.cli import main
+from wavecosim.cosim.app.cli.cli import main
 
 #: The FMUs `wavecosim build` writes (README, "The FMUs"), in the default folder.
 README_FMUS = ("plant", "c1", "c2", "reference", "delay", "environment", "network")

@@ -78,7 +78,7 @@ def build_faulty_fmu(folder: Path) -> Path:
     if gcc is None:   # the FMUs' own binary needs it too: a missing gcc fails, never skips
         pytest.fail("gcc is needed to build the faulty C FMU (and the project's FMUs)")
     so = folder / f"{MODEL_IDENTIFIER}.so"
-    native = HERE.parents[1] / "fmus" / "native"
+    native = HERE.parents[1] / "fmus" / "shell"
     subprocess.run([gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Werror", f"-I{native}", "-o",
                     str(so), str(HERE / "faulty_fmu.c"), "-lm"], check=True, capture_output=True,
                    text=True)

@@ -1,17 +1,20 @@
 """The compiled loop on the faulty FMU (faulty_fmu.c): a failing step and a NaN inside a block
 end the run as the Python loop ends it (same message, rows and saved state: the rewind to a stop
-is exact); what keeps the Python loop says why."""
+is exact); what keeps the per-sample loop says why, on stderr too (a PerSampleLoopNote)."""
 
 from __future__ import annotations
 
-import pytest
+import warnings
 
-from tests.cosim.loops import assert_same_run, assert_same_state
+import pytest
 from wavecosim.cosim import blocks, compiled_loop
+from wavecosim.cosim.errors import PerSampleLoopNote
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.fmu import FmuComponent
 from wavecosim.cosim.observers import DivergenceStop, Observer, Recorder
 from wavecosim.cosim.system import System
+
+from tests.cosim.loops import assert_same_run, assert_same_state
 
 
 @pytest.fixture
@@ -71,25 +74,61 @@ def test_a_stop_inside_a_block_leaves_the_state_of_the_stop(faulty_fmu, small_bl
         ex.finish()
 
 
-def test_an_observer_without_blocks_keeps_the_python_loop(faulty_fmu):
-    """An observer with only `observe` (or a subclass overriding `observe` of one that has
-    blocks) is seen sample by sample: the Python loop runs, the reason names it."""
+def noted(run):
+    """``run()``'s result, and the text of each PerSampleLoopNote it issued (every one, however
+    often the same text comes)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = run()
+    return result, [str(w.message) for w in caught if w.category is PerSampleLoopNote]
+
+
+def test_an_observer_written_per_sample_keeps_the_python_loop(faulty_fmu):
+    """An observer with only the per-sample `observe(k, t, values)` (or a subclass of a block
+    observer overriding it with a per-sample `observe`) is seen sample by sample: the
+    per-sample loop runs, the reason names it, and the run says so once."""
 
     class Counting(Recorder):
         def observe(self, k, t, values):
-            return super().observe(k, t, values)
+            self.seen = getattr(self, "seen", 0) + 1
 
     for observer, name in ((Counting(["f.y"]), "Counting"), (_Plain(), "_Plain")):
-        ex, result = run_faulty(faulty_fmu, "auto", [observer])
+        (ex, result), notes = noted(lambda o=observer: run_faulty(faulty_fmu, "auto", [o]))
         assert result.status == "complete" and ex.loop_used == "python"
-        assert ex.loop_reason == f"observer {name} has no observe_block and stop_in_block"
+        assert ex.loop_reason == (f"observer {name} is written per sample (observe(k, t, "
+                                  f"values), no observe_block)")
+        assert notes == [f"the per-sample loop runs this system: {ex.loop_reason}"]
+    assert observer.seen == 10_000 and len(result) == 10_000   # every sample, each once
 
 
 class _Plain(Observer):
     signals = ()
 
     def observe(self, k, t, values):
+        self.seen = getattr(self, "seen", 0) + 1
         return None
+
+
+def test_an_observer_that_may_stop_and_cannot_be_rewound_keeps_the_python_loop(faulty_fmu):
+    """Two observers that may stop, the first without get_state (another's stop inside a block
+    would have to rewind it): the per-sample loop runs, saying why; as the last one it would
+    not be rewound, and the compiled loop runs, silent."""
+
+    class Quiet(Observer):
+        signals = ("f.y",)
+
+        def observe_block(self, k0, times, rows):
+            return None
+
+    (ex, result), notes = noted(lambda: run_faulty(faulty_fmu, "auto",
+                                                   [Quiet(), DivergenceStop({}, ["f.y"])]))
+    assert result.status == "complete" and ex.loop_used == "python"
+    assert ex.loop_reason.startswith("observer Quiet may stop the run and cannot save its "
+                                     "state (observer Quiet cannot save its state")
+    assert notes == [f"the per-sample loop runs this system: {ex.loop_reason}"]
+    (ex, result), notes = noted(lambda: run_faulty(faulty_fmu, "auto",
+                                                   [DivergenceStop({}, ["f.y"]), Quiet()]))
+    assert result.status == "complete" and ex.loop_used == "compiled" and notes == []
 
 
 def test_without_a_compiler_the_python_loop_runs_and_says_why(monkeypatch, tmp_path, faulty_fmu):
@@ -98,7 +137,8 @@ def test_without_a_compiler_the_python_loop_runs_and_says_why(monkeypatch, tmp_p
     monkeypatch.setattr(compiled_loop, "_library", [])
     monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
-    ex, result = run_faulty(faulty_fmu, "auto")
+    (ex, result), notes = noted(lambda: run_faulty(faulty_fmu, "auto"))
     assert result.status == "complete" and result.steps == 10_000
     assert ex.loop_used == "python"
     assert "the compiled loop could not be built" in ex.loop_reason and "no-such-cc" in ex.loop_reason
+    assert notes == [f"the per-sample loop runs this system: {ex.loop_reason}"]

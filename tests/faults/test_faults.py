@@ -31,7 +31,7 @@ from fmpy.validation import validate_fmu
 from wavecosim.cosim.execution import Execution
 from wavecosim.cosim.fmu import FmuComponent
 from wavecosim.cosim.observers import DivergenceStop, Observer
-from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.app.system.scenarios import run_scenario
 from wavecosim.cosim.system import System
 
 from tests.fmi2_functions import FMI2_FUNCTIONS

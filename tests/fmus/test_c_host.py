@@ -1,6 +1,6 @@
 """The FMUs in a host that is not Python: c_host.c, a plain C FMI 2.0 co-simulation host (no
 Python linked, as Simulink, Dymola or libcosim's C++ CLI load an FMU). There the FMU's shell
-(fmus/native/fmi2shell.c) finds no interpreter in the process and has to load libpython and run
+(fmus/shell, its Python block) finds no interpreter in the process and has to load libpython and run
 an embedded one over the model code in the FMU's resources folder."""
 
 import os
@@ -17,8 +17,8 @@ from fmpy.fmi2 import FMU2Slave
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 #: c_cosim.c (the plain C master, also the benchmark's floor) and host_log.h live in the package
-APP = ROOT / "cosim" / "app"
-NATIVE = ROOT / "fmus" / "native"
+APP = ROOT / "cosim" / "app" / "bench"
+NATIVE = ROOT / "fmus" / "shell"
 N_STEPS = 100
 H = 1e-4   # the communication step, s; the controllers' sample period dt is 1e-4 s as well
 
@@ -147,7 +147,7 @@ def build_cosim(tmp_path: Path) -> Path:
     """Compile c_cosim.c, the C co-simulation master, with warnings as errors."""
     gcc = shutil.which("gcc")
     if not gcc:
-        raise AssertionError("gcc not found on PATH: it is needed to compile cosim/app/c_cosim.c")
+        raise AssertionError("gcc not found on PATH: it is needed to compile cosim/app/bench/c_cosim.c")
     host = tmp_path / "c_cosim"
     done = subprocess.run([gcc, "-O2", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE}", "-o",
                            str(host), str(APP / "c_cosim.c"), "-ldl"],
@@ -158,10 +158,10 @@ def build_cosim(tmp_path: Path) -> Path:
 
 
 def write_spec(built, tmp_path: Path) -> tuple[Path, list[str]]:
-    """The spec c_cosim runs (`cosim.app.bench_floor.write_spec`: the FMUs unpacked, the
+    """The spec c_cosim runs (`cosim.app.bench.bench_floor.write_spec`: the FMUs unpacked, the
     parameter values the master set, every connection with the delay-line depth of wavecosim's
     own plan), printing the plant's joints; returns the spec and the printed columns."""
-    from wavecosim.cosim.app.bench_floor import write_spec as spec_of
+    from wavecosim.cosim.app.bench.bench_floor import write_spec as spec_of
     joints = {f"{x}[{i + 1}]" for x in ("q", "qd") for i in range(len(built.parameters["l"]))}
     spec, printed = spec_of(built, tmp_path, printed=joints)
     columns = [column for column, _ in printed]
@@ -201,7 +201,7 @@ def assert_ends_cleanly(done, *messages):
 
 def _prepared(fmu_dir, tmp: Path, overrides: dict):
     """Fig. 13 run by wavecosim through the FMUs, and the C master's spec of the same system."""
-    from wavecosim.cosim.app.scenarios import build
+    from wavecosim.cosim.app.system.scenarios import build
     built = build("fig13", overrides, backend="fmu", fmu_dir=fmu_dir)
     result = built.execution().run()
     assert result.status == "complete"

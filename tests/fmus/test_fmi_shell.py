@@ -1,5 +1,5 @@
-"""wavecosim's two FMI shells, through fmpy and ctypes: fmus/native/fmi2shell.c (the Python
-flavour: the Python core behind it) and fmus/native/model/fmi2*.c (the compiled flavour), each
+"""wavecosim's one FMI shell (fmus/shell), through fmpy and ctypes, over both flavours'
+blocks: the Python block (the Python core behind it) and the compiled blocks, each
 test once per flavour (fixture ``flavour_dir``) with the same assertions unless it says where
 and why they differ: what the archive carries, FMI's error state and the recovery from it,
 value references checked and named, the logging categories, the status queries and
@@ -24,10 +24,10 @@ from fmpy.fmi2 import FMU2Slave
 from wavecosim.cosim.fmu import FmuComponent, FmuError
 from wavecosim.fmus.blocks import BLOCKS, resolve
 from wavecosim.fmus.build import FMUS, build_fmus, read_config, source_hash
-from wavecosim.fmus.compiled import WIN64_CC
+from wavecosim.fmus.cbuild import WIN64_CC
 
 from tests.fmi2_functions import FMI2_FUNCTIONS
-from test_fmus import DT, KINDS, SHELL, error_line, inputs, path_of, started
+from test_fmus import DT, KINDS, error_line, inputs, path_of, started
 
 #: fmi2StatusKind
 DO_STEP_STATUS, PENDING_STATUS, LAST_SUCCESSFUL_TIME, TERMINATED = range(4)
@@ -52,7 +52,7 @@ def test_the_archive_carries_its_flavours_binaries_and_links_no_python(flavour, 
     the core under its private name, the slave module and pythonfmu; the compiled flavour's
     resources hold only the build configuration, and its win64 DLL is cross-compiled with
     MinGW-w64: always expected; without the cross compiler the test fails naming it when $CI
-    is set, and skips naming it elsewhere (tests/native/test_win64.py runs the DLLs)."""
+    is set, and skips naming it elsewhere (tests/compiled/test_win64.py runs the DLLs)."""
     path = path_of(flavour_dir, kind)
     ident = next(s.class_name for s in FMUS if s.kind == kind)
     linux, win64 = f"binaries/linux64/{ident}.so", f"binaries/win64/{ident}.dll"
@@ -69,7 +69,7 @@ def test_the_archive_carries_its_flavours_binaries_and_links_no_python(flavour, 
         assert {"resources/wavecosim_build.json", "resources/slavemodule.txt",
                 f"resources/{private}_{kind}.py", f"resources/{private}/plant/arm.py",
                 f"resources/{private}/controllers/compliance.py",
-                f"resources/{private}/fmus/shell.py", "resources/pythonfmu/fmi2slave.py"} \
+                f"resources/{private}/fmus/python_fmu.py", "resources/pythonfmu/fmi2slave.py"} \
             <= set(resources)
         assert all(n.startswith((f"resources/{private}/", "resources/pythonfmu/"))
                    for n in resources if n not in {"resources/wavecosim_build.json",
@@ -84,7 +84,7 @@ def test_the_archive_carries_its_flavours_binaries_and_links_no_python(flavour, 
                 if len(line.split()) >= 8 and line.split()[7].startswith("fmi2")
                 and line.split()[6] != "UND"}
     assert exported == set(FMI2_FUNCTIONS)
-    assert read_config(path)["shell"] == SHELL[flavour]
+    assert read_config(path)["flavour"] == flavour
     if dll is not None:
         assert dll[:2] == b"MZ"
         return
@@ -450,45 +450,25 @@ def test_foreign_or_broken_serialized_states_are_refused_by_name(flavour, flavou
     """Bytes that are no serialized state, a state cut short after a comma, JSON of another
     shape and a well-formed state of another FMU (2 inputs and no parameters where c2 has 15
     and 3) are refused with fmi2Error and a logged message saying what is wrong; the instance
-    then keeps working from a good state (equal to the block, ==). The flavours word the first
-    three differently, on purpose: the Python flavour's JSON reader reports the Python
-    exception with its traceback (and finds the wrong shape only when the state is set), the
-    compiled one's reader says where the bytes stop being a state; the counts are refused in
-    the same words."""
+    then keeps working from a good state (equal to the block, ==). Both flavours read the state
+    in the one shell, so the words are the same: the reader says where the bytes stop being a
+    state."""
     comp, block = started(flavour_dir, "c2")
     fmu = comp._fmu
     try:
         good = comp.get_state()
         cut = good[:good.index(b", ") + 2]                 # a number is missing
         other = b'{"values": [1.0, 2.0], "t": 0.0, "block": []}'
-        # the bytes; the compiled flavour's line; the call the Python flavour refuses and how
-        # the traceback it logs ends
-        cases = [(b"not a state", "(expected '{' at byte 0)", "fmi2DeSerializeFMUstate",
-                  "json.decoder.JSONDecodeError: Expecting value: line 1 column 1 (char 0)\n"),
-                 (cut, "(a number expected, found '')", "fmi2DeSerializeFMUstate",
-                  f"json.decoder.JSONDecodeError: Expecting value: line 1 column {len(cut) + 1} "
-                  f"(char {len(cut)})\n"),
-                 (other, "(unknown entry 'values')", "fmi2SetFMUstate",
-                  "ValueError: c2: not a state of a wavecosim FMU (KeyError: 'inputs')\n")]
-        for blob, compiled_says, python_refuses, python_ends in cases:
+        cases = [(b"not a state", "(expected '{' at byte 0)"),
+                 (cut, "(its block entry is cut short)"),
+                 (other, "(unknown entry 'values')")]
+        for blob, says in cases:
             comp.log.clear()
-            if flavour == "compiled" or python_refuses == "fmi2DeSerializeFMUstate":
-                with pytest.raises(FMICallException) as err:
-                    fmu.deSerializeFMUstate(blob)
-            else:                                # the Python flavour reads any JSON
-                handle = fmu.deSerializeFMUstate(blob)
-                with pytest.raises(FMICallException) as err:
-                    fmu.setFMUstate(handle)
-                fmu.freeFMUstate(handle)
+            with pytest.raises(FMICallException) as err:
+                fmu.deSerializeFMUstate(blob)
             assert err.value.status == ERROR
-            if flavour == "compiled":
-                assert list(comp.log) == [error_line("fmi2DeSerializeFMUstate: not a state of a "
-                                                     f"wavecosim FMU {compiled_says}")]
-            else:
-                assert len(comp.log) == 1
-                assert comp.log[0].startswith(error_line(f"{python_refuses} failed: Traceback "
-                                                         "(most recent call last)"))
-                assert comp.log[0].endswith(python_ends)
+            assert list(comp.log) == [error_line("fmi2DeSerializeFMUstate: not a state of a "
+                                                 f"wavecosim FMU {says}")]
         foreign = fmu.deSerializeFMUstate(b'{"block": [], "inputs": [1.0, 2.0], "parameters": '
                                           b'[], "t": "0x0p+0", "running": true}')
         comp.log.clear()
@@ -499,11 +479,7 @@ def test_foreign_or_broken_serialized_states_are_refused_by_name(flavour, flavou
         assert (n_par, len(comp.inputs)) == (15, 3)
         counts = ("c2: the state has 0 parameter values and 2 inputs, this FMU has 15 parameter "
                   "values and 3 inputs")
-        assert len(comp.log) == 1
-        if flavour == "compiled":
-            assert list(comp.log) == [error_line(f"fmi2SetFMUstate: {counts}")]
-        else:
-            assert comp.log[0].endswith(f"ValueError: {counts}\n")
+        assert list(comp.log) == [error_line(f"fmi2SetFMUstate: {counts}")]
         fmu.freeFMUstate(foreign)
         comp.set_state(good)
         u = [0.05] * len(comp.inputs)
@@ -519,11 +495,11 @@ def test_foreign_or_broken_serialized_states_are_refused_by_name(flavour, flavou
 # ---- building -------------------------------------------------------------------------------
 
 def test_pythonfmu_binary_is_an_explicit_build_option(tmp_path):
-    """shell="pythonfmu" keeps pythonfmu's generic binary (no C compiler needed), which can
+    """pythonfmu_binary=True keeps pythonfmu's generic binary (no C compiler needed), which can
     only report a refused step as fmi2Discard: the build records the choice. (A third shell of
     the Python flavour, not a flavour of its own.)"""
-    paths = build_fmus(tmp_path, kinds=["c1"], shell="pythonfmu")
-    assert read_config(paths["c1"])["shell"] == "pythonfmu"
+    paths = build_fmus(tmp_path, kinds=["c1"], pythonfmu_binary=True)
+    assert read_config(paths["c1"])["binary"] == "pythonfmu"
     comp = FmuComponent("c1", paths["c1"], timing=BLOCKS["c1"].timing)
     comp.setup(0.0, DT)
     comp.exit_initialization()
@@ -535,22 +511,17 @@ def test_pythonfmu_binary_is_an_explicit_build_option(tmp_path):
 
 
 def test_missing_compiler_is_a_clear_error_and_leaves_nothing(flavour, tmp_path):
-    """$CC naming no program: `wavecosim build [--native] --out DIR` exits 2 with one line
-    naming the compiler ("could not be run: No such file or directory"); the output folder
-    holds no FMU and no partial file. The Python flavour's line also says the compiler came
-    from $CC and the way out (--shell pythonfmu, which needs no compiler); the compiled flavour
+    """$CC naming no program: `wavecosim build --flavour F --out DIR` exits 2 with one line
+    naming the compiler and that it came from $CC ("could not be run: No such file or
+    directory"); the output folder holds no FMU and no partial file. The Python flavour's line
+    also says the way out (--pythonfmu-binary, which needs no compiler); the compiled flavour
     has no such way out."""
-    native = ["--native"] if flavour == "compiled" else []
-    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", *native, "--out",
-                          str(tmp_path)], capture_output=True, text=True, timeout=300,
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--flavour", flavour,
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
                          env={**os.environ, "CC": "/nonexistent/cc"})
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1
-    if flavour == "python":
-        assert out.stderr.startswith("wavecosim: error: the C compiler '/nonexistent/cc' (from "
-                                     "$CC) could not be run: No such file or directory")
-        assert "--shell pythonfmu" in out.stderr
-    else:
-        assert out.stderr.startswith("wavecosim: error: the C compiler '/nonexistent/cc' could "
-                                     "not be run: No such file or directory")
+    assert out.stderr.startswith("wavecosim: error: the C compiler '/nonexistent/cc' (from "
+                                 "$CC) could not be run: No such file or directory")
+    assert ("--flavour python --pythonfmu-binary" in out.stderr) == (flavour == "python")
     assert list(tmp_path.iterdir()) == []

@@ -12,10 +12,9 @@ import sys
 import numpy as np
 import pytest
 
-from wavecosim.cosim.app.scenarios import ALL_SCENARIOS, SCENARIOS, run_scenario
+from wavecosim.cosim.app.system.scenarios import ALL_SCENARIOS, SCENARIOS, run_scenario
 from wavecosim.fmus.build import FMUS, read_config
 
-from test_fmus import SHELL
 
 #: The paper's scenarios run whole (Figs. 7-14: up to 1.5 s, 15 000 steps); the walls and the
 #: networks for their first 0.2 s (2000 steps of every component, enough for contact, the wave
@@ -88,14 +87,14 @@ def test_random_parameter_sets_through_fmus_equal_the_python_core(flavour_dir, i
 
 
 def test_four_links_two_c2_joints_build_and_equal_the_python_core(flavour, tmp_path):
-    """`wavecosim build [--native] --links 4 --c2-joints 1,2 --out DIR` builds every FMU in one
+    """`wavecosim build --flavour F --links 4 --c2-joints 1,2 --out DIR` builds every FMU in one
     go, lists where each is and leaves no partial file; the structure and the flavour's shell
     arrive in the build configuration; Sections V and VI and law (3) with a 4-link arm through
     those FMUs equal the in-process run bit for bit (0.05 s, q[4] recorded, and with the waves
     qv[2]: C#2's second joint). A structure C#1
     could not drive (2 links, C#2 on both) is refused by name, exit 2."""
-    native = ["--native"] if flavour == "compiled" else []
-    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", *native, "--links", "4",
+    out = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--flavour", flavour,
+                          "--links", "4",
                           "--c2-joints", "1,2", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
@@ -104,7 +103,7 @@ def test_four_links_two_c2_joints_build_and_equal_the_python_core(flavour, tmp_p
         assert str(tmp_path / spec.file) in out.stdout
     assert not list(tmp_path.glob(".*tmp*"))
     config = read_config(tmp_path / "c1.fmu")
-    assert (config["shell"], config["n_links"], config["c2_joints"]) == (SHELL[flavour], 4, [1, 2])
+    assert (config["flavour"], config["n_links"], config["c2_joints"]) == (flavour, 4, [1, 2])
     values = {"l": [0.4, 0.4, 0.3, 0.2], "m": [0.4, 0.3, 0.2, 0.1], "q0": [1.2, -1.2, -0.6, -0.3],
               "c2_joints": [1, 2], "stop": 0.05}
     for name in ("wave-no-virtual-inertia", "wave-virtual-inertia-0.1", "reference-cross"):
@@ -114,7 +113,7 @@ def test_four_links_two_c2_joints_build_and_equal_the_python_core(flavour, tmp_p
         if name.startswith("wave"):
             assert "qv[2]" in f.columns            # C#2 drives two joints
         assert_equal_runs(f, i, name)
-    bad = subprocess.run([sys.executable, "-m", "wavecosim", "build", *native, "--links", "2",
+    bad = subprocess.run([sys.executable, "-m", "wavecosim", "build", "--flavour", flavour, "--links", "2",
                           "--c2-joints", "1,2", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "'c2_joints' = [1, 2]" in bad.stderr

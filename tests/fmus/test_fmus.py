@@ -26,8 +26,6 @@ from wavecosim.fmus.build import FMUS, read_config, source_hash
 KINDS = [spec.kind for spec in FMUS]
 ROOT = Path(__file__).resolve().parents[2]
 DT = 1e-4
-#: The build configuration's name of each flavour's shell.
-SHELL = {"python": "native", "compiled": "compiled"}
 
 #: Environments of the plant: a wall (tilted, damped, with friction), a hand.
 WALL = {"k_w": 1e4, "c_w": 20.0, "c_t": 3.0, "wall_point": (0.78, 0.0),
@@ -157,7 +155,7 @@ def test_capability_flags_and_variables_say_the_truth(flavour, flavour_dir, kind
     assert all(v.description for v in md.modelVariables)
     config = read_config(path_of(flavour_dir, kind))
     assert config["n_links"] == 3 and config["c2_joints"] == [1]
-    assert config["source_hash"] == source_hash() and config["shell"] == SHELL[flavour]
+    assert config["source_hash"] == source_hash() and config["flavour"] == flavour
     says = {"python": "the core travels in resources/", "compiled": "no Python needed"}
     assert says[flavour] in md.description
     assert says["compiled" if flavour == "python" else "python"] not in md.description
@@ -363,8 +361,10 @@ def test_failure_inside_a_step_is_logged(flavour, flavour_dir):
             assert len(log) == 1 and log[0].startswith(line + "\nTraceback (most recent call "
                                                               "last)")
             assert "qbar.py" in log[0]
-        else:
-            assert log == [line]
+        else:   # the C prints q1 and q_v with %.17g: the same words and values, not the text
+            from tests.compiled.test_native_core import assert_same_refusal
+            assert len(log) == 1
+            assert_same_refusal(line, log[0])
     finally:
         comp.terminate()
 
@@ -425,7 +425,7 @@ def test_two_instances_of_one_fmu_do_not_share_state(flavour_dir):
 # ---- the Python flavour's own: the core in its resources ------------------------------------
 
 def test_fmu_runs_with_the_core_from_its_own_resources(fmu_dir, tmp_path):
-    """Python flavour only (the compiled one carries no Python: tests/native/
+    """Python flavour only (the compiled one carries no Python: tests/compiled/
     test_compiled_host.py runs it in a process without any). In a fresh interpreter where this
     project cannot be imported (repo and editable install hidden), the C#1 FMU still runs 10
     steps (11 rows): it loads plant/controllers/fmus from its resources, under the core's
@@ -485,7 +485,7 @@ def test_no_invalid_memory_access_when_the_process_exits(fmu_dir, tmp_path):
         pytest.skip("valgrind is not installed (apt-get install valgrind)")
     script = tmp_path / "run.py"
     script.write_text(f"""
-from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.app.system.scenarios import run_scenario
 r = run_scenario('fig13', {{'stop': 0.002}}, backend='fmu', fmu_dir={str(fmu_dir)!r})
 assert r.status == 'complete'
 """)

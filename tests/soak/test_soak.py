@@ -9,7 +9,7 @@ import tempfile
 
 import pytest
 
-from wavecosim.cosim.app.scenarios import run_scenario
+from wavecosim.cosim.app.system.scenarios import run_scenario
 
 
 def rss_mb() -> float:
@@ -28,7 +28,7 @@ def long_run(fmu_dir, seconds: float) -> tuple[str, int, float]:
     forked from, before exec)."""
     code = (
         "import resource, warnings; warnings.simplefilter('ignore');"
-        "from wavecosim.cosim.app.scenarios import run_scenario;"
+        "from wavecosim.cosim.app.system.scenarios import run_scenario;"
         f"r = run_scenario('fig13', {{'stop': {seconds}, 'record_every': 10}}, backend='fmu',"
         f" fmu_dir={str(fmu_dir)!r});"
         "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM:')][0];"

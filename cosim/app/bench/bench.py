@@ -1,6 +1,6 @@
 """Side-by-side benchmark: this master (FMUs and in-process), libcosim, fmpy.ssp and a bare loop
 of raw FMI calls, on the same FMUs and the Section VI scenario; each FMU engine twice, on the
-Python FMUs and on the compiled ones (``-compiled``: `fmus.compiled`, no Python at run time);
+Python FMUs and on the compiled ones (``-compiled``: `fmus.cbuild`, no Python at run time);
 and the floor of the compiled FMUs, ``c-floor-compiled``: the plain C master c_cosim.c making
 the same FMI calls with the same delay lines and nothing else (`bench_floor`). Then the sweep of
 issue 18's target, the README's ``wavecosim sweep`` command (:data:`SWEEP_GRID`), once on each
@@ -39,7 +39,7 @@ import numpy as np
 
 from .bench_sweep import SWEEP_FLAVOURS, SWEEP_GRID, SWEEP_SPEEDUP, SWEEP_STOP, sweep_label
 from .bench_sweep import sweeps as time_sweeps
-from .options import add_bench_options
+from ..cli.options import add_bench_options
 
 __all__ = ["ENGINES", "TARGETS", "main", "run_benchmark"]
 
@@ -77,9 +77,9 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
         import fmpy.model_description  # noqa: F401
         import lxml.etree  # noqa: F401
 
-        from ...fmus import build as _fmus_build  # noqa: F401
-        from .. import fmu as _fmu  # noqa: F401
-        from .scenarios import build
+        from ....fmus import build as _fmus_build  # noqa: F401
+        from ... import fmu as _fmu  # noqa: F401
+        from ..system.scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
         t0 = time.perf_counter()
         execution = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution()
@@ -128,9 +128,9 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
         wall, qv, x = raw_loop(stop, fmu_dir)
     elif engine == "c-floor":
         from .bench_floor import c_floor
-        from .scenarios import build
+        from ..system.scenarios import build
         wall, loop_s = c_floor(build(SCENARIO, {"stop": stop}, backend="fmu", fmu_dir=fmu_dir))
-        qv = x = np.empty(0)     # prints nothing; tests/native/test_compiled_host.py: exact
+        qv = x = np.empty(0)     # prints nothing; tests/compiled/test_compiled_host.py: exact
     else:
         raise SystemExit(f"unknown engine {engine!r}")
     m = min(len(qv), len(x), n - 1)
@@ -146,7 +146,7 @@ def _fmpy_parameters(ssp: str):
 
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
-    from ..ssp import NS
+    from ...ssp import NS
     root = ET.fromstring(zipfile.ZipFile(ssp).read("SystemStructure.ssd"))
     pset = ParameterSet(name="bindings")
     for comp in root.iter(f"{{{NS['ssd']}}}Component"):
@@ -174,9 +174,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     ``(grid strings, stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a
     smaller one).
     """
-    from ...fmus.build import build_fmus
+    from ....fmus.build import build_fmus
 
-    from .ssp_export import export_ssp
+    from ..system.ssp_export import export_ssp
 
     def compiled(engine):
         return engine.endswith("-compiled")
@@ -189,7 +189,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "system.ssp", scheme="jacobi",
                              fmu_dir=fmu_dir))
         native_dir = str(tmp / "compiled")
-        build_fmus(native_dir, shell="compiled")
+        build_fmus(native_dir, flavour="compiled")
         native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
                                     scheme="jacobi", fmu_dir=native_dir))
         runs: dict[str, list] = {e: [] for e in ENGINES}
@@ -200,7 +200,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
             for engine in ENGINES:
                 say(f"run {rep + 1}/{repeat}: {engine}")
                 npz = tmp / f"{engine}-{rep}.npz"
-                cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench", "--worker", engine, "--stop",
+                cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench.bench", "--worker", engine, "--stop",
                        repr(stop), "--fmus", native_dir if compiled(engine) else fmu_dir,
                        "--ssp", native_ssp if compiled(engine) else ssp, "--result", str(npz)]
                 proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
@@ -236,7 +236,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "sweep": swept,
     }
     if out:
-        from ..files import atomic_write
+        from ...files import atomic_write
         atomic_write(out, lambda f: f.write(json.dumps(report, indent=2) + "\n"))
     return report
 
@@ -262,7 +262,7 @@ def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
     ones, which reproduce builds for itself on linux64)."""
     say("60 s run (memory)")
     code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
-            "from wavecosim.cosim.app.scenarios import build;"
+            "from wavecosim.cosim.app.system.scenarios import build;"
             f"b = build({SCENARIO!r}, {{'stop': 60.0, 'record_every': 10}}, backend='fmu', "
             f"fmu_dir={str(fmu_dir)!r});"
             "t = time.perf_counter(); r = b.execution().run(); w = time.perf_counter() - t;"

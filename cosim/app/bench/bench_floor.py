@@ -2,15 +2,12 @@
 master with wavecosim's semantics (instantiate, parameters, initialization, delay lines, per
 step and FMU one fmi2SetReal, fmi2DoStep, fmi2GetReal) and nothing else: no recording, no
 derived signals, no observers. It runs the very system `scenarios.build` makes, from the spec
-`write_spec` writes; tests/native/test_compiled_host.py proves that it steps it exactly as this
+`write_spec` writes; tests/compiled/test_compiled_host.py proves that it steps it exactly as this
 master does (every output after every step equal)."""
 
 from __future__ import annotations
 
 import ctypes
-import os
-import shutil
-import subprocess
 import tempfile
 import time
 import zipfile
@@ -18,12 +15,13 @@ from pathlib import Path
 
 import fmpy
 
-from ..latency import plan_links
+from .... import ccompile
+from ...latency import plan_links
 
 __all__ = ["SOURCE", "write_spec", "c_floor"]
 
 SOURCE = Path(__file__).with_name("c_cosim.c")
-NATIVE = Path(__file__).resolve().parents[2] / "fmus" / "native"
+NATIVE = Path(__file__).resolve().parents[3] / "fmus" / "shell"
 
 
 def write_spec(built, folder: Path, *, unpack: bool = True,
@@ -69,16 +67,11 @@ def write_spec(built, folder: Path, *, unpack: bool = True,
 
 def _library(folder: Path):
     """c_cosim.c compiled as a shared library whose ``c_cosim_main`` is its main."""
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if not cc:
-        raise RuntimeError("no C compiler (gcc, cc or $CC): the benchmark's compiled floor "
-                           "is built from c_cosim.c")
+    cc = ccompile.compiler("the benchmark's compiled floor is built from c_cosim.c")
     lib = folder / "libc_cosim.so"
-    done = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-Dmain=c_cosim_main",
-                           f"-I{NATIVE}", f"-I{SOURCE.parent}", "-o", str(lib), str(SOURCE),
-                           "-ldl"], capture_output=True, text=True)
-    if done.returncode != 0:
-        raise RuntimeError(f"compiling {SOURCE.name} failed:\n{done.stderr}")
+    ccompile.run([cc, *ccompile.CFLAGS, *ccompile.LIBRARY_FLAGS, "-Dmain=c_cosim_main",
+                  f"-I{NATIVE}", f"-I{SOURCE.parent}", "-o", str(lib), str(SOURCE), "-ldl"],
+                 SOURCE.name)
     return ctypes.CDLL(str(lib))
 
 

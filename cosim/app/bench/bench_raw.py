@@ -1,4 +1,4 @@
-"""The floor of the benchmark (`cosim.app.bench`): the FMI calls this master makes, and nothing
+"""The floor of the benchmark (`cosim.app.bench.bench`): the FMI calls this master makes, and nothing
 else, from a bare Python loop over the FMUs' own functions (ctypes, no fmpy wrapper)."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ def _raw_unit(kind: str, fmu_dir: str, p: dict) -> dict:
     import fmpy
     from fmpy.fmi2 import FMU2Slave
 
-    from ...fmus.blocks import fmu_parameter_values
+    from ....fmus.blocks import fmu_parameter_values
     path = str(Path(fmu_dir) / f"{kind}.fmu")
     md = fmpy.read_model_description(path)
     d = fmpy.extract(path)
@@ -73,7 +73,7 @@ def raw_loop(stop: float, fmu_dir: str):
     signals pass straight through, so its physics is not the scenario's: it is a floor)."""
     import shutil
 
-    from ...fmus.blocks import resolve
+    from ....fmus.blocks import resolve
     p = resolve({})
     h = 1e-4
     n = int(round(stop / h))

@@ -49,7 +49,7 @@ def sweeps(folders: dict[str, str], grid: list[str], stop: float, repeat: int, t
     the ``wall_time`` column of its sweep.csv). Every run's rows must agree with those of the
     other flavour in the same repetition (:func:`sweep_agreement`) before any time is returned.
     """
-    from .sweep import CSV_NAME, SUMMARY_NAME, read_rows
+    from ..studies.sweep import CSV_NAME, SUMMARY_NAME, read_rows
 
     times: dict[str, dict[str, list[float]]] = {
         f: {"sweep_wall_s": [], "command_wall_s": [], "work_s": []} for f in SWEEP_FLAVOURS}
@@ -106,7 +106,7 @@ def sweep_agreement(python_rows: Sequence[Mapping[str, str]],
     Raises RuntimeError naming the point and the column that disagree (then no sweep time is
     reported: the two sweeps did not do the same work).
     """
-    from .sweep import COLUMNS
+    from ..studies.sweep import COLUMNS
 
     if len(python_rows) != len(compiled_rows):
         raise RuntimeError(f"sweeps disagree: {len(python_rows)} rows with the Python FMUs, "

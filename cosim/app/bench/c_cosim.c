@@ -2,7 +2,7 @@
  * a whole wavecosim scenario through the FMUs the way a non-Python tool would (Simulink, Dymola,
  * a C++ engine), so that each FMU's shell has to start, or share, an embedded interpreter.
  *
- * Usage: c_cosim <spec file>. The spec, one item a line (written by cosim/app/bench_floor.py's
+ * Usage: c_cosim <spec file>. The spec, one item a line (written by cosim/app/bench/bench_floor.py's
  * write_spec from wavecosim's own plan of the same system):
  *
  *   step <h>                          communication step, s
@@ -37,7 +37,7 @@
 #include "host_log.h"
 
 /* The platform's library loading and clock: POSIX, or Windows (the win64 binaries, tested
- * under Wine: tests/native/test_win64.py). */
+ * under Wine: tests/compiled/test_win64.py). */
 #if defined(_WIN32)
 #include <windows.h>
 #define PLATFORM "win64"

@@ -27,11 +27,11 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import ConfigurationError
-from ..execution import Execution
-from ..execution_state import ExecutionState
-from ..files import atomic_write
-from ..result import FAILED, Result
+from ...errors import ConfigurationError
+from ...execution import Execution
+from ...execution_state import ExecutionState
+from ...files import atomic_write
+from ...result import FAILED, Result
 
 __all__ = ["Checkpoints", "CheckpointError", "CHUNK_STEPS"]
 
@@ -64,8 +64,8 @@ def _file_hash(path: Path) -> str:
 def _sources(execution: Execution) -> dict[str, str]:
     """Component name -> hash of the sources it runs: an FMU's build hash (the file's own hash
     for an FMU built elsewhere), the package's for an in-process block."""
-    from ...fmus.build import read_config, source_hash
-    from ..fmu import FmuComponent
+    from ....fmus.build import read_config, source_hash
+    from ...fmu import FmuComponent
     out = {}
     for name, component in execution.system.components.items():
         if isinstance(component, FmuComponent):

@@ -58,13 +58,18 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     import warnings
 
-    from ...fmus.build import BuildError
-    from ...parameters import ParameterError
-    from ..errors import CosimError
+    from ....fmus.build import BuildError
+    from ....parameters import ParameterError
+    from ...errors import CosimError
+    from .options import fmu_source
     parser = build_parser()
     args = parser.parse_args(argv)
+    if hasattr(args, "flavour") and hasattr(args, "fmus") and args.func.__name__ != "cmd_bench":
+        args.fmus = fmu_source(args)    # --fmus DIR and/or --flavour: where the FMUs come from
     if not args.debug:   # one line per warning, e.g. a hidden sample of latency under Jacobi
-        warnings.formatwarning = lambda message, *a, **k: f"wavecosim: warning: {message}\n"
+        # (a warning class's `label` names it otherwise, e.g. "note": PerSampleLoopNote)
+        warnings.formatwarning = lambda message, category, *a, **k: (
+            f"wavecosim: {getattr(category, 'label', 'warning')}: {message}\n")
     try:
         return args.func(args)
     except BrokenPipeError:       # the reader went away (`wavecosim scenarios | head`): quietly

@@ -14,7 +14,7 @@ __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_
 
 
 def cmd_scenarios(args) -> int:
-    from .scenarios import ALL_SCENARIOS
+    from ..system.scenarios import ALL_SCENARIOS
     width = max(len(s.name) for s in ALL_SCENARIOS)
     for s in ALL_SCENARIOS:
         figs = ", ".join(f"Fig. {f}" for f in s.figures) or "-"
@@ -30,10 +30,10 @@ def add_scenarios(sub) -> None:
 
 
 def cmd_parameters(args) -> int:
-    from ...controllers import NETWORK_PARAMETERS
-    from ...fmus.block import LINK_PARAMETERS
-    from ...plant import ENVIRONMENT_PARAMETERS
-    from .scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
+    from ....controllers import NETWORK_PARAMETERS
+    from ....fmus.block import LINK_PARAMETERS
+    from ....plant import ENVIRONMENT_PARAMETERS
+    from ..system.scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
     for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
                                                      MODEL_PARAMETERS),
                          ("controllers", CONTROL_PARAMETERS),
@@ -55,58 +55,65 @@ def add_parameters(sub) -> None:
 
 
 def cmd_build(args) -> int:
-    from ...controllers import joint_indices
-    from ...fmus.build import build_fmus
+    from ....controllers import joint_indices
+    from ....fmus.build import build_fmus, managed_root, structure_dir
+    from ...errors import ConfigurationError
     joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
     joint_indices(joints, args.links)           # refuses an impossible structure by name
-    shell = "compiled" if args.native else args.shell
-    paths = build_fmus(args.out, n_links=args.links, c2_joints=joints, shell=shell)
+    if args.pythonfmu_binary and args.flavour != "python":
+        raise ConfigurationError("--pythonfmu-binary applies to --flavour python only (the "
+                                 "compiled flavour's binary is the compiled model)")
+    out = args.out or structure_dir(args.links, joints, root=managed_root(args.flavour))
+    paths = build_fmus(out, n_links=args.links, c2_joints=joints, flavour=args.flavour,
+                       pythonfmu_binary=args.pythonfmu_binary)
     if not args.quiet:
         for kind, path in paths.items():
             print(f"{kind:10s} {path}")
-        print(f"built {len(paths)} FMUs in {Path(args.out).resolve()}")
+        print(f"built {len(paths)} FMUs in {Path(out).resolve()}")
     return 0
 
 
 def add_build(sub) -> None:
-    from ...controllers import CONTROL_PARAMETERS
-    from ...fmus.build import DEFAULT_DIR, SHELLS
-    from ...plant import ARM_PARAMETERS
+    from ....controllers import CONTROL_PARAMETERS
+    from ....fmus.build import FLAVOURS, managed_root
+    from .options import add_old_flavour_spellings
+    from ....plant import ARM_PARAMETERS
     bu = add_command(
         sub, "build", help="build the FMUs (plant, C#1, C#2, law (3), delay line, environment)",
         description="Build every FMU (FMI 2.0 co-simulation) into DIR. On linux64 they run in "
                     "any FMI host (a Python host's interpreter, else an embedded libpython >= "
                     "3.11); on other platforms in a Python host. The core travels inside each FMU.",
-        examples=["wavecosim build --out build/fmus",
-                  "wavecosim build --native --out build/fmus-native",
+        examples=["wavecosim build",
+                  "wavecosim build --flavour compiled --out fmus-compiled",
                   "wavecosim build --links 4 --c2-joints 1,2 --out fmus4"])
     links = len(ARM_PARAMETERS["l"].default)
     joints = ",".join(map(str, CONTROL_PARAMETERS["c2_joints"].default))
-    bu.add_argument("--out", default=DEFAULT_DIR.as_posix(),
-                    help=f"output folder (default: {DEFAULT_DIR.as_posix()})")
+    bu.add_argument("--out", default=None,
+                    help="output folder (default: the folder the runs use for that flavour: "
+                         + ", ".join(f"{managed_root(f).as_posix()} for {f}" for f in FLAVOURS)
+                         + "; with another structure the same with -<links>links-c2_<joints>)")
     bu.add_argument("--links", type=int, default=links,
                     help=f"number of links of the arm, fixed in the FMUs (default {links})")
     bu.add_argument("--c2-joints", default=joints, metavar="J[,J...]",
                     help=f"joints driven by C#2, 1 = base, fixed in the FMUs (default {joints})")
-    flavour = bu.add_mutually_exclusive_group()
-    flavour.add_argument("--shell", choices=SHELLS, default=SHELLS[0],
-                         help="the FMUs' binary: 'native' is wavecosim's FMI shell over the "
-                              "Python core, compiled now (needs gcc and the Python headers; "
-                              "failures return fmi2Error); 'pythonfmu' pythonfmu's generic one "
-                              "(failures return fmi2Discard or fmi2Fatal); 'compiled' the "
-                              "equations in C, no Python at run time (linux64, and win64 with "
-                              "MinGW-w64; needs gcc) "
-                              f"(default {SHELLS[0]})")
-    flavour.add_argument("--native", action="store_true",
-                         help="the same as --shell compiled: FMUs that need no Python")
+    bu.add_argument("--flavour", choices=FLAVOURS, default="python",
+                    help="'python': the Python core (carried in the FMU) behind wavecosim's FMI "
+                         "shell, compiled now for linux64 (needs gcc and the Python headers; "
+                         "failures return fmi2Error), pythonfmu's binary for other platforms; "
+                         "'compiled': the equations in C, no Python at run time (linux64, and "
+                         "win64 with MinGW-w64; needs gcc) (default python)")
+    bu.add_argument("--pythonfmu-binary", action="store_true",
+                    help="python flavour: keep pythonfmu's generic linux64 binary (no C "
+                         "compiler needed; failures return fmi2Discard or fmi2Fatal)")
+    add_old_flavour_spellings(bu)
     bu.add_argument("--quiet", action="store_true", help="print nothing but errors")
     bu.set_defaults(func=cmd_build)
 
 
 def _check_is_fmu(path: Path) -> None:
     """ConfigurationError naming ``path`` unless it is a zip archive with a model description."""
-    from ..archive import check_archive
-    from ..errors import ConfigurationError
+    from ...archive import check_archive
+    from ...errors import ConfigurationError
     members = check_archive(path, "FMU")
     if "modelDescription.xml" not in members:
         raise ConfigurationError(f"{str(path)!r} is not an FMU: the archive has no "
@@ -116,7 +123,7 @@ def _check_is_fmu(path: Path) -> None:
 def cmd_validate(args) -> int:
     from fmpy.validation import validate_fmu
 
-    from ...fmus.build import DEFAULT_DIR, fmu_paths
+    from ....fmus.build import DEFAULT_DIR, fmu_paths
     files = [Path(f) for f in args.fmu] or list(fmu_paths(args.fmus or DEFAULT_DIR).values())
     for f in files:                 # bad input first, before any verdict is printed
         if f.is_file():
@@ -137,7 +144,7 @@ def cmd_validate(args) -> int:
 
 
 def add_validate(sub) -> None:
-    from ...fmus.build import DEFAULT_DIR
+    from ....fmus.build import DEFAULT_DIR
     val = add_command(
         sub, "validate", help="validate built FMUs (fmpy); exit status = number of problems",
         description="Validate FMUs with fmpy's validator and list every problem; the exit "
@@ -152,7 +159,7 @@ def add_validate(sub) -> None:
 
 
 def cmd_export_ssp(args) -> int:
-    from .ssp_export import export_ssp
+    from ..system.ssp_export import export_ssp
     out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
     path = export_ssp(args.scenario, parse_overrides(args.set), out, scheme=args.scheme,
                       fmu_dir=args.fmus)
@@ -163,7 +170,8 @@ def cmd_export_ssp(args) -> int:
 
 
 def add_export_ssp(sub) -> None:
-    from .scenarios import RUN_PARAMETERS
+    from ..system.scenarios import RUN_PARAMETERS
+    from .options import add_flavour_option
     ex = add_command(
         sub, "export-ssp",
         help="write a scenario as an SSP 1.0 package (delays through delay-line FMUs)",
@@ -181,12 +189,13 @@ def add_export_ssp(sub) -> None:
                          "libcosim and fmpy.ssp step)")
     ex.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter")
     ex.add_argument("--fmus", metavar="DIR", default=None, help="folder of the built FMUs")
+    add_flavour_option(ex, "the package carries")
     ex.add_argument("--quiet", action="store_true", help="print nothing but errors")
     ex.set_defaults(func=cmd_export_ssp)
 
 
 def cmd_bench(args) -> int:
-    from .bench import run_from_args
+    from ..bench.bench import run_from_args
     return run_from_args(args)
 
 
@@ -206,10 +215,10 @@ def add_bench(sub) -> None:
 def cmd_stability(args) -> int:
     import json
 
-    from ..files import atomic_write
-    from ..result import strict_json
-    from .scenarios import find_scenario
-    from .stability import scenario_linearization
+    from ...files import atomic_write
+    from ...result import strict_json
+    from ..system.scenarios import find_scenario
+    from ..studies.stability import scenario_linearization
     scenario = find_scenario(args.scenario)
     lin = scenario_linearization(scenario, parse_overrides(args.set), at=args.at,
                                  backend=args.backend, fmu_dir=args.fmus)
@@ -239,7 +248,7 @@ def cmd_stability(args) -> int:
 
 def add_stability(sub) -> None:
     from .options import add_run_options
-    from .stability import AT
+    from ..studies.stability import AT
     st = add_command(
         sub, "stability",
         help="linearize a scenario about its rest state: spectral radius, growth rate, verdict",
@@ -263,10 +272,10 @@ def add_stability(sub) -> None:
 
 
 def cmd_animate(args) -> int:
-    from ..errors import ConfigurationError
-    from .animate import loaded_motion, write_html
-    from .animate_video import VIDEO_FORMATS, write_video
-    from .arm_motion import DEFAULT_FRAMES, read_result
+    from ...errors import ConfigurationError
+    from ..report.animate import loaded_motion, write_html
+    from ..report.animate_video import VIDEO_FORMATS, write_video
+    from ..report.arm_motion import DEFAULT_FRAMES, read_result
     if bool(args.result) == bool(args.compare):
         raise ConfigurationError("animate takes one result file, or --compare A.csv B.csv")
     sources = [Path(f) for f in (args.compare or [args.result])]

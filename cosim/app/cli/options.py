@@ -8,7 +8,8 @@ import argparse
 from collections.abc import Sequence
 
 __all__ = ["parse_value", "parse_overrides", "positive", "add_command", "add_run_options",
-           "add_checkpoint_options", "add_bench_options"]
+           "add_checkpoint_options", "add_bench_options", "add_flavour_option",
+           "add_old_flavour_spellings", "fmu_source"]
 
 
 def parse_value(text: str):
@@ -43,15 +44,62 @@ def add_command(subparsers, name: str, *, help: str, description: str,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
+class _Renamed(argparse.Action):
+    """An option that was renamed: refused, with the new spelling in the message."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, help=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        shown = option_string + (f" {values}" if isinstance(values, str) else "")
+        new = self.new(values) if callable(self.new) else self.new
+        parser.error(f"{shown} is now spelled {new}")
+
+
+def add_old_flavour_spellings(p: argparse.ArgumentParser) -> None:
+    """``--shell native|pythonfmu|compiled`` and ``--native``, refused with their new names."""
+    new = {"native": "--flavour python", "pythonfmu": "--flavour python --pythonfmu-binary",
+           "compiled": "--flavour compiled"}
+    p.add_argument("--shell", action=_Renamed, dest="old_shell", metavar="SHELL",
+                   new=lambda v: new.get(v, "--flavour python|compiled"))
+    p.add_argument("--native", action=_Renamed, dest="old_native", nargs=0,
+                   new="--flavour compiled")
+
+
+def add_flavour_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--flavour python|compiled``: which FMUs ``what`` uses (default: the run flavour)."""
+    from ....fmus.build import FLAVOURS, RUN_FLAVOUR, managed_root
+    p.add_argument("--flavour", choices=FLAVOURS, default=None,
+                   help=f"the FMUs {what}: 'compiled' (the equations in C) or 'python' (the "
+                        f"Python core behind wavecosim's FMI shell); default {RUN_FLAVOUR} "
+                        f"(in {managed_root(RUN_FLAVOUR).as_posix()}, the other in "
+                        f"{managed_root(FLAVOURS[FLAVOURS.index(RUN_FLAVOUR) - 1]).as_posix()}"
+                        "), built when missing or out of date; with --fmus: FMUs of another "
+                        "flavour there are refused")
+    add_old_flavour_spellings(p)
+
+
+def fmu_source(args):
+    """Where a command's FMUs come from: ``--fmus DIR`` as given, or the managed folder of
+    ``--flavour`` (a `fmus.build.FmuSource`), or None (the run flavour's managed folder)."""
+    from ....fmus.build import FmuSource
+    if getattr(args, "flavour", None) is None:
+        return args.fmus
+    return FmuSource(args.fmus, args.flavour)
+
+
 def add_run_options(p: argparse.ArgumentParser, set_help: str) -> None:
-    """The options of every command that runs scenarios: --backend, --fmus, --set, --quiet."""
-    from ...fmus.build import DEFAULT_DIR
-    from .scenarios import BACKENDS
+    """The options of every command that runs scenarios: --backend, --fmus, --flavour, --set,
+    --quiet."""
+    from ....fmus.build import DEFAULT_DIR
+    from ..system.scenarios import BACKENDS
     p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
                    help="components as FMUs (default) or as the same blocks in-process")
     p.add_argument("--fmus", metavar="DIR", default=None,
                    help=f"folder of the built FMUs (default: {DEFAULT_DIR.as_posix()}, built "
                         "when missing or out of date)")
+    add_flavour_option(p, "the run uses")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
     p.add_argument("--quiet", action="store_true",
                    help="print nothing but errors (no progress bar)")
@@ -78,7 +126,7 @@ def positive(kind, what: str):
 
 
 def add_checkpoint_options(p: argparse.ArgumentParser) -> None:
-    """--checkpoint-every and --resume (see `cosim.app.checkpoints`)."""
+    """--checkpoint-every and --resume (see `cosim.app.cli.checkpoints`)."""
     p.add_argument("--checkpoint-every", metavar="SECONDS", type=_seconds, default=None,
                    help="write DIR/<name>.checkpoint every SECONDS of wall-clock time (and on "
                         "Ctrl-C); removed when the run ends")

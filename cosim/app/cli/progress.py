@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Sequence, TextIO
+from typing import TextIO
 
-from ..observers import Observer, RunInfo
+from ...observers import Observer, RunInfo
 
 __all__ = ["Progress", "SweepProgress", "draw_bar"]
 
@@ -59,6 +59,7 @@ class Progress(_Line, Observer):
     """
 
     signals: tuple[str, ...] = ()
+    stops = False
 
     def __init__(self, label: str, stream: TextIO | None = None, enabled: bool | None = None,
                  delay: float = 1.0, refresh: float = 0.1, width: int = 24):
@@ -80,26 +81,18 @@ class Progress(_Line, Observer):
     def set_state(self, state: None) -> None:
         pass
 
-    def observe(self, k: int, t: float, values: Sequence[float]) -> None:
-        if not self.enabled or k % self.every:
+    def observe_block(self, k0: int, times, rows) -> None:
+        """Redraw after the block's last sample when the bar is due: the block ends past a
+        multiple of `every` (one sample in the per-sample loop, a few milliseconds of steps
+        in the compiled loop), the delay has passed and the last redraw is `refresh` old."""
+        done = k0 + len(times)
+        if not self.enabled or done // self.every == k0 // self.every:
             return None
         now = time.perf_counter()
-        if now - self.t0 < self.delay or now - self.last < self.refresh:
-            return None
-        self.last = now
-        self._draw(k + 1, now)
+        if now - self.t0 >= self.delay and now - self.last >= self.refresh:
+            self.last = now
+            self._draw(done, now)
         return None
-
-    def stop_in_block(self, k0: int, times, rows) -> None:
-        return None
-
-    def observe_block(self, k0: int, times, rows) -> None:
-        """A block's last sample, if the bar is due (a block is a few milliseconds)."""
-        if self.enabled and len(times):
-            now = time.perf_counter()
-            if now - self.t0 >= self.delay and now - self.last >= self.refresh:
-                self.last = now
-                self._draw(k0 + len(times), now)
 
     def _draw(self, done: int, now: float) -> None:
         n = max(1, self.info.n_steps)

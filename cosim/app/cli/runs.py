@@ -36,9 +36,9 @@ def versions() -> dict:
 def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     """``(name, built, system)`` for a scenario name or a TOML file; ``built`` is None for a
     system written out component by component (then ``system`` is set)."""
-    from ..errors import ConfigurationError
-    from ..scenario_file import load_scenario_file
-    from .scenarios import build, fmu_component_types, inprocess_component_types
+    from ...errors import ConfigurationError
+    from ...scenario_file import load_scenario_file
+    from ..system.scenarios import build, fmu_component_types, inprocess_component_types
     if not target.endswith(".toml"):
         return target, build(target, overrides, backend, fmu_dir), None
     types = fmu_component_types(fmu_dir) if backend == "fmu" else inprocess_component_types()
@@ -78,7 +78,7 @@ def _loaded_verdict(result, settings, interrupted: bool) -> dict:
     """The verdict of a system written out component by component, from its plant's tip pose
     and joint speeds (``plant.x|y|phi``, ``plant.qd[i]``): the pose varies as the task error
     does. ``verdict`` None when a completed run recorded neither."""
-    from ...controllers.metrics import run_verdict
+    from ....controllers.metrics import run_verdict
     status = "interrupted" if interrupted else result.status
     pose = [f"plant.{a}" for a in ("x", "y", "phi")]
     speeds = [c for c in result.columns if c.startswith("plant.qd[")]
@@ -100,7 +100,7 @@ def _linear_check(name: str, built, args) -> dict | None:
     the linearization about the start has a growing mode; None when skipped by the user."""
     if getattr(args, "no_linear_check", False):
         return None
-    from .stability import start_check
+    from ..studies.stability import start_check
     check = start_check(built.scenario, built.parameters, limit=LINEAR_CHECK_LIMIT)
     if check["checked"] and check["verdict"] == "diverges":
         print(f"wavecosim: warning: {name}: linearized about its start, the loop has a growing "
@@ -114,10 +114,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
              linear_check: bool = True):
     """Run one system, write CSV, JSON (and PNG); return (result, metrics or None).
     ``linear_check``: the set-up check of ``run`` (`_linear_check`)."""
-    from ..execution import Execution
+    from ...execution import Execution
     from .progress import Progress
-    from .report import describe_verdict
-    from .scenarios import verdict_settings
+    from ..report.report import describe_verdict
+    from ..system.scenarios import verdict_settings
     progress = Progress(name, enabled=None if not args.quiet else False)
     if built is not None:
         execution = built.execution(extra_observers=[progress])
@@ -153,13 +153,13 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
         checkpoints.discard()
     written = [csv, csv.with_suffix(".json")]
     if figure and built is not None and len(result) and interrupted is None:
-        from .contact_report import draw_contact_run, is_contact_run
-        from .network_report import draw_network_run, is_network_run
-        from .report import draw_run
+        from ..report.contact_report import draw_contact_run, is_contact_run
+        from ..report.network_report import draw_network_run, is_network_run
+        from ..report.report import draw_run
         draw = (draw_network_run if is_network_run(result) else
                 draw_contact_run if is_contact_run(result) else draw_run)
         written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
-        from .animate import write_html
+        from ..report.animate import write_html
         written.append(write_html([_motion(name, built.parameters,
                                            built.summary().get("environment"), result,
                                            verdict["verdict"])],
@@ -181,8 +181,8 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
 def _motion(name: str, parameters, environment, result, verdict: str | None):
     """The arm's motion in a run of a named scenario, for its animation; ``environment`` as
     its summary declares it (`arm_motion.environment_from_json`), None for none."""
-    from .animate import ending_note, result_motion
-    from .arm_motion import environment_from_json
+    from ..report.animate import ending_note, result_motion
+    from ..report.arm_motion import environment_from_json
     return result_motion(result, parameters, title=name, note=ending_note(verdict, result.t_end),
                          environment=environment_from_json(environment))
 
@@ -203,8 +203,8 @@ def cmd_run(args) -> int:
 
 
 def _run_ssp(args) -> int:
-    from ..errors import ConfigurationError
-    from ..ssp import load_ssp
+    from ...errors import ConfigurationError
+    from ...ssp import load_ssp
     if args.set:
         raise ConfigurationError("--set does not apply to an SSP package: edit its parameter "
                                  "bindings, or export it again with other values")
@@ -250,7 +250,7 @@ def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, qui
     parameters, environment)`` (picklable: it may run in a worker process), or None when
     interrupted (its results so far are written)."""
     import argparse
-    from .scenarios import build
+    from ..system.scenarios import build
     args = argparse.Namespace(quiet=quiet, backend=backend, checkpoint_every=None, resume=False)
     built = build(name, overrides, backend, fmus)
     try:
@@ -285,12 +285,12 @@ def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
 
 
 def cmd_reproduce(args) -> int:
-    from ...fmus.build import ensure_fmus
-    from .animate import report_section
-    from .contact_report import contact_section
-    from .network_report import network_section
-    from .report import draw_paper_figures, write_metrics, write_report
-    from .scenarios import ALL_SCENARIOS
+    from ....fmus.build import ensure_fmus
+    from ..report.animate import report_section
+    from ..report.contact_report import contact_section
+    from ..report.network_report import network_section
+    from ..report.report import draw_paper_figures, write_metrics, write_report
+    from ..system.scenarios import ALL_SCENARIOS
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)

@@ -16,10 +16,10 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from ...controllers import LINK_PLACEMENTS as PLACEMENTS
-from ..files import atomic_write
-from ..result import strict_json
-from .options import parse_overrides
+from ....controllers import LINK_PLACEMENTS as PLACEMENTS
+from ...files import atomic_write
+from ...result import strict_json
+from .options import add_flavour_option, parse_overrides
 
 __all__ = ["add_commands"]
 
@@ -46,12 +46,13 @@ def _executor_options(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument("--fmus", metavar="DIR", default=None,
                    help="folder of the built FMUs (default: build/fmus, built when missing or "
                         "out of date)")
+    add_flavour_option(p, "the runs use")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
 def _cmd_sweep(args) -> int:
-    from .grid import parse_grid
-    from .sweep import SUMMARY_NAME, sweep   # the sweep machinery (Dask, plots) only when used
+    from ..studies.grid import parse_grid
+    from ..studies.sweep import SUMMARY_NAME, sweep   # the sweep machinery (Dask, plots) only when used
     axes = [parse_grid(g) for g in args.grid]
     summary = sweep(args.scenario, axes, args.out, fixed=parse_overrides(args.set),
                     workers=args.workers, scheduler=args.scheduler, resume=args.resume,
@@ -67,10 +68,10 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_critical_delay(args) -> int:
-    from .critical_delay import critical_delay, describe_searches, search_placements
-    from .sweep import jsonable
-    from .linear_scan import linear_scans
-    from .scenarios import find_scenario
+    from ..studies.critical_delay import critical_delay, describe_searches, search_placements
+    from ..studies.sweep import jsonable
+    from ..studies.linear_scan import linear_scans
+    from ..system.scenarios import find_scenario
     scen = find_scenario(args.scenario)
     fixed = parse_overrides(args.set)
     checked = search_placements(scen, args.placement, fixed)     # before anything runs

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import atomic_write
+from ...files import atomic_write
 from .arm_motion import (DEFAULT_FRAMES, Anchor, ArmMotion, View, Wall, arm_motion,
                          arms_from_parameters, fit_view, joint_count, needed_columns,
                          read_result)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigurationError
-from ..files import atomic_path
+from ...errors import ConfigurationError
+from ...files import atomic_path
 from .animate import MARKERS
 from .arm_motion import ArmMotion, View, Wall, fit_view, frame_times
 

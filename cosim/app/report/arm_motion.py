@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...plant import PlanarArm
-from ..errors import ConfigurationError
+from ....plant import PlanarArm
+from ...errors import ConfigurationError
 
 __all__ = ["Wall", "Anchor", "environment_from_json", "ArmMotion", "arm_motion", "View",
            "fit_view", "arms_from_parameters", "read_result", "frame_times", "joint_count",

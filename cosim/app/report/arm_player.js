@@ -1,4 +1,4 @@
-// wavecosim: the player of the arm animations (cosim/app/animate.py writes the data).
+// wavecosim: the player of the arm animations (cosim/app/report/animate.py writes the data).
 // Every element with class "wavecosim-arm" holds a <canvas>, the controls and its data as
 // JSON in a script element of class "arm-data". No network, no libraries.
 // The page's query sets the start: ?t=0.25 shows that time, paused; ?play plays from the

@@ -1,7 +1,7 @@
 """Figures and the report section of the runs in contact (SPEC 8): the contact force over time
 beside the tip error, and a table of the steady force and penetration against the static
-equilibrium (`cosim.app.contact`). Plotting and wording only; matplotlib is imported inside
-the functions that draw (through `cosim.app.report`).
+equilibrium (`cosim.app.system.contact`). Plotting and wording only; matplotlib is imported inside
+the functions that draw (through `cosim.app.report.report`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import textwrap
 from pathlib import Path
 from typing import Mapping
 
-from ..result import Result
+from ...result import Result
 from .report import _error_axes, _fmt, _pyplot, _save, runs_table, time_axes
 
 __all__ = ["is_contact_run", "draw_contact_run", "contact_section", "CONTACT_COLUMNS"]

@@ -1,7 +1,7 @@
 """Figures and the report section of the runs with a network on the link (SPEC 9): the tip
 error beside the channel energy and the energy the passivity controller removed, and a table of
 every such run. Plotting and wording only; matplotlib is imported inside the functions that
-draw (through `cosim.app.report`).
+draw (through `cosim.app.report.report`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import textwrap
 from pathlib import Path
 from typing import Mapping
 
-from ..result import Result
+from ...result import Result
 from .report import _error_axes, _fmt, _pyplot, _save, runs_table, time_axes
 
 __all__ = ["is_network_run", "draw_network_run", "network_section", "network_facts"]

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from ..files import atomic_write
-from ..result import Result
+from ...files import atomic_write
+from ...result import Result
 
 __all__ = ["FIGURES", "PaperFigure", "draw_run", "draw_paper_figure", "write_report",
            "metrics_rows", "write_metrics", "describe_verdict", "verdict_cell"]

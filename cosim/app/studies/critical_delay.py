@@ -22,8 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Generator, Mapping, Sequence
 
-from ...controllers import LINK_PLACEMENTS as PLACEMENTS
-from ..fmu_library import keeping_loaded
+from ....controllers import LINK_PLACEMENTS as PLACEMENTS
+from ...fmu_library import keeping_loaded
 from .executors import executor as make_executor, fmu_paths
 from .grid import clean, sample_range
 from .sweep import run_points
@@ -195,7 +195,7 @@ def critical_delay(scenario: str, placements: Sequence[str] | None = PLACEMENTS,
         ``T_d`` or ``placement`` in ``fixed``, a placement unknown or given for a wave
         scenario, or bad executor options.
     """
-    from .scenarios import find_scenario, resolve_parameters
+    from ..system.scenarios import find_scenario, resolve_parameters
     scen = find_scenario(scenario)
     fixed = dict(fixed or {})
     lo, hi = map(float, between)

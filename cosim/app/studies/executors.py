@@ -43,7 +43,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-from ..errors import ConfigurationError
+from ...errors import ConfigurationError
 
 __all__ = ["Serial", "Dask", "executor", "fmu_paths", "fmu_bundle", "local_fmu_dir", "Calls",
            "Lost", "WorkerLost"]
@@ -62,7 +62,7 @@ class WorkerLost(RuntimeError):
 
 def fmu_paths(params: Mapping[str, Any], fmu_dir) -> dict:
     """The FMU files a structure needs (built into ./build/fmus when ``fmu_dir`` is None)."""
-    from ...fmus.build import ensure_fmus
+    from ....fmus.build import ensure_fmus
     return ensure_fmus(fmu_dir, n_links=len(params["l"]), c2_joints=params["c2_joints"])
 
 
@@ -74,7 +74,7 @@ def fmu_bundle(paths: Mapping[str, str | os.PathLike]) -> dict:
     ``source_hash`` is the :func:`fmus.build.source_hash` the FMUs were built from (stored in
     them); ``digest`` hashes the bytes themselves.
     """
-    from ...fmus.build import read_config
+    from ....fmus.build import read_config
     files = {Path(p).name: Path(p).read_bytes() for p in paths.values()}
     h = hashlib.sha256()
     for name in sorted(files):

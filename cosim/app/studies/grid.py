@@ -18,8 +18,8 @@ import itertools
 import math
 from typing import Any, Callable, Mapping, Sequence
 
-from ...parameters import ParameterError, ParameterSet, whole_multiple
-from .options import parse_value
+from ....parameters import ParameterError, ParameterSet, whole_multiple
+from ..cli.options import parse_value
 
 __all__ = ["sample_range", "Linspace", "parse_grid", "grid_points", "point_key", "point_key_value", "clean",
            "check_axes", "check_whole_samples", "fitting_counts", "SAMPLE_PERIOD"]

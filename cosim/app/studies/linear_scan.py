@@ -14,11 +14,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from ...parameters import ParameterError
-from ..errors import CosimError
-from ..linearize import LinearizationError
+from ....parameters import ParameterError
+from ...errors import CosimError
+from ...linearize import LinearizationError
 from .grid import clean, sample_range
-from .scenarios import find_scenario, resolve_parameters
+from ..system.scenarios import find_scenario, resolve_parameters
 from .stability import unstable_mode_count
 
 __all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk"]

@@ -19,13 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from ...controllers.task import inverse_kinematics, target_pose
-from ...plant import PlanarArm
-from ..linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
+from ....controllers.task import inverse_kinematics, target_pose
+from ....plant import PlanarArm
+from ...linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
                          rest_state, unstable_modes)
-from .contact import has_environment, rest_pose
-from .network import refuse_linearization
-from .scenarios import Scenario, build, find_scenario, resolve_parameters
+from ..system.contact import has_environment, rest_pose
+from ..system.network import refuse_linearization
+from ..system.scenarios import Scenario, build, find_scenario, resolve_parameters
 
 __all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count"]
 
@@ -142,8 +142,8 @@ def start_check(scenario: Scenario | str, parameters: Mapping[str, Any], *, limi
     warning ``run`` gives at set-up: ``checked`` True with ``verdict`` ("converges" or
     "diverges"), ``growth_rate`` (1/s), ``frequency`` (Hz) and ``state_size``; or ``checked``
     False with ``skipped`` saying why (a state longer than ``limit``, or no rest state)."""
-    from ..errors import CosimError
-    from ..linearize import LinearizationError
+    from ...errors import CosimError
+    from ...linearize import LinearizationError
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
     try:
         with _at_rest(scenario, parameters, "start", "inprocess", None) as (phi, x0):

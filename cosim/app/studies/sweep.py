@@ -30,14 +30,14 @@ from importlib import import_module
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
-from ..errors import ConfigurationError
-from ..files import atomic_write
-from ..fmu_library import keep_loaded, keeping_loaded
-from ..result import strict_json
+from ...errors import ConfigurationError
+from ...files import atomic_write
+from ...fmu_library import keep_loaded, keeping_loaded
+from ...result import strict_json
 from .executors import Calls, Dask, Serial, executor as make_executor, fmu_paths, local_fmu_dir
 from .grid import check_axes, grid_points, point_key
 from .maps import draw_sweep
-from .progress import SweepProgress
+from ..cli.progress import SweepProgress
 
 __all__ = ["run_point", "run_points", "sweep", "read_rows", "jsonable", "COLUMNS",
            "CSV_NAME", "SUMMARY_NAME"]
@@ -104,7 +104,7 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
     row.update({c: None for c in COLUMNS})
     row["error"] = ""
     try:
-        from .scenarios import build
+        from ..system.scenarios import build
         folder = local_fmu_dir(fmus) if isinstance(fmus, Mapping) else fmus
         built = build(scenario, {**(fixed or {}), **point}, backend="fmu", fmu_dir=folder)
         result = built.execution().run()
@@ -380,7 +380,7 @@ def _validated(scenario: str, axes: Sequence[tuple[str, Sequence]],
                fixed: Mapping[str, Any] | None):
     """``(scenario, fixed, axes, parameters)`` checked before anything runs: the axes (names,
     whole samples) and ``fixed`` (every ``--set``), resolved with the scenario's values."""
-    from .scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters
+    from ..system.scenarios import SCENARIO_PARAMETERS, find_scenario, resolve_parameters
     scen = find_scenario(scenario)
     fixed = dict(fixed or {})
     axes = [(n, v if isinstance(v, list) else list(v)) for n, v in axes]

@@ -19,14 +19,14 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
-from ...controllers.contact import compliance_rest_pose, wave_rest_state
-from ...controllers.contact_metrics import contact_metrics
-from ...controllers.running_sums import port_energy_block
-from ...controllers.task import inverse_kinematics
-from ...fmus.signals import TASK, TWIST, wrench_names
-from ...plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
-from ..connection import Connection
-from ..observers import DerivedSignal
+from ....controllers.contact import compliance_rest_pose, wave_rest_state
+from ....controllers.contact_metrics import contact_metrics
+from ....controllers.running_sums import port_energy_block
+from ....controllers.task import inverse_kinematics
+from ....fmus.signals import TASK, TWIST, wrench_names
+from ....plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
+from ...connection import Connection
+from ...observers import DerivedSignal
 
 __all__ = ["wall_scenarios", "WALL_X", "has_environment", "drawn_environment", "plant_parameters",
            "wire_environment", "run_contact_metrics", "expected_rest", "rest_pose"]
@@ -93,7 +93,7 @@ def _port_energy(held: bool, source: str) -> DerivedSignal:
     n = len(TASK)
     return DerivedSignal.from_function(
         ["E_env"], [f"{source}.{a}" for a in TASK] + [f"plant.{a}" for a in TASK],
-        lambda v: (acc.update(v[:n], v[n:]),), acc.reset,
+        reset=acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
         block=lambda columns: (port_energy_block(acc, columns[:, :n], columns[:, n:]),))
 

@@ -23,14 +23,14 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ...controllers.network import NETWORK_PARAMETERS
-from ...fmus.block import LINK_PARAMETERS
-from ...fmus.network_block import read_delay_trace
-from ...parameters import ParameterError
-from ..connection import Connection
-from ..errors import ConfigurationError
-from ..latency import canonical_algorithm, effective_latency, newest_lag
-from ..observers import DerivedSignal
+from ....controllers.network import NETWORK_PARAMETERS
+from ....fmus.block import LINK_PARAMETERS
+from ....fmus.network_block import read_delay_trace
+from ....parameters import ParameterError
+from ...connection import Connection
+from ...errors import ConfigurationError
+from ...latency import canonical_algorithm, effective_latency, newest_lag
+from ...observers import DerivedSignal
 
 __all__ = ["NETWORK_NAMES", "network_requested", "check_network_parameters", "wire_network",
            "refuse_linearization"]
@@ -143,8 +143,7 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
             wiring.columns[f"{name}.{monitor}"] = f"{name}.{monitor}"
         wiring.columns[monitor] = monitor
         totals.append(DerivedSignal.from_function(
-            [monitor], [f"{n}.{monitor}" for n in names], lambda v: (sum(v),),
-            block=_column_sum))
+            [monitor], [f"{n}.{monitor}" for n in names], block=_column_sum))
     return totals
 
 

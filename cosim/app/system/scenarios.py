@@ -22,20 +22,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
-from ...controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
-from ...controllers.running_sums import channel_energy_block
-from ...controllers.task import task_error
-from ...fmus.blocks import BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, fmu_parameter_values, resolve
-from ...fmus.signals import TASK
-from ...plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
+from ....controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, series_spring_offset
+from ....controllers.running_sums import channel_energy_block
+from ....controllers.task import task_error
+from ....fmus.blocks import BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, fmu_parameter_values, resolve
+from ....fmus.signals import TASK
+from ....plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
 
-from ..connection import Connection
-from ..errors import ConfigurationError
-from ..execution import Execution
-from ..inprocess import BlockComponent
-from ..observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
-from ..result import Result
-from ..system import System
+from ...connection import Connection
+from ...errors import ConfigurationError
+from ...execution import Execution
+from ...inprocess import BlockComponent
+from ...observers import ChannelEnergyMonitor, DerivedSignal, DivergenceStop, Recorder
+from ...result import Result
+from ...system import System
 from .contact import (drawn_environment, has_environment, plant_parameters, run_contact_metrics,
                       wall_scenarios)
 from .contact import wire_environment
@@ -130,8 +130,8 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 
 
-#: Every named scenario: the paper's, then the robot against walls (`cosim.app.contact`), then
-#: imperfect networks on the link (`cosim.app.network`).
+#: Every named scenario: the paper's, then the robot against walls (`cosim.app.system.contact`), then
+#: imperfect networks on the link (`cosim.app.system.network`).
 ALL_SCENARIOS: tuple[Scenario, ...] = (SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
                                        + tuple(Scenario(**s) for s in network_scenarios()))
 
@@ -145,7 +145,7 @@ def find_scenario(name: str) -> Scenario:
     for s in ALL_SCENARIOS:
         if name == s.name or name in s.aliases:
             return s
-    from ...parameters import closest
+    from ....parameters import closest
     every = [n for s in ALL_SCENARIOS for n in (s.name, *s.aliases)]
     near = closest(name, every)
     hint = f"; did you mean {', '.join(near)}?" if near else ""
@@ -212,7 +212,7 @@ class Built:
         """:func:`controllers.metrics.run_metrics` of this run's result, with its
         :func:`~controllers.metrics.run_verdict` (``interrupted``: the run was stopped by the
         user, whatever its status says)."""
-        from ...controllers.metrics import run_metrics, run_verdict
+        from ....controllers.metrics import run_metrics, run_verdict
         signals = {c: result.column(c) for c in ("time", "e_true.x", "e_true.y", "e_true.phi")}
         n = len(self.parameters["l"])
         speeds = [result.column(f"qd[{i + 1}]") for i in range(n)]
@@ -230,7 +230,7 @@ class Built:
         out = run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
                           t_end=result.t_end, sag_expected=sag)
         if network_requested(self.parameters) and len(result):
-            from .network_report import network_facts
+            from ..report.network_report import network_facts
             out["network"] = network_facts(result)
         if has_environment(self.parameters) and len(result):
             out["contact"] = run_contact_metrics(result, self.parameters, self.facts,
@@ -257,16 +257,16 @@ def verdict_settings(parameters: Mapping[str, Any]) -> dict:
 
 
 def _e_true(r_d) -> DerivedSignal:
-    # on a block, the same formula on the columns (task_error only subtracts)
+    # the core's formula on the columns of a block (task_error only subtracts)
     return DerivedSignal.from_function(
         [f"e_true.{a}" for a in TASK], [f"plant.{a}" for a in TASK],
-        lambda v: task_error(r_d, v), block=lambda columns: task_error(r_d, columns.T))
+        block=lambda columns: task_error(r_d, columns.T))
 
 
 def _energy(dt: float, E0: float) -> DerivedSignal:
     acc = ChannelEnergy(dt, E0)
     return DerivedSignal.from_function(
-        ["E_channel"], ["c1.P_port", "c2.P_port"], lambda v: (acc.update(v[0], v[1]),), acc.reset,
+        ["E_channel"], ["c1.P_port", "c2.P_port"], reset=acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
         block=lambda columns: (channel_energy_block(acc, columns[:, 0], columns[:, 1]),))
 
@@ -276,9 +276,9 @@ BACKENDS = ("fmu", "inprocess")
 
 def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     """The FMU of a block kind with the parameters ``p`` (FMUs built first if needed)."""
-    from ...fmus.build import ensure_fmus
+    from ....fmus.build import ensure_fmus
 
-    from ..fmu import FmuComponent
+    from ...fmu import FmuComponent
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"], kinds=(kind,))
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)

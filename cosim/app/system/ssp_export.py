@@ -19,10 +19,10 @@ import html
 from pathlib import Path
 from typing import Any, Mapping
 
-from ...fmus.build import ensure_fmus
-from ...fmus.blocks import fmu_parameter_values
-from ..latency import canonical_algorithm
-from ..ssp_write import DelayLine, SspLayout, SspSystem, write_ssp
+from ....fmus.build import ensure_fmus
+from ....fmus.blocks import fmu_parameter_values
+from ...latency import canonical_algorithm
+from ...ssp_write import DelayLine, SspLayout, SspSystem, write_ssp
 from .network import network_requested
 from .scenarios import Scenario, build, find_scenario
 

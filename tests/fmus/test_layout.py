@@ -1,0 +1,116 @@
+"""The blocks' interfaces are declared once (`fmus.layout`, each block class's LAYOUT) and both
+flavours follow the declaration slot by slot:
+
+* ``fmus/compiled/wc_layout.h``, which the compiled blocks index their inputs, outputs and
+  state with, is exactly what the declarations generate (regenerate it with
+  ``python -m wavecosim.fmus.cbuild``);
+* each Python block's variables, outputs and flattened state have the declared sizes and names,
+  for several structures;
+* the two flavours' FMUs, driven with the same inputs, hold the same FMU state: every slot of
+  the block's state equal (``==``), in the declared order, for every block kind; so a block
+  whose C reads or writes another slot than the Python fails here by the slot's name.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+
+import pytest
+
+from wavecosim.fmus import cbuild, layout
+from wavecosim.fmus.blocks import BLOCKS, resolve
+from wavecosim.fmus.layout import Shape, flatten
+
+from test_fmus import DT, inputs, started
+
+#: The structures tried: (number of links, C#2's joints).
+STRUCTURES = [(3, (1,)), (4, (1, 2)), (2, (2,)), (5, (1, 3, 5))]
+
+
+def test_the_c_header_is_the_declarations():
+    """wc_layout.h, compiled into every compiled block, equals the header the declarations
+    generate, character for character."""
+    assert cbuild.LAYOUT_HEADER.read_text() == cbuild.layout_header(), \
+        "fmus/compiled/wc_layout.h is stale: run `python -m wavecosim.fmus.cbuild`"
+
+
+def _block(kind: str, n: int, c2: tuple[int, ...]):
+    values = {"c2_joints": c2}
+    if n != 3:
+        values.update(l=[0.5] * n, m=[1.0] * n, q0=[0.3] * n)
+    p = resolve(values)
+    cls = BLOCKS[kind]
+    return cls(p, size=2 * n) if kind in ("delay", "network") else cls(p)
+
+
+@pytest.mark.parametrize("kind", sorted(BLOCKS))
+@pytest.mark.parametrize("n, c2", STRUCTURES)
+def test_python_blocks_follow_their_declaration(kind, n, c2):
+    """Names, output values and the flattened state have the declared sizes; the names are the
+    declared ones in the declared order (group by group); the declared slices of the inputs
+    and outputs tile them without gap."""
+    block = _block(kind, n, c2)
+    decl = BLOCKS[kind].LAYOUT
+    joints = tuple(range(n))
+    c2_0 = tuple(j - 1 for j in c2)
+    shape = Shape(joints, tuple(j for j in joints if j not in c2_0), c2_0, w=2 * n)
+    if kind in ("plant", "reference", "environment"):
+        shape = Shape(joints if kind != "environment" else ())
+    if kind in ("delay", "network"):
+        shape = Shape((), w=2 * n)
+    for part, names in (("inputs", block.inputs), ("outputs", block.outputs)):
+        assert list(names) == decl.names(part, shape)
+        spans = sorted(decl.offsets(part, shape).values())
+        assert sum(size for _, size in spans) == len(names)
+        assert all(a + s == b for (a, s), (b, _) in zip(spans, spans[1:]))
+    assert len(block.get_outputs()) == len(block.outputs)
+    state = flatten(block.get_state())
+    if all(layout._static(g) for g in decl.state):
+        assert len(state) == decl.size("state", shape)
+    assert all(isinstance(x, (int, float)) for x in state)
+
+
+#: The kinds whose state both flavours lay out alike. The network's is not: its packets in
+#: flight and its counters are of no fixed size, and the C channel keeps them in its own order
+#: (each flavour restores only its own states).
+SAME_STATE = ["plant", "c1", "c2", "reference", "environment", "delay"]
+
+
+@pytest.mark.parametrize("kind", SAME_STATE)
+def test_both_flavours_hold_the_same_state_slot_by_slot(kind, fmu_dir, compiled_dir):
+    """Each flavour's FMU of a kind, given the same inputs for 20 steps (seeded, near the start
+    values, the plant with tip wrenches), serializes a state whose block entry, flattened, is
+    equal slot for slot (==, NaN-free), and whose inputs are equal: the declared state order
+    holds in the Python core and in the C block alike. A mismatch names the slot."""
+    states = []
+    for folder in (fmu_dir, compiled_dir):
+        comp, block = started(folder, kind)
+        try:
+            for k, u in enumerate(inputs(block, random.Random(7), 20, wrench=2.0)):
+                comp.set_inputs(u)
+                comp.do_step(k * DT, DT)
+            state = json.loads(comp.get_state())
+            states.append((flatten(state["block"]), state["inputs"]))
+        finally:
+            comp.terminate()
+    (py_block, py_in), (c_block, c_in) = states
+    assert len(py_block) == len(c_block) and len(py_block) > 0
+    decl = BLOCKS[kind].LAYOUT
+    shape = _shape_of(kind)
+    names = (decl.names("state", shape) if all(layout._static(g) for g in decl.state)
+             else [f"slot {i}" for i in range(len(py_block))])
+    wrong = [(name, a, b) for name, a, b in zip(names, py_block, c_block)
+             if not (a == b and not (isinstance(a, float) and math.isnan(a)))]
+    assert wrong == []
+    assert py_in == c_in
+
+
+def _shape_of(kind: str) -> Shape:
+    """The paper's structure (3 links, C#2 on joint 1) as each kind sees it."""
+    if kind in ("delay", "network"):
+        return Shape((), w=6 if kind == "network" else 1)
+    if kind == "environment":
+        return Shape(())
+    return Shape((0, 1, 2), (1, 2), (0,))
