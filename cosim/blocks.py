@@ -1,5 +1,6 @@
-"""A run in blocks of steps: the compiled loop (`cosim.compiled_loop`) takes up to `CHUNK`
-steps at a time, writing every sample into an array (a row of samples per signal, so that
+"""A run in blocks of steps: the compiled loop (`cosim.compiled_loop`), or where it cannot serve
+(in-process components, no C compiler) the algorithm's Python steps (`PythonSteps`), takes up
+to `CHUNK` steps at a time, writing every sample into an array (a row of samples per signal, so that
 each signal's samples are contiguous), and the derived signals and the observers then see the
 block as arrays through the one protocol both loops use (`cosim.observers.SampleBlocks`:
 ``compute_block`` and ``observe_block``), with the same results as sample by sample.
@@ -30,7 +31,7 @@ import numpy as np
 from .compiled_loop import CompiledLoop
 from .observers import SampleBlocks, per_sample_reason
 
-__all__ = ["BlockRun", "refusal", "CHUNK", "REWIND"]
+__all__ = ["BlockRun", "PythonSteps", "refusal", "CHUNK", "REWIND"]
 
 #: Steps per block (one call into C, then the observers on the block).
 CHUNK = 4096
@@ -56,6 +57,30 @@ def refusal(derived, observers, components) -> str | None:
     return None
 
 
+class PythonSteps:
+    """The algorithm's own steps (`FixedStepAlgorithm.step`, as the per-sample loop takes them)
+    behind the compiled loop's ``run``, for a system the compiled loop cannot serve: the steps
+    in Python, the derived signals and the observers on blocks."""
+
+    def __init__(self, algorithm):
+        self.algorithm = algorithm
+
+    def run(self, k0: int, n: int, block=None):
+        """Steps k0 .. k0+n-1, sample i into column i of ``block`` (when given); ``(done,
+        failure)``: the steps taken and the ComponentError that stopped them, or None."""
+        from .errors import ComponentError
+        step, sample = self.algorithm.step, self.algorithm.sample
+        m = len(sample)
+        for i in range(n):
+            try:
+                step(k0 + i)
+            except ComponentError as exc:
+                return i, exc
+            if block is not None:
+                block[:m, i] = sample
+        return n, None
+
+
 class BlockRun:
     """The block-by-block `advance` of one prepared `Execution` (see the module docstring).
 
@@ -70,11 +95,12 @@ class BlockRun:
     """
 
     @classmethod
-    def plan(cls, algorithm, derived, observers, signals, components) -> "BlockRun | str":
-        """The block run of a set-up algorithm with its compiled loop, or a str saying why
-        there is none (`CompiledLoop.plan`'s reason, or `refusal`'s); ``signals`` is the
-        execution's `SignalPlan`."""
-        loop = CompiledLoop.plan(algorithm)
+    def plan(cls, algorithm, derived, observers, signals, components, *,
+             python_steps: bool = False) -> "BlockRun | str":
+        """The block run of a set-up algorithm with its compiled loop (with ``python_steps``:
+        with its Python steps), or a str saying why there is none (`CompiledLoop.plan`'s
+        reason, or `refusal`'s); ``signals`` is the execution's `SignalPlan`."""
+        loop = PythonSteps(algorithm) if python_steps else CompiledLoop.plan(algorithm)
         reason = loop if isinstance(loop, str) else refusal(derived, observers, components)
         if reason is not None:
             return reason

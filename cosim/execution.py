@@ -27,20 +27,24 @@ system, which then continues bit for bit as the uninterrupted run would.
 
 Two loops, one behaviour
 ------------------------
-The steps are taken by the algorithm's per-sample Python loop (the reference), or, when every
-component is an FMU whose state can be saved and every derived signal and observer takes
-blocks (`cosim.blocks.refusal`), by the compiled loop (`cosim.compiled_loop`): up to
-`blocks.CHUNK` steps in C per call, then the derived signals and the observers on the block.
-Both call the same methods (`cosim.observers.SampleBlocks`), and every result, stop, failure
-and saved state is the same bit for bit (tests/cosim/test_compiled_loop.py,
+The steps are taken by the algorithm's per-sample Python loop (the reference), or in blocks:
+when every component is an FMU whose state can be saved and every derived signal and observer
+takes blocks (`cosim.blocks.refusal`), by the compiled loop (`cosim.compiled_loop`: up to
+`blocks.CHUNK` steps in C per call); when the compiled loop cannot take the steps (in-process
+components, no C compiler) but the rest takes blocks, by the algorithm's own steps in Python
+(`cosim.blocks.PythonSteps`). Either way the derived signals and the observers then see the
+block. Every loop calls the same methods (`cosim.observers.SampleBlocks`), and every result,
+stop, failure and saved state is the same bit for bit (tests/cosim/test_compiled_loop.py,
 tests/cosim/test_observer_protocol.py); an interrupt is taken between two blocks instead of two
-steps. ``loop`` chooses: "auto" (the compiled loop when it can), "compiled" (a
-ConfigurationError if it cannot), "python".
+steps. ``loop`` chooses: "auto" (the compiled loop when it can, else the Python steps in
+blocks when they can), "compiled" (a ConfigurationError if it cannot), "python" (the
+per-sample loop). `loop_used` says which ran: "compiled", "blocks" or "python"; `loop_reason`
+why not the compiled loop.
 
-When "auto" falls back to the per-sample loop for a run long enough to take blocks (a
-component that is not an FMU, an observer written per sample, no C compiler...), the run says
-so once, when it first advances: a `PerSampleLoopNote` warning naming the offender and why
-(`loop_reason`; the command line prints it as ``wavecosim: note: ...``).
+When "auto" falls back to the per-sample loop for a run long enough to take blocks (an
+observer or a derived signal written per sample, a component whose state cannot be saved...),
+the run says so once, when it first advances: a `PerSampleLoopNote` warning naming the
+offender and why (`loop_reason`; the command line prints it as ``wavecosim: note: ...``).
 """
 
 from __future__ import annotations
@@ -106,8 +110,8 @@ class Execution:
                                      f"not {loop!r}")
         system.validate()
         self.loop = loop
-        self.loop_used: str | None = None     # "compiled" or "python", once prepared
-        self.loop_reason = ""                 # why the per-sample loop, when loop is "auto"
+        self.loop_used: str | None = None     # "compiled", "blocks" or "python", once prepared
+        self.loop_reason = ""                 # why not the compiled loop, when loop is "auto"
         self._note: str | None = None         # that reason, until the run has said it
         self._blocks: BlockRun | None = None
         self.system = system
@@ -237,11 +241,20 @@ class Execution:
         takes part, else the Python loop (``loop="compiled"``: a ConfigurationError saying
         what does not take part)."""
         self._blocks = reason = self._note = None
+        used = "compiled"
         if self.loop == "python":
             reason = "the Python loop was asked for"
         else:
-            run = BlockRun.plan(self._algorithm, self.derived, self.observers, self._signals,
-                                self._components)
+            args = (self._algorithm, self.derived, self.observers, self._signals,
+                    self._components)
+            run = BlockRun.plan(*args)
+            if isinstance(run, str) and self.loop == "auto":
+                # the compiled loop cannot take the steps (in-process components, no C
+                # compiler): the Python steps in blocks, unless the observers or the
+                # components refuse blocks too (then the per-sample loop, and the note)
+                steps = BlockRun.plan(*args, python_steps=True)
+                if not isinstance(steps, str):
+                    run, used, self.loop_reason = steps, "blocks", run
             if isinstance(run, str):
                 reason = run
             else:
@@ -249,8 +262,9 @@ class Execution:
         if reason is not None and self.loop == "compiled":
             raise ConfigurationError(f"execution: the compiled loop cannot run this system: "
                                      f"{reason}")
-        self.loop_used = "python" if self._blocks is None else "compiled"
-        self.loop_reason = reason or ""
+        self.loop_used = "python" if self._blocks is None else used
+        if used != "blocks":
+            self.loop_reason = reason or ""
         if reason is not None and self.loop == "auto":
             self._note = reason
 

@@ -56,7 +56,11 @@ class InProcessBlock(Protocol):
 
 class BlockComponent(Component):
     """A block as a component; ``setup`` resets the block, so a system can be run repeatedly
-    with identical results."""
+    with identical results. Its whole state is the block's (picklable), so a run of blocks can
+    go in blocks of steps and rewind inside one (`cosim.blocks`)."""
+
+    can_get_set_state = True
+    can_serialize_state = True
 
     def __init__(self, name: str, block: InProcessBlock):
         super().__init__(name, inputs=block.inputs, outputs=block.outputs, timing=block.timing,

@@ -406,17 +406,25 @@ static void reset(wc_block *b)
     P_PyGILState_Release(gil);
 }
 
+/* core.<method>(x[, y]) (x and y are released here; NULL x: it could not be made), then the
+ * outputs: 0, or -1 with the message. The hot path, step, passes its bound method. */
+static int call_then_outputs(py_block *k, const char *method, PyObject *bound, PyObject *x,
+                             PyObject *y, wc_error *err)
+{
+    PyObject *f = bound ? bound : P_PyObject_GetAttrString(k->core, method);
+    int rc = outcome(f && x ? P_PyObject_CallFunctionObjArgs(f, x, y, NULL) : NULL, err, method);
+    if (!bound) Py_XDECREF(f);
+    Py_XDECREF(x);
+    if (y) Py_DECREF(y);
+    if (!rc) rc = read_outputs(k, err);
+    return rc;
+}
+
 static int initialize(wc_block *b, wc_error *err)
 {
     py_block *k = (py_block *)b;
     PyGILState_STATE gil = P_PyGILState_Ensure();
-    PyObject *u = input_list(k);
-    PyObject *f = P_PyObject_GetAttrString(k->core, "initialize");
-    int rc = outcome(u && f ? P_PyObject_CallFunctionObjArgs(f, u, NULL) : NULL, err,
-                     "initialize");
-    Py_XDECREF(f);
-    Py_XDECREF(u);
-    if (!rc) rc = read_outputs(k, err);
+    int rc = call_then_outputs(k, "initialize", NULL, input_list(k), NULL, err);
     P_PyGILState_Release(gil);
     return rc;
 }
@@ -425,13 +433,9 @@ static int step(wc_block *b, double h, wc_error *err)
 {
     py_block *k = (py_block *)b;
     PyGILState_STATE gil = P_PyGILState_Ensure();
-    PyObject *hh = P_PyFloat_FromDouble(h);
-    PyObject *u = input_list(k);
-    int rc = outcome(hh && u ? P_PyObject_CallFunctionObjArgs(k->step, hh, u, NULL) : NULL, err,
-                     "step");
-    Py_XDECREF(hh);
-    Py_XDECREF(u);
-    if (!rc) rc = read_outputs(k, err);
+    PyObject *hh = P_PyFloat_FromDouble(h), *u = input_list(k);
+    int rc = u ? call_then_outputs(k, "step", k->step, hh, u, err)
+               : (Py_XDECREF(hh), python_error(err, "step"));
     P_PyGILState_Release(gil);
     return rc;
 }
@@ -468,14 +472,9 @@ static int set_state(wc_block *b, const void *buf, wc_error *err)
 {
     py_block *k = (py_block *)b;
     PyGILState_STATE gil = P_PyGILState_Ensure();
-    /* the shell hands the JSON text of the state (state_is_json) */
-    PyObject *text = P_PyUnicode_FromString((const char *)buf);   /* NUL-terminated JSON */
-    PyObject *f = P_PyObject_GetAttrString(k->core, "set_state");
-    int rc = outcome(text && f ? P_PyObject_CallFunctionObjArgs(f, text, NULL) : NULL, err,
-                     "set_state");
-    Py_XDECREF(f);
-    Py_XDECREF(text);
-    if (!rc) rc = read_outputs(k, err);
+    /* the shell hands the JSON text of the state, NUL-terminated (state_is_json) */
+    int rc = call_then_outputs(k, "set_state", NULL,
+                               P_PyUnicode_FromString((const char *)buf), NULL, err);
     P_PyGILState_Release(gil);
     return rc;
 }

@@ -19,7 +19,7 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     points): all ten engines (five, four of them again on the compiled FMUs, and the plain C
     master c_cosim.c on those as the floor) ran in their own process, their results agree with
     ours within each engine's stated tolerance (in-process identical), ours ran in the compiled
-    loop on either flavour of FMU and in the Python loop in process; the sweep ran on both
+    loop on either flavour of FMU and in Python steps in blocks in process; the sweep ran on both
     flavours and their rows agreed point by point (or the command would have failed).
 
     No time is asserted against a threshold; the report must be consistent with itself: with
@@ -54,7 +54,7 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     loops = {e: report["engines"][e].get("loop") for e in ("ours-fmu", "ours-compiled",
                                                            "ours-inprocess")}
     assert loops == {"ours-fmu": "compiled", "ours-compiled": "compiled",
-                     "ours-inprocess": "python"}
+                     "ours-inprocess": "blocks"}
 
     table = report["engines"]
     ours = table["ours-fmu"]["median_s"]

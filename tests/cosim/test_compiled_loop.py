@@ -81,6 +81,30 @@ def test_every_scenario_runs_the_same_in_the_compiled_loop(name, small_blocks):
     assert (ChannelEnergyMonitor in kinds) == (kind == "wave")      # the channel's energy
 
 
+#: In-process runs (0.3 s: 4300 steps, 7 blocks of 700), and the four that diverge by 0.34 s
+#: run to their stop (inside a block: the rewind to a checkpoint and the replay in Python).
+DIVERGING = {"reference-law-on-c1", "reference-law-on-c2", "network-law3-6ms-loss5",
+             "network-law3-6ms-burst"}
+
+
+@pytest.mark.parametrize("name", [s.name for s in ALL_SCENARIOS])
+def test_every_scenario_in_process_runs_the_same_in_python_blocks(name, small_blocks):
+    """Every scenario in-process: the Python steps in blocks ("auto": `loop_used` "blocks")
+    give the per-sample loop's result in every recorded value, status, message, step count
+    and end time, and every observer and derived signal ends in the same state; the four
+    scenarios that diverge stop at the same sample (270 to 3356 steps)."""
+    stop = {"stop": 1.5 if name in DIVERGING else 0.3}
+    runs = []
+    for loop in ("python", "auto"):
+        ex = execution(build(name, stop, backend="inprocess"), loop)
+        runs.append((ex, ex.run()))
+    (px, p), (bx, b) = runs
+    assert (px.loop_used, bx.loop_used) == ("python", "blocks")
+    assert_same_run(p, b)
+    assert_same_observers(px, bx)
+    assert (p.status == "unstable") == (name in DIVERGING)
+
+
 @pytest.mark.parametrize("name", ["wave-no-virtual-inertia", "reference-cross",
                                   "network-VI-burst-zero-pc-on"])
 def test_python_fmus_run_the_same_in_the_compiled_loop(fmu_dir, name, small_blocks):
@@ -193,18 +217,17 @@ def test_an_interrupt_is_taken_between_two_blocks_and_the_run_can_go_on(small_bl
 
 # -- what keeps the per-sample loop -----------------------------------------------------------
 
-def test_in_process_components_keep_the_python_loop_and_say_why():
-    """In-process blocks have no FMI functions: "auto" runs the per-sample loop, names the first
-    component in `loop_reason` and says so once in a PerSampleLoopNote; "compiled" refuses with
-    that reason; an unknown loop name is refused."""
+def test_in_process_components_take_python_steps_in_blocks_without_a_note(recwarn):
+    """In-process blocks have no FMI functions: "auto" takes the algorithm's own steps in
+    Python, in blocks (`loop_used` "blocks"), names the first component in `loop_reason` (why
+    not the compiled loop) and prints no note (the per-sample loop does not run); "compiled"
+    refuses with that reason; an unknown loop name is refused."""
     built = build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess")
     ex = execution(built, "auto")
-    with pytest.warns(PerSampleLoopNote) as notes:
-        assert ex.run().status == "complete"
-    assert ex.loop_used == "python"
+    assert ex.run().status == "complete"
+    assert ex.loop_used == "blocks"
     assert ex.loop_reason.startswith("component 'c1'") and "no FMI functions" in ex.loop_reason
-    assert [str(n.message) for n in notes] == [
-        f"the per-sample loop runs this system: {ex.loop_reason}"]
+    assert [w for w in recwarn if issubclass(w.category, PerSampleLoopNote)] == []
     with pytest.raises(ConfigurationError, match="compiled loop cannot run this system: "
                                                  "component 'c1'"):
         execution(build("wave-no-virtual-inertia", {"stop": 0.05}, backend="inprocess"),

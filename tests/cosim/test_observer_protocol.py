@@ -384,17 +384,14 @@ def test_a_run_the_compiled_loop_cannot_take_says_so_once_naming_the_component()
     assert PerSampleLoopNote.label == "note" and issubclass(PerSampleLoopNote, UserWarning)
 
 
-def test_the_command_line_prints_the_note_once_and_nothing_for_the_compiled_loop(tmp_path,
-                                                                                fmu_dir):
-    """`wavecosim run` of an in-process scenario prints one line, ``wavecosim: note: ...``
-    naming the component and why, among no warning; through the FMUs (the compiled loop) it
-    prints nothing at all."""
+def test_the_command_line_prints_nothing_when_no_per_sample_loop_runs(tmp_path, fmu_dir):
+    """`wavecosim run` of an in-process scenario (the Python steps in blocks) and through the
+    FMUs (the compiled loop) prints nothing at all on stderr: the note is only for a run that
+    the per-sample loop takes (tested above with observers written per sample)."""
     out = wavecosim("run", "fig13", "--backend", "inprocess", "--set", "stop=0.05", "--quiet",
                     "--out", tmp_path / "inprocess")
     assert out.returncode == 0, out.stderr
-    assert out.stderr.splitlines() == [
-        "wavecosim: note: the per-sample loop runs this system: component 'c1' "
-        "(BlockComponent) is not an FMU: it has no FMI functions for the compiled loop to call"]
+    assert out.stderr == ""
     fmu = wavecosim("run", "fig13", "--backend", "fmu", "--fmus", fmu_dir, "--set", "stop=0.05",
                     "--quiet", "--out", tmp_path / "fmu")
     assert fmu.returncode == 0, fmu.stderr

@@ -4,6 +4,7 @@ import io
 import math
 
 import pytest
+from wavecosim.cosim import blocks
 from wavecosim.cosim.app.cli.progress import Progress, SweepProgress
 from wavecosim.cosim.app.system.scenarios import build
 
@@ -16,10 +17,12 @@ class Tty(io.StringIO):
         return True
 
 
-def test_progress_draws_time_rate_and_eta_on_a_terminal():
-    """On a terminal, with no delay and no refresh interval, a 0.2 s run (2000 steps) redraws
-    its bar at least 10 times; the last shows the label, the simulated time of the stop, the
-    steps per second and the time left; a newline ends it."""
+def test_progress_draws_time_rate_and_eta_on_a_terminal(monkeypatch):
+    """On a terminal, with no delay and no refresh interval, a 0.2 s run (2000 steps, in
+    blocks of 100) redraws its bar at least 10 times (after each block); the last shows the
+    label, the simulated time of the stop, the steps per second and the time left; a newline
+    ends it."""
+    monkeypatch.setattr(blocks, "CHUNK", 100)
     stream = Tty()
     built = build("fig13", {"stop": 0.2}, backend="inprocess")
     built.execution(extra_observers=[Progress("fig13", stream=stream, delay=0.0,

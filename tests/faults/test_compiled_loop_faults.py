@@ -131,14 +131,15 @@ def test_an_observer_that_may_stop_and_cannot_be_rewound_keeps_the_python_loop(f
     assert result.status == "complete" and ex.loop_used == "compiled" and notes == []
 
 
-def test_without_a_compiler_the_python_loop_runs_and_says_why(monkeypatch, tmp_path, faulty_fmu):
-    """No compiled library in the cache and CC naming no program: the run still completes, in
-    the Python loop, and the reason says the loop could not be built."""
+def test_without_a_compiler_the_python_steps_run_in_blocks(monkeypatch, tmp_path, faulty_fmu):
+    """No compiled library in the cache and CC naming no program: the run still completes,
+    with the algorithm's Python steps in blocks (no note: the observers still see blocks), and
+    the reason says the compiled loop could not be built."""
     monkeypatch.setattr(compiled_loop, "_library", [])
     monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     (ex, result), notes = noted(lambda: run_faulty(faulty_fmu, "auto"))
     assert result.status == "complete" and result.steps == 10_000
-    assert ex.loop_used == "python"
+    assert ex.loop_used == "blocks"
     assert "the compiled loop could not be built" in ex.loop_reason and "no-such-cc" in ex.loop_reason
-    assert notes == [f"the per-sample loop runs this system: {ex.loop_reason}"]
+    assert notes == []
