@@ -301,7 +301,7 @@ class DelayBlock(Block):
         super().__init__(p)
         self.size = int(size)
         self.N = delay_samples(p["T_d"], p["dt"])
-        self._declare(Shape((), w=self.size))
+        self._declare(Shape((), w=self.size, N=self.N))
         self.reset()
 
     def reset(self, fill: Sequence[float] | None = None) -> None:

@@ -26,8 +26,9 @@ from dataclasses import dataclass
 
 __all__ = ["Shape", "Group", "Layout", "POSE", "TWIST", "WRENCH", "flatten", "c_header"]
 
-#: The terms a size is made of (a size is a sum of multiples of these).
-TERMS = ("n", "n1", "n2", "w")
+#: The terms a size is made of (a size is a sum of multiples of these and of their products,
+#: e.g. ``N*w``).
+TERMS = ("n", "n1", "n2", "w", "N")
 
 #: Element suffixes of the task-space groups.
 POSE = ("x", "y", "phi")
@@ -37,15 +38,22 @@ WRENCH = (".x", ".y", ".phi")
 
 @dataclass(frozen=True)
 class Shape:
-    """The structure a block is built for: its joint sets (0-based) and the width of a delay
-    line or network channel."""
+    """The structure a block is built for: its joint sets (0-based), the width of a delay
+    line or network channel, and the samples of a delay line (``N = T_d/dt``, a parameter's:
+    known when the block is built)."""
     joints: tuple[int, ...]          # every joint
     c1: tuple[int, ...] = ()         # C#1's joints
     c2: tuple[int, ...] = ()         # C#2's joints
     w: int = 0
+    N: int = 0
 
     def count(self, term: str) -> int:
-        return {"n": len(self.joints), "n1": len(self.c1), "n2": len(self.c2), "w": self.w}[term]
+        one = {"n": len(self.joints), "n1": len(self.c1), "n2": len(self.c2), "w": self.w,
+               "N": self.N}
+        out = 1
+        for factor in term.split("*"):
+            out *= one[factor]
+        return out
 
 
 @dataclass(frozen=True)
@@ -56,7 +64,7 @@ class Group:
     of the arm, of C#1, of C#2: ``stem[j]`` with the joint's number, 1 = base), ``"w"`` (one
     per signal: ``stem[1]``...), a tuple of suffixes (``POSE`` gives ``x, y, phi`` for an empty
     stem; ``WRENCH`` gives ``stem.x, stem.y, stem.phi``), or ``""`` (one slot named ``stem``).
-    ``times`` repeats the group (a state slice of several rows, e.g. a delay line).
+    ``times`` repeats the group (a state slice of several rows, e.g. a delay line's ``N``).
     """
     stem: str
     over: str | tuple[str, ...] = ""
@@ -86,9 +94,10 @@ class Group:
             one = {self.over: 1}
         if self.times == 1:
             return one
-        if isinstance(self.times, str):      # rows of a parameter-given count: not static
-            raise ValueError(f"{self.stem}: a size of {self.times} rows is not a function of "
-                             "the structure")
+        if isinstance(self.times, str):      # rows of a count the shape carries (N)
+            if self.times not in TERMS:
+                raise ValueError(f"{self.stem}: {self.times} rows: not a term of the shape")
+            return {(self.times if t == "1" else f"{self.times}*{t}"): k for t, k in one.items()}
         return {t: k * self.times for t, k in one.items()}
 
     def names(self, shape: Shape) -> list[str]:
@@ -101,16 +110,18 @@ class Group:
         else:
             joints = {"n": shape.joints, "n1": shape.c1, "n2": shape.c2}[self.over]
             one = [f"{self.stem}[{j + 1}]" for j in joints]
-        return one
+        if self.times == 1:
+            return one
+        rows = self.times if isinstance(self.times, int) else shape.count(self.times)
+        return [f"{name}@{r + 1}" for r in range(rows) for name in one]   # row r, oldest first
 
 
 @dataclass(frozen=True)
 class Layout:
     """A block kind's declaration: its inputs, outputs and state, each a sequence of groups.
 
-    A state group whose row count is a parameter (``times="N"``, e.g. the delay line's
-    samples) or that has no fixed size (``over="*"``: what is left, e.g. the packets in flight
-    of a network) may only be last: its slots are named but its size is the block's.
+    A state group of no fixed size (``over="*"``: e.g. the packets in flight of a network)
+    ends what the declaration places: the groups after it are named, not placed.
     """
     inputs: tuple[Group, ...]
     outputs: tuple[Group, ...]
@@ -143,7 +154,7 @@ class Layout:
 
 
 def _static(g: Group) -> bool:
-    return g.over != "*" and not isinstance(g.times, str)
+    return g.over != "*"
 
 
 def flatten(state) -> list[float]:
@@ -169,7 +180,9 @@ def _c_sum(terms: dict[str, int]) -> str:
     items = [(t, k) for t, k in terms.items() if k]
     if not items:
         return "0"
-    text = " + ".join((f"{k}" if t == "1" else (f"(s)->{t}" if k == 1 else f"{k} * (s)->{t}"))
+    def term(t: str) -> str:
+        return " * ".join(f"(s)->{x}" for x in t.split("*"))
+    text = " + ".join((f"{k}" if t == "1" else (term(t) if k == 1 else f"{k} * {term(t)}"))
                       for t, k in items)
     return text if items == [("1", items[0][1])] else f"({text})"
 
@@ -184,7 +197,7 @@ def c_header(layouts: dict[str, Layout]) -> str:
              " * file and the declarations disagree on any slot. */",
              "#ifndef WC_LAYOUT_H", "#define WC_LAYOUT_H", "",
              "/* the structure a block is built for (fmus/layout.py Shape) */",
-             "typedef struct {", "    int n, n1, n2, w;", "} wc_shape;", ""]
+             "typedef struct {", "    int n, n1, n2, w, N;", "} wc_shape;", ""]
     for kind, layout in layouts.items():
         lines.append(f"/* {kind} */")
         for part, code in _PARTS:

@@ -1,9 +1,11 @@
 /* C port of fmus/blocks.py DelayBlock: a delay line of `delay_size` signals (sampled). After
  * its step k, output y[i] is the input u[i] it received at its step k - N, N = T_d/dt. At reset
  * the line is filled with the current inputs, which are also the outputs before the first step.
- * State (DelayBlock.get_state): the line oldest first, then y, then u. */
+ * State (DelayBlock.LAYOUT, placed by wc_layout.h): the line oldest first, then y, then u;
+ * the shell copies it, the ring turned to start at its oldest row first (settle). */
 #include "block.h"
 #include "parameters.h"
+#include "wc_layout.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -13,7 +15,9 @@ typedef struct {
     int size;
     long N, head;
     double dt;
+    wc_shape shape;
     double *line;   /* N rows of `size`, a ring starting at head */
+    double *turn;   /* room for the line, to turn it (settle) */
 } delay_block;
 
 static void destroy(wc_block *b)
@@ -21,6 +25,7 @@ static void destroy(wc_block *b)
     delay_block *d = (delay_block *)b;
     if (!d) return;
     free(d->line);
+    free(d->turn);
     free(b->u);
     free(b->y);
     free(d);
@@ -55,14 +60,19 @@ static wc_block *create(const wc_params *p, wc_error *err)
     if (!d) return NULL;
     wc_block *b = &d->base;
     b->type = &wc_delay_type;
-    b->n_in = b->n_out = size;
+    d->shape = (wc_shape){.w = size, .N = (int)N};
+    const wc_shape *s = &d->shape;
+    b->n_in = WC_DELAY_N_IN(s);
+    b->n_out = WC_DELAY_N_OUT(s);
+    b->n_groups = wc_delay_state_sizes(s, b->group_size);
     d->size = size;
     d->N = N;
     d->dt = dt;
     b->u = calloc((size_t)size, sizeof(double));    /* start values 0 */
     b->y = calloc((size_t)size, sizeof(double));
     d->line = calloc((size_t)(N * size) + 1, sizeof(double));
-    if (!b->u || !b->y || !d->line) {
+    d->turn = calloc((size_t)(N * size) + 1, sizeof(double));
+    if (!b->u || !b->y || !d->line || !d->turn) {
         destroy(b);
         wc_fail(err, "delay: out of memory for a line of %lld x %d", N, size);
         return NULL;
@@ -97,39 +107,30 @@ static int step(wc_block *b, double h, wc_error *err)
     return 0;
 }
 
-static size_t state_size(const wc_block *b)
+/* the ring turned to start at its oldest row (the declared state's order; the same line) */
+static void settle(wc_block *b)
 {
-    const delay_block *d = (const delay_block *)b;
-    return (size_t)(d->N + 2) * (size_t)d->size * sizeof(double);
-}
-
-/* the line oldest first (no ring index: every entry is a plain signal value), y, u */
-static void get_state(const wc_block *b, void *buf)
-{
-    const delay_block *d = (const delay_block *)b;
-    double *out = buf;
-    size_t row = (size_t)d->size;
-    for (long k = 0; k < d->N; k++)
-        memcpy(out + k * row, d->line + ((d->head + k) % d->N) * row, row * sizeof(double));
-    memcpy(out + d->N * row, b->y, row * sizeof(double));
-    memcpy(out + (d->N + 1) * row, b->u, row * sizeof(double));
-}
-
-static int set_state(wc_block *b, const void *buf, wc_error *err)
-{
-    (void)err;
     delay_block *d = (delay_block *)b;
-    const double *in = buf;
-    size_t row = (size_t)d->size;
-    memcpy(d->line, in, (size_t)d->N * row * sizeof(double));
+    if (d->head == 0) return;
+    size_t row = (size_t)d->size, first = (size_t)(d->N - d->head) * row;
+    memcpy(d->turn, d->line + d->head * d->size, first * sizeof(double));
+    memcpy(d->turn + first, d->line, (size_t)d->head * row * sizeof(double));
+    memcpy(d->line, d->turn, (size_t)d->N * row * sizeof(double));
     d->head = 0;
-    memcpy(b->y, in + d->N * row, row * sizeof(double));
-    memcpy(b->u, in + (d->N + 1) * row, row * sizeof(double));
-    return 0;
 }
+
+/* where each group of the declared state lives: the shell copies them (after settle) */
+static double *state_slot(wc_block *b, int g)
+{
+    delay_block *d = (delay_block *)b;
+    return g == WC_DELAY_S_LINE ? d->line : g == WC_DELAY_S_Y ? b->y : b->u;
+}
+
+/* a restored line is oldest first */
+static void restored(wc_block *b) { ((delay_block *)b)->head = 0; }
 
 const wc_block_type wc_delay_type = {
     .kind = "delay", .timing = "sampled", .create = create, .destroy = destroy, .reset = reset,
-    .initialize = initialize, .step = step, .state_size = state_size, .get_state = get_state,
-    .set_state = set_state,
+    .initialize = initialize, .step = step, .state_slot = state_slot, .restored = restored,
+    .settle = settle,
 };

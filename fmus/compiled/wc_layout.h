@@ -7,7 +7,7 @@
 
 /* the structure a block is built for (fmus/layout.py Shape) */
 typedef struct {
-    int n, n1, n2, w;
+    int n, n1, n2, w, N;
 } wc_shape;
 
 /* plant */
@@ -137,8 +137,20 @@ static inline int wc_reference_state_sizes(const wc_shape *s, int *size)
 #define WC_DELAY_N_IN(s) ((s)->w)
 #define WC_DELAY_OUT_Y(s) 0
 #define WC_DELAY_N_OUT(s) ((s)->w)
-/* delay state: line, then of the block's own size */
-#define WC_DELAY_N_ST(s) 0
+#define WC_DELAY_ST_LINE(s) 0
+#define WC_DELAY_ST_Y(s) ((s)->N * (s)->w)
+#define WC_DELAY_ST_U(s) ((s)->N * (s)->w + (s)->w)
+#define WC_DELAY_N_ST(s) ((s)->N * (s)->w + 2 * (s)->w)
+/* delay state: its groups, in order, and their sizes */
+enum { WC_DELAY_S_LINE, WC_DELAY_S_Y, WC_DELAY_S_U, WC_DELAY_S_COUNT };
+static inline int wc_delay_state_sizes(const wc_shape *s, int *size)
+{
+    (void)s;
+    size[WC_DELAY_S_LINE] = ((s)->N * (s)->w);
+    size[WC_DELAY_S_Y] = ((s)->w);
+    size[WC_DELAY_S_U] = ((s)->w);
+    return WC_DELAY_S_COUNT;
+}
 
 /* environment */
 #define WC_ENVIRONMENT_IN_POSE(s) 0

@@ -20,6 +20,7 @@ void wc_block_get_state(const wc_block *b, void *buf)
         b->type->get_state(b, buf);
         return;
     }
+    if (b->type->settle) b->type->settle((wc_block *)b);   /* the same state, as declared */
     char *out = buf;
     for (int g = 0; g < b->n_groups; g++) {
         size_t bytes = sizeof(double) * (size_t)b->group_size[g];

@@ -79,7 +79,7 @@ struct wc_block {
      * the size of each group, set at create by the generated wc_<kind>_state_sizes. The shell
      * saves and restores the state by copying each group from and to where the block's
      * state_slot says it lives (wc_block_get_state...); a block with state callbacks of its
-     * own (a state of no fixed size: the delay line, the network) leaves n_groups 0. */
+     * own (a state of no fixed size: the network's packets in flight) leaves n_groups 0. */
     int n_groups;
     int group_size[WC_MAX_GROUPS];
 };
@@ -120,6 +120,9 @@ struct wc_block_type {
     int (*set_state)(wc_block *b, const void *buf, wc_error *err);
     /* a block with a declared state: what follows a restore (its outputs again) */
     void (*restored)(wc_block *b);
+    /* optional, a block with a declared state: put it where state_slot says before it is
+     * copied out (e.g. turn a ring buffer to start at its oldest entry) */
+    void (*settle)(wc_block *b);
     /* optional: create with what the shell knows of the instance (used instead of create) */
     wc_block *(*create_hosted)(const wc_params *p, const wc_host *host, wc_error *err);
     /* the state bytes are one JSON value (UTF-8 text), not doubles: the FMU state carries it

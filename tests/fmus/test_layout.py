@@ -53,13 +53,13 @@ def test_python_blocks_follow_their_declaration(kind, n, c2):
     and outputs tile them without gap."""
     block = _block(kind, n, c2)
     decl = BLOCKS[kind].LAYOUT
-    joints = tuple(range(n))
     c2_0 = tuple(j - 1 for j in c2)
-    shape = Shape(joints, tuple(j for j in joints if j not in c2_0), c2_0, w=2 * n)
-    if kind in ("plant", "reference", "environment"):
-        shape = Shape(joints if kind != "environment" else ())
-    if kind in ("delay", "network"):
-        shape = Shape((), w=2 * n)
+    expected = {"plant": Shape(tuple(range(n))), "reference": Shape(tuple(range(n))),
+                "environment": Shape(()), "delay": Shape((), w=2 * n, N=getattr(block, "N", 0)),
+                "network": Shape((), w=2 * n)}.get(
+        kind, Shape(tuple(range(n)), tuple(j for j in range(n) if j not in c2_0), c2_0))
+    assert block.shape == expected
+    shape = block.shape
     for part, names in (("inputs", block.inputs), ("outputs", block.outputs)):
         assert list(names) == decl.names(part, shape)
         spans = sorted(decl.offsets(part, shape).values())
@@ -72,9 +72,9 @@ def test_python_blocks_follow_their_declaration(kind, n, c2):
     assert all(isinstance(x, (int, float)) for x in state)
 
 
-#: The kinds whose state both flavours lay out alike. The network's is not: its packets in
-#: flight and its counters are of no fixed size, and the C channel keeps them in its own order
-#: (each flavour restores only its own states).
+#: The kinds whose state both flavours lay out alike (the delay line's ring turned to start at
+#: its oldest row). The network's is not: its packets in flight are of no fixed size, and the
+#: C channel keeps them in its own order (each flavour restores only its own states).
 SAME_STATE = ["plant", "c1", "c2", "reference", "environment", "delay"]
 
 
@@ -108,9 +108,10 @@ def test_both_flavours_hold_the_same_state_slot_by_slot(kind, fmu_dir, compiled_
 
 
 def _shape_of(kind: str) -> Shape:
-    """The paper's structure (3 links, C#2 on joint 1) as each kind sees it."""
+    """The paper's structure (3 links, C#2 on joint 1) as each kind sees it (the delay line:
+    one signal, T_d/dt = 60 samples by default)."""
     if kind in ("delay", "network"):
-        return Shape((), w=6 if kind == "network" else 1)
+        return Shape((), w=6, N=0) if kind == "network" else Shape((), w=1, N=60)
     if kind == "environment":
         return Shape(())
     return Shape((0, 1, 2), (1, 2), (0,))
