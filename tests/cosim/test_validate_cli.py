@@ -64,6 +64,23 @@ def test_without_arguments_it_validates_the_default_folder_of_the_working_direct
     assert _validate(capsys, "--quiet") == (0, [], [])
 
 
+def test_without_arguments_it_finds_the_python_flavours_folder_too(tmp_path, fmu_dir,
+                                                                    monkeypatch, capsys):
+    """`wavecosim build` writes the Python flavour into build/fmus-python (the compiled one into
+    build/fmus): with only that folder present, ``wavecosim validate`` validates its seven FMUs
+    (seven "valid" lines naming build/fmus-python/<kind>.fmu, exit 0) instead of reporting the
+    compiled folder missing."""
+    from wavecosim.fmus.build import managed_root
+    monkeypatch.chdir(tmp_path)
+    python = managed_root("python")          # build/fmus-python on linux64
+    python.mkdir(parents=True)
+    for kind in README_FMUS:
+        shutil.copy(Path(fmu_dir) / f"{kind}.fmu", python)
+    code, out, err = _validate(capsys)
+    assert (code, err) == (0, [])
+    assert out == [f"{python / f'{kind}.fmu'}: valid" for kind in README_FMUS]
+
+
 def test_quiet_prints_only_the_problems_and_the_exit_status_counts_them(tmp_path, fmu_dir,
                                                                         monkeypatch, capsys):
     """``validate --quiet bad.fmu c1.fmu`` with three outputs of C#2's FMU broken: every

@@ -123,8 +123,11 @@ def _check_is_fmu(path: Path) -> None:
 def cmd_validate(args) -> int:
     from fmpy.validation import validate_fmu
 
-    from ....fmus.build import DEFAULT_DIR, fmu_paths
-    files = [Path(f) for f in args.fmu] or list(fmu_paths(args.fmus or DEFAULT_DIR).values())
+    from ....fmus.build import DEFAULT_DIR, FLAVOURS, fmu_paths, managed_root
+    # by default the managed folders `wavecosim build` writes to (both flavours' that exist)
+    folders = ([args.fmus] if args.fmus else
+               [d for d in (managed_root(f) for f in FLAVOURS) if d.is_dir()] or [DEFAULT_DIR])
+    files = [Path(f) for f in args.fmu] or [p for d in folders for p in fmu_paths(d).values()]
     for f in files:                 # bad input first, before any verdict is printed
         if f.is_file():
             _check_is_fmu(f)
@@ -144,7 +147,7 @@ def cmd_validate(args) -> int:
 
 
 def add_validate(sub) -> None:
-    from ....fmus.build import DEFAULT_DIR
+    from ....fmus.build import FLAVOURS, managed_root
     val = add_command(
         sub, "validate", help="validate built FMUs (fmpy); exit status = number of problems",
         description="Validate FMUs with fmpy's validator and list every problem; the exit "
@@ -152,7 +155,10 @@ def add_validate(sub) -> None:
                     "is not an FMU.",
         examples=["wavecosim validate", "wavecosim validate build/fmus/c1.fmu"])
     val.add_argument("fmu", nargs="*",
-                     help=f"FMU files (default: every FMU in {DEFAULT_DIR.as_posix()})")
+                     help="FMU files (default: every FMU in the folders `wavecosim build` "
+                          "writes to by default, " + " and ".join(
+                              managed_root(f).as_posix() for f in FLAVOURS) + ", those that "
+                          "exist)")
     val.add_argument("--fmus", metavar="DIR", default=None, help="folder of the FMUs")
     val.add_argument("--quiet", action="store_true", help="print only problems")
     val.set_defaults(func=cmd_validate)
