@@ -254,8 +254,8 @@ static PyObject *parameter_dict(const wc_params *p)
     return d;
 }
 
-/* The module of the core's CoreBlock, with the resources folder on sys.path for the import
- * only (a module already imported, by another instance, is reused). */
+/* The module of the core's CoreBlock (and core_block), with the resources folder on sys.path
+ * for the import only (a module already imported, by another instance, is reused). */
 static PyObject *core_module(const char *resources, const char *module_name)
 {
     PyObject *sys = P_PyImport_ImportModule("sys");
@@ -310,19 +310,19 @@ static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error
     }
     PyGILState_STATE gil = P_PyGILState_Ensure();
     PyObject *module = core_module(host->resources, host->python_module);
-    PyObject *cls = module ? P_PyObject_GetAttrString(module, "core_block") : NULL;
+    PyObject *make = module ? P_PyObject_GetAttrString(module, "core_block") : NULL;
     PyObject *kind = P_PyUnicode_FromString(host->kind);
     PyObject *res = P_PyUnicode_FromString(host->resources);
     PyObject *values = parameter_dict(p);
-    PyObject *core = cls && kind && res && values
-        ? P_PyObject_CallFunctionObjArgs(cls, kind, res, values, NULL) : NULL;
+    PyObject *core = make && kind && res && values     /* a CoreBlock, or why there is none */
+        ? P_PyObject_CallFunctionObjArgs(make, kind, res, values, NULL) : NULL;
     Py_XDECREF(module);
-    Py_XDECREF(cls);
+    Py_XDECREF(make);
     Py_XDECREF(kind);
     Py_XDECREF(res);
     Py_XDECREF(values);
     py_block *k = NULL;
-    PyObject *n_in = NULL, *n_out = NULL;
+    PyObject *sizes = NULL;     /* [inputs, outputs] */
     if (!core) {
         python_error(err, "the Python block could not be made");
         goto fail;
@@ -338,13 +338,13 @@ static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error
         goto fail;
     }
     Py_DECREF(sized);
-    n_in = P_PyObject_CallMethod(core, "sizes", NULL);
-    if (!n_in) {
+    sizes = P_PyObject_CallMethod(core, "sizes", NULL);
+    if (!sizes) {
         python_error(err, "the Python block's sizes");
         goto fail;
     }
-    int ni = (int)P_PyFloat_AsDouble(P_PyList_GetItem(n_in, 0));
-    int no = (int)P_PyFloat_AsDouble(P_PyList_GetItem(n_in, 1));
+    int ni = (int)P_PyFloat_AsDouble(P_PyList_GetItem(sizes, 0));
+    int no = (int)P_PyFloat_AsDouble(P_PyList_GetItem(sizes, 1));
     if (P_PyErr_Occurred()) {
         python_error(err, "the Python block's sizes");
         goto fail;
@@ -375,14 +375,12 @@ static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error
         goto fail;
     }
     if (read_outputs(k, err)) goto fail;
-    Py_XDECREF(n_in);
-    Py_XDECREF(n_out);
+    Py_XDECREF(sizes);
     P_PyGILState_Release(gil);
     return &k->base;
 fail:
     Py_XDECREF(core);
-    Py_XDECREF(n_in);
-    Py_XDECREF(n_out);
+    Py_XDECREF(sizes);
     P_PyGILState_Release(gil);
     if (k) destroy(&k->base);
     return NULL;

@@ -391,3 +391,23 @@ def test_reproduce_refuses_a_number_of_jobs_below_one(tmp_path):
     assert out.returncode == 2
     assert "argument --jobs: expected a number of processes > 0, got '0'" in out.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_flavour_picks_the_fmus_and_refuses_a_folder_of_the_other(tmp_path, fmu_dir,
+                                                                  compiled_dir):
+    """``--flavour`` with ``--fmus``: FMUs of that flavour run (0.02 s of fig13, the two
+    flavours' CSVs identical byte for byte); a folder of the other flavour is refused, exit 2,
+    in one line naming the FMU, both flavours and the command that builds the asked one."""
+    runs = {}
+    for flavour, folder in (("python", fmu_dir), ("compiled", compiled_dir)):
+        out = wavecosim("run", "fig13", "--flavour", flavour, "--fmus", folder, "--set",
+                        "stop=0.02", "--quiet", "--out", tmp_path / flavour)
+        assert out.returncode == 0 and out.stderr == "", out.stderr
+        runs[flavour] = (tmp_path / flavour / "fig13.csv").read_bytes()
+    assert runs["python"] == runs["compiled"]
+    bad = wavecosim("run", "fig13", "--flavour", "python", "--fmus", compiled_dir, "--set",
+                    "stop=0.02", "--quiet", "--out", tmp_path / "bad")
+    assert bad.returncode == 2
+    (line,) = bad.stderr.splitlines()
+    assert line.startswith("wavecosim: error: FMU ") and "is of the compiled flavour, the run " \
+        "asks for --flavour python" in line and "--flavour python`" in line
