@@ -62,13 +62,13 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     for engine, row in table.items():
         assert row["min_s"] == row["median_s"] == row["max_s"]
         assert row["real_time_factor"] == pytest.approx(0.05 / row["median_s"], rel=1e-12)
-        assert row["ratio_to_ours_fmu"] == pytest.approx(row["median_s"] / ours, rel=1e-12)
+        assert row["ratio_to_reference"] == pytest.approx(row["median_s"] / ours, rel=1e-12)
         if "steps_median_s" in row:
             assert row["steps_median_s"] <= row["median_s"]
         assert isinstance(row["peak_rss_mb"], float)
         (line,) = [x for x in lines if x.split()[:1] == [engine]]
         assert f"{row['median_s']:.3f} [{row['min_s']:.3f}-{row['max_s']:.3f}]" in line
-    assert table["ours-fmu"]["ratio_to_ours_fmu"] == 1.0
+    assert table["ours-fmu"]["ratio_to_reference"] == 1.0
     assert {"ours-fmu", "ours-inprocess", "ours-compiled", "c-floor-compiled"} <= {
         e for e, row in table.items() if "steps_median_s" in row}
 
@@ -150,3 +150,30 @@ def test_sweep_agreement_refuses_a_disagreement():
         sweep_agreement(rows, other)
     with pytest.raises(RuntimeError, match=r"2 rows with the Python FMUs, 1 with"):
         sweep_agreement(rows, other[:1])
+
+
+def test_bench_of_one_flavour_runs_its_engines_and_targets_only(tmp_path, monkeypatch):
+    """``wavecosim bench --flavour compiled`` (0.05 s, one run each): exactly the engines on the
+    compiled FMUs and the in-process run; their ratios and agreement against ours-compiled (1.0
+    for it; the in-process run bit for bit); only the four targets among those engines; no
+    sweep and no long run (they compare or use both flavours)."""
+    from wavecosim.cosim.app.cli.cli import main
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--flavour", "compiled", "--stop", "0.05", "--repeat", "1",
+                 "--out", str(out), "--quiet"]) == 0
+    report = json.loads(out.read_text())
+    assert list(report["engines"]) == ["ours-inprocess", "ours-compiled", "libcosim-compiled",
+                                       "fmpy.ssp-compiled", "raw-fmi-compiled",
+                                       "c-floor-compiled"]
+    assert (report["flavour"], report["reference"]) == ("compiled", "ours-compiled")
+    assert report["engines"]["ours-compiled"]["ratio_to_reference"] == 1.0
+    assert report["agreement"]["ours-inprocess"]["max_abs_diff_qv"] == 0.0
+    assert set(report["agreement"]) == {"ours-inprocess", "libcosim-compiled",
+                                        "fmpy.ssp-compiled"}
+    assert [t["target"] for t in report["targets"]] == [
+        "ours-compiled at least 3x faster than libcosim on the compiled FMUs",
+        "ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
+        "ours-compiled's step loop (recording every output, derived signals, observers) no "
+        "more than 1.5x c_cosim.c's (the same FMI calls and delay lines, nothing else)"]
+    assert report["sweep"] is None and report["long_run"] is None

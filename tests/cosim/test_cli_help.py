@@ -95,7 +95,7 @@ def test_old_flavour_spellings_are_refused_with_the_new_name(capsys, argv, new):
 
 
 @pytest.mark.parametrize("name", ["build", "run", "reproduce", "sweep", "critical-delay",
-                                  "stability", "export-ssp"])
+                                  "stability", "export-ssp", "bench"])
 def test_flavour_option_names_python_and_compiled(capsys, name):
     """Each command that builds or uses FMUs takes --flavour {python,compiled}; its help never
     says "native" (counted: zero occurrences)."""

@@ -162,17 +162,28 @@ def _fmpy_parameters(ssp: str):
 
 # -- the benchmark ---------------------------------------------------------------------------
 
+def engines_of(flavour: str | None) -> tuple[str, ...]:
+    """The engines a bench runs: every one (``flavour`` None), or those on one flavour's FMUs
+    (and the in-process run, the same for both)."""
+    if flavour is None:
+        return ENGINES
+    return tuple(e for e in ENGINES
+                 if e == "ours-inprocess" or e.endswith("-compiled") == (flavour == "compiled"))
+
+
 def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
                   out: str | None = None, long_run: bool = True, quiet: bool = False,
-                  sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None
-                  ) -> dict:
+                  sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None,
+                  flavour: str | None = None) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
 
-    ``sweep``: also time the sweep of issue 18's target on both flavours of FMUs
+    ``sweep``: also time the 100-point sweep on both flavours of FMUs
     (:func:`.bench_sweep.sweeps`, ``repeat`` times each, interleaved); ``sweep_grid``:
     ``(grid strings, stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a
-    smaller one).
+    smaller one). ``flavour``: only the engines on that flavour's FMUs (:func:`engines_of`),
+    their ratios to ours on those FMUs and the targets among them; the sweep and the long run,
+    which compare or use both flavours, are left out.
     """
     from ....fmus.build import build_fmus
 
@@ -180,24 +191,30 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
 
     def compiled(engine):
         return engine.endswith("-compiled")
+    engines = engines_of(flavour)
+    if flavour is not None:
+        sweep = long_run = False        # they compare, or use, both flavours
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
     with tempfile.TemporaryDirectory(prefix="wavecosim_bench_") as tmp:
         tmp = Path(tmp)
         fmu_dir = fmu_dir or str(tmp / "fmus")
-        if not (Path(fmu_dir) / "c1.fmu").exists():
-            build_fmus(fmu_dir)
-        ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "system.ssp", scheme="jacobi",
-                             fmu_dir=fmu_dir))
-        native_dir = str(tmp / "compiled")
-        build_fmus(native_dir, flavour="compiled")
-        native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
-                                    scheme="jacobi", fmu_dir=native_dir))
-        runs: dict[str, list] = {e: [] for e in ENGINES}
+        ssp = native_dir = native_ssp = ""
+        if flavour != "compiled":
+            if not (Path(fmu_dir) / "c1.fmu").exists():
+                build_fmus(fmu_dir)
+            ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "system.ssp",
+                                 scheme="jacobi", fmu_dir=fmu_dir))
+        if flavour != "python":
+            native_dir = str(tmp / "compiled")
+            build_fmus(native_dir, flavour="compiled")
+            native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
+                                        scheme="jacobi", fmu_dir=native_dir))
+        runs: dict[str, list] = {e: [] for e in engines}
         loops: dict[str, str] = {}
-        steps_s: dict[str, list] = {e: [] for e in ENGINES}     # the step loop alone
+        steps_s: dict[str, list] = {e: [] for e in engines}     # the step loop alone
         series = {}
         for rep in range(repeat):
-            for engine in ENGINES:
+            for engine in engines:
                 say(f"run {rep + 1}/{repeat}: {engine}")
                 npz = tmp / f"{engine}-{rep}.npz"
                 cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench.bench", "--worker", engine, "--stop",
@@ -211,19 +228,20 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 loops[engine] = str(data["loop"])
                 steps_s[engine].append(float(data["loop_s"]))
                 series[engine] = (data["qv"], data["x"])
-        agreement = _agreement(series)
+        reference = "ours-compiled" if flavour == "compiled" else "ours-fmu"
+        agreement = _agreement(series, reference)
         grid, sweep_stop = sweep_grid or (SWEEP_GRID, SWEEP_STOP)
         swept = (time_sweeps({"python": fmu_dir, "compiled": native_dir}, list(grid),
                              sweep_stop, repeat, tmp, say) if sweep else None)
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
     steps = int(round(stop / 1e-4))
-    ref = statistics.median(w for w, _ in runs["ours-fmu"])
+    ref = statistics.median(w for w, _ in runs[reference])
     table = {}
     for engine, values in runs.items():
         walls = [w for w, _ in values]
         med = statistics.median(walls)
         table[engine] = {"median_s": med, "min_s": min(walls), "max_s": max(walls),
-                         "ratio_to_ours_fmu": med / ref, "real_time_factor": stop / med,
+                         "ratio_to_reference": med / ref, "real_time_factor": stop / med,
                          "peak_rss_mb": max(r for _, r in values)}
         if loops.get(engine):
             table[engine]["loop"] = loops[engine]     # ours: who took the steps
@@ -231,7 +249,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
             table[engine]["steps_median_s"] = statistics.median(steps_s[engine])
     report = {
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
-        "simulated_s": stop, "steps": steps, "repeat": repeat, "engines": table,
+        "simulated_s": stop, "steps": steps, "repeat": repeat, "flavour": flavour or "both",
+        "reference": reference, "engines": table,
         "agreement": agreement, "targets": _targets(table, long, swept), "long_run": long,
         "sweep": swept,
     }
@@ -241,17 +260,19 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     return report
 
 
-def _agreement(series) -> dict:
-    qv0, x0 = series["ours-fmu"]
+def _agreement(series, reference: str = "ours-fmu") -> dict:
+    qv0, x0 = series[reference]
     out = {}
     for engine, (tol_qv, tol_x) in TOLERANCE.items():
+        if engine == reference or engine not in series:
+            continue
         qv, x = series[engine]
         m = min(len(qv), len(qv0))
         dq = float(np.max(np.abs(qv[:m] - qv0[:m])))
         dx = float(np.max(np.abs(x[:m] - x0[:m])))
         out[engine] = {"max_abs_diff_qv": dq, "max_abs_diff_x": dx, "tolerance": [tol_qv, tol_x]}
         if not (dq <= tol_qv and dx <= tol_x):
-            raise RuntimeError(f"{engine} disagrees with ours-fmu: |dq_v| = {dq:.3g} rad (tol "
+            raise RuntimeError(f"{engine} disagrees with {reference}: |dq_v| = {dq:.3g} rad (tol "
                                f"{tol_qv:g}), |dx| = {dx:.3g} m (tol {tol_x:g}); no time reported")
     return out
 
@@ -286,42 +307,56 @@ def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
 
 
 def _targets(table, long, sweep=None) -> list[dict]:
-    ours = table["ours-fmu"]["median_s"]
+    """The targets whose engines ran (a one-flavour bench: those among its engines)."""
     rows = []
 
     def add(name, value, limit, better):
+        try:
+            value = value()
+        except KeyError:                 # an engine of the other flavour: not run
+            return
         ok = value >= limit if better == "higher" else value <= limit
         rows.append({"target": name, "value": value, "limit": limit, "met": ok,
                      "by": (value / limit if better == "higher" else limit / value)})
 
-    add("ours-fmu at least 3x faster than libcosim", table["libcosim"]["median_s"] / ours, 3.0, "higher")
-    add("ours-fmu at least 1.5x faster than fmpy.ssp", table["fmpy.ssp"]["median_s"] / ours, 1.5, "higher")
-    add("ours-fmu no more than 1.25x the raw-FMI floor", ours / table["raw-fmi"]["median_s"], 1.25, "lower")
-    add("FMU run no more than 1.5x the in-process run", ours / table["ours-inprocess"]["median_s"], 1.5, "lower")
-    # issue 18: the compiled FMUs
-    native = table["ours-compiled"]["median_s"]
-    add("ours with compiled FMUs at least 20x faster than with the Python FMUs", ours / native,
-        20.0, "higher")
+    def med(engine):
+        return table[engine]["median_s"]
+
+    def steps(engine):
+        return table[engine]["steps_median_s"]
+
+    add("ours-fmu at least 3x faster than libcosim", lambda: med("libcosim") / med("ours-fmu"),
+        3.0, "higher")
+    add("ours-fmu at least 1.5x faster than fmpy.ssp",
+        lambda: med("fmpy.ssp") / med("ours-fmu"), 1.5, "higher")
+    add("ours-fmu no more than 1.25x the raw-FMI floor", lambda: med("ours-fmu") / med("raw-fmi"),
+        1.25, "lower")
+    add("FMU run no more than 1.5x the in-process run",
+        lambda: med("ours-fmu") / med("ours-inprocess"), 1.5, "lower")
+    # the compiled FMUs
+    add("ours with compiled FMUs at least 20x faster than with the Python FMUs",
+        lambda: med("ours-fmu") / med("ours-compiled"), 20.0, "higher")
     add("the same, the step loops alone (set-up and tear-down, the same for both, left out)",
-        table["ours-fmu"]["steps_median_s"] / table["ours-compiled"]["steps_median_s"], 20.0,
-        "higher")
+        lambda: steps("ours-fmu") / steps("ours-compiled"), 20.0, "higher")
     add("ours-compiled at least 3x faster than libcosim on the compiled FMUs",
-        table["libcosim-compiled"]["median_s"] / native, 3.0, "higher")
+        lambda: med("libcosim-compiled") / med("ours-compiled"), 3.0, "higher")
     add("ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
-        table["fmpy.ssp-compiled"]["median_s"] / native, 3.0, "higher")
+        lambda: med("fmpy.ssp-compiled") / med("ours-compiled"), 3.0, "higher")
     add("ours-compiled's step loop (recording every output, derived signals, observers) no "
         "more than 1.5x c_cosim.c's (the same FMI calls and delay lines, nothing else)",
-        table["ours-compiled"]["steps_median_s"] / table["c-floor-compiled"]["steps_median_s"],
-        1.5, "lower")
-    add("real-time factor of the FMU run at least 2", table["ours-fmu"]["real_time_factor"], 2.0, "higher")
+        lambda: steps("ours-compiled") / steps("c-floor-compiled"), 1.5, "lower")
+    add("real-time factor of the FMU run at least 2",
+        lambda: table["ours-fmu"]["real_time_factor"], 2.0, "higher")
     if long is not None:
-        add("60 s run recording every ms under 250 MB peak RSS", long["peak_rss_mb"], 250.0, "lower")
-        add("wavecosim reproduce from built FMUs under 30 s", long["reproduce_s"], 30.0, "lower")
-    if sweep is not None:     # issue 18: the sweep (its own wall time; the command's is reported)
+        add("60 s run recording every ms under 250 MB peak RSS", lambda: long["peak_rss_mb"],
+            250.0, "lower")
+        add("wavecosim reproduce from built FMUs under 30 s", lambda: long["reproduce_s"], 30.0,
+            "lower")
+    if sweep is not None:     # the sweep (its own wall time; the command's is reported)
         walls = {f: sweep["flavours"][f]["sweep_wall_s"]["median"] for f in SWEEP_FLAVOURS}
         add(f"{sweep['points']}-point sweep ({sweep_label(sweep)}) at least "
             f"{SWEEP_SPEEDUP:g}x faster with the compiled FMUs (the sweep's wall time)",
-            walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
+            lambda: walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
     return rows
 
 
@@ -341,7 +376,7 @@ def format_report(r: dict) -> str:
     lines = [f"# {r['date']}  {r['machine']}",
              f"# {r['scenario']}: {r['simulated_s']:g} s simulated, {r['steps']} steps, every "
              f"output recorded; {r['repeat']} interleaved runs each (median [min-max])",
-             f"{'engine':16s} {'time [s]':>22s} {'vs ours-fmu':>12s} {'real-time x':>12s} "
+             f"{'engine':16s} {'time [s]':>22s} {'vs ' + r['reference']:>16s} {'real-time x':>12s} "
              f"{'peak RSS MB':>12s}"]
     for engine, t in r["engines"].items():
         span = f"{t['median_s']:.3f} [{t['min_s']:.3f}-{t['max_s']:.3f}]"
@@ -350,10 +385,10 @@ def format_report(r: dict) -> str:
             notes.append(f"{t['loop']} loop")
         if "steps_median_s" in t:
             notes.append(f"steps alone {t['steps_median_s']:.4f} s")
-        lines.append(f"{engine:16s} {span:>22s} {t['ratio_to_ours_fmu']:12.2f} "
+        lines.append(f"{engine:16s} {span:>22s} {t['ratio_to_reference']:16.2f} "
                      f"{t['real_time_factor']:12.2f} {t['peak_rss_mb']:12.1f}"
                      + (f"  ({', '.join(notes)})" if notes else ""))
-    lines.append("agreement with ours-fmu: " + "; ".join(
+    lines.append(f"agreement with {r['reference']}: " + "; ".join(
         f"{e} |dq_v| {a['max_abs_diff_qv']:.2g}, |dx| {a['max_abs_diff_x']:.2g}"
         for e, a in r["agreement"].items()))
     if r.get("long_run"):
@@ -383,7 +418,7 @@ def format_report(r: dict) -> str:
 def run_from_args(args) -> int:
     report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
                            long_run=not args.skip_long, quiet=args.quiet,
-                           sweep=not args.skip_sweep)
+                           sweep=not args.skip_sweep, flavour=getattr(args, "flavour", None))
     print(format_report(report))
     return 0
 

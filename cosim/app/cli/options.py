@@ -140,7 +140,12 @@ def add_bench_options(ap) -> None:
     """The benchmark's options (``wavecosim bench`` and ``benchmarks/compare.py``)."""
     ap.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per engine (default 3)")
-    ap.add_argument("--fmus", default=None, help="folder of built FMUs (default: built afresh)")
+    ap.add_argument("--fmus", default=None,
+                    help="folder of the Python flavour's built FMUs (default: built afresh)")
+    ap.add_argument("--flavour", choices=("python", "compiled"), default=None,
+                    help="only the engines on that flavour's FMUs (and the in-process run), "
+                         "their ratios to ours on them and the targets among them; no sweep "
+                         "and no long run, which compare or use both (default: both flavours)")
     ap.add_argument("--out", default="bench.json", help="JSON file (default bench.json)")
     ap.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
     ap.add_argument("--skip-sweep", action="store_true",
