@@ -43,7 +43,7 @@ void wc_log(const Instance *m, fmi2Status status, const char *fmt, ...)
         if (!m->all_categories && !m->category_on[N_CATEGORIES - 1] && (k < 0 || !m->category_on[k]))
             return;
     }
-    char text[4096];
+    char text[16384];   /* a step's message with a Python traceback (wc_error: 8192) */
     va_list args;
     va_start(args, fmt);
     vsnprintf(text, sizeof text, fmt, args);
