@@ -1,7 +1,7 @@
 """A run in blocks of steps: the compiled loop (`cosim.compiled_loop`), or where it cannot serve
 (in-process components, no C compiler) the algorithm's Python steps (`PythonSteps`), takes up
-to `CHUNK` steps at a time, writing every sample into an array (a row of samples per signal, so that
-each signal's samples are contiguous), and the derived signals and the observers then see the
+to `CHUNK` steps at a time, writing every sample into an array (a row of samples per signal,
+so that each signal's samples are contiguous), and the derived signals and the observers see the
 block as arrays through the one protocol both loops use (`cosim.observers.SampleBlocks`:
 ``compute_block`` and ``observe_block``), with the same results as sample by sample.
 
@@ -20,7 +20,7 @@ the earliest row wins; among observers stopping at the same row, the first in or
 reason), as they would have seen them one by one. The derived signals are computed again up to
 that row from their state at the start of the block, and the components are brought back to the
 stop: the algorithm's state saved at the last checkpoint (taken every `REWIND` steps) is restored
-and the steps from there to the stop replayed in C, unrecorded. So the run ends exactly where and
+and the steps from there to the stop replayed (in C, or in Python), unrecorded. So the run ends exactly where and
 as the per-sample loop ends it.
 """
 

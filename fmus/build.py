@@ -38,7 +38,7 @@ from typing import Sequence
 from ..cosim.files import atomic_path
 from .blocks import BLOCKS
 from ..ccompile import BuildError
-from .cbuild import compile_objects, install_compiled
+from .cbuild import MODEL_DIR, SHELL_DIR, compile_objects, install_compiled
 from .python_fmu import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
@@ -47,8 +47,6 @@ __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_
 
 DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
-_SHELL_DIR = Path(__file__).resolve().parent / "shell"
-_COMPILED_DIR = Path(__file__).resolve().parent / "compiled"
 
 #: The two flavours of FMUs: ``python`` (the Python core in resources/, behind wavecosim's FMI
 #: shell compiled for linux64, pythonfmu's generic binary for other platforms) and ``compiled``
@@ -196,7 +194,8 @@ def _copy_core(dest: Path, package: str) -> Path:
 def source_hash() -> str:
     """Hash of everything that goes into an FMU: a built FMU with another hash is stale."""
     h = hashlib.sha256(_TEMPLATE.encode() + _PRIVATE_INIT.encode())
-    for f in _source_files() + sorted(_SHELL_DIR.glob("*.[ch]")) + sorted(_COMPILED_DIR.glob("*.[ch]")):
+    c_files = sorted(SHELL_DIR.glob("*.[ch]")) + sorted(MODEL_DIR.glob("*.[ch]"))
+    for f in _source_files() + c_files:
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]

@@ -37,7 +37,7 @@ __all__ = ["LAYOUT_HEADER", "layout_header", "write_layout_header", "BLOCK_SOURC
 
 
 MODEL_DIR = Path(__file__).resolve().parent / "compiled"
-_SHELL_DIR = MODEL_DIR.parent / "shell"
+SHELL_DIR = MODEL_DIR.parent / "shell"
 
 #: The adapter of each block kind (the C port of its class in fmus/blocks.py).
 BLOCK_SOURCES = {"plant": "plant_block.c", "c1": "c1_block.c", "c2": "c2_block.c",
@@ -107,13 +107,13 @@ def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled"
             raise BuildError("no compiled block for " + ", ".join(missing) + " (expected "
                              + ", ".join(f"fmus/compiled/{BLOCK_SOURCES[k]}" for k in missing)
                              + "): build that kind with --flavour python")
-    sources = [_SHELL_DIR / s for s in SHELL_SOURCES] + sorted(MODEL_DIR.glob("*.c"))
+    sources = [SHELL_DIR / s for s in SHELL_SOURCES] + sorted(MODEL_DIR.glob("*.c"))
     extra: list[str] = []
     hint = ""
     targets = platforms()
     if flavour == "python":
         include, libpython = _python_build_info()
-        sources += [_SHELL_DIR / s for s in PYTHON_SOURCES]
+        sources += [SHELL_DIR / s for s in PYTHON_SOURCES]
         extra = [f"-I{include}", f"-DWAVECOSIM_LIBPYTHON={json.dumps(libpython)}"]
         targets = {"linux64": targets["linux64"]}
         hint = ("; install gcc, or build with --flavour python --pythonfmu-binary (pythonfmu's "
@@ -125,7 +125,7 @@ def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled"
         objects[platform] = []
         for source in sources:
             obj = folder / (source.stem + ".o")
-            _run([cc, *flags, *extra, f"-I{MODEL_DIR}", f"-I{_SHELL_DIR}", "-c", str(source),
+            _run([cc, *flags, *extra, f"-I{MODEL_DIR}", f"-I{SHELL_DIR}", "-c", str(source),
                   "-o", str(obj)], f"fmus/{source.parent.name}/{source.name} for {platform}",
                  hint)
             objects[platform].append(obj)
@@ -249,7 +249,7 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
 def _link(platform: str, dest: Path, tables: Path, objects: Sequence[Path], what: str,
           libs: Sequence[str] = ()) -> None:
     cc, flags, ldflags, _ = platforms()[platform]
-    _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{_SHELL_DIR}", "-Wl,--no-undefined",
+    _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{SHELL_DIR}", "-Wl,--no-undefined",
           "-Wl,--gc-sections", *ldflags, "-o", str(dest), str(tables), *map(str, objects), "-lm",
           *libs], f"{what} for {platform}")
 

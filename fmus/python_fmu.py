@@ -1,5 +1,5 @@
-"""The FMI shell, written once for every block: pythonfmu variables, initialization, stepping,
-state and errors. Each FMU's script is a few generated lines that hand their ``Fmi2Slave``
+"""The Python side of every FMU, written once for every block: pythonfmu variables,
+initialization, stepping, state and errors. Each FMU's script is a few generated lines that hand their ``Fmi2Slave``
 to a :class:`BlockShell` (see `fmus.build`). On linux64 the FMU's binary is wavecosim's own
 (`fmus/shell`), whose Python block calls :class:`CoreBlock`; other platforms (and
 ``--pythonfmu-binary``) carry pythonfmu's generic binary, which calls the pythonfmu methods of
@@ -19,9 +19,6 @@ Behaviour an importer can rely on:
   fmi2Discard);
 * ``fmi2GetFMUstate``/``fmi2SetFMUstate`` and serialization cover the whole internal state of
   the block, not only the registered variables.
-
-The native binary reads and writes :attr:`BlockShell.values` directly in step mode, so that list
-keeps its identity for the life of the instance (only ever assigned element- or slice-wise).
 """
 
 from __future__ import annotations
@@ -93,10 +90,7 @@ class BlockShell:
         return resolve(defaults)
 
     def _make(self, p: dict):
-        cls = BLOCKS[self.kind]
-        if self.kind in ("delay", "network"):
-            return cls(p, size=self.config[f"{self.kind}_size"])
-        return cls(p)
+        return _make_block(self.kind, p, self.config)
 
     def _add(self, var, value, unit: str = "") -> int:
         vr = len(self.slave.vars)
@@ -307,6 +301,13 @@ class BlockShell:
 _TYPE_CODES = {"Real": "R", "Integer": "I", "Boolean": "B", "String": "S"}
 
 
+def _make_block(kind: str, p: dict, config: dict):
+    """The block of ``kind`` for resolved parameters ``p``; a delay line or network channel
+    with the width the build configuration fixes."""
+    cls = BLOCKS[kind]
+    return cls(p, size=config[f"{kind}_size"]) if kind in ("delay", "network") else cls(p)
+
+
 def _tuples(x):
     """JSON turns tuples into lists; give the block back the tuples it made."""
     return tuple(_tuples(v) for v in x) if isinstance(x, list) else x
@@ -347,10 +348,7 @@ class CoreBlock:
             else:
                 given[name] = values[name]
         given["c2_joints"] = tuple(self.config["c2_joints"])
-        cls = BLOCKS[kind]
-        p = resolve(given)
-        self.block = (cls(p, size=self.config[f"{kind}_size"]) if kind in ("delay", "network")
-                      else cls(p))
+        self.block = _make_block(kind, resolve(given), self.config)
         self.input_start = [float(self.block.input_start[v]) for v in self.block.inputs]
         self.outputs = list(self.block.get_outputs())
 
