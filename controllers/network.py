@@ -323,22 +323,93 @@ class NetworkChannel:
         """Energy of this direction, sent minus delivered (``>= 0`` when passive)."""
         return self.sent - self.received
 
-    def get_state(self) -> tuple:
-        """The whole state (packets in flight, generator, last wave, energies, counters) as a
-        plain picklable tuple; restoring it continues bit for bit."""
-        flight = tuple(sorted((t, tuple(ps)) for t, ps in self._arrivals.items()))
-        return (self.k, flight, self.last_index, self.last_value, self.bad, self._rng.getstate(),
-                (self.sent, self.received, self.raw_received, self.heard, self.removed,
-                 self.generated_peak),
-                (self.n_sent, self.n_lost, self.n_used, self.n_dropped, self.n_empty,
-                 self.n_clipped))
+    @property
+    def capacity(self) -> int:
+        """The most packets in flight between two samples: every packet arrives within
+        ``n_max - hidden`` samples of its sending (so do the start's ``N``)."""
+        return self.n_max - self.hidden
 
-    def set_state(self, state: tuple) -> None:
-        k, flight, self.last_index, self.last_value, self.bad, rng, energies, counters = state
-        self.k = k
-        self._arrivals = {t: list(ps) for t, ps in flight}
-        self._rng.setstate(rng)
+    def in_flight(self) -> list[tuple[int, int, tuple[float, ...], float]]:
+        """The packets in flight as ``(arrival sample, send index, waves, sender's energy)``,
+        by arrival then send index (the order of the state)."""
+        return [(t, i, w, S) for t in sorted(self._arrivals)
+                for i, w, S in sorted(self._arrivals[t])]
+
+    def get_state(self) -> tuple:
+        """The whole state as one flat tuple of ``STATE`` slots (`fmus.network_block` declares
+        them; the compiled channel has the same): the sample ``k``, the last send index used,
+        the Gilbert-Elliott state, the generator's 64-bit state as its high and low 32-bit
+        halves, the six energies, the six counters, the last wave, the number of packets in
+        flight, then per packet (``capacity`` rows, by arrival then send index, unused rows
+        zero) its arrival sample, send index, sender's energy and waves. Integers are ints.
+        Restoring it continues bit for bit."""
+        P, width = self.capacity, self.width
+        flight = self.in_flight()
+        pad = P - len(flight)
+        rng = self._rng.getstate()
+        return (self.k, self.last_index, int(self.bad), rng >> 32, rng & 0xFFFFFFFF,
+                self.sent, self.received, self.raw_received, self.heard, self.removed,
+                self.generated_peak,
+                self.n_sent, self.n_lost, self.n_used, self.n_dropped, self.n_empty,
+                self.n_clipped, *self.last_value, len(flight),
+                *(p[0] for p in flight), *(0,) * pad,
+                *(p[1] for p in flight), *(0,) * pad,
+                *(p[3] for p in flight), *(0.0,) * pad,
+                *(x for p in flight for x in p[2]), *(0.0,) * (pad * width))
+
+    def state_size(self) -> int:
+        """The number of slots of :meth:`get_state`."""
+        return 18 + self.width + self.capacity * (3 + self.width)
+
+    def set_state(self, state: Sequence[float]) -> None:
+        """Restore a :meth:`get_state` (ints or whole floats where it holds integers).
+
+        Raises
+        ------
+        ValueError
+            For a state this channel cannot be in (the wrong length, a non-whole or
+            out-of-range integer, a packet that would arrive outside the next
+            ``capacity`` samples or after more than ``capacity`` samples in flight), naming
+            the slot and its value; the channel is unchanged.
+        """
+        P, width = self.capacity, self.width
+        s = list(state)
+        if len(s) != self.state_size():
+            raise ValueError(f"network: not a state of this channel ({len(s)} values, "
+                             f"expected {self.state_size()})")
+        big = 2 ** 53
+
+        def whole(name, x, low, high):
+            if not (isinstance(x, (int, float)) and not isinstance(x, bool) and low <= x <= high
+                    and x == int(x)):
+                raise ValueError(f"network: not a state of this channel ({name} = {x!r}: "
+                                 f"expected a whole number in [{low}, {high}])")
+            return int(x)
+        k = whole("k", s[0], 0, big)
+        last_index = whole("last_index", s[1], -big, big)
+        bad = whole("bad", s[2], 0, 1)
+        hi, lo = whole("rng.hi", s[3], 0, 2 ** 32 - 1), whole("rng.lo", s[4], 0, 2 ** 32 - 1)
+        energies = tuple(float(x) for x in s[5:11])
+        names = ("n_sent", "n_lost", "n_used", "n_dropped", "n_empty", "n_clipped")
+        counters = tuple(whole(n, x, 0, big) for n, x in zip(names, s[11:17]))
+        at = 17
+        last_value = tuple(float(x) for x in s[at:at + width])
+        at += width
+        n = whole("in_flight", s[at], 0, P)
+        at += 1
+        arrival, index, energy = s[at:at + P], s[at + P:at + 2 * P], s[at + 2 * P:at + 3 * P]
+        waves = s[at + 3 * P:]
+        arrivals: dict[int, list] = {}
+        for j in range(n):
+            t = whole(f"arrival@{j + 1}", arrival[j], k, k + P - 1)
+            i = whole(f"index@{j + 1}", index[j], t - P, min(t, k) - 1)
+            arrivals.setdefault(t, []).append(
+                (i, tuple(float(x) for x in waves[j * width:(j + 1) * width]), float(energy[j])))
+        self.k, self.last_index, self.bad = k, last_index, bool(bad)
+        self._rng.setstate((hi << 32) | lo)
         (self.sent, self.received, self.raw_received, self.heard, self.removed,
          self.generated_peak) = energies
         (self.n_sent, self.n_lost, self.n_used, self.n_dropped, self.n_empty,
          self.n_clipped) = counters
+        self.last_value = last_value
+        self._arrivals = arrivals

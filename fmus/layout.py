@@ -3,7 +3,8 @@
 Each block kind of `fmus.blocks` declares its inputs, its outputs and its state as named groups
 (:class:`Group`), whose sizes are functions of the structure (:class:`Shape`: the number of
 links ``n``, of C#1's joints ``n1`` and C#2's joints ``n2``, the width ``w`` of a delay line
-or a network channel). Everything positional derives from that one declaration:
+or a network channel, the rows ``N`` of a delay line and the packets ``P`` a network channel
+can hold in flight). Everything positional derives from that one declaration:
 
 * the variable names (and so the FMUs' model descriptions, the in-process components and the
   result columns): :meth:`Layout.names`;
@@ -14,7 +15,10 @@ or a network channel). Everything positional derives from that one declaration:
 
 The state of a block is its Python ``get_state()`` flattened (nested tuples read depth first):
 the groups of ``state`` name its slices in that order, and the compiled block's state (the
-doubles of its FMU state) has the same slots.
+doubles of its FMU state) has the same slots. A group declared ``integer`` holds whole numbers
+(counters, times in samples, a generator's state): Python ints in the Python core, written as
+JSON integers by both flavours' FMU states, so that neither counts them among the
+floating-point entries a master may perturb (`cosim.component.state_floats`).
 
 Standard library only: this module travels inside every FMU.
 """
@@ -28,7 +32,7 @@ __all__ = ["Shape", "Group", "Layout", "POSE", "TWIST", "WRENCH", "flatten", "c_
 
 #: The terms a size is made of (a size is a sum of multiples of these and of their products,
 #: e.g. ``N*w``).
-TERMS = ("n", "n1", "n2", "w", "N")
+TERMS = ("n", "n1", "n2", "w", "N", "P")
 
 #: Element suffixes of the task-space groups.
 POSE = ("x", "y", "phi")
@@ -39,17 +43,19 @@ WRENCH = (".x", ".y", ".phi")
 @dataclass(frozen=True)
 class Shape:
     """The structure a block is built for: its joint sets (0-based), the width of a delay
-    line or network channel, and the samples of a delay line (``N = T_d/dt``, a parameter's:
-    known when the block is built)."""
+    line or network channel, the samples of a delay line (``N = T_d/dt``) and the packets a
+    network channel can hold in flight (``P``, its longest delay in samples): the last two
+    follow from parameters, known when the block is built."""
     joints: tuple[int, ...]          # every joint
     c1: tuple[int, ...] = ()         # C#1's joints
     c2: tuple[int, ...] = ()         # C#2's joints
     w: int = 0
     N: int = 0
+    P: int = 0
 
     def count(self, term: str) -> int:
         one = {"n": len(self.joints), "n1": len(self.c1), "n2": len(self.c2), "w": self.w,
-               "N": self.N}
+               "N": self.N, "P": self.P}
         out = 1
         for factor in term.split("*"):
             out *= one[factor]
@@ -65,11 +71,13 @@ class Group:
     per signal: ``stem[1]``...), a tuple of suffixes (``POSE`` gives ``x, y, phi`` for an empty
     stem; ``WRENCH`` gives ``stem.x, stem.y, stem.phi``), or ``""`` (one slot named ``stem``).
     ``times`` repeats the group (a state slice of several rows, e.g. a delay line's ``N``).
+    ``integer``: a state group of whole numbers (see the module's docstring).
     """
     stem: str
     over: str | tuple[str, ...] = ""
     times: int | str = 1
     c: str = ""         # the name in C (default: the stem)
+    integer: bool = False
 
     @property
     def c_name(self) -> str:
@@ -118,11 +126,7 @@ class Group:
 
 @dataclass(frozen=True)
 class Layout:
-    """A block kind's declaration: its inputs, outputs and state, each a sequence of groups.
-
-    A state group of no fixed size (``over="*"``: e.g. the packets in flight of a network)
-    ends what the declaration places: the groups after it are named, not placed.
-    """
+    """A block kind's declaration: its inputs, outputs and state, each a sequence of groups."""
     inputs: tuple[Group, ...]
     outputs: tuple[Group, ...]
     state: tuple[Group, ...] = ()
@@ -134,11 +138,9 @@ class Layout:
         return [name for g in self.groups(part) for name in g.names(shape)]
 
     def offsets(self, part: str, shape: Shape) -> dict[str, tuple[int, int]]:
-        """``{stem: (offset, size)}`` of a part's groups (the static ones)."""
+        """``{key: (offset, size)}`` of a part's groups."""
         out, at = {}, 0
         for g in self.groups(part):
-            if not _static(g):
-                break
             size = g.size(shape)
             out[g.key] = (at, size)
             at += size
@@ -151,10 +153,6 @@ class Layout:
 
     def size(self, part: str, shape: Shape) -> int:
         return sum(size for _, size in self.offsets(part, shape).values())
-
-
-def _static(g: Group) -> bool:
-    return g.over != "*"
 
 
 def flatten(state) -> list[float]:
@@ -189,37 +187,40 @@ def _c_sum(terms: dict[str, int]) -> str:
 
 def c_header(layouts: dict[str, Layout]) -> str:
     """``wc_layout.h``: per block kind and part, ``WC_<KIND>_<PART>_<GROUP>(s)`` the offset of
-    each static group and ``WC_<KIND>_N_<PART>(s)`` the part's static size, for a
-    ``const wc_shape *s``."""
+    each group and ``WC_<KIND>_N_<PART>(s)`` the part's size, for a ``const wc_shape *s``; per
+    kind with a state, its groups (``WC_<KIND>_S_<GROUP>``) and ``wc_<kind>_state_sizes``,
+    which writes each group's size and whether it is an integer group."""
     lines = ["/* Generated from the blocks' declarations (fmus/layout.py, the LAYOUT of each block",
              " * class in fmus/blocks.py and fmus/network_block.py) by `python -m",
              " * wavecosim.fmus.cbuild`: do not edit. tests/fmus/test_layout.py fails when this",
              " * file and the declarations disagree on any slot. */",
              "#ifndef WC_LAYOUT_H", "#define WC_LAYOUT_H", "",
              "/* the structure a block is built for (fmus/layout.py Shape) */",
-             "typedef struct {", "    int n, n1, n2, w, N;", "} wc_shape;", ""]
+             "typedef struct {", "    int n, n1, n2, w, N, P;", "} wc_shape;", ""]
     for kind, layout in layouts.items():
         lines.append(f"/* {kind} */")
         for part, code in _PARTS:
             at: dict[str, int] = {}
             for g in layout.groups(part):
-                if not _static(g):
-                    lines.append(f"/* {kind} {part}: {g.stem}, then of the block's own size */")
-                    break
                 lines.append(f"#define WC_{kind.upper()}_{code}_{g.c_name}(s) {_c_sum(at)}")
                 for t, k in g.terms().items():
                     at[t] = at.get(t, 0) + k
             lines.append(f"#define WC_{kind.upper()}_N_{code}(s) {_c_sum(at)}")
-        if layout.state and all(_static(g) for g in layout.state):
+        if layout.state:
             k = kind.upper()
-            lines.append(f"/* {kind} state: its groups, in order, and their sizes */")
+            lines.append(f"/* {kind} state: its groups, in order, their sizes and which hold "
+                         "integers */")
             lines.append("enum { " + ", ".join(f"WC_{k}_S_{g.c_name}" for g in layout.state)
                          + f", WC_{k}_S_COUNT }};")
-            lines.append(f"static inline int wc_{kind}_state_sizes(const wc_shape *s, int *size)")
+            lines.append(f"static inline int wc_{kind}_state_sizes(const wc_shape *s, int *size,")
+            lines.append(f"{' ' * (len(kind) + 34)}unsigned char *integer)")
             lines.append("{")
             lines.append("    (void)s;")
             for g in layout.state:
                 lines.append(f"    size[WC_{k}_S_{g.c_name}] = {_c_sum(g.terms())};")
+            flags = ", ".join(str(int(g.integer)) for g in layout.state)
+            lines.append(f"    static const unsigned char flags[] = {{{flags}}};")
+            lines.append("    for (int g = 0; g < " + f"WC_{k}_S_COUNT; g++) integer[g] = flags[g];")
             lines.append(f"    return WC_{k}_S_COUNT;")
             lines.append("}")
         lines.append("")

@@ -84,8 +84,19 @@ class NetworkBlock(Block):
     LAYOUT = Layout(
         inputs=(G("u", "w"),),
         outputs=(G("y", "w"), *(G(m) for m in NETWORK_MONITORS)),
-        # NetworkChannel.get_state (the packets in flight: of its own size), outputs, inputs
-        state=(G("channel", "*"), G("y", "w"), G("u", "w")))
+        # NetworkChannel.get_state (the packets in flight in P rows), then outputs, inputs
+        state=(G("", ("k", "last_index", "bad", "rng.hi", "rng.lo"), c="clock", integer=True),
+               G("", ("sent", "received", "raw_received", "heard", "removed",
+                      "generated_peak"), c="energies"),
+               G("", ("n_sent", "n_lost", "n_used", "n_dropped", "n_empty", "n_clipped"),
+                 c="counters", integer=True),
+               G("last_value", "w"),
+               G("in_flight", integer=True),
+               G("arrival", times="P", integer=True),
+               G("index", times="P", integer=True),
+               G("energy", times="P"),
+               G("wave", "w", times="P"),
+               G("y", "w"), G("u", "w")))
     parameters = ("dt", "T_d") + NETWORK_PARAMETERS.names() + LINK_PARAMETERS.names()
     description = ("Network channel (one direction): per-packet delay constant, uniformly "
                    "jittered or from a trace, Bernoulli or Gilbert-Elliott loss, newest packet "
@@ -95,8 +106,9 @@ class NetworkBlock(Block):
         super().__init__(p)
         self.size = int(size)
         self.trace = (read_delay_trace(p["delay_trace"], p["dt"]) if p["delay_trace"] else None)
-        self._declare(Shape((), w=self.size))
+        self.u = [0.0] * self.size
         self.reset()
+        self._declare(Shape((), w=self.size, P=self.channel.capacity))
 
     def reset(self, fill: Sequence[float] | None = None) -> None:
         p = self.p
@@ -121,9 +133,15 @@ class NetworkBlock(Block):
                 float(c.n_lost)]
 
     def get_state(self):
-        return (self.channel.get_state(), tuple(self.y), tuple(self.u))
+        return (*self.channel.get_state(), *self.y, *self.u)
 
     def set_state(self, state) -> None:
-        channel, y, u = state
+        state = list(state)
+        w = self.size
+        channel = state[:len(state) - 2 * w]
+        if len(channel) != self.channel.state_size():
+            raise ValueError(f"network: not a state of this channel ({len(state)} values, "
+                             f"expected {self.channel.state_size() + 2 * w})")
         self.channel.set_state(channel)
-        self.y, self.u = list(y), list(u)
+        self.y = [float(x) for x in state[len(channel):len(channel) + w]]
+        self.u = [float(x) for x in state[len(channel) + w:]]

@@ -104,7 +104,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     k->base.type = &wc_c1_type;
     k->base.n_in = WC_C1_N_IN(s);
     k->base.n_out = WC_C1_N_OUT(s);
-    k->base.n_groups = wc_c1_state_sizes(s, k->base.group_size);
+    k->base.n_groups = wc_c1_state_sizes(s, k->base.group_size, k->base.group_int);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -155,7 +155,12 @@ static double *state_slot(wc_block *b, int g)
     }
 }
 
-static void restored(wc_block *b) { outputs((c1_block *)b); }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    outputs((c1_block *)b);
+    return 0;
+}
 
 const wc_block_type wc_c1_type = {
     .kind = "c1", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

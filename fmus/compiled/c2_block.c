@@ -84,7 +84,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     k->base.type = &wc_c2_type;
     k->base.n_in = WC_C2_N_IN(s);
     k->base.n_out = WC_C2_N_OUT(s);
-    k->base.n_groups = wc_c2_state_sizes(s, k->base.group_size);
+    k->base.n_groups = wc_c2_state_sizes(s, k->base.group_size, k->base.group_int);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -122,7 +122,12 @@ static double *state_slot(wc_block *b, int g)
     }
 }
 
-static void restored(wc_block *b) { outputs((c2_block *)b); }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    outputs((c2_block *)b);
+    return 0;
+}
 
 const wc_block_type wc_c2_type = {
     .kind = "c2", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

@@ -64,7 +64,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     const wc_shape *s = &d->shape;
     b->n_in = WC_DELAY_N_IN(s);
     b->n_out = WC_DELAY_N_OUT(s);
-    b->n_groups = wc_delay_state_sizes(s, b->group_size);
+    b->n_groups = wc_delay_state_sizes(s, b->group_size, b->group_int);
     d->size = size;
     d->N = N;
     d->dt = dt;
@@ -127,7 +127,12 @@ static double *state_slot(wc_block *b, int g)
 }
 
 /* a restored line is oldest first */
-static void restored(wc_block *b) { ((delay_block *)b)->head = 0; }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    ((delay_block *)b)->head = 0;
+    return 0;
+}
 
 const wc_block_type wc_delay_type = {
     .kind = "delay", .timing = "sampled", .create = create, .destroy = destroy, .reset = reset,

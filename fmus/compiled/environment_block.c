@@ -51,7 +51,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     b->n_in = WC_ENVIRONMENT_N_IN(&shape);
     b->n_out = WC_ENVIRONMENT_N_OUT(&shape);
     b->u = e->u;
-    b->n_groups = wc_environment_state_sizes(&shape, b->group_size);
+    b->n_groups = wc_environment_state_sizes(&shape, b->group_size, b->group_int);
     b->y = e->y;
     reset(b);
     return b;
@@ -71,7 +71,12 @@ static int step(wc_block *b, double h, wc_error *err)
     return 0;
 }
 
-static void restored(wc_block *b) { compute((environment_block *)b); }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    compute((environment_block *)b);
+    return 0;
+}
 
 /* where each group of the declared state lives (its inputs): the shell copies them */
 static double *state_slot(wc_block *b, int g)

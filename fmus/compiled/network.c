@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "parameters.h"
+#include "wc_layout.h"
 
 /* _energy: dt |w|^2 / 2 (sender and receiver use this one formula) */
 static double energy(double dt, int width, const double *w)
@@ -266,94 +267,143 @@ void wc_network_step(wc_network *c, const double *w, double *out)
 
 double wc_network_in_transit(const wc_network *c) { return c->sent - c->received; }
 
-/* ---- state: plain doubles (integers are exact in them up to 2^53), so that a shell may treat
- * it as a vector of numbers: the counters and energies, the generator's 64-bit state as its
- * high and low 32-bit halves, the last wave and the whole packet pool ------------------- */
+/* ---- state: the declared groups of fmus/network_block.py (the channel's part, before y and
+ * u), at the offsets of wc_layout.h for the shape {w = width, P = capacity}: the packets in
+ * flight by arrival sample, then send index, as the Python channel lists them ------------- */
 
-enum { N_SCALARS = 18 };
+int wc_network_capacity(const wc_network *c) { return c->slots - 1; }
 
-size_t wc_network_state_size(const wc_network *c)
+static wc_shape shape_of(const wc_network *c)
 {
-    size_t cap = (size_t)c->cap, w = (size_t)c->width;
-    return sizeof(double) * (N_SCALARS + w + (size_t)c->slots + 3 * cap + cap * w);
+    wc_shape s = {0};
+    s.w = c->width;
+    s.P = wc_network_capacity(c);
+    return s;
 }
 
-void wc_network_get_state(const wc_network *c, double *s)
+void wc_network_save(const wc_network *c, double *st)
 {
-    double scalars[N_SCALARS] = {
-        (double)c->k, (double)c->last_index, c->bad, (double)(c->rng.state >> 32),
-        (double)(c->rng.state & 0xFFFFFFFFu), c->sent, c->received,
-        c->raw_received, c->heard, c->removed, c->generated_peak, (double)c->n_sent,
-        (double)c->n_lost, (double)c->n_used, (double)c->n_dropped, (double)c->n_empty,
-        (double)c->n_clipped, c->free_head};
-    memcpy(s, scalars, sizeof scalars);
-    s += N_SCALARS;
-    memcpy(s, c->last_value, sizeof(double) * (size_t)c->width);
-    s += c->width;
-    for (int i = 0; i < c->slots; i++) *s++ = c->head[i];
-    for (int i = 0; i < c->cap; i++) *s++ = c->next[i];
-    for (int i = 0; i < c->cap; i++) *s++ = (double)c->index[i];
-    memcpy(s, c->S, sizeof(double) * (size_t)c->cap);
-    s += c->cap;
-    memcpy(s, c->wave, sizeof(double) * (size_t)c->cap * (size_t)c->width);
+    wc_shape sh = shape_of(c);
+    const wc_shape *s = &sh;
+    double *clock = st + WC_NETWORK_ST_CLOCK(s), *en = st + WC_NETWORK_ST_ENERGIES(s),
+           *n = st + WC_NETWORK_ST_COUNTERS(s), *arrival = st + WC_NETWORK_ST_ARRIVAL(s),
+           *index = st + WC_NETWORK_ST_INDEX(s), *energy = st + WC_NETWORK_ST_ENERGY(s),
+           *wave = st + WC_NETWORK_ST_WAVE(s);
+    int P = s->P, w = c->width;
+    size_t row = sizeof(double) * (size_t)w;
+    clock[0] = (double)c->k;
+    clock[1] = (double)c->last_index;
+    clock[2] = c->bad;
+    clock[3] = (double)(c->rng.state >> 32);
+    clock[4] = (double)(c->rng.state & 0xFFFFFFFFu);
+    en[0] = c->sent;
+    en[1] = c->received;
+    en[2] = c->raw_received;
+    en[3] = c->heard;
+    en[4] = c->removed;
+    en[5] = c->generated_peak;
+    const long long counts[6] = {c->n_sent, c->n_lost, c->n_used, c->n_dropped, c->n_empty,
+                                 c->n_clipped};
+    for (int i = 0; i < 6; i++) n[i] = (double)counts[i];
+    memcpy(st + WC_NETWORK_ST_LAST_VALUE(s), c->last_value, row);
+    /* every packet in flight arrives within the next P samples: one slot each */
+    int m = 0;
+    for (long long a = c->k; a < c->k + P; a++) {
+        int first = m;
+        for (int i = c->head[a % c->slots]; i >= 0; i = c->next[i]) {
+            int j = m++;        /* insert by send index among this sample's arrivals */
+            while (j > first && index[j - 1] > (double)c->index[i]) {
+                arrival[j] = arrival[j - 1];
+                index[j] = index[j - 1];
+                energy[j] = energy[j - 1];
+                memcpy(wave + (size_t)j * (size_t)w, wave + (size_t)(j - 1) * (size_t)w, row);
+                j--;
+            }
+            arrival[j] = (double)a;
+            index[j] = (double)c->index[i];
+            energy[j] = c->S[i];
+            memcpy(wave + (size_t)j * (size_t)w, c->wave + (size_t)i * (size_t)w, row);
+        }
+    }
+    st[WC_NETWORK_ST_IN_FLIGHT(s)] = m;
+    for (int j = m; j < P; j++) arrival[j] = index[j] = energy[j] = 0.0;
+    memset(wave + (size_t)m * (size_t)w, 0, row * (size_t)(P - m));
 }
 
-/* an integer entry within [low, high], or -1 */
-static int whole(double v, double low, double high, long long *out)
+/* an integer entry within [low, high] into *out, or -1 with the message naming it */
+static int whole(double v, const char *name, int row, long long low, long long high,
+                 long long *out, wc_error *err)
 {
-    if (!(v >= low && v <= high) || v != (double)(long long)v) return -1;
+    if (!(v >= (double)low && v <= (double)high) || v != (double)(long long)v) {
+        char at[16] = "";
+        if (row) snprintf(at, sizeof at, "@%d", row);
+        return wc_fail(err, "network: not a state of this channel (%s%s = %g: expected a whole "
+                       "number in [%lld, %lld])", name, at, v, low, high);
+    }
     *out = (long long)v;
     return 0;
 }
 
-int wc_network_set_state(wc_network *c, const double *s, wc_error *err)
+int wc_network_load(wc_network *c, const double *st, wc_error *err)
 {
-    const double big = 9007199254740992.0;      /* 2^53 */
-    long long v[N_SCALARS];
-    /* which scalars are integers, and their ranges */
-    const double word = 4294967295.0;           /* 2^32 - 1: a half of the generator's state */
-    const double low[N_SCALARS] = {0, -big, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1};
-    const double high[N_SCALARS] = {big, big, 1, word, word, 0, 0, 0, 0, 0, 0, big, big, big,
-                                    big, big, big, c->cap - 1};
-    for (int i = 0; i < N_SCALARS; i++)
-        if (high[i] > 0 && whole(s[i], low[i], high[i], &v[i]))
-            return wc_fail(err, "network: not a state of this channel (entry %d = %g)", i, s[i]);
-    const double *wave = s + N_SCALARS, *rest = wave + c->width;
-    long long x;
-    for (int i = 0; i < c->slots + c->cap; i++)
-        if (whole(rest[i], -1, c->cap - 1, &x))
-            return wc_fail(err, "network: not a state of this channel (packet link %d = %g)", i,
-                           rest[i]);
-    for (int i = 0; i < c->cap; i++)
-        if (whole(rest[c->slots + c->cap + i], -big, big, &x))
-            return wc_fail(err, "network: not a state of this channel (send index %d = %g)", i,
-                           rest[c->slots + c->cap + i]);
-    c->k = v[0];
-    c->last_index = v[1];
-    c->bad = (int)v[2];
-    c->rng.state = ((uint64_t)v[3] << 32) | (uint64_t)v[4];
-    c->sent = s[5];
-    c->received = s[6];
-    c->raw_received = s[7];
-    c->heard = s[8];
-    c->removed = s[9];
-    c->generated_peak = s[10];
-    c->n_sent = v[11];
-    c->n_lost = v[12];
-    c->n_used = v[13];
-    c->n_dropped = v[14];
-    c->n_empty = v[15];
-    c->n_clipped = v[16];
-    c->free_head = (int)v[17];
-    memcpy(c->last_value, wave, sizeof(double) * (size_t)c->width);
-    for (int i = 0; i < c->slots; i++) c->head[i] = (int)rest[i];
-    rest += c->slots;
-    for (int i = 0; i < c->cap; i++) c->next[i] = (int)rest[i];
-    rest += c->cap;
-    for (int i = 0; i < c->cap; i++) c->index[i] = (long long)rest[i];
-    rest += c->cap;
-    memcpy(c->S, rest, sizeof(double) * (size_t)c->cap);
-    rest += c->cap;
-    memcpy(c->wave, rest, sizeof(double) * (size_t)c->cap * (size_t)c->width);
+    wc_shape sh = shape_of(c);
+    const wc_shape *s = &sh;
+    const double *clock = st + WC_NETWORK_ST_CLOCK(s), *en = st + WC_NETWORK_ST_ENERGIES(s),
+                 *n = st + WC_NETWORK_ST_COUNTERS(s), *arrival = st + WC_NETWORK_ST_ARRIVAL(s),
+                 *index = st + WC_NETWORK_ST_INDEX(s), *energy = st + WC_NETWORK_ST_ENERGY(s),
+                 *wave = st + WC_NETWORK_ST_WAVE(s);
+    const long long big = 9007199254740992LL, word = 4294967295LL;   /* 2^53, 2^32 - 1 */
+    int P = s->P, w = c->width;
+    long long k = 0, last = 0, bad = 0, hi = 0, lo = 0, counts[6] = {0}, m = 0, x = 0;
+    static const char *const count_names[6] = {"n_sent", "n_lost", "n_used", "n_dropped",
+                                               "n_empty", "n_clipped"};
+    /* everything checked before anything changes */
+    if (whole(clock[0], "k", 0, 0, big, &k, err)
+        || whole(clock[1], "last_index", 0, -big, big, &last, err)
+        || whole(clock[2], "bad", 0, 0, 1, &bad, err)
+        || whole(clock[3], "rng.hi", 0, 0, word, &hi, err)
+        || whole(clock[4], "rng.lo", 0, 0, word, &lo, err))
+        return -1;
+    for (int i = 0; i < 6; i++)
+        if (whole(n[i], count_names[i], 0, 0, big, &counts[i], err)) return -1;
+    if (whole(st[WC_NETWORK_ST_IN_FLIGHT(s)], "in_flight", 0, 0, P, &m, err)) return -1;
+    for (int j = 0; j < m; j++) {
+        long long a = 0;
+        if (whole(arrival[j], "arrival", j + 1, k, k + P - 1, &a, err)
+            || whole(index[j], "index", j + 1, a - P, a - 1 < k - 1 ? a - 1 : k - 1, &x, err))
+            return -1;
+    }
+    c->k = k;
+    c->last_index = last;
+    c->bad = (int)bad;
+    c->rng.state = ((uint64_t)hi << 32) | (uint64_t)lo;
+    c->sent = en[0];
+    c->received = en[1];
+    c->raw_received = en[2];
+    c->heard = en[3];
+    c->removed = en[4];
+    c->generated_peak = en[5];
+    c->n_sent = counts[0];
+    c->n_lost = counts[1];
+    c->n_used = counts[2];
+    c->n_dropped = counts[3];
+    c->n_empty = counts[4];
+    c->n_clipped = counts[5];
+    memcpy(c->last_value, st + WC_NETWORK_ST_LAST_VALUE(s), sizeof(double) * (size_t)w);
+    /* the pool again: every packet free, then the ones in flight listed per arrival slot */
+    for (int i = 0; i < c->slots; i++) c->head[i] = -1;
+    for (int i = 0; i < c->cap; i++) c->next[i] = i + 1 < c->cap ? i + 1 : -1;
+    c->free_head = 0;
+    for (int j = 0; j < m; j++) {
+        int p = c->free_head;            /* m <= P < cap */
+        c->free_head = c->next[p];
+        c->index[p] = (long long)index[j];
+        c->S[p] = energy[j];
+        memcpy(c->wave + (size_t)p * (size_t)w, wave + (size_t)j * (size_t)w,
+               sizeof(double) * (size_t)w);
+        int to = (int)((long long)arrival[j] % c->slots);
+        c->next[p] = c->head[to];
+        c->head[to] = p;
+    }
     return 0;
 }

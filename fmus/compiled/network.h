@@ -63,12 +63,13 @@ void wc_network_step(wc_network *c, const double *w, double *out);
 /* sent - received */
 double wc_network_in_transit(const wc_network *c);
 
-/* the state as doubles (a fixed number for a channel, given in bytes): counters and energies,
- * the generator's state as two 32-bit halves, the last wave and the packet pool; integers are
- * exact. set_state
- * refuses entries that cannot be this channel's (-1 with a message) */
-size_t wc_network_state_size(const wc_network *c);
-void wc_network_get_state(const wc_network *c, double *s);
-int wc_network_set_state(wc_network *c, const double *s, wc_error *err);
+/* The channel's part of the network block's declared state (fmus/network_block.py LAYOUT:
+ * the groups before y), laid out at wc_layout.h's WC_NETWORK_ST_* offsets for the shape
+ * {w = width, P = wc_network_capacity}, as the Python channel's get_state: save writes it,
+ * load checks every integer entry (-1 with a message naming the slot, its value and the range;
+ * the channel unchanged) and then restores it. */
+int wc_network_capacity(const wc_network *c);    /* the most packets in flight, n_max - hidden */
+void wc_network_save(const wc_network *c, double *st);
+int wc_network_load(wc_network *c, const double *st, wc_error *err);
 
 #endif

@@ -3,7 +3,9 @@
  *
  * Inputs u[1..size], outputs y[1..size] then the monitors E_sent, E_received, E_removed,
  * E_generated, n_lost. Parameters: those of NetworkBlock.parameters, with the structure's
- * network_size (the number of signals). State: the channel's (network.c), then y, then u.
+ * network_size (the number of signals). State: the declared groups (fmus/network_block.py
+ * LAYOUT): the channel's (network.c wc_network_save), then y, then u; the shell copies them
+ * from `st`, filled before (settle) and read after (restored).
  */
 #include <errno.h>
 #include <limits.h>
@@ -14,6 +16,7 @@
 #include "block.h"
 #include "network.h"
 #include "parameters.h"
+#include "wc_layout.h"
 
 #define KIND "network"
 
@@ -26,6 +29,9 @@ typedef struct {
     int n_trace;
     wc_network channel;
     wc_name *names;
+    wc_shape shape;                 /* w = size, P = the channel's capacity */
+    double *st;                     /* the declared state, WC_NETWORK_N_ST(&shape) */
+    int at[WC_NETWORK_S_COUNT];     /* where each group starts in st */
 } network_block;
 
 /* the blanks around a delay: C's isspace (in the "C" locale) less the line end */
@@ -158,6 +164,7 @@ static void destroy(wc_block *b)
     wc_network_free(&k->channel);
     free(k->trace);
     free(k->names);
+    free(k->st);
     free(b->u);
     free(b->y);
     free(k);
@@ -221,6 +228,18 @@ static wc_block *create(const wc_params *p, wc_error *err)
     }
     for (int i = 0; i < k->size; i++) snprintf(k->names[i], WC_NAME_MAX, "u[%d]", i + 1);
     if (restart(k, b->u, err)) goto fail;
+    k->shape.w = k->size;
+    k->shape.P = wc_network_capacity(&k->channel);
+    b->n_groups = wc_network_state_sizes(&k->shape, b->group_size, b->group_int);
+    for (int g = 0, at = 0; g < b->n_groups; g++) {
+        k->at[g] = at;
+        at += b->group_size[g];
+    }
+    k->st = calloc((size_t)WC_NETWORK_N_ST(&k->shape), sizeof(double));
+    if (!k->st) {
+        wc_fail(err, KIND ": out of memory for a state of %d packets", k->shape.P);
+        goto fail;
+    }
     monitors(k);
     return b;
 fail:
@@ -256,45 +275,36 @@ static int step(wc_block *b, double h, wc_error *err)
     return 0;
 }
 
-static size_t state_size(const wc_block *b)
-{
-    const network_block *k = (const network_block *)b;
-    return wc_network_state_size(&k->channel) + 2 * sizeof(double) * (size_t)k->size;
-}
-
-/* the channel's doubles, y, u (DelayBlock's order); through an aligned copy */
-static void get_state(const wc_block *b, void *buf)
-{
-    const network_block *k = (const network_block *)b;
-    size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
-    double *s = malloc(n + 2 * row);
-    if (!s) return;             /* the shell allocated the buffer; nothing better to do */
-    wc_network_get_state(&k->channel, s);
-    memcpy((char *)s + n, b->y, row);
-    memcpy((char *)s + n + row, b->u, row);
-    memcpy(buf, s, n + 2 * row);
-    free(s);
-}
-
-static int set_state(wc_block *b, const void *buf, wc_error *err)
+/* the declared state lives in st: filled from the channel, y and u before the shell copies it */
+static void settle(wc_block *b)
 {
     network_block *k = (network_block *)b;
-    size_t row = sizeof(double) * (size_t)k->size, n = wc_network_state_size(&k->channel);
-    double *s = malloc(n + 2 * row);
-    if (!s) return wc_fail(err, KIND ": out of memory");
-    memcpy(s, buf, n + 2 * row);
-    int rc = wc_network_set_state(&k->channel, s, err);
-    if (!rc) {
-        memcpy(b->y, (char *)s + n, row);
-        memcpy(b->u, (char *)s + n + row, row);
-        monitors(k);
-    }
-    free(s);
-    return rc;
+    size_t row = sizeof(double) * (size_t)k->size;
+    wc_network_save(&k->channel, k->st);
+    memcpy(k->st + WC_NETWORK_ST_Y(&k->shape), b->y, row);
+    memcpy(k->st + WC_NETWORK_ST_U(&k->shape), b->u, row);
+}
+
+static double *state_slot(wc_block *b, int g)
+{
+    network_block *k = (network_block *)b;
+    return k->st + k->at[g];
+}
+
+/* after the shell wrote st: the channel checks and takes its part, then y and u */
+static int restored(wc_block *b, wc_error *err)
+{
+    network_block *k = (network_block *)b;
+    size_t row = sizeof(double) * (size_t)k->size;
+    if (wc_network_load(&k->channel, k->st, err)) return -1;
+    memcpy(b->y, k->st + WC_NETWORK_ST_Y(&k->shape), row);
+    memcpy(b->u, k->st + WC_NETWORK_ST_U(&k->shape), row);
+    monitors(k);
+    return 0;
 }
 
 const wc_block_type wc_network_type = {
     .kind = "network", .timing = "sampled", .create = create, .destroy = destroy,
-    .reset = reset, .initialize = initialize, .step = step, .state_size = state_size,
-    .get_state = get_state, .set_state = set_state,
+    .reset = reset, .initialize = initialize, .step = step, .state_slot = state_slot,
+    .settle = settle, .restored = restored,
 };

@@ -51,7 +51,12 @@ static void reset(wc_block *b)
     outputs(k);
 }
 
-static void restored(wc_block *b) { outputs((plant_block *)b); }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    outputs((plant_block *)b);
+    return 0;
+}
 
 /* where each group of the declared state lives (slices of x): the shell copies them */
 static double *state_slot(wc_block *b, int g)
@@ -85,7 +90,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     b->type = &wc_plant_type;
     b->n_in = WC_PLANT_N_IN(s);
     b->n_out = WC_PLANT_N_OUT(s);
-    b->n_groups = wc_plant_state_sizes(s, b->group_size);
+    b->n_groups = wc_plant_state_sizes(s, b->group_size, b->group_int);
     k->q = k->x + WC_PLANT_ST_Q(s);
     k->qd = k->x + WC_PLANT_ST_QD(s);
     b->u = k->x + WC_PLANT_ST_TAU(s);   /* the held inputs: tau, then F_ext (as the inputs) */

@@ -73,7 +73,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     k->base.type = &wc_reference_type;
     k->base.n_in = WC_REFERENCE_N_IN(s);
     k->base.n_out = WC_REFERENCE_N_OUT(s);
-    k->base.n_groups = wc_reference_state_sizes(s, k->base.group_size);
+    k->base.n_groups = wc_reference_state_sizes(s, k->base.group_size, k->base.group_int);
     k->base.u = k->u;
     k->base.y = k->y;
     wc_sampled_init(&k->sampled, r->dt);
@@ -102,7 +102,12 @@ static double *state_slot(wc_block *b, int g)
     return ((reference_block *)b)->core.tau;
 }
 
-static void restored(wc_block *b) { outputs((reference_block *)b); }
+static int restored(wc_block *b, wc_error *err)
+{
+    (void)err;
+    outputs((reference_block *)b);
+    return 0;
+}
 
 const wc_block_type wc_reference_type = {
     .kind = "reference", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

@@ -7,7 +7,7 @@
 
 /* the structure a block is built for (fmus/layout.py Shape) */
 typedef struct {
-    int n, n1, n2, w, N;
+    int n, n1, n2, w, N, P;
 } wc_shape;
 
 /* plant */
@@ -25,15 +25,18 @@ typedef struct {
 #define WC_PLANT_ST_TAU(s) (2 * (s)->n)
 #define WC_PLANT_ST_F_EXT(s) (3 * (s)->n)
 #define WC_PLANT_N_ST(s) (3 * (s)->n + 3)
-/* plant state: its groups, in order, and their sizes */
+/* plant state: its groups, in order, their sizes and which hold integers */
 enum { WC_PLANT_S_Q, WC_PLANT_S_QD, WC_PLANT_S_TAU, WC_PLANT_S_F_EXT, WC_PLANT_S_COUNT };
-static inline int wc_plant_state_sizes(const wc_shape *s, int *size)
+static inline int wc_plant_state_sizes(const wc_shape *s, int *size,
+                                       unsigned char *integer)
 {
     (void)s;
     size[WC_PLANT_S_Q] = ((s)->n);
     size[WC_PLANT_S_QD] = ((s)->n);
     size[WC_PLANT_S_TAU] = ((s)->n);
     size[WC_PLANT_S_F_EXT] = 3;
+    static const unsigned char flags[] = {0, 0, 0, 0};
+    for (int g = 0; g < WC_PLANT_S_COUNT; g++) integer[g] = flags[g];
     return WC_PLANT_S_COUNT;
 }
 
@@ -64,9 +67,10 @@ static inline int wc_plant_state_sizes(const wc_shape *s, int *size)
 #define WC_C1_ST_E_CTRL(s) (7 * (s)->n2 + (s)->n1 + 3)
 #define WC_C1_ST_POWER(s) (7 * (s)->n2 + (s)->n1 + 6)
 #define WC_C1_N_ST(s) (7 * (s)->n2 + (s)->n1 + 7)
-/* c1 state: its groups, in order, and their sizes */
+/* c1 state: its groups, in order, their sizes and which hold integers */
 enum { WC_C1_S_QV, WC_C1_S_QV_DOT, WC_C1_S_Q2BAR, WC_C1_S_TAU, WC_C1_S_U_V, WC_C1_S_QV_USED, WC_C1_S_QV_DOT_USED, WC_C1_S_TAU_V2, WC_C1_S_E_FIG, WC_C1_S_E_CTRL, WC_C1_S_POWER, WC_C1_S_COUNT };
-static inline int wc_c1_state_sizes(const wc_shape *s, int *size)
+static inline int wc_c1_state_sizes(const wc_shape *s, int *size,
+                                    unsigned char *integer)
 {
     (void)s;
     size[WC_C1_S_QV] = ((s)->n2);
@@ -80,6 +84,8 @@ static inline int wc_c1_state_sizes(const wc_shape *s, int *size)
     size[WC_C1_S_E_FIG] = 3;
     size[WC_C1_S_E_CTRL] = 3;
     size[WC_C1_S_POWER] = 1;
+    static const unsigned char flags[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (int g = 0; g < WC_C1_S_COUNT; g++) integer[g] = flags[g];
     return WC_C1_S_COUNT;
 }
 
@@ -101,9 +107,10 @@ static inline int wc_c1_state_sizes(const wc_shape *s, int *size)
 #define WC_C2_ST_V_2(s) (4 * (s)->n2)
 #define WC_C2_ST_POWER(s) (5 * (s)->n2)
 #define WC_C2_N_ST(s) (5 * (s)->n2 + 1)
-/* c2 state: its groups, in order, and their sizes */
+/* c2 state: its groups, in order, their sizes and which hold integers */
 enum { WC_C2_S_Q2D, WC_C2_S_Q2D_USED, WC_C2_S_Q2D_DOT, WC_C2_S_TAU, WC_C2_S_V_2, WC_C2_S_POWER, WC_C2_S_COUNT };
-static inline int wc_c2_state_sizes(const wc_shape *s, int *size)
+static inline int wc_c2_state_sizes(const wc_shape *s, int *size,
+                                    unsigned char *integer)
 {
     (void)s;
     size[WC_C2_S_Q2D] = ((s)->n2);
@@ -112,6 +119,8 @@ static inline int wc_c2_state_sizes(const wc_shape *s, int *size)
     size[WC_C2_S_TAU] = ((s)->n2);
     size[WC_C2_S_V_2] = ((s)->n2);
     size[WC_C2_S_POWER] = 1;
+    static const unsigned char flags[] = {0, 0, 0, 0, 0, 0};
+    for (int g = 0; g < WC_C2_S_COUNT; g++) integer[g] = flags[g];
     return WC_C2_S_COUNT;
 }
 
@@ -123,12 +132,15 @@ static inline int wc_c2_state_sizes(const wc_shape *s, int *size)
 #define WC_REFERENCE_N_OUT(s) ((s)->n)
 #define WC_REFERENCE_ST_TAU(s) 0
 #define WC_REFERENCE_N_ST(s) ((s)->n)
-/* reference state: its groups, in order, and their sizes */
+/* reference state: its groups, in order, their sizes and which hold integers */
 enum { WC_REFERENCE_S_TAU, WC_REFERENCE_S_COUNT };
-static inline int wc_reference_state_sizes(const wc_shape *s, int *size)
+static inline int wc_reference_state_sizes(const wc_shape *s, int *size,
+                                           unsigned char *integer)
 {
     (void)s;
     size[WC_REFERENCE_S_TAU] = ((s)->n);
+    static const unsigned char flags[] = {0};
+    for (int g = 0; g < WC_REFERENCE_S_COUNT; g++) integer[g] = flags[g];
     return WC_REFERENCE_S_COUNT;
 }
 
@@ -141,14 +153,17 @@ static inline int wc_reference_state_sizes(const wc_shape *s, int *size)
 #define WC_DELAY_ST_Y(s) ((s)->N * (s)->w)
 #define WC_DELAY_ST_U(s) ((s)->N * (s)->w + (s)->w)
 #define WC_DELAY_N_ST(s) ((s)->N * (s)->w + 2 * (s)->w)
-/* delay state: its groups, in order, and their sizes */
+/* delay state: its groups, in order, their sizes and which hold integers */
 enum { WC_DELAY_S_LINE, WC_DELAY_S_Y, WC_DELAY_S_U, WC_DELAY_S_COUNT };
-static inline int wc_delay_state_sizes(const wc_shape *s, int *size)
+static inline int wc_delay_state_sizes(const wc_shape *s, int *size,
+                                       unsigned char *integer)
 {
     (void)s;
     size[WC_DELAY_S_LINE] = ((s)->N * (s)->w);
     size[WC_DELAY_S_Y] = ((s)->w);
     size[WC_DELAY_S_U] = ((s)->w);
+    static const unsigned char flags[] = {0, 0, 0};
+    for (int g = 0; g < WC_DELAY_S_COUNT; g++) integer[g] = flags[g];
     return WC_DELAY_S_COUNT;
 }
 
@@ -161,13 +176,16 @@ static inline int wc_delay_state_sizes(const wc_shape *s, int *size)
 #define WC_ENVIRONMENT_ST_POSE(s) 0
 #define WC_ENVIRONMENT_ST_TWIST(s) 3
 #define WC_ENVIRONMENT_N_ST(s) 6
-/* environment state: its groups, in order, and their sizes */
+/* environment state: its groups, in order, their sizes and which hold integers */
 enum { WC_ENVIRONMENT_S_POSE, WC_ENVIRONMENT_S_TWIST, WC_ENVIRONMENT_S_COUNT };
-static inline int wc_environment_state_sizes(const wc_shape *s, int *size)
+static inline int wc_environment_state_sizes(const wc_shape *s, int *size,
+                                             unsigned char *integer)
 {
     (void)s;
     size[WC_ENVIRONMENT_S_POSE] = 3;
     size[WC_ENVIRONMENT_S_TWIST] = 3;
+    static const unsigned char flags[] = {0, 0};
+    for (int g = 0; g < WC_ENVIRONMENT_S_COUNT; g++) integer[g] = flags[g];
     return WC_ENVIRONMENT_S_COUNT;
 }
 
@@ -181,7 +199,38 @@ static inline int wc_environment_state_sizes(const wc_shape *s, int *size)
 #define WC_NETWORK_OUT_E_GENERATED(s) ((s)->w + 3)
 #define WC_NETWORK_OUT_N_LOST(s) ((s)->w + 4)
 #define WC_NETWORK_N_OUT(s) ((s)->w + 5)
-/* network state: channel, then of the block's own size */
-#define WC_NETWORK_N_ST(s) 0
+#define WC_NETWORK_ST_CLOCK(s) 0
+#define WC_NETWORK_ST_ENERGIES(s) 5
+#define WC_NETWORK_ST_COUNTERS(s) 11
+#define WC_NETWORK_ST_LAST_VALUE(s) 17
+#define WC_NETWORK_ST_IN_FLIGHT(s) (17 + (s)->w)
+#define WC_NETWORK_ST_ARRIVAL(s) (18 + (s)->w)
+#define WC_NETWORK_ST_INDEX(s) (18 + (s)->w + (s)->P)
+#define WC_NETWORK_ST_ENERGY(s) (18 + (s)->w + 2 * (s)->P)
+#define WC_NETWORK_ST_WAVE(s) (18 + (s)->w + 3 * (s)->P)
+#define WC_NETWORK_ST_Y(s) (18 + (s)->w + 3 * (s)->P + (s)->P * (s)->w)
+#define WC_NETWORK_ST_U(s) (18 + 2 * (s)->w + 3 * (s)->P + (s)->P * (s)->w)
+#define WC_NETWORK_N_ST(s) (18 + 3 * (s)->w + 3 * (s)->P + (s)->P * (s)->w)
+/* network state: its groups, in order, their sizes and which hold integers */
+enum { WC_NETWORK_S_CLOCK, WC_NETWORK_S_ENERGIES, WC_NETWORK_S_COUNTERS, WC_NETWORK_S_LAST_VALUE, WC_NETWORK_S_IN_FLIGHT, WC_NETWORK_S_ARRIVAL, WC_NETWORK_S_INDEX, WC_NETWORK_S_ENERGY, WC_NETWORK_S_WAVE, WC_NETWORK_S_Y, WC_NETWORK_S_U, WC_NETWORK_S_COUNT };
+static inline int wc_network_state_sizes(const wc_shape *s, int *size,
+                                         unsigned char *integer)
+{
+    (void)s;
+    size[WC_NETWORK_S_CLOCK] = 5;
+    size[WC_NETWORK_S_ENERGIES] = 6;
+    size[WC_NETWORK_S_COUNTERS] = 6;
+    size[WC_NETWORK_S_LAST_VALUE] = ((s)->w);
+    size[WC_NETWORK_S_IN_FLIGHT] = 1;
+    size[WC_NETWORK_S_ARRIVAL] = ((s)->P);
+    size[WC_NETWORK_S_INDEX] = ((s)->P);
+    size[WC_NETWORK_S_ENERGY] = ((s)->P);
+    size[WC_NETWORK_S_WAVE] = ((s)->P * (s)->w);
+    size[WC_NETWORK_S_Y] = ((s)->w);
+    size[WC_NETWORK_S_U] = ((s)->w);
+    static const unsigned char flags[] = {1, 0, 1, 0, 1, 1, 1, 0, 0, 0, 0};
+    for (int g = 0; g < WC_NETWORK_S_COUNT; g++) integer[g] = flags[g];
+    return WC_NETWORK_S_COUNT;
+}
 
 #endif

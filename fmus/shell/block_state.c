@@ -1,6 +1,6 @@
 /* A block's state, copied by the shell: the groups its declaration names (fmus/layout.py, in
  * the order of the Python block's get_state), each from and to where the block says it lives
- * (state_slot); or the block's own callbacks for a state of no fixed size. */
+ * (state_slot); or the block's own callbacks (the Python block's JSON). */
 #include "wc_block.h"
 
 #include <string.h>
@@ -38,6 +38,5 @@ int wc_block_set_state(wc_block *b, const void *buf, wc_error *err)
         memcpy(b->type->state_slot(b, g), in, bytes);
         in += bytes;
     }
-    if (b->type->restored) b->type->restored(b);
-    return 0;
+    return b->type->restored ? b->type->restored(b, err) : 0;
 }

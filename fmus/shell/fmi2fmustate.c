@@ -39,6 +39,9 @@ static char *state_json(Instance *m, size_t *size, wc_error *err)
         s.block_json = buf;
     } else {
         s.block = buf;
+        s.n_groups = b->n_groups;
+        s.group_size = b->group_size;
+        s.group_int = b->group_int;
     }
     s.inputs = &m->v.reals[MODEL.in0];
     s.n_inputs = MODEL.n_in;

@@ -2,8 +2,9 @@
  *
  *   {"block": [...], "inputs": [...], "parameters": [...], "t": "0x1p-4", "running": true}
  *
- * "block" is the block's state (its bytes, read as doubles) and "inputs" the inputs: the
- * floating-point entries, which the master may treat as a vector (cosim.component.state_floats)
+ * "block" is the block's state (its bytes, read as doubles; the entries of a group declared
+ * integer written as JSON integers) and "inputs" the inputs: the floating-point entries,
+ * which the master may treat as a vector (cosim.component.state_floats)
  * and write back perturbed through Python's json (hence a reader for any JSON spacing and for
  * NaN/Infinity). What is fixed for a run is not written as a float: Real parameters and the
  * time as C99 hexadecimal strings (exact), Integer parameters as integers, String ones as
@@ -91,8 +92,29 @@ char *wc_state_to_json(const wc_state *s, const wc_variable *vars, size_t *size)
     buffer b = {0};
     char hex[40];
     puts_(&b, "{\"block\": ");
-    if (s->block_json) puts_(&b, s->block_json);   /* a block whose state is one JSON value */
-    else put_doubles(&b, s->block, s->n_block);
+    if (s->block_json) {
+        puts_(&b, s->block_json);   /* a block whose state is one JSON value */
+    } else {
+        /* group by group: an integer group's whole entries as JSON integers */
+        puts_(&b, "[");
+        size_t i = 0;
+        for (int g = 0; g < s->n_groups; g++)
+            for (int j = 0; j < s->group_size[g] && i < s->n_block; j++, i++) {
+                double x = s->block[i];
+                if (i) puts_(&b, ", ");
+                if (s->group_int[g] && fabs(x) <= 9007199254740992.0 && x == (double)(long long)x) {
+                    snprintf(hex, sizeof hex, "%lld", (long long)x);
+                    puts_(&b, hex);
+                } else {
+                    put_double(&b, x);
+                }
+            }
+        for (; i < s->n_block; i++) {
+            if (i) puts_(&b, ", ");
+            put_double(&b, s->block[i]);
+        }
+        puts_(&b, "]");
+    }
     puts_(&b, ", \"inputs\": ");
     put_doubles(&b, s->inputs, s->n_inputs);
     puts_(&b, ", \"parameters\": [");

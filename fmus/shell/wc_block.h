@@ -76,16 +76,18 @@ struct wc_block {
     double *u;      /* inputs, n_in, written by the shell before step/initialize */
     double *y;      /* outputs, n_out, valid after create, reset, initialize and step */
     /* the block's declared state (fmus/layout.py; the groups of wc_layout.h WC_<KIND>_S_*):
-     * the size of each group, set at create by the generated wc_<kind>_state_sizes. The shell
-     * saves and restores the state by copying each group from and to where the block's
-     * state_slot says it lives (wc_block_get_state...); a block with state callbacks of its
-     * own (a state of no fixed size: the network's packets in flight) leaves n_groups 0. */
+     * the size of each group and whether it holds integers, set at create by the generated
+     * wc_<kind>_state_sizes. The shell saves and restores the state by copying each group
+     * from and to where the block's state_slot says it lives (wc_block_get_state...), and
+     * writes an integer group's entries as JSON integers. The Python block (its state is the
+     * core's JSON) has callbacks of its own and leaves n_groups 0. */
     int n_groups;
     int group_size[WC_MAX_GROUPS];
+    unsigned char group_int[WC_MAX_GROUPS];
 };
 
 /* The block's state through its declaration (state_slot) or its own callbacks: the size in
- * bytes, a copy out, a copy in (then `restored`). */
+ * bytes, a copy out (after `settle`), a copy in (then `restored`, which may refuse it). */
 size_t wc_block_state_size(const wc_block *b);
 void wc_block_get_state(const wc_block *b, void *buf);
 int wc_block_set_state(wc_block *b, const void *buf, wc_error *err);
@@ -114,12 +116,13 @@ struct wc_block_type {
     int (*step)(wc_block *b, double h, wc_error *err);   /* as Block.step(h), u set */
     /* a block with a declared state: where group g (WC_<KIND>_S_*) of its state lives */
     double *(*state_slot)(wc_block *b, int g);
-    /* else the whole state as bytes (the FMI state): size, then copy out / in */
+    /* else the whole state as bytes (the Python block's JSON): size, then copy out / in */
     size_t (*state_size)(const wc_block *b);
     void (*get_state)(const wc_block *b, void *buf);
     int (*set_state)(wc_block *b, const void *buf, wc_error *err);
-    /* a block with a declared state: what follows a restore (its outputs again) */
-    void (*restored)(wc_block *b);
+    /* a block with a declared state: what follows a restore (its outputs again; a state it
+     * cannot be in refused: -1 with the message naming the slot) */
+    int (*restored)(wc_block *b, wc_error *err);
     /* optional, a block with a declared state: put it where state_slot says before it is
      * copied out (e.g. turn a ring buffer to start at its oldest entry) */
     void (*settle)(wc_block *b);

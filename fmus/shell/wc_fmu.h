@@ -68,6 +68,9 @@ void wc_closest_hint(const char *word, const char *const *choices, int n_choices
 typedef struct {
     double *block;              /* n_block doubles (the block's state bytes) */
     size_t n_block;
+    int n_groups;               /* writing: the block's declared groups (wc_block) */
+    const int *group_size;
+    const unsigned char *group_int;
     char *block_json;           /* writing: a block's JSON state (NULL: the doubles); reading:
                                  * the block entry's text, always */
     int block_is_doubles;       /* reading: the block entry was an array of numbers */

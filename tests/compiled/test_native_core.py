@@ -894,7 +894,7 @@ def test_network_block_equals_python(lib, tmp_path, name):
         out = py.get_outputs()
         d, count = max(d, difference(out, nat.outputs())), count + len(out)
         if k == 1500 // n:
-            saved = nat.get_state()
+            saved, py_saved = nat.get_state(), flatten(py.get_state())
         elif saved is not None:
             replay.append(u)
             later.append(nat.outputs())
@@ -905,9 +905,11 @@ def test_network_block_equals_python(lib, tmp_path, name):
     assert (c.n_dropped > 0) == bool(values.get("jitter") or values.get("queue_fill") or traced), c.n_dropped
     floats = struct.unpack(f"{len(saved) // 8}d", saved)
     assert len(saved) % 8 == 0 and all(map(math.isfinite, floats))   # a vector of numbers
+    assert list(floats) == py_saved       # the declared state, slot for slot (==)
     broken = list(floats)
     broken[2] = 0.5                       # the Gilbert-Elliott state: 0 or 1
-    with pytest.raises(NativeError, match=r"network: not a state of this channel \(entry 2"):
+    with pytest.raises(NativeError, match=r"network: not a state of this channel \(bad = 0.5: "
+                                          r"expected a whole number in \[0, 1\]\)"):
         nat.set_state(pack(broken))
     nat.set_state(saved)
     for u, out in zip(replay, later):

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import pickle
 import random
+import re
 import sys
 from collections import deque
 
@@ -222,10 +223,11 @@ def test_the_draws_are_splitmix64_from_the_seed_in_the_documented_order():
         for k in range(n):
             lost_before = ch.n_lost
             ch.step((float(k),))
-            flight = [t - p[0] for t, ps in ch.get_state()[1] for p in ps if p[0] == k]
+            flight = [t - i for t, i, _, _ in ch.in_flight() if i == k]
             got.append(None if ch.n_lost > lost_before else flight[0])
         assert got == expected
-        assert ch.get_state()[5] == g.getstate()         # the state is the generator's
+        state = ch.get_state()                    # the state is the generator's
+        assert (state[3] << 32) | state[4] == g.getstate()
         assert 0 < ch.n_lost < n
 
 
@@ -235,8 +237,7 @@ def test_jittered_delays_stay_in_bounds_and_cover_them():
     delays = []
     for k in range(3000):
         ch.step((float(k),))
-        flight = ch.get_state()[1]
-        delays += [t - p[0] for t, ps in flight for p in ps if p[0] == k]
+        delays += [t - i for t, i, _, _ in ch.in_flight() if i == k]
     assert len(delays) == 3000
     assert min(delays) == N - J and max(delays) == N + J
     assert len(set(delays)) == 2 * J + 1
@@ -248,7 +249,7 @@ def test_jittered_delays_stay_in_bounds_and_cover_them():
     delays = []
     for k in range(2000):
         ch.step((0.0,))
-        delays += [t - p[0] for t, ps in ch.get_state()[1] for p in ps if p[0] == k]
+        delays += [t - i for t, i, _, _ in ch.in_flight() if i == k]
     assert min(delays) == 50 and max(delays) == 70
 
 
@@ -310,7 +311,7 @@ def test_queue_fill_is_the_congestion_sawtooth_of_its_definition(fill, d_min, d_
     delays, out = [], []
     for k in range(count):
         out.append(ch.step((float(k),))[0])
-        delays += [t - p[0] + hidden for t, ps in ch.get_state()[1] for p in ps if p[0] == k]
+        delays += [t - i + hidden for t, i, _, _ in ch.in_flight() if i == k]
     assert delays == expected
     assert out == receiver(-1.0, N - hidden, expected, hidden)
     assert min(delays) == d_min and d_max - fill < max(delays) <= d_max
@@ -534,3 +535,29 @@ def test_without_the_controller_a_search_finds_negative_energy():
     rows_on, fwd_on, bwd_on = simulate(case, "on")
     assert min(E + tol for E, tol, _ in rows_on) >= 0.0
     assert fwd_on.removed + bwd_on.removed > 0.0
+
+
+@pytest.mark.parametrize("slot, value, words", [
+    (2, 0.5, "bad = 0.5: expected a whole number in [0, 1]"),
+    (0, -1, "k = -1: expected a whole number in [0, "),
+    ("arrival@1", 10 ** 6, "arrival@1 = 1000000: expected a whole number in ["),
+    ("index@1", 10 ** 6, "index@1 = 1000000: expected a whole number in ["),
+    ("in_flight", 10 ** 6, "in_flight = 1000000: expected a whole number in [0, 40]"),
+])
+def test_a_state_the_channel_cannot_be_in_is_refused_naming_the_slot(slot, value, words):
+    """set_state refuses a non-whole or out-of-range integer entry (a packet that would arrive
+    outside the next `capacity` samples, or sent after the sample it is restored at), naming
+    the slot, and leaves the channel as it was."""
+    ch = NetworkChannel(DT, 30 * DT, (0.5, -0.5), {"jitter": 10 * DT, "loss": 0.1, "seed": 4})
+    run(ch, [(0.1 * k, 1.0) for k in range(200)])
+    assert ch.capacity == 40
+    good = ch.get_state()
+    broken = list(good)
+    at = {"arrival@1": 18 + 2, "index@1": 18 + 2 + 40, "in_flight": 17 + 2}.get(slot, slot)
+    broken[at] = value
+    with pytest.raises(ValueError, match=re.escape(f"network: not a state of this channel "
+                                                   f"({words}")):
+        ch.set_state(broken)
+    assert ch.get_state() == good
+    with pytest.raises(ValueError, match=r"\(3 values, expected 220\)"):
+        ch.set_state(good[:3])

@@ -6,6 +6,7 @@ capability flags and variables, agreement with the blocks they wrap (walls and h
 plant), the whole state, refused parameters, inputs and steps logged in the core's own words,
 isolation of instances; for the Python flavour alone, the core it carries in its resources."""
 
+import json
 import math
 import os
 import random
@@ -230,16 +231,14 @@ def test_state_round_trip_and_state_vector(flavour, flavour_dir, case):
     """After 30 steps: the state vector (the floats of the JSON state) is the block's state
     floats then the inputs, exactly; fmi2GetFMUstate, 30 more steps (equal to the block's, ==),
     fmi2SetFMUstate, the same 30 again replay identically; so does the serialized state; a
-    state vector changed by 1e-3 everywhere, set, reads back exactly.
-
-    Where the flavours differ, on purpose: the compiled network block's state holds its
-    integers (generator, counters, packet times) as doubles in a fixed layout (so its vector is
-    not the Python block's, keeps its length, and a vector with a non-integer count is refused
-    by name) where the Python's holds ints and a variable list of packets in flight."""
+    state vector changed by 1e-3 everywhere, set, reads back exactly (but for the network's
+    unused packet rows, past its count in flight: no state, read back as zero). The integer
+    groups of a state (the network's counters, generator, packet times) are JSON integers in
+    both flavours, so they are not in the vector; set to a value the block cannot hold, the
+    state is refused naming the slot."""
     kind, values = CASES[case]
     comp, block = started(flavour_dir, kind, values)
     rows = inputs(block, random.Random(7), 60, wrench=5.0)
-    fixed_layout = flavour == "compiled" and kind == "network"
     try:
         for k in range(30):
             comp.set_inputs(rows[k])
@@ -247,8 +246,7 @@ def test_state_round_trip_and_state_vector(flavour, flavour_dir, case):
             block.set_inputs(rows[k])
             block.step(DT)
         vector = comp.state_vector()
-        if not fixed_layout:
-            assert vector == state_floats(block.get_state()) + rows[29]
+        assert vector == state_floats(block.get_state()) + rows[29]
         handle = comp._fmu.getFMUstate()
         blob = comp.get_state()
 
@@ -267,22 +265,45 @@ def test_state_round_trip_and_state_vector(flavour, flavour_dir, case):
             block.step(DT)
             twin.append(block.get_outputs())
         assert first == twin
-        if fixed_layout:
-            assert len(comp.state_vector()) == len(vector)
         comp._fmu.setFMUstate(handle)
         assert replay() == first
         comp._fmu.freeFMUstate(handle)
         comp.set_state(blob)
         assert replay() == first
         perturbed = [x + 1e-3 for x in comp.state_vector()]    # written back through JSON
-        if fixed_layout:
-            with pytest.raises(FmuError, match=r"network: not a state of this channel \(entry "):
-                comp.set_state_vector(perturbed)
-        else:
-            comp.set_state_vector(perturbed)
+        comp.set_state_vector(perturbed)
+        if kind == "network":
+            unused = _unused_packet_floats(block)
+            assert len(unused) < len(perturbed)    # none with a constant delay: P in flight
+            perturbed = [0.0 if i in unused else x for i, x in enumerate(perturbed)]
+        assert comp.state_vector() == perturbed
+        if kind == "network":           # an integer slot (k, the first) off by 0.5: refused
+            state = json.loads(comp.get_state())
+            assert isinstance(state["block"][0], int)
+            state["block"][0] += 0.5
+            with pytest.raises(FmuError, match=r"network: not a state of this channel \(k = "
+                                               r"[0-9.]+: expected a whole number in \[0, "):
+                comp.set_state(json.dumps(state).encode())
             assert comp.state_vector() == perturbed
     finally:
         comp.terminate()
+
+
+def _unused_packet_floats(block) -> set[int]:
+    """The positions, among a network block's state floats, of its unused packet rows (the
+    rows of groups ``energy`` and ``wave`` past the number in flight)."""
+    decl, shape = block.LAYOUT, block.shape
+    state = block.get_state()
+    count = state[decl.slice("state", "in_flight", shape)][0]
+    out, at = set(), 0
+    for g in decl.state:
+        for name in g.names(shape):
+            if not g.integer:
+                row = name.rpartition("@")[2]
+                if g.key in ("energy", "wave") and int(row) > count:
+                    out.add(at)
+                at += 1
+    return out
 
 
 # ---- refusals, in the core's words ----------------------------------------------------------

@@ -19,7 +19,7 @@ import random
 
 import pytest
 
-from wavecosim.fmus import cbuild, layout
+from wavecosim.fmus import cbuild
 from wavecosim.fmus.blocks import BLOCKS, resolve
 from wavecosim.fmus.layout import Shape, flatten
 
@@ -56,7 +56,7 @@ def test_python_blocks_follow_their_declaration(kind, n, c2):
     c2_0 = tuple(j - 1 for j in c2)
     expected = {"plant": Shape(tuple(range(n))), "reference": Shape(tuple(range(n))),
                 "environment": Shape(()), "delay": Shape((), w=2 * n, N=getattr(block, "N", 0)),
-                "network": Shape((), w=2 * n)}.get(
+                "network": Shape((), w=2 * n, P=60)}.get(   # T_d = 6 ms: 60 samples
         kind, Shape(tuple(range(n)), tuple(j for j in range(n) if j not in c2_0), c2_0))
     assert block.shape == expected
     shape = block.shape
@@ -67,26 +67,29 @@ def test_python_blocks_follow_their_declaration(kind, n, c2):
         assert all(a + s == b for (a, s), (b, _) in zip(spans, spans[1:]))
     assert len(block.get_outputs()) == len(block.outputs)
     state = flatten(block.get_state())
-    if all(layout._static(g) for g in decl.state):
-        assert len(state) == decl.size("state", shape)
+    assert len(state) == decl.size("state", shape)
     assert all(isinstance(x, (int, float)) for x in state)
+    # an integer group holds ints, the others floats (what state_floats counts)
+    kinds = [g.integer for g in decl.state for _ in g.names(shape)]
+    assert [isinstance(x, int) for x in state] == kinds
 
 
-#: The kinds whose state both flavours lay out alike (the delay line's ring turned to start at
-#: its oldest row). The network's is not: its packets in flight are of no fixed size, and the
-#: C channel keeps them in its own order (each flavour restores only its own states).
-SAME_STATE = ["plant", "c1", "c2", "reference", "environment", "delay"]
+#: The network with packets that overtake each other and get lost (so that the order of the
+#: packets in flight is tested), its delay 6 ms: 60 samples, 80 with the jitter.
+NETWORK = {"jitter": 0.002, "loss": 0.2, "seed": 3}
 
 
-@pytest.mark.parametrize("kind", SAME_STATE)
+@pytest.mark.parametrize("kind", sorted(BLOCKS))
 def test_both_flavours_hold_the_same_state_slot_by_slot(kind, fmu_dir, compiled_dir):
     """Each flavour's FMU of a kind, given the same inputs for 20 steps (seeded, near the start
     values, the plant with tip wrenches), serializes a state whose block entry, flattened, is
-    equal slot for slot (==, NaN-free), and whose inputs are equal: the declared state order
-    holds in the Python core and in the C block alike. A mismatch names the slot."""
+    equal slot for slot (==, the same JSON type, NaN-free), and whose inputs are equal: the
+    declared state order holds in the Python core and in the C block alike (the delay line's
+    ring turned to start at its oldest row, the network's packets in flight listed by arrival
+    then send index). A mismatch names the slot."""
     states = []
     for folder in (fmu_dir, compiled_dir):
-        comp, block = started(folder, kind)
+        comp, block = started(folder, kind, NETWORK if kind == "network" else None)
         try:
             for k, u in enumerate(inputs(block, random.Random(7), 20, wrench=2.0)):
                 comp.set_inputs(u)
@@ -99,10 +102,10 @@ def test_both_flavours_hold_the_same_state_slot_by_slot(kind, fmu_dir, compiled_
     assert len(py_block) == len(c_block) and len(py_block) > 0
     decl = BLOCKS[kind].LAYOUT
     shape = _shape_of(kind)
-    names = (decl.names("state", shape) if all(layout._static(g) for g in decl.state)
-             else [f"slot {i}" for i in range(len(py_block))])
+    names = decl.names("state", shape)
+    assert len(names) == len(py_block)
     wrong = [(name, a, b) for name, a, b in zip(names, py_block, c_block)
-             if not (a == b and not (isinstance(a, float) and math.isnan(a)))]
+             if not (a == b and type(a) is type(b) and not (isinstance(a, float) and math.isnan(a)))]
     assert wrong == []
     assert py_in == c_in
 
@@ -111,7 +114,7 @@ def _shape_of(kind: str) -> Shape:
     """The paper's structure (3 links, C#2 on joint 1) as each kind sees it (the delay line:
     one signal, T_d/dt = 60 samples by default)."""
     if kind in ("delay", "network"):
-        return Shape((), w=6, N=0) if kind == "network" else Shape((), w=1, N=60)
+        return Shape((), w=6, P=80) if kind == "network" else Shape((), w=1, N=60)
     if kind == "environment":
         return Shape(())
     return Shape((0, 1, 2), (1, 2), (0,))
