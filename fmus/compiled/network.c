@@ -281,6 +281,17 @@ static wc_shape shape_of(const wc_network *c)
     return s;
 }
 
+/* the energies and the counters, in the order of the groups `energies` and `counters` */
+static void fields(wc_network *c, double *energy[6], long long *count[6])
+{
+    double *e[6] = {&c->sent, &c->received, &c->raw_received, &c->heard, &c->removed,
+                    &c->generated_peak};
+    long long *n[6] = {&c->n_sent, &c->n_lost, &c->n_used, &c->n_dropped, &c->n_empty,
+                       &c->n_clipped};
+    memcpy(energy, e, sizeof e);
+    memcpy(count, n, sizeof n);
+}
+
 void wc_network_save(const wc_network *c, double *st)
 {
     wc_shape sh = shape_of(c);
@@ -296,15 +307,13 @@ void wc_network_save(const wc_network *c, double *st)
     clock[2] = c->bad;
     clock[3] = (double)(c->rng.state >> 32);
     clock[4] = (double)(c->rng.state & 0xFFFFFFFFu);
-    en[0] = c->sent;
-    en[1] = c->received;
-    en[2] = c->raw_received;
-    en[3] = c->heard;
-    en[4] = c->removed;
-    en[5] = c->generated_peak;
-    const long long counts[6] = {c->n_sent, c->n_lost, c->n_used, c->n_dropped, c->n_empty,
-                                 c->n_clipped};
-    for (int i = 0; i < 6; i++) n[i] = (double)counts[i];
+    double *energy_of[6];
+    long long *count_of[6];
+    fields((wc_network *)c, energy_of, count_of);
+    for (int i = 0; i < 6; i++) {
+        en[i] = *energy_of[i];
+        n[i] = (double)*count_of[i];
+    }
     memcpy(st + WC_NETWORK_ST_LAST_VALUE(s), c->last_value, row);
     /* every packet in flight arrives within the next P samples: one slot each */
     int m = 0;
@@ -377,18 +386,13 @@ int wc_network_load(wc_network *c, const double *st, wc_error *err)
     c->last_index = last;
     c->bad = (int)bad;
     c->rng.state = ((uint64_t)hi << 32) | (uint64_t)lo;
-    c->sent = en[0];
-    c->received = en[1];
-    c->raw_received = en[2];
-    c->heard = en[3];
-    c->removed = en[4];
-    c->generated_peak = en[5];
-    c->n_sent = counts[0];
-    c->n_lost = counts[1];
-    c->n_used = counts[2];
-    c->n_dropped = counts[3];
-    c->n_empty = counts[4];
-    c->n_clipped = counts[5];
+    double *energy_of[6];
+    long long *count_of[6];
+    fields(c, energy_of, count_of);
+    for (int i = 0; i < 6; i++) {
+        *energy_of[i] = en[i];
+        *count_of[i] = counts[i];
+    }
     memcpy(c->last_value, st + WC_NETWORK_ST_LAST_VALUE(s), sizeof(double) * (size_t)w);
     /* the pool again: every packet free, then the ones in flight listed per arrival slot */
     for (int i = 0; i < c->slots; i++) c->head[i] = -1;
