@@ -291,6 +291,15 @@ class FixedStepAlgorithm:
             if unit.after is not None:
                 unit.after(sample, out)
 
+    def stop_sample(self) -> None:
+        """Make `sample` the row at the stop time, after the last step: every probe as its
+        component's outputs stand then (a continuous component's describe t_n, sample n; a
+        sampled one's are its last sample, held). Takes no step."""
+        sample = self.sample
+        for unit in self._units:
+            if unit.before is not None:
+                unit.before(sample, unit.last)
+
     # -- state ---------------------------------------------------------------------------------
 
     def get_state(self) -> dict:

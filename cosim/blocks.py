@@ -96,15 +96,17 @@ class BlockRun:
 
     @classmethod
     def plan(cls, algorithm, derived, observers, signals, components, *,
-             python_steps: bool = False) -> "BlockRun | str":
+             python_steps: bool = False, memory: list | None = None) -> "BlockRun | str":
         """The block run of a set-up algorithm with its compiled loop (with ``python_steps``:
         with its Python steps), or a str saying why there is none (`CompiledLoop.plan`'s
-        reason, or `refusal`'s); ``signals`` is the execution's `SignalPlan`."""
+        reason, or `refusal`'s); ``signals`` is the execution's `SignalPlan`, ``memory`` its
+        derived signals' last outputs (`SampleBlocks`)."""
         loop = PythonSteps(algorithm) if python_steps else CompiledLoop.plan(algorithm)
         reason = loop if isinstance(loop, str) else refusal(derived, observers, components)
         if reason is not None:
             return reason
-        return cls(algorithm, loop, SampleBlocks(signals, derived, observers, CHUNK + PAD))
+        return cls(algorithm, loop, SampleBlocks(signals, derived, observers, CHUNK + PAD,
+                                                 memory))
 
     def __init__(self, algorithm, loop, samples: SampleBlocks):
         self.algorithm, self.loop, self.samples = algorithm, loop, samples

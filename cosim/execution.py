@@ -8,7 +8,8 @@ the one protocol of `cosim.observers` (``compute_block``, ``observe_block``): a 
 sample after each macro step in the per-sample loop, of up to `blocks.CHUNK` in the compiled
 loop. The run ends
 
-* ``"complete"`` after the last step,
+* ``"complete"`` after the last step (and the sample at the stop time, k = n, which every loop
+  observes and records: the outputs as they stand after the last step),
 * ``"unstable"`` when an observer returns a reason (e.g. `DivergenceStop`),
 * ``"failed"`` when a component raises (its `ComponentError` text is the
   message) or on KeyboardInterrupt.
@@ -133,7 +134,8 @@ class Execution:
         signals = SignalPlan(components, system.components, self.derived, self.observers)
         self._signals = signals
         # the per-sample loop's blocks: one sample wide
-        self._samples = SampleBlocks(signals, self.derived, self.observers, 1)
+        self._memory = [None] * len(self.derived)      # their last outputs (both loops)
+        self._samples = SampleBlocks(signals, self.derived, self.observers, 1, self._memory)
         self._times = np.zeros(1)
         self._algorithm = FixedStepAlgorithm(
             components, system.connections, start=system.start, step=system.step,
@@ -219,6 +221,7 @@ class Execution:
                        parameters=dict(system.parameters))
         for d in self.derived:
             d.reset()
+        self._memory[:] = [None] * len(self.derived)
         for observer in self.observers:
             observer.start(info)
         self._k = 0
@@ -247,12 +250,12 @@ class Execution:
         else:
             args = (self._algorithm, self.derived, self.observers, self._signals,
                     self._components)
-            run = BlockRun.plan(*args)
+            run = BlockRun.plan(*args, memory=self._memory)
             if isinstance(run, str) and self.loop == "auto":
                 # the compiled loop cannot take the steps (in-process components, no C
                 # compiler): the Python steps in blocks, unless the observers or the
                 # components refuse blocks too (then the per-sample loop, and the note)
-                steps = BlockRun.plan(*args, python_steps=True)
+                steps = BlockRun.plan(*args, python_steps=True, memory=self._memory)
                 if not isinstance(steps, str):
                     run, used, self.loop_reason = steps, "blocks", run
             if isinstance(run, str):
@@ -353,9 +356,25 @@ class Execution:
             raise
         self._k = completed
         if completed == self.n_steps:
+            reason = self._observe_stop()
+            if reason is not None:
+                self._end(UNSTABLE, str(reason), None)
+                return UNSTABLE
             self._end(COMPLETE, "", None)
             return COMPLETE
         return None
+
+    def _observe_stop(self):
+        """The sample at the stop time (k = n_steps, after the last step: see
+        `FixedStepAlgorithm.stop_sample`) through the derived signals and the observers, as
+        every loop does; an observer's reason to stop there, or None."""
+        algorithm, samples = self._algorithm, self._samples
+        algorithm.stop_sample()
+        samples.block[:len(algorithm.sample), 0] = algorithm.sample
+        self._times[0] = self.system.start + self.n_steps * self.system.step
+        samples.derive_stop()
+        _, reason = samples.observe(self.n_steps, self._times, 1)
+        return reason
 
     def finish(self, *, raise_on_error: bool = False) -> Result:
         """Terminate every component, finish the observers, and return the `Result`.

@@ -78,7 +78,9 @@ class RunInfo:
     start, step, stop : float
         t_0, h and the end time, s.
     n_steps : int
-        Number of macro steps; samples 0 .. n_steps-1 are observed.
+        Number of macro steps; samples 0 .. n_steps are observed, the last one (at ``stop``)
+        after the last step: the outputs as they stand at the stop time (a sampled
+        component's last sample, held).
     algorithm : str
         ``"gauss-seidel"`` or ``"jacobi"``.
     parameters : dict
@@ -145,11 +147,12 @@ class Recorder(Observer):
         A plain sequence uses the signal names as column names. ``"time"`` is
         always the first column and may not be given.
     every : int
-        Record sample k when ``k % every == 0``.
+        Record sample k when ``k % every == 0``, and the sample at the stop time (k =
+        ``n_steps``) always.
 
     Notes
     -----
-    Memory is ``ceil(n_steps / every) * (1 + ncolumns)`` floats, allocated (and touched) once
+    Memory is ``(ceil(n_steps / every) + 1) * (1 + ncolumns)`` floats, allocated (and touched) once
     in `start` and kept a row per column (each column's samples contiguous, as a block
     delivers them and as `Result.column` reads them); `data` is the (rows, columns) view of
     it.
@@ -175,9 +178,11 @@ class Recorder(Observer):
         self.every = every
         self._store = np.empty((len(self.columns), 0))     # a row per column
         self._rows = 0
+        self._last = 0          # the stop sample's k, recorded whatever `every` says
 
     def start(self, info: RunInfo) -> None:
-        rows = -(-info.n_steps // self.every)  # ceil
+        self._last = info.n_steps
+        rows = -(-info.n_steps // self.every) + 1  # ceil, and the stop sample
         self._store = np.empty((len(self.columns), rows), dtype=np.float64)
         # touched now, before the first step: new memory costs a page fault per 4 KiB at its
         # first write (2-5 us each on a VM; a third of a compiled 2 s run's observer time),
@@ -186,7 +191,7 @@ class Recorder(Observer):
         self._rows = 0
 
     def observe_block(self, k0: int, times, rows) -> None:
-        """Record the rows k0 + i with ``(k0 + i) % every == 0``."""
+        """Record the rows k0 + i with ``(k0 + i) % every == 0``, and the stop sample."""
         first = (-k0) % self.every
         picked = slice(first, len(times), self.every)
         n = len(range(first, len(times), self.every))
@@ -194,6 +199,11 @@ class Recorder(Observer):
         self._store[0, row:row + n] = times[picked]
         self._store[1:, row:row + n] = rows[picked].T
         self._rows = row + n
+        last = self._last - k0
+        if 0 <= last < len(times) and last % self.every != first % self.every:
+            self._store[0, self._rows] = times[last]       # the stop sample, off the grid
+            self._store[1:, self._rows] = rows[last]
+            self._rows += 1
         return None             # a recorder never stops a run
 
     def get_state(self) -> tuple[int, np.ndarray]:
@@ -557,11 +567,18 @@ class SampleBlocks:
         As given to the execution (in its order).
     width : int
         Samples per block at most.
+    memory : list, optional
+        Where each derived signal's outputs at the last sample derived are kept (one entry per
+        derived signal; shared by the SampleBlocks of one execution, so that the stop sample
+        sees the last ones whichever loop derived them).
     """
 
-    def __init__(self, signals, derived: Sequence, observers: Sequence, width: int):
+    def __init__(self, signals, derived: Sequence, observers: Sequence, width: int,
+                 memory: list | None = None):
         self.width = width
         self.block = _touched((signals.size, width))      # a row per signal
+        self.fresh_at_stop = signals.fresh_at_stop
+        self.memory = memory if memory is not None else [None] * len(derived)
         self.derived = list(derived)
         self._derived = []
         for d, slots, (_, _, first, count) in zip(self.derived, signals.derived_slots,
@@ -591,12 +608,35 @@ class SampleBlocks:
     def derive(self, n: int) -> None:
         """The derived signals on the block's first n samples, their outputs into its rows."""
         block = self.block
-        for compute, columns, first, count, d in self._derived:
+        memory = self.memory
+        for j, (compute, columns, first, count, d) in enumerate(self._derived):
             out = compute(columns(block, n))
             if len(out) != count:
                 raise ConfigurationError(f"{d!r} returned {len(out)} values for {count} names")
             for i, column in enumerate(out):
                 block[first + i, :n] = column
+            if n:
+                memory[j] = block[first:first + count, n - 1].copy()
+
+    def derive_stop(self) -> None:
+        """The derived signals on the sample at the stop time (in the block's first column):
+        one that reads a fresh value there (a continuous component's output, or a derived
+        signal that does) is computed on it; one whose every input is held (sampled
+        components' last samples) holds its last outputs, its state untouched (an
+        accumulator of their samples must not count the last one twice)."""
+        block = self.block
+        fresh = self.fresh_at_stop
+        for j, (compute, columns, first, count, d) in enumerate(self._derived):
+            last = self.memory[j]
+            if fresh[first] or last is None:
+                out = compute(columns(block, 1))
+                if len(out) != count:
+                    raise ConfigurationError(f"{d!r} returned {len(out)} values for {count} "
+                                             f"names")
+                for i, column in enumerate(out):
+                    block[first + i, :1] = column
+            else:
+                block[first:first + count, 0] = last
 
     def observe(self, k0: int, times: np.ndarray, n: int) -> tuple[int, str | None]:
         """The observers on the block's first n samples (k0 .. k0+n-1 at ``times``).

@@ -43,6 +43,11 @@ class SignalPlan:
         The slots each derived signal / observer reads (what the gathers gather).
     size : int
         Length of the signal vector.
+    fresh_at_stop : list of bool
+        Per slot: whether its value at the stop time (the sample after the last step) is a
+        new one: a continuous component's output (at t_n), or a derived signal reading one;
+        a sampled component's is its last sample, held (and so is a derived signal reading
+        only held values).
     """
 
     def __init__(self, components: Sequence, names: Mapping, derived: Sequence, observers: Sequence):
@@ -61,6 +66,11 @@ class SignalPlan:
         self.derived = [self._plan_derived(d) for d in derived]
         self.observer_slots = [[self._resolve(name, repr(o)) for name in o.signals]
                                for o in observers]
+        timing = {c.name: c.timing for c in components}
+        fresh = [timing[comp] == "continuous" for comp, _ in self.probes]
+        for (_, _, first, count), reads in zip(self.derived, self.derived_slots):
+            fresh += [any(fresh[i] for i in reads)] * count
+        self.fresh_at_stop = fresh
         self.observers = [(o, gather(slots)) for o, slots in zip(observers, self.observer_slots)]
 
     def _resolve(self, name: str, reader: str) -> int:

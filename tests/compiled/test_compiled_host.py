@@ -61,11 +61,11 @@ def test_scenario_in_a_host_without_python_equals_wavecosims_run(compiled_dir, h
     assert done.returncode == 0, f"exit {done.returncode}\n{done.stderr[-3000:]}"
     assert f"maps: {n_fmus} FMU libraries, 0 libpython" in done.stderr, done.stderr
     rows = [[float(x) for x in line.split()] for line in done.stdout.splitlines()]
-    assert len(rows) == len(result) == 3000
+    assert len(rows) == len(result) - 1 == 3000
     for j, (column, timing) in enumerate(columns):
         # host row k is after step k: a continuous output at t_k+1 (the result's row k + 1), a
-        # sampled one computed at t_k and held over the step (the result's row k)
+        # sampled one computed at t_k and held over the step (the result's row k); the
+        # result's row at t = stop (its last) is the host's last: after the last step
         host, ours = [row[j] for row in rows], list(result.column(column))
-        if timing == "continuous":
-            host, ours = host[:-1], ours[1:]
-        assert host == ours, column
+        assert host == (ours[1:] if timing == "continuous" else ours[:-1]), column
+        assert host[-1] == ours[-1], column

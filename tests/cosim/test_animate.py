@@ -198,7 +198,10 @@ def test_run_writes_an_animation_of_the_recorded_joints(runs):
 def test_prefixed_columns_of_a_system_written_out_give_the_same_motion(runs):
     """A table whose columns carry component prefixes and no e_true (a system written out
     component by component, an SSP run: plant.q[i], c1.qv[1], c1.e_ctrl.*) gives the same arm,
-    virtual arm and, from f(q1, q_v) + e_ctrl, the same target as the named run (1e-12 m)."""
+    virtual arm and, from f(q1, q_v) + e_ctrl, the same target as the named run (1e-12 m),
+    but at the stop row: there e_ctrl and q_v are C#1's last sample (held) while q1 is the
+    plant's at t = stop, one sample later, so the target found is off by the arm's motion in
+    one sample (here 3.4e-6 m; 1e-5 m allowed)."""
     from wavecosim.cosim.app.report.arm_motion import arm_motion
     columns = read_csv(runs / "fig13.csv")
     renamed = {"time": columns["time"],
@@ -208,7 +211,8 @@ def test_prefixed_columns_of_a_system_written_out_give_the_same_motion(runs):
     named, written_out = arm_motion(columns, arm=ARM), arm_motion(renamed, arm=ARM)
     assert np.array_equal(named.joints, written_out.joints)
     assert np.array_equal(named.virtual, written_out.virtual)
-    assert np.max(np.abs(named.target - written_out.target)) < 1e-12
+    assert np.max(np.abs(named.target[:-1] - written_out.target[:-1])) < 1e-12
+    assert np.max(np.abs(named.target[-1] - written_out.target[-1])) < 1e-5
 
 
 def test_frame_times_of_a_video():

@@ -127,7 +127,7 @@ def test_held_coupling_agrees_with_the_plant_for_a_soft_wall(couplings):
     (every RK4 stage) differ by less than 0.1 N in the contact force (peak 20.4 N; measured
     0.043 N) and 1e-5 m in the tip (measured 4.3e-6 m) over the whole run with the impact."""
     (bi, ri), (bh, rh) = couplings[("wall", "")], couplings[("wall", "-held")]
-    assert ri.columns == rh.columns and len(ri) == len(rh) == 6000
+    assert ri.columns == rh.columns and len(ri) == len(rh) == 6001     # and the stop row
     assert np.max(np.abs(ri.column("F_ext.x"))) == pytest.approx(20.45, abs=0.05)
     assert np.max(np.abs(ri.column("F_ext.x") - rh.column("F_ext.x"))) < 0.1
     assert np.max(np.abs(ri.column("e_true.x") - rh.column("e_true.x"))) < 1e-5

@@ -157,8 +157,9 @@ def test_a_derived_signal_that_keeps_state_but_cannot_save_it_is_named():
     execution.restore(state)
     execution.advance(100)
     k = np.arange(20.0)
-    assert np.array_equal(execution.finish().column("acc"), k * (k + 1) / 2)
-    assert np.array_equal(reference.column("acc"), k * (k + 1) / 2)
+    sums = np.append(k * (k + 1) / 2, 190.0)     # held at the stop row: counter.y is sampled
+    assert np.array_equal(execution.finish().column("acc"), sums)
+    assert np.array_equal(reference.column("acc"), sums)
 
 
 # -- whole scenarios, both backends ---------------------------------------------------------------

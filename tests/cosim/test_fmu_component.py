@@ -104,7 +104,8 @@ def test_in_a_system_matches_expected(fmu_path):
 
     The FMU is continuous: its sample k is its output after step k-1, computed
     from the input of step k-1 = counter sample k-1-2. Sample 0 is the initial
-    output 0.0. n at sample k is k.
+    output 0.0. n at sample k is k, for k = 0 .. n: the stop row (t_n) has the FMU's outputs
+    after the last step, sample n.
     """
     n = 10
     system = System([Counter("c"), FmuComponent("f", fmu_path, parameters={"gain": 3.0})],
@@ -114,7 +115,7 @@ def test_in_a_system_matches_expected(fmu_path):
         warnings.simplefilter("error")
         result = Execution(system).run()
     assert result.status == "complete", result.message
-    k = np.arange(n)
+    k = np.arange(n + 1)
     expected_y = np.where(k >= 1, 3.0 * np.maximum(k - 3, -1), 0.0)
     np.testing.assert_array_equal(result.column("f.y"), expected_y)
     np.testing.assert_array_equal(result.column("f.n"), k.astype(float))

@@ -27,6 +27,13 @@ def counter_identity(delay_steps: int, *, algorithm="gauss-seidel", order=None, 
     return system
 
 
+def held(samples) -> np.ndarray:
+    """A sampled signal's recorded column: its samples 0 .. n-1, then at the stop row (t_n,
+    after the last step) its last sample again, held."""
+    samples = np.asarray(samples, dtype=float)
+    return np.append(samples, samples[-1])
+
+
 def run_quietly(system: System, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -36,7 +43,8 @@ def run_quietly(system: System, **kwargs):
 
 @pytest.mark.parametrize("delay", [0, 1, 60])
 def test_gauss_seidel_delay_is_exact(delay):
-    """Gauss-Seidel, order [counter, id]: id.y at sample k is k - D (k - D >= 0), else -1.0.
+    """Gauss-Seidel, order [counter, id]: id.y at sample k is k - D (k - D >= 0), else -1.0;
+    the stop row (t_n) holds both sampled outputs' last samples.
 
     -1.0 is the counter's initial output, which fills the delay line; the
     effective latency reported is D, and no warning is emitted.
@@ -51,11 +59,11 @@ def test_gauss_seidel_delay_is_exact(delay):
     k = np.arange(n)
     assert result.status == "complete" and result.steps == n
     assert result.columns == ("time", "counter.y", "id.y")
-    np.testing.assert_array_equal(result.column("counter.y"), k.astype(float))
-    np.testing.assert_array_equal(result.column("id.y"), np.maximum(k - delay, -1).astype(float))
+    np.testing.assert_array_equal(result.column("counter.y"), held(k))
+    np.testing.assert_array_equal(result.column("id.y"), held(np.maximum(k - delay, -1)))
     assert result.latencies == {"counter.y -> id.u": delay}
-    # Time is t_k = start + k*h, not an accumulated sum.
-    assert result.column("time").tolist() == [0.0 + i * H for i in range(n)]
+    # Time is t_k = start + k*h, not an accumulated sum; the last row is t_n = stop.
+    assert result.column("time").tolist() == [0.0 + i * H for i in range(n + 1)]
     assert result.t_end == n * H
 
 
@@ -72,7 +80,7 @@ def test_jacobi_latency(delay, latency):
     assert list(execution.latencies().values()) == [latency]
     result = execution.run()
     k = np.arange(n)
-    np.testing.assert_array_equal(result.column("id.y"), np.maximum(k - latency, -1).astype(float))
+    np.testing.assert_array_equal(result.column("id.y"), held(np.maximum(k - latency, -1)))
     assert result.latencies == {"counter.y -> id.u": latency}
 
 
@@ -90,7 +98,8 @@ def test_gauss_seidel_reverse_order_latency(delay, latency):
             execution = Execution(system)
     assert list(execution.latencies().values()) == [latency]
     result = execution.run()
-    np.testing.assert_array_equal(result.column("id.y"), np.maximum(np.arange(n) - latency, -1.0))
+    np.testing.assert_array_equal(result.column("id.y"),
+                                  held(np.maximum(np.arange(n) - latency, -1.0)))
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi", "sequential", "parallel"])
@@ -99,7 +108,8 @@ def test_continuous_producer_zero_delay(algorithm, order):
     """Continuous producer, D = 0: latency 0 under both schemes and both orders.
 
     ContinuousCounter's sample k (value at t_k) is k, so id.y at sample k is k,
-    and the recorded ccounter.y at sample k is k too (its output before step k).
+    and the recorded ccounter.y at sample k is k too (its output before step k); at the stop
+    row ccounter.y is n (its value at t_n, after the last step) and id.y holds n - 1.
     """
     n = 50
     system = System([ContinuousCounter("ccounter"), Identity("id")], step=H, stop=n * H,
@@ -111,30 +121,33 @@ def test_continuous_producer_zero_delay(algorithm, order):
     assert list(execution.latencies().values()) == [0]
     result = execution.run()
     k = np.arange(n, dtype=float)
-    np.testing.assert_array_equal(result.column("ccounter.y"), k)
-    np.testing.assert_array_equal(result.column("id.y"), k)
+    np.testing.assert_array_equal(result.column("ccounter.y"), np.arange(n + 1.0))
+    np.testing.assert_array_equal(result.column("id.y"), held(k))
 
 
 @pytest.mark.parametrize("delay", [0, 3])
 def test_continuous_producer_delay(delay):
-    """Continuous producer, D in {0, 3}, Gauss-Seidel: id.y[k] = max(k - D, 0) (initial output 0)."""
+    """Continuous producer, D in {0, 3}, Gauss-Seidel: id.y[k] = max(k - D, 0) (initial output
+    0), held at the stop row."""
     n = 20
     system = System([ContinuousCounter("cc"), Identity("id")], step=H, stop=n * H)
     system.connect("cc.y", "id.u", delay * H)
     _, result = run_quietly(system)
-    np.testing.assert_array_equal(result.column("id.y"), np.maximum(np.arange(n) - delay, 0.0))
+    np.testing.assert_array_equal(result.column("id.y"), held(np.maximum(np.arange(n) - delay,
+                                                                      0.0)))
 
 
 @pytest.mark.parametrize("algorithm, expected", [
-    ("gauss-seidel", [1.0, 0.5, 0.25, 0.125, 0.0625]),  # x_{k+1} = 0.5 x_k
-    ("jacobi", [1.0, 1.0, 0.5, 0.0, -0.25]),  # x_{k+1} = x_k - 0.5 x_{k-1}, x_{-1} term = 0
+    ("gauss-seidel", [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125]),  # x_{k+1} = 0.5 x_k
+    ("jacobi", [1.0, 1.0, 0.5, 0.0, -0.25, -0.25]),  # x_{k+1} = x_k - 0.5 x_{k-1}, x_{-1} term = 0
 ])
 def test_feedback_loop_schemes(algorithm, expected):
     """Integrator <-> gain loop: x_{k+1} = x_k + h*u_k, u = gain output, gain = -1/(2h).
 
     Gauss-Seidel [gain, int]: u_k = -0.5/h * x_k, so x_{k+1} = 0.5 x_k.
     Jacobi: u_k = gain output of sample k-1 = -0.5/h * x_{k-1} (initial output 0), so
-    x_{k+1} = x_k - 0.5 x_{k-1}. The recorded int.x at sample k is x_k.
+    x_{k+1} = x_k - 0.5 x_{k-1}. The recorded int.x at sample k is x_k, k = 0 .. 5 (the
+    integrator is continuous: at the stop row, its value at t_5 after the last step).
     """
     h = 0.5  # powers of two keep every value exact
     system = System([Gain("gain", gain=-0.5 / h), Integrator("int", x0=1.0)],
@@ -155,21 +168,27 @@ def test_determinism():
     execution, b = run_quietly(build())
     c = execution.run()
     assert a.data.tobytes() == b.data.tobytes() == c.data.tobytes()
-    assert a.data.shape == (200, 3)
+    assert a.data.shape == (201, 3)
 
 
 def test_recorder_every():
-    """Recorder(every=7) over 100 steps: rows k = 0, 7, ..., 98 (15 = ceil(100/7) rows)."""
+    """Recorder(every=7) over 100 steps: rows k = 0, 7, ..., 98 (ceil(100/7) = 15 rows) and
+    the stop row k = 100 (off the grid, recorded all the same: 16 rows), which holds the
+    sampled outputs' last samples; with every = 10 the stop row is on the grid, once."""
     n = 100
     recorder = Recorder({"count": "counter.y", "out": "id.y"}, every=7)
     _, result = run_quietly(counter_identity(2, n=n), observers=[recorder])
-    assert recorder.capacity == math.ceil(n / 7) == 15
+    assert recorder.capacity == math.ceil(n / 7) + 1 == 16
     assert result.columns == ("time", "count", "out")
-    assert len(result) == 15
+    assert len(result) == 16
     k = np.arange(0, n, 7)
-    np.testing.assert_array_equal(result.column("count"), k.astype(float))
-    np.testing.assert_array_equal(result.column("out"), np.maximum(k - 2, -1).astype(float))
-    np.testing.assert_array_equal(result.column("time"), k * H)
+    np.testing.assert_array_equal(result.column("count"), [*k, n - 1])
+    np.testing.assert_array_equal(result.column("out"), [*np.maximum(k - 2, -1), n - 3])
+    np.testing.assert_array_equal(result.column("time"), [*(k * H), n * H])
+    tens = Recorder({"count": "counter.y"}, every=10)
+    _, result = run_quietly(counter_identity(2, n=n), observers=[tens])
+    np.testing.assert_array_equal(result.column("time"), np.arange(0, n + 1, 10) * H)
+    np.testing.assert_array_equal(result.column("count"), [*range(0, n, 10), n - 1])
 
 
 def test_derived_signals_chain_and_reset():
@@ -177,7 +196,8 @@ def test_derived_signals_chain_and_reset():
     it (on blocks).
 
     acc_k = sum_{i<=k} i = k(k+1)/2, twice_k = 2*acc_k; reset() makes a second
-    run start from zero again.
+    run start from zero again. At the stop row counter.y is held, so the sum (which reads only
+    held values there) holds its last value instead of counting the last sample twice.
     """
     twice = DerivedSignal.from_function(["twice"], ["acc"], block=lambda c: (2.0 * c[:, 0],))
     n = 10
@@ -186,8 +206,23 @@ def test_derived_signals_chain_and_reset():
     second = execution.run()
     k = np.arange(n, dtype=float)
     for result in (first, second):
-        np.testing.assert_array_equal(result.column("acc"), k * (k + 1) / 2)
-        np.testing.assert_array_equal(result.column("twice"), k * (k + 1))
+        np.testing.assert_array_equal(result.column("acc"), held(k * (k + 1) / 2))
+        np.testing.assert_array_equal(result.column("twice"), held(k * (k + 1)))
+
+
+def test_a_derived_signal_of_a_continuous_output_is_computed_at_the_stop_row():
+    """A running sum of a continuous component's output (ContinuousCounter: k at t_k) counts
+    the stop row, a fresh value (n at t_n): acc_k = k(k+1)/2 for k = 0 .. n; a signal derived
+    from it is computed there too."""
+    n = 12
+    system = System([ContinuousCounter("cc"), Identity("id")], step=H, stop=n * H)
+    system.connect("cc.y", "id.u")
+    twice = DerivedSignal.from_function(["twice"], ["acc"], block=lambda c: (2.0 * c[:, 0],))
+    _, result = run_quietly(system, derived=[Accumulator("cc.y"), twice],
+                            observers=[Recorder(["acc", "twice"])])
+    k = np.arange(n + 1, dtype=float)
+    np.testing.assert_array_equal(result.column("acc"), k * (k + 1) / 2)
+    np.testing.assert_array_equal(result.column("twice"), k * (k + 1))
 
 
 def test_one_batched_call_per_step():

@@ -217,7 +217,7 @@ def test_libcosim_runs_the_network_as_this_master_runs_it_with_jacobi(fmu_dir, t
     lib = libcosim_run(path, sig, stop=NET["stop"])
     _, ours = run("fig13", {**NET, "algorithm": "jacobi"})
     n = len(lib["plant.x"]) - 1
-    assert n >= len(ours) - 1
+    assert n >= ours.steps - 1       # libcosim's samples: steps 0 .. n of our n_steps
     # libcosim step s: a sampled output of sample s-1 (our row s-1); the plant's state at t_s
     for name in ("net_c1_c2.n_lost", "net_c2_c1.n_lost"):          # the same draws
         assert np.array_equal(lib[name][1:n + 1], ours.column(name)[:n]), name

@@ -114,9 +114,10 @@ def fresh(every):
 
 
 def plan(derived, observers):
-    """What SampleBlocks needs of a SignalPlan: a, b in slots 0, 1, acc in 2."""
+    """What SampleBlocks needs of a SignalPlan: a, b in slots 0, 1, acc in 2 (all of them
+    fresh at the stop time, as a continuous component's outputs are)."""
     slot = {"a": 0, "b": 1, "acc": 2}
-    return SimpleNamespace(size=3, derived=[(None, None, 2, 1)],
+    return SimpleNamespace(size=3, derived=[(None, None, 2, 1)], fresh_at_stop=[True] * 3,
                            derived_slots=[[slot[n] for n in d.signals] for d in derived],
                            observer_slots=[[slot[n] for n in o.signals] for o in observers])
 
@@ -242,7 +243,7 @@ def test_the_earliest_stop_wins_and_an_observer_told_rows_past_it_is_rewound(ka,
     a, b, rec = At("a", ka), At("b", kb), Recorder([])
     rec.start(RunInfo(start=0.0, step=H, stop=12 * H, n_steps=12, algorithm="jacobi"))
     observers = [a, rec, b]
-    signals = SimpleNamespace(size=0, derived=[], derived_slots=[],
+    signals = SimpleNamespace(size=0, derived=[], derived_slots=[], fresh_at_stop=[],
                               observer_slots=[[] for _ in observers])
     samples = SampleBlocks(signals, [], observers, 12)
     taken, said = samples.observe(0, np.arange(12) * H, 12)
@@ -262,7 +263,8 @@ def test_a_stop_given_wrongly_is_refused_naming_the_observer():
         def observe_block(self, k0, times, rows):
             return self.said
 
-    signals = SimpleNamespace(size=0, derived=[], derived_slots=[], observer_slots=[[]])
+    signals = SimpleNamespace(size=0, derived=[], derived_slots=[], observer_slots=[[]],
+                              fresh_at_stop=[])
     for said in [(5, "far"), "a bare reason", (0, "")]:
         with pytest.raises(ConfigurationError, match=r"observer Bad: observe_block returned"):
             SampleBlocks(signals, [], [Bad(said)], 4).observe(0, np.zeros(4), 4)

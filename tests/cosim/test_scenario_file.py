@@ -86,7 +86,8 @@ def test_valid_file_builds_and_runs(tmp_path):
     assert [execution.latencies()[c] for c in system.connections] == [0, 6]
     result = execution.run()
     k = np.arange(20)
-    np.testing.assert_array_equal(result.column("id.y"), np.where(k >= 6, 2.5 * (k - 6), 0.0))
+    y = np.where(k >= 6, 2.5 * (k - 6), 0.0)
+    np.testing.assert_array_equal(result.column("id.y"), np.append(y, y[-1]))  # held at stop
     assert result.meta["parameters"] == {"T_d": 0.0006, "k": 2.5}
 
 
@@ -102,7 +103,7 @@ def test_types_are_passed_in(tmp_path):
         type = "test-scenario-counter"
     """)
     result = Execution(load_scenario_file(path, {"test-scenario-counter": TYPES["counter"]}).system).run()
-    assert result.column("c.y").tolist() == [0.0, 1.0]
+    assert result.column("c.y").tolist() == [0.0, 1.0, 1.0]     # the stop row holds sample 1
 
     with pytest.raises(ScenarioFileError) as info:
         load_scenario_file(path, {"scenario-counter": TYPES["counter"], "identity": TYPES["identity"],

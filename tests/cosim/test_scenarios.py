@@ -46,6 +46,10 @@ def straight_wave_loop(design, M_v, steps, T_d=0.006):
         rows.append([k * dt, *q, *[r_d[i] - pose[i] for i in range(3)], C1.qv_used[0],
                      *C1.e_fig, *C1.e_ctrl, E.update(C1.power, C2.power)])
         q, qd = arm.rk4_step(q, qd, [tau2[0], tau1[0], tau1[1]], dt)
+    # the row at t = stop: the plant after the last step; the controllers' last samples, held
+    pose = arm.forward_kinematics(q)
+    rows.append([steps * dt, *q, *[r_d[i] - pose[i] for i in range(3)], C1.qv_used[0],
+                 *C1.e_fig, *C1.e_ctrl, E.E])
     return np.array(rows)
 
 
@@ -56,12 +60,14 @@ COLUMNS = ["time", "q[1]", "q[2]", "q[3]", "e_true.x", "e_true.y", "e_true.phi",
 @pytest.mark.parametrize("design, M_v", [("V", 0.1), ("VI", 0.1)])
 def test_master_equals_straight_line_loop(design, M_v):
     """Section V (and VI) at 6 ms through the master equals an independent plain loop over the
-    same core objects to 1e-12 on every compared column, over 3000 samples (0.3 s)."""
+    same core objects to 1e-12 on every compared column, over 3000 samples (0.3 s) and the
+    row at t = stop (the plant's state after the last step, the controllers' last samples and
+    the channel energy held)."""
     name = "wave-virtual-inertia-0.1" if design == "V" else "wave-no-virtual-inertia"
     res = run_scenario(name, {"stop": 0.3})
     ref = straight_wave_loop(design, M_v, 3000)
     got = np.column_stack([res.column(c) for c in COLUMNS])
-    assert got.shape == ref.shape == (3000, len(COLUMNS))
+    assert got.shape == ref.shape == (3001, len(COLUMNS))
     assert np.max(np.abs(got - ref)) < 1e-12
 
 
@@ -85,6 +91,7 @@ def test_reference_wiring_equals_delayed_reference_object(placement):
     for _ in range(round(stop / 1e-4)):
         qs.append(q)
         q, qd = arm.rk4_step(q, qd, ctrl.step(q, qd), 1e-4)
+    qs.append(q)                      # the row at t = stop
     got = np.column_stack([res.column(f"q[{i}]") for i in (1, 2, 3)])
     assert np.max(np.abs(got - np.array(qs))) < 1e-12
 

@@ -98,7 +98,7 @@ def test_reimported_package_equals_the_direct_run(packages, direct, scheme):
     """The exported package run by this master equals the direct run of the scenario with the
     same scheme bit for bit: joint angles, q_v, the controller's error, the tip pose."""
     res, ref = run_package(packages[scheme]), direct[scheme]
-    assert res.status == "complete" and len(res) == len(ref) == STEPS
+    assert res.status == "complete" and len(res) == len(ref) == STEPS + 1   # and t = stop
     pairs = [(f"plant.q[{i}]", f"q[{i}]") for i in (1, 2, 3)] + [
         ("c1.qv[1]", "qv[1]"), ("c1.e_ctrl.x", "e_ctrl.x"), ("c1.e_fig.y", "e_fig.y"),
         ("c2.q2d[1]", "q2d[1]")]

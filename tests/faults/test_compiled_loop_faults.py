@@ -98,7 +98,7 @@ def test_an_observer_written_per_sample_keeps_the_python_loop(faulty_fmu):
         assert ex.loop_reason == (f"observer {name} is written per sample (observe(k, t, "
                                   f"values), no observe_block)")
         assert notes == [f"the per-sample loop runs this system: {ex.loop_reason}"]
-    assert observer.seen == 10_000 and len(result) == 10_000   # every sample, each once
+    assert observer.seen == 10_001 and len(result) == 10_001   # every sample (and the stop's), each once
 
 
 class _Plain(Observer):

@@ -83,7 +83,8 @@ def faulty_run(fmu, tmp=None, observers=(), timing="continuous", **parameters):
 
 
 def rows(n, first_y=U):
-    """The expected (time, f.y) rows 0 .. n-1: t_k = k*h, y = first_y + k."""
+    """The expected (time, f.y) rows 0 .. n-1: t_k = k*h, y = first_y + k (a completed run of
+    N steps has N + 1: the last at the stop time, after the last step)."""
     return np.array([[k * H, first_y + k] for k in range(n)])
 
 
@@ -102,12 +103,12 @@ def test_faulty_fmu_is_a_valid_fmi2_cosimulation_fmu(faulty_fmu, tmp_path):
 
 
 def test_faulty_fmu_without_faults_computes_u_plus_steps(faulty_fmu, private_tmp):
-    """Fault-free: ten steps complete, y(t_k) = 0.5 + k exactly; one extraction folder during the
-    run, none after."""
+    """Fault-free: ten steps complete, y(t_k) = 0.5 + k exactly, k = 0 .. 10 (the row at the
+    stop time included); one extraction folder during the run, none after."""
     result, _, probe = faulty_run(faulty_fmu, private_tmp)
     assert (result.status, result.message, result.steps, result.t_end) == ("complete", "", 10, 0.1)
     assert result.columns == ("time", "f.y")
-    assert np.array_equal(result.data, rows(10))
+    assert np.array_equal(result.data, rows(11))
     assert len(probe.seen) == 1 and folders(private_tmp) == []
 
 
@@ -138,21 +139,22 @@ def test_failing_step_ends_the_run_keeps_rows_and_frees_the_instance(
     component._parameters = [p for p in component._parameters if p[0] != "fail_at"]
     again = Execution(System([component], [], step=H, stop=STOP)).run()
     assert (again.status, again.steps) == ("complete", 10)
-    assert np.array_equal(again.data, rows(10))
+    assert np.array_equal(again.data, rows(11))
     assert folders(private_tmp) == []
 
 
 def test_failing_terminate_fails_a_finished_run_and_still_frees(faulty_fmu, private_tmp):
     """fmi2Terminate returns fmi2Error after all ten steps (mode 2): the run is "failed" at
-    t = 0.1 s with the FMU's message, all ten rows kept, folder removed."""
+    t = 0.1 s with the FMU's message, all eleven rows kept (the steps completed, so the row at
+    the stop time too), folder removed."""
     result, _, probe = faulty_run(faulty_fmu, private_tmp, mode=2)
     assert result.status == "failed"
     assert result.message == (
         "component 'f' failed at t=0.1 s: terminate raised FmuError: fmi2Terminate failed: "
         "fmi2Terminate failed with status 3 (error).\n FMU log:\n"
         "  [error] logError: injected fault in fmi2Terminate after 10 steps (mode = 2)")
-    assert (result.steps, len(result)) == (10, 10)
-    assert np.array_equal(result.data, rows(10))
+    assert (result.steps, len(result)) == (10, 11)
+    assert np.array_equal(result.data, rows(11))
     assert len(probe.seen) == 1 and folders(private_tmp) == [] and mapped("faulty.so") == 0
 
 
@@ -196,7 +198,7 @@ def test_exception_in_a_python_step_fails_the_run_with_its_traceback(fmu_dir, pr
 
     again = run_scenario("fig13", {"stop": 0.01}, backend="fmu", fmu_dir=fmu_dir)
     reference = run_scenario("fig13", {"stop": 0.01}, backend="inprocess")
-    assert (again.status, again.steps, len(again)) == ("complete", 100, 100)
+    assert (again.status, again.steps, len(again)) == ("complete", 100, 101)
     assert again.columns == reference.columns
     assert np.array_equal(again.data, reference.data)
     assert folders(private_tmp) == []

@@ -180,13 +180,14 @@ def run_cosim(host: Path, spec: Path, **env_changes):
 def assert_reproduces(done, result, columns):
     """Every printed joint value after every step equals wavecosim's own FMU run of the same
     scenario exactly (same binaries, same Python arithmetic): row k of the host is the plant
-    after step k, at t_k+1, which is row k + 1 of the result (whose rows are t_0 ... t_N-1)."""
+    after step k, at t_k+1, which is row k + 1 of the result (whose rows are t_0 ... t_N, the
+    last at the stop time)."""
     assert done.returncode == 0, f"c_cosim exit {done.returncode}\n{done.stderr[-3000:]}"
     rows = [[float(x) for x in line.split()] for line in done.stdout.splitlines()]
-    assert len(rows) == len(result) and len(rows) > 100
+    assert len(rows) == len(result) - 1 and len(rows) > 100
     for j, column in enumerate(columns):
         ours = result.column(column)[1:]
-        assert [row[j] for row in rows[:-1]] == list(ours), column
+        assert [row[j] for row in rows] == list(ours), column
 
 
 def assert_ends_cleanly(done, *messages):
@@ -225,9 +226,9 @@ def other_python() -> str:
 
 @pytest.fixture(scope="module")
 def whole_fig13(fmu_dir, tmp_path_factory):
-    """The whole Fig. 13 scenario: 1.5 s, 15,000 steps."""
+    """The whole Fig. 13 scenario: 1.5 s, 15,000 steps (15,001 rows: the last at t = stop)."""
     prepared = _prepared(fmu_dir, tmp_path_factory.mktemp("whole_fig13"), {})
-    assert len(prepared[2]) == 15000
+    assert len(prepared[2]) == 15001
     return prepared
 
 

@@ -44,11 +44,12 @@ def long_run(fmu_dir, seconds: float) -> tuple[str, int, float]:
                                      pytest.param(60.0, id="60s", marks=pytest.mark.soak)])
 def test_long_fmu_run_completes_with_bounded_memory(fmu_dir, seconds):
     """10 s (CI) / 60 s (soak, 600,000 steps) simulated through the three FMUs, recording every
-    millisecond: completes, records exactly seconds/1 ms rows, and peaks below 250 MB resident
+    millisecond: completes, records exactly seconds/1 ms rows and the one at the stop time,
+    and peaks below 250 MB resident
     (the recorder preallocates rows x columns; nothing grows with the step count)."""
     status, rows, peak = long_run(fmu_dir, seconds)
     assert status == "complete"
-    assert rows == round(seconds / 1e-3)
+    assert rows == round(seconds / 1e-3) + 1
     assert peak < 250.0
 
 
