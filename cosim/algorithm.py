@@ -38,6 +38,26 @@ from .signal_plan import compile_probes
 __all__ = ["FixedStepAlgorithm"]
 
 
+def _as(vtype, value):
+    """An input's value of its type: a float for Float64 (and Float32), else as it is; its
+    type's default (0, false, "", b"") when None."""
+    if value is None:
+        return vtype.default
+    return float(value) if vtype.kind == "float" else value
+
+
+def _both(capture, typed_capture, typed: list):
+    """One capture for the probes (``capture(sample, out)``, may be None) and the typed
+    probes (into ``typed``)."""
+    if capture is None:
+        return lambda sample, out: typed_capture(typed, out)
+
+    def both(sample, out):
+        capture(sample, out)
+        typed_capture(typed, out)
+    return both
+
+
 class _Unit:
     """Per-component plan: everything the hot loop needs, resolved to indices."""
 
@@ -47,7 +67,8 @@ class _Unit:
     def __init__(self, component: Component):
         self.component = component
         start = component.input_start
-        self.invec = [float(start.get(name, 0.0)) for name in component.inputs]
+        self.invec = [_as(component.variable_type(name), start.get(name))
+                      for name in component.inputs]
         self.feeds: list[tuple[int, DelayLine]] = []  # (input index, line)
         # zero-latency links read the producer's newest outputs directly: no line needed
         self.direct: list[tuple[int, "_Unit", int]] = []  # (input index, producer, output index)
@@ -75,6 +96,9 @@ class FixedStepAlgorithm:
     probes : sequence of (str, str)
         (component, output) pairs whose value of sample k is written to
         ``sample[i]`` by `step(k)` (i = position in `probes`).
+    typed_probes : sequence of (str, str)
+        Likewise into ``typed_sample``, of outputs of any type, as they are (the values a
+        recorder keeps of a variable that is not Float64).
 
     Attributes
     ----------
@@ -94,6 +118,7 @@ class FixedStepAlgorithm:
         step: float,
         algorithm: str,
         probes: Sequence[tuple[str, str]] = (),
+        typed_probes: Sequence[tuple[str, str]] = (),
     ):
         self.algorithm = canonical_algorithm(algorithm)
         self._start = start
@@ -105,8 +130,14 @@ class FixedStepAlgorithm:
         for link in self.links:
             self._plan_link(link)
         self._held = self._held_outputs()
+        # what state_vector holds of them: the floating-point ones (the others held fixed)
+        self._held_floats = [(u, i) for u, i in self._held if self._is_float(u, i)]
+        self._float_lines = [entry for entry in self._lines
+                             if self._is_float(entry[1], entry[2])]
         self.sample = [0.0] * len(probes)
         self._plan_probes(probes)
+        self.typed_sample: list = [None] * len(typed_probes)
+        self._plan_typed_probes(typed_probes)
         self._step = self._step_gauss_seidel if self.algorithm == GAUSS_SEIDEL else self._step_jacobi
 
     @property
@@ -155,6 +186,30 @@ class FixedStepAlgorithm:
             unit.before = compile_probes(unit.probe_before)
             unit.after = compile_probes(unit.probe_after)
 
+    def _is_float(self, unit: int, output: int) -> bool:
+        comp = self._units[unit].component
+        return comp.variable_type(comp.outputs[output]).kind == "float"
+
+    def _plan_typed_probes(self, probes: Sequence[tuple[str, str]]) -> None:
+        """The typed probes as the probes: captured before a continuous component's step,
+        after a sampled one's (`_after_step` runs both kinds of captures)."""
+        position = {unit.component.name: unit for unit in self._units}
+        plans: dict[int, tuple[list, list]] = {}
+        for slot, (comp_name, var) in enumerate(probes):
+            unit = position[comp_name]
+            index = unit.component.outputs.index(var)
+            before, after = plans.setdefault(id(unit), ([], []))
+            (before if unit.component.timing == CONTINUOUS else after).append((index, slot))
+        typed = self.typed_sample
+        for unit in self._units:
+            before, after = plans.get(id(unit), ([], []))
+            for kind, plan in (("before", before), ("after", after)):
+                capture = compile_probes(plan)
+                if capture is None:
+                    continue
+                previous = getattr(unit, kind)
+                setattr(unit, kind, _both(previous, capture, typed))
+
     def _held_outputs(self) -> list[tuple[int, int]]:
         """(unit, output) of every output some component reads, through a link without a
         delay line, before the producer steps again (a consumer that steps no later than its
@@ -187,7 +242,9 @@ class FixedStepAlgorithm:
                 self.sample[slot] = unit.last[index]
             unit.last = list(unit.last)
         for line, producer, output, _ in self._lines:
-            line.fill(float(self._units[producer].last[output]))
+            comp = self._units[producer].component
+            line.fill(_as(comp.variable_type(comp.outputs[output]),
+                          self._units[producer].last[output]))
 
     def _call(self, comp: Component, stage: str, call: Callable, *args) -> object:
         """``call(*args)``, any failure raised as a ComponentError at t_0 naming `stage`."""
@@ -213,7 +270,7 @@ class FixedStepAlgorithm:
         comp = unit.component
         if unit.invec:
             for j, producer, output in unit.sources:
-                unit.invec[j] = float(producer.last[output])
+                unit.invec[j] = _as(comp.variable_type(comp.inputs[j]), producer.last[output])
             self._call(comp, "set_inputs during initialization", comp.set_inputs, unit.invec)
         self._call(comp, "exit_initialization", comp.exit_initialization)
 
@@ -361,14 +418,18 @@ class FixedStepAlgorithm:
            during the next step if it reads before its producer pushes (it steps first, or
            Jacobi), else entry 1.
 
+        Only floating-point values take part: a held output or a delay line of another type
+        (an integer, a boolean, a string...) is no entry, and stays as it is when the vector
+        is set (a linearization holds it fixed).
+
         Call it after `setup` (a component's vector length may only be known then).
         """
         layout = [(unit.component.name, "state", len(unit.component.state_vector()))
                   for unit in self._units]
         layout += [(self._units[u].component.name, self._units[u].component.outputs[i], 1)
-                   for u, i in self._held]
+                   for u, i in self._held_floats]
         layout += [(str(connection), "delay line", line.size)
-                   for line, _, _, connection in self._lines]
+                   for line, _, _, connection in self._float_lines]
         return layout
 
     def state_vector(self) -> list[float]:
@@ -376,8 +437,8 @@ class FixedStepAlgorithm:
         vector: list[float] = []
         for unit in self._units:
             vector += unit.component.state_vector()
-        vector += [float(self._units[u].last[i]) for u, i in self._held]
-        for line, *_ in self._lines:
+        vector += [float(self._units[u].last[i]) for u, i in self._held_floats]
+        for line, *_ in self._float_lines:
             vector += line.chronological()
         return vector
 
@@ -391,21 +452,22 @@ class FixedStepAlgorithm:
         """
         values = [float(v) for v in values]
         lengths = [len(unit.component.state_vector()) for unit in self._units]
-        n = sum(lengths) + len(self._held) + sum(line.size for line, *_ in self._lines)
+        lines = self._float_lines
+        n = sum(lengths) + len(self._held_floats) + sum(line.size for line, *_ in lines)
         if len(values) != n:
             raise StateError(
                 f"a state vector of {len(values)} values given; this system's has {n}: "
-                f"components {lengths}, {len(self._held)} held outputs, delay lines "
-                f"{[line.size for line, *_ in self._lines]}")
+                f"components {lengths}, {len(self._held_floats)} held outputs, delay lines "
+                f"{[line.size for line, *_ in lines]}")
         at = 0
         for unit, length in zip(self._units, lengths):
             unit.component.set_state_vector(values[at:at + length])
             at += length
-        for u, i in self._held:
+        for u, i in self._held_floats:
             unit = self._units[u]
             unit.last = list(unit.last)     # a component may return (and keep) its own list
             unit.last[i] = values[at]
             at += 1
-        for line, *_ in self._lines:
+        for line, *_ in lines:
             line.set_chronological(values[at:at + line.size])
             at += line.size

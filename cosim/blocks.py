@@ -64,12 +64,17 @@ class PythonSteps:
 
     def __init__(self, algorithm):
         self.algorithm = algorithm
+        self.typed_rows: list[tuple] = []   # the typed sample of each step recorded
 
     def run(self, k0: int, n: int, block=None):
-        """Steps k0 .. k0+n-1, sample i into column i of ``block`` (when given); ``(done,
-        failure)``: the steps taken and the ComponentError that stopped them, or None."""
+        """Steps k0 .. k0+n-1, sample i into column i of ``block`` (when given; the typed
+        sample into `typed_rows`, emptied first); ``(done, failure)``: the steps taken and
+        the ComponentError that stopped them, or None."""
         from .errors import ComponentError
         step, sample = self.algorithm.step, self.algorithm.sample
+        typed = self.algorithm.typed_sample if block is not None else None
+        rows = self.typed_rows
+        rows.clear()
         m = len(sample)
         for i in range(n):
             try:
@@ -78,6 +83,8 @@ class PythonSteps:
                 return i, exc
             if block is not None:
                 block[:m, i] = sample
+                if typed:
+                    rows.append(tuple(typed))
         return n, None
 
 
@@ -96,20 +103,23 @@ class BlockRun:
 
     @classmethod
     def plan(cls, algorithm, derived, observers, signals, components, *,
-             python_steps: bool = False, memory: list | None = None) -> "BlockRun | str":
+             python_steps: bool = False, memory: list | None = None,
+             typed=None) -> "BlockRun | str":
         """The block run of a set-up algorithm with its compiled loop (with ``python_steps``:
         with its Python steps), or a str saying why there is none (`CompiledLoop.plan`'s
         reason, or `refusal`'s); ``signals`` is the execution's `SignalPlan`, ``memory`` its
-        derived signals' last outputs (`SampleBlocks`)."""
+        derived signals' last outputs (`SampleBlocks`), ``typed(k0, rows)`` where the typed
+        samples of the rows the observers took go (the recorder's `record_typed`)."""
         loop = PythonSteps(algorithm) if python_steps else CompiledLoop.plan(algorithm)
         reason = loop if isinstance(loop, str) else refusal(derived, observers, components)
         if reason is not None:
             return reason
         return cls(algorithm, loop, SampleBlocks(signals, derived, observers, CHUNK + PAD,
-                                                 memory))
+                                                 memory), typed)
 
-    def __init__(self, algorithm, loop, samples: SampleBlocks):
+    def __init__(self, algorithm, loop, samples: SampleBlocks, typed=None):
         self.algorithm, self.loop, self.samples = algorithm, loop, samples
+        self.typed = typed
         self.completed = 0
         self._checkpoint = None
 
@@ -131,6 +141,8 @@ class BlockRun:
             times = start + np.arange(k0, k0 + done, dtype=np.float64) * h
             samples.derive(done)
             n, reason = samples.observe(k0, times, done)
+            if self.typed is not None:
+                self.typed(k0, self.loop.typed_rows[:n])
             if reason is not None:
                 if n < done or failure is not None:
                     self._back_to(k0 + n, saved, n)

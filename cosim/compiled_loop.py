@@ -176,6 +176,10 @@ class CompiledLoop:
         for unit in algorithm.units:
             f = unit.component.fmi_functions()
             if f is None:
+                refusal = getattr(unit.component, "compiled_loop_refusal", None)
+                why = refusal() if refusal is not None else None
+                if why:
+                    return why
                 return (f"component {unit.component.name!r} ({type(unit.component).__name__}) "
                         f"is not an FMU: it has no FMI functions for the compiled loop to call")
             functions.append(f)

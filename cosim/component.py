@@ -1,9 +1,10 @@
 """The component (slave) interface every backend implements.
 
-A component is one simulation unit with scalar real inputs and outputs. The
-master talks to it only through this interface, so an in-process Python model
-and an FMU are interchangeable. Every call is batched: one `set_inputs` with all
-inputs and one `get_outputs` with all outputs per communication step.
+A component is one simulation unit with scalar inputs and outputs, Float64 unless its `types`
+say otherwise (`cosim.variable_types`: every FMI 2.0 and 3.0 type; values are Python floats,
+ints, bools, strings and bytes). The master talks to it only through this interface, so an
+in-process Python model and an FMU are interchangeable. Every call is batched: one
+`set_inputs` with all inputs and one `get_outputs` with all outputs per communication step.
 
 Timing
 ------
@@ -35,6 +36,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Iterable, Mapping
 
 from .errors import ConfigurationError, StateError
+from .variable_types import FLOAT64, VarType
 
 __all__ = ["Component", "SAMPLED", "CONTINUOUS", "TIMINGS", "state_floats", "with_state_floats"]
 
@@ -128,13 +130,15 @@ class Component(ABC):
         Instance name, unique in a system; must not contain a dot (connection
         endpoints are ``"component.variable"`` split at the first dot).
     inputs, outputs : iterable of str
-        Scalar real variable names, e.g. ``"q[1]"``, in the order of the
+        Scalar variable names, e.g. ``"q[1]"``, in the order of the
         vectors passed to `set_inputs` and returned by `get_outputs`.
     timing : {"sampled", "continuous"}
         Meaning of the outputs after a step (see module docstring).
-    input_start : mapping of str to float, optional
+    input_start : mapping of str to value, optional
         Start values of the inputs that have one. An input without a start
         value must be connected.
+    types : mapping of str to VarType, optional
+        The type of each input or output that is not Float64.
 
     Notes
     -----
@@ -148,13 +152,20 @@ class Component(ABC):
         inputs: Iterable[str] = (),
         outputs: Iterable[str] = (),
         timing: str = SAMPLED,
-        input_start: Mapping[str, float] | None = None,
+        input_start: Mapping[str, object] | None = None,
+        types: Mapping[str, VarType] | None = None,
     ):
         self.name = name
         self.inputs: tuple[str, ...] = tuple(inputs)
         self.outputs: tuple[str, ...] = tuple(outputs)
         self.timing = timing
-        self.input_start: dict[str, float] = dict(input_start or {})
+        self.input_start: dict[str, object] = dict(input_start or {})
+        self.types: dict[str, VarType] = {k: v for k, v in (types or {}).items()
+                                          if v is not FLOAT64}
+
+    def variable_type(self, name: str) -> VarType:
+        """The type of input or output ``name`` (Float64 unless `types` says otherwise)."""
+        return self.types.get(name, FLOAT64)
 
     def check_interface(self) -> None:
         """Raise ConfigurationError if the declared interface is inconsistent."""
@@ -175,13 +186,28 @@ class Component(ABC):
                 if var in seen:
                     raise ConfigurationError(f"{who}: {kind} {var!r} is declared twice")
                 seen.add(var)
+        for var, vtype in self.types.items():
+            if var not in self.inputs and var not in self.outputs:
+                raise ConfigurationError(f"{who}: a type given for {var!r}, which is no input "
+                                         f"or output")
+            if not isinstance(vtype, VarType):
+                raise ConfigurationError(f"{who}: the type of {var!r} is {vtype!r}, not a "
+                                         f"VarType")
         for var, value in self.input_start.items():
             if var not in self.inputs:
                 raise ConfigurationError(f"{who}: start value given for {var!r}, which is not an input")
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ConfigurationError(
-                    f"{who}: start value of input {var!r} must be a finite number, not {value!r}"
-                )
+            vtype = self.variable_type(var)
+            if vtype.kind == "float":
+                if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                        or not math.isfinite(value):
+                    raise ConfigurationError(
+                        f"{who}: start value of input {var!r} must be a finite number, not "
+                        f"{value!r}")
+            else:
+                try:
+                    vtype.check(value, f"{who}: start value of input {var!r}")
+                except ValueError as exc:
+                    raise ConfigurationError(str(exc)) from None
 
     @abstractmethod
     def setup(self, start_time: float, step: float) -> None:
@@ -205,8 +231,8 @@ class Component(ABC):
         """
 
     @abstractmethod
-    def set_inputs(self, values: list[float]) -> None:
-        """Set all inputs, in `inputs` order.
+    def set_inputs(self, values: list) -> None:
+        """Set all inputs, in `inputs` order (each a value of its type: floats for Float64).
 
         The caller reuses the list: copy what must outlive the call.
         """

@@ -151,3 +151,13 @@ class PerSampleLoopNote(UserWarning):
     offender and why; the command line prints it as ``wavecosim: note: ...`` (`label`)."""
 
     label = "note"
+
+
+def said_once(context: str, message: str) -> str:
+    """``context: message`` with what both say said once: a message that begins with the
+    last part of ``context`` (e.g. "component 'f': ...", after "pkg.ssp: component 'f'") loses
+    that beginning."""
+    last = context.rsplit(": ", 1)[-1]
+    if last and message.startswith(last + ": "):
+        message = message[len(last) + 2:]
+    return f"{context}: {message}"

@@ -131,6 +131,11 @@ class Execution:
             self.observers.append(self._recorder)
         components = [system.components[name] for name in system.stepping_order]
         self._components = components
+        # the recorder keeps the values of variables of other types than Float64 as they are
+        self._recorder.bind_types({f"{c.name}.{v}": c.types[v] for c in components
+                                   for v in c.outputs if v in c.types})
+        typed = [tuple(s.split(".", 1)) for s in self._recorder.typed_signals]
+        self._typed = bool(typed)
         signals = SignalPlan(components, system.components, self.derived, self.observers)
         self._signals = signals
         # the per-sample loop's blocks: one sample wide
@@ -139,7 +144,7 @@ class Execution:
         self._times = np.zeros(1)
         self._algorithm = FixedStepAlgorithm(
             components, system.connections, start=system.start, step=system.step,
-            algorithm=system.algorithm, probes=signals.probes)
+            algorithm=system.algorithm, probes=signals.probes, typed_probes=typed)
         self._warn_hidden_latencies()
 
     def _warn_hidden_latencies(self) -> None:
@@ -250,12 +255,14 @@ class Execution:
         else:
             args = (self._algorithm, self.derived, self.observers, self._signals,
                     self._components)
-            run = BlockRun.plan(*args, memory=self._memory)
+            sink = self._recorder.record_typed if self._typed else None
+            run = BlockRun.plan(*args, memory=self._memory, typed=sink)
             if isinstance(run, str) and self.loop == "auto":
                 # the compiled loop cannot take the steps (in-process components, no C
                 # compiler): the Python steps in blocks, unless the observers or the
                 # components refuse blocks too (then the per-sample loop, and the note)
-                steps = BlockRun.plan(*args, python_steps=True, memory=self._memory)
+                steps = BlockRun.plan(*args, python_steps=True, memory=self._memory,
+                                      typed=sink)
                 if not isinstance(steps, str):
                     run, used, self.loop_reason = steps, "blocks", run
             if isinstance(run, str):
@@ -337,6 +344,8 @@ class Execution:
                 probes[:] = sample
                 samples.derive(1)
                 _, reason = samples.observe(k, times, 1)
+                if self._typed:
+                    self._recorder.record_typed(k, (tuple(algorithm.typed_sample),))
                 if reason is not None:
                     self._k = completed
                     self._end(UNSTABLE, str(reason), None)
@@ -374,6 +383,8 @@ class Execution:
         self._times[0] = self.system.start + self.n_steps * self.system.step
         samples.derive_stop()
         _, reason = samples.observe(self.n_steps, self._times, 1)
+        if self._typed:
+            self._recorder.record_typed(self.n_steps, (tuple(algorithm.typed_sample),))
         return reason
 
     def finish(self, *, raise_on_error: bool = False) -> Result:
@@ -491,6 +502,8 @@ class Execution:
         return Result(
             columns=self._recorder.columns,
             data=self._recorder.data,
+            typed=self._recorder.typed,
+            types={c: t.name for c, t in self._recorder.types.items()},
             status=status,
             message=message,
             t_end=system.start + completed * system.step,

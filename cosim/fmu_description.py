@@ -1,6 +1,6 @@
-"""What the FMU component reads of an FMU's model description: the description itself (with
-errors naming the component), its Real interface, and the check of a parameter value against a
-variable's type."""
+"""What the FMU component reads of an FMU's model description: the description itself, read
+once per file version and checked (errors naming the component); its variables are read by
+`cosim.fmu_interface`."""
 
 from __future__ import annotations
 
@@ -14,11 +14,12 @@ from .archive import ArchiveError, open_checked
 from .cache import load_pickle, store_pickle
 from .errors import ConfigurationError
 
-__all__ = ["read_model_description", "real_interface", "check_value"]
+__all__ = ["read_model_description"]
 
 
 def read_model_description(name: str, path: Path):
-    """The model description of an FMI 2.0 co-simulation FMU (ConfigurationError otherwise).
+    """The model description of an FMI 2.0 or 3.0 co-simulation FMU (ConfigurationError
+    otherwise, naming the component, the file and what it is instead).
 
     Read once per file version and process (keyed by the resolved path, inode, size and
     modification time): a sweep builds the same FMUs hundreds of times. The object is shared: read it only.
@@ -31,10 +32,18 @@ def read_model_description(name: str, path: Path):
                      str(path))
     except ConfigurationError as exc:     # ArchiveError too: the same class, named
         raise type(exc)(f"component {name!r}: {exc}") from None
-    if md.fmiVersion != "2.0" or md.coSimulation is None:
+    if md.fmiVersion not in ("2.0", "3.0"):
         raise ConfigurationError(
-            f"component {name!r}: {path.name} must be an FMI 2.0 co-simulation FMU "
-            f"(found FMI {md.fmiVersion}, co-simulation {'yes' if md.coSimulation else 'no'})")
+            f"component {name!r}: {path.name} is an FMI {md.fmiVersion} FMU: this master "
+            f"steps FMI 2.0 and 3.0 co-simulation FMUs")
+    if md.coSimulation is None:
+        offered = [kind for kind, attr in (("model exchange", "modelExchange"),
+                                           ("scheduled execution", "scheduledExecution"))
+                   if getattr(md, attr, None) is not None]
+        raise ConfigurationError(
+            f"component {name!r}: {path.name} is no co-simulation FMU (it offers "
+            f"{' and '.join(offered) or 'no interface'} only): this master steps "
+            f"co-simulation FMUs; export it for co-simulation (with its own solver)")
     return md
 
 
@@ -103,36 +112,3 @@ def _fmi2_schema():
     from lxml import etree
     return etree.XMLSchema(file=str(Path(fmpy.__file__).parent / "schema" / "fmi2"
                                     / "fmi2ModelDescription.xsd"))
-
-
-def real_interface(name: str, md) -> tuple[list[str], list[str], dict[str, float]]:
-    """Inputs, outputs (model-description order) and input start values; all must be Real."""
-    inputs, outputs, input_start = [], [], {}
-    for v in md.modelVariables:
-        if v.causality in ("input", "output"):
-            if v.type != "Real":
-                raise ConfigurationError(
-                    f"component {name!r}: {v.causality} {v.name!r} is {v.type}; only Real "
-                    "inputs and outputs can be connected")
-            if v.causality == "input":
-                inputs.append(v.name)
-                if v.start is not None:
-                    input_start[v.name] = float(v.start)
-            else:
-                outputs.append(v.name)
-    return inputs, outputs, input_start
-
-
-def check_value(component: str, name: str, vtype: str, value: object) -> object:
-    """Check a parameter value against its FMI type (ConfigurationError naming both)."""
-    ok = {
-        "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
-        "Integer": isinstance(value, int) and not isinstance(value, bool),
-        "Enumeration": isinstance(value, int) and not isinstance(value, bool),
-        "Boolean": isinstance(value, bool),
-        "String": isinstance(value, str),
-    }.get(vtype, False)
-    if not ok:
-        raise ConfigurationError(
-            f"component {component!r}: parameter {name!r} is {vtype}, got {type(value).__name__} {value!r}")
-    return float(value) if vtype == "Real" else value

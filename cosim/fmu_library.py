@@ -49,10 +49,12 @@ KEEP_TOTAL = 32
 
 def _other_platform(name: str) -> bool:
     """A member of an FMU that this process never loads: a binary for another platform (an
-    FMU carries one folder per platform; unpacking them all doubled the set-up of a compiled
-    FMU with its win64 DLL)."""
+    FMU carries one folder per platform, named as FMI 2.0 names them, e.g. linux64, or as FMI
+    3.0 does, x86_64-linux; unpacking them all doubled the set-up of a compiled FMU with its
+    win64 DLL)."""
     parts = name.split("/")
-    return len(parts) > 2 and parts[0] == "binaries" and parts[1] != fmpy.platform
+    return (len(parts) > 2 and parts[0] == "binaries"
+            and parts[1] not in (fmpy.platform, fmpy.platform_tuple))   # FMI 2.0's, 3.0's
 
 
 class FMU2SlaveTable(FMU2Slave):
@@ -167,8 +169,16 @@ def unpack(path: Path, what: str) -> str:
         raise
 
 
-def load(unzipdir: str, path: Path, md, instance_name: str) -> FMU2SlaveTable:
-    """The binary of the FMU unpacked in ``unzipdir`` loaded (not instantiated)."""
+def load(unzipdir: str, path: Path, md, instance_name: str):
+    """The binary of the FMU unpacked in ``unzipdir`` loaded (not instantiated): an
+    `FMU2SlaveTable`, or fmpy's FMU3Slave for FMI 3.0."""
+    if md.fmiVersion == "3.0":
+        from fmpy.fmi3 import FMU3Slave
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipdir,
+                        modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName=instance_name)
+        fmu._wavecosim_key = _key(path, md.guid)
+        return fmu
     fmu = FMU2SlaveTable(guid=md.guid, unzipDirectory=unzipdir,
                          modelIdentifier=md.coSimulation.modelIdentifier,
                          instanceName=instance_name)

@@ -156,6 +156,11 @@ class Recorder(Observer):
     in `start` and kept a row per column (each column's samples contiguous, as a block
     delivers them and as `Result.column` reads them); `data` is the (rows, columns) view of
     it.
+
+    A signal of another type than Float64 (`bind_types`: an integer, a boolean, a string, a
+    binary) is also kept as its values are (`typed`): the execution hands them over for the
+    rows it records (`record_typed`); its column in `data` is its number (NaN for strings
+    and bytes, which are not in the signal vector).
     """
 
     stops = False
@@ -179,6 +184,26 @@ class Recorder(Observer):
         self._store = np.empty((len(self.columns), 0))     # a row per column
         self._rows = 0
         self._last = 0          # the stop sample's k, recorded whatever `every` says
+        self._placed = None     # with strings or bytes: the store rows of `signals`
+        self.typed_columns: tuple[str, ...] = ()        # columns of another type than Float64
+        self.typed_signals: tuple[str, ...] = ()        # their signals
+        self.types: dict = {}                           # column -> VarType
+        self._typed: list[list] = []                    # per typed column, its values
+
+    def bind_types(self, types) -> None:
+        """Learn the type of each signal that is not Float64 (``{signal: VarType}``, before
+        the run's signals are resolved): those are kept as they are too (`typed`), and strings
+        and bytes leave `signals` (their `data` column is NaN)."""
+        columns = self.columns[1:]
+        signals = self._all_signals = getattr(self, "_all_signals", self.signals)
+        typed = [(c, s) for c, s in zip(columns, signals) if s in types]
+        self.typed_columns = tuple(c for c, _ in typed)
+        self.typed_signals = tuple(s for _, s in typed)
+        self.types = {c: types[s] for c, s in typed}
+        numeric = [i for i, s in enumerate(signals) if s not in types or types[s].numeric]
+        self.signals = tuple(signals[i] for i in numeric)
+        self._placed = (None if len(numeric) == len(signals)
+                        else np.array([1 + i for i in numeric], dtype=np.intp))
 
     def start(self, info: RunInfo) -> None:
         self._last = info.n_steps
@@ -187,8 +212,28 @@ class Recorder(Observer):
         # touched now, before the first step: new memory costs a page fault per 4 KiB at its
         # first write (2-5 us each on a VM; a third of a compiled 2 s run's observer time),
         # which belongs to the set-up of a run, not to its steps
-        self._store.fill(0.0)
+        self._store.fill(0.0 if self._placed is None else math.nan)
         self._rows = 0
+        self._typed = [[] for _ in self.typed_columns]
+
+    def record_typed(self, k0: int, rows) -> None:
+        """The values of `typed_signals` at samples k0, k0 + 1, ... (a sequence of tuples),
+        of which those this recorder records (as `observe_block` picks them) are kept."""
+        if not self.typed_columns:
+            return
+        every, last = self.every, self._last
+        for i, row in enumerate(rows):
+            k = k0 + i
+            if k % every == 0 or k == last:
+                for column, value in zip(self._typed, row):
+                    column.append(value)
+
+    @property
+    def typed(self) -> dict:
+        """Each typed column's recorded values, in its type's column form (`VarType.dtype`:
+        int64, uint64, bool, or object arrays of str or bytes)."""
+        return {c: np.array(values, dtype=self.types[c].dtype)
+                for c, values in zip(self.typed_columns, self._typed)}
 
     def observe_block(self, k0: int, times, rows) -> None:
         """Record the rows k0 + i with ``(k0 + i) % every == 0``, and the stop sample."""
@@ -196,28 +241,36 @@ class Recorder(Observer):
         picked = slice(first, len(times), self.every)
         n = len(range(first, len(times), self.every))
         row = self._rows
+        placed = slice(1, None) if self._placed is None else self._placed
         self._store[0, row:row + n] = times[picked]
-        self._store[1:, row:row + n] = rows[picked].T
+        self._store[placed, row:row + n] = rows[picked].T
         self._rows = row + n
         last = self._last - k0
         if 0 <= last < len(times) and last % self.every != first % self.every:
             self._store[0, self._rows] = times[last]       # the stop sample, off the grid
-            self._store[1:, self._rows] = rows[last]
+            self._store[placed, self._rows] = rows[last]
             self._rows += 1
         return None             # a recorder never stops a run
 
-    def get_state(self) -> tuple[int, np.ndarray]:
-        """``(rows, the rows so far)`` (a copy, shape (rows, 1 + ncolumns))."""
+    def get_state(self) -> tuple:
+        """``(rows, the rows so far)`` (a copy, shape (rows, 1 + ncolumns)), and the typed
+        columns' values when there are any."""
+        if self.typed_columns:
+            return (self._rows, self.data.copy(), tuple(tuple(c) for c in self._typed))
         return (self._rows, self.data.copy())
 
     def set_state(self, state) -> None:
-        rows, data = state
-        if rows > self.capacity or np.shape(data) != (rows, len(self.columns)):
+        rows, data = state[:2]
+        typed = state[2] if len(state) > 2 else ()
+        if rows > self.capacity or np.shape(data) != (rows, len(self.columns)) \
+                or len(typed) != len(self.typed_columns):
             raise StateError(
-                f"Recorder: the state has {rows} rows of shape {np.shape(data)}; this run has "
-                f"room for {self.capacity} rows of {len(self.columns)} columns")
+                f"Recorder: the state has {rows} rows of shape {np.shape(data)} and "
+                f"{len(typed)} typed columns; this run has room for {self.capacity} rows of "
+                f"{len(self.columns)} columns, {len(self.typed_columns)} typed")
         self._store[:, :rows] = np.asarray(data).T
         self._rows = rows
+        self._typed = [list(c) for c in typed]
 
     @property
     def data(self) -> np.ndarray:

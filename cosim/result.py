@@ -71,6 +71,12 @@ class Result:
         ``"src.var -> dst.var"`` -> effective latency in steps.
     meta : dict
         Time grid, algorithm, order, system parameters.
+    typed : dict of str to numpy.ndarray
+        The columns of variables of another type than Float64, in their own form (int64,
+        uint64, bool, or object arrays of str or bytes; `cosim.variable_types`); their
+        column in `data` is their number (NaN for strings and bytes).
+    types : dict of str to str
+        The type name of each column in `typed`.
     """
 
     columns: tuple[str, ...]
@@ -81,6 +87,8 @@ class Result:
     steps: int
     latencies: dict[str, int] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    typed: dict = field(default_factory=dict)
+    types: dict = field(default_factory=dict)
 
     @property
     def stable(self) -> bool:
@@ -93,22 +101,43 @@ class Result:
         return self.status == COMPLETE
 
     def column(self, name: str) -> np.ndarray:
-        """The recorded values of column `name` (KeyError naming the closest columns)."""
+        """The recorded values of column `name`, in its type's form (KeyError naming the
+        closest columns)."""
         try:
             index = self.columns.index(name)
         except ValueError:
             raise KeyError(f"no column {name!r} in the result" + closest_hint(name, self.columns)) from None
-        return self.data[:, index]
+        typed = self.typed.get(name)
+        return self.data[:, index] if typed is None else typed
 
     def __len__(self) -> int:
         return self.data.shape[0]
 
     def to_csv(self, path: str | os.PathLike) -> Path:
-        """Write the columns as CSV (header row, floats exact to the bit via %.17g)."""
-        def write(f: IO[str]) -> None:
-            f.write(",".join(self.columns) + "\n")
-            np.savetxt(f, self.data, fmt="%.17g", delimiter=",")
-        return atomic_write(path, write)
+        """Write the columns as CSV (header row, floats exact to the bit via %.17g; a typed
+        column as its type writes it: integers in full, booleans 0/1, strings quoted where
+        CSV needs it, bytes in hexadecimal)."""
+        if not self.typed:
+            def write(f: IO[str]) -> None:
+                f.write(",".join(self.columns) + "\n")
+                np.savetxt(f, self.data, fmt="%.17g", delimiter=",")
+            return atomic_write(path, write)
+        import csv
+        from .variable_types import type_named
+        cells = []
+        for j, name in enumerate(self.columns):
+            typed = self.typed.get(name)
+            if typed is None:
+                cells.append(["%.17g" % x for x in self.data[:, j]])
+            else:
+                vtype = type_named(self.types[name])
+                cells.append([vtype.text(x) for x in typed])
+
+        def write_typed(f: IO[str]) -> None:
+            out = csv.writer(f, lineterminator="\n")
+            out.writerow(self.columns)
+            out.writerows(zip(*cells))
+        return atomic_write(path, write_typed)
 
     def summary(self) -> dict:
         """Everything but the data, as JSON-ready values."""
@@ -121,6 +150,7 @@ class Result:
             "steps": self.steps,
             "rows": len(self),
             "columns": list(self.columns),
+            **({"types": dict(self.types)} if self.types else {}),
             "latencies": dict(self.latencies),
             "meta": self.meta,
         }

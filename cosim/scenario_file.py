@@ -24,6 +24,17 @@ Format
     gain = 2.0               # number, bool, string or list: passed literally
     delay = { param = "T_d" }    # the value of [parameters].T_d
 
+    [components.pd]
+    fmu = "pd_controller.fmu"    # any FMI 2.0 or 3.0 co-simulation FMU (path relative to
+                                 # this file); instead of a type
+    timing = "sampled"       # its outputs after a step: "continuous" (FMI's, the default)
+                             # or "sampled" (computed at the step's start, held over it)
+    [components.pd.parameters]
+    K = 500.0                # by variable name, checked against its type, range and items
+    mode = 1
+    [components.pd.start]
+    q_ref = 0.1              # start values of inputs, checked the same way
+
     [[connections]]
     from = "src.y"           # "component.output" (split at the first dot)
     to = "id.u"              # "component.input"
@@ -37,10 +48,17 @@ settings and parameters (``LoadedFile.system`` is None).
 
 Component types
 ---------------
-The engine knows no component types of its own: the caller passes them, a mapping
-of type name to ``factory(name, parameters) -> Component`` (an application offers
-its own, e.g. one set for in-process blocks and one for FMUs). The module keeps
-no state, so two loads with different types never see each other's.
+The engine knows one kind of component of its own, an FMU file (``fmu = "..."``: a
+`cosim.fmu.FmuComponent`); the caller passes the others, a mapping of type name to
+``factory(name, parameters) -> Component`` (an application offers its own, e.g. one set for
+in-process blocks and one for FMUs). The module keeps no state, so two loads with different
+types never see each other's.
+
+Overrides
+---------
+``overrides`` (the command line's ``--set``) change the file's settings before anything is
+built: ``step``, ``start``, ``stop`` and ``algorithm`` those of ``[system]``, any other name an
+entry of ``[parameters]`` (which must exist: a misspelt name is refused with the closest).
 
 Errors are `ScenarioFileError`, naming the file, the key path (e.g.
 ``connections[2].delay``, 0-based) and, for TOML syntax errors, the line.
@@ -59,7 +77,7 @@ from pathlib import Path
 
 from .component import Component
 from .connection import Connection
-from .errors import ConfigurationError, ScenarioFileError, WiringError, closest_hint
+from .errors import ConfigurationError, ScenarioFileError, WiringError, closest_hint, said_once
 from .system import System
 
 __all__ = ["LoadedFile", "load_scenario_file", "component_factory", "ComponentFactory"]
@@ -69,7 +87,9 @@ ComponentFactory = Callable[[str, dict], Component]
 
 _TOP_KEYS = ("scenario", "system", "parameters", "components", "connections")
 _SYSTEM_KEYS = ("step", "start", "stop", "algorithm", "order")
-_COMPONENT_KEYS = ("type", "parameters")
+_COMPONENT_KEYS = ("type", "fmu", "parameters", "start", "timing")
+#: What ``overrides`` may set of [system] (any other name is an entry of [parameters]).
+_SYSTEM_OVERRIDES = ("step", "start", "stop", "algorithm")
 _CONNECTION_KEYS = ("from", "to", "delay")
 
 
@@ -148,7 +168,8 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory]) -> LoadedFile:
+def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory],
+                       overrides: Mapping[str, object] | None = None) -> LoadedFile:
     """Read, check and build the system of a TOML scenario file.
 
     Parameters
@@ -157,6 +178,8 @@ def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory]) 
     types : mapping of type name to factory
         The component types the file may name: ``type = "<name>"`` builds the
         component with ``types[name](component name, parameters)``.
+    overrides : mapping, optional
+        Settings and parameters that replace the file's (see the module docstring).
 
     Raises
     ------
@@ -168,8 +191,10 @@ def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory]) 
     doc = _read_toml(r)
     r.keys(doc, _TOP_KEYS, "")
     scenario = r.table(doc.get("scenario", {}), "scenario")
-    parameters = r.table(doc.get("parameters", {}), "parameters")
-    settings = _check_settings(r, r.table(doc.get("system", {}), "system"))
+    parameters = dict(r.table(doc.get("parameters", {}), "parameters"))
+    settings = dict(r.table(doc.get("system", {}), "system"))
+    _override(r, overrides or {}, settings, parameters, base=bool(scenario.get("base")))
+    settings = _check_settings(r, settings)
     if "components" not in doc:
         if "connections" in doc:
             raise r.fail("connections", "connections given without a [components] table")
@@ -182,6 +207,23 @@ def load_scenario_file(path: str | Path, types: Mapping[str, ComponentFactory]) 
     connections, where = _read_connections(r, doc.get("connections", []), parameters)
     system = _build_system(r, components, connections, where, settings, parameters)
     return LoadedFile(path, system, dict(settings), dict(parameters), dict(scenario))
+
+
+def _override(r: _Reader, overrides: Mapping[str, object], settings: dict, parameters: dict,
+              base: bool) -> None:
+    """Apply ``overrides`` to the [system] settings and the [parameters] (see the module
+    docstring); with a ``[scenario] base`` every name is a parameter of the base (checked
+    where the base's parameters are)."""
+    for name, value in overrides.items():
+        if name in _SYSTEM_OVERRIDES and not base:
+            settings[name] = value
+        elif name in parameters or base:
+            parameters[name] = value
+        else:
+            names = [*_SYSTEM_OVERRIDES, *parameters]
+            raise r.fail(f"parameters.{name}", f"--set {name}: the file has no [parameters] "
+                         f"entry {name!r} and it is no setting of [system]"
+                         + closest_hint(name, names))
 
 
 def _read_toml(r: _Reader) -> dict:
@@ -227,30 +269,65 @@ def _build_component(r: _Reader, name: str, spec: object, parameters: dict,
     key = f"components.{name}"
     spec = r.table(spec, key)
     r.keys(spec, _COMPONENT_KEYS, key)
-    if "type" not in spec:
-        raise r.fail(f"{key}.type", "missing: every component needs a type")
+    if ("type" in spec) == ("fmu" in spec):
+        raise r.fail(f"{key}.type", "every component needs a type or an fmu (a file), not "
+                     + ("both" if "type" in spec else "neither"))
+    values = _values(r, spec, "parameters", key, parameters)
+    if "fmu" in spec:
+        return _fmu_component(r, name, spec, key, values, parameters)
+    for extra in ("start", "timing"):
+        if extra in spec:
+            raise r.fail(f"{key}.{extra}", f"{extra!r} is for a component given by its fmu "
+                         f"file; a {spec['type']!r} takes parameters")
     type_name = r.string(spec["type"], f"{key}.type")
     try:
         factory = component_factory(type_name, types)
     except ConfigurationError as exc:
         raise r.fail(f"{key}.type", str(exc)) from None
+    try:
+        component = factory(name, values)
+    except (ConfigurationError, ValueError, TypeError) as exc:
+        said = said_once(f"component {name!r}", str(exc)).split(": ", 1)[1]
+        raise r.fail(key, f"cannot build a {type_name!r}: {said}") from None
+    if not isinstance(component, Component) or component.name != name:
+        raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
+                          f"not a Component named {name!r}")
+    return component
+
+
+def _values(r: _Reader, spec: dict, table: str, key: str, parameters: dict) -> dict:
+    """A component's ``parameters`` or ``start`` table, ``{ param = ... }`` resolved."""
     values = {}
-    for pname, value in r.table(spec.get("parameters", {}), f"{key}.parameters").items():
-        pkey = f"{key}.parameters.{pname}"
+    for pname, value in r.table(spec.get(table, {}), f"{key}.{table}").items():
+        pkey = f"{key}.{table}.{pname}"
         if isinstance(value, dict):
             r.keys(value, ("param",), pkey)
             if "param" not in value:
                 raise r.fail(pkey, 'a table value must be { param = "<name of a [parameters] entry>" }')
             value = _param(r, value["param"], f"{pkey}.param", parameters)
         values[pname] = value
+    return values
+
+
+def _fmu_component(r: _Reader, name: str, spec: dict, key: str, values: dict,
+                   parameters: dict) -> Component:
+    """``fmu = "<file>"``: the FMU (relative to the scenario file), its parameters and input
+    start values set by name (checked by `FmuComponent`)."""
+    from .component import TIMINGS, CONTINUOUS
+    from .fmu import FmuComponent
+    fmu = Path(r.string(spec["fmu"], f"{key}.fmu"))
+    path = fmu if fmu.is_absolute() else r.path.parent / fmu
+    if not path.is_file():
+        raise r.fail(f"{key}.fmu", f"the FMU file {str(path)!r} does not exist")
+    timing = r.string(spec.get("timing", CONTINUOUS), f"{key}.timing")
+    if timing not in TIMINGS:
+        raise r.fail(f"{key}.timing", f"{timing!r}: expected one of {', '.join(TIMINGS)}"
+                     + closest_hint(timing, TIMINGS))
+    start = _values(r, spec, "start", key, parameters)
     try:
-        component = factory(name, values)
-    except (ConfigurationError, ValueError, TypeError) as exc:
-        raise r.fail(key, f"cannot build a {type_name!r}: {exc}") from None
-    if not isinstance(component, Component) or component.name != name:
-        raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
-                          f"not a Component named {name!r}")
-    return component
+        return FmuComponent(name, path, parameters=values, start=start, timing=timing)
+    except ConfigurationError as exc:       # the key path names the component already
+        raise r.fail(key, said_once(f"component {name!r}", str(exc)).split(": ", 1)[1]) from None
 
 
 def _read_connections(r: _Reader, raw: object, parameters: dict

@@ -55,6 +55,8 @@ class SignalPlan:
         self._index: dict[str, int] = {}
         self._names = names
         self._outputs = {f"{c.name}.{var}": (c.name, var) for c in components for var in c.outputs}
+        self._types = {f"{c.name}.{var}": c.variable_type(var) for c in components
+                       for var in c.types}
         self._derived_names = [n for d in derived for n in d.names]
         wanted = {name for reader in (*derived, *observers)
                   for name in reader.signals if name in self._outputs}
@@ -79,6 +81,12 @@ class SignalPlan:
         if name in index:
             return index[name]
         if name in self._outputs:
+            vtype = self._types.get(name)
+            if vtype is not None and not vtype.numeric:
+                raise ConfigurationError(
+                    f"{reader or 'a recorder'} reads {name!r}, a {vtype.name}: observers and "
+                    f"derived signals read numbers (floats, integers, booleans); a recorder "
+                    f"records it as it is")
             index[name] = len(self.probes)
             self.probes.append(self._outputs[name])
             return index[name]

@@ -20,7 +20,7 @@ from pathlib import Path
 from .latency import canonical_algorithm
 from .archive import check_archive, safe_extract
 from .connection import Connection
-from .errors import ConfigurationError, WiringError, closest_hint
+from .errors import ConfigurationError, WiringError, closest_hint, said_once
 from .ssd import NS, SspError, check_endpoint, qname
 from .system import System
 
@@ -163,7 +163,7 @@ def _component(path: Path, folder: Path, el: ET.Element, timing: dict[str, str])
         comp = FmuComponent(name, fmu_path, parameters=_parameters(folder, el, where),
                             timing=timing.get(name, "continuous"))
     except ConfigurationError as exc:
-        raise SspError(f"{where}: {exc}") from None
+        raise SspError(said_once(where, str(exc))) from None
     declared = {c.get("name") for c in el.findall("ssd:Connectors/ssd:Connector", NS)}
     unknown = declared - set(comp.inputs) - set(comp.outputs)
     if unknown:

@@ -16,6 +16,7 @@ from .latency import canonical_algorithm
 from .component import Component
 from .connection import Connection, split_endpoint, whole_steps
 from .errors import ConfigurationError, WiringError, closest_hint
+from .variable_types import connectable
 
 __all__ = ["System"]
 
@@ -124,8 +125,9 @@ class System:
             Bad step, start, stop, order, algorithm or component interface.
         WiringError
             Unknown component or variable (closest names offered), connection
-            into an output or out of an input, two connections into one input,
-            an unconnected input without a start value, a non-whole delay.
+            into an output or out of an input, between variables of different kinds
+            (`cosim.variable_types`), two connections into one input, an unconnected input
+            without a start value, a non-whole delay.
         """
         self.n_steps  # step > 0, stop - start whole
         canonical_algorithm(self.algorithm)
@@ -193,6 +195,14 @@ class System:
                 raise WiringError(
                     f"connection {connection}: component {dst_comp!r} has no input {dst_var!r}"
                     + closest_hint(dst_var, dst.inputs), connection)
+            src_type, dst_type = src.variable_type(src_var), dst.variable_type(dst_var)
+            if not connectable(src_type, dst_type):
+                raise WiringError(
+                    f"connection {connection}: {connection.source} is {src_type.name} and "
+                    f"{connection.target} is {dst_type.name}: a {src_type.kind} output cannot "
+                    f"feed a {dst_type.kind} input (connect variables of one kind: "
+                    f"floats, integers and enumerations, booleans, strings or binaries)",
+                    connection)
             try:
                 connection.delay_steps(self.step)
             except WiringError:

@@ -69,11 +69,14 @@ def test_interface_from_model_description(fmu_path):
 
 def test_bad_parameters(fmu_path):
     """Unknown parameter (closest offered), a non-parameter, a wrong value type: refused at construction."""
-    with pytest.raises(ConfigurationError, match=r"has no variable 'gian'; closest: gain"):
+    with pytest.raises(ConfigurationError, match=r"^component 'f': \S+\.fmu has no parameter "
+                                                 r"'gian'; closest: gain$"):
         FmuComponent("f", fmu_path, parameters={"gian": 3.0})
-    with pytest.raises(ConfigurationError, match=r"'y' has causality 'output', not 'parameter'"):
+    with pytest.raises(ConfigurationError, match=r"'y' is a variable of causality 'output' of "
+                                                 r"\S+: only parameters can be set"):
         FmuComponent("f", fmu_path, parameters={"y": 3.0})
-    with pytest.raises(ConfigurationError, match=r"parameter 'gain' is Real, got str '3'"):
+    with pytest.raises(ConfigurationError, match=r"^component 'f': parameter 'gain' is Float64: "
+                                                 r"expected a number, got str '3'$"):
         FmuComponent("f", fmu_path, parameters={"gain": "3"})
 
 
@@ -133,7 +136,7 @@ def test_failure_carries_fmu_log(fmu_path):
     result = Execution(system).run()
     assert result.status == "failed" and result.steps == 2
     assert result.message.startswith("component 'f' failed at t=0.2 s: do_step raised FmuError: "
-                                     "fmi2DoStep(t=0.2, h=0.1) failed: fmi2DoStep failed with status")
+                                     "fmi2DoStep(t=0.2, h=0.1) failed with status")
     assert "input u = 10000000.0 is out of range" in result.message
     assert system.components["f"]._unzipdir is None  # terminated, folder removed
 

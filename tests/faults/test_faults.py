@@ -127,7 +127,7 @@ def test_failing_step_ends_the_run_keeps_rows_and_frees_the_instance(
     assert result.status == "failed"
     assert result.message == (
         "component 'f' failed at t=0.05 s: do_step raised FmuError: fmi2DoStep(t=0.05, h=0.01) "
-        f"failed: fmi2DoStep failed with status {status}\n FMU log:\n"
+        f"failed with status {status}\n FMU log:\n"
         f"  [{label}] logError: step 5 (t = 0.05): injected fault (fail_at = 5)")
     assert (result.steps, result.t_end, len(result)) == (5, 0.05, 5)
     assert np.array_equal(result.data, rows(5))
@@ -136,7 +136,7 @@ def test_failing_step_ends_the_run_keeps_rows_and_frees_the_instance(
     assert component._fmu is None
 
     # the same component, fault removed: a fresh instance runs all ten steps
-    component._parameters = [p for p in component._parameters if p[0] != "fail_at"]
+    component._parameters = component._check_parameters({"mode": mode})
     again = Execution(System([component], [], step=H, stop=STOP)).run()
     assert (again.status, again.steps) == ("complete", 10)
     assert np.array_equal(again.data, rows(11))
@@ -150,8 +150,8 @@ def test_failing_terminate_fails_a_finished_run_and_still_frees(faulty_fmu, priv
     result, _, probe = faulty_run(faulty_fmu, private_tmp, mode=2)
     assert result.status == "failed"
     assert result.message == (
-        "component 'f' failed at t=0.1 s: terminate raised FmuError: fmi2Terminate failed: "
-        "fmi2Terminate failed with status 3 (error).\n FMU log:\n"
+        "component 'f' failed at t=0.1 s: terminate raised FmuError: fmi2Terminate failed with "
+        "status 3 (error).\n FMU log:\n"
         "  [error] logError: injected fault in fmi2Terminate after 10 steps (mode = 2)")
     assert (result.steps, len(result)) == (10, 11)
     assert np.array_equal(result.data, rows(11))
@@ -165,7 +165,7 @@ def test_failing_initialization_fails_at_t0_with_no_rows_and_frees(faulty_fmu, p
     assert result.status == "failed"
     assert result.message == (
         "component 'f' failed at t=0 s: exit_initialization raised FmuError: faulty.fmu: "
-        "fmi2ExitInitializationMode failed: fmi2ExitInitializationMode failed with status 3 "
+        "fmi2ExitInitializationMode failed with status 3 "
         "(error).\n FMU log:\n"
         "  [error] logError: injected fault in fmi2ExitInitializationMode (mode = 3)")
     assert (result.steps, result.t_end, len(result)) == (0, 0.0, 0)
@@ -185,7 +185,7 @@ def test_exception_in_a_python_step_fails_the_run_with_its_traceback(fmu_dir, pr
     assert result.status == "failed"
     assert result.message.startswith(
         "component 'c1' failed at t=0 s: do_step raised FmuError: fmi2DoStep(t=0, h=0.0001) "
-        "failed: fmi2DoStep failed with status 3 (error)\n FMU log:\n"
+        "failed with status 3 (error)\n FMU log:\n"
         "  [error] logStatusError: c1: step at t = 0 s, h = 0.0001 s failed: q2bar iteration did "
         "not converge in 1 iterations (last update 0.00366 rad > tol 1e-12 rad)")
     assert "\nTraceback (most recent call last):\n" in result.message

@@ -46,7 +46,7 @@ def write_spec(built, folder: Path, *, unpack: bool = True,
                      f"{md.guid}")
         vr.update({f"{comp.name}.{v.name}": v.valueReference for v in md.modelVariables
                    if v.causality in ("input", "output")})
-        for name, type_, ref, value in comp._parameters:
+        for name, type_, ref, value in comp.parameter_settings():
             if value == "":
                 continue   # the spec cannot write an empty string: it is the start value anyway
             lines.append(f"{type_.lower()} {comp.name} {ref} "

@@ -42,12 +42,9 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
     if not target.endswith(".toml"):
         return target, build(target, overrides, backend, fmu_dir), None
     types = fmu_component_types(fmu_dir) if backend == "fmu" else inprocess_component_types()
-    loaded = load_scenario_file(target, types=types)
+    loaded = load_scenario_file(target, types=types, overrides=overrides)
     name = Path(target).stem
     if loaded.system is not None:
-        if overrides:
-            raise ConfigurationError("--set applies to scenarios with a base; edit the file's "
-                                     "component parameters instead")
         return name, None, loaded
     base = loaded.scenario.get("base")
     if not base:
