@@ -6,6 +6,7 @@ sample's inputs and returns its outputs, and ``get_state``/``set_state``.
 
 from .compliance import ComplianceController
 from .joint import WaveJointController
+from .wave_port import WavePort
 from .network import (LOSS_POLICIES, NETWORK_PARAMETERS, PASSIVITY_GUARD, PASSIVITY_MODES,
                       NetworkChannel)
 from .parameters import (CONTROL_PARAMETERS, DESIGNS, LINK_PLACEMENTS, PLACEMENTS, delay_samples,
@@ -18,7 +19,7 @@ from .wave import ChannelEnergy, effective_stiffness, from_waves, stored_energy,
 __all__ = [
     "ChannelEnergy", "ComplianceController", "CONTROL_PARAMETERS", "ConsistentStart", "DESIGNS",
     "DelayedReference", "LINK_PLACEMENTS", "PLACEMENTS", "QbarConvergenceError", "QuasiStaticEstimate",
-    "ReferenceController", "WaveJointController", "consistent_start", "delay_samples",
+    "ReferenceController", "WaveJointController", "WavePort", "consistent_start", "delay_samples",
     "effective_stiffness", "from_waves", "joint_indices", "reference_law", "stored_energy",
     "to_waves", "wave_power", "series_spring_offset", "LOSS_POLICIES", "NETWORK_PARAMETERS",
     "NetworkChannel", "PASSIVITY_GUARD", "PASSIVITY_MODES",

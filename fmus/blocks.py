@@ -20,7 +20,7 @@ import math
 from typing import Any, Mapping, Sequence
 
 from ..controllers import (ComplianceController, ReferenceController, WaveJointController,
-                           consistent_start, delay_samples, joint_indices)
+                           WavePort, consistent_start, delay_samples, joint_indices)
 from ..controllers.task import target_pose
 from ..plant import PlanarArm, environment_from, rk4_step_with_wrench
 from ..plant.tip_wrench import pose_and_twist
@@ -31,7 +31,8 @@ from .layout import POSE, TWIST, WRENCH, Group as G, Layout, Shape
 from .network_block import NetworkBlock
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
-           "ComplianceBlock", "WaveJointBlock", "ReferenceBlock", "DelayBlock", "EnvironmentBlock",
+           "ComplianceBlock", "WaveJointBlock", "WavePortBlock", "ReferenceBlock", "DelayBlock",
+           "EnvironmentBlock",
            "NetworkBlock",
            "BLOCKS",
            "samples_per_step", "StepError", "fmu_parameter_values"]
@@ -249,6 +250,52 @@ class WaveJointBlock(SampledBlock):
         return c.tau + c.v + c.q2d_used + c.q2d_dot + [c.power]
 
 
+class WavePortBlock(SampledBlock):
+    """The wave port (`controllers.wave_port`): C#2's side of the channel for a joint controller
+    of the user's own (in place of C#2), which steps after it. Inputs ``u_2[i]`` (the received
+    wave) and ``tau[i]`` (the controller's torque of the previous sample); outputs the wave
+    ``v_2[i]``, the controller's reference for this sample ``q_ref[i]``, ``qd_ref[i]``, and
+    ``P_port`` (power out of the channel). ``B`` is the slope of the controller's torque in its
+    reference velocity (0 if it takes none). Starts at the consistent equilibrium of ``q0`` for
+    a PD of stiffness ``K``."""
+
+    kind = "wave_port"
+    parameters = ROBOT + ("T_d", "b", "K", "B")
+    LAYOUT = Layout(
+        inputs=(G("u_2", "n2"), G("tau", "n2")),
+        outputs=(G("v_2", "n2"), G("q_ref", "n2"), G("qd_ref", "n2"), G("P_port")),
+        # WavePort.get_state
+        state=(G("q2d", "n2"), G("q_ref", "n2"), G("qd_ref", "n2"), G("v_2", "n2"),
+               G("power")))
+    description = ("Wave port: C#2's side of the wave channel for a joint controller of the "
+                   "user's own (its torque in, its reference and the returned wave out).")
+
+    def __init__(self, p):
+        super().__init__(p)
+        model = _controllers_model(p)
+        c1, self.c2 = joint_indices(p["c2_joints"], model.n)
+        self.start = consistent_start(model, p["q0"], c1, self.c2, b=p["b"], K=p["K"],
+                                      T_d=p["T_d"], dt=p["dt"])
+        self._declare(Shape(tuple(range(model.n)), tuple(c1), tuple(self.c2)),
+                      start=list(self.start.u_v) + list(self.start.tau2))
+        at = self.at["inputs"]
+        self._u, self._tau = at["u_2"], at["tau"]
+        self.reset()
+
+    def reset(self) -> None:
+        p, cs = self.p, self.start
+        self.core = WavePort(p["b"], p["B"], p["dt"], cs.q2d, cs.v_2)
+        self.u = [self.input_start[name] for name in self.inputs]
+
+    def _sample(self) -> None:
+        u = self.u
+        self.core.step(u[self._u], u[self._tau])
+
+    def get_outputs(self) -> list[float]:
+        c = self.core
+        return c.v + c.q2d_used + c.q2d_dot + [c.power]
+
+
 class ReferenceBlock(SampledBlock):
     """Law (3) on one computer: inputs ``q[i], qd[i]`` of every joint, outputs ``tau[i]``. Its
     output before the first sample is ``g(q0)`` (equilibrium). Which inputs arrive delayed and
@@ -338,8 +385,8 @@ class DelayBlock(Block):
 
 
 #: Block classes by kind.
-BLOCKS = {cls.kind: cls for cls in (PlantBlock, ComplianceBlock, WaveJointBlock, ReferenceBlock,
-                                     DelayBlock, EnvironmentBlock, NetworkBlock)}
+BLOCKS = {cls.kind: cls for cls in (PlantBlock, ComplianceBlock, WaveJointBlock, WavePortBlock,
+                                     ReferenceBlock, DelayBlock, EnvironmentBlock, NetworkBlock)}
 
 
 def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:

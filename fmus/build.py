@@ -98,6 +98,8 @@ FMUS = (
     FmuSpec("plant", "plant.fmu", "WavecosimPlant", "robot plant"),
     FmuSpec("c1", "c1.fmu", "WavecosimC1", "C#1 compliance controller (Sections V/VI)"),
     FmuSpec("c2", "c2.fmu", "WavecosimC2", "C#2 wave joint controller"),
+    FmuSpec("wave_port", "wave_port.fmu", "WavecosimWavePort",
+            "wave port for a joint controller of the user's own"),
     FmuSpec("reference", "reference.fmu", "WavecosimReference", "reference law (3)"),
     FmuSpec("delay", "delay.fmu", "WavecosimDelay", "delay line"),
     FmuSpec("environment", "environment.fmu", "WavecosimEnvironment",

@@ -41,6 +41,7 @@ SHELL_DIR = MODEL_DIR.parent / "shell"
 
 #: The adapter of each block kind (the C port of its class in fmus/blocks.py).
 BLOCK_SOURCES = {"plant": "plant_block.c", "c1": "c1_block.c", "c2": "c2_block.c",
+                 "wave_port": "wave_port_block.c",
                  "reference": "reference_block.c", "delay": "delay_block.c",
                  "environment": "environment_block.c", "network": "network_block.c"}
 

@@ -40,6 +40,10 @@ SIGNALS = {
     "P_port": ("W", "power into the wave channel at this port (out of it for C#2)"),
     "q2d": ("rad", "C#2's integrator state q2d, eq. (10)"),
     "q2d_dot": ("rad/s", "C#2's wave-side velocity, eq. (10)"),
+    "q_ref": ("rad", "reference position the wave port gives a joint controller for its next "
+                     "sample"),
+    "qd_ref": ("rad/s", "reference velocity the wave port gives a joint controller (the port's "
+                        "velocity at this sample)"),
     "E_sent": ("J", "wave energy sent into this direction of the network since the start"),
     "E_received": ("J", "wave energy delivered by this direction of the network"),
     "E_removed": ("J", "wave energy the passivity controller removed"),

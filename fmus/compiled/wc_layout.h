@@ -124,6 +124,37 @@ static inline int wc_c2_state_sizes(const wc_shape *s, int *size,
     return WC_C2_S_COUNT;
 }
 
+/* wave_port */
+#define WC_WAVE_PORT_IN_U_2(s) 0
+#define WC_WAVE_PORT_IN_TAU(s) ((s)->n2)
+#define WC_WAVE_PORT_N_IN(s) (2 * (s)->n2)
+#define WC_WAVE_PORT_OUT_V_2(s) 0
+#define WC_WAVE_PORT_OUT_Q_REF(s) ((s)->n2)
+#define WC_WAVE_PORT_OUT_QD_REF(s) (2 * (s)->n2)
+#define WC_WAVE_PORT_OUT_P_PORT(s) (3 * (s)->n2)
+#define WC_WAVE_PORT_N_OUT(s) (3 * (s)->n2 + 1)
+#define WC_WAVE_PORT_ST_Q2D(s) 0
+#define WC_WAVE_PORT_ST_Q_REF(s) ((s)->n2)
+#define WC_WAVE_PORT_ST_QD_REF(s) (2 * (s)->n2)
+#define WC_WAVE_PORT_ST_V_2(s) (3 * (s)->n2)
+#define WC_WAVE_PORT_ST_POWER(s) (4 * (s)->n2)
+#define WC_WAVE_PORT_N_ST(s) (4 * (s)->n2 + 1)
+/* wave_port state: its groups, in order, their sizes and which hold integers */
+enum { WC_WAVE_PORT_S_Q2D, WC_WAVE_PORT_S_Q_REF, WC_WAVE_PORT_S_QD_REF, WC_WAVE_PORT_S_V_2, WC_WAVE_PORT_S_POWER, WC_WAVE_PORT_S_COUNT };
+static inline int wc_wave_port_state_sizes(const wc_shape *s, int *size,
+                                           unsigned char *integer)
+{
+    (void)s;
+    size[WC_WAVE_PORT_S_Q2D] = ((s)->n2);
+    size[WC_WAVE_PORT_S_Q_REF] = ((s)->n2);
+    size[WC_WAVE_PORT_S_QD_REF] = ((s)->n2);
+    size[WC_WAVE_PORT_S_V_2] = ((s)->n2);
+    size[WC_WAVE_PORT_S_POWER] = 1;
+    static const unsigned char flags[] = {0, 0, 0, 0, 0};
+    for (int g = 0; g < WC_WAVE_PORT_S_COUNT; g++) integer[g] = flags[g];
+    return WC_WAVE_PORT_S_COUNT;
+}
+
 /* reference */
 #define WC_REFERENCE_IN_Q(s) 0
 #define WC_REFERENCE_IN_QD(s) ((s)->n)

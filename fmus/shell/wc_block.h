@@ -5,7 +5,7 @@
  * FMU state; a block supplies only the callbacks of wc_block_type. Two families of blocks:
  *
  *   - the compiled flavour: one C block per Python block of fmus/blocks.py (plant, c1, c2,
- *     reference, delay, environment, network; fmus/compiled/<kind>_block.c), built on C ports of
+ *     wave_port, reference, delay, environment, network; fmus/compiled/<kind>_block.c), built on C ports of
  *     plant/ and controllers/ that follow the Python core operation for operation (compiled
  *     with -ffp-contract=off and no fast-math, so the arithmetic is the Python's);
  *   - the Python flavour: one block type, wc_python_type (python_block.c), whose callbacks
@@ -135,6 +135,6 @@ struct wc_block_type {
 
 /* the types, defined in each block's file */
 extern const wc_block_type wc_plant_type, wc_environment_type, wc_delay_type, wc_c1_type,
-    wc_c2_type, wc_reference_type, wc_network_type, wc_python_type;
+    wc_c2_type, wc_wave_port_type, wc_reference_type, wc_network_type, wc_python_type;
 
 #endif

@@ -51,7 +51,13 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
         raise ConfigurationError(
             f"{target}: give either [scenario] base = \"<scenario name>\" with "
             f"[parameters], or a full system ([system], [components], [[connections]])")
-    return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir), None
+    user = None
+    if "joint_controller" in loaded.scenario:
+        from ..system.joint_controller import JointController
+        user = JointController.from_table(loaded.scenario["joint_controller"],
+                                          Path(target).parent, target)
+    return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir,
+                       joint_controller=user), None
 
 
 def _run_interruptible(execution, checkpoints=None):

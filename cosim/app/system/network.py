@@ -89,12 +89,14 @@ def _check_link(p: Mapping[str, Any], kind: str) -> None:
             value="on", owner="scenario")
 
 
-def _groups(connections) -> tuple[dict[tuple[str, str], list[Connection]], list[Connection]]:
-    """The delayed connections by (sender, receiver), in the order they come, and the rest."""
+def _groups(connections, local=()) -> tuple[dict[tuple[str, str], list[Connection]],
+                                            list[Connection]]:
+    """The delayed connections by (sender, receiver), in the order they come, and the rest
+    (with ``local``: delayed connections within one computer, which no network carries)."""
     groups: dict[tuple[str, str], list[Connection]] = {}
     kept = []
     for c in connections:
-        if c.delay > 0:
+        if c.delay > 0 and c not in local:
             groups.setdefault((c.source_parts[0], c.target_parts[0]), []).append(c)
         else:
             kept.append(c)
@@ -117,7 +119,7 @@ def wire_network(wiring, make, p: Mapping[str, Any], comps: list, kind: str) -> 
     if not network_requested(p):
         return []
     _check_link(p, kind)
-    groups, kept = _groups(wiring.connections)
+    groups, kept = _groups(wiring.connections, getattr(wiring, "local", ()))
     order = [c.name for c in comps]
     for sender, receiver in groups:
         order.insert(order.index(receiver), f"net_{sender}_{receiver}")

@@ -176,7 +176,8 @@ def _component(kind: str) -> Callable[..., BlockComponent]:
 #: Component types of scenario files (``type = "plant"`` etc.) -> block kinds; their parameters
 #: are those of :data:`SCENARIO_PARAMETERS` (defaults for the rest).
 COMPONENT_TYPES = {"plant": "plant", "compliance": "c1", "wave_joint": "c2",
-                   "reference": "reference", "delay": "delay", "environment": "environment"}
+                   "wave_port": "wave_port", "reference": "reference", "delay": "delay",
+                   "environment": "environment"}
 
 
 def inprocess_component_types() -> dict:
@@ -263,10 +264,10 @@ def _e_true(r_d) -> DerivedSignal:
         block=lambda columns: task_error(r_d, columns.T))
 
 
-def _energy(dt: float, E0: float) -> DerivedSignal:
+def _energy(dt: float, E0: float, port: str = "c2") -> DerivedSignal:
     acc = ChannelEnergy(dt, E0)
     return DerivedSignal.from_function(
-        ["E_channel"], ["c1.P_port", "c2.P_port"], reset=acc.reset,
+        ["E_channel"], ["c1.P_port", f"{port}.P_port"], reset=acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
         block=lambda columns: (channel_energy_block(acc, columns[:, 0], columns[:, 1]),))
 
@@ -298,6 +299,7 @@ class _Wiring:
         self.c1, self.c2 = joint_indices(p["c2_joints"], self.n)
         self.T_d = p["T_d"]
         self.connections: list[Connection] = []
+        self.local: set[Connection] = set()   # delayed, but within one computer: no link
         self.columns: dict[str, str] = {}
         for prefix in ("q", "qd"):
             for j in range(self.n):
@@ -311,8 +313,11 @@ class _Wiring:
                                                f"{dst_comp}.{prefix_dst}[{j + 1}]", delay))
 
 
-def _wire_wave(w: _Wiring, make, p, plant) -> list:
-    """The wave loop: each computer its own joints, the two waves over the delayed link."""
+def _wire_wave(w: _Wiring, make, p, plant, user=None) -> list:
+    """The wave loop: each computer its own joints, the two waves over the delayed link. With
+    ``user`` (a `JointController`), C#2 is the user's controller and the wave port."""
+    if user is not None:
+        return _wire_user(w, make, p, plant, user)
     comps = [make["c1"]("c1", p), make["c2"]("c2", p), plant]
     c1, c2 = w.c1, w.c2
     for prefix in ("q", "qd"):
@@ -324,15 +329,56 @@ def _wire_wave(w: _Wiring, make, p, plant) -> list:
     w.link("c2", "c1", "v_2", "v_v", c2, w.T_d)
     for j in range(w.n):
         w.columns[f"tau[{j + 1}]"] = f"{'c2' if j in c2 else 'c1'}.tau[{j + 1}]"
-    for prefix, comp in (("qv", "c1"), ("qv_dot", "c1"), ("q2bar", "c1"), ("q2d", "c2"),
-                         ("u_v", "c1"), ("v_2", "c2")):
+    _wave_columns(w, "c2", {"q2d": "q2d", "v_2": "v_2"})
+    return comps
+
+
+def _wire_user(w: _Wiring, make, p, plant, user) -> list:
+    """C#2 replaced by the wave port ``c2_port`` and the user's controller ``c2`` stepped after
+    it (`joint_controller`): the controller reads the joint and the port's reference at t_k,
+    the port its torque of the previous sample (a declared delay of one step, which the
+    scheme has anyway) and accounts for its slope B in the reference velocity."""
+    port = {**p, "B": p["B"] if user.roles["qd_ref"] else 0.0}
+    comps = [make["c1"]("c1", p), make["wave_port"]("c2_port", port), user.component("c2", p),
+             plant]
+    c1, c2 = w.c1, w.c2
+    for prefix in ("q", "qd"):
+        w.link("plant", "c1", prefix, prefix, c1)
+    w.link("c1", "plant", "tau", "tau", c1)
+    n2 = len(c2)
+    for j in c2:
+        var = lambda role, j=j: f"c2.{user.variable(role, j + 1, n2)}"   # noqa: E731
+        w.connections += [Connection(f"plant.q[{j + 1}]", var("q")),
+                          Connection(f"plant.qd[{j + 1}]", var("qd")),
+                          Connection(var("tau"), f"plant.tau[{j + 1}]"),
+                          Connection(f"c2_port.q_ref[{j + 1}]", var("q_ref"))]
+        if user.roles["qd_ref"]:
+            w.connections.append(Connection(f"c2_port.qd_ref[{j + 1}]", var("qd_ref")))
+        local = Connection(var("tau"), f"c2_port.tau[{j + 1}]", p["dt"])
+        w.connections.append(local)
+        w.local.add(local)
+    w.link("c1", "c2_port", "u_v", "u_2", c2, w.T_d)
+    w.link("c2_port", "c1", "v_2", "v_v", c2, w.T_d)
+    for j in range(w.n):
+        w.columns[f"tau[{j + 1}]"] = (f"c2.{user.variable('tau', j + 1, n2)}" if j in c2
+                                      else f"c1.tau[{j + 1}]")
+    _wave_columns(w, "c2_port", {"q2d": "q_ref", "v_2": "v_2"})
+    return comps
+
+
+def _wave_columns(w: _Wiring, port: str, names: Mapping[str, str]) -> None:
+    """The recorded columns of the wave loop; C#2's side from component ``port``, whose
+    outputs ``names`` gives for q2d and v_2."""
+    c2 = w.c2
+    for prefix, comp, out in (("qv", "c1", "qv"), ("qv_dot", "c1", "qv_dot"),
+                              ("q2bar", "c1", "q2bar"), ("q2d", port, names["q2d"]),
+                              ("u_v", "c1", "u_v"), ("v_2", port, names["v_2"])):
         for j in c2:
-            w.columns[f"{prefix}[{j + 1}]"] = f"{comp}.{prefix}[{j + 1}]"
+            w.columns[f"{prefix}[{j + 1}]"] = f"{comp}.{out}[{j + 1}]"
     for err in ("e_fig", "e_ctrl"):
         for a in TASK:
             w.columns[f"{err}.{a}"] = f"c1.{err}.{a}"
     w.columns["E_channel"] = "E_channel"
-    return comps
 
 
 def _wire_reference(w: _Wiring, make, p, plant) -> list:
@@ -369,11 +415,13 @@ def _observers(p, columns, watch) -> list:
 
 
 def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
-          backend: str = "fmu", fmu_dir=None) -> Built:
+          backend: str = "fmu", fmu_dir=None, joint_controller=None) -> Built:
     """Build the system of a scenario with the given parameter overrides.
 
     ``backend`` "fmu" loads the FMUs from ``fmu_dir`` (default: the structure's folder under
     ``build/``, built when missing or stale); "inprocess" uses the same blocks directly.
+    ``joint_controller`` (a `joint_controller.JointController`, wave designs only) puts the
+    user's controller FMU and the wave port in place of C#2.
     """
     if isinstance(scenario, str):
         scenario = find_scenario(scenario)
@@ -394,11 +442,16 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     plant = make["plant"]("plant", plant_parameters(p))
     wiring = _Wiring(p)
     watch = [f"plant.{v}" for v in plant.outputs]
-    comps = (_wire_wave if wave else _wire_reference)(wiring, make, p, plant)
+    if joint_controller is not None and not wave:
+        raise ConfigurationError(f"scenario {scenario.name!r}: a joint controller takes C#2's "
+                                 f"place in the wave designs; this scenario runs law (3)")
+    comps = (_wire_wave(wiring, make, p, plant, joint_controller) if wave
+             else _wire_reference(wiring, make, p, plant))
     derived = [_e_true(facts.r_d), *wire_environment(wiring, make, p, comps),
                *wire_network(wiring, make, p, comps, scenario.kind)]
     if wave:
-        derived.append(_energy(p["dt"], facts.start.E0))
+        derived.append(_energy(p["dt"], facts.start.E0,
+                               "c2" if joint_controller is None else "c2_port"))
         c1 = next(c for c in comps if c.name == "c1")
         watch += [f"c1.{v}" for v in c1.outputs]
     system = System(comps, wiring.connections, step=p["dt"], stop=p["stop"], start=0.0,
