@@ -88,6 +88,7 @@ nav:
       - Stability and critical delays: guide/stability.md
       - Contact with the world: guide/contact.md
       - Networks: guide/networks.md
+      - Your own FMUs: guide/own-fmus.md
       - SSP export: guide/ssp.md
       - Watching the arm move: guide/animate.md
       - Benchmark: guide/bench.md

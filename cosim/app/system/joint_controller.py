@@ -34,7 +34,7 @@ velocity (its torque's slope in ``qd_ref``): with a PD it is C#2 with the joint 
 (0.1 ms) late in eq. (10). The channel, its energy (``E_channel``, from ``c2_port.P_port``),
 networks and the passivity controller, the verdicts and the studies are those of the base.
 A controller without a reference velocity: ``qd_ref = ""`` (the port then takes its torque as it
-is, B = 0).
+is, B = 0; for the paper's gains such a design oscillates, see docs/guide/own-fmus.md).
 """
 
 from __future__ import annotations
