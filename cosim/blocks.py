@@ -141,8 +141,8 @@ class BlockRun:
             times = start + np.arange(k0, k0 + done, dtype=np.float64) * h
             samples.derive(done)
             n, reason = samples.observe(k0, times, done)
-            if self.typed is not None:
-                self.typed(k0, self.loop.typed_rows[:n])
+            if self.typed is not None:       # only the Python steps carry typed values
+                self.typed(k0, getattr(self.loop, "typed_rows", ())[:n])
             if reason is not None:
                 if n < done or failure is not None:
                     self._back_to(k0 + n, saved, n)

@@ -79,7 +79,7 @@ def test_the_parameter_reference_lists_every_declared_parameter(site):
     found = [name for name in declared if name in rows]
     assert len(found) == len(declared), sorted(set(declared) - set(found))
     fmus = (site / "reference" / "fmus" / "index.html").read_text(encoding="utf-8")
-    for kind in ("plant", "c1", "c2", "reference", "delay", "environment", "network"):
+    for kind in ("plant", "c1", "c2", "wave_port", "reference", "delay", "environment", "network"):
         assert f"<code>{kind}.fmu</code>" in fmus, kind
 
 

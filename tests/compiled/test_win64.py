@@ -51,7 +51,7 @@ def test_every_compiled_fmu_carries_a_win64_dll_needing_only_windows_itself(comp
     require_win64_tool(WIN64_CC)
     objdump = require_win64_tool("x86_64-w64-mingw32-objdump")
     fmus = sorted(compiled_dir.glob("*.fmu"))
-    assert len(fmus) == 7
+    assert len(fmus) == 8
     for fmu in fmus:
         with zipfile.ZipFile(fmu) as z:
             names = z.namelist()

@@ -299,7 +299,7 @@ def test_validate_lists_problems_and_exits_nonzero(tmp_path, fmu_dir):
     the problem and exits with the number of problems."""
     import zipfile
     good = wavecosim("validate", "--fmus", fmu_dir)
-    assert good.returncode == 0 and good.stdout.count(": valid") == len(FMUS) == 7
+    assert good.returncode == 0 and good.stdout.count(": valid") == len(FMUS) == 8
     bad = tmp_path / "bad.fmu"
     with zipfile.ZipFile(Path(fmu_dir) / "c2.fmu") as src, zipfile.ZipFile(bad, "w") as dst:
         for item in src.infolist():

@@ -18,7 +18,7 @@ from fmpy.validation import validate_fmu
 from wavecosim.cosim.app.cli.cli import main
 
 #: The FMUs `wavecosim build` writes (README, "The FMUs"), in the default folder.
-README_FMUS = ("plant", "c1", "c2", "reference", "delay", "environment", "network")
+README_FMUS = ("plant", "c1", "c2", "wave_port", "reference", "delay", "environment", "network")
 DEFAULT = Path("build") / "fmus"
 NOT_FOUND = "not found (build the FMUs with `wavecosim build`)"
 
@@ -46,14 +46,14 @@ def test_without_arguments_it_validates_the_default_folder_of_the_working_direct
         tmp_path, fmu_dir, monkeypatch, capsys):
     """``wavecosim validate`` with no FMU named looks in build/fmus of the working directory:
 
-    * in an empty directory each of the seven FMUs the README lists is missing: one line each
-      on stderr naming build/fmus/<kind>.fmu and the command that builds it, exit 7, nothing
+    * in an empty directory each of the eight FMUs the README lists is missing: one line each
+      on stderr naming build/fmus/<kind>.fmu and the command that builds it, exit 8, nothing
       on stdout;
-    * with the seven built FMUs copied there: each "valid" on stdout, exit 0;
+    * with the eight built FMUs copied there: each "valid" on stdout, exit 0;
     * ``--quiet``: the same verdict, exit 0, nothing printed at all."""
     monkeypatch.chdir(tmp_path)
     code, out, err = _validate(capsys)
-    assert code == len(README_FMUS) == 7 and out == []
+    assert code == len(README_FMUS) == 8 and out == []
     assert err == [f"{DEFAULT / f'{kind}.fmu'}: {NOT_FOUND}" for kind in README_FMUS]
     DEFAULT.mkdir(parents=True)
     for kind in README_FMUS:
@@ -67,8 +67,8 @@ def test_without_arguments_it_validates_the_default_folder_of_the_working_direct
 def test_without_arguments_it_finds_the_python_flavours_folder_too(tmp_path, fmu_dir,
                                                                     monkeypatch, capsys):
     """`wavecosim build` writes the Python flavour into build/fmus-python (the compiled one into
-    build/fmus): with only that folder present, ``wavecosim validate`` validates its seven FMUs
-    (seven "valid" lines naming build/fmus-python/<kind>.fmu, exit 0) instead of reporting the
+    build/fmus): with only that folder present, ``wavecosim validate`` validates its eight FMUs
+    (eight "valid" lines naming build/fmus-python/<kind>.fmu, exit 0) instead of reporting the
     compiled folder missing."""
     from wavecosim.fmus.build import managed_root
     monkeypatch.chdir(tmp_path)
