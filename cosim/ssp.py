@@ -7,6 +7,15 @@ package), start and stop from ``ssd:DefaultExperiment``, the step from the OSP
 stepping scheme, order and component timings (else Jacobi, in document order, every component
 continuous). A package is extracted to a private folder with the checks of `cosim.archive`; any
 component, connector, connection or parameter at fault is refused naming it.
+
+Types: a component's variables may be of any FMI 2.0 or 3.0 type (`cosim.fmu`). A connector's
+declared SSP type (``ssc:Real``, ``ssc:Integer``, ``ssc:Boolean``, ``ssc:String``,
+``ssc:Enumeration``, ``ssc:Binary``; none is allowed) must be of its variable's kind
+(`cosim.ssd.ssp_type`: Real for Float32 and Float64, Integer or Enumeration for the integer
+types and enumerations), else the package is refused naming the component, the connector and
+both types. A parameter value is read by its SSV type (an ``ssv:Enumeration`` as its item's
+name, an ``ssv:Binary`` from hexadecimal) and checked against its variable by `FmuComponent`;
+a value bound to an input is that input's start value.
 """
 
 from __future__ import annotations
@@ -21,7 +30,7 @@ from .latency import canonical_algorithm
 from .archive import check_archive, safe_extract
 from .connection import Connection
 from .errors import ConfigurationError, WiringError, closest_hint, said_once
-from .ssd import NS, SspError, check_endpoint, qname
+from .ssd import NS, SspError, check_endpoint, declared_type, qname, ssp_type
 from .system import System
 
 __all__ = ["load_ssp", "SspPackage", "NS", "SspError"]
@@ -159,18 +168,53 @@ def _component(path: Path, folder: Path, el: ET.Element, timing: dict[str, str])
         raise SspError(f"{path.name}: an ssd:Component with source {source!r} has no name")
     where = f"{path.name}: component {name!r}"
     fmu_path = _member(folder, source, where, "source")
+    values = _parameters(folder, el, where)           # SspError naming the package already
     try:
-        comp = FmuComponent(name, fmu_path, parameters=_parameters(folder, el, where),
+        parameters, start = _split(name, fmu_path, values)
+        comp = FmuComponent(name, fmu_path, parameters=parameters, start=start,
                             timing=timing.get(name, "continuous"))
     except ConfigurationError as exc:
         raise SspError(said_once(where, str(exc))) from None
-    declared = {c.get("name") for c in el.findall("ssd:Connectors/ssd:Connector", NS)}
+    connectors = el.findall("ssd:Connectors/ssd:Connector", NS)
+    declared = {c.get("name") for c in connectors}
     unknown = declared - set(comp.inputs) - set(comp.outputs)
     if unknown:
         first = sorted(unknown)[0]
         raise SspError(f"{where}: connector {first!r} is not a variable of {source}"
                        + closest_hint(first, [*comp.inputs, *comp.outputs]))
+    for c in connectors:
+        _check_connector_type(where, comp, c, Path(source).name)
     return comp
+
+
+def _split(name: str, fmu_path: Path, values: dict) -> tuple[dict, dict]:
+    """The bound values as (parameters, start values of inputs): SSP binds both alike."""
+    from .fmu_description import read_model_description
+    from .fmu_interface import read_interface
+    iface = read_interface(name, read_model_description(name, fmu_path))
+    inputs = {p.name for p in iface.inputs}
+    inputs |= {a for a, elements in iface.arrays.items() if elements[0] in inputs}
+    return ({k: v for k, v in values.items() if k not in inputs},
+            {k: v for k, v in values.items() if k in inputs})
+
+
+def _check_connector_type(where: str, comp, el: ET.Element, fmu: str) -> None:
+    """Refuse a connector whose declared SSP type is of another kind than its variable (an
+    Integer and an Enumeration are of one kind, as in this master)."""
+    declared = declared_type(el)
+    if declared is None:
+        return
+    var = el.get("name")
+    actual = ssp_type(comp.variable_type(var))
+    if _kind(declared) != _kind(actual.name):
+        wanted = ("ssc:Enumeration (or ssc:Integer)" if actual.variable == "Enumeration"
+                  else f"ssc:{actual.name}")
+        raise SspError(f"{where}: connector {var!r} is declared ssc:{declared}, but variable "
+                       f"{var!r} of {fmu} is {actual.variable}: declare it {wanted}")
+
+
+def _kind(ssp_name: str) -> str:
+    return "Integer" if ssp_name == "Enumeration" else ssp_name
 
 
 def _member(folder: Path, name: str, where: str, what: str) -> Path:
@@ -203,18 +247,29 @@ def _parameters(folder: Path, el: ET.Element, where: str) -> dict:
     return params
 
 
+def _boolean(text: str) -> bool:
+    """An ``xs:boolean``: true, false, 1 or 0."""
+    return {"true": True, "1": True, "false": False, "0": False}[text.strip().lower()]
+
+
+#: each SSV 1.0 value type as this master's Python value (an enumeration by item name)
+_CONVERT = (("ssv:Real", float), ("ssv:Integer", int), ("ssv:String", str),
+            ("ssv:Boolean", _boolean), ("ssv:Enumeration", str),
+            ("ssv:Binary", lambda v: bytes.fromhex(v)))
+
+
 def _value(par: ET.Element, where: str):
-    """The value of an ``ssv:Parameter``: its Real, Integer, String or Boolean."""
-    for tag, conv in (("ssv:Real", float), ("ssv:Integer", int), ("ssv:String", str),
-                      ("ssv:Boolean", lambda v: v.lower() == "true")):
+    """The value of an ``ssv:Parameter``: its Real, Integer, String, Boolean, Enumeration (the
+    item's name) or Binary (hexadecimal digits)."""
+    for tag, conv in _CONVERT:
         el = par.find(tag, NS)
         if el is not None:
             try:
                 return conv(el.get("value"))
-            except (TypeError, ValueError, AttributeError):
+            except (TypeError, ValueError, AttributeError, KeyError):
                 raise SspError(f"{where}: value {el.get('value')!r} is not a valid "
                                f"{tag.split(':')[1]}") from None
-    raise SspError(f"{where}: no Real, Integer, String or Boolean value")
+    raise SspError(f"{where}: no Real, Integer, Boolean, String, Enumeration or Binary value")
 
 
 def _connections(path: Path, sysel: ET.Element, components) -> list[Connection]:

@@ -13,6 +13,17 @@ exactly the latency the scheme adds on it anyway (one step out of a sampled comp
 not stepped yet) is written as a plain connection. ``scheme="gauss-seidel"`` is
 for sequential engines (this master), which then reproduce the direct run exactly.
 
+Types: each connector is written with its variable's SSP 1.0 type (`cosim.ssd.SspType`:
+``ssc:Real`` unless a component's ``types`` say otherwise), an enumeration's type declared once
+in the SSD's ``ssd:Enumerations``, and each parameter value with its type (``ssv:Enumeration``
+by item name, ``ssv:Binary`` in hexadecimal). The delay line carries Real values: a delayed
+connection of another kind is refused, naming it and its type. `SspSystem.from_system` writes
+a connector for every input a connection feeds and every output (engines record connectors),
+except an output that no connection reads whose type is String, Enumeration or Binary: an
+engine that cannot handle such a type refuses the whole package for any connector of it
+(libcosim aborts on an ``ssc:Enumeration`` or ``ssc:Binary`` connector, fmpy.ssp fails on
+an ``ssc:String`` one), which for an unread output would be for nothing.
+
 Package layout: ``SystemStructure.ssd`` at the root (components, connectors, connections,
 parameter values bound inline, the OSP fixed-step annotation that libcosim reads, and a
 ``org.wavecosim`` annotation with the scheme, stepping order and component timings that this
@@ -27,7 +38,7 @@ import numbers
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -36,11 +47,16 @@ from .component import TIMINGS
 from .connection import split_endpoint
 from .errors import WiringError, closest_hint
 from .files import atomic_path
-from .ssd import WAVECOSIM_ANNOTATION, SspError, check_endpoint, qname, real, sub
+from .ssd import (INT_RANGE, WAVECOSIM_ANNOTATION, SspError, SspType, check_endpoint, qname,
+                  real, ssp_type, sub)
 from .system import System
 
 __all__ = ["SspComponent", "SspConnection", "DelayLine", "SspSystem", "DelayInstance",
-           "SspLayout", "layout_ssp", "ssd_text", "write_ssp"]
+           "SspLayout", "layout_ssp", "ssd_text", "write_ssp", "component_types"]
+
+
+#: the types of an output that no connection reads that are still written as connectors
+RECORDED = ("Real", "Integer", "Boolean")
 
 
 @dataclass(frozen=True)
@@ -56,10 +72,14 @@ class SspComponent:
     timing : {"sampled", "continuous"}
         What its outputs after a step describe (`cosim.component`); sets the compensation of
         the delay lines it feeds, and this master reads it back.
-    parameters : mapping of str to float, int, str or bool
-        FMU parameter values, bound inline as Real, Integer, String or Boolean, in this order.
+    parameters : mapping of str to value
+        FMU parameter values (and start values of inputs), bound inline: with the type
+        ``types`` gives them, else by their Python type as Real, Integer, String or Boolean.
     inputs, outputs : sequence of str
         Its connectors.
+    types : mapping of str to SspType, optional
+        The SSP type of connectors and parameters by name (`component_types` reads them off
+        an FMU component); a connector not named is ``ssc:Real``.
     """
 
     name: str
@@ -68,6 +88,7 @@ class SspComponent:
     parameters: Mapping[str, Any]
     inputs: Sequence[str]
     outputs: Sequence[str]
+    types: Mapping[str, SspType] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -140,21 +161,47 @@ class SspSystem:
                     fmus: Mapping[str, Path], parameters: Mapping[str, Mapping[str, Any]],
                     scheme: str, delay_line: DelayLine | None = None) -> "SspSystem":
         """An engine `System` with the FMU file and parameter values of each component (by
-        name); connections, stepping order and time grid are the system's."""
+        name); connections, stepping order and time grid are the system's, the types of
+        connectors and parameters each component's (`component_types`)."""
         for what, given in (("FMU file", fmus), ("parameter values", parameters)):
             missing = [n for n in system.components if n not in given]
             if missing:
                 raise SspError(f"system {name!r}: no {what} for component {missing[0]!r}")
         # an input no connection feeds keeps its start value: no connector (fmpy.ssp would
-        # connect an undeclared-source input connector to whatever it resolved last)
+        # connect an undeclared-source input connector to whatever it resolved last); every
+        # output is one (engines record connectors), but an unread String, Enumeration or
+        # Binary output: an engine that cannot handle the type refuses the whole package for
+        # it (libcosim an Enumeration or Binary connector, fmpy.ssp a String one)
         fed = {c.target for c in system.connections}
-        components = [SspComponent(n, fmus[n], c.timing, parameters[n],
-                                   [v for v in c.inputs if f"{n}.{v}" in fed], c.outputs)
-                      for n, c in system.components.items()]
+        read = {c.source for c in system.connections}
+        components = []
+        for n, c in system.components.items():
+            types = component_types(c)
+            outputs = [v for v in c.outputs if f"{n}.{v}" in read
+                       or types.get(v, SspType("Real")).name in RECORDED]
+            components.append(SspComponent(n, fmus[n], c.timing, parameters[n],
+                                           [v for v in c.inputs if f"{n}.{v}" in fed],
+                                           outputs, types))
         connections = [SspConnection(c.source, c.target, c.delay_steps(system.step))
                        for c in system.connections]
         return cls(name, description, components, connections, system.stepping_order, scheme,
                    system.step, system.start, system.stop, delay_line)
+
+
+def component_types(component) -> dict[str, SspType]:
+    """The SSP types of a component's connectors and parameters that are not Real: an FMU
+    component's (``interface``: enumerations with their declared type's name and items,
+    parameters too), else those its `Component.types` name (connectors only)."""
+    iface = getattr(component, "interface", None)
+    if iface is None:
+        return {v: ssp_type(t) for v, t in component.types.items() if ssp_type(t).name != "Real"}
+    out = {}
+    for port in (*iface.inputs, *iface.outputs, *iface.parameters.values()):
+        declared = getattr(getattr(port, "variable", None), "declaredType", None)
+        t = ssp_type(port.type, port.items, getattr(declared, "name", None))
+        if t.name != "Real" or t.variable != "Float64":
+            out[port.name] = t
+    return out
 
 
 @dataclass(frozen=True)
@@ -280,12 +327,24 @@ def _checked_connection(system: SspSystem, comps: Mapping[str, SspComponent],
         raise SspError(f"{where}: {exc}") from None
     check_endpoint(where, comps, src, var, "output")
     check_endpoint(where, comps, dst, dvar, "input")
+    a, b = _connector_type(comps[src], var), _connector_type(comps[dst], dvar)
+    if _kind(a) != _kind(b):
+        raise SspError(f"{where}: an output of {a.shown} cannot feed an input of {b.shown}")
     d = conn.delay_steps
     if isinstance(d, bool) or not isinstance(d, numbers.Integral) or d < 0:
         raise SspError(f"{where}: delay must be a whole number of steps >= 0, not {d!r}")
     if d > 0 and system.delay_line is None:
         raise SspError(f"{where}: delayed {d} steps, but no delay-line FMU is given")
     return src, var, dst, dvar, int(d)
+
+
+def _connector_type(comp: SspComponent, connector: str) -> SspType:
+    return comp.types.get(connector) or SspType("Real")
+
+
+def _kind(t: SspType) -> str:
+    """Integer and Enumeration connect (as in this master); any other two types do not."""
+    return "Integer" if t.name == "Enumeration" else t.name
 
 
 def _insert_delay_lines(system, comps, connections):
@@ -306,6 +365,13 @@ def _insert_delay_lines(system, comps, connections):
         order.append(name)
         for src, var, dst, dvar, d in connections:
             if d > 0 and src == name:
+                carried = _connector_type(comps[src], var)
+                if carried.name != "Real":
+                    raise SspError(
+                        f"system {system.name!r}: connection {src}.{var} -> {dst}.{dvar}: "
+                        f"delayed {d} steps, but it carries {carried.shown} values and the "
+                        f"delay-line FMU carries Real values only: export it without the "
+                        f"delay, or delay the value inside a component")
                 x = _unique(f"delay_{src}_{var}_to_{dst}".replace("[", "_").replace("]", "")
                             .replace(".", "_"), taken)
                 order.append(x)
@@ -369,6 +435,7 @@ def _resource(inst: SspComponent) -> str:
 def ssd_text(layout: SspLayout) -> str:
     """``SystemStructure.ssd`` of the layout, as UTF-8 text with its XML declaration."""
     s = layout.system
+    enumerations = _enumerations(layout)
     root = ET.Element(qname("ssd:SystemStructureDescription"), {"version": "1.0", "name": s.name})
     sysel = sub(root, "ssd:System", name=s.name, description=s.description)
     elements = sub(sysel, "ssd:Elements")
@@ -383,12 +450,57 @@ def ssd_text(layout: SspLayout) -> str:
                    scenario=s.name)
     for inst in layout.instances.values():
         sub(stepping, "wc:Component", name=inst.name, timing=inst.timing)
+    if enumerations:
+        declared = sub(root, "ssd:Enumerations")
+        for enum_name, items in enumerations.items():
+            el = sub(declared, "ssc:Enumeration", name=enum_name)
+            for item, value in items:
+                sub(el, "ssc:Item", name=item, value=value)
     exp = sub(root, "ssd:DefaultExperiment", startTime=real(s.start), stopTime=real(s.stop))
     osp = sub(sub(exp, "ssd:Annotations"), "ssc:Annotation", type="com.opensimulationplatform")
     sub(sub(osp, "osp:Algorithm"), "osp:FixedStepAlgorithm", baseStepSize=real(s.step))
     ET.indent(root)
     text = ET.tostring(root, encoding="unicode", xml_declaration=False)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + text + "\n"
+
+
+def _enumerations(layout: SspLayout) -> dict[str, tuple]:
+    """The SSD's ``ssd:Enumerations``: the name of every enumeration that a connector or a
+    parameter value of the package uses, with its items (two different enumerations of one
+    name are refused, naming both users; so is an item beyond 32 bits)."""
+    found: dict[str, tuple] = {}
+    user: dict[str, str] = {}
+    for inst in layout.instances.values():
+        for var in (*inst.inputs, *inst.outputs, *inst.parameters):
+            t = inst.types.get(var)
+            if t is None or t.name != "Enumeration":
+                continue
+            where = f"component {inst.name!r}, {var!r}"
+            if t.enumeration in found and found[t.enumeration] != t.items:
+                raise SspError(f"{user[t.enumeration]} and {where}: two enumerations named "
+                               f"{t.enumeration!r} with different items "
+                               f"({_items(found[t.enumeration])}; {_items(t.items)})")
+            for item, value in t.items:
+                if not INT_RANGE[0] <= value <= INT_RANGE[1]:
+                    raise SspError(f"{where}: enumeration {t.enumeration!r} has item {item!r} = "
+                                   f"{value}, which SSP 1.0's 32-bit item values cannot hold")
+            found.setdefault(t.enumeration, t.items)
+            user.setdefault(t.enumeration, where)
+    return found
+
+
+def _items(items) -> str:
+    return ", ".join(f"{n} = {v}" for n, v in items)
+
+
+def _connector(connectors: ET.Element, name: str, kind: str, t: SspType | None) -> None:
+    el = sub(connectors, "ssd:Connector", name=name, kind=kind)
+    if t is None or t.name == "Real":
+        sub(el, "ssc:Real")
+    elif t.name == "Enumeration":
+        sub(el, "ssc:Enumeration", name=t.enumeration)
+    else:
+        sub(el, f"ssc:{t.name}")
 
 
 def _component_element(elements: ET.Element, inst: SspComponent, set_name: str) -> None:
@@ -399,7 +511,7 @@ def _component_element(elements: ET.Element, inst: SspComponent, set_name: str) 
     connectors = sub(comp, "ssd:Connectors")
     for kind, names in (("input", inst.inputs), ("output", inst.outputs)):
         for v in names:
-            sub(sub(connectors, "ssd:Connector", name=v, kind=kind), "ssc:Real")
+            _connector(connectors, v, kind, inst.types.get(v))
     if not inst.parameters:
         return
     values = sub(sub(sub(comp, "ssd:ParameterBindings"), "ssd:ParameterBinding"),
@@ -407,14 +519,65 @@ def _component_element(elements: ET.Element, inst: SspComponent, set_name: str) 
     params = sub(sub(values, "ssv:ParameterSet", version="1.0", name=set_name), "ssv:Parameters")
     for name, value in inst.parameters.items():
         par = sub(params, "ssv:Parameter", name=name)
-        if isinstance(value, bool):
+        t = inst.types.get(name)
+        if t is not None:
+            _typed_value(par, inst.name, name, value, t)
+        elif isinstance(value, bool):
             sub(par, "ssv:Boolean", value="true" if value else "false")
         elif isinstance(value, str):
             sub(par, "ssv:String", value=value)
         elif isinstance(value, numbers.Integral):
-            sub(par, "ssv:Integer", value=int(value))
+            sub(par, "ssv:Integer", value=_int32(inst.name, name, value, "Integer"))
         elif isinstance(value, numbers.Real):
             sub(par, "ssv:Real", value=real(value))
         else:
             raise SspError(f"component {inst.name!r}, parameter {name!r}: value {value!r} is "
                            f"not a number, string or bool")
+
+
+def _typed_value(par: ET.Element, comp: str, name: str, value, t: SspType) -> None:
+    """The ``ssv:`` value of a parameter of type ``t``, refused naming it unless of that type
+    and within what SSP 1.0 can write."""
+    where = f"component {comp!r}, parameter {name!r}"
+    number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    ok = {"Real": number,
+          "Integer": isinstance(value, numbers.Integral) and not isinstance(value, bool),
+          "Boolean": isinstance(value, bool), "String": isinstance(value, str),
+          "Binary": isinstance(value, (bytes, bytearray)),
+          "Enumeration": isinstance(value, (str, numbers.Integral))
+          and not isinstance(value, bool)}[t.name]
+    if not ok:
+        raise SspError(f"{where}: value {value!r} is no {t.shown} value")
+    if t.name == "Real":
+        sub(par, "ssv:Real", value=real(value))
+    elif t.name == "Integer":
+        sub(par, "ssv:Integer", value=_int32(comp, name, value, t.shown))
+    elif t.name == "Boolean":
+        sub(par, "ssv:Boolean", value="true" if value else "false")
+    elif t.name == "String":
+        sub(par, "ssv:String", value=value)
+    elif t.name == "Binary":
+        sub(par, "ssv:Binary", value=bytes(value).hex())
+    else:                              # an enumeration: by its item's name, as SSV wants
+        names = dict(t.items)
+        if isinstance(value, numbers.Integral):
+            item = next((n for n, v in t.items if v == value), None)
+            if item is None:
+                raise SspError(f"{where}: {value} is no item of enumeration "
+                               f"{t.enumeration!r} ({_items(t.items)})")
+        elif value in names:
+            item = value
+        else:
+            raise SspError(f"{where}: {value!r} is no item of enumeration {t.enumeration!r} "
+                           f"({_items(t.items)})")
+        sub(par, "ssv:Enumeration", value=item, name=t.enumeration)
+
+
+def _int32(comp: str, name: str, value, shown: str) -> int:
+    """An ``ssv:Integer`` value: SSP 1.0 writes it as a 32-bit ``xs:int``."""
+    value = int(value)
+    if not INT_RANGE[0] <= value <= INT_RANGE[1]:
+        raise SspError(f"component {comp!r}, parameter {name!r}: {shown} value {value} is "
+                       f"outside what SSP 1.0's ssv:Integer holds ({INT_RANGE[0]} .. "
+                       f"{INT_RANGE[1]}, 32 bits)")
+    return value

@@ -11,6 +11,12 @@ the step a Jacobi engine adds to the local loops (controller -> plant, no delay 
 from): an exported system run in such an engine equals this master's run with
 ``algorithm = "jacobi"``, not its Gauss-Seidel run. ``scheme="gauss-seidel"`` exports for
 sequential engines (this master) and then reproduces the direct run exactly.
+
+`export_scenario_file` writes a scenario file (TOML) the same way: a file written out component
+by component (every component an FMU: wavecosim's own blocks as their FMUs, ``fmu = ...``
+components as the user's FMU files, with their variables of any FMI 2.0 or 3.0 type, each
+connector and parameter value typed as SSP 1.0 has them), or a file with ``[scenario] base`` as
+its base scenario with its parameters.
 """
 
 from __future__ import annotations
@@ -21,12 +27,13 @@ from typing import Any, Mapping
 
 from ....fmus.build import ensure_fmus
 from ....fmus.blocks import fmu_parameter_values
+from ...errors import ConfigurationError
 from ...latency import canonical_algorithm
 from ...ssp_write import DelayLine, SspLayout, SspSystem, write_ssp
 from .network import network_requested
-from .scenarios import Scenario, build, find_scenario
+from .scenarios import Scenario, build, find_scenario, fmu_component_types
 
-__all__ = ["export_ssp"]
+__all__ = ["export_ssp", "export_scenario_file"]
 
 
 def _delay_parameters(steps: int, step: float) -> dict[str, float]:
@@ -73,6 +80,113 @@ def export_ssp(scenario: Scenario | str, overrides: Mapping[str, Any] | None = N
                     for name, kind in kinds.items()},
         delay_line=DelayLine(paths["delay"], "u[1]", "y[1]", _delay_parameters))
     return write_ssp(spec, out, documentation=lambda layout: _documentation(scenario, p, layout))
+
+
+def export_scenario_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                         out: str | Path | None = None, *, scheme: str = "jacobi",
+                         fmu_dir=None) -> Path:
+    """Write the scenario file ``path`` (with ``overrides``) as an SSP package; return its path.
+
+    A file written out component by component (``[system]``, ``[components.*]``,
+    ``[[connections]]``) is loaded with FMU components (`scenarios.fmu_component_types`:
+    wavecosim's types as the FMUs of ``fmu_dir``, ``fmu = ...`` components as the files they
+    name); each component becomes an instance of its FMU file with the parameter values it
+    sets (and the start values it gives its inputs), its connectors and values typed by its
+    variables. A delayed connection goes through ``delay.fmu`` (Real values only: a delayed
+    connection of another type is refused naming it). A file with ``[scenario] base`` (and no
+    components) is its base scenario with the file's ``[parameters]``, exported as
+    `export_ssp` does.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.toml`` file.
+    overrides : mapping, optional
+        As ``--set`` gives them (`cosim.scenario_file`).
+    out : path-like, optional
+        The package; default ``<file stem>.ssp`` in the working folder.
+    scheme, fmu_dir
+        As for `export_ssp`.
+    """
+    from ...scenario_file import load_scenario_file
+    scheme = canonical_algorithm(scheme)
+    path = Path(path)
+    loaded = load_scenario_file(path, types=fmu_component_types(fmu_dir), overrides=overrides)
+    out = Path(out) if out is not None else Path(f"{path.stem}.ssp")
+    if loaded.system is None:
+        base = loaded.scenario.get("base")
+        if not base:
+            raise ConfigurationError(
+                f"{path}: give either [scenario] base = \"<scenario name>\" with "
+                f"[parameters], or a full system ([system], [components], [[connections]])")
+        return export_ssp(base, {**loaded.parameters, **(overrides or {})}, out, scheme=scheme,
+                          fmu_dir=fmu_dir)
+    system = loaded.system
+    name = str(loaded.scenario.get("name") or path.stem)
+    line = None
+    if any(c.delay_steps(system.step) > 0 for c in system.connections):
+        line = DelayLine(ensure_fmus(fmu_dir, kinds=("delay",))["delay"], "u[1]", "y[1]",
+                         _delay_parameters)
+    spec = SspSystem.from_system(
+        system, name=name, description=f"scenario file {path.name}", scheme=scheme,
+        fmus={n: c.path for n, c in system.components.items()},
+        parameters={n: _bound_values(c) for n, c in system.components.items()},
+        delay_line=line)
+    return write_ssp(spec, out, documentation=lambda layout: _file_documentation(
+        path, name, system, layout))
+
+
+def _bound_values(component) -> dict[str, Any]:
+    """What an FMU component sets at set-up, as the package binds it: its parameter values
+    (`FmuComponent.parameter_settings`), then the start values given to its inputs (those that
+    differ from the model description's)."""
+    values = {name: value for name, _, _, value in component.parameter_settings()}
+    own = {p.name: p.start for p in component.interface.inputs}
+    values.update((name, value) for name, value in component.input_start.items()
+                  if repr(own.get(name)) != repr(value))
+    return values
+
+
+def _file_documentation(path: Path, name: str, system, layout: SspLayout) -> str:
+    """``documentation/index.html`` of a scenario file's package: its components, how to run
+    it, the scheme and the delay lines, the types of its connectors."""
+    esc = html.escape
+    s, h = layout.system, layout.system.step
+    comps = "".join(
+        f"<tr><td>{esc(c.name)}</td><td>{esc(Path(c.fmu).name)}</td>"
+        f"<td>{esc(getattr(system.components.get(c.name), 'fmi_version', '2.0'))}</td>"
+        f"<td>{esc(c.timing)}</td></tr>" for c in layout.instances.values())
+    typed = "".join(
+        f"<tr><td>{esc(c.name)}.{esc(v)}</td><td>{esc(c.types[v].shown)}</td></tr>"
+        for c in layout.instances.values() for v in (*c.inputs, *c.outputs) if v in c.types)
+    delays = "".join(
+        f"<tr><td>{esc(d.name)}</td><td>{d.wanted}</td><td>{d.added[0]}"
+        f" + {d.added[1]}</td><td>{d.steps}</td></tr>" for d in layout.delays)
+    n = esc(name)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{n} (wavecosim SSP)</title></head><body>
+<h1>{n}</h1>
+<p>The system of the scenario file {esc(path.name)}, written by wavecosim as an SSP 1.0
+package; delayed connections go through instances of delay.fmu.</p>
+<h2>How to run it</h2>
+<ul>
+<li>wavecosim: <code>wavecosim run {n}.ssp --out out</code></li>
+<li>libcosim: <code>CosimExecution.from_ssp_file("{n}.ssp")</code>, then
+<code>simulate_until({s.stop:g})</code> (FMI 2.0 components only).</li>
+<li>fmpy: <code>fmpy.ssp.simulate_ssp("{n}.ssp", stop_time={s.stop:g}, step_size={h:g},
+parameter_set=...)</code> (Real, Integer, Boolean connectors of FMI 2.0 components).</li>
+</ul>
+<h2>Components</h2>
+<table><tr><th>name</th><th>FMU</th><th>FMI</th><th>timing</th></tr>{comps}</table>
+<h2>Connectors that are not Real</h2>
+<table><tr><th>connector</th><th>type</th></tr>{typed}</table>
+<h2>Stepping scheme and delays</h2>
+<p>Exported for the <b>{esc(layout.scheme)}</b> scheme, stepping order
+{esc(', '.join(layout.order))}, step {h:g} s.</p>
+<table><tr><th>delay line</th><th>delay wanted [steps]</th><th>added by the scheme</th>
+<th>delay line set to [steps]</th></tr>{delays}</table>
+</body></html>
+"""
 
 
 def _documentation(scenario: Scenario, p: Mapping[str, Any], layout: SspLayout) -> str:
