@@ -16,6 +16,16 @@ entries (ARPACK's largest-magnitude eigenvalues beyond). Cost per linearization:
 
 This module is generic: it knows a map through :class:`MacroStepMap` (what to perturb and how
 the state is laid out) and nothing of what the components are.
+
+A component whose state can be saved and restored but not read as floats (an FMU whose
+serialized state is not JSON) cannot be perturbed entry by entry: `execution_map` then
+identifies it from its impulse responses about the rest state (`identify`: Markov parameters by
+central differences, a minimal realization by the eigensystem realization algorithm, `era`) and
+puts the model in its place (`IdentifiedMap`); the rest of the system is differenced as above,
+and the rest state is found with the models, the components steered to it and identified there
+(`identified_rest`). A component that cannot save its state is refused (`check_state_access`).
+Entries of other types than floats (integers, booleans, strings) are never part of the state
+vector: they are held at their values.
 """
 
 from __future__ import annotations
@@ -24,13 +34,19 @@ import cmath
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
+from .component import Component
+from .errors import CosimError, StateError
+
 __all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "LinearizationError",
            "jacobian", "rest_state", "carry_rest", "spectrum", "linearize", "unstable_modes", "NEUTRAL_TOL",
-           "DENSE_LIMIT"]
+           "DENSE_LIMIT", "check_state_access", "IdentifiedModel", "era", "identify",
+           "LinearSurrogate", "IdentifiedMap", "identified_rest", "execution_map",
+           "execution_linearization", "system_linearization"]
 
 
 class LinearizationError(RuntimeError):
@@ -226,6 +242,10 @@ class Linearization:
     size: int
     step: float
     rest: np.ndarray = field(repr=False)
+    #: The components whose state the master could not read (its serialized FMU state is not
+    #: JSON), each linearized by identification (`IdentifiedModel.as_dict`); empty when every
+    #: state entry was differenced, as for wavecosim's own components.
+    identified: list = field(default_factory=list)
 
     @property
     def verdict(self) -> str:
@@ -239,6 +259,8 @@ class Linearization:
                "verdict": self.verdict, "state_size": self.size, "step": self.step}
         if eigenvalues:
             out["eigenvalues"] = [[float(z.real), float(z.imag)] for z in self.eigenvalues]
+        if self.identified:
+            out["identified"] = [dict(m) for m in self.identified]
         return out
 
 
@@ -393,3 +415,663 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
     winding += 2 * np.pi * float(np.sum(size))
     inside = int(np.sum(np.abs(mu) < radius)) + int(round(winding / (2 * np.pi)))
     return n - inside
+
+
+# ==== components whose state the master cannot read: identified ===============================
+#
+# A component whose state can be saved and restored but not read as floats (an FMU whose
+# serialized state is not JSON: a third party's binary blob) cannot be perturbed entry by entry.
+# Its part of the macro step is identified instead, about the rest state, from what the master
+# can do with it: restore its saved state, set its inputs, step it and read its outputs. The
+# responses to a one-step perturbation of each Float input (central differences) are its
+# Markov parameters (the first is the feedthrough D, the others C A^(i-1) B); the eigensystem
+# realization algorithm (ERA: an SVD of their Hankel matrix, the order from its singular
+# values) makes a minimal state-space model of them, and that model (`LinearSurrogate`), put
+# in the component's place, closes the loop with the rest of the system, whose state entries
+# are differenced exactly as before (`IdentifiedMap`). The rest state is found by Newton on
+# that map; where the component itself is not at rest there, it is steered to the rest found
+# (inputs that its model says take it there, `IdentifiedModel.steering`) and identified again,
+# until it is at rest (`identified_rest`).
+
+def _fmi_flag(component, flag: str) -> str:
+    """A flag as the component's FMI version spells it (FMI 3.0: "FMUState")."""
+    return flag if getattr(component, "fmi_version", "2.0") == "2.0" else \
+        flag.replace("FMUstate", "FMUState")
+
+
+def _source(component) -> str:
+    """The component's FMU file name, or its class for one that is no FMU."""
+    path = getattr(component, "path", None)
+    return Path(path).name if path else type(component).__name__
+
+
+def _what(component) -> str:
+    """``'name' (file.fmu)``."""
+    return f"{component.name!r} ({_source(component)})"
+
+
+def check_state_access(components) -> None:
+    """Refuse a component that says it cannot save and restore its state.
+
+    A linearization starts every macro step it evaluates from one saved state of the whole
+    system, and identifies a component whose state it cannot read from responses that each
+    start from that component's saved state: every component must get and set its state.
+
+    Raises
+    ------
+    StateError
+        Naming the first such component, its FMU file and the flag of its model description
+        (canGetAndSetFMUstate, or canSerializeFMUstate: the master keeps saved states
+        serialized).
+    """
+    for comp in components:
+        for attr, flag, extra in (
+                ("can_get_set_state", "canGetAndSetFMUstate", ""),
+                ("can_serialize_state", "canSerializeFMUstate",
+                 " (the master keeps every saved state serialized)")):
+            if getattr(comp, attr, True) is False:
+                raise StateError(
+                    f"cannot linearize: component {_what(comp)} cannot save and restore its "
+                    f"state: its model description says {_fmi_flag(comp, flag)} = false"
+                    f"{extra}. A linearization starts every macro step it evaluates from one "
+                    f"saved state of the whole system, so every component must get and set "
+                    f"its state")
+
+
+def _opaque_units(algorithm) -> list[int]:
+    """The units (stepping order) whose state can be saved but not read as floats; a
+    component that cannot save its state is refused (StateError, after set-up)."""
+    opaque = []
+    for i, unit in enumerate(algorithm.units):
+        comp = unit.component
+        try:
+            comp.get_state()
+        except StateError as exc:
+            raise StateError(f"cannot linearize: {exc}") from None
+        try:
+            comp.state_vector()
+        except StateError:
+            opaque.append(i)
+    return opaque
+
+
+@dataclass
+class IdentifiedModel:
+    """The linear map of one component's Float inputs to its Float outputs over macro steps,
+    about an operating point (its saved state and the inputs it is given there)::
+
+        z' = A z + B (u - u0) + w        y = y0 + C z + D (u - u0)
+
+    ``z`` is the model's own state (0 at the operating point), ``w`` the drift of the
+    component's outputs with its inputs held (0 at rest). Inputs and outputs of other types
+    are held at their values there.
+
+    Attributes
+    ----------
+    component, source : str
+        The component's name, and its FMU file (or class).
+    inputs, outputs : tuple of int
+        Indices of the Float inputs and outputs (into the component's inputs, outputs).
+    input_names, output_names, fixed : tuple of str
+        Their names; ``fixed``: the inputs and outputs of other types (held).
+    u0 : ndarray
+        The Float inputs at the operating point.
+    y0 : list
+        Every output after one step from it with ``u0`` (the typed ones as they are).
+    A, B, C, D, w : ndarray
+    hsv : ndarray
+        The Hankel singular values (of the Markov parameters scaled per input and output),
+        largest first: the order is the number above ``hsv_tol`` times the largest.
+    steps : int
+        Markov parameters recorded (macro steps per response).
+    residual : float
+        The largest misfit of the model's Markov parameters C A^(i-1) B to the recorded ones,
+        relative to the largest recorded (per input and output).
+    eps : float
+        The relative size of the input perturbations.
+    iterations : int
+        Identifications made until the component was at rest (1: it was at the start).
+    """
+
+    component: str
+    source: str
+    inputs: tuple
+    outputs: tuple
+    input_names: tuple
+    output_names: tuple
+    fixed: tuple
+    u0: np.ndarray
+    y0: list
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    w: np.ndarray
+    hsv: np.ndarray
+    steps: int
+    residual: float
+    eps: float
+    iterations: int = 1
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def y0f(self) -> np.ndarray:
+        """The Float outputs of `y0`."""
+        return np.array([float(self.y0[o]) for o in self.outputs], dtype=float)
+
+    def observability(self) -> np.ndarray:
+        """``[C; C A; ...; C A^(n-1)]``: the outputs a model state shows over n steps."""
+        blocks, CA = [], self.C
+        for _ in range(max(self.order, 1)):
+            blocks.append(CA)
+            CA = CA @ self.A
+        return np.vstack(blocks) if blocks else np.zeros((0, self.order))
+
+    def steering(self, target: np.ndarray, steps: int) -> list[np.ndarray]:
+        """The Float inputs of ``steps`` macro steps that take the model from 0 to ``target``
+        (the least-norm ones, with its drift): what brings the component to a rest state."""
+        n, q = self.order, len(self.inputs)
+        if n == 0 or q == 0:
+            return [self.u0.copy() for _ in range(steps)]
+        powers = [np.eye(n)]
+        for _ in range(steps - 1):
+            powers.append(self.A @ powers[-1])
+        R = np.hstack([powers[steps - 1 - j] @ self.B for j in range(steps)])
+        drift = sum(powers[steps - 1 - j] @ self.w for j in range(steps))
+        dv = np.linalg.lstsq(R, np.asarray(target, dtype=float) - drift, rcond=None)[0]
+        return [self.u0 + dv[j * q:(j + 1) * q] for j in range(steps)]
+
+    def as_dict(self) -> dict:
+        ev = np.linalg.eigvals(self.A) if self.order else np.zeros(0)
+        ev = ev[np.argsort(-np.abs(ev))][:8]
+        return {"component": self.component, "source": self.source, "order": self.order,
+                "inputs": list(self.input_names), "outputs": list(self.output_names),
+                "held_fixed": list(self.fixed), "markov_steps": self.steps,
+                "markov_residual": self.residual, "perturbation": self.eps,
+                "hankel_singular_values": [float(s) for s in self.hsv[:max(self.order + 2, 4)]],
+                "eigenvalues": [[float(z.real), float(z.imag)] for z in ev],
+                "iterations": self.iterations}
+
+
+def era(markov: np.ndarray, hsv_tol: float = 1e-8):
+    """A minimal realization ``(A, B, C, D, hsv)`` of Markov parameters ``markov`` (shape
+    ``(L, p, m)``: ``markov[0] = D``, ``markov[i] = C A^(i-1) B``) by the eigensystem
+    realization algorithm: the Hankel matrices of ``r = (L - 1) // 2`` block rows and columns,
+    each output and input scaled to its largest entry, the order the number of singular values
+    above ``hsv_tol`` times the largest."""
+    L, p, m = markov.shape
+    D = np.array(markov[0], dtype=float)
+    r = (L - 1) // 2
+    empty = (np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), D, np.zeros(0))
+    if p == 0 or m == 0 or r == 0:
+        return empty
+    h = np.asarray(markov[1:2 * r + 1], dtype=float)
+    sy = np.max(np.abs(h), axis=(0, 2))
+    su = np.max(np.abs(h), axis=(0, 1))
+    sy[sy == 0] = 1.0
+    su[su == 0] = 1.0
+    hs = h / sy[None, :, None] / su[None, None, :]
+    H0 = np.block([[hs[i + j] for j in range(r)] for i in range(r)])
+    H1 = np.block([[hs[i + j + 1] for j in range(r)] for i in range(r)])
+    U, S, Vt = np.linalg.svd(H0)
+    n = int(np.sum(S > hsv_tol * S[0])) if S[0] > 0 else 0
+    if n == 0:
+        return (*empty[:4], S)
+    root = np.sqrt(S[:n])
+    Un, Vn = U[:, :n], Vt[:n].T
+    A = (Un.T @ H1 @ Vn) / root[:, None] / root[None, :]
+    B = (root[:, None] * Vn.T)[:, :m] * su[None, :]
+    C = (Un * root[None, :])[:p, :] * sy[:, None]
+    return A, B, C, D, S
+
+
+def _markov_residual(markov, A, B, C) -> float:
+    """max |recorded - C A^(i-1) B| over i >= 1, per input and output relative to its
+    largest recorded entry."""
+    h = markov[1:]
+    if not h.size:
+        return 0.0
+    sy = np.max(np.abs(h), axis=(0, 2))
+    su = np.max(np.abs(h), axis=(0, 1))
+    sy[sy == 0] = 1.0
+    su[su == 0] = 1.0
+    model, AB = [], B
+    for _ in range(len(h)):
+        model.append(C @ AB)
+        AB = A @ AB
+    return float(np.max(np.abs(h - np.array(model).reshape(h.shape))
+                        / sy[None, :, None] / su[None, None, :]))
+
+
+def identify(component, state, inputs: Sequence, time, h: float, *, eps: float | None = None,
+             hsv_tol: float | None = None, min_rows: int = 16,
+             max_rows: int = 128) -> IdentifiedModel:
+    """Identify ``component`` about its saved ``state`` with ``inputs`` (all of them, typed,
+    as the master sets them there): `IdentifiedModel`.
+
+    From the saved state, with the inputs held (the free response), and with one Float input
+    at a time perturbed by ``+-eps max(1, |u|)`` over the first macro step only (the impulse
+    responses, by central differences: the Markov parameters), ``2 r + 1`` macro steps each
+    (``time(i)`` is the start of the i-th); `era` realizes them. ``r`` starts at ``min_rows``
+    and doubles while the Hankel matrix has full rank (the order may be larger), up to
+    ``max_rows``. The component's state is restored afterwards.
+
+    The perturbations are 1e-5 relative (the rounding of a double then costs the Markov
+    parameters about 1e-10 of their size), the Hankel threshold 1e-7; a component with Float32
+    variables carries 7 digits: 1e-3 and 1e-3 (unless ``eps``, ``hsv_tol`` are given).
+
+    Raises
+    ------
+    LinearizationError
+        If a step fails (naming the component), or the order exceeds ``max_rows`` times the
+        number of inputs or outputs (the Hankel matrix of every response has full rank).
+    """
+    kind = component.variable_type
+    fin = tuple(j for j, name in enumerate(component.inputs) if kind(name).kind == "float")
+    fout = tuple(o for o, name in enumerate(component.outputs) if kind(name).kind == "float")
+    single = any(kind(n).kind == "float" and kind(n).bits == 32
+                 for n in (*component.inputs, *component.outputs))
+    eps = eps if eps is not None else (1e-3 if single else 1e-5)
+    hsv_tol = hsv_tol if hsv_tol is not None else (1e-3 if single else 1e-7)
+    nominal = list(inputs)
+    u0 = np.array([float(nominal[j]) for j in fin], dtype=float)
+
+    def as_input(j: int, value: float) -> float:
+        """The value the component will hold: Float32 rounded."""
+        return float(np.float32(value)) if kind(component.inputs[j]).bits == 32 else value
+
+    def run(first: list, L: int):
+        component.set_state(state)
+        rows, y0 = [], None
+        for i in range(L):
+            component.set_inputs(list(first if i == 0 else nominal))
+            component.do_step(time(i), h)
+            y = component.get_outputs()
+            if i == 0:
+                y0 = list(y)
+            rows.append([float(y[o]) for o in fout])
+        return np.array(rows, dtype=float).reshape(L, len(fout)), y0
+
+    rows = min_rows
+    try:
+        while True:
+            L = 2 * rows + 1
+            free, y0 = run(nominal, L)
+            markov = np.zeros((L, len(fout), len(fin)))
+            for c, j in enumerate(fin):
+                d = eps * max(1.0, abs(nominal[j]))
+                up, down = list(nominal), list(nominal)
+                up[j], down[j] = as_input(j, nominal[j] + d), as_input(j, nominal[j] - d)
+                markov[:, :, c] = (run(up, L)[0] - run(down, L)[0]) / (up[j] - down[j])
+            A, B, C, D, hsv = era(markov, hsv_tol)
+            full = rows * min(len(fin), len(fout))
+            if A.shape[0] < full or not full:
+                break
+            if rows >= max_rows:
+                raise LinearizationError(
+                    f"component {_what(component)}: its response to its inputs needs more than "
+                    f"{full} states (the Hankel matrix of {L} impulse responses has full rank): "
+                    f"too large, or too noisy, to identify")
+            rows *= 2
+    except (CosimError, RuntimeError, ValueError) as exc:
+        if isinstance(exc, LinearizationError):
+            raise
+        raise LinearizationError(f"identifying component {_what(component)}: a step failed: "
+                                 f"{exc}") from exc
+    finally:
+        try:
+            component.set_state(state)
+        except CosimError:
+            pass
+    n = A.shape[0]
+    drift = free[1:] - free[0]
+    if n:
+        blocks, S = [], np.eye(n)
+        for _ in range(L - 1):
+            blocks.append(C @ S)
+            S = np.eye(n) + A @ S
+        w = np.linalg.lstsq(np.vstack(blocks), drift.ravel(), rcond=None)[0]
+    else:
+        w = np.zeros(0)
+    names = component.inputs, component.outputs
+    return IdentifiedModel(
+        component=component.name, source=_source(component),
+        inputs=fin, outputs=fout, input_names=tuple(names[0][j] for j in fin),
+        output_names=tuple(names[1][o] for o in fout),
+        fixed=tuple(v for v in (*names[0], *names[1]) if kind(v).kind != "float"),
+        u0=u0, y0=y0, A=A, B=B, C=C, D=D, w=w, hsv=hsv, steps=L,
+        residual=_markov_residual(markov, A, B, C), eps=eps)
+
+
+class LinearSurrogate(Component):
+    """An `IdentifiedModel` in its component's place: the same name, variables, types and
+    timing; its state is the model's ``z`` (floats, so the linearization differences it like
+    any other entry). Outputs of other types keep their values of the operating point."""
+
+    def __init__(self, original: Component, model: IdentifiedModel):
+        super().__init__(original.name, original.inputs, original.outputs,
+                         timing=original.timing, input_start=original.input_start,
+                         types=original.types)
+        self.model = model
+        self.z = np.zeros(model.order)
+        self.du = np.zeros(len(model.inputs))
+        self._y0f = model.y0f
+        self._out = list(model.y0)
+
+    def setup(self, start_time: float, step: float) -> None:
+        pass
+
+    def set_inputs(self, values: list) -> None:
+        m = self.model
+        self.du = np.array([float(values[j]) for j in m.inputs], dtype=float) - m.u0
+
+    def do_step(self, t: float, h: float) -> None:
+        m = self.model
+        y = self._y0f + m.C @ self.z + m.D @ self.du
+        self.z = m.A @ self.z + m.B @ self.du + m.w
+        out = list(m.y0)
+        for o, value in zip(m.outputs, y):
+            out[o] = float(value)
+        self._out = out
+
+    def get_outputs(self) -> list:
+        return self._out
+
+    def get_state(self) -> tuple:
+        return tuple(float(v) for v in self.z)
+
+    def set_state(self, state) -> None:
+        self.z = np.array(state, dtype=float).reshape(self.model.order)
+
+    def terminate(self) -> None:
+        pass
+
+
+class _Steered(Component):
+    """A component whose Float inputs are given, step by step, by a sequence (then by the
+    master again): how `identified_rest` drives a component to a rest state."""
+
+    def __init__(self, inner: Component, indices, sequence):
+        super().__init__(inner.name, inner.inputs, inner.outputs, timing=inner.timing,
+                         input_start=inner.input_start, types=inner.types)
+        self.inner, self.indices, self.sequence, self.k = inner, indices, list(sequence), 0
+
+    def setup(self, start_time: float, step: float) -> None:
+        pass
+
+    def set_inputs(self, values: list) -> None:
+        values = list(values)
+        if self.k < len(self.sequence):
+            for j, value in zip(self.indices, self.sequence[self.k]):
+                values[j] = float(value)
+        self.inner.set_inputs(values)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.inner.do_step(t, h)
+        self.k += 1
+
+    def get_outputs(self) -> list:
+        return self.inner.get_outputs()
+
+    def get_state(self):
+        return self.inner.get_state()
+
+    def set_state(self, state) -> None:
+        self.inner.set_state(state)
+
+    def terminate(self) -> None:
+        pass
+
+
+class IdentifiedMap:
+    """An execution's macro step as a :class:`MacroStepMap` with the components whose state
+    cannot be read replaced by their identified models (`LinearSurrogate`).
+
+    ``base`` is a state of the execution's algorithm (`FixedStepAlgorithm.get_state`) at step
+    ``k``, where ``models`` (unit index -> `IdentifiedModel`) were identified. The map steps a
+    copy of the algorithm whose other components are the execution's own (their state restored
+    from ``base`` at every call), as `ExecutionMap` does; its layout is the same but for the
+    models' states (segments named "identified state").
+    """
+
+    def __init__(self, execution, base: dict, k: int, models: dict):
+        from .algorithm import FixedStepAlgorithm
+        real = execution.algorithm
+        self.execution = execution
+        self.models = dict(models)
+        self.step = execution.system.step
+        self._k = k
+        self._finished = None
+        comps = [LinearSurrogate(u.component, self.models[i]) if i in self.models
+                 else u.component for i, u in enumerate(real.units)]
+        self.surrogates = {i: comps[i] for i in self.models}
+        self._algorithm = FixedStepAlgorithm(comps, execution.system.connections,
+                                             start=real.start, step=real.step_size,
+                                             algorithm=real.algorithm)
+        self._base = {**base, "sample": (), "components": tuple(
+            comps[i].get_state() if i in self.models else s
+            for i, s in enumerate(base["components"]))}
+        self._algorithm.set_state(self._base)
+        names = {comps[i].name for i in self.models}
+        self.layout = [Segment(owner, "identified state" if owner in names and name == "state"
+                               else name, length, shift=name == "delay line",
+                               reads=(0, 1) if name == "delay line" else ())
+                       for owner, name, length in self._algorithm.state_layout()]
+
+    def state(self) -> np.ndarray:
+        self._algorithm.set_state(self._base)
+        return np.array(self._algorithm.state_vector(), dtype=float)
+
+    def advance(self, x: np.ndarray) -> np.ndarray:
+        from .errors import ComponentError
+        alg = self._algorithm
+        alg.set_state(self._base)
+        alg.set_state_vector(x)
+        try:
+            alg.step(self._k)
+        except ComponentError as exc:
+            raise LinearizationError(f"the macro step failed: {exc}") from exc
+        return np.array(alg.state_vector(), dtype=float)
+
+    def model_states(self, x: np.ndarray) -> dict:
+        """unit index -> the model's state in ``x``."""
+        out, start, index = {}, 0, {s.name: i for i, s in self.surrogates.items()}
+        for seg in self.layout:
+            if seg.name == "identified state" and seg.owner in index:
+                out[index[seg.owner]] = np.asarray(x[start:start + seg.length], dtype=float)
+            start += seg.length
+        return out
+
+    def offsets(self, x: np.ndarray) -> dict:
+        """unit index -> ``(state offset, input offset)`` of each model at ``x``: the
+        largest output its state shows over n steps, relative to max(1, |y0|), and the largest
+        change of its Float inputs, relative to max(1, |u0|). Both 0 where the component is
+        at its operating point."""
+        self.advance(x)
+        out = {}
+        for i, z in self.model_states(x).items():
+            m = self.models[i]
+            shown = m.observability() @ z if m.order else np.zeros(0)
+            du = self.surrogates[i].du
+            out[i] = (float(np.max(np.abs(shown), initial=0.0))
+                      / max(1.0, float(np.max(np.abs(m.y0f), initial=0.0))),
+                      float(np.max(np.abs(du), initial=0.0))
+                      / max(1.0, float(np.max(np.abs(m.u0), initial=0.0))))
+        return out
+
+    def finish(self):
+        """Finish the execution; the first call returns its `Result`, later ones None."""
+        if self._finished is None:
+            self._finished = self.execution.finish()
+            return self._finished
+        return None
+
+
+def _real_step(algorithm, state: dict, k: int, units) -> dict:
+    """The inputs ``units`` are given in step ``k`` from ``state`` (one step of the real
+    algorithm)."""
+    from .errors import ComponentError
+    algorithm.set_state(state)
+    try:
+        algorithm.step(k)
+    except ComponentError as exc:
+        raise LinearizationError(f"the macro step failed: {exc}") from exc
+    return {i: list(algorithm.units[i].invec) for i in units}
+
+
+def _steer(phi: IdentifiedMap, base: dict, k: int, x: np.ndarray) -> tuple[dict, int]:
+    """The execution's state moved to the rest state ``x`` of ``phi``: each identified
+    component driven there by the inputs its model says (`IdentifiedModel.steering`, over
+    twice the largest order of steps, the rest of the system stepping along), then every
+    readable entry set to its value in ``x``. Returns the state and its step index."""
+    from .algorithm import FixedStepAlgorithm
+    from .errors import ComponentError
+    execution = phi.execution
+    real = execution.algorithm
+    steps = max(1, 2 * max(m.order for m in phi.models.values()))
+    targets = phi.model_states(x)
+    comps = [_Steered(u.component, phi.models[i].inputs,
+                      phi.models[i].steering(targets[i], steps)) if i in phi.models
+             else u.component for i, u in enumerate(real.units)]
+    alg = FixedStepAlgorithm(comps, execution.system.connections, start=real.start,
+                             step=real.step_size, algorithm=real.algorithm)
+    alg.set_state({**base, "sample": ()})
+    try:
+        for j in range(steps):
+            alg.step(k + j)
+    except ComponentError as exc:
+        raise LinearizationError(f"steering the components to the rest state: {exc}") from exc
+    steered = alg.get_state()
+    hybrid = phi._algorithm
+    hybrid.set_state({**steered, "sample": (), "components": tuple(
+        phi._base["components"][i] if i in phi.models else s
+        for i, s in enumerate(steered["components"]))})
+    hybrid.set_state_vector(x)
+    written = hybrid.get_state()
+    return {**written, "sample": base["sample"], "components": tuple(
+        steered["components"][i] if i in phi.models else s
+        for i, s in enumerate(written["components"]))}, k + steps
+
+
+def identified_rest(execution, *, eps: float = 1e-6, tol: float = 1e-11,
+                    rest_tol: float = 1e-9, max_iterations: int = 8,
+                    **identify_options) -> tuple[IdentifiedMap, np.ndarray]:
+    """``(map, rest state)`` of a prepared execution with components whose state cannot be
+    read, from its current state: identify them there (`identify`), find the rest state of
+    the map with their models (`rest_state`), and, while a component is not at its operating
+    point there (its model's state or inputs moved by more than ``rest_tol``, relative),
+    steer it to the rest found and identify it again. The models of the map returned are
+    those at the rest state.
+
+    Raises
+    ------
+    LinearizationError
+        If a component is still not at rest after ``max_iterations`` identifications (naming
+        it and how far), or as `identify` and `rest_state` do.
+    """
+    real = execution.algorithm
+    units = _opaque_units(real)
+    base, k = real.get_state(), execution.step_index
+    start, h = real.start, real.step_size
+    offsets: dict = {}
+    for iteration in range(1, max_iterations + 1):
+        given = _real_step(real, base, k, units)
+        models = {i: identify(real.units[i].component, base["components"][i], given[i],
+                              lambda j, k=k: start + (k + j) * h, h, **identify_options)
+                  for i in units}
+        phi = IdentifiedMap(execution, base, k, models)
+        x = rest_state(phi, phi.state(), tol=tol, eps=eps)
+        offsets = phi.offsets(x)
+        if all(a <= rest_tol and b <= rest_tol for a, b in offsets.values()):
+            for m in models.values():
+                m.iterations = iteration
+            return phi, x
+        base, k = _steer(phi, base, k, x)
+    far = max(offsets, key=lambda i: max(offsets[i]))
+    raise LinearizationError(
+        f"component {_what(real.units[far].component)} is not at rest after "
+        f"{max_iterations} identifications (its state and inputs still move by "
+        f"{offsets[far][0]:.3g} and {offsets[far][1]:.3g}, relative): start the system nearer "
+        f"its rest state, or let it settle first")
+
+
+def execution_map(execution, *, settle_steps: int = 0, eps: float = 1e-6,
+                  tol: float = 1e-11, **identify_options):
+    """``(map, x0)`` of an execution (not yet prepared): an `ExecutionMap` and the guess of its
+    rest state (the start, or the state after ``settle_steps`` macro steps) when every
+    component's state can be read; else an `IdentifiedMap` and its rest state
+    (`identified_rest`, from the state after ``settle_steps``). The map's ``finish`` finishes
+    the execution.
+
+    Raises
+    ------
+    StateError
+        A component that cannot save and restore its state (`check_state_access`).
+    """
+    from .errors import ConfigurationError
+    check_state_access(execution.system.components.values())
+    if not 0 <= settle_steps <= execution.n_steps:
+        raise ConfigurationError(f"settling {settle_steps} steps: expected 0 to the system's "
+                                 f"run of {execution.n_steps} steps (raise its stop time)")
+    try:
+        phi = ExecutionMap(execution)
+    except StateError:
+        phi = None        # a state that cannot be read (or saved: refused below)
+    if phi is not None:
+        if settle_steps:
+            try:
+                _settle(execution, settle_steps)
+            except BaseException:
+                phi.finish()
+                raise
+        return phi, phi.state()
+    try:
+        _opaque_units(execution.algorithm)      # refuses a state that cannot be saved
+        if settle_steps:
+            _settle(execution, settle_steps)
+        return identified_rest(execution, eps=eps, tol=tol, **identify_options)
+    except BaseException:
+        try:
+            execution.finish()
+        except Exception:
+            pass
+        raise
+
+
+def _settle(execution, steps: int) -> None:
+    status = execution.advance(steps)
+    if status not in (None, "complete"):
+        raise LinearizationError(f"the run to settle stopped: {status}")
+
+
+def execution_linearization(execution, *, settle_steps: int = 0, k: int = 24,
+                            eps: float = 1e-6, tol: float = 1e-11,
+                            **identify_options) -> Linearization:
+    """The linearization of an execution (not yet prepared; finished on return) about the rest
+    state nearest its start (or its state after ``settle_steps`` macro steps): exactly as
+    `linearize` on its `ExecutionMap` when every component's state can be read, else with the
+    components whose state cannot be read identified (`execution_map`; `Linearization.
+    identified` describes their models)."""
+    phi, x0 = execution_map(execution, settle_steps=settle_steps, eps=eps, tol=tol,
+                            **identify_options)
+    try:
+        lin = linearize(phi, x0, k=k, eps=eps, tol=tol)
+        lin.identified = [m.as_dict() for m in getattr(phi, "models", {}).values()]
+        return lin
+    finally:
+        phi.finish()
+
+
+def system_linearization(system, *, settle: float = 0.0, k: int = 24, eps: float = 1e-6,
+                         tol: float = 1e-11, **identify_options) -> Linearization:
+    """The linearization of a `System` about the rest state nearest its start (or its state
+    after ``settle`` seconds of its own run): see `execution_linearization`. Its components
+    may be any (FMI 2.0 or 3.0 FMUs, in-process blocks), provided each can save and restore
+    its state."""
+    from .execution import Execution
+    steps = round(settle / system.step)
+    return execution_linearization(Execution(system, loop="python"), settle_steps=steps, k=k,
+                                   eps=eps, tol=tol, **identify_options)

@@ -165,10 +165,17 @@ def add_validate(sub) -> None:
 
 
 def cmd_export_ssp(args) -> int:
-    from ..system.ssp_export import export_ssp
-    out = Path(args.out) if args.out else Path(f"{args.scenario}.ssp")
-    path = export_ssp(args.scenario, parse_overrides(args.set), out, scheme=args.scheme,
-                      fmu_dir=args.fmus)
+    from .options import fmu_source
+    from ..system.ssp_export import export_scenario_file, export_ssp
+    target = args.scenario
+    overrides = parse_overrides(args.set)
+    if target.endswith(".toml"):          # a scenario file: its system, or its base scenario
+        out = Path(args.out) if args.out else Path(f"{Path(target).stem}.ssp")
+        path = export_scenario_file(target, overrides, out, scheme=args.scheme,
+                                    fmu_dir=fmu_source(args))
+    else:
+        out = Path(args.out) if args.out else Path(f"{target}.ssp")
+        path = export_ssp(target, overrides, out, scheme=args.scheme, fmu_dir=fmu_source(args))
     if not args.quiet:
         print(f"wrote {path} (stepping scheme {args.scheme}; run it with "
               f"`wavecosim run {path}`, libcosim or fmpy.ssp)")
@@ -180,16 +187,23 @@ def add_export_ssp(sub) -> None:
     from .options import add_flavour_option
     ex = add_command(
         sub, "export-ssp",
-        help="write a scenario as an SSP 1.0 package (delays through delay-line FMUs)",
-        description="Write a scenario as an SSP 1.0 package: SystemStructure.ssd, the FMUs under "
-                    "resources/, parameter values bound in the SSD, the OSP fixed-step "
-                    "annotation, documentation/index.html. Every delayed connection goes "
-                    "through a delay-line FMU, shortened by what the target stepping scheme "
-                    "adds (jacobi: libcosim, fmpy.ssp; gauss-seidel: this master).",
+        help="write a scenario or a scenario file as an SSP 1.0 package (delays through "
+             "delay-line FMUs)",
+        description="Write a scenario, or a scenario file (.toml), as an SSP 1.0 package: "
+                    "SystemStructure.ssd, the FMUs under resources/, parameter values bound in "
+                    "the SSD, the OSP fixed-step annotation, documentation/index.html. Every "
+                    "delayed connection goes through a delay-line FMU, shortened by what the "
+                    "target stepping scheme adds (jacobi: libcosim, fmpy.ssp; gauss-seidel: "
+                    "this master). A scenario file written out component by component may "
+                    "name FMUs (FMI 2.0 or 3.0) with variables of any type: each connector and "
+                    "parameter value is written with its SSP 1.0 type; a delayed connection "
+                    "must carry Real values.",
         examples=["wavecosim export-ssp fig13 --out fig13.ssp",
-                  "wavecosim export-ssp fig13 --scheme gauss-seidel --set T_d=0.02"])
-    ex.add_argument("scenario", help="scenario name or alias")
-    ex.add_argument("--out", default=None, help="the .ssp file (default: <scenario>.ssp)")
+                  "wavecosim export-ssp fig13 --scheme gauss-seidel --set T_d=0.02",
+                  "wavecosim export-ssp my-system.toml --out my-system.ssp"])
+    ex.add_argument("scenario", help="scenario name or alias, or a scenario file (.toml)")
+    ex.add_argument("--out", default=None,
+                    help="the .ssp file (default: <scenario>.ssp, or <file stem>.ssp)")
     ex.add_argument("--scheme", choices=RUN_PARAMETERS["algorithm"].choices, default="jacobi",
                     help="stepping scheme of the engine it is meant for (default: jacobi, as "
                          "libcosim and fmpy.ssp step)")
@@ -221,24 +235,64 @@ def add_bench(sub) -> None:
 def cmd_stability(args) -> int:
     import json
 
+    from ...errors import ConfigurationError
     from ...files import atomic_write
+    from ...linearize import LinearizationError
     from ...result import strict_json
     from ..system.scenarios import find_scenario
-    from ..studies.stability import scenario_linearization
-    scenario = find_scenario(args.scenario)
-    lin = scenario_linearization(scenario, parse_overrides(args.set), at=args.at,
-                                 backend=args.backend, fmu_dir=args.fmus)
-    report = {"scenario": scenario.name, "at": args.at, "backend": args.backend,
-              "overrides": parse_overrides(args.set), **lin.as_dict(args.eigenvalues)}
+    from ..studies.stability import AT, file_linearization, scenario_linearization
+    overrides = parse_overrides(args.set)
+
+    def _linearized(args, linearize):
+        # no rest state found (LinearizationError): one line, exit status 1 (--debug: raised)
+        try:
+            return linearize()
+        except LinearizationError as exc:
+            if getattr(args, "debug", False):
+                raise
+            print(f"wavecosim: error: {exc}", file=sys.stderr)
+            return None
+    if args.scenario.endswith(".toml"):      # a scenario file: its system, or its base scenario
+        from ..studies.stability import load_system_file
+        loaded = load_system_file(args.scenario, overrides, backend=args.backend,
+                                  fmu_dir=args.fmus)
+        system_file = loaded.system is not None
+        name = Path(args.scenario).stem
+        at = "start" if system_file else (args.at or AT[0])
+        lin = _linearized(args, lambda: file_linearization(
+            args.scenario, overrides, at=args.at, settle=args.settle, backend=args.backend,
+            fmu_dir=args.fmus))
+        if lin is None:
+            return 1
+        report = {"scenario": name, "file": str(args.scenario), "at": at,
+                  "settle": args.settle, "backend": args.backend, "overrides": overrides,
+                  "method": "identified" if lin.identified else "exact",
+                  **lin.as_dict(args.eigenvalues)}
+        where = (f"nearest its state after {args.settle:g} s" if args.settle else
+                 "nearest its start") if system_file else f"at the {at}"
+    else:
+        if args.settle:
+            raise ConfigurationError("--settle applies to a scenario file written out "
+                                     "component by component: a named scenario finds its "
+                                     "rest state itself (--at target or start)")
+        scenario = find_scenario(args.scenario)
+        name, at = scenario.name, args.at or AT[0]
+        lin = _linearized(args, lambda: scenario_linearization(
+            scenario, overrides, at=at, backend=args.backend, fmu_dir=args.fmus))
+        if lin is None:
+            return 1
+        report = {"scenario": scenario.name, "at": at, "backend": args.backend,
+                  "overrides": overrides, **lin.as_dict(args.eigenvalues)}
+        where = f"at the {at}"
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write(out / f"{scenario.name}.stability.json",
+        atomic_write(out / f"{name}.stability.json",
                      lambda f: f.write(json.dumps(strict_json(report), indent=1) + "\n"))
     if args.json:
         print(json.dumps(strict_json(report), indent=1))
     else:
-        print(f"{scenario.name}, linearized at the rest state at the {args.at} "
+        print(f"{name}, linearized at the rest state {where} "
               f"({lin.size} states, h = {lin.step:g} s): {lin.verdict}\n"
               f"  spectral radius {lin.rho:.12g}"
               + (f" ({lin.neutral_modes} neutral mode(s), |lambda| = 1, set aside; of the "
@@ -249,6 +303,12 @@ def cmd_stability(args) -> int:
         if args.eigenvalues:
             for z in lin.eigenvalues:
                 print(f"  {z.real:+.12f} {z.imag:+.12f}j  |{abs(z):.12f}|")
+        for m in lin.identified:
+            print(f"  identified (its state is not readable): {m['component']} "
+                  f"({m['source']}): order {m['order']} from {m['markov_steps']} steps of "
+                  f"impulse responses, Markov parameters fitted to {m['markov_residual']:.1g}, "
+                  f"at rest after {m['iterations']} identification(s); held fixed: "
+                  f"{len(m['held_fixed'])} variables of other types")
     return 0
 
 
@@ -257,18 +317,31 @@ def add_stability(sub) -> None:
     from ..studies.stability import AT
     st = add_command(
         sub, "stability",
-        help="linearize a scenario about its rest state: spectral radius, growth rate, verdict",
+        help="linearize a scenario or a scenario file about its rest state: spectral radius, "
+             "growth rate, verdict",
         description="Find the scenario's rest state at the target (or at the start) by Newton on "
                     "one macro step, linearize the step about it (every component's state and "
                     "every delay line), and print the spectral radius, the growth rate "
                     "ln(rho)/h and the dominant frequency, and the verdict. Neutral modes "
                     "(|lambda| = 1 to 1e-7: a family of rest states, such as the position drift "
-                    "a wave channel leaves free) are set aside for the verdict.",
+                    "a wave channel leaves free) are set aside for the verdict. A scenario file "
+                    "(.toml) written out component by component, any FMI 2.0 or 3.0 FMUs among "
+                    "its components, is linearized about the rest state nearest its start (or "
+                    "its state after --settle SECONDS); a component whose state the master "
+                    "cannot read (a serialized FMU state that is not JSON) is identified from "
+                    "its impulse responses, one that cannot get and set its state is refused. "
+                    "Entries of other types than Real are held fixed.",
         examples=["wavecosim stability fig8", "wavecosim stability fig13 --set T_d=0.02 --json",
-                  "wavecosim stability fig9 --set M_v=0.001 --eigenvalues"])
-    st.add_argument("scenario", help="scenario name or alias")
-    st.add_argument("--at", choices=AT, default=AT[0],
-                    help="the rest state at the target (default) or at the start")
+                  "wavecosim stability fig9 --set M_v=0.001 --eigenvalues",
+                  "wavecosim stability my-loop.toml --set g=-5 --eigenvalues"])
+    st.add_argument("scenario", help="scenario name or alias, or a .toml scenario file")
+    st.add_argument("--at", choices=AT, default=None,
+                    help="the rest state at the target (default) or at the start; a scenario "
+                         "file written out component by component: the start only")
+    st.add_argument("--settle", type=float, default=0.0, metavar="SECONDS",
+                    help="a scenario file written out component by component: look for the "
+                         "rest state from its state after SECONDS of its own run (default 0: "
+                         "from its start)")
     st.add_argument("--json", action="store_true", help="print the numbers as JSON")
     st.add_argument("--eigenvalues", action="store_true", help="also the largest eigenvalues")
     st.add_argument("--out", default=None, metavar="DIR",

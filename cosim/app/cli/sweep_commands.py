@@ -67,13 +67,56 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_critical_delay_file(args, fixed: dict) -> int:
+    """``critical-delay FILE.toml`` for a system written out component by component: the
+    linearized scan over its ``--delay-parameter``, no runs."""
+    from ..studies.critical_delay import NO_RUNS
+    from ..studies.linear_scan import file_linear_scan
+    from ..studies.sweep import jsonable
+    if args.runs_only:
+        raise ValueError(f"{args.scenario}: --runs-only: {NO_RUNS}")
+    if args.placement:
+        raise ValueError(f"{args.scenario}: --placement applies to the reference law (3) of a "
+                         f"named scenario")
+    lo, hi = args.between
+    t0 = time.perf_counter()
+    scan = file_linear_scan(args.scenario, lo, hi, parameter=args.delay_parameter, fixed=fixed,
+                            fmu_dir=args.fmus)
+    scan_time = time.perf_counter() - t0
+    report = {"scenario": Path(args.scenario).stem, "file": str(args.scenario),
+              "parameter": args.delay_parameter, "fixed": jsonable(fixed), "between": [lo, hi],
+              "linearized": [scan.as_dict()], "linearized_wall_time": scan_time,
+              "runs": {"wall_time": 0.0, "searches": [], "skipped": NO_RUNS}}
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write(out / "critical_delay.json",
+                     lambda f: json.dump(strict_json(report), f, indent=1, default=str))
+    if args.json:
+        print(json.dumps(strict_json(report), indent=1, default=str))
+    elif not args.quiet:
+        print(scan.describe())
+        print(f"  ({NO_RUNS})")
+    return 0
+
+
 def _cmd_critical_delay(args) -> int:
     from ..studies.critical_delay import critical_delay, describe_searches, search_placements
     from ..studies.sweep import jsonable
     from ..studies.linear_scan import linear_scans
     from ..system.scenarios import find_scenario
-    scen = find_scenario(args.scenario)
     fixed = parse_overrides(args.set)
+    if args.scenario.endswith(".toml"):    # a scenario file: its system, or its base scenario
+        from ..studies.critical_delay import file_target
+        base, fixed = file_target(args.scenario, args.delay_parameter, fixed, fmu_dir=args.fmus)
+        if base is None:
+            return _cmd_critical_delay_file(args, fixed)
+        scen = find_scenario(base)
+    elif args.delay_parameter != "T_d":
+        raise ValueError(f"--delay-parameter {args.delay_parameter}: a named scenario is "
+                         f"searched over T_d (the option names the delay of a scenario file)")
+    else:
+        scen = find_scenario(args.scenario)
     checked = search_placements(scen, args.placement, fixed)     # before anything runs
     placements = None if scen.kind == "wave" else checked
     lo, hi = args.between
@@ -168,13 +211,22 @@ def add_commands(subparsers) -> None:
                     "decays) and the smallest at which it diverges (a limit tripped). The "
                     "first is checked by two runs at the linearized critical delay and one "
                     "sample below, and bisected only if they disagree; the second is bisected "
-                    "(assuming the verdict changes once). Exit status 1 if a run failed."),
+                    "(assuming the verdict changes once). Exit status 1 if a run failed. A "
+                    "scenario file (.toml) with [scenario] base is searched as that scenario; "
+                    "one written out component by component (any FMUs among its components) "
+                    "is scanned by its linearization only, over the [parameters] entry "
+                    "--delay-parameter (default T_d), every whole step of the system."),
         epilog="examples:\n"
                "  wavecosim critical-delay fig8 --between 0:0.01\n"
                "  wavecosim critical-delay fig8 --placement law_on_c1 --set stop=16\n"
-               "  wavecosim critical-delay fig13 --between 0.001:0.05",
+               "  wavecosim critical-delay fig13 --between 0.001:0.05\n"
+               "  wavecosim critical-delay my-loop.toml --delay-parameter T_d --between 0:1",
         formatter_class=raw)
-    cd.add_argument("scenario", help="scenario name or alias (see `wavecosim scenarios`)")
+    cd.add_argument("scenario", help="scenario name or alias (see `wavecosim scenarios`), or a "
+                                     ".toml scenario file")
+    cd.add_argument("--delay-parameter", default="T_d", metavar="NAME",
+                    help="a scenario file written out component by component: the [parameters] "
+                         "entry that holds the delay searched (default T_d)")
     cd.add_argument("--between", type=_between, default=(0.0, 0.05), metavar="LO:HI",
                     help="delay range in seconds (default: 0:0.05)")
     cd.add_argument("--placement", action="append", choices=PLACEMENTS,

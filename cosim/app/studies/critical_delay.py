@@ -15,6 +15,12 @@ Bisection assumes the verdict changes once over the interval searched (the linea
 which assumes nothing, says where that holds). Each run is a sweep task
 (:func:`.sweep.run_point`); the searches of several placements run side by side on one
 executor (:mod:`.executors`), one run of each at a time.
+
+A scenario file (:func:`file_target`): one with ``[scenario] base`` is searched as that named
+scenario, the file's other parameters fixed; one written out component by component has no
+verdict of its runs to go by (the verdict reads the robot's tip), and is scanned by its
+linearization only, over the ``[parameters]`` entry that holds its delay
+(:func:`.linear_scan.file_linear_scan`).
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from .grid import clean, sample_range
 from .sweep import run_points
 
 __all__ = ["critical_delay", "search_placements", "describe_searches", "DelaySearch",
-           "Threshold", "PLACEMENTS", "run_class", "LONG_STOP"]
+           "Threshold", "PLACEMENTS", "run_class", "LONG_STOP", "file_target", "NO_RUNS"]
 
 #: The shortest run, s, unless ``--set stop=`` says otherwise: a run of a few tenths of a
 #: second (fig8 stops at 0.5 s) neither tells a slow decay from a limit cycle nor sees a
@@ -294,3 +300,39 @@ def describe_searches(scenario: str, searches: Sequence[DelaySearch], fixed=None
     if elapsed is not None:
         lines.append(f"  ran {s0.where}, {elapsed:.1f} s in all")
     return "\n".join(lines)
+
+
+#: Why the runs of ``critical-delay`` are not made for a system written out component by
+#: component.
+NO_RUNS = ("no runs: a run's verdict reads the robot's tip (a named scenario, or a file with "
+           "[scenario] base); a system written out component by component is scanned by its "
+           "linearization only")
+
+
+def file_target(path, parameter: str = "T_d", fixed: Mapping[str, Any] | None = None, *,
+                fmu_dir=None) -> tuple[str | None, dict]:
+    """What ``critical-delay FILE.toml`` searches: ``(scenario name, fixed)`` for a file with
+    ``[scenario] base`` (the named scenario with the file's parameters fixed, all but the
+    delay ``T_d``, and ``fixed`` over them), ``(None, fixed)`` for a system written out
+    component by component (scanned over its entry ``parameter`` by
+    :func:`.linear_scan.file_linear_scan`).
+
+    Raises
+    ------
+    ValueError
+        A base scenario searched over another parameter than ``T_d``, or ``fixed`` setting
+        the delay searched.
+    """
+    from .stability import load_system_file
+    fixed = dict(fixed or {})
+    if parameter in fixed:
+        raise ValueError(f"{parameter} is what critical-delay searches: do not --set it")
+    loaded = load_system_file(path, fixed, fmu_dir=fmu_dir)
+    if loaded.system is not None:
+        return None, fixed
+    from .stability import _base_of
+    base = _base_of(path, loaded)
+    if parameter != "T_d":
+        raise ValueError(f"{path}: --delay-parameter {parameter}: the named scenario {base!r} "
+                         f"(its [scenario] base) is searched over T_d")
+    return base, {k: v for k, v in {**loaded.parameters, **fixed}.items() if k != "T_d"}

@@ -6,6 +6,12 @@ monotonicity is assumed: each whole number of samples in the range is linearized
 (`.stability.unstable_mode_count`: the number of growing modes, by the argument principle, a
 few tenths of a second for 50 ms of delay). A delay at which the scenario refuses its
 parameters (e.g. a `K_c` too weak for q2bar) is reported with the reason, not lost.
+
+A scenario file written out component by component (`file_linear_scan`) is scanned the same
+way over one of its ``[parameters]`` entries (the delay its connections or components use),
+every whole number of its step, in this process: each delay linearized about the rest state
+nearest the system's start (`.stability.system_unstable_mode_count`, components whose state
+cannot be read identified).
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from .grid import clean, sample_range
 from ..system.scenarios import find_scenario, resolve_parameters
 from .stability import unstable_mode_count
 
-__all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk"]
+__all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk", "file_linear_scan"]
 
 
 @dataclass
@@ -38,6 +44,8 @@ class LinearScan:
     growing: list[int | None] = field(default_factory=list)
     errors: dict = field(default_factory=dict)
     wall_time: float = 0.0
+    name: str | None = None          # a scenario file's scan: the file's name
+    parameter: str = "T_d"           # the delay varied
 
     @property
     def critical(self) -> float | None:
@@ -59,23 +67,26 @@ class LinearScan:
         return [tuple(i) for i in out]
 
     def describe(self) -> str:
-        name = self.placement or "wave loop"
+        name = self.name or self.placement or "wave loop"
         ms = lambda a, b: f"{a * 1e3:.1f}-{b * 1e3:.1f} ms" if a != b else f"{a * 1e3:.1f} ms"
         converge = ", ".join(ms(a, b) for a, b in self.intervals()) or "nowhere"
         text = (f"{name} (linearized, every sample of {ms(self.delays[0], self.delays[-1])}, "
                 f"{self.wall_time:.1f} s): converges over {converge}")
         if self.critical is not None:
-            text += f"; first growing mode at T_d = {self.critical * 1e3:.1f} ms"
+            text += f"; first growing mode at {self.parameter} = {self.critical * 1e3:.1f} ms"
         if self.errors:
             text += f"; {len(self.errors)} delays not linearized (first: " \
                     f"{next(iter(self.errors.items()))})"
         return text
 
     def as_dict(self) -> dict:
-        return {"placement": self.placement, "dt": self.dt, "critical": self.critical,
-                "stable_intervals": self.intervals(), "unstable_intervals":
-                self.intervals(stable=False), "delays": self.delays, "growing": self.growing,
-                "errors": self.errors, "wall_time": self.wall_time}
+        out = {"placement": self.placement, "dt": self.dt, "critical": self.critical,
+               "stable_intervals": self.intervals(), "unstable_intervals":
+               self.intervals(stable=False), "delays": self.delays, "growing": self.growing,
+               "errors": self.errors, "wall_time": self.wall_time}
+        if self.name is not None:
+            out.update(name=self.name, parameter=self.parameter)
+        return out
 
 
 def _range(scenario: str, placement: str | None, lo: float, hi: float, fixed) -> tuple:
@@ -156,3 +167,55 @@ def linear_scans(scenario: str, placements: Sequence[str | None], lo: float, hi:
         scan.errors.update(part["errors"])
         scan.wall_time += part["wall_time"]
     return scans
+
+
+def file_linear_scan(path, lo: float, hi: float, *, parameter: str = "T_d",
+                     fixed: Mapping[str, Any] | None = None, backend: str = "inprocess",
+                     fmu_dir=None) -> LinearScan:
+    """Linearize a scenario file written out component by component at every whole number of
+    its step ``h`` of the ``[parameters]`` entry ``parameter`` in ``[lo, hi]`` (the other
+    entries and settings as in the file, or ``fixed``), in this process.
+
+    Raises
+    ------
+    ValueError
+        Before anything is linearized: the file has no such entry, ``fixed`` sets it, the range
+        holds no whole step, or a component cannot save its state (StateError).
+    """
+    import time
+    import warnings
+    from pathlib import Path
+    from ...errors import ConfigurationError, closest_hint
+    from ...linearize import check_state_access
+    from .stability import load_system_file, system_unstable_mode_count
+    t0 = time.perf_counter()
+    fixed = dict(fixed or {})
+    if parameter in fixed:
+        raise ValueError(f"{parameter} is what critical-delay searches: do not --set it")
+    loaded = load_system_file(path, fixed, backend=backend, fmu_dir=fmu_dir)
+    if loaded.system is None:
+        raise ConfigurationError(f"{path}: no [components]: a file with [scenario] base is "
+                                 f"scanned as its named scenario")
+    if parameter not in loaded.parameters:
+        raise ConfigurationError(
+            f"{path}: critical-delay varies the [parameters] entry {parameter!r} "
+            f"(--delay-parameter), which the file does not have"
+            + closest_hint(parameter, list(loaded.parameters)))
+    check_state_access(loaded.system.components.values())
+    dt = float(loaded.system.step)
+    n_lo, n_hi = sample_range(lo, hi, dt)
+    scan = LinearScan(None, dt, name=Path(path).stem, parameter=parameter)
+    for n in range(n_lo, n_hi + 1):
+        value = clean(n * dt)
+        scan.delays.append(value)
+        try:
+            with warnings.catch_warnings():       # hidden latencies: said by `run`, not 50 times
+                warnings.simplefilter("ignore", UserWarning)
+                system = load_system_file(path, {**fixed, parameter: value}, backend=backend,
+                                          fmu_dir=fmu_dir).system
+                scan.growing.append(system_unstable_mode_count(system))
+        except (ParameterError, CosimError, LinearizationError, ValueError) as exc:
+            scan.growing.append(None)
+            scan.errors[value] = f"{type(exc).__name__}: {exc}"
+    scan.wall_time = time.perf_counter() - t0
+    return scan

@@ -9,6 +9,12 @@ no step), whose consistent start puts every controller and delay line at that eq
 contact that guess is not at rest (the wall pushes): the scenario's own state after `SETTLE`
 s is taken instead when it is at rest there. "At the start" is the scenario without its step,
 whose start is a rest state. Either backend: the FMU and in-process state vectors have the same layout.
+
+A scenario file (`file_linearization`) is either a named scenario with other parameters
+(``[scenario] base``: as above) or a system written out component by component, any FMUs
+among them: linearized about the rest state nearest its start (or its state after ``settle``
+s), by `cosim.linearize.system_linearization` (components whose state cannot be read are
+identified there; one that cannot save its state is refused).
 """
 
 from __future__ import annotations
@@ -27,7 +33,8 @@ from ..system.contact import has_environment, rest_pose
 from ..system.network import refuse_linearization
 from ..system.scenarios import Scenario, build, find_scenario, resolve_parameters
 
-__all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count"]
+__all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count",
+           "load_system_file", "file_linearization", "system_unstable_mode_count"]
 
 #: Where the linearization is taken: the rest state at the target, or at the start.
 AT = ("target", "start")
@@ -156,3 +163,82 @@ def start_check(scenario: Scenario | str, parameters: Mapping[str, Any], *, limi
         return {"checked": False, "skipped": f"{type(exc).__name__}: {exc}"}
     return {"checked": True, "state_size": size, "verdict": lin.verdict,
             "growth_rate": lin.growth_rate, "frequency": lin.frequency, "rho": lin.rho_modes}
+
+
+# -- scenario files ----------------------------------------------------------------------------
+
+def load_system_file(path, overrides: Mapping[str, Any] | None = None, *,
+                     backend: str = "inprocess", fmu_dir=None):
+    """The `cosim.scenario_file.LoadedFile` of a TOML scenario file, its wavecosim component
+    types (``type = "plant"``...) as FMUs (``backend="fmu"``) or in-process blocks, as ``run``
+    loads it; ``overrides`` replace its settings and ``[parameters]`` entries."""
+    from ...scenario_file import load_scenario_file
+    from ..system.scenarios import fmu_component_types, inprocess_component_types
+    types = fmu_component_types(fmu_dir) if backend == "fmu" else inprocess_component_types()
+    return load_scenario_file(path, types=types, overrides=dict(overrides or {}))
+
+
+def _base_of(path, loaded) -> str:
+    """The ``[scenario] base`` of a file without components (ConfigurationError if none)."""
+    from ...errors import ConfigurationError
+    base = loaded.scenario.get("base")
+    if not base:
+        raise ConfigurationError(
+            f"{path}: give either [scenario] base = \"<scenario name>\" with [parameters], or "
+            f"a full system ([system], [components], [[connections]])")
+    return base
+
+
+def file_linearization(path, overrides: Mapping[str, Any] | None = None, *,
+                       at: str | None = None, settle: float = 0.0, backend: str = "inprocess",
+                       fmu_dir=None) -> Linearization:
+    """The linearization of a TOML scenario file.
+
+    With ``[scenario] base`` it is that named scenario with the file's parameters (and
+    ``overrides``), linearized ``at`` its target (default) or start: `scenario_linearization`.
+    A system written out component by component (any FMI 2.0 or 3.0 co-simulation FMUs among
+    its components) is linearized about the rest state nearest its start, or nearest its state
+    after ``settle`` s of its own run (`cosim.linearize.system_linearization`): components
+    whose state can be saved but not read (a serialized FMU state that is not JSON) are
+    identified (`Linearization.identified` says how).
+
+    Raises
+    ------
+    cosim.errors.StateError
+        A component that cannot save and restore its state (named, with its FMU file and the
+        flag of its model description).
+    cosim.errors.ConfigurationError
+        ``at="target"`` or ``settle`` where they do not apply.
+    cosim.linearize.LinearizationError
+        No rest state found (the message says why).
+    """
+    from ...errors import ConfigurationError
+    from ...linearize import system_linearization
+    loaded = load_system_file(path, overrides, backend=backend, fmu_dir=fmu_dir)
+    if loaded.system is None:
+        base = _base_of(path, loaded)
+        if settle:
+            raise ConfigurationError(f"{path}: --settle applies to a system written out "
+                                     f"component by component; the named scenario {base!r} "
+                                     f"finds its rest state itself (--at target or start)")
+        return scenario_linearization(base, {**loaded.parameters, **dict(overrides or {})},
+                                      at=at or AT[0], backend=backend, fmu_dir=fmu_dir)
+    if at not in (None, "start"):
+        raise ConfigurationError(f"{path}: --at {at}: a system written out component by "
+                                 f"component is linearized about the rest state nearest its "
+                                 f"start (--at start, or after --settle SECONDS); --at target "
+                                 f"is for a named scenario")
+    return system_linearization(loaded.system, settle=settle)
+
+
+def system_unstable_mode_count(system) -> int:
+    """How many modes of a `System` linearized about the rest state nearest its start grow
+    (`cosim.linearize.unstable_modes`; identified components as in `file_linearization`)."""
+    from ...execution import Execution
+    from ...linearize import execution_map
+    phi, x0 = execution_map(Execution(system, loop="python"))
+    try:
+        x = rest_state(phi, x0)
+        return unstable_modes(jacobian(phi, x), phi.layout)
+    finally:
+        phi.finish()
