@@ -217,6 +217,9 @@ def file_linearization(path, overrides: Mapping[str, Any] | None = None, *,
     loaded = load_system_file(path, overrides, backend=backend, fmu_dir=fmu_dir)
     if loaded.system is None:
         base = _base_of(path, loaded)
+        if "joint_controller" in loaded.scenario:
+            return _joint_controller_linearization(path, loaded, base, overrides, at, settle,
+                                                   backend, fmu_dir)
         if settle:
             raise ConfigurationError(f"{path}: --settle applies to a system written out "
                                      f"component by component; the named scenario {base!r} "
@@ -229,6 +232,28 @@ def file_linearization(path, overrides: Mapping[str, Any] | None = None, *,
                                  f"start (--at start, or after --settle SECONDS); --at target "
                                  f"is for a named scenario")
     return system_linearization(loaded.system, settle=settle)
+
+
+def _joint_controller_linearization(path, loaded, base, overrides, at, settle, backend,
+                                    fmu_dir) -> Linearization:
+    """A named scenario with a joint controller of the user's own in C#2's place
+    (`cosim.app.system.joint_controller`): its system linearized about the rest state it
+    reaches at the target, after ``settle`` s of its own run (default: its stop time), the
+    controller identified when its state cannot be read."""
+    from pathlib import Path
+
+    from ...errors import ConfigurationError
+    from ...linearize import system_linearization
+    from ..system.joint_controller import JointController
+    if at not in (None, "target"):
+        raise ConfigurationError(f"{path}: --at {at}: a scenario with a joint controller of "
+                                 f"your own is linearized at the rest state its run reaches "
+                                 f"(--settle SECONDS, default its stop time)")
+    user = JointController.from_table(loaded.scenario["joint_controller"], Path(path).parent,
+                                      str(path))
+    parameters = {**loaded.parameters, **dict(overrides or {})}
+    built = build(base, parameters, backend, fmu_dir, joint_controller=user)
+    return system_linearization(built.system, settle=settle or float(built.parameters["stop"]))
 
 
 def system_unstable_mode_count(system) -> int:
