@@ -330,8 +330,10 @@ def file_target(path, parameter: str = "T_d", fixed: Mapping[str, Any] | None = 
     loaded = load_system_file(path, fixed, fmu_dir=fmu_dir)
     if loaded.system is not None:
         return None, fixed
+    from ..system.joint_controller import refuse_joint_controller
     from .stability import _base_of
     base = _base_of(path, loaded)
+    refuse_joint_controller(path, loaded.scenario, "critical-delay")
     if parameter != "T_d":
         raise ValueError(f"{path}: --delay-parameter {parameter}: the named scenario {base!r} "
                          f"(its [scenario] base) is searched over T_d")

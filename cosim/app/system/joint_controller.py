@@ -45,7 +45,7 @@ from typing import Any, Mapping
 
 from ...errors import ConfigurationError, closest_hint
 
-__all__ = ["JointController", "ROLES"]
+__all__ = ["JointController", "ROLES", "refuse_joint_controller"]
 
 #: The roles and their default variable names.
 ROLES = {"q": "q", "qd": "qd", "q_ref": "q_ref", "qd_ref": "qd_ref", "tau": "tau", "K": "K",
@@ -120,3 +120,13 @@ class JointController:
             values[own] = float(p[role])
         return FmuComponent(name, self.path, parameters=values, start=self.start,
                             timing=self.timing)
+
+
+def refuse_joint_controller(path, scenario_table: Mapping[str, Any], what: str) -> None:
+    """ConfigurationError when a scenario file puts a joint controller of its own in C#2's
+    place for a command that does not take one yet (``what``: e.g. "critical-delay"), rather
+    than running the base scenario without it."""
+    if "joint_controller" in scenario_table:
+        raise ConfigurationError(
+            f"{path}: {what} does not take [scenario.joint_controller] yet (it would study the "
+            f"base scenario without your controller); run and stability do")

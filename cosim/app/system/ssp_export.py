@@ -114,6 +114,8 @@ def export_scenario_file(path: str | Path, overrides: Mapping[str, Any] | None =
     loaded = load_scenario_file(path, types=fmu_component_types(fmu_dir), overrides=overrides)
     out = Path(out) if out is not None else Path(f"{path.stem}.ssp")
     if loaded.system is None:
+        from .joint_controller import refuse_joint_controller
+        refuse_joint_controller(path, loaded.scenario, "export-ssp")
         base = loaded.scenario.get("base")
         if not base:
             raise ConfigurationError(
