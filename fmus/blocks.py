@@ -206,6 +206,17 @@ class ComplianceBlock(SampledBlock):
                 + [c.power])
 
 
+def _c2_side(block, p) -> Shape:
+    """What a block on C#2's side of the channel (C#2, the wave port) knows at construction:
+    its joints ``block.c2`` and the consistent start ``block.start`` (a PD of stiffness K);
+    returns its shape."""
+    model = _controllers_model(p)
+    c1, block.c2 = joint_indices(p["c2_joints"], model.n)
+    block.start = consistent_start(model, p["q0"], c1, block.c2, b=p["b"], K=p["K"],
+                                   T_d=p["T_d"], dt=p["dt"])
+    return Shape(tuple(range(model.n)), tuple(c1), tuple(block.c2))
+
+
 class WaveJointBlock(SampledBlock):
     """C#2: inputs ``q[i], qd[i]`` of its joints and the received wave ``u_2[i]``; outputs
     ``tau[i]``, the wave ``v_2[i]``, ``q2d[i]``, ``q2d_dot[i]`` and ``P_port`` (power out of the
@@ -225,13 +236,9 @@ class WaveJointBlock(SampledBlock):
 
     def __init__(self, p):
         super().__init__(p)
-        model = _controllers_model(p)
-        c1, self.c2 = joint_indices(p["c2_joints"], model.n)
-        self.start = consistent_start(model, p["q0"], c1, self.c2, b=p["b"], K=p["K"],
-                                      T_d=p["T_d"], dt=p["dt"])
+        shape = _c2_side(self, p)
         c2, q0 = self.c2, p["q0"]
-        self._declare(Shape(tuple(range(model.n)), tuple(c1), tuple(c2)),
-                      start=[q0[j] for j in c2] + [0.0] * len(c2) + list(self.start.u_v))
+        self._declare(shape, start=[q0[j] for j in c2] + [0.0] * len(c2) + list(self.start.u_v))
         at = self.at["inputs"]
         self._q, self._qd, self._u = at["q"], at["qd"], at["u_2"]
         self.reset()
@@ -272,12 +279,7 @@ class WavePortBlock(SampledBlock):
 
     def __init__(self, p):
         super().__init__(p)
-        model = _controllers_model(p)
-        c1, self.c2 = joint_indices(p["c2_joints"], model.n)
-        self.start = consistent_start(model, p["q0"], c1, self.c2, b=p["b"], K=p["K"],
-                                      T_d=p["T_d"], dt=p["dt"])
-        self._declare(Shape(tuple(range(model.n)), tuple(c1), tuple(self.c2)),
-                      start=list(self.start.u_v) + list(self.start.tau2))
+        self._declare(_c2_side(self, p), start=list(self.start.u_v) + list(self.start.tau2))
         at = self.at["inputs"]
         self._u, self._tau = at["u_2"], at["tau"]
         self.reset()

@@ -87,6 +87,15 @@ def _cmd_critical_delay_file(args, fixed: dict) -> int:
               "parameter": args.delay_parameter, "fixed": jsonable(fixed), "between": [lo, hi],
               "linearized": [scan.as_dict()], "linearized_wall_time": scan_time,
               "runs": {"wall_time": 0.0, "searches": [], "skipped": NO_RUNS}}
+    if _write_report(args, report):
+        print(scan.describe())
+        print(f"  ({NO_RUNS})")
+    return 0
+
+
+def _write_report(args, report: dict) -> bool:
+    """critical-delay's report into ``--out``/critical_delay.json and, with ``--json``, on
+    stdout; whether the text is still to be printed (neither --json nor --quiet)."""
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -94,10 +103,8 @@ def _cmd_critical_delay_file(args, fixed: dict) -> int:
                      lambda f: json.dump(strict_json(report), f, indent=1, default=str))
     if args.json:
         print(json.dumps(strict_json(report), indent=1, default=str))
-    elif not args.quiet:
-        print(scan.describe())
-        print(f"  ({NO_RUNS})")
-    return 0
+        return False
+    return not args.quiet
 
 
 def _cmd_critical_delay(args) -> int:
@@ -147,14 +154,7 @@ def _cmd_critical_delay(args) -> int:
               "linearized": [s.as_dict() for s in scans], "linearized_wall_time": scan_time,
               "runs": {"wall_time": elapsed,
                        "searches": [asdict(s) for s in searches]}}
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write(out / "critical_delay.json",
-                     lambda f: json.dump(strict_json(report), f, indent=1, default=str))
-    if args.json:
-        print(json.dumps(strict_json(report), indent=1, default=str))
-    elif not args.quiet:
+    if _write_report(args, report):
         print("\n".join(s.describe() for s in scans))
         if scans:
             print(f"  (linearized: {scan_time:.1f} s in all)")
