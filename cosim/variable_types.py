@@ -108,9 +108,8 @@ class VarType:
                 raise ValueError(f"{who} is {self.name}: expected a whole number, got "
                                  f"{_shown(value)}")
             if not self.low <= value <= self.high:
-                raise ValueError(f"{who} = {value} is outside the range of {self.name}: "
-                                 f"expected {self.low} <= {who.rsplit(' ', 1)[-1]} <= "
-                                 f"{self.high}")
+                raise ValueError(f"{who} = {value} is outside the range of {self.name} "
+                                 f"({self.low} .. {self.high})")
             return value
         if kind == "boolean":
             if not isinstance(value, bool):
