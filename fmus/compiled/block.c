@@ -114,3 +114,17 @@ int wc_read_joints(const wc_params *p, const char *kind, int n, int *c1, int *n1
     if (count < 1) return wc_fail(err, "%s: parameter c2_joints[1] (an integer) is missing", kind);
     return wc_joint_indices(joints, count, n, c1, n1, c2, n2, err);
 }
+
+int wc_read_c2_side(const wc_params *p, const char *kind, wc_c2_side *c, wc_error *err)
+{
+    wc_robot *r = &c->robot;
+    if (wc_read_robot(p, kind, r, err) || wc_arm_init(&c->model, r->n, r->l, r->m, r->g0, err)
+        || wc_read_joints(p, kind, r->n, c->c1, &c->n1, c->c2, &c->n2, err)
+        || wc_need_real(p, kind, "T_d", &c->T_d, err) || wc_need_real(p, kind, "b", &c->b, err)
+        || wc_need_real(p, kind, "K", &c->K, err) || wc_need_real(p, kind, "B", &c->B, err))
+        return -1;
+    wc_consistent_start(&c->model, r->q0, c->c1, c->n1, c->c2, c->n2, c->b, c->K, c->T_d,
+                        r->dt, &c->start);
+    c->shape = (wc_shape){.n = r->n, .n1 = c->n1, .n2 = c->n2};
+    return 0;
+}

@@ -5,7 +5,9 @@
 #define WC_BLOCK_RULES_H
 
 #include "arm.h"
+#include "start.h"
 #include "wc_block.h"
+#include "wc_layout.h"
 
 /* longest signal name ("qv_dot[12]", "e_fig.phi") */
 #define WC_NAME_MAX 24
@@ -64,5 +66,19 @@ int wc_read_robot(const wc_params *p, const char *kind, wc_robot *r, wc_error *e
 /* c2_joints[1..] and joint_indices: C#1's and C#2's 0-based joints of an n-link arm */
 int wc_read_joints(const wc_params *p, const char *kind, int n, int *c1, int *n1, int *c2,
                    int *n2, wc_error *err);
+
+/* What a block on C#2's side of the channel (C#2, the wave port) reads at create, as
+ * fmus/blocks.py _c2_side: the robot (its model), the joints, T_d, b, K, B, the consistent
+ * start of q0 (a PD of stiffness K) and the shape */
+typedef struct {
+    wc_robot robot;
+    wc_arm model;
+    int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
+    wc_shape shape;
+    wc_start start;
+    double T_d, b, K, B;
+} wc_c2_side;
+
+int wc_read_c2_side(const wc_params *p, const char *kind, wc_c2_side *c, wc_error *err);
 
 #endif

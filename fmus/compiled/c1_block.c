@@ -155,12 +155,7 @@ static double *state_slot(wc_block *b, int g)
     }
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    outputs((c1_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { outputs((c1_block *)b); }
 
 const wc_block_type wc_c1_type = {
     .kind = "c1", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

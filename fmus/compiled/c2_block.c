@@ -18,12 +18,7 @@
 typedef struct {
     wc_block base;
     wc_sampled sampled;
-    wc_robot robot;
-    wc_arm model;
-    int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
-    wc_shape shape;
-    wc_start start;
-    double T_d, b, K, B;
+    wc_c2_side side;
     wc_joint core;
     wc_name names[3 * WC_MAX_LINKS];
     double u_start[3 * WC_MAX_LINKS];
@@ -33,8 +28,8 @@ typedef struct {
 static void outputs(c2_block *k)
 {
     const wc_joint *c = &k->core;
-    const wc_shape *s = &k->shape;
-    size_t n2 = sizeof(double) * (size_t)k->n2;
+    const wc_shape *s = &k->side.shape;
+    size_t n2 = sizeof(double) * (size_t)k->side.n2;
     memcpy(k->y + WC_C2_OUT_TAU(s), c->tau, n2);
     memcpy(k->y + WC_C2_OUT_V_2(s), c->v, n2);
     memcpy(k->y + WC_C2_OUT_Q2D(s), c->q2d_used, n2);
@@ -45,8 +40,9 @@ static void outputs(c2_block *k)
 /* WaveJointBlock.reset */
 static void restart(c2_block *k)
 {
-    const wc_start *cs = &k->start;
-    wc_joint_init(&k->core, k->b, k->K, k->B, k->robot.dt, k->n2, cs->q2d, cs->tau2, cs->v_2);
+    const wc_c2_side *d = &k->side;
+    const wc_start *cs = &d->start;
+    wc_joint_init(&k->core, d->b, d->K, d->B, d->robot.dt, d->n2, cs->q2d, cs->tau2, cs->v_2);
     memcpy(k->u, k->u_start, sizeof(double) * (size_t)k->base.n_in);
     outputs(k);
 }
@@ -58,36 +54,28 @@ static wc_block *create(const wc_params *p, wc_error *err)
         wc_fail(err, KIND ": out of memory");
         return NULL;
     }
-    wc_robot *r = &k->robot;
-    if (wc_read_robot(p, KIND, r, err)
-        || wc_arm_init(&k->model, r->n, r->l, r->m, r->g0, err)
-        || wc_read_joints(p, KIND, r->n, k->c1, &k->n1, k->c2, &k->n2, err)
-        || wc_need_real(p, KIND, "T_d", &k->T_d, err)
-        || wc_need_real(p, KIND, "b", &k->b, err) || wc_need_real(p, KIND, "K", &k->K, err)
-        || wc_need_real(p, KIND, "B", &k->B, err)) {
+    wc_c2_side *d = &k->side;
+    if (wc_read_c2_side(p, KIND, d, err)) {
         free(k);
         return NULL;
     }
-    int n2 = k->n2;
-    wc_consistent_start(&k->model, r->q0, k->c1, k->n1, k->c2, n2, k->b, k->K, k->T_d, r->dt,
-                        &k->start);
-    k->shape = (wc_shape){.n = r->n, .n1 = k->n1, .n2 = n2};
-    const wc_shape *s = &k->shape;
-    wc_joint_names("q", k->c2, n2, k->names + WC_C2_IN_Q(s));
-    wc_joint_names("qd", k->c2, n2, k->names + WC_C2_IN_QD(s));
-    wc_joint_names("u_2", k->c2, n2, k->names + WC_C2_IN_U_2(s));
+    int n2 = d->n2;
+    const wc_shape *s = &d->shape;
+    wc_joint_names("q", d->c2, n2, k->names + WC_C2_IN_Q(s));
+    wc_joint_names("qd", d->c2, n2, k->names + WC_C2_IN_QD(s));
+    wc_joint_names("u_2", d->c2, n2, k->names + WC_C2_IN_U_2(s));
     for (int i = 0; i < n2; i++) {
-        k->u_start[WC_C2_IN_Q(s) + i] = r->q0[k->c2[i]];
+        k->u_start[WC_C2_IN_Q(s) + i] = d->robot.q0[d->c2[i]];
         k->u_start[WC_C2_IN_QD(s) + i] = 0.0;
     }
-    memcpy(k->u_start + WC_C2_IN_U_2(s), k->start.u_v, sizeof(double) * (size_t)n2);
+    memcpy(k->u_start + WC_C2_IN_U_2(s), d->start.u_v, sizeof(double) * (size_t)n2);
     k->base.type = &wc_c2_type;
     k->base.n_in = WC_C2_N_IN(s);
     k->base.n_out = WC_C2_N_OUT(s);
     k->base.n_groups = wc_c2_state_sizes(s, k->base.group_size, k->base.group_int);
     k->base.u = k->u;
     k->base.y = k->y;
-    wc_sampled_init(&k->sampled, r->dt);
+    wc_sampled_init(&k->sampled, d->robot.dt);
     restart(k);
     return &k->base;
 }
@@ -99,7 +87,7 @@ static int step(wc_block *b, double h, wc_error *err)
     c2_block *k = (c2_block *)b;
     long long n;
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
-    const wc_shape *s = &k->shape;
+    const wc_shape *s = &k->side.shape;
     for (long long i = 0; i < n; i++)
         wc_joint_step(&k->core, k->u + WC_C2_IN_Q(s), k->u + WC_C2_IN_QD(s),
                       k->u + WC_C2_IN_U_2(s));
@@ -122,12 +110,7 @@ static double *state_slot(wc_block *b, int g)
     }
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    outputs((c2_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { outputs((c2_block *)b); }
 
 const wc_block_type wc_c2_type = {
     .kind = "c2", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

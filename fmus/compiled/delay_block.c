@@ -127,12 +127,7 @@ static double *state_slot(wc_block *b, int g)
 }
 
 /* a restored line is oldest first */
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    ((delay_block *)b)->head = 0;
-    return 0;
-}
+static void restored(wc_block *b) { ((delay_block *)b)->head = 0; }
 
 const wc_block_type wc_delay_type = {
     .kind = "delay", .timing = "sampled", .create = create, .destroy = destroy, .reset = reset,

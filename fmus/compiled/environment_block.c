@@ -71,12 +71,7 @@ static int step(wc_block *b, double h, wc_error *err)
     return 0;
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    compute((environment_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { compute((environment_block *)b); }
 
 /* where each group of the declared state lives (its inputs): the shell copies them */
 static double *state_slot(wc_block *b, int g)

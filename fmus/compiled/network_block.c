@@ -5,7 +5,7 @@
  * E_generated, n_lost. Parameters: those of NetworkBlock.parameters, with the structure's
  * network_size (the number of signals). State: the declared groups (fmus/network_block.py
  * LAYOUT): the channel's (network.c wc_network_save), then y, then u; the shell copies them
- * from `st`, filled before (settle) and read after (restored).
+ * from `st`, filled before (settle) and read after (take).
  */
 #include <errno.h>
 #include <limits.h>
@@ -292,7 +292,7 @@ static double *state_slot(wc_block *b, int g)
 }
 
 /* after the shell wrote st: the channel checks and takes its part, then y and u */
-static int restored(wc_block *b, wc_error *err)
+static int take(wc_block *b, wc_error *err)
 {
     network_block *k = (network_block *)b;
     size_t row = sizeof(double) * (size_t)k->size;
@@ -306,5 +306,5 @@ static int restored(wc_block *b, wc_error *err)
 const wc_block_type wc_network_type = {
     .kind = "network", .timing = "sampled", .create = create, .destroy = destroy,
     .reset = reset, .initialize = initialize, .step = step, .state_slot = state_slot,
-    .settle = settle, .restored = restored,
+    .settle = settle, .take = take,
 };

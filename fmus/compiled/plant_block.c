@@ -51,12 +51,7 @@ static void reset(wc_block *b)
     outputs(k);
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    outputs((plant_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { outputs((plant_block *)b); }
 
 /* where each group of the declared state lives (slices of x): the shell copies them */
 static double *state_slot(wc_block *b, int g)

@@ -102,12 +102,7 @@ static double *state_slot(wc_block *b, int g)
     return ((reference_block *)b)->core.tau;
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    outputs((reference_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { outputs((reference_block *)b); }
 
 const wc_block_type wc_reference_type = {
     .kind = "reference", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

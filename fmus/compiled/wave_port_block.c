@@ -20,12 +20,7 @@
 typedef struct {
     wc_block base;
     wc_sampled sampled;
-    wc_robot robot;
-    wc_arm model;
-    int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
-    wc_shape shape;
-    wc_start start;
-    double T_d, b, K, B;
+    wc_c2_side side;
     wc_wave_port core;
     wc_name names[2 * WC_MAX_LINKS];
     double u_start[2 * WC_MAX_LINKS];
@@ -35,8 +30,8 @@ typedef struct {
 static void outputs(wave_port_block *k)
 {
     const wc_wave_port *c = &k->core;
-    const wc_shape *s = &k->shape;
-    size_t n2 = sizeof(double) * (size_t)k->n2;
+    const wc_shape *s = &k->side.shape;
+    size_t n2 = sizeof(double) * (size_t)k->side.n2;
     memcpy(k->y + WC_WAVE_PORT_OUT_V_2(s), c->v, n2);
     memcpy(k->y + WC_WAVE_PORT_OUT_Q_REF(s), c->q2d_used, n2);
     memcpy(k->y + WC_WAVE_PORT_OUT_QD_REF(s), c->q2d_dot, n2);
@@ -46,8 +41,8 @@ static void outputs(wave_port_block *k)
 /* WavePortBlock.reset */
 static void restart(wave_port_block *k)
 {
-    const wc_start *cs = &k->start;
-    wc_wave_port_init(&k->core, k->b, k->B, k->robot.dt, k->n2, cs->q2d, cs->v_2);
+    const wc_c2_side *d = &k->side;
+    wc_wave_port_init(&k->core, d->b, d->B, d->robot.dt, d->n2, d->start.q2d, d->start.v_2);
     memcpy(k->u, k->u_start, sizeof(double) * (size_t)k->base.n_in);
     outputs(k);
 }
@@ -59,32 +54,24 @@ static wc_block *create(const wc_params *p, wc_error *err)
         wc_fail(err, KIND ": out of memory");
         return NULL;
     }
-    wc_robot *r = &k->robot;
-    if (wc_read_robot(p, KIND, r, err)
-        || wc_arm_init(&k->model, r->n, r->l, r->m, r->g0, err)
-        || wc_read_joints(p, KIND, r->n, k->c1, &k->n1, k->c2, &k->n2, err)
-        || wc_need_real(p, KIND, "T_d", &k->T_d, err)
-        || wc_need_real(p, KIND, "b", &k->b, err) || wc_need_real(p, KIND, "K", &k->K, err)
-        || wc_need_real(p, KIND, "B", &k->B, err)) {
+    wc_c2_side *d = &k->side;
+    if (wc_read_c2_side(p, KIND, d, err)) {
         free(k);
         return NULL;
     }
-    int n2 = k->n2;
-    wc_consistent_start(&k->model, r->q0, k->c1, k->n1, k->c2, n2, k->b, k->K, k->T_d, r->dt,
-                        &k->start);
-    k->shape = (wc_shape){.n = r->n, .n1 = k->n1, .n2 = n2};
-    const wc_shape *s = &k->shape;
-    wc_joint_names("u_2", k->c2, n2, k->names + WC_WAVE_PORT_IN_U_2(s));
-    wc_joint_names("tau", k->c2, n2, k->names + WC_WAVE_PORT_IN_TAU(s));
-    memcpy(k->u_start + WC_WAVE_PORT_IN_U_2(s), k->start.u_v, sizeof(double) * (size_t)n2);
-    memcpy(k->u_start + WC_WAVE_PORT_IN_TAU(s), k->start.tau2, sizeof(double) * (size_t)n2);
+    int n2 = d->n2;
+    const wc_shape *s = &d->shape;
+    wc_joint_names("u_2", d->c2, n2, k->names + WC_WAVE_PORT_IN_U_2(s));
+    wc_joint_names("tau", d->c2, n2, k->names + WC_WAVE_PORT_IN_TAU(s));
+    memcpy(k->u_start + WC_WAVE_PORT_IN_U_2(s), d->start.u_v, sizeof(double) * (size_t)n2);
+    memcpy(k->u_start + WC_WAVE_PORT_IN_TAU(s), d->start.tau2, sizeof(double) * (size_t)n2);
     k->base.type = &wc_wave_port_type;
     k->base.n_in = WC_WAVE_PORT_N_IN(s);
     k->base.n_out = WC_WAVE_PORT_N_OUT(s);
     k->base.n_groups = wc_wave_port_state_sizes(s, k->base.group_size, k->base.group_int);
     k->base.u = k->u;
     k->base.y = k->y;
-    wc_sampled_init(&k->sampled, r->dt);
+    wc_sampled_init(&k->sampled, d->robot.dt);
     restart(k);
     return &k->base;
 }
@@ -96,7 +83,7 @@ static int step(wc_block *b, double h, wc_error *err)
     wave_port_block *k = (wave_port_block *)b;
     long long n;
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
-    const wc_shape *s = &k->shape;
+    const wc_shape *s = &k->side.shape;
     for (long long i = 0; i < n; i++)
         wc_wave_port_step(&k->core, k->u + WC_WAVE_PORT_IN_U_2(s), k->u + WC_WAVE_PORT_IN_TAU(s));
     outputs(k);
@@ -116,12 +103,7 @@ static double *state_slot(wc_block *b, int g)
     }
 }
 
-static int restored(wc_block *b, wc_error *err)
-{
-    (void)err;
-    outputs((wave_port_block *)b);
-    return 0;
-}
+static void restored(wc_block *b) { outputs((wave_port_block *)b); }
 
 const wc_block_type wc_wave_port_type = {
     .kind = "wave_port", .timing = "sampled", .create = create, .destroy = wc_destroy_free,

@@ -38,5 +38,7 @@ int wc_block_set_state(wc_block *b, const void *buf, wc_error *err)
         memcpy(b->type->state_slot(b, g), in, bytes);
         in += bytes;
     }
-    return b->type->restored ? b->type->restored(b, err) : 0;
+    if (b->type->take && b->type->take(b, err)) return -1;
+    if (b->type->restored) b->type->restored(b);
+    return 0;
 }

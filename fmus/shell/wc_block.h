@@ -87,7 +87,8 @@ struct wc_block {
 };
 
 /* The block's state through its declaration (state_slot) or its own callbacks: the size in
- * bytes, a copy out (after `settle`), a copy in (then `restored`, which may refuse it). */
+ * bytes, a copy out (after `settle`), a copy in (then `take`, which may refuse it, and
+ * `restored`). */
 size_t wc_block_state_size(const wc_block *b);
 void wc_block_get_state(const wc_block *b, void *buf);
 int wc_block_set_state(wc_block *b, const void *buf, wc_error *err);
@@ -120,9 +121,12 @@ struct wc_block_type {
     size_t (*state_size)(const wc_block *b);
     void (*get_state)(const wc_block *b, void *buf);
     int (*set_state)(wc_block *b, const void *buf, wc_error *err);
-    /* a block with a declared state: what follows a restore (its outputs again; a state it
-     * cannot be in refused: -1 with the message naming the slot) */
-    int (*restored)(wc_block *b, wc_error *err);
+    /* a block with a declared state: what follows a restore (its outputs again) */
+    void (*restored)(wc_block *b);
+    /* optional, a block whose declared state is a copy (filled by settle): take the restored
+     * copy back, or refuse a state it cannot be in (-1 with the message naming the slot);
+     * before `restored` */
+    int (*take)(wc_block *b, wc_error *err);
     /* optional, a block with a declared state: put it where state_slot says before it is
      * copied out (e.g. turn a ring buffer to start at its oldest entry) */
     void (*settle)(wc_block *b);
