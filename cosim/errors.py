@@ -153,11 +153,14 @@ class PerSampleLoopNote(UserWarning):
     label = "note"
 
 
+def unsaid(context: str, message: str) -> str:
+    """``message`` without a beginning that says ``context`` again ("component 'f': ...")."""
+    return message[len(context) + 2:] if context and message.startswith(context + ": ") \
+        else message
+
+
 def said_once(context: str, message: str) -> str:
     """``context: message`` with what both say said once: a message that begins with the
     last part of ``context`` (e.g. "component 'f': ...", after "pkg.ssp: component 'f'") loses
     that beginning."""
-    last = context.rsplit(": ", 1)[-1]
-    if last and message.startswith(last + ": "):
-        message = message[len(last) + 2:]
-    return f"{context}: {message}"
+    return f"{context}: {unsaid(context.rsplit(': ', 1)[-1], message)}"

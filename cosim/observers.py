@@ -180,6 +180,7 @@ class Recorder(Observer):
             seen.add(name)
         self.columns: tuple[str, ...] = ("time", *names)
         self.signals = tuple(signals)
+        self._all_signals = self.signals     # what bind_types splits (it may run again)
         self.every = every
         self._store = np.empty((len(self.columns), 0))     # a row per column
         self._rows = 0
@@ -195,7 +196,7 @@ class Recorder(Observer):
         the run's signals are resolved): those are kept as they are too (`typed`), and strings
         and bytes leave `signals` (their `data` column is NaN)."""
         columns = self.columns[1:]
-        signals = self._all_signals = getattr(self, "_all_signals", self.signals)
+        signals = self._all_signals
         typed = [(c, s) for c, s in zip(columns, signals) if s in types]
         self.typed_columns = tuple(c for c, _ in typed)
         self.typed_signals = tuple(s for _, s in typed)

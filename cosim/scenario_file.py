@@ -77,7 +77,7 @@ from pathlib import Path
 
 from .component import Component
 from .connection import Connection
-from .errors import ConfigurationError, ScenarioFileError, WiringError, closest_hint, said_once
+from .errors import ConfigurationError, ScenarioFileError, WiringError, closest_hint, unsaid
 from .system import System
 
 __all__ = ["LoadedFile", "load_scenario_file", "component_factory", "ComponentFactory"]
@@ -287,7 +287,7 @@ def _build_component(r: _Reader, name: str, spec: object, parameters: dict,
     try:
         component = factory(name, values)
     except (ConfigurationError, ValueError, TypeError) as exc:
-        said = said_once(f"component {name!r}", str(exc)).split(": ", 1)[1]
+        said = unsaid(f"component {name!r}", str(exc))
         raise r.fail(key, f"cannot build a {type_name!r}: {said}") from None
     if not isinstance(component, Component) or component.name != name:
         raise r.fail(key, f"factory of type {type_name!r} returned {component!r}, "
@@ -327,7 +327,7 @@ def _fmu_component(r: _Reader, name: str, spec: dict, key: str, values: dict,
     try:
         return FmuComponent(name, path, parameters=values, start=start, timing=timing)
     except ConfigurationError as exc:       # the key path names the component already
-        raise r.fail(key, said_once(f"component {name!r}", str(exc)).split(": ", 1)[1]) from None
+        raise r.fail(key, unsaid(f"component {name!r}", str(exc))) from None
 
 
 def _read_connections(r: _Reader, raw: object, parameters: dict

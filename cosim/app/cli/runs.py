@@ -51,11 +51,8 @@ def _load(target: str, overrides: dict, backend: str, fmu_dir=None):
         raise ConfigurationError(
             f"{target}: give either [scenario] base = \"<scenario name>\" with "
             f"[parameters], or a full system ([system], [components], [[connections]])")
-    user = None
-    if "joint_controller" in loaded.scenario:
-        from ..system.joint_controller import JointController
-        user = JointController.from_table(loaded.scenario["joint_controller"],
-                                          Path(target).parent, target)
+    from ..system.joint_controller import JointController
+    user = JointController.of_file(target, loaded)
     return name, build(base, {**loaded.parameters, **overrides}, backend, fmu_dir,
                        joint_controller=user), None
 

@@ -240,8 +240,6 @@ def _joint_controller_linearization(path, loaded, base, overrides, at, settle, b
     (`cosim.app.system.joint_controller`): its system linearized about the rest state it
     reaches at the target, after ``settle`` s of its own run (default: its stop time), the
     controller identified when its state cannot be read."""
-    from pathlib import Path
-
     from ...errors import ConfigurationError
     from ...linearize import system_linearization
     from ..system.joint_controller import JointController
@@ -249,8 +247,7 @@ def _joint_controller_linearization(path, loaded, base, overrides, at, settle, b
         raise ConfigurationError(f"{path}: --at {at}: a scenario with a joint controller of "
                                  f"your own is linearized at the rest state its run reaches "
                                  f"(--settle SECONDS, default its stop time)")
-    user = JointController.from_table(loaded.scenario["joint_controller"], Path(path).parent,
-                                      str(path))
+    user = JointController.of_file(path, loaded)
     parameters = {**loaded.parameters, **dict(overrides or {})}
     built = build(base, parameters, backend, fmu_dir, joint_controller=user)
     return system_linearization(built.system, settle=settle or float(built.parameters["stop"]))

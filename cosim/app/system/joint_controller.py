@@ -91,6 +91,12 @@ class JointController:
         return cls(path, dict(table.get("parameters", {})), dict(table.get("start", {})),
                    timing, roles)
 
+    @classmethod
+    def of_file(cls, path, loaded) -> "JointController | None":
+        """The ``[scenario.joint_controller]`` of a loaded scenario file (None without one)."""
+        table = loaded.scenario.get("joint_controller")
+        return None if table is None else cls.from_table(table, Path(path).parent, str(path))
+
     def variable(self, role: str, joint: int, n_joints: int) -> str:
         """The controller's variable of ``role`` for C#2 joint ``joint`` (1-based)."""
         name = self.roles[role]
