@@ -79,7 +79,8 @@ def add_build(sub) -> None:
     from .options import add_old_flavour_spellings
     from ....plant import ARM_PARAMETERS
     bu = add_command(
-        sub, "build", help="build the FMUs (plant, C#1, C#2, law (3), delay line, environment)",
+        sub, "build", help="build the FMUs (plant, C#1, C#2, wave port, law (3), delay line, environment, "
+             "network)",
         description="Build every FMU (FMI 2.0 co-simulation) into DIR. On linux64 they run in "
                     "any FMI host (a Python host's interpreter, else an embedded libpython >= "
                     "3.11); on other platforms in a Python host. The core travels inside each FMU.",
