@@ -126,6 +126,11 @@ class FmuComponent(Component):
         super().__init__(name, inputs, outputs, timing=timing, input_start=input_start,
                          types=types)
         self._fast = iface.real_only
+        # the calls of every step, chosen once: the fast path keeps its own code unbranched
+        if not self._fast:
+            self.set_inputs, self.get_outputs = self._set_typed, self._get_typed
+        if self.fmi_version != "2.0":
+            self.do_step = self._step_fmi3
         self._in_vr = (fmi2ValueReference * len(inputs))(*(p.vr for p in iface.inputs))
         self._out_vr = (fmi2ValueReference * len(outputs))(*(p.vr for p in iface.outputs))
         self._in_values = (fmi2Real * len(inputs))()
@@ -391,8 +396,6 @@ class FmuComponent(Component):
         return None
 
     def set_inputs(self, values: list) -> None:
-        if not self._fast:
-            return self._set_typed(values)
         self._in_values[:] = values
         setr, _, _, comp, n_in, _ = self._hot or self._raw()
         status = setr(comp, self._in_vr, n_in, self._in_values)
@@ -400,23 +403,19 @@ class FmuComponent(Component):
             raise self._status("fmi2SetReal", status)
 
     def do_step(self, t: float, h: float) -> None:
-        if self.fmi_version != "2.0":
-            return self._step_fmi3(t, h)
         _, step, _, comp, _, _ = self._hot or self._raw()
         status = step(comp, t, h, fmi2True)
         if status > 1:
             raise self.call_error("fmi2DoStep", status, t, h)
 
     def get_outputs(self) -> list:
-        if not self._fast:
-            return self._get_typed()
         _, _, getr, comp, _, n_out = self._hot or self._raw()
         status = getr(comp, self._out_vr, n_out, self._out_values)
         if status > 1:
             raise self._status("fmi2GetReal", status)
         return self._out_values[:]
 
-    # -- any type, any version (through fmpy, one call per type) ------------------------
+    # -- any type, any version (through fmpy, one call per type; chosen in __init__) ------
 
     def _set_typed(self, values: list) -> None:
         ports = self.interface.inputs
