@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
 __all__ = ["Parameter", "ParameterError", "ParameterSet", "closest", "whole_multiple",
-           "WHOLE_TOLERANCE"]
+           "per_joint", "WHOLE_TOLERANCE"]
 
 
 class ParameterError(ValueError):
@@ -47,6 +47,16 @@ def whole_multiple(value: float, unit: float) -> tuple[int | None, float]:
     ratio = value / unit
     n = round(ratio)
     return (int(n) if abs(ratio - n) <= WHOLE_TOLERANCE * max(1, abs(n)) else None), ratio
+
+
+def per_joint(value, count: int) -> list[float]:
+    """A "joints" parameter's value (a float, or a tuple of one per joint) as a list of
+    ``count`` floats."""
+    if isinstance(value, (tuple, list)):
+        if len(value) != count:
+            raise ValueError(f"{len(value)} values for {count} joints")
+        return [float(x) for x in value]
+    return [float(value)] * count
 
 
 def closest(name: str, candidates: Iterable[str], n: int = 3) -> list[str]:
@@ -85,9 +95,11 @@ class Parameter:
         Bounds of every element; ``None`` means unbounded.
     low_open, high_open : bool
         Whether the bound itself is excluded (``low_open=True`` means ``> low``).
-    kind : {"real", "int", "vector", "choice", "ints", "text"}
+    kind : {"real", "int", "vector", "choice", "ints", "text", "joints"}
         "vector" is a tuple of reals, "ints" a tuple of integers, "choice" a string
-        from ``choices``, "text" any string (a file name; "" for none).
+        from ``choices``, "text" any string (a file name; "" for none), "joints" a real for
+        every joint of a set or a tuple of reals, one per joint (validated as a float or as a
+        tuple; :func:`per_joint` spreads it).
     size : int or None
         Required length of a vector, when fixed by the declaration itself.
     optional : bool
@@ -132,6 +144,14 @@ class Parameter:
         unit = f" [{self.unit}]" if self.unit else ""
         default = "none" if self.default is None else _fmt(self.default)
         return f"{self.name}{unit}: {self.doc} (default {default}; {self.range_text()})"
+
+    def form(self, value: Any) -> str:
+        """How a value of this parameter is laid out as variables: its kind, except a
+        "joints" parameter, which is a "real" (one value for every joint) or a "vector" (one
+        per joint) by the value given."""
+        if self.kind != "joints":
+            return self.kind
+        return "vector" if isinstance(value, (tuple, list)) else "real"
 
     # -- validation -------------------------------------------------------
     def _error(self, value: Any, owner: str, why: str) -> ParameterError:
@@ -180,6 +200,19 @@ class Parameter:
             if int(x) != x:
                 raise self._error(value, owner, "expected a whole number")
             return int(x)
+        if self.kind == "joints":
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                return self._check_real(value, value, owner)
+            if isinstance(value, str) or not hasattr(value, "__iter__"):
+                raise self._error(value, owner, "expected a number or a list of numbers "
+                                                "(one per joint)")
+            items = tuple(value)
+            if size is not None and len(items) != size:
+                raise self._error(value, owner, f"expected one number for every joint or "
+                                                f"{size} values, got {len(items)}")
+            if not items:
+                raise self._error(value, owner, "expected at least one value")
+            return tuple(self._check_real(x, value, owner) for x in items)
         if self.kind in ("vector", "ints"):
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 value = (value,)

@@ -5,38 +5,14 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from ..plant import PlanarArm
-
+from ..parameters import per_joint
+from .linalg import solve_small
 from .parameters import CONTROL_PARAMETERS
 from .qbar import QuasiStaticEstimate
+from .task import task_error
 from .wave import effective_stiffness
 
 __all__ = ["ComplianceController", "solve_small"]
-
-
-def solve_small(A: list[list[float]], y: list[float]) -> list[float]:
-    """Solve ``A x = y`` for a small dense matrix (Gaussian elimination, partial pivoting)."""
-    n = len(y)
-    if n == 1:
-        return [y[0] / A[0][0]]
-    M = [list(row) + [y[i]] for i, row in enumerate(A)]
-    for c in range(n):
-        p = max(range(c, n), key=lambda r: abs(M[r][c]))
-        M[c], M[p] = M[p], M[c]
-        piv = M[c][c]
-        for r in range(c + 1, n):
-            f = M[r][c] / piv
-            if f:
-                Mr, Mc = M[r], M[c]
-                for k in range(c, n + 1):
-                    Mr[k] -= f * Mc[k]
-    x = [0.0] * n
-    for r in range(n - 1, -1, -1):
-        acc = M[r][n]
-        for k in range(r + 1, n):
-            acc -= M[r][k] * x[k]
-        x[r] = acc / M[r][r]
-    return x
 
 
 class ComplianceController:
@@ -49,20 +25,24 @@ class ComplianceController:
     q2bar (17), (20), (11), (12), then (4) integrated semi-implicitly.
     Section VI ("VI"): no virtual inertia; (25), (24), (23), (12), then ``q_v += dt q_v_dot``.
 
+    The task space is the model's (`plant.robot`): ``(x, y, phi)`` for the planar arm, the
+    tip's pose in SE(3) for a spatial robot (SPEC section 11: ``J`` of 6 rows, the error of
+    `controllers.task.task_error`); the formulas are the same with ``J`` of ``task_size`` rows.
+
     Parameters
     ----------
-    model : PlanarArm
+    model : robot model (`plant.robot`)
         The controller's model of the robot (may differ from the plant's).
     c1, c2 : tuple of int
         0-based indices of C#1's and C#2's joints.
     design : {"V", "VI"}
-    Kd, Dd : sequence of 3 floats
+    Kd, Dd : sequence of task_size floats
         Diagonal Cartesian stiffness and damping.
-    r_d : sequence of 3 floats
-        Target pose ``(x, y, phi)``.
-    b, T_d, K : float
+    r_d : sequence of floats
+        Target pose (``(x, y, phi)``, or 12 numbers of a spatial pose).
+    b, T_d, K : float (b, K: or one per C#2 joint)
         Wave impedance, one-way delay and C#2's PD stiffness (they set ``K_c``).
-    M_v : float
+    M_v : float or one per C#2 joint
         Virtual inertia (Section V only).
     dt : float
         Sample period.
@@ -72,38 +52,46 @@ class ComplianceController:
         Outputs before the first sample (fill the delay line of ``u_v`` at start).
     q2bar0 : sequence of float, optional
         Warm start of the first q2bar iteration (default ``qv0``).
+    Dq1 : sequence of float, optional
+        Local joint damping of C#1's joints (SPEC section 11), ``tau_1 -= D_q1 q1dot``.
+    q_check : sequence of float, optional
+        The configuration at which a spatial robot's q2bar contraction is checked (its start).
     """
 
-    def __init__(self, model: PlanarArm, c1: Sequence[int], c2: Sequence[int], *, design: str,
-                 Kd: Sequence[float], Dd: Sequence[float], r_d: Sequence[float], b: float,
-                 T_d: float, K: float, M_v: float, dt: float, qv0: Sequence[float],
+    def __init__(self, model, c1: Sequence[int], c2: Sequence[int], *, design: str,
+                 Kd: Sequence[float], Dd: Sequence[float], r_d: Sequence[float], b,
+                 T_d: float, K, M_v, dt: float, qv0: Sequence[float],
                  qv_dot0: Sequence[float] | None = None, tau0: Sequence[float] | None = None,
                  u0: Sequence[float] | None = None, q2bar0: Sequence[float] | None = None,
-                 qbar_tol: float = 1e-12, qbar_max_iter: int = 100):
+                 qbar_tol: float = 1e-12, qbar_max_iter: int = 100,
+                 Dq1: Sequence[float] | None = None, q_check: Sequence[float] | None = None):
         P = CONTROL_PARAMETERS
         self.design = P["design"].validate(design, "C#1")
         self.model = model
         self.c1, self.c2 = tuple(c1), tuple(c2)
         n1, n2 = len(self.c1), len(self.c2)
-        self.Kd = list(P["Kd"].validate(Kd, "C#1"))
-        self.Dd = list(P["Dd"].validate(Dd, "C#1"))
+        m = self.m = model.task_size
+        self.Kd = list(P["Kd"].validate(Kd, "C#1", m))
+        self.Dd = list(P["Dd"].validate(Dd, "C#1", m))
         self.r_d = [float(x) for x in r_d]
-        model.check_vector("r_d", self.r_d, 3)
-        self.b = P["b"].validate(b, "C#1")
+        model.check_vector("r_d", self.r_d, model.pose_size)
+        self.b = per_joint(P["b"].validate(b, "C#1", n2), n2)
         self.T_d = P["T_d"].validate(T_d, "C#1")
-        self.K = P["K"].validate(K, "C#1")
-        self.M_v = P["M_v"].validate(M_v, "C#1")
+        self.K = per_joint(P["K"].validate(K, "C#1", n2), n2)
+        self.M_v = per_joint(P["M_v"].validate(M_v, "C#1", n2), n2)
         self.dt = P["dt"].validate(dt, "C#1")
-        self.Kc = effective_stiffness(self.T_d, self.b, self.K)
+        self.Kc = [effective_stiffness(self.T_d, bi, Ki) for bi, Ki in zip(self.b, self.K)]
         self.qbar = QuasiStaticEstimate(model, self.c1, self.c2, self.Kc,
                                         P["qbar_tol"].validate(qbar_tol, "C#1"),
-                                        P["qbar_max_iter"].validate(qbar_max_iter, "C#1"))
+                                        P["qbar_max_iter"].validate(qbar_max_iter, "C#1"),
+                                        q_check=q_check)
         model.check_vector("qv0", qv0, n2)
         self.qv = [float(x) for x in qv0]
         self.qv_dot = [float(x) for x in qv_dot0] if qv_dot0 is not None else [0.0] * n2
         model.check_vector("qv_dot0", self.qv_dot, n2)
         self.q2bar = [float(x) for x in (q2bar0 if q2bar0 is not None else qv0)]
-        self._r = math.sqrt(2.0 * self.b)
+        self.Dq1 = [float(x) for x in Dq1] if Dq1 is not None and any(Dq1) else None
+        self._r = [math.sqrt(2.0 * x) for x in self.b]
         self._q = [0.0] * model.n
         self._qd = [0.0] * model.n
         # outputs and diagnostics of the latest sample
@@ -112,8 +100,8 @@ class ComplianceController:
         self.qv_used = list(self.qv)
         self.qv_dot_used = list(self.qv_dot)
         self.tau_v2 = [0.0] * n2
-        self.e_fig = [0.0, 0.0, 0.0]
-        self.e_ctrl = [0.0, 0.0, 0.0]
+        self.e_fig = [0.0] * m
+        self.e_ctrl = [0.0] * m
         self.power = 0.0
         self._step = self._step_v if self.design == "V" else self._step_vi
 
@@ -139,45 +127,57 @@ class ComplianceController:
         self.q2bar = q2bar
         fb, J = model.kinematics(q)
         r_d = self.r_d
-        e = [r_d[0] - fb[0], r_d[1] - fb[1], r_d[2] - fb[2]]
+        e = task_error(r_d, fb)
         self.e_ctrl = e
-        self.e_fig = [r_d[0] - ft[0], r_d[1] - ft[1], r_d[2] - ft[2]]
+        self.e_fig = task_error(r_d, ft)
         self.qv_used = list(qv)
         return q, qd, gbar, J, e
 
+    def _damped(self, tau1, q1dot):
+        """C#1's torques with its local joint damping (none: as they are)."""
+        Dq = self.Dq1
+        if Dq is None:
+            return tau1
+        return [tau1[i] - Dq[i] * q1dot[i] for i in range(len(tau1))]
+
     def _step_v(self, q1, q1dot, v_v):
-        c1, c2, b, r, Kd, Dd = self.c1, self.c2, self.b, self._r, self.Kd, self.Dd
+        c1, c2, r, Kd, Dd = self.c1, self.c2, self._r, self.Kd, self.Dd
+        b = self.b
         q, qd, gbar, J, e = self._common(q1, q1dot)
         qvd = self.qv_dot
         for i, j in enumerate(c2):
             qd[j] = qvd[i]
-        Jx, Jy, Jp = J
+        rows = range(self.m)
         n = len(qd)
-        vx = vy = vp = 0.0
-        for j in range(n):
-            vx += Jx[j] * qd[j]
-            vy += Jy[j] * qd[j]
-            vp += Jp[j] * qd[j]
-        wx = Kd[0] * e[0] - Dd[0] * vx
-        wy = Kd[1] * e[1] - Dd[1] * vy
-        wp = Kd[2] * e[2] - Dd[2] * vp
+        w = []
+        for k in rows:
+            Jk = J[k]
+            v = 0.0
+            for j in range(n):
+                v += Jk[j] * qd[j]
+            w.append(Kd[k] * e[k] - Dd[k] * v)
         # (20): [tau_1; tau_v1] = gbar - Jbar^T D_d Jbar [q1dot; qv_dot] + Jbar^T K_d (r_d - fbar)
-        tau_full = [gbar[j] + Jx[j] * wx + Jy[j] * wy + Jp[j] * wp for j in range(n)]
-        tau1 = [tau_full[j] for j in c1]
+        tau_full = []
+        for j in range(n):
+            acc = gbar[j]
+            for k in rows:
+                acc += J[k][j] * w[k]
+            tau_full.append(acc)
+        tau1 = self._damped([tau_full[j] for j in c1], q1dot)
         n2 = len(c2)
         tv2 = [0.0] * n2
         u = [0.0] * n2
         power = 0.0
-        inv_m, dt = 1.0 / self.M_v, self.dt
+        M_v, dt = self.M_v, self.dt
         qv = self.qv
         self.qv_dot_used = list(qvd)
         new_qvd = [0.0] * n2
         for i, j in enumerate(c2):
-            t2 = b * qvd[i] - r * v_v[i]                      # (11)
+            t2 = b[i] * qvd[i] - r[i] * v_v[i]                     # (11)
             tv2[i] = t2
-            u[i] = (b * qvd[i] + t2) / r                      # (12)
+            u[i] = (b[i] * qvd[i] + t2) / r[i]                     # (12)
             power += t2 * qvd[i]
-            new_qvd[i] = qvd[i] + dt * inv_m * (tau_full[j] - t2)   # (4), semi-implicit
+            new_qvd[i] = qvd[i] + dt * (1.0 / M_v[i]) * (tau_full[j] - t2)   # (4), semi-implicit
         for i in range(n2):
             qv[i] += dt * new_qvd[i]
         self.qv_dot = new_qvd
@@ -185,36 +185,60 @@ class ComplianceController:
         return tau1, u
 
     def _step_vi(self, q1, q1dot, v_v):
-        c1, c2, b, r, Kd, Dd = self.c1, self.c2, self.b, self._r, self.Kd, self.Dd
+        c1, c2, r, Kd, Dd = self.c1, self.c2, self._r, self.Kd, self.Dd
+        b = self.b
         q, qd, gbar, J, e = self._common(q1, q1dot)
-        Jx, Jy, Jp = J
+        rows = range(self.m)
         # task velocity produced by C#1's joints, and s = Jbar^T K_d (r_d - fbar)
-        v1x = v1y = v1p = 0.0
-        for i, j in enumerate(c1):
-            v1x += Jx[j] * q1dot[i]
-            v1y += Jy[j] * q1dot[i]
-            v1p += Jp[j] * q1dot[i]
-        kx, ky, kp = Kd[0] * e[0], Kd[1] * e[1], Kd[2] * e[2]
-        dx, dy, dp = Dd[0] * v1x, Dd[1] * v1y, Dd[2] * v1p
+        kd = []                 # K_d e - D_d J_1 q1dot, per task row
+        for k in rows:
+            Jk = J[k]
+            v = 0.0
+            for i, j in enumerate(c1):
+                v += Jk[j] * q1dot[i]
+            kd.append(Kd[k] * e[k] - Dd[k] * v)
         n2 = len(c2)
         # (25): qv_dot = (b I + Dbar_22)^-1 (sqrt(2b) v_v + gbar_2 + s_2 - Dbar_21 q1dot)
-        base = [gbar[j] + Jx[j] * (kx - dx) + Jy[j] * (ky - dy) + Jp[j] * (kp - dp) for j in c2]
-        rhs = [r * v_v[i] + base[i] for i in range(n2)]
-        A = [[(b if a == c else 0.0) + Dd[0] * Jx[ja] * Jx[jc] + Dd[1] * Jy[ja] * Jy[jc]
-              + Dd[2] * Jp[ja] * Jp[jc] for c, jc in enumerate(c2)] for a, ja in enumerate(c2)]
+        base = []
+        for j in c2:
+            acc = gbar[j]
+            for k in rows:
+                acc += J[k][j] * kd[k]
+            base.append(acc)
+        rhs = [r[i] * v_v[i] + base[i] for i in range(n2)]
+        A = []
+        for a, ja in enumerate(c2):
+            row = []
+            for c, jc in enumerate(c2):
+                acc = b[a] if a == c else 0.0
+                for k in rows:
+                    acc += Dd[k] * J[k][ja] * J[k][jc]
+                row.append(acc)
+            A.append(row)
         qvd = solve_small(A, rhs)
         # (24): tau_v2 = gbar_2 + s_2 - Dbar_21 q1dot - Dbar_22 qv_dot
-        w2x = w2y = w2p = 0.0
+        ex = []                 # D_d J_2 qv_dot, per task row
+        for k in rows:
+            Jk = J[k]
+            v = 0.0
+            for i, j in enumerate(c2):
+                v += Jk[j] * qvd[i]
+            ex.append(Dd[k] * v)
+        tv2 = []
         for i, j in enumerate(c2):
-            w2x += Jx[j] * qvd[i]
-            w2y += Jy[j] * qvd[i]
-            w2p += Jp[j] * qvd[i]
-        ex, ey, ep = Dd[0] * w2x, Dd[1] * w2y, Dd[2] * w2p
-        tv2 = [base[i] - (Jx[j] * ex + Jy[j] * ey + Jp[j] * ep) for i, j in enumerate(c2)]
+            acc = J[0][j] * ex[0]
+            for k in range(1, self.m):
+                acc += J[k][j] * ex[k]
+            tv2.append(base[i] - acc)
         # (23): tau_1 = gbar_1 + s_1 - Dbar_11 q1dot - Dbar_12 qv_dot
-        tau1 = [gbar[j] + Jx[j] * (kx - dx - ex) + Jy[j] * (ky - dy - ey) + Jp[j] * (kp - dp - ep)
-                for j in c1]
-        u = [(b * qvd[i] + tv2[i]) / r for i in range(n2)]       # (12)
+        tau1 = []
+        for j in c1:
+            acc = gbar[j]
+            for k in rows:
+                acc += J[k][j] * (kd[k] - ex[k])
+            tau1.append(acc)
+        tau1 = self._damped(tau1, q1dot)
+        u = [(b[i] * qvd[i] + tv2[i]) / r[i] for i in range(n2)]       # (12)
         power = 0.0
         qv, dt = self.qv, self.dt
         for i in range(n2):

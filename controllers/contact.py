@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
+from ..parameters import per_joint
 from ..plant import PlanarArm
 
 from .compliance import solve_small
@@ -95,12 +96,13 @@ class WaveRest:
 
 
 def wave_rest_state(plant: PlanarArm, model: PlanarArm, c1: Sequence[int], c2: Sequence[int], *,
-                    Kc: float, Kd: Sequence[float], r_d: Sequence[float], env: Wrench,
+                    Kc, Kd: Sequence[float], r_d: Sequence[float], env: Wrench,
                     q_guess: Sequence[float]) -> WaveRest:
     """The rest state of Sections V and VI against ``env`` (module docstring), from the joint
     angles ``q_guess``; ``model`` is C#1's model of the robot, ``plant`` the robot."""
     n, n2 = plant.n, len(c2)
-    qbar = QuasiStaticEstimate(model, c1, c2, Kc, tol=1e-15, max_iter=1000)
+    Kc = per_joint(Kc, n2)
+    qbar = QuasiStaticEstimate(model, c1, c2, Kc, tol=1e-15, max_iter=1000, q_check=q_guess)
 
     def torques(z):
         q, qv = z[:n], z[n:]
@@ -120,10 +122,10 @@ def wave_rest_state(plant: PlanarArm, model: PlanarArm, c1: Sequence[int], c2: S
         F = env(plant.forward_kinematics(q), _AT_REST)
         g = plant.gravity(q)
         out = [g[k] - sum(J[a][k] * F[a] for a in range(3)) - tau[k] for k in range(n)]
-        return out + [qv[i] - q[j] - tau[j] / Kc for i, j in enumerate(c2)]
+        return out + [qv[i] - q[j] - tau[j] / Kc[i] for i, j in enumerate(c2)]
 
     g0 = plant.gravity(q_guess)
-    z = newton(residual, list(q_guess) + [q_guess[j] + g0[j] / Kc for j in c2])
+    z = newton(residual, list(q_guess) + [q_guess[j] + g0[j] / Kc[i] for i, j in enumerate(c2)])
     q, qv = z[:n], z[n:]
     tau = torques(z)
     pose = plant.forward_kinematics(q)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+from ..parameters import per_joint
+
 __all__ = ["WaveJointController"]
 
 
@@ -20,9 +22,9 @@ class WaveJointController:
 
     Parameters
     ----------
-    b, K, B : float
-        Wave impedance [Nms/rad], PD stiffness [Nm/rad] and damping [Nms/rad] (same on every
-        C#2 joint).
+    b, K, B : float or sequence of float
+        Wave impedance [Nms/rad], PD stiffness [Nm/rad] and damping [Nms/rad]: one value for
+        every C#2 joint, or one per joint (N s/m, N/m for a prismatic joint).
     dt : float
         Sample period [s].
     q2d0 : sequence of float
@@ -30,18 +32,24 @@ class WaveJointController:
     tau0, v0 : sequence of float, optional
         Outputs before the first sample (``g_2`` and ``-g_2/sqrt(2b)`` at equilibrium); they
         fill the delay line of ``v_2`` at start. Default zeros.
+    Dq : sequence of float, optional
+        Local joint damping (SPEC section 11): the applied torque is ``tau_2 - D_q q2dot``,
+        while (10) and (13) keep the PD coupling torque (9). None: none.
     """
 
-    __slots__ = ("b", "K", "B", "dt", "n", "q2d", "_r", "_inv", "q2d_used", "q2d_dot", "tau",
-                 "v", "power")
+    __slots__ = ("b", "K", "B", "Dq", "dt", "n", "q2d", "_r", "_inv", "q2d_used", "q2d_dot",
+                 "tau", "v", "power")
 
-    def __init__(self, b: float, K: float, B: float, dt: float, q2d0: Sequence[float],
-                 tau0: Sequence[float] | None = None, v0: Sequence[float] | None = None):
-        self.b, self.K, self.B, self.dt = float(b), float(K), float(B), float(dt)
+    def __init__(self, b, K, B, dt: float, q2d0: Sequence[float],
+                 tau0: Sequence[float] | None = None, v0: Sequence[float] | None = None,
+                 Dq: Sequence[float] | None = None):
         self.n = len(q2d0)
+        self.b, self.K, self.B = (per_joint(x, self.n) for x in (b, K, B))
+        self.dt = float(dt)
+        self.Dq = [float(x) for x in Dq] if Dq is not None and any(Dq) else None
         self.q2d = [float(x) for x in q2d0]
-        self._r = math.sqrt(2.0 * self.b)
-        self._inv = 1.0 / (self.b + self.B)
+        self._r = [math.sqrt(2.0 * x) for x in self.b]
+        self._inv = [1.0 / (x + y) for x, y in zip(self.b, self.B)]
         # outputs of the latest sample
         self.q2d_used = list(self.q2d)
         self.q2d_dot = [0.0] * self.n
@@ -59,12 +67,15 @@ class WaveJointController:
         power = 0.0
         for i in range(self.n):
             e = q2[i] - q2d[i]
-            xd = inv * (r * u2[i] + B * q2dot[i] + K * e)
-            t = -K * e - B * (q2dot[i] - xd)
+            xd = inv[i] * (r[i] * u2[i] + B[i] * q2dot[i] + K[i] * e)
+            t = -K[i] * e - B[i] * (q2dot[i] - xd)
             tau[i] = t
-            v[i] = (b * xd - t) / r
+            v[i] = (b[i] * xd - t) / r[i]
             qdd[i] = xd
             power += t * xd
+        if self.Dq is not None:
+            Dq = self.Dq
+            tau = [tau[i] - Dq[i] * q2dot[i] for i in range(self.n)]
         self.q2d_used = list(q2d)
         for i in range(self.n):
             q2d[i] += dt * qdd[i]

@@ -379,7 +379,8 @@ def run_verdict(t: np.ndarray, errors: Mapping[str, np.ndarray], speeds: Sequenc
 
 
 def run_metrics(signals: Mapping[str, np.ndarray], *, r_step: Sequence[float],
-                verdict: Mapping, t_end: float, sag_expected: float | None = None) -> dict:
+                verdict: Mapping, t_end: float, sag_expected: float | None = None,
+                axes: Sequence[str] = ("x", "y", "phi")) -> dict:
     """The verdict of a run and, for a converged one, the metrics of its step response.
 
     Parameters
@@ -396,6 +397,9 @@ def run_metrics(signals: Mapping[str, np.ndarray], *, r_step: Sequence[float],
         The simulated time the run reached (s).
     sag_expected : float, optional
         ``K_c^-1 g_2`` at the final configuration, to compare with the final ``q_v - q2``.
+    axes : sequence of str
+        The task error's axes, x first (a spatial robot's: x, y, z, rx, ry, rz): a
+        ``peak_abs_<axis>`` for each but x.
 
     Returns
     -------
@@ -409,12 +413,13 @@ def run_metrics(signals: Mapping[str, np.ndarray], *, r_step: Sequence[float],
         (rad), ``expected_qv_minus_q2`` (rad) and their ratio.
     """
     t = np.asarray(signals["time"])
-    ex, ey, ep = (np.asarray(signals[f"e_true.{a}"]) for a in ("x", "y", "phi"))
+    e = {a: np.asarray(signals[f"e_true.{a}"]) for a in axes}
+    ex = e[axes[0]]
     converged = verdict["verdict"] == "converged" and len(t) > 0
     out = {"stable": converged, **verdict,
            "diverged_at": float(t_end) if verdict["verdict"] == "diverged" else None,
-           "settling_time_x": None, "overshoot_x": None, "peak_abs_y": None,
-           "peak_abs_phi": None, "steady_state": None}
+           "settling_time_x": None, "overshoot_x": None,
+           **{f"peak_abs_{a}": None for a in axes[1:]}, "steady_state": None}
     if converged:
         step = float(r_step[0])
         band = SETTLING_BAND * abs(step) if step else SETTLING_BAND
@@ -422,8 +427,8 @@ def run_metrics(signals: Mapping[str, np.ndarray], *, r_step: Sequence[float],
         settle = settling_time(t, ex, band)
         out.update(settling_time_x=settle if math.isfinite(settle) else None,
                    overshoot_x=float(max(0.0, -(direction * ex).min())),
-                   peak_abs_y=float(np.abs(ey).max()), peak_abs_phi=float(np.abs(ep).max()),
-                   steady_state={"x": float(ex[-1]), "y": float(ey[-1]), "phi": float(ep[-1])})
+                   **{f"peak_abs_{a}": float(np.abs(e[a]).max()) for a in axes[1:]},
+                   steady_state={a: float(e[a][-1]) for a in axes})
     if "E_channel" in signals:
         energy = np.asarray(signals["E_channel"])
         out["min_channel_energy"] = float(np.min(energy)) if len(energy) else None

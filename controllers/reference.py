@@ -4,28 +4,40 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..plant import PlanarArm
+from .task import task_error
 
 from .parameters import CONTROL_PARAMETERS
 
 __all__ = ["reference_law", "ReferenceController", "DelayedReference"]
 
 
-def reference_law(model: PlanarArm, q: Sequence[float], qd: Sequence[float],
-                  r_d: Sequence[float], Kd: Sequence[float], Dd: Sequence[float]) -> list[float]:
-    """(3): ``tau = g(q) - J^T D_d J qd + J^T K_d (r_d - f(q))`` with diagonal ``K_d, D_d``."""
+def reference_law(model, q: Sequence[float], qd: Sequence[float],
+                  r_d: Sequence[float], Kd: Sequence[float], Dd: Sequence[float],
+                  Dq: Sequence[float] | None = None) -> list[float]:
+    """(3): ``tau = g(q) - J^T D_d J qd + J^T K_d (r_d - f(q))`` with diagonal ``K_d, D_d``, in
+    the model's task space (the spatial error of `controllers.task.task_error`); ``Dq``: the
+    local joint damping ``- D_q qd`` added (SPEC section 11; None: none)."""
     g = model.gravity(q)
-    f, (Jx, Jy, Jp) = model.kinematics(q)
+    f, J = model.kinematics(q)
+    e = task_error(r_d, f)
     n = model.n
-    vx = vy = vp = 0.0
+    rows = range(len(J))
+    w = []
+    for k in rows:
+        Jk = J[k]
+        v = 0.0
+        for j in range(n):
+            v += Jk[j] * qd[j]
+        w.append(Kd[k] * e[k] - Dd[k] * v)
+    out = []
     for j in range(n):
-        vx += Jx[j] * qd[j]
-        vy += Jy[j] * qd[j]
-        vp += Jp[j] * qd[j]
-    wx = Kd[0] * (r_d[0] - f[0]) - Dd[0] * vx
-    wy = Kd[1] * (r_d[1] - f[1]) - Dd[1] * vy
-    wp = Kd[2] * (r_d[2] - f[2]) - Dd[2] * vp
-    return [g[j] + Jx[j] * wx + Jy[j] * wy + Jp[j] * wp for j in range(n)]
+        acc = g[j]
+        for k in rows:
+            acc += J[k][j] * w[k]
+        out.append(acc)
+    if Dq is not None:
+        out = [out[j] - Dq[j] * qd[j] for j in range(n)]
+    return out
 
 
 class ReferenceController:
@@ -36,26 +48,33 @@ class ReferenceController:
 
     Parameters
     ----------
-    model : PlanarArm
+    model : robot model (`plant.robot`)
         The controller's model of the robot.
-    Kd, Dd, r_d : sequence of 3 floats
-        Stiffness, damping and target pose.
+    Kd, Dd : sequence of task_size floats
+        Stiffness and damping.
+    r_d : sequence of float
+        Target pose (3, or 12 for a spatial robot).
     tau0 : sequence of float, optional
         Output before the first sample (``g(q0)`` at equilibrium; fills delayed histories).
+    Dq : sequence of float, optional
+        Local joint damping per joint (SPEC section 11), ``- D_q qd``; None: none.
     """
 
-    def __init__(self, model: PlanarArm, Kd: Sequence[float], Dd: Sequence[float],
-                 r_d: Sequence[float], tau0: Sequence[float] | None = None):
+    def __init__(self, model, Kd: Sequence[float], Dd: Sequence[float],
+                 r_d: Sequence[float], tau0: Sequence[float] | None = None,
+                 Dq: Sequence[float] | None = None):
         self.model = model
-        self.Kd = list(CONTROL_PARAMETERS["Kd"].validate(Kd, "reference law"))
-        self.Dd = list(CONTROL_PARAMETERS["Dd"].validate(Dd, "reference law"))
+        m = model.task_size
+        self.Kd = list(CONTROL_PARAMETERS["Kd"].validate(Kd, "reference law", m))
+        self.Dd = list(CONTROL_PARAMETERS["Dd"].validate(Dd, "reference law", m))
         self.r_d = [float(x) for x in r_d]
-        model.check_vector("r_d", self.r_d, 3)
+        model.check_vector("r_d", self.r_d, model.pose_size)
+        self.Dq = [float(x) for x in Dq] if Dq is not None and any(Dq) else None
         self.tau = [float(x) for x in tau0] if tau0 is not None else [0.0] * model.n
         model.check_vector("tau0", self.tau)
 
     def step(self, q: Sequence[float], qd: Sequence[float]) -> list[float]:
-        self.tau = reference_law(self.model, q, qd, self.r_d, self.Kd, self.Dd)
+        self.tau = reference_law(self.model, q, qd, self.r_d, self.Kd, self.Dd, self.Dq)
         return self.tau
 
     def get_state(self):
@@ -101,7 +120,7 @@ class DelayedReference:
     Delayed histories start filled with ``q0``, ``qd0`` and ``tau0`` (SPEC section 5).
     """
 
-    def __init__(self, model: PlanarArm, c1: Sequence[int], c2: Sequence[int], placement: str,
+    def __init__(self, model, c1: Sequence[int], c2: Sequence[int], placement: str,
                  N: int, Kd, Dd, r_d, q0: Sequence[float], qd0: Sequence[float] | None = None,
                  tau0: Sequence[float] | None = None):
         self.placement = CONTROL_PARAMETERS["placement"].validate(placement, "reference law")

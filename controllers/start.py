@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from ..plant import PlanarArm
+from ..parameters import per_joint
 
 from .wave import ChannelEnergy, effective_stiffness
 
@@ -28,14 +28,14 @@ class ConsistentStart:
     qv_dot: tuple[float, ...]     #: zero
     u_v: tuple[float, ...]        #: forward wave g_2 / sqrt(2b): fills the line C#1 -> C#2
     v_2: tuple[float, ...]        #: return wave -g_2 / sqrt(2b): fills the line C#2 -> C#1
-    Kc: float                     #: effective stiffness (T_d/b + 1/K)^-1
+    Kc: tuple[float, ...]         #: effective stiffness (T_d/b + 1/K)^-1 per C#2 joint
     E0: float                     #: energy stored in the filled lines, N dt (|u|^2 + |v|^2)/2
 
 
-def consistent_start(model: PlanarArm, q0: Sequence[float], c1: Sequence[int],
-                     c2: Sequence[int], *, b: float, K: float, T_d: float,
-                     dt: float) -> ConsistentStart:
-    """Static-equilibrium initial values for the wave-variable loop, from the model at ``q0``.
+def consistent_start(model, q0: Sequence[float], c1: Sequence[int],
+                     c2: Sequence[int], *, b, K, T_d: float, dt: float) -> ConsistentStart:
+    """Static-equilibrium initial values for the wave-variable loop, from the model at ``q0``
+    (``b`` and ``K``: one value for every C#2 joint, or one per joint).
 
     C#1 cannot measure ``q2``: these values are computed once at set-up and passed in as
     parameters. An inconsistent start leaves a permanent offset of exactly the inconsistency.
@@ -43,21 +43,23 @@ def consistent_start(model: PlanarArm, q0: Sequence[float], c1: Sequence[int],
     model.check_vector("q0", q0)
     g = model.gravity(q0)
     g2 = [g[j] for j in c2]
-    Kc = effective_stiffness(T_d, b, K)
-    r = math.sqrt(2.0 * b)
-    u = tuple(x / r for x in g2)
-    v = tuple(-x / r for x in g2)
+    b, K = per_joint(b, len(c2)), per_joint(K, len(c2))
+    Kc = tuple(effective_stiffness(T_d, bi, Ki) for bi, Ki in zip(b, K))
+    r = [math.sqrt(2.0 * bi) for bi in b]
+    u = tuple(x / ri for x, ri in zip(g2, r))
+    v = tuple(-x / ri for x, ri in zip(g2, r))
     N = round(T_d / dt)
     return ConsistentStart(
         g=tuple(g), tau1=tuple(g[j] for j in c1), tau2=tuple(g2),
-        q2d=tuple(q0[j] + x / K for j, x in zip(c2, g2)),
-        qv=tuple(q0[j] + x / Kc for j, x in zip(c2, g2)),
+        q2d=tuple(q0[j] + x / Ki for j, x, Ki in zip(c2, g2, K)),
+        qv=tuple(q0[j] + x / Kci for j, x, Kci in zip(c2, g2, Kc)),
         qv_dot=tuple(0.0 for _ in c2), u_v=u, v_2=v, Kc=Kc,
         E0=ChannelEnergy.initial(dt, N, u, v))
 
 
-def series_spring_offset(model: PlanarArm, q: Sequence[float], c2: Sequence[int],
-                         Kc: float) -> list[float]:
-    """Static ``q_v - q2 = K_c^-1 g_2(q)`` (Sec. V, eq. 17): the sag of C#2's joints at rest."""
+def series_spring_offset(model, q: Sequence[float], c2: Sequence[int], Kc) -> list[float]:
+    """Static ``q_v - q2 = K_c^-1 g_2(q)`` (Sec. V, eq. 17): the sag of C#2's joints at rest
+    (``Kc`` one value, or one per C#2 joint)."""
     g = model.gravity(q)
-    return [g[j] / Kc for j in c2]
+    Kc = per_joint(Kc, len(c2))
+    return [g[j] / k for j, k in zip(c2, Kc)]

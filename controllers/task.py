@@ -3,19 +3,58 @@ the joint angles of a pose (the rest pose of a target)."""
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
+
+from .linalg import solve_small
 
 __all__ = ["task_error", "target_pose", "inverse_kinematics"]
 
 
+def _rotation(rv: Sequence[float]) -> list[list[float]]:
+    """The rotation matrix of the rotation vector ``rv`` (Rodrigues), exactly I for zero."""
+    theta = math.sqrt(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2])
+    if theta == 0.0:
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    x, y, z = rv[0] / theta, rv[1] / theta, rv[2] / theta
+    s, c = math.sin(theta), 1.0 - math.cos(theta)
+    K = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]
+    K2 = [[sum(K[i][k] * K[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    return [[(1.0 if i == j else 0.0) + s * K[i][j] + c * K2[i][j] for j in range(3)]
+            for i in range(3)]
+
+
 def target_pose(pose0: Sequence[float], r_step: Sequence[float]) -> list[float]:
-    """The stepped target ``r_d = f(q0) + r_step`` (SPEC section 3)."""
-    return [a + b for a, b in zip(pose0, r_step)]
+    """The stepped target (SPEC section 3): ``r_d = f(q0) + r_step`` for the planar arm; for a
+    spatial robot (a pose of 12: position, then the rotation matrix row by row) the position
+    moved by ``r_step[:3]`` and the orientation turned by the rotation vector ``r_step[3:]``
+    in the world frame, ``R_d = Exp(r_step[3:]) R(q0)`` (``R_d = R(q0)`` exactly for none)."""
+    if len(pose0) == 3:
+        return [a + b for a, b in zip(pose0, r_step)]
+    p = [pose0[i] + r_step[i] for i in range(3)]
+    rv = r_step[3:6]
+    if not any(rv):
+        return p + [float(x) for x in pose0[3:12]]
+    E = _rotation(rv)
+    R0 = [pose0[3 + 3 * i: 6 + 3 * i] for i in range(3)]
+    return p + [sum(E[i][k] * R0[k][j] for k in range(3)) for i in range(3) for j in range(3)]
 
 
 def task_error(r_d: Sequence[float], pose: Sequence[float]) -> list[float]:
-    """``r_d - pose`` in task coordinates ``(x, y, phi)``: e_true with ``pose = f(q)``."""
-    return [r_d[0] - pose[0], r_d[1] - pose[1], r_d[2] - pose[2]]
+    """``r_d - pose`` in task coordinates ``(x, y, phi)``: e_true with ``pose = f(q)``.
+
+    A spatial pose (12: position ``p``, rotation ``R`` row by row): ``(p_d - p; e_o)`` with
+    ``e_o = vex((R_d R^T - R R_d^T)/2)`` (SPEC section 11; ``sin(theta) a`` for the rotation
+    ``R_d R^T`` of angle theta about a). Elementwise arithmetic only: the entries may be
+    arrays (columns of a result)."""
+    if len(pose) == 3:
+        return [r_d[0] - pose[0], r_d[1] - pose[1], r_d[2] - pose[2]]
+
+    def A(i, j):            # (R_d R^T)_ij
+        return (r_d[3 + 3 * i] * pose[3 + 3 * j] + r_d[4 + 3 * i] * pose[4 + 3 * j]
+                + r_d[5 + 3 * i] * pose[5 + 3 * j])
+    return [r_d[0] - pose[0], r_d[1] - pose[1], r_d[2] - pose[2],
+            0.5 * (A(2, 1) - A(1, 2)), 0.5 * (A(0, 2) - A(2, 0)), 0.5 * (A(1, 0) - A(0, 1))]
 
 
 def _det3(m: list[list[float]]) -> float:
@@ -44,16 +83,17 @@ def inverse_kinematics(arm, pose: Sequence[float], q_guess: Sequence[float], *,
     """
     q = list(q_guess)
     e = task_error(pose, arm.forward_kinematics(q))
+    m = len(e)
     for _ in range(max_iter):
         if max(abs(v) for v in e) <= tol:
             return q
         f, J = arm.kinematics(q)
-        JJt = [[sum(J[r][k] * J[c][k] for k in range(arm.n)) for c in range(3)] for r in range(3)]
+        JJt = [[sum(J[r][k] * J[c][k] for k in range(arm.n)) for c in range(m)] for r in range(m)]
         try:
-            w = _solve3(JJt, e)
+            w = _solve3(JJt, e) if m == 3 else solve_small(JJt, e)
         except ZeroDivisionError:
             break
-        q = [q[k] + sum(J[r][k] * w[r] for r in range(3)) for k in range(arm.n)]
+        q = [q[k] + sum(J[r][k] * w[r] for r in range(m)) for k in range(arm.n)]
         e = task_error(pose, arm.forward_kinematics(q))
     raise ValueError(f"no joint angles reach the pose {list(pose)} from {list(q_guess)} "
                      f"(remaining error {max(abs(v) for v in e):.3g})")

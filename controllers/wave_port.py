@@ -29,6 +29,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+from ..parameters import per_joint
+
 __all__ = ["WavePort"]
 
 
@@ -37,11 +39,11 @@ class WavePort:
 
     Parameters
     ----------
-    b : float
-        Wave impedance [Nms/rad].
-    B : float
+    b : float or sequence of float
+        Wave impedance [Nms/rad] (one value for every joint, or one per joint).
+    B : float or sequence of float
         Slope of the controller's torque in its reference velocity [Nms/rad] (a PD's damping;
-        0 if it takes none).
+        0 if it takes none; one value, or one per joint).
     dt : float
         Sample period [s].
     q2d0 : sequence of float
@@ -53,13 +55,14 @@ class WavePort:
 
     __slots__ = ("b", "B", "dt", "n", "q2d", "q2d_used", "q2d_dot", "v", "power", "_r", "_inv")
 
-    def __init__(self, b: float, B: float, dt: float, q2d0: Sequence[float],
+    def __init__(self, b, B, dt: float, q2d0: Sequence[float],
                  v0: Sequence[float] | None = None):
-        self.b, self.B, self.dt = float(b), float(B), float(dt)
         self.n = len(q2d0)
+        self.b, self.B = per_joint(b, self.n), per_joint(B, self.n)
+        self.dt = float(dt)
         self.q2d = [float(x) for x in q2d0]
-        self._r = math.sqrt(2.0 * self.b)
-        self._inv = 1.0 / (self.b + self.B)
+        self._r = [math.sqrt(2.0 * x) for x in self.b]
+        self._inv = [1.0 / (x + y) for x, y in zip(self.b, self.B)]
         self.q2d_used = list(self.q2d)
         self.q2d_dot = [0.0] * self.n
         self.v = [float(x) for x in v0] if v0 is not None else [0.0] * self.n
@@ -75,9 +78,9 @@ class WavePort:
         qdd = [0.0] * self.n
         power = 0.0
         for i in range(self.n):
-            xd = inv * (r * u2[i] + B * before[i] - tau[i])
-            t = tau[i] + B * (xd - before[i])
-            v[i] = (b * xd - t) / r
+            xd = inv[i] * (r[i] * u2[i] + B[i] * before[i] - tau[i])
+            t = tau[i] + B[i] * (xd - before[i])
+            v[i] = (b[i] * xd - t) / r[i]
             qdd[i] = xd
             power += t * xd
         self.q2d_used = list(q2d)

@@ -12,11 +12,13 @@ from typing import Any, Mapping, Sequence
 from ..controllers import CONTROL_PARAMETERS, NETWORK_PARAMETERS, delay_samples, joint_indices
 from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
 from ..plant.environment import unit_length
+from ..plant.robot import (ROBOT_PARAMETERS, is_spatial, joint_numbers, robot_info,
+                           spatial_defaults)
 from ..parameters import ParameterError, whole_multiple
 from .layout import Layout, Shape
 
 __all__ = ["MODEL_PARAMETERS", "LINK_PARAMETERS", "BLOCK_PARAMETERS", "ROBOT", "resolve", "Block", "SampledBlock",
-           "samples_per_step", "StepError"]
+           "samples_per_step", "StepError", "block_parameters"]
 
 #: The controllers' own model of the robot; none means "the same as the plant" (model error).
 MODEL_PARAMETERS = ParameterSet("model", [
@@ -38,8 +40,13 @@ LINK_PARAMETERS = ParameterSet("network", [
 #: Every parameter a block can take: robot, controllers' model, controllers, environment,
 #: network.
 BLOCK_PARAMETERS = ParameterSet(
-    "block", list(ARM_PARAMETERS) + list(MODEL_PARAMETERS) + list(CONTROL_PARAMETERS)
-    + list(ENVIRONMENT_PARAMETERS) + list(NETWORK_PARAMETERS) + list(LINK_PARAMETERS))
+    "block", list(ARM_PARAMETERS) + list(ROBOT_PARAMETERS) + list(MODEL_PARAMETERS)
+    + list(CONTROL_PARAMETERS) + list(ENVIRONMENT_PARAMETERS) + list(NETWORK_PARAMETERS)
+    + list(LINK_PARAMETERS))
+
+#: A spatial robot's wall defaults (SPEC section 11: the section 8 formulas in 3-D): a plane
+#: through the world origin with normal -x until a scenario places it.
+_SPATIAL_WALL = {"wall_point": (0.0, 0.0, 0.0), "wall_normal": (-1.0, 0.0, 0.0)}
 
 
 class StepError(ValueError):
@@ -60,15 +67,65 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
         preset = catalogue["preset"].validate(values.get("preset", catalogue["preset"].default),
                                               catalogue.owner)
         merged = {**PRESETS[preset], **values}
-    n = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default), "plant"))
-    if "q0" not in merged and n != 3:
-        raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
-                             parameter="q0", value=None, owner=catalogue.owner)
-    sizes = {"l": n, "m": n, "q0": n, "model_l": n, "model_m": n}
+    links = len(ARM_PARAMETERS["l"].validate(merged.get("l", ARM_PARAMETERS["l"].default),
+                                             "plant"))
+    if is_spatial(merged):
+        info = robot_info(merged)
+        n, m, wall = info.n, info.task_size, 3
+        for name in ("model_l", "model_m"):
+            if merged.get(name) is not None:
+                raise ParameterError(
+                    f"model parameter '{name}' describes the planar arm; the controllers of a "
+                    f"spatial robot use its model file", parameter=name, value=merged[name],
+                    owner="model")
+        given = merged.get("c2_joints", dict(info.defaults).get("c2_joints"))
+        if given is None:
+            raise ParameterError(
+                f"the robot {merged['robot']!r} has the joints {', '.join(info.joint_names)}: "
+                f"give c2_joints, the joints C#2 drives (names or numbers from 1)",
+                parameter="c2_joints", value=None, owner="controller")
+        numbers = joint_numbers(given, info.joint_names)
+        c1, c2 = joint_indices(numbers, n)
+        merged = {**spatial_defaults(info, c2), **_SPATIAL_WALL, **merged, "c2_joints": numbers}
+    else:
+        n, m, wall = links, 3, 2
+        if "q0" not in merged and n != 3:
+            raise ParameterError(f"the arm has {n} links: give q0 with {n} values",
+                                 parameter="q0", value=None, owner=catalogue.owner)
+        if merged.get("D_q") is not None:
+            raise ParameterError(
+                "controller parameter 'D_q' (local joint damping) is for spatial robots, whose "
+                "null space needs it (SPEC section 11); the planar arm has none",
+                parameter="D_q", value=merged["D_q"], owner="controller")
+    c2_count = len(CONTROL_PARAMETERS["c2_joints"].validate(
+        merged.get("c2_joints", CONTROL_PARAMETERS["c2_joints"].default), "controller"))
+    if not is_spatial(merged) and merged.get("armature") is not None:
+        raise ParameterError(
+            "plant parameter 'armature' is a spatial robot's (the planar arm's links are its "
+            "whole inertia)", parameter="armature", value=merged["armature"], owner="plant")
+    sizes = {"l": links, "m": links, "q0": n, "model_l": links, "model_m": links, "D_q": n,
+             "armature": n,
+             "Kd": m, "Dd": m, "r_step": m, "wall_point": wall, "wall_normal": wall,
+             "b": c2_count, "K": c2_count, "B": c2_count, "M_v": c2_count}
     out = catalogue.validate(merged, sizes)
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
     unit_length(out["wall_normal"])
+    return out
+
+
+def block_parameters(cls, p: Mapping[str, Any]) -> tuple[str, ...]:
+    """The parameters a block of class ``cls`` takes for the robot of ``p``: ``cls.parameters``
+    for the planar arm; for a spatial robot, without the planar arm's ``l`` and ``m`` (its
+    model file, ``robot`` and ``tip`` are the FMU's structure, like ``c2_joints``) and with the
+    controllers' local joint damping ``D_q``."""
+    if not is_spatial(p):
+        return cls.parameters
+    out = tuple(name for name in cls.parameters if name not in ("l", "m"))
+    if cls.kind == "plant":
+        out += ("armature",)
+    if cls.kind in ("c1", "c2", "reference"):
+        out += ("D_q",)
     return out
 
 

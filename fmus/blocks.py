@@ -22,12 +22,14 @@ from typing import Any, Mapping, Sequence
 from ..controllers import (ComplianceController, ReferenceController, WaveJointController,
                            WavePort, consistent_start, delay_samples, joint_indices)
 from ..controllers.task import target_pose
-from ..plant import PlanarArm, environment_from, rk4_step_with_wrench
+from ..parameters import per_joint
+from ..plant import environment_from, rk4_step_with_wrench
+from ..plant.robot import is_spatial, robot_model
 from ..plant.tip_wrench import pose_and_twist
 from ..plant.environment import PHYSICAL
 from .block import (BLOCK_PARAMETERS, MODEL_PARAMETERS, ROBOT, Block, SampledBlock, StepError,
-                    resolve, samples_per_step)
-from .layout import POSE, TWIST, WRENCH, Group as G, Layout, Shape
+                    block_parameters, resolve, samples_per_step)
+from .layout import Group as G, Layout, Shape
 from .network_block import NetworkBlock
 
 __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlock",
@@ -38,9 +40,18 @@ __all__ = ["MODEL_PARAMETERS", "BLOCK_PARAMETERS", "resolve", "Block", "PlantBlo
            "samples_per_step", "StepError", "fmu_parameter_values"]
 
 
-def _controllers_model(p) -> PlanarArm:
-    """The controllers' model: the plant's parameters unless model_l/model_m say otherwise."""
-    return PlanarArm(p["model_l"] or p["l"], p["model_m"] or p["m"], p["g0"])
+def _controllers_model(p):
+    """The controllers' model: the plant's parameters unless model_l/model_m say otherwise (the
+    planar arm; a spatial robot's controllers use its model file)."""
+    return robot_model(p, p["model_l"] or p["l"], p["model_m"] or p["m"])
+
+
+def _local_damping(p, joints) -> list[float] | None:
+    """The local joint damping ``D_q`` of ``joints`` (0-based), None when there is none."""
+    Dq = p.get("D_q")
+    if Dq is None or not any(Dq[j] for j in joints):
+        return None
+    return [Dq[j] for j in joints]
 
 
 class PlantBlock(Block):
@@ -54,10 +65,10 @@ class PlantBlock(Block):
     timing = "continuous"
     parameters = ROBOT + PHYSICAL
     LAYOUT = Layout(
-        inputs=(G("tau", "n"), G("F_ext", WRENCH)),
-        outputs=(G("q", "n"), G("qd", "n"), G("", POSE, c="pose"), G("", TWIST, c="twist"),
-                 G("F_env", WRENCH)),
-        state=(G("q", "n"), G("qd", "n"), G("tau", "n"), G("F_ext", WRENCH)))
+        inputs=(G("tau", "n"), G("F_ext", "wrench")),
+        outputs=(G("q", "n"), G("qd", "n"), G("", "pose", c="pose"), G("", "twist", c="twist"),
+                 G("F_env", "wrench")),
+        state=(G("q", "n"), G("qd", "n"), G("tau", "n"), G("F_ext", "wrench")))
     description = ("Planar serial robot arm in a vertical plane (rigid, uniform slender links), "
                    "integrated with classic RK4 and the joint torques held over each step; an "
                    "external tip wrench (input, held) and an environment evaluated at every RK4 "
@@ -65,9 +76,9 @@ class PlantBlock(Block):
 
     def __init__(self, p):
         super().__init__(p)
-        self.arm = PlanarArm(p["l"], p["m"], p["g0"])
+        self.arm = robot_model(p)
         self.env = environment_from(p)
-        self._declare(Shape(tuple(range(self.arm.n))))
+        self._declare(Shape(tuple(range(self.arm.n)), m=self.arm.task_size))
         self.reset()
 
     def reset(self) -> None:
@@ -83,8 +94,9 @@ class PlantBlock(Block):
         held = u[nj:]
         if self.env is None and not any(held):
             rk4 = self.arm.rk4_step        # free space: the plain arm
+            tau = u[:nj]
             for _ in range(n):
-                q, qd = rk4(q, qd, u, dt)
+                q, qd = rk4(q, qd, tau, dt)
         else:
             tau, env, arm = u[:nj], self.env and self.env.wrench, self.arm
             for _ in range(n):
@@ -93,7 +105,7 @@ class PlantBlock(Block):
 
     def get_outputs(self) -> list[float]:
         pose, twist = pose_and_twist(self.arm, self.q, self.qd)
-        wrench = [0.0, 0.0, 0.0] if self.env is None else self.env.wrench(pose, twist)
+        wrench = [0.0] * self.arm.task_size if self.env is None else self.env.wrench(pose, twist)
         return self.q + self.qd + pose + twist + wrench
 
     def get_state(self):
@@ -112,9 +124,9 @@ class EnvironmentBlock(Block):
 
     kind = "environment"
     parameters = PHYSICAL
-    LAYOUT = Layout(inputs=(G("", POSE, c="pose"), G("", TWIST, c="twist")),
-                    outputs=(G("F_ext", WRENCH),),
-                    state=(G("", POSE, c="pose"), G("", TWIST, c="twist")))
+    LAYOUT = Layout(inputs=(G("", "pose", c="pose"), G("", "twist", c="twist")),
+                    outputs=(G("F_ext", "wrench"),),
+                    state=(G("", "pose", c="pose"), G("", "twist", c="twist")))
     description = ("Passive environment at the robot's tip: a wall (normal "
                    "spring-damper that never pulls, viscous tangential friction) and a "
                    "spring-damper to an anchor pose; the wrench from the tip pose and twist.")
@@ -122,7 +134,8 @@ class EnvironmentBlock(Block):
     def __init__(self, p):
         super().__init__(p)
         self.env = environment_from(p)
-        self._declare(Shape(()))
+        self.m = 6 if is_spatial(p) else 3
+        self._declare(Shape((), m=self.m))
         self.reset()
 
     def reset(self) -> None:
@@ -131,7 +144,7 @@ class EnvironmentBlock(Block):
 
     def _compute(self) -> None:
         u, at = self.u, self.at["inputs"]
-        self.F = ([0.0, 0.0, 0.0] if self.env is None
+        self.F = ([0.0] * self.m if self.env is None
                   else self.env.wrench(u[at["pose"]], u[at["twist"]]))
 
     def initialize(self) -> None:
@@ -164,12 +177,12 @@ class ComplianceBlock(SampledBlock):
     LAYOUT = Layout(
         inputs=(G("q", "n1"), G("qd", "n1"), G("v_v", "n2")),
         outputs=(G("tau", "n1"), G("u_v", "n2"), G("qv", "n2"), G("qv_dot", "n2"),
-                 G("q2bar", "n2"), G("tau_v2", "n2"), G("e_fig", WRENCH), G("e_ctrl", WRENCH),
+                 G("q2bar", "n2"), G("tau_v2", "n2"), G("e_fig", "wrench"), G("e_ctrl", "wrench"),
                  G("P_port")),
         # ComplianceController.get_state
         state=(G("qv", "n2"), G("qv_dot", "n2"), G("q2bar", "n2"), G("tau", "n1"),
                G("u_v", "n2"), G("qv_used", "n2"), G("qv_dot_used", "n2"), G("tau_v2", "n2"),
-               G("e_fig", WRENCH), G("e_ctrl", WRENCH), G("power")))
+               G("e_fig", "wrench"), G("e_ctrl", "wrench"), G("power")))
     description = ("C#1: Cartesian compliance controller through virtual coordinates q_v coupled "
                    "to C#2's joints by wave variables (Section V with virtual inertia M_v, or "
                    "Section VI without).")
@@ -182,7 +195,8 @@ class ComplianceBlock(SampledBlock):
                                       T_d=p["T_d"], dt=p["dt"])
         self.r_d = target_pose(self.model.forward_kinematics(p["q0"]), p["r_step"])
         c1, c2, q0 = self.c1, self.c2, p["q0"]
-        self._declare(Shape(tuple(range(self.model.n)), tuple(c1), tuple(c2)),
+        self._declare(Shape(tuple(range(self.model.n)), tuple(c1), tuple(c2),
+                            m=self.model.task_size),
                       start=[q0[j] for j in c1] + [0.0] * len(c1) + list(self.start.v_2))
         at = self.at["inputs"]
         self._q, self._qd, self._v = at["q"], at["qd"], at["v_v"]
@@ -193,7 +207,8 @@ class ComplianceBlock(SampledBlock):
         self.core = ComplianceController(
             self.model, self.c1, self.c2, design=p["design"], Kd=p["Kd"], Dd=p["Dd"], r_d=self.r_d,
             b=p["b"], T_d=p["T_d"], K=p["K"], M_v=p["M_v"], dt=p["dt"], qv0=cs.qv, tau0=cs.tau1,
-            u0=cs.u_v, qbar_tol=p["qbar_tol"], qbar_max_iter=p["qbar_max_iter"])
+            u0=cs.u_v, qbar_tol=p["qbar_tol"], qbar_max_iter=p["qbar_max_iter"],
+            Dq1=_local_damping(p, self.c1), q_check=p["q0"])
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
@@ -214,7 +229,7 @@ def _c2_side(block, p) -> Shape:
     c1, block.c2 = joint_indices(p["c2_joints"], model.n)
     block.start = consistent_start(model, p["q0"], c1, block.c2, b=p["b"], K=p["K"],
                                    T_d=p["T_d"], dt=p["dt"])
-    return Shape(tuple(range(model.n)), tuple(c1), tuple(block.c2))
+    return Shape(tuple(range(model.n)), tuple(c1), tuple(block.c2), m=model.task_size)
 
 
 class WaveJointBlock(SampledBlock):
@@ -245,7 +260,8 @@ class WaveJointBlock(SampledBlock):
 
     def reset(self) -> None:
         p, cs = self.p, self.start
-        self.core = WaveJointController(p["b"], p["K"], p["B"], p["dt"], cs.q2d, cs.tau2, cs.v_2)
+        self.core = WaveJointController(p["b"], p["K"], p["B"], p["dt"], cs.q2d, cs.tau2, cs.v_2,
+                                        _local_damping(p, self.c2))
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
@@ -286,7 +302,7 @@ class WavePortBlock(SampledBlock):
 
     def reset(self) -> None:
         p, cs = self.p, self.start
-        self.core = WavePort(p["b"], p["B"], p["dt"], cs.q2d, cs.v_2)
+        self.core = WavePort(p["b"], per_joint(p["B"], len(self.c2)), p["dt"], cs.q2d, cs.v_2)
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
@@ -315,14 +331,17 @@ class ReferenceBlock(SampledBlock):
         n = self.n = self.model.n
         self.r_d = target_pose(self.model.forward_kinematics(p["q0"]), p["r_step"])
         self.tau0 = self.model.gravity(p["q0"])
-        self._declare(Shape(tuple(range(n))), start=list(p["q0"]) + [0.0] * n)
+        self._declare(Shape(tuple(range(n)), m=self.model.task_size),
+                      start=list(p["q0"]) + [0.0] * n)
         at = self.at["inputs"]
         self._q, self._qd = at["q"], at["qd"]
         self.reset()
 
     def reset(self) -> None:
         p = self.p
-        self.core = ReferenceController(self.model, p["Kd"], p["Dd"], self.r_d, self.tau0)
+        Dq = p.get("D_q")
+        self.core = ReferenceController(self.model, p["Kd"], p["Dd"], self.r_d, self.tau0,
+                                        None if Dq is None else list(Dq))
         self.u = [self.input_start[name] for name in self.inputs]
 
     def _sample(self) -> None:
@@ -402,14 +421,15 @@ def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:
         p["l"] = p.get("model_l") or p["l"]
         p["m"] = p.get("model_m") or p["m"]
     out: dict[str, object] = {}
-    for name in BLOCKS[kind].parameters:
+    for name in block_parameters(BLOCKS[kind], p):
         spec, value = BLOCK_PARAMETERS[name], p[name]
-        if spec.kind == "vector":
+        form = spec.form(value)
+        if form == "vector":
             for i, x in enumerate(value):
                 out[f"{name}[{i + 1}]"] = float(x)
-        elif spec.kind == "int":
+        elif form == "int":
             out[name] = int(value)
-        elif spec.kind in ("choice", "text"):
+        elif form in ("choice", "text"):
             out[name] = str(value)
         else:
             out[name] = float(value)

@@ -158,7 +158,8 @@ class MissingFmuError(FileNotFoundError):
 
 
 #: What an FMU carries of the package: (folder, file names or None for every module).
-_SOURCES = [("", ("parameters.py",)), ("plant", None), ("controllers", None),
+_SOURCES = [("", ("parameters.py",)), ("plant", None), ("plant/robots", ("__init__.py",)),
+            ("controllers", None),
             ("fmus", ("__init__.py", "block.py", "blocks.py", "layout.py", "network_block.py", "python_fmu.py",
                        "signals.py"))]
 

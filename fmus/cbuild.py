@@ -207,11 +207,14 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
     for spec in BLOCK_PARAMETERS:
         if spec.name not in taken:
             continue
-        if spec.kind == "vector":
+        vector = f"{spec.name}[1]" in vr_of        # a vector, or a "joints" one per joint
+        if vector:
             first = vr_of[f"{spec.name}[1]"]
             size = sum(1 for n in vr_of if n.startswith(spec.name + "["))
         else:
             first, size = vr_of[spec.name], 1
+        code = _KIND_CODES["vector" if vector else "real"] if spec.kind == "joints" \
+            else _KIND_CODES[spec.kind]
         choices = "NULL"
         if spec.kind == "choice":
             choices = f"choices_{spec.name}"
@@ -221,7 +224,7 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
         declared.append(
             f"    {{{_c_string(spec.name)}, {_c_string(owner)}, {_c_string(spec.doc)}, "
             f"{_c_string(spec.unit)}, {_c_string(spec.range_text())}, "
-            f"'{_KIND_CODES[spec.kind]}', {first}, {size}, {int(spec.low is not None)}, "
+            f"'{code}', {first}, {size}, {int(spec.low is not None)}, "
             f"{int(spec.high is not None)}, {int(spec.low_open)}, {int(spec.high_open)}, "
             f"{_c_double(spec.low or 0.0)}, {_c_double(spec.high or 0.0)}, {choices}, "
             f"{len(spec.choices)}}},")

@@ -28,16 +28,27 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["Shape", "Group", "Layout", "POSE", "TWIST", "WRENCH", "flatten", "c_header"]
+__all__ = ["Shape", "Group", "Layout", "POSE", "TWIST", "WRENCH", "SPATIAL_POSE", "SPATIAL_TWIST",
+           "SPATIAL_WRENCH", "TASK_SUFFIXES", "flatten", "c_header"]
 
 #: The terms a size is made of (a size is a sum of multiples of these and of their products,
-#: e.g. ``N*w``).
-TERMS = ("n", "n1", "n2", "w", "N", "P")
+#: e.g. ``N*w``): ``m`` is the task space's dimension (3 planar, 6 spatial), ``p`` the length of
+#: a pose (3 planar; 12 spatial: position and rotation matrix).
+TERMS = ("n", "n1", "n2", "w", "N", "P", "m", "p")
 
-#: Element suffixes of the task-space groups.
+#: Element suffixes of the planar arm's task-space groups.
 POSE = ("x", "y", "phi")
 TWIST = ("xd", "yd", "phid")
 WRENCH = (".x", ".y", ".phi")
+#: ... and of a spatial robot's (SPEC section 11): the tip position and rotation matrix R (row
+#: by row), the twist (v; omega), and a wrench or task error (force or position; moment or
+#: orientation, about x, y, z).
+SPATIAL_POSE = ("x", "y", "z", "R11", "R12", "R13", "R21", "R22", "R23", "R31", "R32", "R33")
+SPATIAL_TWIST = ("xd", "yd", "zd", "wx", "wy", "wz")
+SPATIAL_WRENCH = (".x", ".y", ".z", ".rx", ".ry", ".rz")
+#: A task-space group's suffixes (``Group.over`` "pose", "twist", "wrench") by task dimension.
+TASK_SUFFIXES = {"pose": {3: POSE, 6: SPATIAL_POSE}, "twist": {3: TWIST, 6: SPATIAL_TWIST},
+                 "wrench": {3: WRENCH, 6: SPATIAL_WRENCH}}
 
 
 @dataclass(frozen=True)
@@ -52,10 +63,16 @@ class Shape:
     w: int = 0
     N: int = 0
     P: int = 0
+    m: int = 3                       # the task space's dimension: 3 planar, 6 spatial
+
+    @property
+    def p(self) -> int:
+        """The length of a pose."""
+        return len(TASK_SUFFIXES["pose"][self.m])
 
     def count(self, term: str) -> int:
         one = {"n": len(self.joints), "n1": len(self.c1), "n2": len(self.c2), "w": self.w,
-               "N": self.N, "P": self.P}
+               "N": self.N, "P": self.P, "m": self.m, "p": self.p}
         out = 1
         for factor in term.split("*"):
             out *= one[factor]
@@ -68,8 +85,9 @@ class Group:
 
     ``over`` says how many and how they are named: ``"n"``, ``"n1"``, ``"n2"`` (one per joint
     of the arm, of C#1, of C#2: ``stem[j]`` with the joint's number, 1 = base), ``"w"`` (one
-    per signal: ``stem[1]``...), a tuple of suffixes (``POSE`` gives ``x, y, phi`` for an empty
-    stem; ``WRENCH`` gives ``stem.x, stem.y, stem.phi``), or ``""`` (one slot named ``stem``).
+    per signal: ``stem[1]``...), ``"pose"``, ``"twist"``, ``"wrench"`` (the task space's:
+    ``x, y, phi`` for an empty stem, ``stem.x, stem.y, stem.phi`` of the planar arm; a spatial
+    robot's of ``TASK_SUFFIXES``), a tuple of suffixes, or ``""`` (one slot named ``stem``).
     ``times`` repeats the group (a state slice of several rows, e.g. a delay line's ``N``).
     ``integer``: a state group of whole numbers (see the module's docstring).
     """
@@ -98,6 +116,8 @@ class Group:
             one = {"1": len(self.over)}
         elif self.over == "":
             one = {"1": 1}
+        elif self.over in TASK_SUFFIXES:
+            one = {"p" if self.over == "pose" else "m": 1}
         else:
             one = {self.over: 1}
         if self.times == 1:
@@ -111,6 +131,8 @@ class Group:
     def names(self, shape: Shape) -> list[str]:
         if isinstance(self.over, tuple):
             one = [f"{self.stem}{s}" for s in self.over]
+        elif self.over in TASK_SUFFIXES:
+            one = [f"{self.stem}{s}" for s in TASK_SUFFIXES[self.over][shape.m]]
         elif self.over == "":
             one = [self.stem]
         elif self.over == "w":
@@ -196,7 +218,7 @@ def c_header(layouts: dict[str, Layout]) -> str:
              " * file and the declarations disagree on any slot. */",
              "#ifndef WC_LAYOUT_H", "#define WC_LAYOUT_H", "",
              "/* the structure a block is built for (fmus/layout.py Shape) */",
-             "typedef struct {", "    int n, n1, n2, w, N, P;", "} wc_shape;", ""]
+             "typedef struct {", "    int n, n1, n2, w, N, P, m, p;", "} wc_shape;", ""]
     for kind, layout in layouts.items():
         lines.append(f"/* {kind} */")
         for part, code in _PARTS:

@@ -31,6 +31,7 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Integer, Real, String
 
+from .block import block_parameters
 from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve
 from .signals import signal_info
 
@@ -108,18 +109,19 @@ class BlockShell:
 
     def _register(self) -> None:
         p = self.block.p
-        for name in BLOCKS[self.kind].parameters:
+        for name in block_parameters(BLOCKS[self.kind], p):
             spec = BLOCK_PARAMETERS[name]
             value = p[name]
+            kind = spec.form(value)
             fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                          initial=Fmi2Initial.exact)
-            if spec.kind in ("choice", "text"):
+            if kind in ("choice", "text"):
                 vr = self._add(String(name, description=spec.doc, **fixed), value)
                 self.params.append((name, 0, [vr]))
-            elif spec.kind == "int":
+            elif kind == "int":
                 vr = self._add(Integer(name, description=spec.doc, **fixed), int(value))
                 self.params.append((name, 0, [vr]))
-            elif spec.kind == "vector":
+            elif kind == "vector":
                 units = _element_units(spec.unit, len(value))
                 vrs = [self._add(Real(f"{name}[{i + 1}]", description=f"{spec.doc} ({i + 1})",
                                       **fixed), float(x), units[i])
@@ -338,8 +340,8 @@ class CoreBlock:
         self.kind = kind
         self.config = BlockShell._read_config(resources)
         given = {}
-        for name in BLOCKS[kind].parameters:
-            if BLOCK_PARAMETERS[name].kind == "vector":
+        for name in block_parameters(BLOCKS[kind], self.config.get("defaults", {})):
+            if BLOCK_PARAMETERS[name].kind in ("vector", "joints") and f"{name}[1]" in values:
                 items, i = [], 1
                 while f"{name}[{i}]" in values:
                     items.append(values[f"{name}[{i}]"])

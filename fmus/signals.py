@@ -11,12 +11,35 @@ from __future__ import annotations
 
 from typing import Sequence
 
-__all__ = ["TASK", "TWIST", "SIGNALS", "signal_info", "joint_names", "wrench_names"]
+__all__ = ["TASK", "TWIST", "SPATIAL_TASK", "SIGNALS", "signal_info", "joint_names",
+           "wrench_names", "task_axes", "pose_names", "twist_names"]
+
+from .layout import SPATIAL_POSE, SPATIAL_TWIST
 
 #: The task-space coordinates of the tip.
 TASK = ("x", "y", "phi")
 #: The tip's twist (world frame), ``J(q) qd``.
 TWIST = ("xd", "yd", "phid")
+#: The axes of a spatial robot's task error and wrench (SPEC section 11): position or force
+#: x, y, z; orientation or moment about x, y, z.
+SPATIAL_TASK = ("x", "y", "z", "rx", "ry", "rz")
+_ANGULAR = ("phi", "rx", "ry", "rz")
+
+
+def task_axes(m: int = 3) -> tuple[str, ...]:
+    """The axes of a task error or wrench (``e_true.x`` ...) of a task space of dimension m."""
+    return TASK if m == 3 else SPATIAL_TASK
+
+
+def pose_names(m: int = 3) -> tuple[str, ...]:
+    """The tip pose outputs of the plant: ``x, y, phi``; a spatial robot's position and rotation
+    matrix ``x, y, z, R11 ... R33``."""
+    return TASK if m == 3 else SPATIAL_POSE
+
+
+def twist_names(m: int = 3) -> tuple[str, ...]:
+    """The tip twist outputs of the plant."""
+    return TWIST if m == 3 else SPATIAL_TWIST
 
 #: Meaning and unit of every signal, by name stem (``q[2]`` -> ``q``, ``e_fig.x`` -> ``e_fig``).
 SIGNALS = {
@@ -27,6 +50,11 @@ SIGNALS = {
     "phi": ("rad", "tip orientation (absolute angle of the last link)"),
     "xd": ("m/s", "tip velocity x"), "yd": ("m/s", "tip velocity y"),
     "phid": ("rad/s", "tip angular velocity"),
+    "z": ("m", "tip position z"), "zd": ("m/s", "tip velocity z"),
+    "wx": ("rad/s", "tip angular velocity about x"), "wy": ("rad/s", "tip angular velocity about y"),
+    "wz": ("rad/s", "tip angular velocity about z"),
+    **{f"R{i}{j}": ("1", f"tip orientation: rotation matrix element ({i}, {j}), world frame")
+       for i in (1, 2, 3) for j in (1, 2, 3)},
     "u_v": ("sqrt(W)", "forward wave sent by C#1, eq. (12)"),
     "v_v": ("sqrt(W)", "return wave received by C#1 (C#2's v_2, delayed T_d)"),
     "u_2": ("sqrt(W)", "forward wave received by C#2 (C#1's u_v, delayed T_d)"),
@@ -63,16 +91,17 @@ def signal_info(name: str) -> tuple[str, str]:
     if "." in stem:
         stem, axis = stem.split(".", 1)
         if stem in _WRENCHES:
-            return ("Nm" if axis == "phi" else "N"), f"{_WRENCHES[stem]}, {axis}"
-        return ("rad" if axis == "phi" else "m"), f"{SIGNALS[stem][1]}, {axis}"
+            return ("Nm" if axis in _ANGULAR else "N"), f"{_WRENCHES[stem]}, {axis}"
+        return ("rad" if axis in _ANGULAR else "m"), f"{SIGNALS[stem][1]}, {axis}"
     table = _DELAY_SIGNALS if bracket and stem in _DELAY_SIGNALS else SIGNALS
     unit, doc = table[stem]
     return unit, (f"{doc}, {index.rstrip(']')}" if bracket else doc)
 
 
-def wrench_names(prefix: str) -> list[str]:
-    """``prefix.x``, ``prefix.y``, ``prefix.phi``: a wrench's force x, y and moment."""
-    return [f"{prefix}.{a}" for a in TASK]
+def wrench_names(prefix: str, m: int = 3) -> list[str]:
+    """``prefix.x``, ``prefix.y``, ``prefix.phi``: a wrench's force x, y and moment (a spatial
+    robot's: force x, y, z and moment about x, y, z)."""
+    return [f"{prefix}.{a}" for a in task_axes(m)]
 
 
 def joint_names(prefix: str, joints: Sequence[int]) -> list[str]:

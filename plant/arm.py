@@ -83,7 +83,13 @@ class PlanarArm:
     """
 
     __slots__ = ("n", "l", "m", "g0", "lc", "inertia", "_C", "_P", "_gP", "forward_dynamics",
-                 "rk4_step", "gravity_and_pose")
+                 "rk4_step", "gravity_and_pose", "joint_names")
+
+    #: The robot model interface (`plant.robot`): the task space of the planar arm, ``(x, y,
+    #: phi)``, its dimension and the length of a pose.
+    task = "planar"
+    task_size = 3
+    pose_size = 3
 
     def __init__(self, l: Sequence[float] = ARM_PARAMETERS["l"].default,
                  m: Sequence[float] = ARM_PARAMETERS["m"].default,
@@ -92,6 +98,7 @@ class PlanarArm:
         m = ARM_PARAMETERS["m"].validate(m, "plant", size=len(l))
         self.g0 = ARM_PARAMETERS["g0"].validate(g0, "plant")
         n = self.n = len(l)
+        self.joint_names = tuple(f"joint {i + 1}" for i in range(n))
         self.l = list(l)
         self.m = list(m)
         self.lc = [x / 2.0 for x in l]
@@ -307,6 +314,11 @@ class PlanarArm:
         """
         suf = self._suffix(list(self._gP))
         return math.sqrt(sum(suf[max(j, m)] ** 2 for j in joints for m in joints))
+
+    def gravity_jacobian(self, q: Sequence[float], joints: Sequence[int]) -> list[list[float]]:
+        """``dg_j/dq_k`` for j, k in ``joints`` (0-based) at ``q``."""
+        H = self.gravity_hessian(q)
+        return [[H[j][k] for k in joints] for j in joints]
 
     def kinetic_energy(self, q: Sequence[float], qd: Sequence[float]) -> float:
         c, s = self._trig(q)

@@ -35,10 +35,11 @@ ENVIRONMENT_PARAMETERS = ParameterSet("environment", [
     Parameter("c_w", "Ns/m", "wall damping along its normal", 0.0, low=0.0, high=1e7),
     Parameter("c_t", "Ns/m", "viscous friction along the wall (tangential), in contact only",
               0.0, low=0.0, high=1e7),
+    # wall_point, wall_normal of a spatial robot: x, y, z (a plane)
     Parameter("wall_point", "m", "a point of the wall line (world frame x, y)", (0.0, 0.0),
-              low=-100.0, high=100.0, kind="vector", size=2),
+              low=-100.0, high=100.0, kind="vector"),
     Parameter("wall_normal", "1", "normal of the wall pointing into free space (x, y; "
-              "normalized)", (-1.0, 0.0), low=-1e3, high=1e3, kind="vector", size=2),
+              "normalized)", (-1.0, 0.0), low=-1e3, high=1e3, kind="vector"),
     Parameter("k_h", "N/m, N/m, Nm/rad", "hand: stiffness to the anchor pose per axis "
               "(all 0 with c_h: no hand)", (0.0, 0.0, 0.0), low=0.0, high=1e9, kind="vector",
               size=3),
@@ -58,53 +59,68 @@ PHYSICAL = ("k_w", "c_w", "c_t", "wall_point", "wall_normal", "k_h", "c_h", "r_h
 def unit_length(normal: Sequence[float]) -> float:
     """The length of a wall normal; :class:`ParameterError` naming ``wall_normal`` when it is
     (nearly) zero."""
-    norm = math.hypot(normal[0], normal[1])
+    norm = math.hypot(*normal)
     if not norm > 1e-12:
         raise ParameterError(
-            f"environment parameter 'wall_normal' = ({normal[0]:g}, {normal[1]:g}): expected "
-            f"a nonzero vector (the direction into free space)", parameter="wall_normal",
+            f"environment parameter 'wall_normal' = ({', '.join(f'{x:g}' for x in normal)}): "
+            f"expected a nonzero vector (the direction into free space)", parameter="wall_normal",
             value=tuple(normal), owner="environment")
     return norm
 
 
 class Wall:
-    """A unilateral wall: see the module docstring.
+    """A unilateral wall: see the module docstring. In the plane (a line; the planar arm's
+    wrench ``(F_x, F_y, 0)``) or in space (a plane; the wrench ``(F, 0, 0, 0)``: a force at the
+    tip frame's origin, no moment).
 
     Parameters
     ----------
-    point : sequence of 2 floats
-        A point of the wall line [m].
-    normal : sequence of 2 floats
+    point : sequence of 2 or 3 floats
+        A point of the wall [m].
+    normal : sequence of as many floats
         Its normal into free space; normalized here (a zero vector is refused).
     k_w, c_w, c_t : float
         Normal stiffness [N/m], normal damping [Ns/m], tangential viscous friction [Ns/m].
     """
 
-    __slots__ = ("px", "py", "nx", "ny", "k", "c", "ct")
+    __slots__ = ("p", "n", "k", "c", "ct", "dim", "_pad")
 
     def __init__(self, point: Sequence[float], normal: Sequence[float], k_w: float,
                  c_w: float = 0.0, c_t: float = 0.0):
         norm = unit_length(normal)
-        self.px, self.py = float(point[0]), float(point[1])
-        self.nx, self.ny = normal[0] / norm, normal[1] / norm
+        self.dim = len(point)
+        if len(normal) != self.dim or self.dim not in (2, 3):
+            raise ParameterError(
+                f"environment parameters 'wall_point' and 'wall_normal' have {len(point)} and "
+                f"{len(normal)} values: expected 2 each (the planar arm) or 3 each (a spatial "
+                f"robot)", parameter="wall_normal", value=tuple(normal), owner="environment")
+        self.p = [float(x) for x in point]
+        self.n = [x / norm for x in normal]
         self.k, self.c, self.ct = float(k_w), float(c_w), float(c_t)
+        self._pad = [0.0] * (1 if self.dim == 2 else 3)     # the moment: none
 
     def penetration(self, pose: Sequence[float]) -> float:
         """``d = -n.(p - p_w)``: positive inside the wall [m]."""
-        return -(self.nx * (pose[0] - self.px) + self.ny * (pose[1] - self.py))
+        n, p = self.n, self.p
+        s = n[0] * (pose[0] - p[0])
+        for i in range(1, self.dim):
+            s += n[i] * (pose[i] - p[i])
+        return -s
 
     def wrench(self, pose: Sequence[float], twist: Sequence[float]) -> list[float]:
         """The wrench ``F_n n + F_t`` on the tip (no moment)."""
         d = self.penetration(pose)
         if not d > 0.0:
-            return [0.0, 0.0, 0.0]
-        nx, ny = self.nx, self.ny
-        vn = nx * twist[0] + ny * twist[1]
+            return [0.0] * (self.dim + len(self._pad))
+        n, dim = self.n, self.dim
+        vn = n[0] * twist[0]
+        for i in range(1, dim):
+            vn += n[i] * twist[i]
         fn = self.k * d - self.c * vn          # d_dot = -n.v
         if fn < 0.0:
             fn = 0.0                           # a wall never pulls
         ct = self.ct
-        return [fn * nx - ct * (twist[0] - vn * nx), fn * ny - ct * (twist[1] - vn * ny), 0.0]
+        return [fn * n[i] - ct * (twist[i] - vn * n[i]) for i in range(dim)] + self._pad
 
     def potential(self, pose: Sequence[float]) -> float:
         """Elastic energy ``k_w d^2 / 2`` stored in the wall (zero out of contact) [J]."""
@@ -130,22 +146,23 @@ class Hand:
 
 
 class Environment:
-    """The sum of environment elements (walls, hands): one wrench on the tip."""
+    """The sum of environment elements (walls, hands): one wrench on the tip, of ``size``
+    entries (3: the planar ``(F_x, F_y, M_z)``; 6: force and moment in space)."""
 
-    __slots__ = ("elements",)
+    __slots__ = ("elements", "size")
 
-    def __init__(self, elements: Sequence[Wall | Hand]):
+    def __init__(self, elements: Sequence[Wall | Hand], size: int = 3):
         self.elements = tuple(elements)
+        self.size = int(size)
 
     def wrench(self, pose: Sequence[float], twist: Sequence[float]) -> list[float]:
-        """``F_ext = (F_x, F_y, M_z)`` on the tip at ``pose``, ``twist`` (world frame)."""
-        fx = fy = mz = 0.0
+        """``F_ext`` on the tip at ``pose``, ``twist`` (world frame)."""
+        out = [0.0] * self.size
         for e in self.elements:
             w = e.wrench(pose, twist)
-            fx += w[0]
-            fy += w[1]
-            mz += w[2]
-        return [fx, fy, mz]
+            for i in range(self.size):
+                out[i] += w[i]
+        return out
 
     def potential(self, pose: Sequence[float]) -> float:
         """Energy stored in the elastic elements at ``pose`` [J]."""
@@ -155,6 +172,7 @@ class Environment:
 def environment_from(p: Mapping) -> Environment | None:
     """The environment the parameters ``p`` describe (names of :data:`PHYSICAL`, validated:
     errors name the parameter, its value and the range), or None when it exerts nothing."""
+    spatial = bool(p.get("robot", ""))
     p = {name: ENVIRONMENT_PARAMETERS[name].validate(p[name], "environment")
          for name in PHYSICAL}
     unit_length(p["wall_normal"])          # refused even while no wall acts
@@ -162,8 +180,13 @@ def environment_from(p: Mapping) -> Environment | None:
     if p["k_w"] or p["c_w"] or p["c_t"]:
         elements.append(Wall(p["wall_point"], p["wall_normal"], p["k_w"], p["c_w"], p["c_t"]))
     if any(p["k_h"]) or any(p["c_h"]):
+        if spatial:
+            raise ParameterError(
+                f"environment parameters 'k_h' = {p['k_h']}, 'c_h' = {p['c_h']}: the hand holds "
+                f"the planar arm's tip only; a spatial robot's environment is a wall",
+                parameter="k_h", value=p["k_h"], owner="environment")
         elements.append(Hand(p["k_h"], p["c_h"], p["r_h"]))
-    return Environment(elements) if elements else None
+    return Environment(elements, 6 if spatial else 3) if elements else None
 
 
 def without_environment(p: Mapping) -> dict:

@@ -1,5 +1,6 @@
 """The arm under an external wrench at its tip (SPEC section 8):
-``M(q) qddot + h + g = tau + J(q)^T F_ext``, with ``F_ext = (F_x, F_y, M_z)`` in the world frame.
+``M(q) qddot + h + g = tau + J(q)^T F_ext``, with ``F_ext = (F_x, F_y, M_z)`` in the world frame
+(a spatial robot: force and moment, 6 values).
 
 The wrench is the sum of one held over the step (a value computed elsewhere, e.g. by an
 environment component) and an environment evaluated at the state of every RK4 stage (the exact
@@ -27,7 +28,9 @@ def tip_twist(J: Sequence[Sequence[float]], qd: Sequence[float]) -> list[float]:
 def pose_and_twist(arm: PlanarArm, q: Sequence[float],
                    qd: Sequence[float]) -> tuple[list[float], list[float]]:
     """``(f(q), J(q) qd)`` in one pass; the pose is bit for bit `PlanarArm.forward_kinematics`'s
-    (the same sums in the same order)."""
+    (the same sums in the same order). A spatial robot answers itself."""
+    if arm.task != "planar":
+        return arm.pose_and_twist(q, qd)
     x = y = a = ad = xd = yd = 0.0
     l = arm.l
     for i in range(arm.n):
@@ -44,7 +47,17 @@ def pose_and_twist(arm: PlanarArm, q: Sequence[float],
 def joint_torques(J: Sequence[Sequence[float]], tau: Sequence[float],
                   F: Sequence[float]) -> list[float]:
     """``tau + J^T F``."""
-    return [tau[k] + J[0][k] * F[0] + J[1][k] * F[1] + J[2][k] * F[2] for k in range(len(tau))]
+    if len(J) == 3:
+        return [tau[k] + J[0][k] * F[0] + J[1][k] * F[1] + J[2][k] * F[2]
+                for k in range(len(tau))]
+    rows = range(len(J))
+    out = []
+    for k in range(len(tau)):
+        acc = tau[k]
+        for r in rows:
+            acc += J[r][k] * F[r]
+        out.append(acc)
+    return out
 
 
 def _wrench_at(arm: PlanarArm, q, qd, held: Sequence[float], env: Wrench | None):
@@ -53,7 +66,7 @@ def _wrench_at(arm: PlanarArm, q, qd, held: Sequence[float], env: Wrench | None)
     if env is None:
         return J, held
     w = env(pose, tip_twist(J, qd))
-    return J, [held[0] + w[0], held[1] + w[1], held[2] + w[2]]
+    return J, [h + x for h, x in zip(held, w)]
 
 
 def rk4_step_with_wrench(arm: PlanarArm, q: Sequence[float], qd: Sequence[float],

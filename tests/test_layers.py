@@ -171,12 +171,13 @@ def test_import_graph_has_no_cycle():
 def test_what_an_fmu_carries_imports_only_what_it_carries():
     """Everything the FMU shell reaches is among the files the build puts in the FMU, and
     outside the package it imports only the standard library and pythonfmu (numpy is not
-    needed inside an FMU)."""
+    needed inside an FMU), but for a spatial robot's model (`plant.spatial`, imported only when
+    one is built), which needs MuJoCo and numpy."""
     carried = {".".join(["wavecosim", *f.relative_to(ROOT).with_suffix("").parts])
                .removesuffix(".__init__") for f in build._source_files()}
     assert {"wavecosim.fmus.python_fmu", "wavecosim.fmus.blocks", "wavecosim.parameters",
             "wavecosim.plant.arm", "wavecosim.controllers.qbar"} <= carried
-    reached, todo, outside = set(), ["wavecosim.fmus.python_fmu"], set()
+    reached, todo, outside, spatial = set(), ["wavecosim.fmus.python_fmu"], set(), set()
     while todo:
         m = todo.pop()
         if m in reached:
@@ -186,9 +187,10 @@ def test_what_an_fmu_carries_imports_only_what_it_carries():
             if t in MODULES:
                 todo.append(t)
             elif not t.startswith("wavecosim"):
-                outside.add(t.split(".")[0])
+                (spatial if m == "wavecosim.plant.spatial" else outside).add(t.split(".")[0])
     assert reached - carried == set()
     assert outside - set(sys.stdlib_module_names) - {"__future__"} == {"pythonfmu"}
+    assert spatial - set(sys.stdlib_module_names) - {"__future__"} == {"mujoco", "numpy"}
 
 
 @pytest.mark.parametrize("module", ["wavecosim.cosim.system", "wavecosim.cosim.fmu",

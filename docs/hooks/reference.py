@@ -84,7 +84,8 @@ def _parameter_groups():
     from wavecosim.cosim.app.system.scenarios import RUN_PARAMETERS
     from wavecosim.fmus.block import LINK_PARAMETERS, MODEL_PARAMETERS
     from wavecosim.plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS
-    return [("Robot", "robot", list(ARM_PARAMETERS)),
+    from wavecosim.plant.robot import ROBOT_PARAMETERS
+    return [("Robot", "robot", list(ARM_PARAMETERS) + list(ROBOT_PARAMETERS)),
             ("Controllers' model of the robot", "controllers-model", list(MODEL_PARAMETERS)),
             ("Controllers", "controllers", list(CONTROL_PARAMETERS)),
             ("Environment at the tip", "environment", list(ENVIRONMENT_PARAMETERS)),
@@ -139,7 +140,7 @@ def _parameter_rows(block_cls, p) -> list[list[str]]:
     rows = []
     for name in block_cls.parameters:
         spec = BLOCK_PARAMETERS[name]
-        if spec.kind == "vector":
+        if spec.form(p[name]) == "vector":
             value = p[name]
             units = _element_units(spec.unit, len(value))
             for i, (x, unit) in enumerate(zip(value, units)):

@@ -125,6 +125,6 @@ int wc_read_c2_side(const wc_params *p, const char *kind, wc_c2_side *c, wc_erro
         return -1;
     wc_consistent_start(&c->model, r->q0, c->c1, c->n1, c->c2, c->n2, c->b, c->K, c->T_d,
                         r->dt, &c->start);
-    c->shape = (wc_shape){.n = r->n, .n1 = c->n1, .n2 = c->n2};
+    c->shape = (wc_shape){.n = r->n, .n1 = c->n1, .n2 = c->n2, .m = 3, .p = 3};
     return 0;
 }

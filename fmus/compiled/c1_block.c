@@ -91,7 +91,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
                         &k->start);
     wc_arm_forward_kinematics(&k->model, r->q0, pose0);
     wc_target_pose(pose0, r_step, k->r_d);
-    k->shape = (wc_shape){.n = r->n, .n1 = n1, .n2 = n2};
+    k->shape = (wc_shape){.n = r->n, .n1 = n1, .n2 = n2, .m = 3, .p = 3};
     const wc_shape *s = &k->shape;
     wc_joint_names("q", k->c1, n1, k->names + WC_C1_IN_Q(s));
     wc_joint_names("qd", k->c1, n1, k->names + WC_C1_IN_QD(s));

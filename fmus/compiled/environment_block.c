@@ -16,7 +16,7 @@ typedef struct {
     double u[6], y[3];      /* u: the inputs, which are the state */
 } environment_block;
 
-static const wc_shape shape = {0};
+static const wc_shape shape = {.m = 3, .p = 3};   /* the planar task space */
 
 static void compute(environment_block *e)
 {

@@ -80,7 +80,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
         return NULL;
     }
     wc_block *b = &k->base;
-    k->shape = (wc_shape){.n = r->n};
+    k->shape = (wc_shape){.n = r->n, .m = 3, .p = 3};
     const wc_shape *s = &k->shape;
     b->type = &wc_plant_type;
     b->n_in = WC_PLANT_N_IN(s);

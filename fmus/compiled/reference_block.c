@@ -62,7 +62,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
     wc_target_pose(pose0, r_step, k->r_d);
     wc_arm_gravity(&k->model, r->q0, k->tau0);
     for (int i = 0; i < n; i++) all[i] = i;
-    k->shape = (wc_shape){.n = n};
+    k->shape = (wc_shape){.n = n, .m = 3, .p = 3};
     const wc_shape *s = &k->shape;
     wc_joint_names("q", all, n, k->names + WC_REFERENCE_IN_Q(s));
     wc_joint_names("qd", all, n, k->names + WC_REFERENCE_IN_QD(s));

@@ -7,24 +7,24 @@
 
 /* the structure a block is built for (fmus/layout.py Shape) */
 typedef struct {
-    int n, n1, n2, w, N, P;
+    int n, n1, n2, w, N, P, m, p;
 } wc_shape;
 
 /* plant */
 #define WC_PLANT_IN_TAU(s) 0
 #define WC_PLANT_IN_F_EXT(s) ((s)->n)
-#define WC_PLANT_N_IN(s) ((s)->n + 3)
+#define WC_PLANT_N_IN(s) ((s)->n + (s)->m)
 #define WC_PLANT_OUT_Q(s) 0
 #define WC_PLANT_OUT_QD(s) ((s)->n)
 #define WC_PLANT_OUT_POSE(s) (2 * (s)->n)
-#define WC_PLANT_OUT_TWIST(s) (2 * (s)->n + 3)
-#define WC_PLANT_OUT_F_ENV(s) (2 * (s)->n + 6)
-#define WC_PLANT_N_OUT(s) (2 * (s)->n + 9)
+#define WC_PLANT_OUT_TWIST(s) (2 * (s)->n + (s)->p)
+#define WC_PLANT_OUT_F_ENV(s) (2 * (s)->n + (s)->p + (s)->m)
+#define WC_PLANT_N_OUT(s) (2 * (s)->n + (s)->p + 2 * (s)->m)
 #define WC_PLANT_ST_Q(s) 0
 #define WC_PLANT_ST_QD(s) ((s)->n)
 #define WC_PLANT_ST_TAU(s) (2 * (s)->n)
 #define WC_PLANT_ST_F_EXT(s) (3 * (s)->n)
-#define WC_PLANT_N_ST(s) (3 * (s)->n + 3)
+#define WC_PLANT_N_ST(s) (3 * (s)->n + (s)->m)
 /* plant state: its groups, in order, their sizes and which hold integers */
 enum { WC_PLANT_S_Q, WC_PLANT_S_QD, WC_PLANT_S_TAU, WC_PLANT_S_F_EXT, WC_PLANT_S_COUNT };
 static inline int wc_plant_state_sizes(const wc_shape *s, int *size,
@@ -34,7 +34,7 @@ static inline int wc_plant_state_sizes(const wc_shape *s, int *size,
     size[WC_PLANT_S_Q] = ((s)->n);
     size[WC_PLANT_S_QD] = ((s)->n);
     size[WC_PLANT_S_TAU] = ((s)->n);
-    size[WC_PLANT_S_F_EXT] = 3;
+    size[WC_PLANT_S_F_EXT] = ((s)->m);
     static const unsigned char flags[] = {0, 0, 0, 0};
     for (int g = 0; g < WC_PLANT_S_COUNT; g++) integer[g] = flags[g];
     return WC_PLANT_S_COUNT;
@@ -52,9 +52,9 @@ static inline int wc_plant_state_sizes(const wc_shape *s, int *size,
 #define WC_C1_OUT_Q2BAR(s) ((s)->n1 + 3 * (s)->n2)
 #define WC_C1_OUT_TAU_V2(s) ((s)->n1 + 4 * (s)->n2)
 #define WC_C1_OUT_E_FIG(s) ((s)->n1 + 5 * (s)->n2)
-#define WC_C1_OUT_E_CTRL(s) ((s)->n1 + 5 * (s)->n2 + 3)
-#define WC_C1_OUT_P_PORT(s) ((s)->n1 + 5 * (s)->n2 + 6)
-#define WC_C1_N_OUT(s) ((s)->n1 + 5 * (s)->n2 + 7)
+#define WC_C1_OUT_E_CTRL(s) ((s)->n1 + 5 * (s)->n2 + (s)->m)
+#define WC_C1_OUT_P_PORT(s) ((s)->n1 + 5 * (s)->n2 + 2 * (s)->m)
+#define WC_C1_N_OUT(s) ((s)->n1 + 5 * (s)->n2 + 2 * (s)->m + 1)
 #define WC_C1_ST_QV(s) 0
 #define WC_C1_ST_QV_DOT(s) ((s)->n2)
 #define WC_C1_ST_Q2BAR(s) (2 * (s)->n2)
@@ -64,9 +64,9 @@ static inline int wc_plant_state_sizes(const wc_shape *s, int *size,
 #define WC_C1_ST_QV_DOT_USED(s) (5 * (s)->n2 + (s)->n1)
 #define WC_C1_ST_TAU_V2(s) (6 * (s)->n2 + (s)->n1)
 #define WC_C1_ST_E_FIG(s) (7 * (s)->n2 + (s)->n1)
-#define WC_C1_ST_E_CTRL(s) (7 * (s)->n2 + (s)->n1 + 3)
-#define WC_C1_ST_POWER(s) (7 * (s)->n2 + (s)->n1 + 6)
-#define WC_C1_N_ST(s) (7 * (s)->n2 + (s)->n1 + 7)
+#define WC_C1_ST_E_CTRL(s) (7 * (s)->n2 + (s)->n1 + (s)->m)
+#define WC_C1_ST_POWER(s) (7 * (s)->n2 + (s)->n1 + 2 * (s)->m)
+#define WC_C1_N_ST(s) (7 * (s)->n2 + (s)->n1 + 2 * (s)->m + 1)
 /* c1 state: its groups, in order, their sizes and which hold integers */
 enum { WC_C1_S_QV, WC_C1_S_QV_DOT, WC_C1_S_Q2BAR, WC_C1_S_TAU, WC_C1_S_U_V, WC_C1_S_QV_USED, WC_C1_S_QV_DOT_USED, WC_C1_S_TAU_V2, WC_C1_S_E_FIG, WC_C1_S_E_CTRL, WC_C1_S_POWER, WC_C1_S_COUNT };
 static inline int wc_c1_state_sizes(const wc_shape *s, int *size,
@@ -81,8 +81,8 @@ static inline int wc_c1_state_sizes(const wc_shape *s, int *size,
     size[WC_C1_S_QV_USED] = ((s)->n2);
     size[WC_C1_S_QV_DOT_USED] = ((s)->n2);
     size[WC_C1_S_TAU_V2] = ((s)->n2);
-    size[WC_C1_S_E_FIG] = 3;
-    size[WC_C1_S_E_CTRL] = 3;
+    size[WC_C1_S_E_FIG] = ((s)->m);
+    size[WC_C1_S_E_CTRL] = ((s)->m);
     size[WC_C1_S_POWER] = 1;
     static const unsigned char flags[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     for (int g = 0; g < WC_C1_S_COUNT; g++) integer[g] = flags[g];
@@ -200,21 +200,21 @@ static inline int wc_delay_state_sizes(const wc_shape *s, int *size,
 
 /* environment */
 #define WC_ENVIRONMENT_IN_POSE(s) 0
-#define WC_ENVIRONMENT_IN_TWIST(s) 3
-#define WC_ENVIRONMENT_N_IN(s) 6
+#define WC_ENVIRONMENT_IN_TWIST(s) ((s)->p)
+#define WC_ENVIRONMENT_N_IN(s) ((s)->p + (s)->m)
 #define WC_ENVIRONMENT_OUT_F_EXT(s) 0
-#define WC_ENVIRONMENT_N_OUT(s) 3
+#define WC_ENVIRONMENT_N_OUT(s) ((s)->m)
 #define WC_ENVIRONMENT_ST_POSE(s) 0
-#define WC_ENVIRONMENT_ST_TWIST(s) 3
-#define WC_ENVIRONMENT_N_ST(s) 6
+#define WC_ENVIRONMENT_ST_TWIST(s) ((s)->p)
+#define WC_ENVIRONMENT_N_ST(s) ((s)->p + (s)->m)
 /* environment state: its groups, in order, their sizes and which hold integers */
 enum { WC_ENVIRONMENT_S_POSE, WC_ENVIRONMENT_S_TWIST, WC_ENVIRONMENT_S_COUNT };
 static inline int wc_environment_state_sizes(const wc_shape *s, int *size,
                                              unsigned char *integer)
 {
     (void)s;
-    size[WC_ENVIRONMENT_S_POSE] = 3;
-    size[WC_ENVIRONMENT_S_TWIST] = 3;
+    size[WC_ENVIRONMENT_S_POSE] = ((s)->p);
+    size[WC_ENVIRONMENT_S_TWIST] = ((s)->m);
     static const unsigned char flags[] = {0, 0};
     for (int g = 0; g < WC_ENVIRONMENT_S_COUNT; g++) integer[g] = flags[g];
     return WC_ENVIRONMENT_S_COUNT;

@@ -435,7 +435,11 @@ def test_law3_on_c1_divergence_over_a_grid_soak():
 
 # -- every out-of-range value is refused by name, never simulated --------------------------
 
-NUMERIC = tuple(p for p in SCENARIO_PARAMETERS if p.kind in ("real", "int", "vector", "ints"))
+# the planar scenario's numeric parameters ("joints": b, K, B, M_v given as one number); D_q is a
+# spatial robot's, as is armature (tests/robots)
+NUMERIC = tuple(p for p in SCENARIO_PARAMETERS
+                if p.kind in ("real", "int", "vector", "ints", "joints")
+                and p.name not in ("D_q", "armature"))
 INTEGER_KINDS = ("int", "ints")
 
 

@@ -33,8 +33,10 @@ def cmd_parameters(args) -> int:
     from ....controllers import NETWORK_PARAMETERS
     from ....fmus.block import LINK_PARAMETERS
     from ....plant import ENVIRONMENT_PARAMETERS
+    from ....plant.robot import ROBOT_PARAMETERS
     from ..system.scenarios import ARM_PARAMETERS, CONTROL_PARAMETERS, MODEL_PARAMETERS, RUN_PARAMETERS
-    for title, group in (("robot", ARM_PARAMETERS), ("controllers' model of the robot",
+    for title, group in (("robot", list(ARM_PARAMETERS) + list(ROBOT_PARAMETERS)),
+                         ("controllers' model of the robot",
                                                      MODEL_PARAMETERS),
                          ("controllers", CONTROL_PARAMETERS),
                          ("environment at the tip", ENVIRONMENT_PARAMETERS),

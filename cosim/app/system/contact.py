@@ -23,7 +23,7 @@ from ....controllers.contact import compliance_rest_pose, wave_rest_state
 from ....controllers.contact_metrics import contact_metrics
 from ....controllers.running_sums import port_energy_block
 from ....controllers.task import inverse_kinematics
-from ....fmus.signals import TASK, TWIST, wrench_names
+from ....fmus.signals import TASK, pose_names, twist_names, wrench_names
 from ....plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
 from ...connection import Connection
 from ...observers import DerivedSignal
@@ -77,7 +77,7 @@ def drawn_environment(p: Mapping[str, Any]) -> list[dict]:
     out = []
     for e in env.elements if env is not None else ():
         if isinstance(e, Wall):
-            out.append({"kind": "wall", "point": [e.px, e.py], "normal": [e.nx, e.ny]})
+            out.append({"kind": "wall", "point": list(e.p), "normal": list(e.n)})
         else:
             out.append({"kind": "anchor", "point": [float(v) for v in e.r[:2]]})
     return out
@@ -88,11 +88,11 @@ def plant_parameters(p: Mapping[str, Any]) -> Mapping[str, Any]:
     return without_environment(p) if p["coupling"] == "component" else p
 
 
-def _port_energy(held: bool, source: str) -> DerivedSignal:
+def _port_energy(held: bool, source: str, axes=TASK) -> DerivedSignal:
     acc = PortEnergy(held)
-    n = len(TASK)
+    n = len(axes)
     return DerivedSignal.from_function(
-        ["E_env"], [f"{source}.{a}" for a in TASK] + [f"plant.{a}" for a in TASK],
+        ["E_env"], [f"{source}.{a}" for a in axes] + [f"plant.{a}" for a in axes],
         reset=acc.reset,
         get_state=acc.get_state, set_state=acc.set_state,
         block=lambda columns: (port_energy_block(acc, columns[:, :n], columns[:, n:]),))
@@ -105,17 +105,20 @@ def wire_environment(wiring, make, p: Mapping[str, Any], comps: list) -> list:
     if not has_environment(p):
         return []
     held = p["coupling"] == "component"
+    m = wiring.m
     if held:
         # before the plant: it reads the tip at t_k, the plant holds its wrench over the step
         comps.insert(len(comps) - 1, make["environment"]("env", p))
-        wiring.connections += [Connection(f"plant.{v}", f"env.{v}") for v in TASK + TWIST]
+        wiring.connections += [Connection(f"plant.{v}", f"env.{v}")
+                               for v in pose_names(m) + twist_names(m)]
         wiring.connections += [Connection(f"env.{v}", f"plant.{v}")
-                               for v in wrench_names("F_ext")]
+                               for v in wrench_names("F_ext", m)]
     source = "env.F_ext" if held else "plant.F_env"
-    for a in TASK:
+    for a in wiring.axes:
         wiring.columns[f"F_ext.{a}"] = f"{source}.{a}"
     wiring.columns["E_env"] = "E_env"
-    return [_port_energy(held, source)]
+    # the work of the wrench: a spatial wall's is a force at the tip (no moment): F . p_dot
+    return [_port_energy(held, source, TASK if m == 3 else ("x", "y", "z"))]
 
 
 def rest_pose(p: Mapping[str, Any], r_d) -> list[float]:

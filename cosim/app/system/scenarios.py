@@ -26,8 +26,9 @@ from ....controllers import CONTROL_PARAMETERS, ChannelEnergy, joint_indices, se
 from ....controllers.running_sums import channel_energy_block
 from ....controllers.task import task_error
 from ....fmus.blocks import BLOCK_PARAMETERS, BLOCKS, MODEL_PARAMETERS, fmu_parameter_values, resolve
-from ....fmus.signals import TASK
+from ....fmus.signals import pose_names, task_axes
 from ....plant import ARM_PARAMETERS, PRESETS, Parameter, ParameterSet
+from ....plant.robot import robot_info
 
 from ...connection import Connection
 from ...errors import ConfigurationError
@@ -214,12 +215,14 @@ class Built:
         :func:`~controllers.metrics.run_verdict` (``interrupted``: the run was stopped by the
         user, whatever its status says)."""
         from ....controllers.metrics import run_metrics, run_verdict
-        signals = {c: result.column(c) for c in ("time", "e_true.x", "e_true.y", "e_true.phi")}
-        n = len(self.parameters["l"])
+        info = robot_info(self.parameters)
+        axes = task_axes(info.task_size)
+        signals = {c: result.column(c) for c in ("time", *(f"e_true.{a}" for a in axes))}
+        n = info.n
         speeds = [result.column(f"qd[{i + 1}]") for i in range(n)]
-        verdict = run_verdict(signals["time"], {a: signals[f"e_true.{a}"] for a in TASK},
+        verdict = run_verdict(signals["time"], {a: signals[f"e_true.{a}"] for a in axes},
                               speeds, status="interrupted" if interrupted else result.status,
-                              **verdict_settings(self.parameters))
+                              **verdict_settings(self.parameters, axes))
         sag = None
         if self.scenario.kind == "wave" and len(result):
             facts = self.facts
@@ -229,7 +232,7 @@ class Built:
             q_end = [float(result.column(f"q[{i + 1}]")[-1]) for i in range(n)]
             sag = series_spring_offset(facts.model, q_end, facts.c2, facts.start.Kc)[0]
         out = run_metrics(signals, r_step=self.parameters["r_step"], verdict=verdict,
-                          t_end=result.t_end, sag_expected=sag)
+                          t_end=result.t_end, sag_expected=sag, axes=axes)
         if network_requested(self.parameters) and len(result):
             from ..report.network_report import network_facts
             out["network"] = network_facts(result)
@@ -244,23 +247,25 @@ class Built:
                          derived=self.derived)
 
 
-def verdict_settings(parameters: Mapping[str, Any]) -> dict:
+def verdict_settings(parameters: Mapping[str, Any], axes=("x", "y", "phi")) -> dict:
     """The tolerances of :func:`controllers.metrics.run_verdict` (its keyword arguments but
     ``status``) from the ``verdict_*`` run parameters in ``parameters`` (validated; defaults for
-    those missing). The errors are keyed x, y, phi (task error or tip pose)."""
+    those missing). The errors are keyed by ``axes`` (task error or tip pose): x, y, phi, or a
+    spatial robot's x, y, z, rx, ry, rz (an angle tolerance for phi and r*)."""
     p = {q.name: q.validate(parameters[q.name], "run") if q.name in parameters else q.default
          for q in RUN_PARAMETERS if q.name.startswith("verdict_")}
     position, angle = p["verdict_error_tol"], p["verdict_angle_tol"]
     return {"window": p["verdict_window"],
-            "error_tol": {"x": position, "y": position, "phi": angle},
+            "error_tol": {a: angle if a == "phi" or a.startswith("r") else position
+                          for a in axes},
             "speed_tol": p["verdict_speed_tol"], "sustained_rate": p["verdict_sustained_rate"],
             "fit_periods": p["verdict_fit_periods"]}
 
 
-def _e_true(r_d) -> DerivedSignal:
-    # the core's formula on the columns of a block (task_error only subtracts)
+def _e_true(r_d, m: int = 3) -> DerivedSignal:
+    # the core's formula on the columns of a block (elementwise arithmetic only)
     return DerivedSignal.from_function(
-        [f"e_true.{a}" for a in TASK], [f"plant.{a}" for a in TASK],
+        [f"e_true.{a}" for a in task_axes(m)], [f"plant.{a}" for a in pose_names(m)],
         block=lambda columns: task_error(r_d, columns.T))
 
 
@@ -280,6 +285,10 @@ def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     from ....fmus.build import ensure_fmus
 
     from ...fmu import FmuComponent
+    if p.get("robot"):
+        raise ConfigurationError(
+            f"the FMUs of a spatial robot ({p['robot']!r}) are not built yet: run it with "
+            f"--backend inprocess")
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"], kinds=(kind,))
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)
@@ -295,7 +304,9 @@ class _Wiring:
     """The connections and recorded columns of a scenario, as they are laid."""
 
     def __init__(self, p: Mapping[str, Any]):
-        self.n = len(p["l"])
+        info = robot_info(p)
+        self.n, self.m = info.n, info.task_size
+        self.axes = task_axes(self.m)
         self.c1, self.c2 = joint_indices(p["c2_joints"], self.n)
         self.T_d = p["T_d"]
         self.connections: list[Connection] = []
@@ -304,7 +315,7 @@ class _Wiring:
         for prefix in ("q", "qd"):
             for j in range(self.n):
                 self.columns[f"{prefix}[{j + 1}]"] = f"plant.{prefix}[{j + 1}]"
-        for a in TASK:
+        for a in self.axes:
             self.columns[f"e_true.{a}"] = f"e_true.{a}"
 
     def link(self, src_comp, dst_comp, prefix_src, prefix_dst, joints, delay=0.0) -> None:
@@ -376,7 +387,7 @@ def _wave_columns(w: _Wiring, port: str, names: Mapping[str, str]) -> None:
         for j in c2:
             w.columns[f"{prefix}[{j + 1}]"] = f"{comp}.{out}[{j + 1}]"
     for err in ("e_fig", "e_ctrl"):
-        for a in TASK:
+        for a in w.axes:
             w.columns[f"{err}.{a}"] = f"c1.{err}.{a}"
     w.columns["E_channel"] = "E_channel"
 
@@ -401,16 +412,26 @@ def _wire_reference(w: _Wiring, make, p, plant) -> list:
         w.link(name, "plant", "tau", "tau", own)
         if placement != "cross":
             w.link(name, "plant", "tau", "tau", other, w.T_d)
-    return [make["reference"](name, p) for name, _, _ in sides] + [plant]
+    return [make["reference"](name, _local_damping_of(p, own)) for name, own, _ in sides] + [plant]
 
 
-def _observers(p, columns, watch) -> list:
+def _local_damping_of(p, own) -> Mapping[str, Any]:
+    """``p`` with the local joint damping ``D_q`` (a spatial robot's) kept on the ``own``
+    joints only: each computer damps the joints it measures live (SPEC section 11), never a
+    joint it sees delayed."""
+    if p.get("D_q") is None:
+        return p
+    return {**p, "D_q": tuple(x if j in own else 0.0 for j, x in enumerate(p["D_q"]))}
+
+
+def _observers(p, columns, watch, wiring) -> list:
+    positions = [a for a in wiring.axes if a in ("x", "y", "z")]
     return [Recorder(columns, every=p["record_every"]),
             # the tip error stays bounded while an arm spins: watch the joint rates too, so a
             # violent divergence ends as unstable before the state becomes NaN
-            DivergenceStop({"e_true.x": p["diverge_limit"], "e_true.y": p["diverge_limit"],
+            DivergenceStop({**{f"e_true.{a}": p["diverge_limit"] for a in positions},
                             **{f"plant.qd[{j + 1}]": p["diverge_rate"]
-                               for j in range(len(p["l"]))}},
+                               for j in range(wiring.n)}},
                            check_finite=watch)]
 
 
@@ -447,7 +468,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                                  f"place in the wave designs; this scenario runs law (3)")
     comps = (_wire_wave(wiring, make, p, plant, joint_controller) if wave
              else _wire_reference(wiring, make, p, plant))
-    derived = [_e_true(facts.r_d), *wire_environment(wiring, make, p, comps),
+    derived = [_e_true(facts.r_d, wiring.m), *wire_environment(wiring, make, p, comps),
                *wire_network(wiring, make, p, comps, scenario.kind)]
     if wave:
         derived.append(_energy(p["dt"], facts.start.E0,
@@ -457,7 +478,7 @@ def build(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
     system = System(comps, wiring.connections, step=p["dt"], stop=p["stop"], start=0.0,
                     order=[c.name for c in comps], algorithm=p["algorithm"],
                     parameters={"scenario": scenario.name, **p})
-    observers = _observers(p, wiring.columns, watch)
+    observers = _observers(p, wiring.columns, watch, wiring)
     energy = None
     if wave:
         # a passive channel never goes below zero: stop there, unless a network is on the
