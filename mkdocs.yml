@@ -86,6 +86,7 @@ nav:
       - Building the FMUs: guide/build.md
       - Sweeps and maps: guide/sweep.md
       - Stability and critical delays: guide/stability.md
+      - Spatial robots: guide/robots.md
       - Contact with the world: guide/contact.md
       - Networks: guide/networks.md
       - Your own FMUs: guide/own-fmus.md

@@ -26,7 +26,7 @@ from ..plant import PlanarArm
 from .compliance import solve_small
 from .qbar import QuasiStaticEstimate
 
-__all__ = ["compliance_rest_pose", "WaveRest", "wave_rest_state", "newton", "EquilibriumError"]
+__all__ = ["spatial_wall_force", "compliance_rest_pose", "WaveRest", "wave_rest_state", "newton", "EquilibriumError"]
 
 Wrench = Callable[[Sequence[float], Sequence[float]], Sequence[float]]
 _AT_REST = (0.0, 0.0, 0.0)
@@ -131,3 +131,26 @@ def wave_rest_state(plant: PlanarArm, model: PlanarArm, c1: Sequence[int], c2: S
     pose = plant.forward_kinematics(q)
     return WaveRest(tuple(q), tuple(qv), tuple(tau[j] for j in c2), tuple(pose),
                     tuple(env(pose, _AT_REST)))
+
+
+def spatial_wall_force(model, q: Sequence[float], c2: Sequence[int], Kc, K_t: float,
+                       k_w: float, normal: Sequence[float], d0: float) -> float:
+    """The normal force of a spatial robot's wave loop at rest against a wall (SPEC sections 8,
+    11), linearized at the rest configuration ``q``: three springs in series along the wall's
+    unit normal ``n`` (into free space), the wall ``k_w``, C#1's ``K_t`` and the channel, whose
+    joint springs ``K_c`` (per C#2 joint) give the tip the compliance ``n^T J_2 K_c^-1 J_2^T n``
+    (``J_2``: the position rows of the tip's Jacobian, C#2's columns), and the channel's static
+    sag ``s = J_2 K_c^-1 g_2(q)`` moving the tip by ``-s``; ``d0`` is how deep the target lies
+    inside the wall::
+
+        F_n = (d0 + n . s) / (1/k_w + 1/K_t + n^T J_2 K_c^-1 J_2^T n)
+
+    Exact for the channel's springs in the small (the Jacobian taken at the rest); with
+    ``K_c`` infinite it is law (3)'s ``d0 / (1/k_w + 1/K_t)``."""
+    Kc = per_joint(Kc, len(c2))
+    _, J = model.kinematics(list(q))
+    g = model.gravity(list(q))
+    Jn = [sum(normal[a] * J[a][j] for a in range(3)) for j in c2]       # n^T J_2
+    compliance = sum(Jn[i] * Jn[i] / Kc[i] for i in range(len(c2)))
+    sag = sum(Jn[i] * g[j] / Kc[i] for i, j in enumerate(c2))           # n . s
+    return (d0 + sag) / (1.0 / k_w + 1.0 / K_t + compliance)

@@ -37,9 +37,9 @@ CONTROL_PARAMETERS = ParameterSet("controller", [
               high=1e6, kind="joints"),
     Parameter("M_v", "kg m2", "virtual inertia of q_v (Section V)", 0.1, low=0.0, low_open=True,
               high=1e4, kind="joints"),
-    Parameter("D_q", "Nms/rad", "local joint damping each computer adds on its own joints, "
-              "tau_i -= D_q,i qdot_i (one per joint; none: 0; N s/m for a prismatic joint)",
-              None, low=0.0, high=1e6, kind="vector", optional=True),
+    # D_q: tau_i -= D_q,i qdot_i on each computer's own joints (N s/m for a prismatic joint)
+    Parameter("D_q", "Nms/rad", "local joint damping of each joint, added by the computer that "
+              "measures it (none: 0)", None, low=0.0, high=1e6, kind="vector", optional=True),
     Parameter("c2_joints", "", "joints driven by C#2 (1 = base); the rest belong to C#1", (1,),
               low=1, kind="ints"),
     Parameter("design", "", "C#1 design: 'V' (virtual inertia, Sec. V) or 'VI' (none, Sec. VI)",

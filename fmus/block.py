@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 
 from ..controllers import CONTROL_PARAMETERS, NETWORK_PARAMETERS, delay_samples, joint_indices
 from ..plant import ARM_PARAMETERS, ENVIRONMENT_PARAMETERS, PRESETS, Parameter, ParameterSet
-from ..plant.environment import unit_length
+from ..plant.environment import environment_from, unit_length
 from ..plant.robot import (ROBOT_PARAMETERS, is_spatial, joint_numbers, robot_info,
                            spatial_defaults)
 from ..parameters import ParameterError, whole_multiple
@@ -108,6 +108,8 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
              "Kd": m, "Dd": m, "r_step": m, "wall_point": wall, "wall_normal": wall,
              "b": c2_count, "K": c2_count, "B": c2_count, "M_v": c2_count}
     out = catalogue.validate(merged, sizes)
+    if is_spatial(out):
+        environment_from(out)           # a spatial robot's environment is a wall: say so now
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
     unit_length(out["wall_normal"])

@@ -190,10 +190,10 @@ def fmu_variables(arg: str | None) -> str:
 
 def scenarios(arg: str | None) -> str:
     """The scenario catalogue."""
-    from wavecosim.cosim.app.system.scenarios import ALL_SCENARIOS
+    from wavecosim.cosim.app.system.scenarios import CATALOGUE
     rows = [[_code(s.name), ", ".join(_code(a) for a in s.aliases) or "-",
              _cell(", ".join(f"Fig. {f}" for f in s.figures) or "-"), _cell(s.title)]
-            for s in ALL_SCENARIOS]
+            for s in CATALOGUE]
     return (f"{len(rows)} scenarios.\n\n"
             + _table(["scenario", "alias", "paper", "what"], rows))
 

@@ -14,9 +14,9 @@ __all__ = ["add_scenarios", "add_parameters", "add_build", "add_validate", "add_
 
 
 def cmd_scenarios(args) -> int:
-    from ..system.scenarios import ALL_SCENARIOS
-    width = max(len(s.name) for s in ALL_SCENARIOS)
-    for s in ALL_SCENARIOS:
+    from ..system.scenarios import CATALOGUE
+    width = max(len(s.name) for s in CATALOGUE)
+    for s in CATALOGUE:
         figs = ", ".join(f"Fig. {f}" for f in s.figures) or "-"
         alias = f" (alias {', '.join(s.aliases)})" if s.aliases else ""
         print(f"{s.name:{width}s}  {figs:16s} {s.title}{alias}")

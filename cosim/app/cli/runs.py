@@ -103,10 +103,12 @@ def _linear_check(name: str, built, args) -> dict | None:
     from ..studies.stability import start_check
     check = start_check(built.scenario, built.parameters, limit=LINEAR_CHECK_LIMIT)
     if check["checked"] and check["verdict"] == "diverges":
+        details = (f"details: wavecosim stability {built.scenario.name} --at start; "
+                   if name == built.scenario.name else "")
         print(f"wavecosim: warning: {name}: linearized about its start, the loop has a growing "
               f"mode ({check['growth_rate']:.3g} 1/s at {check['frequency']:.3g} Hz): do not "
-              f"expect the run to converge (details: wavecosim stability {built.scenario.name} "
-              f"--at start; --no-linear-check skips this check)", file=sys.stderr)
+              f"expect the run to converge ({details}--no-linear-check skips this check)",
+              file=sys.stderr)
     return check
 
 
@@ -152,7 +154,10 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     if checkpoints is not None:
         checkpoints.discard()
     written = [csv, csv.with_suffix(".json")]
-    if figure and built is not None and len(result) and interrupted is None:
+    if figure and built is not None and len(result) and interrupted is None \
+            and built.parameters.get("robot"):
+        written += _draw_spatial(name, built, result, out)
+    elif figure and built is not None and len(result) and interrupted is None:
         from ..report.contact_report import draw_contact_run, is_contact_run
         from ..report.network_report import draw_network_run, is_network_run
         from ..report.report import draw_run
@@ -178,6 +183,19 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     return result, metrics
 
 
+def _draw_spatial(name: str, built, result, out: Path) -> list[Path]:
+    """A spatial robot's run: its figure (`spatial_report`) and its 3-D animation."""
+    from ..report.robot3d import write_robot_motion_html
+    from ..report.spatial_report import draw_spatial_run, spatial_motion, spatial_walls
+    title = f"{name}: {built.scenario.title}"
+    png = draw_spatial_run(result, out / f"{name}.png", title, built.parameters)
+    motion = spatial_motion(result, built.parameters, title=name, r_d=built.r_d)
+    page = write_robot_motion_html(out / f"{name}.arm.html", [motion],
+                                   spatial_walls(built.summary().get("environment")),
+                                   title=title)
+    return [png, Path(page)]
+
+
 def _motion(name: str, parameters, environment, result, verdict: str | None):
     """The arm's motion in a run of a named scenario, for its animation; ``environment`` as
     its summary declares it (`arm_motion.environment_from_json`), None for none."""
@@ -193,11 +211,44 @@ def _failed(result) -> int:
     return 1
 
 
+#: The model files `run` takes as a robot of the user's, run with Section VI.
+MODEL_FILES = (".urdf", ".xml")
+#: The scenario a model file runs as.
+MODEL_FILE_SCENARIO = "wave-no-virtual-inertia"
+
+
+def _model_file_overrides(args, overrides: dict) -> dict:
+    """The parameters of a run of a model file: the robot, C#2's joints (``--c2-joints``,
+    names or numbers) and the task frame (``--tip``), then ``--set``."""
+    from ...errors import ConfigurationError
+    path = Path(args.scenario)
+    if not path.is_file():
+        raise ConfigurationError(f"robot model file {args.scenario!r} not found")
+    out = {"robot": str(path.resolve())}
+    if args.c2_joints:
+        items = [j.strip() for j in args.c2_joints.split(",") if j.strip()]
+        out["c2_joints"] = [int(j) if j.isdigit() else j for j in items]
+    if args.tip:
+        out["tip"] = args.tip
+    return {**out, **overrides}
+
+
 def cmd_run(args) -> int:
+    from ...errors import ConfigurationError
     if args.scenario.endswith(".ssp"):
         return _run_ssp(args)
-    name, built, loaded = _load(args.scenario, parse_overrides(args.set), args.backend,
-                                args.fmus)
+    overrides = parse_overrides(args.set)
+    if args.scenario.lower().endswith(MODEL_FILES):
+        name = Path(args.scenario).stem
+        built = _load(MODEL_FILE_SCENARIO, _model_file_overrides(args, overrides),
+                      args.backend, args.fmus)[1]
+        result, _ = _execute(name, built, None, args, Path(args.out))
+        return _failed(result) if result.status == "failed" else 0
+    if args.c2_joints or args.tip:
+        raise ConfigurationError("--c2-joints and --tip apply to a robot model file (.urdf, "
+                                 ".xml); a scenario sets them with --set c2_joints=... "
+                                 "--set tip=...")
+    name, built, loaded = _load(args.scenario, overrides, args.backend, args.fmus)
     result, _ = _execute(name, built, loaded, args, Path(args.out))
     return _failed(result) if result.status == "failed" else 0
 
@@ -232,9 +283,18 @@ def add_run(sub) -> None:
         examples=["wavecosim run fig13 --out out",
                   "wavecosim run wave-virtual-inertia-1 --set T_d=0.02 --set b=50",
                   "wavecosim run fig13 --set stop=600 --checkpoint-every 60, later: "
-                  "wavecosim run fig13 --set stop=600 --resume"])
-    run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, or an "
-                                      ".ssp package")
+                  "wavecosim run fig13 --set stop=600 --resume",
+                  "wavecosim run my_robot.urdf --c2-joints base_x,base_y --tip tool0 "
+                  "--backend inprocess --set stop=5"])
+    run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, an .ssp "
+                                      "package, or a robot model file (.urdf, .xml MJCF) to "
+                                      "run with Section VI's wave-variable design")
+    run.add_argument("--c2-joints", metavar="J[,J...]", default="",
+                     help="with a robot model file: the joints C#2 drives, by name (or number "
+                          "from 1); the others are C#1's")
+    run.add_argument("--tip", metavar="FRAME", default="",
+                     help="with a robot model file: the task frame (a body, site or link; "
+                          "default 'tip')")
     run.add_argument("--out", default="out", help="output folder (default: out)")
     add_run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
     add_checkpoint_options(run)
@@ -299,6 +359,8 @@ def cmd_reproduce(args) -> int:
         if not args.quiet:
             print(f"FMUs: {Path(paths['plant']).parent}")
     t0 = time.perf_counter()
+    # the spatial robots' scenarios (SPATIAL_SCENARIOS) run in-process only, by `run`, until
+    # their FMUs are built (docs/guide/robots.md)
     names = [s.name for s in ALL_SCENARIOS]
     done = _reproduce_all(names, overrides, args, out, args.jobs)
     results = {n: d[0] for n, d in zip(names, done)}

@@ -19,9 +19,12 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
-from ....controllers.contact import compliance_rest_pose, wave_rest_state
+import numpy as np
+
+from ....controllers.contact import compliance_rest_pose, spatial_wall_force, wave_rest_state
 from ....controllers.contact_metrics import contact_metrics
 from ....controllers.running_sums import port_energy_block
+from ....parameters import per_joint
 from ....controllers.task import inverse_kinematics
 from ....fmus.signals import TASK, pose_names, twist_names, wrench_names
 from ....plant import ARM_PARAMETERS, PlanarArm, PortEnergy, Wall, environment_from, without_environment
@@ -147,18 +150,59 @@ def expected_rest(p: Mapping[str, Any], facts, kind: str) -> tuple[list[float], 
     return list(rest.pose), list(rest.wrench)
 
 
+def expected_spatial_force(p: Mapping[str, Any], facts, kind: str, q_end) -> float | None:
+    """The normal force of a spatial robot's rest against its wall (`controllers.contact.
+    spatial_wall_force`, at the run's final joint angles ``q_end``); law (3) has no channel.
+    None without a wall or with a rotational K_d other than isotropic translation."""
+    walls = _walls(p)
+    Kd = p["Kd"]
+    if not walls or not Kd[0] == Kd[1] == Kd[2]:
+        return None
+    wall = walls[0]
+    d0 = wall.penetration(facts.r_d[:3])
+    if kind == "reference":
+        return d0 / (1.0 / wall.k + 1.0 / Kd[0])
+    # the series picture is the channel's springs in the small: not stated where gravity bends
+    # C#2's joints by more than SMALL_DEFLECTION (the upper body's spine: 0.09 rad)
+    g = facts.model.gravity(list(q_end))
+    if max(abs(g[j] / k) for j, k in zip(facts.c2, per_joint(facts.start.Kc, len(facts.c2)))) \
+            > SMALL_DEFLECTION:
+        return None
+    return spatial_wall_force(facts.model, q_end, facts.c2, facts.start.Kc, Kd[0], wall.k,
+                              wall.n, d0)
+
+
+#: The largest static deflection K_c^-1 g_2 of C#2's joints [rad, m] for which the series
+#: formula of the wall force (`controllers.contact.spatial_wall_force`) is stated.
+SMALL_DEFLECTION = 0.01
+
+
 def run_contact_metrics(result, p: Mapping[str, Any], facts, kind: str, window: float) -> dict:
-    """`controllers.contact_metrics.contact_metrics` of a run, with its expected rest."""
-    cols = {c: result.column(c) for c in ("time", "E_env", *(f"F_ext.{a}" for a in TASK),
-                                            *(f"e_true.{a}" for a in TASK))}
-    poses = [[facts.r_d[i] - cols[f"e_true.{a}"][k] for i, a in enumerate(TASK)]
+    """`controllers.contact_metrics.contact_metrics` of a run, with its expected rest (a
+    spatial robot's: the tip position and the force, its wall exerting no moment)."""
+    spatial = bool(p.get("robot"))
+    axes = ("x", "y", "z") if spatial else TASK
+    cols = {c: result.column(c) for c in ("time", "E_env", *(f"F_ext.{a}" for a in axes),
+                                            *(f"e_true.{a}" for a in axes))}
+    poses = [[facts.r_d[i] - cols[f"e_true.{a}"][k] for i, a in enumerate(axes)]
              for k in range(len(cols["time"]))]
     walls = _walls(p)
     penetration = [walls[0].penetration(r) if walls else math.nan for r in poses]
-    pose, wrench = expected_rest(p, facts, kind)
-    expected = {"force": math.hypot(wrench[0], wrench[1]),
-                "penetration": walls[0].penetration(pose) if walls else None}
+    if spatial:
+        n = len(p["q0"])
+        q_end = ([float(result.column(f"q[{j + 1}]")[-1]) for j in range(n)] if len(result)
+                 else list(p["q0"]))
+        force = expected_spatial_force(p, facts, kind, q_end)
+        expected = {"force": force, "penetration": force / walls[0].k
+                    if walls and force is not None else None}
+        wrench = [cols[f"F_ext.{a}"] for a in axes]
+        wrench = [np.sqrt(wrench[0] ** 2 + wrench[1] ** 2), wrench[2], 0.0 * wrench[2]]
+    else:
+        pose, w = expected_rest(p, facts, kind)
+        expected = {"force": math.hypot(w[0], w[1]),
+                    "penetration": walls[0].penetration(pose) if walls else None}
+        wrench = [cols[f"F_ext.{a}"] for a in TASK]
     V_end = environment_from(p).potential(poses[-1]) if poses else math.nan
-    return contact_metrics(cols["time"], [cols[f"F_ext.{a}"] for a in TASK], penetration,
+    return contact_metrics(cols["time"], wrench, penetration,
                            cols["E_env"], V_end=V_end, window=window,
                            complete=result.status == "complete", expected=expected)

@@ -41,9 +41,11 @@ from .contact import (drawn_environment, has_environment, plant_parameters, run_
                       wall_scenarios)
 from .contact import wire_environment
 from .network import check_network_parameters, network_requested, network_scenarios, wire_network
+from .robots import robot_scenarios
 
 __all__ = ["ARM_PARAMETERS", "CONTROL_PARAMETERS", "MODEL_PARAMETERS", "RUN_PARAMETERS",
-           "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "ALL_SCENARIOS", "find_scenario",
+           "SCENARIO_PARAMETERS", "Scenario", "SCENARIOS", "ALL_SCENARIOS", "SPATIAL_SCENARIOS",
+           "CATALOGUE", "find_scenario",
            "scenario_names",
            "resolve_parameters", "resolve_values", "build", "run_scenario", "Built",
            "COMPONENT_TYPES", "BACKENDS", "fmu_component_types",
@@ -131,23 +133,28 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 
 
-#: Every named scenario: the paper's, then the robot against walls (`cosim.app.system.contact`), then
-#: imperfect networks on the link (`cosim.app.system.network`).
+#: Every named scenario of the planar arm (what `reproduce` runs, through FMUs): the paper's, then
+#: the robot against walls (`cosim.app.system.contact`), then imperfect networks on the link
+#: (`cosim.app.system.network`).
 ALL_SCENARIOS: tuple[Scenario, ...] = (SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
                                        + tuple(Scenario(**s) for s in network_scenarios()))
+#: The spatial robots' scenarios (`cosim.app.system.robots`; in-process in this version).
+SPATIAL_SCENARIOS: tuple[Scenario, ...] = tuple(Scenario(**s) for s in robot_scenarios())
+#: Every named scenario: the planar arm's, then the spatial robots'.
+CATALOGUE: tuple[Scenario, ...] = ALL_SCENARIOS + SPATIAL_SCENARIOS
 
 
 def scenario_names() -> list[str]:
-    return [s.name for s in ALL_SCENARIOS]
+    return [s.name for s in CATALOGUE]
 
 
 def find_scenario(name: str) -> Scenario:
     """The scenario called ``name`` (or with that alias); ConfigurationError with the closest."""
-    for s in ALL_SCENARIOS:
+    for s in CATALOGUE:
         if name == s.name or name in s.aliases:
             return s
     from ....parameters import closest
-    every = [n for s in ALL_SCENARIOS for n in (s.name, *s.aliases)]
+    every = [n for s in CATALOGUE for n in (s.name, *s.aliases)]
     near = closest(name, every)
     hint = f"; did you mean {', '.join(near)}?" if near else ""
     raise ConfigurationError(f"unknown scenario {name!r}{hint} (valid: {', '.join(every)})")
@@ -287,8 +294,8 @@ def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     from ...fmu import FmuComponent
     if p.get("robot"):
         raise ConfigurationError(
-            f"the FMUs of a spatial robot ({p['robot']!r}) are not built yet: run it with "
-            f"--backend inprocess")
+            f"a spatial robot ({p['robot']!r}) runs as in-process blocks in this version (its "
+            f"FMUs are not built yet): use --backend inprocess")
     paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"], kinds=(kind,))
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)
