@@ -5,6 +5,7 @@
 #define WC_BLOCK_RULES_H
 
 #include "arm.h"
+#include "robot.h"
 #include "start.h"
 #include "wc_block.h"
 #include "wc_layout.h"
@@ -54,31 +55,62 @@ int wc_need_vector(const wc_params *p, const char *kind, const char *name, int n
 const char *wc_need_string(const wc_params *p, const char *kind, const char *name,
                            wc_error *err);
 
-/* the robot's parameters every controller block takes (fmus/block.py ROBOT: l, m, g0, q0, dt,
- * with the number of links n_links): for a controller, l and m are its model of the robot */
+/* a "joints" parameter (b, K, B, M_v: Parameter kind "joints"): one real `name` for every one
+ * of the n joints, or one per joint, name[1..n]; out gets n values (parameters.per_joint) */
+int wc_need_joints(const wc_params *p, const char *kind, const char *name, int n, double *out,
+                   wc_error *err);
+
+/* The robot's parameters every block with a robot takes (fmus/block.py ROBOT and
+ * block_parameters), and its model (plant/robot.py robot_model):
+ *   - the planar arm (no string parameter `robot`, or ""): n_links, l[1..n], m[1..n], g0;
+ *   - a spatial robot: `robot` (the path of its MJB file, SpatialRobot.save_model's; a
+ *     relative path is taken in `resources` when given), `tip` (default "tip"), g0, the plant's
+ *     armature[1..n] (none: the file's), the controllers' D_q[1..n] (none: no local damping);
+ *     n is the model's;
+ * then q0[1..n] and dt. For a controller, l and m are its model of the robot. */
 typedef struct {
-    int n;
+    int n, spatial;
     double l[WC_MAX_LINKS], m[WC_MAX_LINKS], g0, q0[WC_MAX_LINKS], dt;
+    int has_D_q;                  /* D_q given (a spatial robot's controllers) */
+    double D_q[WC_MAX_LINKS];
 } wc_robot;
 
-int wc_read_robot(const wc_params *p, const char *kind, wc_robot *r, wc_error *err);
+enum { WC_ROBOT_FOR_PLANT, WC_ROBOT_FOR_CONTROLLER, WC_ROBOT_FOR_C2_SIDE };
 
-/* c2_joints[1..] and joint_indices: C#1's and C#2's 0-based joints of an n-link arm */
+/* reads the robot and builds its model (free it with wc_robot_model_free, also when a later
+ * step of the create fails); `use` says which of armature and D_q the block takes */
+int wc_read_robot(const wc_params *p, const char *kind, const char *resources, int use,
+                  wc_robot *r, wc_robot_model *model, wc_error *err);
+
+/* whether the parameters choose a spatial robot (plant/robot.py is_spatial: `robot` given and
+ * not empty) */
+int wc_is_spatial(const wc_params *p);
+
+/* D_q of the joints `joints` (n of them) into out; 0 when there is none (no D_q, or all of
+ * these zero: fmus/blocks.py _local_damping's None) */
+int wc_local_damping(const wc_robot *r, const int *joints, int n, double *out);
+
+/* c2_joints[1..] and joint_indices: C#1's and C#2's 0-based joints of an n-joint robot */
 int wc_read_joints(const wc_params *p, const char *kind, int n, int *c1, int *n1, int *c2,
                    int *n2, wc_error *err);
 
 /* What a block on C#2's side of the channel (C#2, the wave port) reads at create, as
- * fmus/blocks.py _c2_side: the robot (its model), the joints, T_d, b, K, B, the consistent
- * start of q0 (a PD of stiffness K) and the shape */
+ * fmus/blocks.py _c2_side: the robot (its model), the joints, T_d, b, K, B (one per C#2
+ * joint), the consistent start of q0 (a PD of stiffness K), the shape, and C#2's local joint
+ * damping (has_Dq: not None) */
 typedef struct {
     wc_robot robot;
-    wc_arm model;
+    wc_robot_model model;
     int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
     wc_shape shape;
     wc_start start;
-    double T_d, b, K, B;
+    double T_d, b[WC_MAX_LINKS], K[WC_MAX_LINKS], B[WC_MAX_LINKS];
+    int has_Dq;
+    double Dq[WC_MAX_LINKS];
 } wc_c2_side;
 
-int wc_read_c2_side(const wc_params *p, const char *kind, wc_c2_side *c, wc_error *err);
+/* 0, or -1 with the message (the model then freed) */
+int wc_read_c2_side(const wc_params *p, const char *kind, const char *resources,
+                    wc_c2_side *c, wc_error *err);
 
 #endif

@@ -1,9 +1,10 @@
 /* C port of ComplianceBlock (fmus/blocks.py): C#1, Section V or VI (parameter design).
  *
  * Inputs q[j], qd[j] of C#1's joints and the received wave v_v[i]; outputs tau[j], u_v[i],
- * qv[i], qv_dot[i], q2bar[i], tau_v2[i], e_fig.x|y|phi, e_ctrl.x|y|phi, P_port. Starts at the
- * consistent equilibrium of q0. The state is ComplianceController.get_state as doubles. The
- * variables' and the state's slots are ComplianceBlock.LAYOUT's (wc_layout.h).
+ * qv[i], qv_dot[i], q2bar[i], tau_v2[i], e_fig.*, e_ctrl.* (the task space's: x|y|phi, or
+ * x|y|z|rx|ry|rz), P_port. Starts at the consistent equilibrium of q0. The state is
+ * ComplianceController.get_state as doubles. The variables' and the state's slots are
+ * ComplianceBlock.LAYOUT's (wc_layout.h). A MuJoCo warning during a step fails it.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -20,16 +21,18 @@ typedef struct {
     wc_block base;
     wc_sampled sampled;
     wc_robot robot;
-    wc_arm model;
+    wc_robot_model model;
     int c1[WC_MAX_LINKS], c2[WC_MAX_LINKS], n1, n2;
     wc_shape shape;
     wc_start start;
-    double r_d[3], T_d, Kd[3], Dd[3], b, K, M_v, qbar_tol;
-    int design, qbar_max_iter;
+    double r_d[WC_MAX_POSE], T_d, Kd[WC_MAX_TASK], Dd[WC_MAX_TASK], qbar_tol;
+    double b[WC_MAX_LINKS], K[WC_MAX_LINKS], M_v[WC_MAX_LINKS];
+    int design, qbar_max_iter, has_Dq1;
+    double Dq1[WC_MAX_LINKS];
     wc_compliance core;
     wc_name names[3 * WC_MAX_LINKS];
     double u_start[3 * WC_MAX_LINKS];
-    double u[3 * WC_MAX_LINKS], y[6 * WC_MAX_LINKS + 7];
+    double u[3 * WC_MAX_LINKS], y[6 * WC_MAX_LINKS + 2 * WC_MAX_TASK + 1];
 } c1_block;
 
 static void outputs(c1_block *k)
@@ -37,6 +40,7 @@ static void outputs(c1_block *k)
     const wc_compliance *c = &k->core;
     const wc_shape *s = &k->shape;
     size_t n1 = sizeof(double) * (size_t)k->n1, n2 = sizeof(double) * (size_t)k->n2;
+    size_t m = sizeof(double) * (size_t)s->m;
     double *y = k->y;
     memcpy(y + WC_C1_OUT_TAU(s), c->tau, n1);
     memcpy(y + WC_C1_OUT_U_V(s), c->u, n2);
@@ -44,8 +48,8 @@ static void outputs(c1_block *k)
     memcpy(y + WC_C1_OUT_QV_DOT(s), c->qv_dot_used, n2);
     memcpy(y + WC_C1_OUT_Q2BAR(s), c->q2bar, n2);
     memcpy(y + WC_C1_OUT_TAU_V2(s), c->tau_v2, n2);
-    memcpy(y + WC_C1_OUT_E_FIG(s), c->e_fig, sizeof c->e_fig);
-    memcpy(y + WC_C1_OUT_E_CTRL(s), c->e_ctrl, sizeof c->e_ctrl);
+    memcpy(y + WC_C1_OUT_E_FIG(s), c->e_fig, m);
+    memcpy(y + WC_C1_OUT_E_CTRL(s), c->e_ctrl, m);
     y[WC_C1_OUT_P_PORT(s)] = c->power;
 }
 
@@ -53,16 +57,27 @@ static void outputs(c1_block *k)
 static int restart(c1_block *k, wc_error *err)
 {
     const wc_start *cs = &k->start;
+    wc_robot_clear(&k->model);
     if (wc_compliance_init(&k->core, &k->model, k->c1, k->n1, k->c2, k->n2, k->design, k->Kd,
                            k->Dd, k->r_d, k->b, k->T_d, k->K, k->M_v, k->robot.dt, cs->qv,
-                           NULL, cs->tau1, cs->u_v, NULL, k->qbar_tol, k->qbar_max_iter, err))
+                           NULL, cs->tau1, cs->u_v, NULL, k->qbar_tol, k->qbar_max_iter,
+                           k->has_Dq1 ? k->Dq1 : NULL, k->robot.q0, err)
+        || wc_robot_check(&k->model, KIND, err))
         return -1;
     memcpy(k->u, k->u_start, sizeof(double) * (size_t)k->base.n_in);
     outputs(k);
     return 0;
 }
 
-static wc_block *create(const wc_params *p, wc_error *err)
+static void destroy(wc_block *b)
+{
+    c1_block *k = (c1_block *)b;
+    if (!k) return;
+    wc_robot_model_free(&k->model);
+    free(k);
+}
+
+static wc_block *create_in(const wc_params *p, const char *resources, wc_error *err)
 {
     c1_block *k = calloc(1, sizeof *k);
     if (!k) {
@@ -71,27 +86,34 @@ static wc_block *create(const wc_params *p, wc_error *err)
     }
     wc_robot *r = &k->robot;
     const char *design;
-    if (wc_read_robot(p, KIND, r, err)
-        || wc_arm_init(&k->model, r->n, r->l, r->m, r->g0, err)
-        || wc_read_joints(p, KIND, r->n, k->c1, &k->n1, k->c2, &k->n2, err)
+    if (wc_read_robot(p, KIND, resources, WC_ROBOT_FOR_CONTROLLER, r, &k->model, err)) {
+        free(k);
+        return NULL;
+    }
+    int m = k->model.m;
+    if (wc_read_joints(p, KIND, r->n, k->c1, &k->n1, k->c2, &k->n2, err)
         || wc_need_real(p, KIND, "T_d", &k->T_d, err)
-        || wc_need_vector(p, KIND, "Kd", 3, k->Kd, err)
-        || wc_need_vector(p, KIND, "Dd", 3, k->Dd, err)
-        || wc_need_real(p, KIND, "b", &k->b, err) || wc_need_real(p, KIND, "K", &k->K, err)
-        || wc_need_real(p, KIND, "M_v", &k->M_v, err)
+        || wc_need_vector(p, KIND, "Kd", m, k->Kd, err)
+        || wc_need_vector(p, KIND, "Dd", m, k->Dd, err)
+        || wc_need_joints(p, KIND, "b", k->n2, k->b, err)
+        || wc_need_joints(p, KIND, "K", k->n2, k->K, err)
+        || wc_need_joints(p, KIND, "M_v", k->n2, k->M_v, err)
         || wc_need_real(p, KIND, "qbar_tol", &k->qbar_tol, err)
         || wc_need_int(p, KIND, "qbar_max_iter", &k->qbar_max_iter, err)
         || !(design = wc_need_string(p, KIND, "design", err))
         || wc_design(design, &k->design, err))
         goto fail;
-    double r_step[3], pose0[3];
-    if (wc_need_vector(p, KIND, "r_step", 3, r_step, err)) goto fail;
+    double r_step[WC_MAX_TASK], pose0[WC_MAX_POSE];
+    if (wc_need_vector(p, KIND, "r_step", m, r_step, err)) goto fail;
     int n1 = k->n1, n2 = k->n2;
+    wc_robot_clear(&k->model);
     wc_consistent_start(&k->model, r->q0, k->c1, n1, k->c2, n2, k->b, k->K, k->T_d, r->dt,
                         &k->start);
-    wc_arm_forward_kinematics(&k->model, r->q0, pose0);
-    wc_target_pose(pose0, r_step, k->r_d);
-    k->shape = (wc_shape){.n = r->n, .n1 = n1, .n2 = n2, .m = 3, .p = 3};
+    wc_robot_forward_kinematics(&k->model, r->q0, pose0);
+    wc_target_pose(k->model.p, pose0, r_step, k->r_d);
+    if (wc_robot_check(&k->model, KIND, err)) goto fail;
+    k->has_Dq1 = wc_local_damping(r, k->c1, n1, k->Dq1);
+    k->shape = (wc_shape){.n = r->n, .n1 = n1, .n2 = n2, .m = m, .p = k->model.p};
     const wc_shape *s = &k->shape;
     wc_joint_names("q", k->c1, n1, k->names + WC_C1_IN_Q(s));
     wc_joint_names("qd", k->c1, n1, k->names + WC_C1_IN_QD(s));
@@ -111,8 +133,15 @@ static wc_block *create(const wc_params *p, wc_error *err)
     if (restart(k, err)) goto fail;
     return &k->base;
 fail:
-    free(k);
+    destroy(&k->base);
     return NULL;
+}
+
+static wc_block *create(const wc_params *p, wc_error *err) { return create_in(p, NULL, err); }
+
+static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error *err)
+{
+    return create_in(p, host ? host->resources : NULL, err);
 }
 
 static void reset(wc_block *b)
@@ -128,10 +157,12 @@ static int step(wc_block *b, double h, wc_error *err)
     if (wc_sampled_check(&k->sampled, KIND, h, b->n_in, k->u, k->names, &n, err)) return -1;
     const wc_shape *s = &k->shape;
     int rc = 0;
+    wc_robot_clear(&k->model);
     for (long long i = 0; i < n && rc == 0; i++)
         rc = wc_compliance_step(&k->core, k->u + WC_C1_IN_Q(s), k->u + WC_C1_IN_QD(s),
                                 k->u + WC_C1_IN_V_V(s), err);
     outputs(k);
+    if (rc == 0) rc = wc_robot_check(&k->model, KIND, err);
     return rc;
 }
 
@@ -158,7 +189,7 @@ static double *state_slot(wc_block *b, int g)
 static void restored(wc_block *b) { outputs((c1_block *)b); }
 
 const wc_block_type wc_c1_type = {
-    .kind = "c1", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .kind = "c1", .timing = "sampled", .create = create, .destroy = destroy,
     .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
-    .restored = restored,
+    .restored = restored, .create_hosted = create_hosted,
 };

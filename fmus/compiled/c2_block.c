@@ -3,7 +3,8 @@
  * Inputs q[i], qd[i] of C#2's joints and the received wave u_2[i]; outputs tau[i], v_2[i],
  * q2d[i], q2d_dot[i], P_port. Starts at the consistent equilibrium of q0. The state is
  * WaveJointController.get_state as doubles. The variables' and the state's slots are
- * WaveJointBlock.LAYOUT's (wc_layout.h).
+ * WaveJointBlock.LAYOUT's (wc_layout.h). b, K, B: one value, or one per C#2 joint; a spatial
+ * robot's D_q of C#2's joints is subtracted from the applied torque (SPEC section 11).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -42,12 +43,21 @@ static void restart(c2_block *k)
 {
     const wc_c2_side *d = &k->side;
     const wc_start *cs = &d->start;
-    wc_joint_init(&k->core, d->b, d->K, d->B, d->robot.dt, d->n2, cs->q2d, cs->tau2, cs->v_2);
+    wc_joint_init(&k->core, d->b, d->K, d->B, d->robot.dt, d->n2, cs->q2d, cs->tau2, cs->v_2,
+                  d->has_Dq ? d->Dq : NULL);
     memcpy(k->u, k->u_start, sizeof(double) * (size_t)k->base.n_in);
     outputs(k);
 }
 
-static wc_block *create(const wc_params *p, wc_error *err)
+static void destroy(wc_block *b)
+{
+    c2_block *k = (c2_block *)b;
+    if (!k) return;
+    wc_robot_model_free(&k->side.model);
+    free(k);
+}
+
+static wc_block *create_in(const wc_params *p, const char *resources, wc_error *err)
 {
     c2_block *k = calloc(1, sizeof *k);
     if (!k) {
@@ -55,7 +65,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
         return NULL;
     }
     wc_c2_side *d = &k->side;
-    if (wc_read_c2_side(p, KIND, d, err)) {
+    if (wc_read_c2_side(p, KIND, resources, d, err)) {
         free(k);
         return NULL;
     }
@@ -78,6 +88,13 @@ static wc_block *create(const wc_params *p, wc_error *err)
     wc_sampled_init(&k->sampled, d->robot.dt);
     restart(k);
     return &k->base;
+}
+
+static wc_block *create(const wc_params *p, wc_error *err) { return create_in(p, NULL, err); }
+
+static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error *err)
+{
+    return create_in(p, host ? host->resources : NULL, err);
 }
 
 static void reset(wc_block *b) { restart((c2_block *)b); }
@@ -113,7 +130,7 @@ static double *state_slot(wc_block *b, int g)
 static void restored(wc_block *b) { outputs((c2_block *)b); }
 
 const wc_block_type wc_c2_type = {
-    .kind = "c2", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .kind = "c2", .timing = "sampled", .create = create, .destroy = destroy,
     .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
-    .restored = restored,
+    .restored = restored, .create_hosted = create_hosted,
 };

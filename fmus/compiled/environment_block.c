@@ -1,7 +1,10 @@
 /* C port of fmus/blocks.py EnvironmentBlock: the environment as a component of its own. Inputs
- * the tip pose x, y, phi and twist xd, yd, phid; outputs the wrench F_ext.x|y|phi it exerts on
- * the tip, computed from the inputs at the start of each step (sampled). State: its inputs
- * (EnvironmentBlock.LAYOUT, placed by wc_layout.h), which the shell saves and restores. */
+ * the tip pose (x, y, phi; a spatial robot's x, y, z, R11..R33) and twist (xd, yd, phid; xd,
+ * yd, zd, wx, wy, wz); outputs the wrench F_ext (x|y|phi; x|y|z|rx|ry|rz) it exerts on the
+ * tip, computed from the inputs at the start of each step (sampled). A spatial robot's (the
+ * string parameter `robot` given and not empty, as is_spatial): a 3-D wall, the wrench of 6.
+ * State: its inputs (EnvironmentBlock.LAYOUT, placed by wc_layout.h), which the shell saves
+ * and restores. */
 #include "block.h"
 #include "environment.h"
 #include "wc_layout.h"
@@ -13,19 +16,18 @@ typedef struct {
     wc_block base;
     wc_environment env;
     int exists;
-    double u[6], y[3];      /* u: the inputs, which are the state */
+    wc_shape shape;         /* the task space: planar (m 3, p 3) or spatial (m 6, p 12) */
+    double u[18], y[6];     /* u: the inputs, which are the state */
 } environment_block;
-
-static const wc_shape shape = {.m = 3, .p = 3};   /* the planar task space */
 
 static void compute(environment_block *e)
 {
     if (!e->exists) {
-        e->y[0] = e->y[1] = e->y[2] = 0.0;
+        for (int i = 0; i < e->shape.m; i++) e->y[i] = 0.0;
         return;
     }
-    wc_environment_wrench(&e->env, e->u + WC_ENVIRONMENT_IN_POSE(&shape),
-                          e->u + WC_ENVIRONMENT_IN_TWIST(&shape), e->y);
+    wc_environment_wrench(&e->env, e->u + WC_ENVIRONMENT_IN_POSE(&e->shape),
+                          e->u + WC_ENVIRONMENT_IN_TWIST(&e->shape), e->y);
 }
 
 static void reset(wc_block *b)
@@ -42,16 +44,19 @@ static wc_block *create(const wc_params *p, wc_error *err)
         wc_fail(err, "environment: out of memory");
         return NULL;
     }
-    if (wc_environment_from(p, &e->env, &e->exists, err)) {
+    int spatial = wc_is_spatial(p);
+    if (wc_environment_from(p, spatial, &e->env, &e->exists, err)) {
         free(e);
         return NULL;
     }
+    e->shape = spatial ? (wc_shape){.m = 6, .p = 12} : (wc_shape){.m = 3, .p = 3};
+    const wc_shape *shape = &e->shape;
     wc_block *b = &e->base;
     b->type = &wc_environment_type;
-    b->n_in = WC_ENVIRONMENT_N_IN(&shape);
-    b->n_out = WC_ENVIRONMENT_N_OUT(&shape);
+    b->n_in = WC_ENVIRONMENT_N_IN(shape);
+    b->n_out = WC_ENVIRONMENT_N_OUT(shape);
     b->u = e->u;
-    b->n_groups = wc_environment_state_sizes(&shape, b->group_size, b->group_int);
+    b->n_groups = wc_environment_state_sizes(shape, b->group_size, b->group_int);
     b->y = e->y;
     reset(b);
     return b;
@@ -77,8 +82,8 @@ static void restored(wc_block *b) { compute((environment_block *)b); }
 static double *state_slot(wc_block *b, int g)
 {
     environment_block *e = (environment_block *)b;
-    return e->u + (g == WC_ENVIRONMENT_S_POSE ? WC_ENVIRONMENT_ST_POSE(&shape)
-                                              : WC_ENVIRONMENT_ST_TWIST(&shape));
+    return e->u + (g == WC_ENVIRONMENT_S_POSE ? WC_ENVIRONMENT_ST_POSE(&e->shape)
+                                              : WC_ENVIRONMENT_ST_TWIST(&e->shape));
 }
 
 const wc_block_type wc_environment_type = {

@@ -3,37 +3,50 @@
 
 #include <string.h>
 
-void wc_reference_law(const wc_arm *model, const double *q, const double *qd,
-                      const double r_d[3], const double Kd[3], const double Dd[3], double *tau)
+#include "task.h"
+
+void wc_reference_law(const wc_robot_model *model, const double *q, const double *qd,
+                      const double *r_d, const double *Kd, const double *Dd, const double *Dq,
+                      double *tau)
 {
-    int n = model->n;
-    double g[WC_MAX_LINKS], f[3], Jx[WC_MAX_LINKS], Jy[WC_MAX_LINKS], Jp[WC_MAX_LINKS];
-    wc_arm_gravity(model, q, g);
-    wc_arm_kinematics(model, q, f, Jx, Jy, Jp);
-    double vx = 0.0, vy = 0.0, vp = 0.0;
-    for (int j = 0; j < n; j++) {
-        vx += Jx[j] * qd[j];
-        vy += Jy[j] * qd[j];
-        vp += Jp[j] * qd[j];
+    int n = model->n, m = model->m;
+    double g[WC_MAX_LINKS], f[WC_MAX_POSE], J[WC_MAX_TASK * WC_MAX_LINKS], e[WC_MAX_TASK];
+    double w[WC_MAX_TASK];
+    wc_robot_gravity(model, q, g);
+    wc_robot_kinematics(model, q, f, J);
+    wc_task_error(model->p, r_d, f, e);
+    for (int k = 0; k < m; k++) {
+        const double *Jk = J + k * n;
+        double v = 0.0;
+        for (int j = 0; j < n; j++) v += Jk[j] * qd[j];
+        w[k] = Kd[k] * e[k] - Dd[k] * v;
     }
-    double wx = Kd[0] * (r_d[0] - f[0]) - Dd[0] * vx;
-    double wy = Kd[1] * (r_d[1] - f[1]) - Dd[1] * vy;
-    double wp = Kd[2] * (r_d[2] - f[2]) - Dd[2] * vp;
-    for (int j = 0; j < n; j++) tau[j] = g[j] + Jx[j] * wx + Jy[j] * wy + Jp[j] * wp;
+    for (int j = 0; j < n; j++) {
+        double acc = g[j];
+        for (int k = 0; k < m; k++) acc += J[k * n + j] * w[k];
+        tau[j] = acc;
+    }
+    if (Dq)
+        for (int j = 0; j < n; j++) tau[j] = tau[j] - Dq[j] * qd[j];
 }
 
-void wc_reference_init(wc_reference *c, const wc_arm *model, const double Kd[3],
-                       const double Dd[3], const double r_d[3], const double *tau0)
+void wc_reference_init(wc_reference *c, const wc_robot_model *model, const double *Kd,
+                       const double *Dd, const double *r_d, const double *tau0,
+                       const double *Dq)
 {
     memset(c, 0, sizeof *c);
     c->model = model;
-    memcpy(c->Kd, Kd, sizeof c->Kd);
-    memcpy(c->Dd, Dd, sizeof c->Dd);
-    memcpy(c->r_d, r_d, sizeof c->r_d);
+    memcpy(c->Kd, Kd, sizeof(double) * (size_t)model->m);
+    memcpy(c->Dd, Dd, sizeof(double) * (size_t)model->m);
+    memcpy(c->r_d, r_d, sizeof(double) * (size_t)model->p);
+    if (Dq)                                  /* `Dq is not None and any(Dq)` */
+        for (int j = 0; j < model->n; j++)
+            if (Dq[j] != 0.0) c->has_Dq = 1;
+    if (c->has_Dq) memcpy(c->Dq, Dq, sizeof(double) * (size_t)model->n);
     if (tau0) memcpy(c->tau, tau0, sizeof(double) * (size_t)model->n);
 }
 
 void wc_reference_step(wc_reference *c, const double *q, const double *qd)
 {
-    wc_reference_law(c->model, q, qd, c->r_d, c->Kd, c->Dd, c->tau);
+    wc_reference_law(c->model, q, qd, c->r_d, c->Kd, c->Dd, c->has_Dq ? c->Dq : NULL, c->tau);
 }

@@ -5,7 +5,8 @@
  * sample) of C#2's joints; outputs v_2[i], q_ref[i], qd_ref[i], P_port; B the slope of the
  * controller's torque in its reference velocity. Starts at the consistent equilibrium of q0
  * for a PD of stiffness K. The state is WavePort.get_state as doubles. The variables' and the
- * state's slots are WavePortBlock.LAYOUT's (wc_layout.h).
+ * state's slots are WavePortBlock.LAYOUT's (wc_layout.h). b, K, B: one value, or one per C#2
+ * joint.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -47,7 +48,15 @@ static void restart(wave_port_block *k)
     outputs(k);
 }
 
-static wc_block *create(const wc_params *p, wc_error *err)
+static void destroy(wc_block *b)
+{
+    wave_port_block *k = (wave_port_block *)b;
+    if (!k) return;
+    wc_robot_model_free(&k->side.model);
+    free(k);
+}
+
+static wc_block *create_in(const wc_params *p, const char *resources, wc_error *err)
 {
     wave_port_block *k = calloc(1, sizeof *k);
     if (!k) {
@@ -55,7 +64,7 @@ static wc_block *create(const wc_params *p, wc_error *err)
         return NULL;
     }
     wc_c2_side *d = &k->side;
-    if (wc_read_c2_side(p, KIND, d, err)) {
+    if (wc_read_c2_side(p, KIND, resources, d, err)) {
         free(k);
         return NULL;
     }
@@ -74,6 +83,13 @@ static wc_block *create(const wc_params *p, wc_error *err)
     wc_sampled_init(&k->sampled, d->robot.dt);
     restart(k);
     return &k->base;
+}
+
+static wc_block *create(const wc_params *p, wc_error *err) { return create_in(p, NULL, err); }
+
+static wc_block *create_hosted(const wc_params *p, const wc_host *host, wc_error *err)
+{
+    return create_in(p, host ? host->resources : NULL, err);
 }
 
 static void reset(wc_block *b) { restart((wave_port_block *)b); }
@@ -106,7 +122,7 @@ static double *state_slot(wc_block *b, int g)
 static void restored(wc_block *b) { outputs((wave_port_block *)b); }
 
 const wc_block_type wc_wave_port_type = {
-    .kind = "wave_port", .timing = "sampled", .create = create, .destroy = wc_destroy_free,
+    .kind = "wave_port", .timing = "sampled", .create = create, .destroy = destroy,
     .reset = reset, .initialize = wc_initialize_nothing, .step = step, .state_slot = state_slot,
-    .restored = restored,
+    .restored = restored, .create_hosted = create_hosted,
 };

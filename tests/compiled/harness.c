@@ -1,17 +1,24 @@
-/* Test helper of tests/compiled/test_native_core.py: the native blocks behind a few plain
- * functions that ctypes can call (a block by kind from lists of parameter names and values,
- * its inputs, outputs, steps and state). Not part of any FMU. */
+/* Test helper of tests/compiled/test_native_core.py and test_native_spatial.py: the native
+ * blocks behind a few plain functions that ctypes can call (a block by kind from lists of
+ * parameter names and values, its inputs, outputs, steps and state), and a robot model (the
+ * planar arm or a spatial robot from an MJB file) for the functions of robot.h. Not part of
+ * any FMU. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "arm.h"
 #include "rng.h"
+#include "robot.h"
 #include "wc_block.h"
 
 enum { H_REAL, H_INT, H_STRING };
 
 static const wc_block_type *type_of(const char *kind)
 {
+    if (strcmp(kind, "plant") == 0) return &wc_plant_type;
+    if (strcmp(kind, "environment") == 0) return &wc_environment_type;
+    if (strcmp(kind, "wave_port") == 0) return &wc_wave_port_type;
     if (strcmp(kind, "c1") == 0) return &wc_c1_type;
     if (strcmp(kind, "c2") == 0) return &wc_c2_type;
     if (strcmp(kind, "reference") == 0) return &wc_reference_type;
@@ -25,10 +32,12 @@ static void copy_error(const wc_error *e, char *out, int size)
 }
 
 /* a block of `kind` from n parameters: names[i] with types[i] (H_REAL: reals[i], H_INT:
- * ints[i], H_STRING: strings[i]); NULL with the message in err */
-wc_block *h_create(const char *kind, int n, const char **names, const int *types,
-                   const double *reals, const int *ints, const char **strings, char *err,
-                   int err_size)
+ * ints[i], H_STRING: strings[i]); with `resources` (not NULL) made as the shell makes it for an
+ * FMU with a resources folder (create_hosted, when the block has it); NULL with the message
+ * in err */
+wc_block *h_create_in(const char *kind, int n, const char **names, const int *types,
+                      const double *reals, const int *ints, const char **strings,
+                      const char *resources, char *err, int err_size)
 {
     wc_error e = {{0}};
     const wc_block_type *t = type_of(kind);
@@ -45,10 +54,19 @@ wc_block *h_create(const char *kind, int n, const char **names, const int *types
         else
             wc_params_set_string(p, names[i], strings[i]);
     }
-    wc_block *b = t->create(p, &e);
+    wc_host host = {"test", resources, kind, NULL, NULL, NULL};
+    wc_block *b = resources && t->create_hosted ? t->create_hosted(p, &host, &e)
+                                                : t->create(p, &e);
     wc_params_free(p);
     if (!b) copy_error(&e, err, err_size);
     return b;
+}
+
+wc_block *h_create(const char *kind, int n, const char **names, const int *types,
+                   const double *reals, const int *ints, const char **strings, char *err,
+                   int err_size)
+{
+    return h_create_in(kind, n, names, types, reals, ints, strings, NULL, err, err_size);
 }
 
 void h_destroy(wc_block *b) { b->type->destroy(b); }
@@ -104,3 +122,45 @@ int h_set_state(wc_block *b, const void *buf, char *err, int err_size)
 
 size_t h_arm_size(void) { return sizeof(wc_arm); }
 size_t h_rng_size(void) { return sizeof(wc_rng); }
+
+/* a robot model: the spatial robot of the MJB file `path` (n_armature 0: the file's); NULL with
+ * the message */
+wc_robot_model *h_robot_spatial(const char *path, const char *tip, double g0,
+                                const double *armature, int n_armature, char *err, int err_size)
+{
+    wc_error e = {{0}};
+    wc_robot_model *r = calloc(1, sizeof *r);
+    if (!r) return NULL;
+    if (wc_robot_model_spatial(r, path, tip, g0, armature, n_armature, &e)) {
+        copy_error(&e, err, err_size);
+        free(r);
+        return NULL;
+    }
+    return r;
+}
+
+/* the planar arm of n links */
+wc_robot_model *h_robot_planar(int n, const double *l, const double *m, double g0, char *err,
+                               int err_size)
+{
+    wc_error e = {{0}};
+    wc_robot_model *r = calloc(1, sizeof *r);
+    if (!r) return NULL;
+    if (wc_robot_model_planar(r, n, l, m, g0, &e)) {
+        copy_error(&e, err, err_size);
+        free(r);
+        return NULL;
+    }
+    return r;
+}
+
+void h_robot_free(wc_robot_model *r)
+{
+    wc_robot_model_free(r);
+    free(r);
+}
+
+int h_robot_n(const wc_robot_model *r) { return r->n; }
+int h_robot_m(const wc_robot_model *r) { return r->m; }
+int h_robot_p(const wc_robot_model *r) { return r->p; }
+const char *h_robot_problem(const wc_robot_model *r) { return wc_robot_problem(r); }

@@ -43,11 +43,13 @@ NETWORK_SIZE = 2
 
 HERE = Path(__file__).resolve().parent
 MODEL = HERE.parents[1] / "fmus" / "compiled"
-#: The C files of the controllers' blocks (part B of issue 18) and the parameter table.
-SOURCES = ("arm.c", "block.c", "parameters.c", "task.c", "wave.c", "qbar.c", "start.c",
-           "compliance.c", "joint.c", "reference.c", "c1_block.c", "c2_block.c",
-           "reference_block.c", "rng.c", "network.c", "network_block.c", "../shell/wc_params.c",
-           "../shell/block_state.c")
+#: The C files of the blocks (part B of issue 18) and the parameter table; spatial.c as the
+#: planar FMUs build it, without MuJoCo (test_native_spatial.py builds it with MuJoCo).
+SOURCES = ("arm.c", "robot.c", "spatial.c", "environment.c", "tip_wrench.c", "block.c",
+           "parameters.c", "task.c", "wave.c", "qbar.c", "start.c", "compliance.c", "joint.c",
+           "wave_port.c", "reference.c", "plant_block.c", "c1_block.c", "c2_block.c",
+           "wave_port_block.c", "reference_block.c", "environment_block.c", "rng.c", "network.c",
+           "network_block.c", "../shell/wc_params.c", "../shell/block_state.c")
 #: As the FMUs are built: the Python's arithmetic, no contraction into fused multiply-adds.
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror", "-fPIC",
           "-shared")
@@ -56,14 +58,15 @@ D, P, I = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
 DP = ctypes.POINTER(D)
 
 
-def build(out_dir: Path) -> ctypes.CDLL:
-    """Compile SOURCES and harness.c into out_dir/libwcnative.so (warnings are errors)."""
+def build(out_dir: Path, flags=(), libs=()) -> ctypes.CDLL:
+    """Compile SOURCES and harness.c into out_dir/libwcnative.so (warnings are errors); `flags`
+    and `libs` add compiler and linker options (test_native_spatial.py: MuJoCo's)."""
     gcc = shutil.which("gcc")
     if not gcc:   # a failure, not a skip: nothing else proves the C core
         raise AssertionError("gcc not found on PATH: it compiles the native core under test")
     lib = out_dir / "libwcnative.so"
-    cmd = [gcc, *CFLAGS, f"-I{MODEL}", f"-I{MODEL.parent / 'shell'}", "-o", str(lib), *(str(MODEL / s) for s in SOURCES),
-           str(HERE / "harness.c"), "-lm"]
+    cmd = [gcc, *CFLAGS, *flags, f"-I{MODEL}", f"-I{MODEL.parent / 'shell'}", "-o", str(lib),
+           *(str(MODEL / s) for s in SOURCES), str(HERE / "harness.c"), "-lm", *libs]
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, f"compiling the native core failed:\n{done.stderr}"
     return _signatures(ctypes.CDLL(str(lib)))
