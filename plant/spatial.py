@@ -113,6 +113,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import re
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -254,10 +255,23 @@ def _joint_error(name: str, index: int, kind: int, body: str) -> ParameterError:
                   f"takes 1-DOF joints only (hinge, slide)", "robot", name)
 
 
+_VISUAL = re.compile(r"<visual\b.*?</visual>", re.S)
+_MESH_COLLISION = re.compile(r"<collision\b(?:(?!</collision>).)*?<mesh\b.*?</collision>", re.S)
+
+
+def _urdf_without_meshes(path: Path) -> str:
+    """A URDF's text without its visual elements and its mesh collision geometry: only the
+    joints and inertials play a part here, and MuJoCo cannot resolve ``package://`` mesh
+    paths (example-robot-data's URDFs use them)."""
+    text = path.read_text(encoding="utf-8")
+    return _MESH_COLLISION.sub("", _VISUAL.sub("", text))
+
+
 def _load(path: Path, tip: str, g0: float):
     """The compiled model of ``path`` with everything but rigid-body dynamics switched off."""
     try:
-        spec = mujoco.MjSpec.from_file(str(path))
+        spec = (mujoco.MjSpec.from_string(_urdf_without_meshes(path))
+                if path.suffix.lower() == ".urdf" else mujoco.MjSpec.from_file(str(path)))
     except ValueError as exc:                                 # MuJoCo's parser
         raise _error(f"robot model file {str(path)!r} could not be read: {exc}", "robot",
                      str(path)) from None

@@ -369,6 +369,13 @@ def cmd_animate(args) -> int:
                                  f"{', '.join(VIDEO_FORMATS)} or .html")
     lengths = ([float(x) for x in args.lengths.split(",") if x.strip()] if args.lengths
                else None)
+    from ..report.spatial_report import read_spatial
+    spatial = [read_spatial(f) for f in sources]
+    if any(spatial):
+        if not all(spatial):
+            raise ConfigurationError("animate --compare: both results must be of the planar arm "
+                                     "or both of spatial robots")
+        return _animate_spatial(args, sources, spatial, out, suffix)
     loaded = [read_result(f) for f in sources]
     every = None if suffix == ".html" else args.speed / args.fps
     if every is None and len(sources) > 1:      # runs side by side share their frame times
@@ -383,6 +390,30 @@ def cmd_animate(args) -> int:
         detail = f"{sum(len(m.time) for m in motions)} frames in all"
     else:
         _, frames = write_video(motions, out, fps=args.fps, speed=args.speed)
+        detail = f"{frames} frames at {args.fps} fps, {args.speed:g} simulated s per s"
+    if not args.quiet:
+        print(f"wrote {out} ({detail})")
+    return 0
+
+
+def _animate_spatial(args, sources, spatial, out: Path, suffix: str) -> int:
+    """`animate` of spatial robots' results: the 3-D player (HTML) or its video."""
+    from ..report.robot3d import write_robot_motion_html
+    from ..report.robot3d_video import write_robot_video
+    from ..report.spatial_report import spatial_motion, spatial_walls
+    if args.lengths:
+        from ...errors import ConfigurationError
+        raise ConfigurationError("--lengths is the planar arm's: a spatial robot's geometry is "
+                                 "its model file's")
+    motions = [spatial_motion(result, meta["parameters"], title=f.stem)
+               for f, (result, meta) in zip(sources, spatial)]
+    walls = spatial_walls(spatial[0][1].get("environment"))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".html":
+        write_robot_motion_html(out, motions, walls, title=" vs ".join(f.stem for f in sources))
+        detail = f"{sum(len(m.time) for m in motions)} samples"
+    else:
+        _, frames = write_robot_video(out, motions, walls, fps=args.fps, speed=args.speed)
         detail = f"{frames} frames at {args.fps} fps, {args.speed:g} simulated s per s"
     if not args.quiet:
         print(f"wrote {out} ({detail})")

@@ -218,8 +218,9 @@ MODEL_FILE_SCENARIO = "wave-no-virtual-inertia"
 
 
 def _model_file_overrides(args, overrides: dict) -> dict:
-    """The parameters of a run of a model file: the robot, C#2's joints (``--c2-joints``,
-    names or numbers) and the task frame (``--tip``), then ``--set``."""
+    """The parameters of a run of a model file (or of example-robot-data's ``--robot``): the
+    robot, C#2's joints (``--c2-joints``, names or numbers) and the task frame (``--tip``),
+    then ``--set``."""
     from ...errors import ConfigurationError
     path = Path(args.scenario)
     if not path.is_file():
@@ -238,6 +239,15 @@ def cmd_run(args) -> int:
     if args.scenario.endswith(".ssp"):
         return _run_ssp(args)
     overrides = parse_overrides(args.set)
+    if args.robot:
+        from ....plant.robots.example import example_robot
+        if args.scenario:
+            raise ConfigurationError(f"run: give a scenario ({args.scenario!r}) or --robot "
+                                     f"{args.robot}, not both")
+        args.scenario = str(example_robot(args.robot))
+    elif not args.scenario:
+        raise ConfigurationError("run: give a scenario, a scenario file, a model file or "
+                                 "--robot NAME")
     if args.scenario.lower().endswith(MODEL_FILES):
         name = Path(args.scenario).stem
         built = _load(MODEL_FILE_SCENARIO, _model_file_overrides(args, overrides),
@@ -285,10 +295,17 @@ def add_run(sub) -> None:
                   "wavecosim run fig13 --set stop=600 --checkpoint-every 60, later: "
                   "wavecosim run fig13 --set stop=600 --resume",
                   "wavecosim run my_robot.urdf --c2-joints base_x,base_y --tip tool0 "
-                  "--backend inprocess --set stop=5"])
-    run.add_argument("scenario", help="scenario name or alias, a .toml scenario file, an .ssp "
-                                      "package, or a robot model file (.urdf, .xml MJCF) to "
-                                      "run with Section VI's wave-variable design")
+                  "--backend inprocess --set stop=5",
+                  "wavecosim run --robot panda --c2-joints panda_joint1,panda_joint2 --tip "
+                  "panda_link8 --backend inprocess"])
+    run.add_argument("scenario", nargs="?", default="",
+                     help="scenario name or alias, a .toml scenario file, an .ssp package, or a "
+                          "robot model file (.urdf, .xml MJCF) to run with Section VI's "
+                          "wave-variable design")
+    run.add_argument("--robot", metavar="NAME", default="",
+                     help="a robot of example-robot-data by name (panda, ur5, talos, ... or a "
+                          "URDF's stem; the optional extra wavecosim[robots]), run as a model "
+                          "file")
     run.add_argument("--c2-joints", metavar="J[,J...]", default="",
                      help="with a robot model file: the joints C#2 drives, by name (or number "
                           "from 1); the others are C#1's")

@@ -121,9 +121,49 @@ def spatial_motion(result: Result, parameters: Mapping, *, title: str = "",
     force = None
     if "F_ext.x" in result.columns:
         force = np.stack([result.column(f"F_ext.{a}")[rows] for a in SPATIAL_TASK[:3]], axis=1)
-    target = None
-    if r_d is not None:
-        target = np.asarray(r_d[:3], dtype=float)
+    if r_d is None:                        # the scenario's target: f(q0) + r_step
+        from ....controllers.task import target_pose
+        r_d = target_pose(model.forward_kinematics(list(parameters["q0"])),
+                          parameters["r_step"])
+    target = np.asarray(r_d[:3], dtype=float)
     return RobotMotion3D(time=t[rows], points=points, parents=tuple(model.parents),
                          virtual=virtual, labels=tuple(model.joint_names) + ("tip",),
                          target=target, force=force, title=title)
+
+
+class _Columns:
+    """The columns of a result CSV, as `spatial_motion` reads a result."""
+
+    def __init__(self, data: dict):
+        self.data = data
+        self.columns = tuple(data)
+
+    def column(self, name: str):
+        return self.data[name]
+
+
+def read_spatial(path: str | Path):
+    """``(result columns, the JSON beside it)`` of a spatial robot's result CSV, or None when
+    the result is not a spatial robot's (its JSON names no ``robot``)."""
+    import json
+    from ...errors import ConfigurationError
+    path = Path(path)
+    meta_path = path.with_suffix(".json")
+    if not path.is_file() or not meta_path.is_file():
+        return None
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except ValueError:
+        return None
+    parameters = meta.get("parameters") or {}
+    if not parameters.get("robot"):
+        return None
+    with open(path, encoding="utf-8") as f:
+        header = [c.strip() for c in f.readline().strip().split(",")]
+    wanted = [c for c in header if c == "time" or c.startswith(("q[", "qv[", "F_ext."))
+              or c == "E_channel"]
+    if "time" not in wanted or not any(c.startswith("q[") for c in wanted):
+        raise ConfigurationError(f"{path}: a spatial robot's result needs time and q[i]")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
+                      usecols=[header.index(c) for c in wanted])
+    return _Columns({c: data[:, k] for k, c in enumerate(wanted)}), meta

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ....controllers.task import inverse_kinematics, target_pose
-from ....plant import PlanarArm
+from ....plant.robot import robot_model
 from ...linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
                          rest_state, unstable_modes)
 from ..system.contact import has_environment, rest_pose
@@ -43,7 +43,7 @@ AT = ("target", "start")
 def _guess_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> dict:
     """Overrides that start the scenario at rest at its target: q0 reaching the target."""
     p = resolve_parameters(scenario, overrides)
-    arm = PlanarArm(p["l"], p["m"], p["g0"])
+    arm = robot_model(p)
     r_d = target_pose(arm.forward_kinematics(p["q0"]), p["r_step"])
     return {**overrides, "q0": inverse_kinematics(arm, rest_pose(p, r_d), p["q0"]),
             "r_step": [0.0] * len(p["r_step"])}

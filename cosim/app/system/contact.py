@@ -128,7 +128,14 @@ def rest_pose(p: Mapping[str, Any], r_d) -> list[float]:
     """Where law (3) would rest with target ``r_d``: ``r_d`` itself in free space, else against
     the environment (the guess of a linearization's rest state in contact)."""
     env = environment_from(p)
-    return list(r_d) if env is None else compliance_rest_pose(p["Kd"], r_d, env.wrench)
+    if env is None:
+        return list(r_d)
+    if len(r_d) == 12:          # a spatial robot: its wall pushes the position only
+        R = list(r_d[3:])
+        position = compliance_rest_pose(p["Kd"][:3], r_d[:3],
+                                        lambda r, twist: env.wrench(list(r) + R, twist))
+        return list(position) + R
+    return compliance_rest_pose(p["Kd"], r_d, env.wrench)
 
 
 def _walls(p):
