@@ -420,6 +420,10 @@ def fmu_parameter_values(kind: str, p: Mapping[str, Any]) -> dict[str, object]:
     if kind in ("c1", "c2", "reference"):
         p["l"] = p.get("model_l") or p["l"]
         p["m"] = p.get("model_m") or p["m"]
+    if kind == "plant" and is_spatial(p) and p.get("armature") is None:
+        # none: the model file's, which the FMU's armature parameter then states (its MJB
+        # carries the file's armature: setting the same values changes no bit)
+        p["armature"] = tuple(robot_model(p).armature)
     out: dict[str, object] = {}
     for name in block_parameters(BLOCKS[kind], p):
         spec, value = BLOCK_PARAMETERS[name], p[name]

@@ -194,21 +194,60 @@ def _copy_core(dest: Path, package: str) -> Path:
     return root
 
 
-def source_hash() -> str:
-    """Hash of everything that goes into an FMU: a built FMU with another hash is stale."""
+def source_hash(robot: str = "", tip: str = "tip") -> str:
+    """Hash of everything that goes into an FMU: a built FMU with another hash is stale. A
+    spatial robot's FMUs hash its model file too (an edited file makes them stale)."""
     h = hashlib.sha256(_TEMPLATE.encode() + _PRIVATE_INIT.encode())
     c_files = sorted(SHELL_DIR.glob("*.[ch]")) + sorted(MODEL_DIR.glob("*.[ch]"))
     for f in _source_files() + c_files:
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
+    if robot:
+        model = Path(_robot(robot, tip).source)
+        h.update(b"robot\0" + model.name.encode() + b"\0" + tip.encode() + b"\0")
+        h.update(model.read_bytes())
     return h.hexdigest()[:16]
 
 
-def structure_dir(n_links: int = 3, c2_joints: Sequence[int] = (1,), root=DEFAULT_DIR) -> Path:
-    """Default folder of the FMUs for a structure: ``build/fmus`` for the paper's robot."""
+def _robot(robot: str, tip: str):
+    """The :class:`plant.robot.RobotInfo` of a spatial robot (a built-in name or a model file)."""
+    from ..plant.robot import robot_info
+    return robot_info({"robot": str(robot), "tip": tip})
+
+
+def robot_source(robot: str) -> str:
+    """What names a spatial robot in a build configuration: a built-in robot's name, else the
+    model file's absolute path."""
+    from ..plant.robots import BUILTIN
+    robot = str(robot)
+    return robot if robot in BUILTIN else str(Path(robot).resolve())
+
+
+def _builtin(robot: str) -> bool:
+    from ..plant.robots import BUILTIN
+    return str(robot) in BUILTIN
+
+
+def spatial_joints(robot: str, tip: str, c2_joints) -> tuple[int, ...]:
+    """C#2's joints of a spatial robot as numbers from 1 (given as names or numbers)."""
+    from ..plant.robot import joint_numbers
+    return tuple(int(j) for j in joint_numbers(tuple(c2_joints), _robot(robot, tip).joint_names))
+
+
+def structure_dir(n_links: int = 3, c2_joints: Sequence[int] = (1,), root=DEFAULT_DIR, *,
+                  robot: str = "", tip: str = "tip") -> Path:
+    """Default folder of the FMUs for a structure: ``build/fmus`` for the paper's robot;
+    ``<root>-<robot>-<tip>-c2_<joints>`` for a spatial robot (a model file: its stem and a
+    hash of its path)."""
+    joints = "_".join(map(str, c2_joints))
+    if robot:
+        source = robot_source(robot)
+        label = source if _builtin(source) else (
+            f"{Path(source).stem}-{hashlib.sha256(source.encode()).hexdigest()[:8]}")
+        return Path(f"{root}-{label}-{tip}-c2_{joints}")
     if n_links == 3 and tuple(c2_joints) == (1,):
         return Path(root)
-    return Path(f"{root}-{n_links}links-c2_{'_'.join(map(str, c2_joints))}")
+    return Path(f"{root}-{n_links}links-c2_{joints}")
 
 
 def read_config(path: str | Path) -> dict:
@@ -227,8 +266,8 @@ def _config_text(path: str, version: tuple) -> bytes:
 
 
 def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
-                c2_joints: Sequence[int] = (1,), kinds: Sequence[str] | None = None
-                ) -> dict[str, Path]:
+                c2_joints: Sequence[int] = (1,), kinds: Sequence[str] | None = None,
+                robot: str = "", tip: str = "tip") -> dict[str, Path]:
     """Paths of FMUs for this structure, building them first when needed.
 
     With ``out`` None (or an :class:`FmuSource` without a folder), the managed folder of the
@@ -238,22 +277,29 @@ def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
     :class:`MissingFmuError` naming the command that builds it, and so does an FMU of another
     flavour than the source asks for. ``kinds`` (default: every kind) are the FMUs checked and
     returned (a scenario's component checks its own FMU, not the seven); a rebuild builds them
-    all.
+    all. A spatial robot (``robot``: a built-in name or a model file; ``tip``; ``c2_joints`` as
+    names or numbers) is part of the structure (``n_links`` is then its joint count), and its
+    model file part of the source hash.
     """
     source = out if isinstance(out, FmuSource) else FmuSource(
         None if out is None else str(out), None)
     explicit = source.folder is not None
     flavour = source.flavour or (None if explicit else RUN_FLAVOUR)
+    if robot:
+        c2_joints = spatial_joints(robot, tip, c2_joints)
+        n_links = _robot(robot, tip).n
     out = (Path(source.folder) if explicit else
-           structure_dir(n_links, c2_joints, root=managed_root(flavour)))
+           structure_dir(n_links, c2_joints, root=managed_root(flavour), robot=robot, tip=tip))
     paths = fmu_paths(out)
     if kinds is not None:
         paths = {kind: paths[kind] for kind in kinds}
-    want = {"n_links": n_links, "c2_joints": list(c2_joints)}
+    want = {"n_links": n_links, "c2_joints": list(c2_joints),
+            "robot_source": robot_source(robot) if robot else None,
+            "tip": tip if robot else None}
     if flavour is not None:
         want["flavour"] = flavour
     rebuild = lambda: _kinds(build_fmus(out, n_links=n_links, c2_joints=c2_joints,  # noqa: E731
-                                        flavour=flavour), kinds)
+                                        flavour=flavour, robot=robot, tip=tip), kinds)
     for kind, path in paths.items():
         if not path.is_file():
             if explicit:
@@ -270,10 +316,21 @@ def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
                     f"FMU {path} is of the {config.get('flavour')} flavour, the run asks for "
                     f"--flavour {flavour}: build them with `wavecosim build --out {out} "
                     f"--flavour {flavour}`, or leave out --fmus")
+            if want["robot_source"] or config.get("robot_source"):
+                raise MissingFmuError(
+                    f"FMU {path} was built for "
+                    + (f"the robot {config.get('robot_source')!r} (tip {config.get('tip')!r})"
+                       if config.get("robot_source") else "the planar arm")
+                    + f" and C#2 joints {config.get('c2_joints')}, the run needs "
+                    + (f"the robot {want['robot_source']!r} (tip {tip!r})" if robot
+                       else "the planar arm") + f" and {list(c2_joints)}: build them with "
+                    f"`wavecosim build --out {out}"
+                    + (f" --robot {robot} --tip {tip} --c2-joints "
+                       f"{','.join(map(str, c2_joints))}`" if robot else "`"))
             raise MissingFmuError(
                 f"FMU {path} was built for {config.get('n_links')} links and C#2 joints "
                 f"{config.get('c2_joints')}, the run needs {n_links} and {list(c2_joints)}")
-        if not explicit and config.get("source_hash") != source_hash():
+        if not explicit and config.get("source_hash") != source_hash(robot, tip):
             return rebuild()
     return paths
 
@@ -304,7 +361,8 @@ def fmu_paths(out: str | Path = DEFAULT_DIR) -> dict[str, Path]:
 def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
                c2_joints: Sequence[int] = (1,), delay_size: int = 1,
                kinds: Sequence[str] | None = None, flavour: str = "python",
-               pythonfmu_binary: bool = False) -> dict[str, Path]:
+               pythonfmu_binary: bool = False, robot: str = "", tip: str = "tip"
+               ) -> dict[str, Path]:
     """Build the FMUs into ``out`` and return their paths by kind.
 
     Parameters
@@ -324,7 +382,15 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
     pythonfmu_binary : bool
         Python flavour only: keep pythonfmu's generic binary for linux64 too (no C compiler
         needed; failures are then reported as fmi2Discard or fmi2Fatal, not fmi2Error).
+    robot, tip : str
+        A spatial robot (a built-in name or an MJCF/URDF file) and its task frame: the FMUs
+        carry its compiled model (an MJB file in resources, meshes included) and are sized from
+        it (``n_links`` is ignored: the robot's joints; ``c2_joints`` names or numbers). The
+        compiled flavour links MuJoCo and carries its library (linux64 only).
     """
+    if robot:
+        c2_joints = spatial_joints(robot, tip, c2_joints)
+        n_links = _robot(robot, tip).n
     if n_links < 1:
         raise ValueError(f"n_links = {n_links}: expected at least 1")
     check_flavour(flavour)
@@ -332,7 +398,7 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         raise ValueError("pythonfmu_binary applies to the python flavour only (the compiled "
                          "flavour's binary is the compiled model)")
     binary = "pythonfmu" if pythonfmu_binary else "wavecosim"
-    config = _config(n_links, c2_joints, delay_size, flavour, binary)
+    config = _config(n_links, c2_joints, delay_size, flavour, binary, robot, tip)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="wavecosim_build_") as tmp:
@@ -340,48 +406,79 @@ def build_fmus(out: str | Path = DEFAULT_DIR, *, n_links: int = 3,
         package = private_package(config["source_hash"])
         (tmp / BUILD_CONFIG).write_text(json.dumps(config, indent=1))
         files = [_copy_core(tmp, package), tmp / BUILD_CONFIG]
+        if robot:
+            from ..plant.spatial import SpatialRobot
+            SpatialRobot(robot, tip=tip).save_model(tmp / config["robot"])
+            files.append(tmp / config["robot"])
         specs = [spec for spec in FMUS if kinds is None or spec.kind in kinds]
         objects = None
         if binary == "wavecosim":
-            objects = compile_objects(tmp / "objects", [spec.kind for spec in specs], flavour)
+            objects = compile_objects(tmp / "objects", [spec.kind for spec in specs], flavour,
+                                      spatial=bool(robot))
         return {spec.kind: _build_fmu(spec, out, tmp, package, files, config, objects)
                 for spec in specs}
 
 
 def _config(n_links: int, c2_joints: Sequence[int], delay_size: int, flavour: str,
-            binary: str) -> dict:
+            binary: str, robot: str = "", tip: str = "tip") -> dict:
     """The build configuration an FMU carries: its structure, the defaults sized for it, the
-    sources it was built from and its binary."""
+    sources it was built from and its binary. A spatial robot's: ``robot`` (its MJB file,
+    relative to the resources), ``tip``, ``robot_source`` (the built-in name or the model
+    file it was built from) and the robot's own defaults (start, D_q, armature: a model
+    file's armature is the file's)."""
     from ..plant import ARM_PARAMETERS
 
     defaults = {}
-    if n_links != 3:
+    spatial = {}
+    if robot:
+        info = _robot(robot, tip)
+        own = dict(info.defaults)
+        defaults = {"q0": list(own.get("q0", [0.0] * info.n))}
+        if "D_q" in own:
+            defaults["D_q"] = list(own["D_q"])
+        if "armature" in own:
+            defaults["armature"] = list(own["armature"])
+        else:
+            from ..plant.spatial import SpatialRobot
+            defaults["armature"] = list(SpatialRobot(robot, tip=tip).armature)
+        source = robot_source(robot)
+        name = source if _builtin(source) else Path(source).stem
+        spatial = {"robot": f"{name}.mjb", "tip": tip, "robot_source": source}
+    elif n_links != 3:
         base = ARM_PARAMETERS.defaults()
         defaults = {"l": [base["l"][0]] * n_links, "m": [base["m"][0]] * n_links,
                     "q0": [0.2] * n_links}
     # the network FMU carries any group of one scenario's delayed signals: at most the angles and
     # rates of every joint (law (3)); the wave loop uses |C#2| of them, the rest stay 0
     return {"n_links": n_links, "c2_joints": list(c2_joints), "delay_size": int(delay_size),
-            "network_size": 2 * n_links,
-            "defaults": defaults, "source_hash": source_hash(), "flavour": flavour,
+            "network_size": 2 * n_links, **spatial,
+            "defaults": defaults, "source_hash": source_hash(robot, tip), "flavour": flavour,
             "binary": binary}
 
 
 def _description(spec: FmuSpec, config: dict) -> str:
     """The model description's ``description``: what the FMU is and what it needs to run."""
+    structure = (f"the spatial robot {Path(config['robot_source']).name} ({config['n_links']} "
+                 f"joints, its model in resources/{config['robot']}), tip {config['tip']!r}"
+                 if config.get("robot") else f"{config['n_links']} links")
+    compiled = ("Compiled C (the equations of the Python core, operation for operation) over "
+                "MuJoCo (its libmujoco beside the model library), for linux64 only: runs in any "
+                "FMI host, no Python needed." if config.get("robot") else
+                "Compiled C (the equations of the Python core, operation for operation), for "
+                "the platforms under binaries/ (linux64, and win64 when built with MinGW-w64): "
+                "runs in any FMI host, no Python needed.")
     return (f"wavecosim {spec.title}: {BLOCKS[spec.kind].description} "
-            f"Structure: {config['n_links']} links, C#2 joints {config['c2_joints']}"
+            f"Structure: {structure}, C#2 joints {config['c2_joints']}"
             + (f", {config[spec.kind + '_size']} signals" if spec.kind in ("delay", "network")
                else "")
-            + (". Compiled C (the equations of the Python core, operation for operation), for "
-               "the platforms under binaries/ (linux64, and win64 when built with MinGW-w64): "
-               "runs in any FMI host, no Python needed."
+            + (". " + compiled
                if config["flavour"] == "compiled" else
                (". linux64: runs in any FMI host (the host's Python, else an "
                 "embedded libpython >= 3.11); win64: in a host with Python >= 3.11"
                 if config["binary"] == "wavecosim" else
                 ". Runs in any host that provides Python >= 3.11")
-               + " (standard library only); the core travels in resources/."))
+               + (" (with the mujoco package)" if config.get("robot") else
+                  " (standard library only)") + "; the core travels in resources/."))
 
 
 def _build_fmu(spec: FmuSpec, out: Path, tmp: Path, package: str, files: list[Path],

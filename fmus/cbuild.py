@@ -58,6 +58,11 @@ PYTHON_SOURCES = ("python_block.c", "embed.c")
 CFLAGS = [*ccompile.CFLAGS, "-fPIC", "-fvisibility=hidden", "-ffunction-sections",
           "-fdata-sections"]
 
+#: The kinds that take a spatial robot's model (the string parameter ``robot``, the MJB file
+#: relative to the resources, which the blocks' create_hosted resolve), and its ``tip``.
+ROBOT_KINDS = ("plant", "c1", "c2", "wave_port", "reference", "environment")
+TIP_KINDS = ("plant", "c1", "c2", "wave_port", "reference")
+
 _KIND_CODES = {"real": "r", "int": "i", "vector": "v", "choice": "c", "text": "t"}
 
 
@@ -94,14 +99,41 @@ def platforms() -> dict[str, tuple[str, list[str], list[str], str]]:
 _run = ccompile.run
 
 
-def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled"
-                    ) -> dict[str, list[Path]]:
+def mujoco_library() -> tuple[Path, Path]:
+    """MuJoCo's headers folder and shared library, from the installed ``mujoco`` package (the
+    very libmujoco the Python core runs on: the compiled spatial robot equals it bit for bit)."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise BuildError(f"a spatial robot's compiled FMUs need the mujoco package ({exc})"
+                         ) from None
+    folder = Path(mujoco.__file__).resolve().parent
+    libs = sorted(folder.glob("libmujoco.so.*"))
+    if not libs or not (folder / "include" / "mujoco" / "mujoco.h").is_file():
+        raise BuildError(f"MuJoCo's library or headers not found in {folder} (expected "
+                         f"libmujoco.so.<version> and include/mujoco/mujoco.h)")
+    return folder / "include", libs[0]
+
+
+def _spatial_platforms(targets: dict) -> dict:
+    """A spatial robot's compiled FMUs: linux64 only (MuJoCo's library is the linux64 one of
+    the Python package); a win64 build asked for by $WAVECOSIM_WIN64_CC is refused."""
+    if os.environ.get("WAVECOSIM_WIN64_CC"):
+        raise BuildError("a spatial robot's compiled FMUs are built for linux64 only (they link "
+                         "the linux64 libmujoco of the mujoco package): unset "
+                         "WAVECOSIM_WIN64_CC, or build the planar FMUs for win64")
+    return {"linux64": targets["linux64"]}
+
+
+def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled",
+                    spatial: bool = False) -> dict[str, list[Path]]:
     """Compile the C parts of a flavour once per platform into ``dest/<platform>``: the shell
     (fmus/shell: the FMI functions, the checks, the FMU state) and the compiled model
     (fmus/compiled: the blocks and the C ports of the core), and for the Python flavour the
     Python block and the embedding (fmus/shell/python_block.c, embed.c; linux64 only, against
     this Python's headers). One set of flags (:data:`CFLAGS`, warnings as errors).
-    BuildError if a kind has no compiled block yet."""
+    BuildError if a kind has no compiled block yet. ``spatial`` (the compiled flavour of a
+    spatial robot): with MuJoCo (``-DWC_MUJOCO`` and its headers), linux64 only."""
     if flavour == "compiled":
         missing = [k for k in kinds if not (MODEL_DIR / BLOCK_SOURCES[k]).is_file()]
         if missing:
@@ -119,6 +151,10 @@ def compile_objects(dest: Path, kinds: Sequence[str], flavour: str = "compiled"
         targets = {"linux64": targets["linux64"]}
         hint = ("; install gcc, or build with --flavour python --pythonfmu-binary (pythonfmu's "
                 "binary: failures are reported as fmi2Discard or fmi2Fatal instead of fmi2Error)")
+    elif spatial:
+        include, _ = mujoco_library()
+        extra = ["-DWC_MUJOCO", f"-I{include}"]
+        targets = _spatial_platforms(targets)
     objects: dict[str, list[Path]] = {}
     for platform, (cc, flags, _, _) in targets.items():
         folder = dest / platform
@@ -203,7 +239,8 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
                      f"{string}}},")
     lines.append("};")
     declared = []
-    taken = set(BLOCKS[kind].parameters)
+    from .block import block_parameters
+    taken = set(block_parameters(BLOCKS[kind], {"robot": config.get("robot", "")}))
     for spec in BLOCK_PARAMETERS:
         if spec.name not in taken:
             continue
@@ -232,7 +269,10 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
     joints = config["c2_joints"]
     lines.append("static const int c2_joints[] = {" + ", ".join(map(str, joints)) + "};")
     d = {p.name: p.default for p in BLOCK_PARAMETERS}
-    cross = ", ".join(_c_double(x) for x in (d["T_d"], d["dt"], *d["wall_normal"]))
+    robot = config.get("robot") or ""
+    # the defaults of what a block does not take: a spatial robot's wall is 3-D (fmus/block.py)
+    normal = [-1.0, 0.0, 0.0] if robot else list(d["wall_normal"])
+    cross = ", ".join(_c_double(x) for x in (d["T_d"], d["dt"], *normal, *[0.0] * (3 - len(normal))))
     lines += [
         "const wc_model wc_fmu_model = {",
         f"    .guid = {_c_string(md.get('guid'))}, .model_identifier = {_c_string(class_name)},",
@@ -241,7 +281,9 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
         f"    .variables = variables, .n_variables = {len(variables)}, .n_params = {n_params},",
         f"    .in0 = {n_params}, .n_in = {n_in}, .out0 = {n_params + n_in}, .n_out = {n_out},",
         f"    .declared = declared, .n_declared = {len(declared)},",
-        f"    .cross_defaults = {{{cross}}},",
+        f"    .cross_defaults = {{{cross}}}, .wall_dim = {len(normal)},",
+        f"    .robot = {_c_string(robot if kind in ROBOT_KINDS else '')}, "
+        f".tip = {_c_string(config.get('tip', 'tip') if robot and kind in TIP_KINDS else '')},",
         f"    .n_links = {config['n_links']}, .n_c2 = {len(joints)}, "
         f".delay_size = {config['delay_size']}, .network_size = {config.get('network_size', 0)},",
         "    .c2_joints = c2_joints,",
@@ -252,10 +294,21 @@ def tables_source(md_text: bytes | str, kind: str, config: dict, class_name: str
 
 def _link(platform: str, dest: Path, tables: Path, objects: Sequence[Path], what: str,
           libs: Sequence[str] = ()) -> None:
+    # "$ORIGIN" reaches the linker as written (no shell between)
     cc, flags, ldflags, _ = platforms()[platform]
     _run([cc, "-shared", *flags, f"-I{MODEL_DIR}", f"-I{SHELL_DIR}", "-Wl,--no-undefined",
           "-Wl,--gc-sections", *ldflags, "-o", str(dest), str(tables), *map(str, objects), "-lm",
           *libs], f"{what} for {platform}")
+
+
+def _needs(library: Path, name: str) -> bool:
+    """Whether the ELF ``library`` names ``name`` among its needed libraries (DT_NEEDED)."""
+    import subprocess
+    try:
+        done = subprocess.run(["readelf", "-d", str(library)], capture_output=True, text=True)
+    except OSError:
+        return True         # no readelf: carry it
+    return done.returncode != 0 or f"[{name}]" in done.stdout
 
 
 def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
@@ -277,6 +330,12 @@ def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
     tables.write_text(tables_source(md_text, kind, config, class_name, python_module))
     binaries = {}
     libs = ["-ldl", "-lpthread"] if python_module else []
+    mujoco_lib = None
+    if config.get("robot") and not python_module:
+        # MuJoCo beside the model library, found there ($ORIGIN); only the robot's kinds need it
+        _, mujoco_lib = mujoco_library()
+        libs = ["-Wl,--as-needed", f"-L{mujoco_lib.parent}", f"-l:{mujoco_lib.name}",
+                "-Wl,-rpath,$ORIGIN"]
     for platform, objs in objects.items():
         suffix = platforms()[platform][3]
         binaries[platform] = build_dir / platform / f"{class_name}{suffix}"
@@ -285,6 +344,8 @@ def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
               f"the {'Python' if python_module else 'compiled'} FMU {class_name}", libs)
     names = {f"binaries/{platform}/{binary.name}" for platform, binary in binaries.items()}
     keep = {"modelDescription.xml", f"resources/{BUILD_CONFIG}"}
+    if config.get("robot"):
+        keep.add(f"resources/{config['robot']}")      # the robot's model (MJB)
     with atomic_path(fmu, suffix=".fmu") as rebuilt, \
             zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as z:
         for info, data in entries:
@@ -292,6 +353,8 @@ def install_compiled(fmu: Path, kind: str, class_name: str, build_dir: Path,
                 z.writestr(info, data)
         for platform, binary in binaries.items():    # stored: unpacking it is a copy
             z.write(binary, f"binaries/{platform}/{binary.name}", zipfile.ZIP_STORED)
+        if mujoco_lib is not None and _needs(binaries["linux64"], mujoco_lib.name):
+            z.write(mujoco_lib, f"binaries/linux64/{mujoco_lib.name}", zipfile.ZIP_DEFLATED)
 
 
 # -- the blocks' layout in C ---------------------------------------------------------------

@@ -34,11 +34,32 @@ from pythonfmu.variables import Integer, Real, String
 from .block import block_parameters
 from .blocks import BLOCK_PARAMETERS, BLOCKS, resolve
 from .signals import signal_info
+from ..plant.robot import is_spatial, robot_info
 
 __all__ = ["BlockShell", "CoreBlock", "core_block", "BUILD_CONFIG"]
 
 #: Name of the build configuration file in the FMU's resources (structure fixed at build time).
 BUILD_CONFIG = "wavecosim_build.json"
+
+def structure(config: dict, resources) -> dict:
+    """What the build configuration fixes of the parameters: C#2's joints and, for a spatial
+    robot, its model (the MJB file in the resources, ``config["robot"]`` relative to them) and
+    its task frame ``tip``."""
+    out = {"c2_joints": tuple(config["c2_joints"])}
+    if config.get("robot"):
+        out["robot"] = str(Path(resources or ".") / config["robot"])
+        out["tip"] = config.get("tip", "tip")
+    return out
+
+
+def joint_info(p: dict):
+    """A spatial robot's joints as (name, type) pairs (the variables' descriptions and units
+    name them), None for the planar arm (its variables are described as before)."""
+    if not is_spatial(p):
+        return None
+    info = robot_info(p)
+    return list(zip(info.joint_names, info.joint_types))
+
 
 def _element_units(unit: str, size: int) -> list[str]:
     """Per-element units of a vector parameter ("N/m, N/m, Nm/rad" -> 3 units)."""
@@ -87,7 +108,7 @@ class BlockShell:
     def _structure_defaults(self) -> dict:
         """Defaults sized for the built structure (number of links, C#2's joints)."""
         defaults = dict(self.config.get("defaults", {}))
-        defaults["c2_joints"] = tuple(self.config["c2_joints"])
+        defaults.update(structure(self.config, self.slave.resources))
         return resolve(defaults)
 
     def _make(self, p: dict):
@@ -131,17 +152,19 @@ class BlockShell:
                 vr = self._add(Real(name, description=spec.doc, **fixed), float(value), spec.unit)
                 self.params.append((name, 0, [vr]))
         b = self.block
+        joints = joint_info(p)
+        info = {v: signal_info(v, joints) for v in b.inputs + b.outputs}
         self.in_vrs = [self._add(Real(v, causality=Fmi2Causality.input,
                                       variability=Fmi2Variability.continuous,
-                                      description=signal_info(v)[1]),
-                                 float(b.input_start[v]), signal_info(v)[0])
+                                      description=info[v][1]),
+                                 float(b.input_start[v]), info[v][0])
                        for v in b.inputs]
         variability = (Fmi2Variability.continuous if b.timing == "continuous"
                        else Fmi2Variability.discrete)
         outs = b.get_outputs()
         self.out_vrs = [self._add(Real(v, causality=Fmi2Causality.output, variability=variability,
                                        initial=Fmi2Initial.calculated,
-                                       description=signal_info(v)[1]), float(x), signal_info(v)[0])
+                                       description=info[v][1]), float(x), info[v][0])
                         for v, x in zip(b.outputs, outs)]
         self._in0, self._out0 = len(self.values) - len(outs) - len(self.in_vrs), len(self.values) - len(outs)
         assert self.in_vrs == list(range(self._in0, self._out0))
@@ -188,7 +211,7 @@ class BlockShell:
         for name, size, vrs in self.params:
             vals = [self.values[vr] for vr in vrs]
             given[name] = vals if size else vals[0]
-        given["c2_joints"] = tuple(self.config["c2_joints"])
+        given.update(structure(self.config, self.slave.resources))
         block = self._make(resolve(given))
         block.set_inputs([float(self.values[vr]) for vr in self.in_vrs])
         block.initialize()
@@ -340,7 +363,8 @@ class CoreBlock:
         self.kind = kind
         self.config = BlockShell._read_config(resources)
         given = {}
-        for name in block_parameters(BLOCKS[kind], self.config.get("defaults", {})):
+        fixed = structure(self.config, resources)
+        for name in block_parameters(BLOCKS[kind], {**self.config.get("defaults", {}), **fixed}):
             if BLOCK_PARAMETERS[name].kind in ("vector", "joints") and f"{name}[1]" in values:
                 items, i = [], 1
                 while f"{name}[{i}]" in values:
@@ -349,7 +373,7 @@ class CoreBlock:
                 given[name] = items
             else:
                 given[name] = values[name]
-        given["c2_joints"] = tuple(self.config["c2_joints"])
+        given.update(fixed)
         self.block = _make_block(kind, resolve(given), self.config)
         self.input_start = [float(self.block.input_start[v]) for v in self.block.inputs]
         self.outputs = list(self.block.get_outputs())

@@ -85,9 +85,25 @@ _DELAY_SIGNALS = {"u": ("", "delay-line or network input"),
                   "y": ("", "delay-line or network output: the input T_d earlier")}
 
 
-def signal_info(name: str) -> tuple[str, str]:
-    """``(unit, meaning)`` of a signal name such as ``q[2]``, ``e_fig.phi`` or ``y[1]``."""
+#: The signals indexed by a joint number (``q[3]``, ``qv[1]``...), and the unit each takes for a
+#: prismatic ("slide") joint: the table's units are a revolute joint's.
+_SLIDE_UNITS = {"rad": "m", "rad/s": "m/s", "Nm": "N"}
+_JOINT_SIGNALS = ("q", "qd", "tau", "u_v", "v_v", "u_2", "v_2", "qv", "qv_dot", "q2bar",
+                  "tau_v2", "q2d", "q2d_dot", "q_ref", "qd_ref")
+
+
+def signal_info(name: str, joints: Sequence[tuple[str, str]] | None = None) -> tuple[str, str]:
+    """``(unit, meaning)`` of a signal name such as ``q[2]``, ``e_fig.phi`` or ``y[1]``.
+
+    ``joints``: the robot's joints as ``(name, type)`` pairs in joint order ("hinge" or
+    "slide"; a spatial robot's); then a joint signal's meaning names its joint (``q[1]``:
+    "joint angle (relative to the previous link), base_x") and a slide joint's units are
+    m, m/s, N."""
     stem, bracket, index = name.partition("[")
+    if joints is not None and bracket and stem in _JOINT_SIGNALS:
+        unit, doc = SIGNALS[stem]
+        joint, kind = joints[int(index.rstrip("]")) - 1]
+        return (_SLIDE_UNITS.get(unit, unit) if kind == "slide" else unit), f"{doc}, {joint}"
     if "." in stem:
         stem, axis = stem.split(".", 1)
         if stem in _WRENCHES:

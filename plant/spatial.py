@@ -158,7 +158,7 @@ _JOINT_ATTRS = ("type", "name", "pos", "axis", "ref", "align", "stiffness", "spr
                 "springdamper", "springyield", "limited", "solref_limit", "solimp_limit", "range",
                 "margin", "frictionloss", "solref_friction", "solimp_friction", "armature",
                 "damping", "actfrclimited", "actfrcrange", "actgravcomp", "group", "info")
-_SUFFIXES = (".xml", ".urdf")
+_SUFFIXES = (".xml", ".urdf", ".mjb")
 
 # MuJoCo's functions, looked up once
 _kinematics, _comPos, _comVel, _rne = (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel,
@@ -194,7 +194,9 @@ def _resolve(source) -> tuple[Path, str]:
         hint = f" (did you mean {', '.join(repr(c) for c in near)}?)" if near else ""
         raise _error(f"robot model {str(source)!r} is neither a built-in robot "
                      f"({', '.join(builtin)}){hint} nor a model file: the file must be MJCF "
-                     f"(.xml) or URDF (.urdf), not {path.suffix or 'without a suffix'!r}",
+                     f"(.xml), URDF (.urdf) or MuJoCo's compiled model (.mjb, as "
+                     f"SpatialRobot.save_model writes it), not "
+                     f"{path.suffix or 'without a suffix'!r}",
                      "robot", source)
     if not path.is_file():
         raise _error(f"robot model file {str(path)!r} not found", "robot", source)
@@ -255,7 +257,20 @@ def _joint_error(name: str, index: int, kind: int, body: str) -> ParameterError:
 
 
 def _load(path: Path, tip: str, g0: float):
-    """The compiled model of ``path`` with everything but rigid-body dynamics switched off."""
+    """The compiled model of ``path`` with everything but rigid-body dynamics switched off.
+
+    An MJB file (:meth:`SpatialRobot.save_model`: the FMUs carry one) is that compiled model
+    already, every edit below applied (and the carriages merged: none is named again): it is
+    loaded as it is, only its gravity set to ``(0, 0, -g0)`` (a C implementation does the same
+    after ``mj_loadModel``)."""
+    if path.suffix.lower() == ".mjb":
+        try:
+            model = mujoco.MjModel.from_binary_path(str(path))
+        except (ValueError, RuntimeError) as exc:
+            raise _error(f"robot model file {str(path)!r} could not be read: {exc}", "robot",
+                         str(path)) from None
+        model.opt.gravity[:] = [0.0, 0.0, -g0]
+        return model, []
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as exc:                                 # MuJoCo's parser

@@ -123,7 +123,7 @@ int wc_params_equal(const wc_values *a, const wc_values *b)
 
 /* The block's parameters by FMU variable name, and the structure fixed at build time: ints
  * n_links, c2_joints[1..], delay_size and network_size (the signals of the delay and network
- * blocks). */
+ * blocks); a spatial robot's strings robot (the MJB file, relative to the resources) and tip. */
 static wc_params *parameters_of(const wc_values *v)
 {
     wc_params *p = wc_params_new();
@@ -142,6 +142,8 @@ static wc_params *parameters_of(const wc_values *v)
     }
     if (!rc) rc = wc_params_set_int(p, "delay_size", MODEL.delay_size);
     if (!rc) rc = wc_params_set_int(p, "network_size", MODEL.network_size);
+    if (!rc && MODEL.robot && MODEL.robot[0]) rc = wc_params_set_string(p, "robot", MODEL.robot);
+    if (!rc && MODEL.tip && MODEL.tip[0]) rc = wc_params_set_string(p, "tip", MODEL.tip);
     if (rc) {
         wc_params_free(p);
         return NULL;

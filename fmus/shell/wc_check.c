@@ -2,6 +2,7 @@
  * the declarations fmus/cbuild.py generates from the Parameter objects: the same order, the
  * same ranges and the same messages ("block parameter 'b' (wave impedance) = -1 Nms/rad: out
  * of range, expected 0 < b <= 1e+06"). */
+#include "environment.h"
 #include "parameters.h"
 #include "wc_fmu.h"
 
@@ -96,13 +97,15 @@ int wc_check_parameters(const wc_model *model, const wc_values *v, wc_error *err
     double h = dt ? v->reals[dt->first_vr] : cross_defaults[1];
     long long N;
     if (wc_delay_samples(T, h, &N, err)) return -1;
-    /* plant/environment.py unit_length(wall_normal) */
+    /* plant/environment.py unit_length(wall_normal): math.hypot(*normal) of all its
+     * components (2 for the planar arm, 3 for a spatial robot), the message with each */
     const wc_declared *n = find(decl, n_decl, "wall_normal");
-    double nx = n ? v->reals[n->first_vr] : cross_defaults[2];
-    double ny = n ? v->reals[n->first_vr + 1] : cross_defaults[3];
-    if (!(hypot(nx, ny) > 1e-12))
-        return wc_fail(err, "environment parameter 'wall_normal' = (%g, %g): expected a nonzero "
-                       "vector (the direction into free space)", nx, ny);
+    int dim = n ? n->size : model->wall_dim;
+    double normal[3] = {0.0, 0.0, 0.0};
+    if (dim < 1 || dim > 3) return wc_fail(err, "wall_normal has %d components", dim);
+    for (int i = 0; i < dim; i++)
+        normal[i] = n ? v->reals[n->first_vr + i] : cross_defaults[2 + i];
+    if (wc_unit_length(dim, normal, err) < 0) return -1;
     return 0;
 }
 

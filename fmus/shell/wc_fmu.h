@@ -40,9 +40,14 @@ typedef struct {
     size_t n_variables, n_params, in0, n_in, out0, n_out;
     const wc_declared *declared;
     int n_declared;
-    double cross_defaults[4];   /* T_d, dt, wall_normal[1..2]: for a block without them */
+    double cross_defaults[5];   /* T_d, dt, wall_normal[1..wall_dim]: for a block without them */
+    int wall_dim;               /* 2 (the planar arm) or 3 (a spatial robot) */
     int n_links, n_c2, delay_size, network_size;
     const int *c2_joints;
+    /* a spatial robot (else ""): its model, the MJB file relative to the resources folder (the
+     * blocks' create_hosted resolve it), and its task frame; the string parameters "robot" and
+     * "tip" of the blocks that take them */
+    const char *robot, *tip;
     const char *python_module;  /* the Python flavour: the module of the core's CoreBlock */
 } wc_model;
 

@@ -60,14 +60,34 @@ def cmd_build(args) -> int:
     from ....controllers import joint_indices
     from ....fmus.build import build_fmus, managed_root, structure_dir
     from ...errors import ConfigurationError
-    joints = [int(j) for j in args.c2_joints.split(",") if j.strip()]
-    joint_indices(joints, args.links)           # refuses an impossible structure by name
     if args.pythonfmu_binary and args.flavour != "python":
         raise ConfigurationError("--pythonfmu-binary applies to --flavour python only (the "
                                  "compiled flavour's binary is the compiled model)")
-    out = args.out or structure_dir(args.links, joints, root=managed_root(args.flavour))
-    paths = build_fmus(out, n_links=args.links, c2_joints=joints, flavour=args.flavour,
-                       pythonfmu_binary=args.pythonfmu_binary)
+    if args.robot:
+        from ....fmus.build import spatial_joints
+        from ....plant.robot import robot_info
+        if args.c2_joints is None:
+            raise ConfigurationError(
+                f"--robot {args.robot}: give --c2-joints, the joints C#2 drives (names or "
+                f"numbers from 1): the robot's joints are "
+                f"{', '.join(robot_info({'robot': args.robot, 'tip': args.tip}).joint_names)}")
+        names = [j.strip() for j in args.c2_joints.split(",") if j.strip()]
+        joints = spatial_joints(args.robot, args.tip,
+                                [int(j) if j.isdigit() else j for j in names])
+        n = robot_info({"robot": args.robot, "tip": args.tip}).n
+        joint_indices(joints, n)
+        out = args.out or structure_dir(n, joints, root=managed_root(args.flavour),
+                                        robot=args.robot, tip=args.tip)
+        paths = build_fmus(out, c2_joints=joints, flavour=args.flavour,
+                           pythonfmu_binary=args.pythonfmu_binary, robot=args.robot,
+                           tip=args.tip)
+    else:
+        joints = [int(j) for j in (args.c2_joints or args.default_c2_joints).split(",")
+                  if j.strip()]
+        joint_indices(joints, args.links)           # refuses an impossible structure by name
+        out = args.out or structure_dir(args.links, joints, root=managed_root(args.flavour))
+        paths = build_fmus(out, n_links=args.links, c2_joints=joints, flavour=args.flavour,
+                           pythonfmu_binary=args.pythonfmu_binary)
     if not args.quiet:
         for kind, path in paths.items():
             print(f"{kind:10s} {path}")
@@ -88,7 +108,9 @@ def add_build(sub) -> None:
                     "3.11); on other platforms in a Python host. The core travels inside each FMU.",
         examples=["wavecosim build",
                   "wavecosim build --flavour compiled --out fmus-compiled",
-                  "wavecosim build --links 4 --c2-joints 1,2 --out fmus4"])
+                  "wavecosim build --links 4 --c2-joints 1,2 --out fmus4",
+                  "wavecosim build --robot mobile-manipulator --c2-joints "
+                  "base_x,base_y,base_yaw --flavour compiled --out fmus-mm"])
     links = len(ARM_PARAMETERS["l"].default)
     joints = ",".join(map(str, CONTROL_PARAMETERS["c2_joints"].default))
     bu.add_argument("--out", default=None,
@@ -97,8 +119,17 @@ def add_build(sub) -> None:
                          + "; with another structure the same with -<links>links-c2_<joints>)")
     bu.add_argument("--links", type=int, default=links,
                     help=f"number of links of the arm, fixed in the FMUs (default {links})")
-    bu.add_argument("--c2-joints", default=joints, metavar="J[,J...]",
-                    help=f"joints driven by C#2, 1 = base, fixed in the FMUs (default {joints})")
+    bu.add_argument("--c2-joints", default=None, metavar="J[,J...]",
+                    help=f"joints driven by C#2, 1 = base, fixed in the FMUs (default {joints}; "
+                         f"a spatial robot's: joint names or numbers, required)")
+    bu.set_defaults(default_c2_joints=joints)
+    bu.add_argument("--robot", default="", metavar="NAME|FILE",
+                    help="build the FMUs of a spatial robot: a built-in one (mobile-manipulator, "
+                         "upper-body, arm7) or an MJCF (.xml) / URDF (.urdf) file; they carry "
+                         "its compiled model (the compiled flavour: linux64 only, with "
+                         "MuJoCo's library)")
+    bu.add_argument("--tip", default="tip", metavar="FRAME",
+                    help="a spatial robot's task frame (a site, body or link; default tip)")
     bu.add_argument("--flavour", choices=FLAVOURS, default="python",
                     help="'python': the Python core (carried in the FMU) behind wavecosim's FMI "
                          "shell, compiled now for linux64 (needs gcc and the Python headers; "

@@ -292,11 +292,12 @@ def _fmu(kind: str, name: str, p: Mapping[str, Any], fmu_dir):
     from ....fmus.build import ensure_fmus
 
     from ...fmu import FmuComponent
-    if p.get("robot"):
-        raise ConfigurationError(
-            f"a spatial robot ({p['robot']!r}) runs as in-process blocks in this version (its "
-            f"FMUs are not built yet): use --backend inprocess")
-    paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"], kinds=(kind,))
+    if p.get("robot"):       # the structure: the robot's model file, its tip, C#2's joints
+        paths = ensure_fmus(fmu_dir, robot=p["robot"], tip=p.get("tip", "tip"),
+                            c2_joints=p["c2_joints"], kinds=(kind,))
+    else:
+        paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"],
+                            kinds=(kind,))
     return FmuComponent(name, paths[kind], parameters=fmu_parameter_values(kind, p),
                         timing=BLOCKS[kind].timing)
 
