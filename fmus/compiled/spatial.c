@@ -110,17 +110,20 @@ struct wc_spatial {
  *
  * MuJoCo reports through two process-wide hooks, mju_user_warning and mju_user_error (its
  * defaults print, append to MUJOCO_LOG.TXT in the working directory, and for an error end the
- * process). They are set once, to the handlers below, which keep whatever was installed before
- * (the Python package's, another library's): a message raised during a call of this file (the
- * thread's `current` robot) is recorded by that robot, and an error returns (longjmp) to the
- * start of the call it interrupted; any other message goes on to the previous hook, or, when
- * there was none, to MuJoCo's own default (the hook cleared for that one message). */
+ * process). This file sets them to the handlers below only for the duration of its own calls
+ * (ENTER ... LEAVE), and puts back what was there before: a library of this file may be
+ * unloaded while MuJoCo stays loaded (an FMU freed by its host, which shares one libmujoco with
+ * the host's own MuJoCo by its soname), so no hook may point into it once its call is over. A
+ * message raised during a call (the thread's `current` robot) is recorded by that robot, and an
+ * error returns (longjmp) to the start of the call it interrupted; any other message (another
+ * thread's) goes on to the hook that was there before, or, when there was none, to MuJoCo's own
+ * default (the hook cleared for that one message). Threads calling MuJoCo at once through two
+ * such libraries may still see a message routed to the other's hooks for that call. */
 
 static _Thread_local wc_spatial *current;
 static _Thread_local int forwarding;         /* a cycle of hooks would come back here */
-static void (*previous_warning)(const char *);
-static void (*previous_error)(const char *);
-static int installed;
+static _Thread_local void (*previous_warning)(const char *);
+static _Thread_local void (*previous_error)(const char *);
 
 static void record(wc_spatial *s, const char *what, const char *msg)
 {
@@ -154,7 +157,6 @@ static void on_error(const char *msg)
     if (s) {
         record(s, " error", msg);
         s->broken = 1;
-        current = NULL;
         longjmp(s->jump, 1);
     }
     if (previous_error && !forwarding) {
@@ -167,30 +169,36 @@ static void on_error(const char *msg)
     }
 }
 
-static void install(void)
+/* the hooks on for robot s's calls, and back as they were */
+static void hook(wc_spatial *s)
 {
-    if (installed) return;
-    installed = 1;
-    if (mju_user_warning != on_warning) {
-        previous_warning = mju_user_warning;
-        mju_user_warning = on_warning;
-    }
-    if (mju_user_error != on_error) {
-        previous_error = mju_user_error;
-        mju_user_error = on_error;
-    }
+    previous_warning = mju_user_warning == on_warning ? NULL : mju_user_warning;
+    previous_error = mju_user_error == on_error ? NULL : mju_user_error;
+    mju_user_warning = on_warning;
+    mju_user_error = on_error;
+    current = s;
+}
+
+static void unhook(void)
+{
+    current = NULL;
+    if (mju_user_warning == on_warning) mju_user_warning = previous_warning;
+    if (mju_user_error == on_error) mju_user_error = previous_error;
 }
 
 /* every function below that calls MuJoCo: ENTER first (a broken robot returns at once; an
- * error during the calls comes back here and returns), LEAVE before returning */
+ * error during the calls comes back here, puts the hooks back and returns), LEAVE before
+ * returning */
 #define ENTER(s)                                                                           \
     do {                                                                                   \
-        install();                                                                         \
         if ((s)->broken) return;                                                           \
-        current = (s);                                                                     \
-        if (setjmp((s)->jump)) return;                                                     \
+        hook(s);                                                                           \
+        if (setjmp((s)->jump)) {                                                           \
+            unhook();                                                                      \
+            return;                                                                        \
+        }                                                                                  \
     } while (0)
-#define LEAVE() (current = NULL)
+#define LEAVE() unhook()
 
 /* ---- names, as the Python prints them ------------------------------------------------- */
 
@@ -378,9 +386,11 @@ static void stem_of(const char *path, char *out, size_t size)
 /* mj_loadModel; -1 when it fails (its complaint recorded) */
 static int load_file(wc_spatial *s, const char *path)
 {
-    install();
-    current = s;
-    if (setjmp(s->jump)) return -1;     /* a MuJoCo error */
+    hook(s);
+    if (setjmp(s->jump)) {              /* a MuJoCo error */
+        unhook();
+        return -1;
+    }
     s->m = mj_loadModel(path, NULL);
     LEAVE();
     return s->m ? 0 : -1;
@@ -390,9 +400,11 @@ static int load_file(wc_spatial *s, const char *path)
  * with qvel = 0 (dg.cvel = dg.cdof_dot = 0 for ever); -1 when anything fails */
 static int make_data(wc_spatial *s)
 {
-    install();
-    current = s;
-    if (setjmp(s->jump)) return -1;
+    hook(s);
+    if (setjmp(s->jump)) {
+        unhook();
+        return -1;
+    }
     s->m0 = mj_copyModel(NULL, s->m);
     if (s->m0) {
         s->m0->opt.gravity[0] = 0.0;

@@ -224,3 +224,49 @@ def test_fmu_state_replays_bit_for_bit(spatial_dirs, flavour, kind, tmp_path):
     fmu.freeInstance()
     assert np.array_equal(first, again) and np.array_equal(first, third)
     assert np.all(np.isfinite(first))
+
+
+_UNLOADED = r'''
+import math, sys, warnings
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+import mujoco
+from wavecosim.plant.spatial import MujocoWarning, SpatialRobot
+path = sys.argv[1]
+md = fmpy.read_model_description(path)
+unzipped = fmpy.extract(path)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="plant")
+fmu.instantiate()
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+fmu.doStep(0.0, 1e-4)
+fmu.terminate()
+fmu.freeInstance()          # the FMU's library is unloaded here
+robot = SpatialRobot("mobile-manipulator")       # the host's MuJoCo and its warning hook
+m = mujoco.MjModel.from_xml_string(
+    '<mujoco><worldbody><body><joint type="hinge"/><geom size="0.1"/></body></worldbody>'
+    '</mujoco>')
+d = mujoco.MjData(m)
+d.qpos[0] = math.nan
+with warnings.catch_warnings(record=True) as seen:
+    warnings.simplefilter("always")
+    mujoco.mj_checkPos(m, d)                     # MuJoCo warns: "Nan, Inf or huge value"
+print("warned", sum(issubclass(w.category, MujocoWarning) for w in seen))
+'''
+
+
+def test_a_freed_compiled_fmu_leaves_no_hook_behind(spatial_dirs, tmp_path):
+    """A host that frees a compiled spatial FMU and goes on using MuJoCo (the FMU's libmujoco
+    is the host's, by its soname): MuJoCo's warning hooks point into the FMU only during its
+    own calls, so a warning raised afterwards by the host's MuJoCo (a NaN state) reaches the
+    host's handler (one MujocoWarning) and does not crash (it did: a hook into the unloaded
+    library, found by the whole suite)."""
+    script = tmp_path / "unloaded.py"
+    script.write_text(_UNLOADED)
+    done = subprocess.run([sys.executable, str(script), str(spatial_dirs["compiled"]["plant"])],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "warned 1" in done.stdout, done.stdout
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
