@@ -9,7 +9,7 @@ from ..parameters import per_joint
 from .linalg import solve_small
 from .parameters import CONTROL_PARAMETERS
 from .qbar import QuasiStaticEstimate
-from .task import task_error
+from .task import compliance_torques, task_error
 from .wave import effective_stiffness
 
 __all__ = ["ComplianceController", "solve_small"]
@@ -147,22 +147,8 @@ class ComplianceController:
         qvd = self.qv_dot
         for i, j in enumerate(c2):
             qd[j] = qvd[i]
-        rows = range(self.m)
-        n = len(qd)
-        w = []
-        for k in rows:
-            Jk = J[k]
-            v = 0.0
-            for j in range(n):
-                v += Jk[j] * qd[j]
-            w.append(Kd[k] * e[k] - Dd[k] * v)
         # (20): [tau_1; tau_v1] = gbar - Jbar^T D_d Jbar [q1dot; qv_dot] + Jbar^T K_d (r_d - fbar)
-        tau_full = []
-        for j in range(n):
-            acc = gbar[j]
-            for k in rows:
-                acc += J[k][j] * w[k]
-            tau_full.append(acc)
+        tau_full = compliance_torques(J, qd, e, Kd, Dd, gbar)
         tau1 = self._damped([tau_full[j] for j in c1], q1dot)
         n2 = len(c2)
         tv2 = [0.0] * n2

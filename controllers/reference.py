@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .task import task_error
+from .task import compliance_torques, task_error
 
 from .parameters import CONTROL_PARAMETERS
 
@@ -19,22 +19,8 @@ def reference_law(model, q: Sequence[float], qd: Sequence[float],
     local joint damping ``- D_q qd`` added (SPEC section 11; None: none)."""
     g = model.gravity(q)
     f, J = model.kinematics(q)
-    e = task_error(r_d, f)
+    out = compliance_torques(J, qd, task_error(r_d, f), Kd, Dd, g)
     n = model.n
-    rows = range(len(J))
-    w = []
-    for k in rows:
-        Jk = J[k]
-        v = 0.0
-        for j in range(n):
-            v += Jk[j] * qd[j]
-        w.append(Kd[k] * e[k] - Dd[k] * v)
-    out = []
-    for j in range(n):
-        acc = g[j]
-        for k in rows:
-            acc += J[k][j] * w[k]
-        out.append(acc)
     if Dq is not None:
         out = [out[j] - Dq[j] * qd[j] for j in range(n)]
     return out

@@ -8,7 +8,7 @@ from typing import Sequence
 
 from .linalg import solve_small
 
-__all__ = ["task_error", "target_pose", "inverse_kinematics"]
+__all__ = ["task_error", "target_pose", "inverse_kinematics", "compliance_torques"]
 
 
 def _rotation(rv: Sequence[float]) -> list[list[float]]:
@@ -97,3 +97,26 @@ def inverse_kinematics(arm, pose: Sequence[float], q_guess: Sequence[float], *,
         e = task_error(pose, arm.forward_kinematics(q))
     raise ValueError(f"no joint angles reach the pose {list(pose)} from {list(q_guess)} "
                      f"(remaining error {max(abs(v) for v in e):.3g})")
+
+
+def compliance_torques(J: Sequence[Sequence[float]], qd: Sequence[float], e: Sequence[float],
+                       Kd: Sequence[float], Dd: Sequence[float],
+                       g: Sequence[float]) -> list[float]:
+    """``g + J^T (K_d e - D_d J qd)`` with diagonal ``K_d, D_d`` over the task rows of ``J``
+    (law (3)'s and Section V's (20) joint torques), summed in the written order."""
+    rows = range(len(J))
+    n = len(qd)
+    w = []
+    for k in rows:
+        Jk = J[k]
+        v = 0.0
+        for j in range(n):
+            v += Jk[j] * qd[j]
+        w.append(Kd[k] * e[k] - Dd[k] * v)
+    out = []
+    for j in range(n):
+        acc = g[j]
+        for k in rows:
+            acc += J[k][j] * w[k]
+        out.append(acc)
+    return out
