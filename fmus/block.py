@@ -109,6 +109,11 @@ def resolve(values: Mapping[str, Any], extra: ParameterSet | None = None) -> dic
              "b": c2_count, "K": c2_count, "B": c2_count, "M_v": c2_count}
     out = catalogue.validate(merged, sizes)
     if is_spatial(out):
+        # one value a joint, however given: a spatial robot's FMUs lay every "joints"
+        # parameter out per joint, so that a scenario may give it per joint (Section V's M_v)
+        for spec in catalogue:
+            if spec.kind == "joints" and isinstance(out.get(spec.name), float):
+                out[spec.name] = (out[spec.name],) * sizes[spec.name]
         environment_from(out)           # a spatial robot's environment is a wall: say so now
     joint_indices(out["c2_joints"], n)
     delay_samples(out["T_d"], out["dt"])
