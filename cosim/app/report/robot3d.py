@@ -59,6 +59,9 @@ FOV = math.radians(40.0)
 #: every wall is seen from its free side.
 ELEVATION = math.radians(25.0)
 AZIMUTHS = (-60, -120, 60, 120, -30, -150, 30, 150, 0, 180)
+#: A wall is drawn as a rectangle over the scene's box, neither side shorter than this fraction
+#: of the other.
+WALL_ASPECT = 0.6
 #: Orbit: radians of azimuth (elevation) per pixel dragged right (down).
 ORBIT = 0.008
 #: Zoom: the camera's distance is multiplied by exp(ZOOM * wheel deltaY [px]).
@@ -415,9 +418,16 @@ def _wall_rectangle(wall: Plane, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1])
                         for c in (lo[2], hi[2])]) - centre
     s1, s2 = corners @ t1, corners @ t2
+    # neither side shorter than WALL_ASPECT of the other: a robot moving in the plane of the
+    # wall's normal (the default robots' walls) would otherwise get a sliver seen edge-on
+    (a0, a1), (b0, b1) = (s1.min(), s1.max()), (s2.min(), s2.max())
+    half = WALL_ASPECT * max(a1 - a0, b1 - b0) / 2
+    if (a1 - a0) / 2 < half:
+        a0, a1 = (a0 + a1) / 2 - half, (a0 + a1) / 2 + half
+    if (b1 - b0) / 2 < half:
+        b0, b1 = (b0 + b1) / 2 - half, (b0 + b1) / 2 + half
     return np.array([centre + a * t1 + b * t2 for a, b in
-                     ((s1.min(), s2.min()), (s1.max(), s2.min()), (s1.max(), s2.max()),
-                      (s1.min(), s2.max()))])
+                     ((a0, b0), (a1, b0), (a1, b1), (a0, b1))])
 
 
 @dataclass(frozen=True)
