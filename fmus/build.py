@@ -43,7 +43,7 @@ from .python_fmu import BUILD_CONFIG
 
 __all__ = ["FMUS", "FmuSpec", "build_fmus", "ensure_fmus", "fmu_paths", "source_hash",
            "structure_dir", "DEFAULT_DIR", "MissingFmuError", "BuildError", "FLAVOURS",
-           "RUN_FLAVOUR", "FmuSource", "check_flavour"]
+           "RUN_FLAVOUR", "FmuSource", "check_flavour", "robot_fmus"]
 
 DEFAULT_DIR = Path("build") / "fmus"
 _ROOT = Path(__file__).resolve().parents[1]
@@ -333,6 +333,34 @@ def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
         if not explicit and config.get("source_hash") != source_hash(robot, tip):
             return rebuild()
     return paths
+
+
+def robot_fmus(source: str | Path | FmuSource | None, *, robot: str, tip: str = "tip",
+               c2_joints: Sequence = ()) -> Path:
+    """The folder of a spatial robot's FMUs for a command that runs several structures at once
+    (``reproduce``), built first when needed: with ``source`` naming a folder DIR (the paper's
+    robot's FMUs), beside it in ``structure_dir(root=DIR, robot=...)``, of the source's flavour,
+    else of the flavour of the FMUs in DIR, else :data:`RUN_FLAVOUR`; (re)built there when
+    missing, stale or of another structure or flavour. Without a folder: the managed folder of
+    the source's flavour (:func:`ensure_fmus`)."""
+    src = source if isinstance(source, FmuSource) else FmuSource(
+        None if source is None else str(source), None)
+    if src.folder is None:
+        return ensure_fmus(src, robot=robot, tip=tip, c2_joints=c2_joints)["plant"].parent
+    flavour = src.flavour
+    if flavour is None:
+        plant = fmu_paths(src.folder)["plant"]
+        flavour = (read_config(plant).get("flavour") if plant.is_file() else None) or RUN_FLAVOUR
+    joints = spatial_joints(robot, tip, c2_joints)
+    out = structure_dir(_robot(robot, tip).n, joints, root=src.folder, robot=robot, tip=tip)
+    want = {"c2_joints": list(joints), "robot_source": robot_source(robot), "tip": tip,
+            "flavour": flavour, "source_hash": source_hash(robot, tip)}
+    paths = fmu_paths(out)
+    if not all(p.is_file() and all(read_config(p).get(k) == v for k, v in want.items())
+               for p in paths.values()):
+        build_fmus(out, n_links=_robot(robot, tip).n, c2_joints=joints, flavour=flavour,
+                   robot=robot, tip=tip)
+    return out
 
 
 def managed_root(flavour: str) -> Path:

@@ -128,6 +128,27 @@ def compiled_dir(tmp_path_factory):
     return folder
 
 
+@pytest.fixture(scope="session")
+def robot_fmus(tmp_path_factory):
+    """``robot_fmus(robot, flavour="compiled")``: the folder of a default spatial robot's FMUs
+    (C#2's joints its default), built once per session as ``reproduce --fmus ROOT`` lays them
+    out beside ``ROOT = robot_fmus.root(flavour)`` (`fmus.build.robot_fmus`): the spatial FMU
+    builds take 10-40 s each, so every module shares them."""
+    from wavecosim.fmus.build import FmuSource, robot_fmus as build_robot_fmus
+    from wavecosim.plant.robots import BUILTIN
+    base = tmp_path_factory.mktemp("robot_fmus")
+    built = {}
+
+    def get(robot: str, flavour: str = "compiled") -> Path:
+        if (robot, flavour) not in built:
+            built[robot, flavour] = build_robot_fmus(
+                FmuSource(str(base / flavour), flavour), robot=robot,
+                c2_joints=BUILTIN[robot].c2_joints)
+        return built[robot, flavour]
+    get.root = lambda flavour="compiled": base / flavour
+    return get
+
+
 @pytest.fixture(params=list(FLAVOURS))
 def flavour(request):
     """The flavour a test runs on: "python" or "compiled" (each test once per flavour)."""

@@ -256,7 +256,8 @@ def test_reproduce_writes_every_figure_and_a_self_contained_report(tmp_path, fmu
     """reproduce (short stop time) writes fig7.png ... fig14.png, metrics.csv/.md and a
     report.html that parses as HTML and embeds all eight figures as data URIs."""
     from html.parser import HTMLParser
-    out = wavecosim("reproduce", "--out", tmp_path, "--set", "stop=0.05", "--fmus", fmu_dir)
+    out = wavecosim("reproduce", "--scenarios", "planar", "--out", tmp_path, "--set", "stop=0.05",
+                    "--fmus", fmu_dir)
     assert out.returncode == 0, out.stderr
     for n in range(7, 15):
         assert (tmp_path / f"fig{n}.png").read_bytes()[:4] == b"\x89PNG"
@@ -356,7 +357,8 @@ def test_reproduce_on_worker_processes_equals_one_after_the_other(tmp_path, fmu_
     outs = {}
     for jobs in ("1", "2"):
         outs[jobs] = tmp_path / f"jobs{jobs}"
-        done = wavecosim("reproduce", "--out", outs[jobs], "--set", "stop=0.05", "--fmus",
+        done = wavecosim("reproduce", "--scenarios", "planar", "--out", outs[jobs], "--set",
+                         "stop=0.05", "--fmus",
                          fmu_dir, "--jobs", jobs, "--quiet")
         assert done.returncode == 0, done.stderr
     names = sorted(p.name for p in outs["1"].iterdir() if p.name != "report.html")

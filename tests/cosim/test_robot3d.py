@@ -852,3 +852,56 @@ def test_unknown_video_format_is_refused(tmp_path):
     with pytest.raises(ConfigurationError, match=r"x\.png: unknown video format '\.png', "
                                                  r"expected \.gif or \.mp4"):
         write_robot_video(tmp_path / "x.png", [chain(samples=10)])
+
+
+# ---- the report of reproduce ---------------------------------------------------------------
+
+def test_reproduce_reports_each_spatial_robot_with_its_figures_and_3d_runs(robot_fmus, browser,
+                                                                           tmp_path):
+    """reproduce --scenarios spatial through the compiled FMUs (0.05 s each, FMUs built beside
+    --fmus ROOT as reproduce lays them out): the 14 spatial runs in metrics.csv; the report's
+    section per robot with a row per run whose final position and orientation errors are the
+    CSV's last row (|e_true.x,y,z| in mm, |e_true.rx,ry,rz| in mrad, to the 4 digits shown),
+    each run's figure embedded and its 3-D animation (its own element id, the run's recorded
+    time span: its CSV's); in Chromium all 14 players start, no request leaves the page, no error."""
+    from wavecosim.cosim.app.system.scenarios import SPATIAL_SCENARIOS
+    for robot in ("mobile-manipulator", "upper-body"):
+        robot_fmus(robot, "compiled")
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--scenarios",
+                           "spatial", "--fmus", str(robot_fmus.root("compiled")), "--flavour",
+                           "compiled", "--set", "stop=0.05", "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    names = [s.name for s in SPATIAL_SCENARIOS]
+    rows = (out / "metrics.csv").read_text().strip().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == names
+    page = (out / "report.html").read_text()
+    assert re.findall(r'<h3 id="robot-([^"]+)">', page) == ["mobile-manipulator", "upper-body"]
+    assert "<h2>The arm, moving</h2>" not in page          # no planar run, no planar section
+    table = {name: (pos, rot) for name, pos, rot in re.findall(
+        r"<tr><td>([a-z0-9-]+)</td><td>[^<]*</td><td>([^<]*)</td><td>([^<]*)</td>",
+        page.split("<h2>Spatial robots</h2>")[1].split("<h2>")[0])}
+    assert list(table) == names
+    ends = []
+    for name in names:
+        with open(out / f"{name}.csv") as f:
+            header = f.readline().strip().split(",")
+        last = np.loadtxt(out / f"{name}.csv", delimiter=",", skiprows=1, ndmin=2)[-1]
+        col = {c: last[k] for k, c in enumerate(header)}
+        ends.append(col["time"])
+        position = 1e3 * math.sqrt(sum(col[f"e_true.{a}"] ** 2 for a in "xyz"))
+        angle = 1e3 * math.sqrt(sum(col[f"e_true.{a}"] ** 2 for a in ("rx", "ry", "rz")))
+        assert table[name] == (f"{position:.4g}", f"{angle:.4g}"), name
+        assert f'alt="{name}.png"' in page
+        assert f'id="robot3d-{name}"' in page
+    datas = page_data(page)
+    assert len(datas) == len(names)
+    for data, end in zip(datas, ends):
+        assert data["t0"] == 0.0 and abs(data["t1"] - end) < 1e-9
+    browser.open((out / "report.html").as_uri(), players=len(names))
+    assert browser.eval("window.__robot3d.length") == len(names)
+    # the page and its embedded figures (data: URIs), nothing else
+    assert [u for u in browser.requests() if not u.startswith("data:image/png;base64,")] == \
+        [(out / "report.html").as_uri()]
+    assert browser.errors() == []

@@ -7,7 +7,7 @@ libmujoco the Python package carries; the largest difference is checked to be wi
 reported first). The compiled FMU carries its libmujoco (found through $ORIGIN) and runs in a
 process with no Python of ours; its FMU state replays bit for bit.
 
-Built once per module (about 10 s a flavour) into a module folder."""
+Built once per session (the `robot_fmus` fixture: 10-40 s a robot and flavour)."""
 
 import json
 import os
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from wavecosim.cosim.app.system.scenarios import run_scenario
-from wavecosim.fmus.build import build_fmus, ensure_fmus, read_config, structure_dir
+from wavecosim.fmus.build import ensure_fmus, fmu_paths, read_config, structure_dir
 from wavecosim.fmus.build import FmuSource
 
 MM = "mobile-manipulator"
@@ -31,18 +31,14 @@ LIBMUJOCO = "libmujoco.so.4.2.0"
 
 
 @pytest.fixture(scope="module")
-def spatial_dirs(tmp_path_factory):
-    """The mobile manipulator's FMUs of each flavour."""
-    base = tmp_path_factory.mktemp("spatial_fmus")
-    return {flavour: build_fmus(base / flavour, robot=MM, c2_joints=MM_C2, flavour=flavour)
-            for flavour in ("python", "compiled")}
+def spatial_dirs(robot_fmus):
+    """The mobile manipulator's FMUs of each flavour (built once per session)."""
+    return {flavour: fmu_paths(robot_fmus(MM, flavour)) for flavour in ("python", "compiled")}
 
 
 @pytest.fixture(scope="module")
-def upper_body(tmp_path_factory):
-    base = tmp_path_factory.mktemp("upper_body")
-    return build_fmus(base, robot="upper-body",
-                      c2_joints=("spine_yaw", "spine_pitch1", "spine_pitch2"), flavour="compiled")
+def upper_body(robot_fmus):
+    return fmu_paths(robot_fmus("upper-body", "compiled"))
 
 
 def variables(path):

@@ -23,16 +23,19 @@ def test_the_start_tips_the_scenarios_place_their_walls_by_are_the_models():
         assert tuple(pose[:3]) == tip
 
 
-def _run(name, **overrides):
-    built = build(name, {"record_every": 10, **overrides}, backend="inprocess")
+def _run(robot_fmus, name, **overrides):
+    """A scenario's whole run through the robot's compiled FMUs (the same CSV as in-process,
+    byte for byte: tests/fmus/test_spatial_fmus.py; about 3x faster)."""
+    robot = find_scenario(name).values["robot"]
+    built = build(name, overrides, backend="fmu", fmu_dir=robot_fmus(robot, "compiled"))
     result = built.execution().run()
     return built, result, built.metrics(result)
 
 
 @pytest.fixture(scope="module")
-def section_vi():
+def section_vi(robot_fmus):
     """Section VI of both robots at 6 ms (their scenarios' own stop: 12 s and 8 s)."""
-    return {robot: _run(f"{robot}-wave-no-virtual-inertia") for robot in START_TIP}
+    return {robot: _run(robot_fmus, f"{robot}-wave-no-virtual-inertia") for robot in START_TIP}
 
 
 @pytest.mark.parametrize("robot", list(START_TIP))
@@ -120,14 +123,14 @@ def test_a_user_file_without_c2_joints_is_asked_for_them(tmp_path):
     assert "give c2_joints" in str(refused.value) and "arm_1, arm_2" in str(refused.value)
 
 
-def test_the_mobile_manipulator_pushes_the_wall_with_three_springs_in_series():
+def test_the_mobile_manipulator_pushes_the_wall_with_three_springs_in_series(robot_fmus):
     """Against the 1e4 N/m wall 2 cm inside the target, Section VI rests (converged) pushing
     with the force of three springs in series along x: the wall, C#1's K_t = 1000 N/m and the
     channel's K_c = (T_d/b + 1/K)^-1 = 12500 N/m of the base_x joint (which moves the tip
     along x one for one): 0.02 / (1e-4 + 1e-3 + 8e-5) = 16.949 N. The run's steady force
     equals it to 0.5 % (measured 0.09 %: the channel's deflection tilts the arm a little, which
     the series picture leaves out), and the wall did no net work beyond what it stores."""
-    built, result, metrics = _run("mobile-manipulator-wall")
+    built, result, metrics = _run(robot_fmus, "mobile-manipulator-wall")
     assert metrics["verdict"] == "converged", metrics["evidence"]
     p = built.parameters
     Kc = 1.0 / (p["T_d"] / p["b"][0] + 1.0 / p["K"][0])

@@ -324,7 +324,8 @@ def add_run(sub) -> None:
 
 def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, quiet: bool):
     """Run one scenario of ``reproduce`` and write its files; return ``(result, metrics,
-    parameters, environment)`` (picklable: it may run in a worker process), or None when
+    parameters, environment, motion)`` (picklable: it may run in a worker process; ``motion``:
+    a spatial robot's 3-D motion and walls for the report, else None), or None when
     interrupted (its results so far are written)."""
     import argparse
     from ..system.scenarios import build
@@ -335,13 +336,20 @@ def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, qui
         result, m = _execute(name, built, None, args, Path(out), linear_check=False)
     except KeyboardInterrupt:
         return None
-    return result, m, built.parameters, built.summary().get("environment")
+    environment = built.summary().get("environment")
+    motion = None
+    if built.parameters.get("robot") and len(result):
+        from ..report.spatial_report import spatial_motion, spatial_walls
+        motion = (spatial_motion(result, built.parameters, title=name, r_d=built.r_d),
+                  spatial_walls(environment))
+    return result, m, built.parameters, environment, motion
 
 
-def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
-    """``_reproduce_one`` of every scenario, in order; on ``jobs`` worker processes when more
-    than one (the runs are independent; each writes its own files)."""
-    call = lambda name: (name, overrides, args.backend, args.fmus, str(out), args.quiet)
+def _reproduce_all(names, overrides, args, out: Path, jobs: int, fmus: dict) -> list:
+    """``_reproduce_one`` of every scenario, in order (``fmus``: each one's FMU source); on
+    ``jobs`` worker processes when more than one (the runs are independent; each writes its
+    own files)."""
+    call = lambda name: (name, overrides, args.backend, fmus[name], str(out), args.quiet)
     if jobs <= 1:
         done = []
         for n in names:                       # Ctrl-C ends the whole command, as in a worker
@@ -361,38 +369,72 @@ def _reproduce_all(names, overrides, args, out: Path, jobs: int) -> list:
     return done
 
 
+#: What ``reproduce --scenarios`` runs: every named scenario, the planar arm's or the spatial
+#: robots'.
+REPRODUCE_GROUPS = ("all", "planar", "spatial")
+
+
+def _reproduce_fmus(scenarios, overrides: dict, args) -> dict:
+    """Each scenario's FMU source for ``reproduce``: the paper's robot's FMUs as the options
+    say (``--fmus``, ``--flavour``); each spatial robot's built here, before the runs start (the
+    worker processes then only load them), beside ``--fmus DIR`` or in the managed folders
+    (`fmus.build.robot_fmus`)."""
+    from ....fmus.build import ensure_fmus, robot_fmus
+    from ..system.scenarios import resolve_parameters
+    sources, folders = {}, {}
+    planar = [s for s in scenarios if not resolve_parameters(s, overrides).get("robot")]
+    if args.backend == "fmu" and planar:
+        paths = ensure_fmus(args.fmus)
+        if not args.quiet:
+            print(f"FMUs: {Path(paths['plant']).parent}")
+    for s in scenarios:
+        p = resolve_parameters(s, overrides)
+        if not p.get("robot") or args.backend != "fmu":
+            sources[s.name] = args.fmus
+            continue
+        key = (str(p["robot"]), p.get("tip", "tip"), tuple(p["c2_joints"]))
+        if key not in folders:
+            folders[key] = robot_fmus(args.fmus, robot=key[0], tip=key[1], c2_joints=key[2])
+            if not args.quiet:
+                print(f"FMUs of {key[0]}: {folders[key]}")
+        sources[s.name] = str(folders[key])
+    return sources
+
+
 def cmd_reproduce(args) -> int:
-    from ....fmus.build import ensure_fmus
     from ..report.animate import report_section
     from ..report.contact_report import contact_section
     from ..report.network_report import network_section
     from ..report.report import draw_paper_figures, write_metrics, write_report
-    from ..system.scenarios import ALL_SCENARIOS
+    from ..report.spatial_report import spatial_section
+    from ..system.scenarios import ALL_SCENARIOS, CATALOGUE, SPATIAL_SCENARIOS
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)
-    if args.backend == "fmu":
-        paths = ensure_fmus(args.fmus)
-        if not args.quiet:
-            print(f"FMUs: {Path(paths['plant']).parent}")
+    scenarios = {"all": CATALOGUE, "planar": ALL_SCENARIOS,
+                 "spatial": SPATIAL_SCENARIOS}[args.scenarios]
     t0 = time.perf_counter()
-    # the spatial robots' scenarios (SPATIAL_SCENARIOS) run in-process only, by `run`, until
-    # their FMUs are built (docs/guide/robots.md)
-    names = [s.name for s in ALL_SCENARIOS]
-    done = _reproduce_all(names, overrides, args, out, args.jobs)
+    fmus = _reproduce_fmus(scenarios, overrides, args)
+    names = [s.name for s in scenarios]
+    done = _reproduce_all(names, overrides, args, out, args.jobs, fmus)
     results = {n: d[0] for n, d in zip(names, done)}
     metrics = {n: d[1] for n, d in zip(names, done)}
+    spatial = {n for n, d in zip(names, done) if d[2].get("robot")}
     failed = [r for r in results.values() if r.status == "failed"]
     figures = draw_paper_figures(results, out)
     write_metrics(metrics, out)
-    arms = report_section({n: _motion(n, p, env, r, m["verdict"])
-                           for n, (r, m, p, env) in zip(names, done) if len(r)})
+    planar_metrics = {n: m for n, m in metrics.items() if n not in spatial}
+    motions = {n: _motion(n, p, env, r, m["verdict"])
+               for n, (r, m, p, env, _) in zip(names, done) if len(r) and n not in spatial}
+    arms = report_section(motions) if motions else ""
+    robots = spatial_section(out, {n: d for n, d in zip(names, done) if n in spatial},
+                             {s.name: s.title for s in scenarios})
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
-    report = write_report(out, figures, {s.name: s.paper for s in ALL_SCENARIOS}, metrics, meta,
-                          sections=[contact_section(out, metrics),
-                                    network_section(out, metrics), arms])
+    report = write_report(out, figures, {s.name: s.paper for s in scenarios}, metrics, meta,
+                          sections=[contact_section(out, planar_metrics),
+                                    network_section(out, planar_metrics), arms, robots])
     if not args.quiet:
         print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
     for result in failed:
@@ -404,14 +446,20 @@ def add_reproduce(sub) -> None:
     rep = add_command(
         sub, "reproduce",
         help="run every scenario through FMUs; figures, metrics, report.html",
-        description="Build the FMUs if needed, run every scenario (the paper's, then the walls) "
-                    "through them, and write the "
+        description="Build the FMUs if needed, run every scenario (the paper's, the walls, the "
+                    "networks, then the spatial robots') through them, and write the "
                     "paper's Figs. 7-14 (fig7.png ... fig14.png), metrics.csv and metrics.md, "
                     "each run's CSV/JSON/PNG and animation (.arm.html), and a self-contained "
-                    "report.html with every figure and an animation of every run.",
+                    "report.html with every figure and an animation of every run. The spatial "
+                    "robots' FMUs are built beside --fmus DIR (DIR-<robot>-tip-c2_<joints>), "
+                    "or in the managed folders without it.",
         examples=["wavecosim reproduce --out out",
-                  "wavecosim reproduce --out short --set stop=0.2"])
+                  "wavecosim reproduce --out short --set stop=0.2",
+                  "wavecosim reproduce --out robots --scenarios spatial"])
     rep.add_argument("--out", default="out", help="output folder (default: out)")
+    rep.add_argument("--scenarios", choices=REPRODUCE_GROUPS, default="all",
+                     help="which scenarios: all (default), the planar arm's only (the paper's, "
+                          "the walls, the networks) or the spatial robots' only")
     rep.add_argument("--jobs", type=positive(int, "a number of processes"),
                      default=os.cpu_count() or 1, metavar="N",
                      help="run the scenarios on N worker processes (default: one per core; 1: "

@@ -135,9 +135,10 @@ def draw_paper_figure(figure: PaperFigure, result: Result, path: str | Path) -> 
 
 
 def draw_paper_figures(results: Mapping[str, Result], out: Path) -> list[tuple[PaperFigure, Path]]:
-    """``out/fig<N>.png`` of every paper figure whose scenario has a result with rows."""
+    """``out/fig<N>.png`` of every paper figure whose scenario has a result with rows (none
+    for a figure whose scenario did not run)."""
     return [(fig, draw_paper_figure(fig, results[fig.scenario], out / f"fig{fig.number}.png"))
-            for fig in FIGURES if len(results[fig.scenario])]
+            for fig in FIGURES if fig.scenario in results and len(results[fig.scenario])]
 
 
 def _fmt(x, unit="", digits=4) -> str:

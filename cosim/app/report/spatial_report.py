@@ -7,6 +7,7 @@ matplotlib is imported inside the function that draws.
 
 from __future__ import annotations
 
+import html
 import textwrap
 from collections.abc import Mapping
 from pathlib import Path
@@ -19,7 +20,7 @@ from ...result import Result
 from .robot3d import Plane, RobotMotion3D
 
 __all__ = ["is_spatial_run", "draw_spatial_run", "spatial_motion", "spatial_walls",
-           "MOTION_SAMPLES"]
+           "spatial_section", "final_errors", "MOTION_SAMPLES"]
 
 #: Samples of a run kept for its 3-D motion (the page keeps at most its own frame count).
 MOTION_SAMPLES = 600
@@ -167,3 +168,96 @@ def read_spatial(path: str | Path):
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
                       usecols=[header.index(c) for c in wanted])
     return _Columns({c: data[:, k] for k, c in enumerate(wanted)}), meta
+
+
+def final_errors(result: Result) -> tuple[float, float] | None:
+    """The true tip error at a run's last row: ``(|position error| [m], |orientation error|
+    [rad])``, None for a run without rows or whose last row is not finite."""
+    if not len(result):
+        return None
+    pos = np.array([result.column(f"e_true.{a}")[-1] for a in SPATIAL_TASK[:3]])
+    rot = np.array([result.column(f"e_true.{a}")[-1] for a in SPATIAL_TASK[3:]])
+    if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(rot))):
+        return None
+    return float(np.sqrt(pos @ pos)), float(np.sqrt(rot @ rot))
+
+
+def _number(x, scale: float = 1.0, digits: int = 4) -> str:
+    return "-" if x is None else f"{x * scale:.{digits}g}"
+
+
+#: The columns of a spatial robot's table: label, and how a cell is made from
+#: ``(result, metrics)``.
+SPATIAL_COLUMNS = (
+    ("final |position error| [mm]",
+     lambda r, m: _number(None if final_errors(r) is None else final_errors(r)[0], 1e3)),
+    ("final |orientation error| [mrad]",
+     lambda r, m: _number(None if final_errors(r) is None else final_errors(r)[1], 1e3)),
+    ("min channel energy [J]", lambda r, m: _number(m.get("min_channel_energy"))),
+    ("steady contact force [N]",
+     lambda r, m: _number((m.get("contact") or {}).get("steady_force"))),
+    ("expected (springs in series) [N]",
+     lambda r, m: _number((m.get("contact") or {}).get("expected_force"))),
+    ("packets lost", lambda r, m: "-" if "n_lost" not in r.columns or not len(r)
+     else str(int(r.column("n_lost")[-1]))),
+)
+
+
+def spatial_section(out: Path, runs: Mapping[str, tuple], titles: Mapping[str, str]) -> str:
+    """The report's section on the spatial robots: per robot, a table of its runs (verdict,
+    final true tip error, channel energy, contact force), then each run's figure
+    (``out/<name>.png``) beside its 3-D animation. ``runs``: name -> ``(result, metrics,
+    parameters, environment, (motion, walls) or None)`` as ``reproduce`` collects them;
+    ``titles``: each scenario's title. Empty when there is none."""
+    from .report import _img, verdict_cell
+    from .robot3d import robot_motion_fragment, robot_player_script
+    if not runs:
+        return ""
+    esc = html.escape
+    robots: dict[str, list[str]] = {}
+    for name, (_, _, parameters, _, _) in runs.items():
+        robots.setdefault(str(parameters["robot"]), []).append(name)
+    parts = []
+    for robot, names in robots.items():
+        info = robot_info(runs[names[0]][2])
+        c2 = [info.joint_names[j] for j in _c2(runs[names[0]][2])]
+        header = "".join(f"<th>{esc(label)}</th>" for label, _ in SPATIAL_COLUMNS)
+        rows = "".join(
+            f"<tr><td>{esc(name)}</td><td>{esc(verdict_cell(runs[name][1] or {}))}</td>"
+            + "".join(f"<td>{esc(cell(runs[name][0], runs[name][1] or {}))}</td>"
+                      for _, cell in SPATIAL_COLUMNS) + "</tr>" for name in names)
+        cards = []
+        for name in names:
+            png = Path(out) / f"{name}.png"
+            figure = _img(png) if png.is_file() else ""
+            motion = runs[name][4]
+            animation = ("" if motion is None else robot_motion_fragment(
+                [motion[0]], motion[1], element_id=f"robot3d-{name}"))
+            cards.append(f'<section class="spatial-run"><h4>{esc(name)}</h4>'
+                         f'<p class="cap">{esc(titles.get(name, ""))}</p>'
+                         f'<div class="spatial-row"><div class="plot">{figure}</div>'
+                         f"<div>{animation}</div></div></section>")
+        parts.append(
+            f'<h3 id="robot-{esc(robot)}">{esc(robot)}</h3>'
+            f"<p>{info.n} joints; C#2 drives {esc(', '.join(c2))}, C#1 the others; the task "
+            f"frame <code>{esc(str(runs[names[0]][2].get('tip', 'tip')))}</code> (6-D: "
+            f"position and orientation).</p>"
+            f"<table><tr><th>scenario</th><th>verdict</th>{header}</tr>{rows}</table>"
+            + "".join(cards))
+    return (
+        "<h2>Spatial robots</h2>"
+        "<p>The paper's motivating systems (SPEC section 11), each with the designs of the "
+        "paper's figures, a wall and an imperfect network. Each figure shows the true tip "
+        "error r_d - f(q) in position [mm] and orientation [mrad]; for the wave designs C#1's "
+        "virtual joints q_v against the real joints q2 of each C#2 joint (dashed: q_v) and "
+        "the channel's stored energy; against a wall, the contact force. Beside it the robot "
+        "in 3-D from its recorded joints (drag to orbit, wheel to zoom): the real robot, the "
+        "robot C#1 believes in (q_v in place of C#2's joints), the target, the wall and the "
+        "force. The final error is the last row's; a converged wave design on the upper body "
+        "keeps the steady sag of C#2's series spring, the mobile manipulator none "
+        "(g_2 = 0).</p>"
+        "<style>.spatial-row { display: flex; gap: 1.2em; align-items: flex-start; "
+        "flex-wrap: wrap; } .spatial-row > div { flex: 1 1 480px; min-width: 0; } "
+        ".spatial-row .plot img { width: 100%; max-width: 620px; } "
+        "section.spatial-run { border-top: 1px solid #ddd; padding: 0.6em 0; }</style>"
+        + "".join(parts) + robot_player_script())

@@ -22,7 +22,7 @@ per joint, the local joint damping, the armature) come with ``robot`` (`plant.ro
 
 from __future__ import annotations
 
-__all__ = ["ROBOT_SCENARIOS", "VIRTUAL_INERTIA", "START_TIP", "robot_scenarios"]
+__all__ = ["ROBOT_SCENARIOS", "VIRTUAL_INERTIA", "START_TIP", "RECORD_EVERY", "robot_scenarios"]
 
 #: The default robots that have scenarios, and how long each runs: the null space of a
 #: redundant arm is damped by its local joint damping only (D_q = 1 Nms/rad, SPEC section 11), so
@@ -31,6 +31,12 @@ __all__ = ["ROBOT_SCENARIOS", "VIRTUAL_INERTIA", "START_TIP", "robot_scenarios"]
 ROBOT_SCENARIOS = {"mobile-manipulator": 12.0, "upper-body": 8.0}
 #: ... and against the wall, where the contact slows the self-motion further.
 WALL_STOP = 12.0
+#: Every how many steps a spatial run records its row (10: every millisecond at dt = 0.1 ms).
+#: A 12 s run of the ten-joint robot has about 130 columns: 18 MB of CSV each millisecond,
+#: 180 MB each step. A millisecond still resolves the fastest motion of these runs (law (3) on
+#: C#2's 204 Hz growing mode: five rows a period); the divergence and energy observers still
+#: see every step.
+RECORD_EVERY = 10
 
 #: Section V's virtual inertia M_v of C#2's joints and how the title states it: the mobile
 #: base's x and y 1 kg, its yaw 0.1 kg m^2 (against the base's 48.5 kg and the paper's 0.1 kg m^2
@@ -51,7 +57,7 @@ def robot_scenarios() -> list[dict]:
     """The spatial robots' scenarios, as keyword arguments of `scenarios.Scenario`."""
     out = []
     for robot, stop in ROBOT_SCENARIOS.items():
-        base = {"robot": robot, "stop": stop}
+        base = {"robot": robot, "stop": stop, "record_every": RECORD_EVERY}
         M_v, M_v_text = VIRTUAL_INERTIA[robot]
         x, y, z = START_TIP[robot]
         wall = {"wall_point": (x + _WALL, y, z), "wall_normal": (-1.0, 0.0, 0.0), "k_w": 1e4}

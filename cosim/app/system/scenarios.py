@@ -133,14 +133,14 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 
 
-#: Every named scenario of the planar arm (what `reproduce` runs, through FMUs): the paper's, then
-#: the robot against walls (`cosim.app.system.contact`), then imperfect networks on the link
-#: (`cosim.app.system.network`).
+#: Every named scenario of the planar arm: the paper's, then the robot against walls
+#: (`cosim.app.system.contact`), then imperfect networks on the link (`cosim.app.system.network`).
 ALL_SCENARIOS: tuple[Scenario, ...] = (SCENARIOS + tuple(Scenario(**s) for s in wall_scenarios())
                                        + tuple(Scenario(**s) for s in network_scenarios()))
-#: The spatial robots' scenarios (`cosim.app.system.robots`; in-process in this version).
+#: The spatial robots' scenarios (`cosim.app.system.robots`).
 SPATIAL_SCENARIOS: tuple[Scenario, ...] = tuple(Scenario(**s) for s in robot_scenarios())
-#: Every named scenario: the planar arm's, then the spatial robots'.
+#: Every named scenario (what `reproduce` runs, through FMUs): the planar arm's, then the
+#: spatial robots'.
 CATALOGUE: tuple[Scenario, ...] = ALL_SCENARIOS + SPATIAL_SCENARIOS
 
 
