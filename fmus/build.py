@@ -303,9 +303,11 @@ def ensure_fmus(out: str | Path | FmuSource | None = None, *, n_links: int = 3,
     for kind, path in paths.items():
         if not path.is_file():
             if explicit:
-                raise MissingFmuError(f"FMU {path} not found: build the FMUs with "
-                                      f"`wavecosim build --out {out}"
-                                      + (f" --flavour {flavour}`" if flavour else "`"))
+                raise MissingFmuError(
+                    f"FMU {path} not found: build the FMUs with `wavecosim build --out {out}"
+                    + (f" --robot {robot} --tip {tip} --c2-joints "
+                       f"{','.join(map(str, c2_joints))}" if robot else "")
+                    + (f" --flavour {flavour}`" if flavour else "`"))
             return rebuild()
         config = read_config(path)
         if any(config.get(k) != v for k, v in want.items()):

@@ -7,7 +7,8 @@ libmujoco the Python package carries; the largest difference is checked to be wi
 reported first). The compiled FMU carries its libmujoco (found through $ORIGIN) and runs in a
 process with no Python of ours; its FMU state replays bit for bit.
 
-Built once per module (about 10 s a flavour) into a module folder."""
+The FMUs (fixtures ``spatial_dirs`` and ``upper_body``) are built once per session
+(tests/fmus/conftest.py), shared with the SSP tests."""
 
 import json
 import os
@@ -21,28 +22,13 @@ import numpy as np
 import pytest
 
 from wavecosim.cosim.app.system.scenarios import run_scenario
-from wavecosim.fmus.build import build_fmus, ensure_fmus, read_config, structure_dir
+from wavecosim.fmus.build import ensure_fmus, read_config, structure_dir
 from wavecosim.fmus.build import FmuSource
 
 MM = "mobile-manipulator"
 MM_C2 = ("base_x", "base_y", "base_yaw")
 SCENARIO = "mobile-manipulator-wave-no-virtual-inertia"
 LIBMUJOCO = "libmujoco.so.4.2.0"
-
-
-@pytest.fixture(scope="module")
-def spatial_dirs(tmp_path_factory):
-    """The mobile manipulator's FMUs of each flavour."""
-    base = tmp_path_factory.mktemp("spatial_fmus")
-    return {flavour: build_fmus(base / flavour, robot=MM, c2_joints=MM_C2, flavour=flavour)
-            for flavour in ("python", "compiled")}
-
-
-@pytest.fixture(scope="module")
-def upper_body(tmp_path_factory):
-    base = tmp_path_factory.mktemp("upper_body")
-    return build_fmus(base, robot="upper-body",
-                      c2_joints=("spine_yaw", "spine_pitch1", "spine_pitch2"), flavour="compiled")
 
 
 def variables(path):

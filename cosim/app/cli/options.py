@@ -84,8 +84,8 @@ def fmu_source(args):
     """Where a command's FMUs come from: ``--fmus DIR`` as given, or the managed folder of
     ``--flavour`` (a `fmus.build.FmuSource`), or None (the run flavour's managed folder)."""
     from ....fmus.build import FmuSource
-    if getattr(args, "flavour", None) is None:
-        return args.fmus
+    if getattr(args, "flavour", None) is None or isinstance(args.fmus, FmuSource):
+        return args.fmus        # (`cli.main` has made it the source already)
     return FmuSource(args.fmus, args.flavour)
 
 

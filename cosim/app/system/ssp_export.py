@@ -10,7 +10,11 @@ line for the target scheme, so the link keeps exactly ``T_d``. What no delay lin
 the step a Jacobi engine adds to the local loops (controller -> plant, no delay to take it
 from): an exported system run in such an engine equals this master's run with
 ``algorithm = "jacobi"``, not its Gauss-Seidel run. ``scheme="gauss-seidel"`` exports for
-sequential engines (this master) and then reproduces the direct run exactly.
+sequential engines (this master) and then reproduces the direct run exactly. A spatial robot's
+scenario takes the FMUs of its structure (model, tip, C#2's joints), one delay line per wave and
+C#2 joint. What a package cannot carry is refused before anything is written, naming it: a
+network's delay trace (a file of this machine), and a binding or connector that an FMU of the
+folder lacks (FMUs built from other sources).
 
 `export_scenario_file` writes a scenario file (TOML) the same way: a file written out component
 by component (every component an FMU: wavecosim's own blocks as their FMUs, ``fmu = ...``
@@ -25,7 +29,7 @@ import html
 from pathlib import Path
 from typing import Any, Mapping
 
-from ....fmus.build import ensure_fmus
+from ....fmus.build import ensure_fmus, read_config
 from ....fmus.blocks import fmu_parameter_values
 from ...errors import ConfigurationError
 from ...latency import canonical_algorithm
@@ -70,16 +74,70 @@ def export_ssp(scenario: Scenario | str, overrides: Mapping[str, Any] | None = N
         built = build(scenario, {**(overrides or {}), "algorithm": scheme}, backend="inprocess")
     system, p = built.system, built.parameters
     out = Path(out) if out is not None else Path(f"{scenario.name}.ssp")
-    paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])
+    if p.get("robot"):       # a spatial robot: the FMUs of its structure (model, tip, joints)
+        paths = ensure_fmus(fmu_dir, robot=p["robot"], tip=p.get("tip", "tip"),
+                            c2_joints=p["c2_joints"])
+    else:
+        paths = ensure_fmus(fmu_dir, n_links=len(p["l"]), c2_joints=p["c2_joints"])
     kinds = {name: type(c.block).kind for name, c in system.components.items()}
+    fmus = {name: paths[kind] for name, kind in kinds.items()}
+    # each block's own values: the plant's environment is off when it is a component
+    values = {name: fmu_parameter_values(kind, system.components[name].block.p)
+              for name, kind in kinds.items()}
+    _refuse_what_no_package_carries(scenario.name, p, system, fmus, values)
     spec = SspSystem.from_system(
         system, name=scenario.name, description=scenario.title, scheme=scheme,
-        fmus={name: paths[kind] for name, kind in kinds.items()},
-        # each block's own values: the plant's environment is off when it is a component
-        parameters={name: fmu_parameter_values(kind, system.components[name].block.p)
-                    for name, kind in kinds.items()},
+        fmus=fmus, parameters=values,
         delay_line=DelayLine(paths["delay"], "u[1]", "y[1]", _delay_parameters))
-    return write_ssp(spec, out, documentation=lambda layout: _documentation(scenario, p, layout))
+    flavour = read_config(paths["plant"]).get("flavour")
+    return write_ssp(spec, out, documentation=lambda layout: _documentation(scenario, p, layout,
+                                                                            flavour))
+
+
+def _refuse_what_no_package_carries(name: str, p: Mapping[str, Any], system,
+                                    fmus: Mapping[str, Path],
+                                    values: Mapping[str, Mapping[str, Any]]) -> None:
+    """Refuse, naming the offender, a scenario whose package would not run as it runs here:
+    a network's ``delay_trace`` (a file of this machine, which the package would name but not
+    carry; and fmpy.ssp sets no String parameter), or an FMU that lacks a parameter the
+    package binds or a connector it connects (FMUs of other sources or of another structure
+    in an explicit folder: every engine would refuse the package, or run it without the
+    value)."""
+    from ...fmu import FmuComponent
+    if p.get("delay_trace"):
+        raise ConfigurationError(
+            f"scenario {name!r}: network parameter 'delay_trace' = {p['delay_trace']!r}: an "
+            f"SSP package cannot carry the trace file (the network FMU would read that path "
+            f"on the machine that runs the package; fmpy.ssp sets no String parameter): "
+            f"export without it (the network's own delays), or run the trace with "
+            f"`wavecosim run`")
+    for cname, comp in system.components.items():
+        path = Path(fmus[cname])
+        try:
+            fmu = FmuComponent(cname, path, parameters=values[cname], timing=comp.timing)
+        except ConfigurationError as exc:
+            raise ConfigurationError(
+                f"scenario {name!r}: the package would bind a value that {path} cannot "
+                f"take: {exc}. The FMUs in {path.parent} were built from other sources; "
+                f"rebuild them with `{_build_command(p, path.parent)}`") from None
+        for role, want, have in (("input", comp.inputs, fmu.inputs),
+                                 ("output", comp.outputs, fmu.outputs)):
+            missing = [v for v in want if v not in have]
+            if missing:
+                raise ConfigurationError(
+                    f"scenario {name!r}: component {cname!r}: {path} has no {role} "
+                    f"{missing[0]!r}, which the package connects: the FMUs in {path.parent} "
+                    f"were built from other sources; rebuild them with "
+                    f"`{_build_command(p, path.parent)}`")
+
+
+def _build_command(p: Mapping[str, Any], folder: Path) -> str:
+    """The command that builds the FMUs of the structure of ``p`` into ``folder``."""
+    joints = ",".join(str(j) for j in p["c2_joints"])
+    if p.get("robot"):
+        return (f"wavecosim build --out {folder} --robot {p['robot']} --tip "
+                f"{p.get('tip', 'tip')} --c2-joints {joints}")
+    return f"wavecosim build --out {folder} --links {len(p['l'])} --c2-joints {joints}"
 
 
 def export_scenario_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
@@ -191,7 +249,8 @@ parameter_set=...)</code> (Real, Integer, Boolean connectors of FMI 2.0 componen
 """
 
 
-def _documentation(scenario: Scenario, p: Mapping[str, Any], layout: SspLayout) -> str:
+def _documentation(scenario: Scenario, p: Mapping[str, Any], layout: SspLayout,
+                   flavour: str | None = None) -> str:
     """``documentation/index.html``: the system, how to run it in each engine, the scheme and
     the compensation of every delay line, the parameter values."""
     esc = html.escape
@@ -202,13 +261,22 @@ def _documentation(scenario: Scenario, p: Mapping[str, Any], layout: SspLayout) 
         for d in layout.delays)
     params = "".join(f"<tr><td>{esc(k)}</td><td>{esc(str(v))}</td></tr>" for k, v in p.items())
     name = esc(scenario.name)
+    robot = (f"The robot {esc(str(p['robot']))} (plant.fmu, its model in the FMUs' resources; "
+             f"C#2 drives its joints {esc(', '.join(map(str, p['c2_joints'])))}, counted "
+             f"from 1)" if p.get("robot") else
+             "A robot arm (plant.fmu)")
+    hosts = ("Every FMU is of the compiled flavour: its equations in C, no Python needed in "
+             "the host." if flavour == "compiled" else
+             "Every FMU is of the Python flavour: a host that runs Python uses its interpreter "
+             "(3.11 or newer), any other loads a libpython 3.11; the model code travels inside "
+             "each FMU.")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{name} (wavecosim SSP)</title>
 <style>body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; }}
 td, th {{ border: 1px solid #ccc; padding: 0.2em 0.5em; }} table {{ border-collapse: collapse; }}</style>
 </head><body>
 <h1>{name}: {esc(scenario.title)}</h1>
-<p>A robot arm (plant.fmu) driven by two control computers, C#1 and C#2, that exchange data over
+<p>{robot} driven by two control computers, C#1 and C#2, that exchange data over
 a link with a one-way delay T_d = {p['T_d']:g} s (Ott, Artigas, Preusche, wave variables). The
 delayed connections of the system go through instances of delay.fmu.</p>
 <h2>How to run it</h2>
@@ -224,8 +292,7 @@ bindings by itself: pass them as a parameter set (names "component.parameter").<
 <li>Engines that apply one named parameter set to the whole system: every component's
 parameter set is named "{name}".</li>
 </ul>
-<p>Every FMU needs a host that provides Python 3.11 or newer (pythonfmu); the model code travels
-inside each FMU.</p>
+<p>{hosts}</p>
 <h2>Stepping scheme and delays</h2>
 <p>Exported for the <b>{esc(layout.scheme)}</b> scheme, stepping order
 {esc(', '.join(layout.order))}. Under
