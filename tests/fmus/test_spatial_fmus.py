@@ -7,7 +7,8 @@ libmujoco the Python package carries; the largest difference is checked to be wi
 reported first). The compiled FMU carries its libmujoco (found through $ORIGIN) and runs in a
 process with no Python of ours; its FMU state replays bit for bit.
 
-Built once per session (the `robot_fmus` fixture: 10-40 s a robot and flavour)."""
+The FMUs (fixtures ``spatial_dirs`` and ``upper_body``) are built once per session
+(tests/fmus/conftest.py), shared with the SSP tests."""
 
 import json
 import os
@@ -21,24 +22,13 @@ import numpy as np
 import pytest
 
 from wavecosim.cosim.app.system.scenarios import run_scenario
-from wavecosim.fmus.build import ensure_fmus, fmu_paths, read_config, structure_dir
+from wavecosim.fmus.build import ensure_fmus, read_config, structure_dir
 from wavecosim.fmus.build import FmuSource
 
 MM = "mobile-manipulator"
 MM_C2 = ("base_x", "base_y", "base_yaw")
 SCENARIO = "mobile-manipulator-wave-no-virtual-inertia"
 LIBMUJOCO = "libmujoco.so.4.2.0"
-
-
-@pytest.fixture(scope="module")
-def spatial_dirs(robot_fmus):
-    """The mobile manipulator's FMUs of each flavour (built once per session)."""
-    return {flavour: fmu_paths(robot_fmus(MM, flavour)) for flavour in ("python", "compiled")}
-
-
-@pytest.fixture(scope="module")
-def upper_body(robot_fmus):
-    return fmu_paths(robot_fmus("upper-body", "compiled"))
 
 
 def variables(path):
