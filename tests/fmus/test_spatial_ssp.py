@@ -59,8 +59,10 @@ def packages(spatial_dirs, upper_body, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def direct():
-    """This master's in-process Jacobi runs of the two scenarios."""
-    return {name: _quiet(run_scenario, name, {"stop": STOP, "algorithm": "jacobi"},
+    """This master's in-process Jacobi runs of the two scenarios, recording every step as a
+    package's run does (a spatial scenario records every 10th; a package carries no recorder)."""
+    return {name: _quiet(run_scenario, name, {"stop": STOP, "algorithm": "jacobi",
+                                              "record_every": 1},
                          backend="inprocess") for name in (MM, UB)}
 
 
