@@ -17,7 +17,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from tests.cosim.test_ssp import FmpySspConventions, bound_parameter_sets, run_package
+from tests.cosim.test_ssp import (FmpySspConventions, bound_parameter_sets, libcosim_run,
+                                  run_package)
 from wavecosim.cosim.app.system import ssp_export
 from wavecosim.cosim.app.system.scenarios import run_scenario
 from wavecosim.cosim.app.system.ssp_export import export_ssp
@@ -149,34 +150,6 @@ def _agree(pairs, engine):
     assert most < TOL, (name, most)
 
 
-def libcosim_run(path, signals):
-    """Run the package in libcosim until STOP; {"component.variable": samples}, sample 0 the
-    initial values."""
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    log_output_level(CosimLogLevel.WARNING)
-    ex = CosimExecution.from_ssp_file(str(path))
-    index = {i.name.decode(): i.index for i in ex.slave_infos()}
-    refs = {}
-    for slave, var in signals:
-        refs[(slave, var)] = next(v.reference for v in ex.slave_variables(index[slave])
-                                  if v.name.decode() == var)
-    obs = CosimObserver.create_time_series(buffer_size=STEPS + 10)
-    ex.add_observer(obs)
-    for (slave, var), ref in refs.items():
-        obs.start_time_series(index[slave], ref, CosimVariableType.REAL)
-    assert ex.simulate_until(int(round(STOP * 1e9)))
-    out = {}
-    for (slave, var), ref in refs.items():
-        _, steps, values = obs.time_series_real_samples(index[slave], ref, from_step=0,
-                                                        sample_count=STEPS + 5)
-        assert list(steps[:3]) == [0, 1, 2]
-        out[f"{slave}.{var}"] = np.array(values)
-    return out
-
-
 @pytest.mark.parametrize("key", ["python", "compiled", "upper-body"])
 def test_libcosim_runs_the_package_as_this_master_does(packages, ours, key):
     """libcosim (fixed step, every component from the previous step's values) on the package
@@ -184,7 +157,7 @@ def test_libcosim_runs_the_package_as_this_master_does(packages, ours, key):
     and rate, the tip pose (position and rotation matrix), C#1's q_v and torques, C#2's
     torques and returned waves (measured: about 1e-15, libcosim's step being 1e-4 s in
     integer nanoseconds). The largest difference is reported."""
-    lib = libcosim_run(packages[key], [("plant", v) for v in PLANT] + SAMPLED)
+    lib = libcosim_run(packages[key], [("plant", v) for v in PLANT] + SAMPLED, stop=STOP)
     res = ours[key]
     n = len(lib["plant.x"]) - 1
     assert n >= STEPS - 1
