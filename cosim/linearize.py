@@ -338,6 +338,40 @@ def _blocks(A, layout: Sequence[Segment]):
     return A, core, lines
 
 
+#: The graded sampling of the contour about a point close to it (`_contour_angles`): angles
+#: offset by ``d/4, q d/4, q^2 d/4, ...`` (``d`` the point's distance to the contour) up to the
+#: uniform spacing. Seen from a zero or pole at distance ``d`` or more, the phase turns by at
+#: most 0.07 rad between two such samples, so only about 90 of them together could hide a turn.
+GRADING = 1.15
+
+
+def _graded(center: float, d: float, spacing: float) -> np.ndarray:
+    """Angles about ``center``, geometrically graded from ``d/4`` to ``spacing`` on each
+    side (not ``center`` itself: a pole on the circle would be sampled)."""
+    first = max(d, 1e-12) / 4
+    if first >= spacing:
+        return np.zeros(0)
+    steps = int(math.ceil(math.log(spacing / first) / math.log(GRADING))) + 1
+    offsets = first * GRADING ** np.arange(steps)
+    return center + np.concatenate([-offsets[::-1], offsets])
+
+
+def _contour_angles(N: int, radius: float, mu: np.ndarray) -> np.ndarray:
+    """The first samples of the circle ``|z| = radius``: ``N`` uniform intervals, and graded
+    ones wherever a known point lies closer to the circle than the uniform spacing: ``z = 1``
+    (where a sampled-data loop at a small step keeps its slow modes: the neutral ones, a
+    redundant robot's self-motion, the slow decays, at distances down to ``radius - 1``) and
+    each eigenvalue of the core (a pole of the lines' Schur complement)."""
+    spacing = 2 * np.pi / N
+    parts = [np.linspace(0.0, 2 * np.pi, N + 1), _graded(0.0, abs(radius - 1.0), spacing)]
+    near = np.abs(np.abs(mu) - radius) < spacing
+    for m in mu[near]:
+        parts.append(_graded(float(np.angle(m)), abs(abs(m) - radius), spacing))
+    a = np.mod(np.concatenate(parts), 2 * np.pi)
+    a = np.unique(np.concatenate([a, [0.0, 2 * np.pi]]))
+    return a[(a >= 0.0) & (a <= 2 * np.pi)]
+
+
 def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
                    samples: int | None = None) -> int:
     """The number of eigenvalues of ``A`` of magnitude above ``radius``, without forming the
@@ -353,6 +387,13 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
     circle is sampled adaptively wherever the phase turns fast (a zero or a core eigenvalue
     near it). The default radius counts modes growing faster than ``ln(1 + 1e-5)/h`` (0.1
     1/s at h = 0.1 ms) as unstable.
+
+    The first samples are graded about ``z = 1`` and about each core eigenvalue near the
+    circle (`_contour_angles`): a redundant robot puts its neutral modes (exactly at 1, inside
+    the circle: not counted), its slow self-motion and several core eigenvalues within 1e-5 to
+    1e-3 of ``z = 1``, and uniform samples 2 pi / 4n apart let their turns of the phase add up
+    to a whole turn within one interval, which looks like none (2 growing modes counted where
+    there are none).
     """
     A, core, lines = _blocks(A, layout)
     n = A.shape[0]
@@ -377,6 +418,12 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
                 c_push[i, :, k] = A[push, idx[r]].toarray().ravel()
 
     def det_s(z: np.ndarray) -> np.ndarray:
+        """`det_chunk` a chunk of points at a time (its arrays hold m x core per point)."""
+        chunk = max(1, 2 ** 22 // max(1, m * len(core)))
+        return np.concatenate([det_chunk(z[i:i + chunk]) for i in range(0, len(z), chunk)]) \
+            if len(z) else np.zeros(0, dtype=complex)
+
+    def det_chunk(z: np.ndarray) -> np.ndarray:
         """det of the lines' Schur complement S(z) = diag(z^S) - A_pp(z) - A_pc (zI - A_cc)^-1
         A_cp(z), at every z of a vector."""
         if not m:
@@ -397,7 +444,7 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
         return np.linalg.det(S * (z[:, None] ** -size[None, :])[:, None, :])
 
     N = samples or max(256, 4 * n)
-    a = np.linspace(0.0, 2 * np.pi, N + 1)
+    a = _contour_angles(N, radius, mu)
     fa = det_s(radius * np.exp(1j * a))
     lo, hi, flo, fhi = a[:-1], a[1:], fa[:-1], fa[1:]
     winding = 0.0

@@ -191,3 +191,22 @@ def test_linear_only_with_runs_only_is_refused_naming_both(tmp_path, capsys):
     assert out.err == "wavecosim: error: --linear-only and --runs-only exclude each other\n"
     assert out.out == ""
     assert not (tmp_path / "out").exists()
+
+
+def test_every_k_samples_then_the_bracket_finds_the_same_threshold(tmp_path, capsys):
+    """``--every 10`` over 0-5 ms linearizes law (3) on C#1 at 0, 1, ... 5 ms, then each
+    sample of the bracket 3.1-3.9 ms (the last converging coarse delay 3 ms, the first growing
+    one 4 ms): the first growing mode at 3.6 ms, as every sample finds it, from 15
+    linearizations instead of 51; the report says how it sampled."""
+    code, out, report = _critical_delay(tmp_path, capsys, "fig8", "--placement", "law_on_c1",
+                                        "--between", "0:0.005", "--every", "10",
+                                        "--linear-only")
+    assert code == 0
+    (scan,) = report["linearized"]
+    assert scan["every"] == 10 and scan["critical"] == pytest.approx(0.0036)
+    want = [k * 1e-3 for k in range(0, 4)] + [3.1e-3 + k * 1e-4 for k in range(9)] + \
+        [4e-3, 5e-3]
+    assert scan["delays"] == pytest.approx(want, abs=1e-12)
+    assert [g > 0 for g in scan["growing"]] == [d >= 0.0036 - 1e-9 for d in want]
+    assert scan["stable_intervals"] == [[0.0, pytest.approx(0.0035)]]
+    assert "every 10 samples, then each sample of the bracket" in out.out

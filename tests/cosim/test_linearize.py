@@ -226,3 +226,49 @@ def test_past_the_dense_limit_the_sparse_spectrum_equals_the_closed_form_and_the
         results[D] = got
     assert lin.size > DENSE_LIMIT
     assert np.max(np.abs(np.array(results[100]) - np.array(results[DENSE_LIMIT + 100]))) < 1e-8
+
+
+def _slow_cluster(seed: int, eps: float = 1e-2, S: int = 40, lines: int = 3):
+    """A core of 28 entries with the spectrum of a redundant robot's loop at a small step: 4
+    eigenvalues exactly at 1 (neutral: a family of rest states), two growing slowly (1 + 3e-5,
+    1 + 2e-4), 12 slow decays from 1 - 1e-5 to 1 - 3e-3, 10 fast ones; in a random basis, and
+    closed through three delay lines of S steps (each pushes a random row of the core, scaled
+    by ``eps``, and feeds back only the non-neutral eigen-directions, so the 4 stay at 1)."""
+    from scipy import sparse
+    from wavecosim.cosim.linearize import Segment
+    rng = np.random.default_rng(seed)
+    lam = np.concatenate([np.ones(4), [1 + 3e-5, 1 + 2e-4], 1 - np.geomspace(1e-5, 3e-3, 12),
+                          rng.uniform(0.3, 0.9, 10)])
+    nc = len(lam)
+    V = rng.normal(size=(nc, nc))
+    A = np.zeros((nc + lines * S, nc + lines * S))
+    A[:nc, :nc] = V @ np.diag(lam) @ np.linalg.inv(V)
+    layout = [Segment("core", "state", nc)]
+    for k in range(lines):
+        start = nc + k * S
+        for i in range(1, S):
+            A[start + i - 1, start + i] = 1.0                # one place older
+        A[start + S - 1, :nc] = eps * rng.normal(size=nc)     # the push
+        A[:nc, start] = eps * (V[:, 4:] @ rng.normal(size=nc - 4))   # the oldest read back
+        layout.append(Segment(f"line {k}", "delay line", S, shift=True, reads=(0,)))
+    return sparse.csr_matrix(A), layout
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_unstable_modes_with_neutral_and_slow_modes_crowding_z_1(seed):
+    """A loop whose spectrum crowds z = 1 (4 neutral modes exactly there, slow growing and
+    decaying modes within 1e-5 to 3e-3 of it, as a redundant robot's null space and
+    self-motion give): the argument-principle count equals the count of the dense spectrum's
+    eigenvalues outside |z| = 1 + 1e-5 (1 to 4 of them, the seeds' couplings moving the two
+    slow growing modes), the 4 neutral ones not counted. The contour's uniform samples alone
+    (about 6e-3 rad apart, against distances of 1e-5) missed two of seed 0's four growing
+    modes, taking the turns of the phase near z = 1 for none: the samples are now graded about
+    z = 1 and about the core's eigenvalues near the circle."""
+    from wavecosim.cosim.linearize import unstable_modes
+    A, layout = _slow_cluster(seed)
+    ev = np.linalg.eigvals(A.toarray())
+    assert np.sum(np.abs(ev - 1) < 1e-9) == 4                   # the neutral modes stay
+    assert np.min(np.abs(np.abs(ev) - (1 + 1e-5))) > 1e-7       # the count is well defined
+    expected = int(np.sum(np.abs(ev) > 1 + 1e-5))
+    assert 1 <= expected <= 4
+    assert unstable_modes(A, layout) == expected

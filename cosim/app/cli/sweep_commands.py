@@ -137,7 +137,7 @@ def _cmd_critical_delay(args) -> int:
             workers = 0 if workers == 1 else workers
         t0 = time.perf_counter()
         scans = linear_scans(scen.name, checked, lo, hi, fixed=fixed, workers=workers,
-                             scheduler=args.scheduler)
+                             scheduler=args.scheduler, every=args.every)
         scan_time = time.perf_counter() - t0
     searches, elapsed = [], 0.0
     if not args.linear_only:
@@ -234,6 +234,11 @@ def add_commands(subparsers) -> None:
     cd.add_argument("--out", default=None, metavar="DIR",
                     help="also write DIR/critical_delay.json")
     cd.add_argument("--json", action="store_true", help="print the numbers as JSON")
+    cd.add_argument("--every", type=int, default=1, metavar="K",
+                    help="linearize every K-th sample of the range only, then each sample "
+                         "between the last converging one and the first with a growing mode "
+                         "(default 1: every sample; for costly linearizations, e.g. the "
+                         "spatial robots)")
     cd.add_argument("--linear-only", action="store_true",
                     help="only the linearized scan, no runs")
     cd.add_argument("--runs-only", action="store_true",

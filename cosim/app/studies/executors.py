@@ -61,8 +61,12 @@ class WorkerLost(RuntimeError):
 # -- FMUs on workers --------------------------------------------------------------------------
 
 def fmu_paths(params: Mapping[str, Any], fmu_dir) -> dict:
-    """The FMU files a structure needs (built into ./build/fmus when ``fmu_dir`` is None)."""
+    """The FMU files a structure needs (built into ./build/fmus when ``fmu_dir`` is None; a
+    spatial robot's into its own folder, its model file, tip and C#2's joints the structure)."""
     from ....fmus.build import ensure_fmus
+    if params.get("robot"):
+        return ensure_fmus(fmu_dir, robot=params["robot"], tip=params.get("tip", "tip"),
+                           c2_joints=params["c2_joints"])
     return ensure_fmus(fmu_dir, n_links=len(params["l"]), c2_joints=params["c2_joints"])
 
 

@@ -7,6 +7,12 @@ monotonicity is assumed: each whole number of samples in the range is linearized
 few tenths of a second for 50 ms of delay). A delay at which the scenario refuses its
 parameters (e.g. a `K_c` too weak for q2bar) is reported with the reason, not lost.
 
+Where a linearization costs seconds (a spatial robot: 10 joints, 9 delay lines), ``every = K``
+linearizes every K-th sample only and then every sample between the last converging one and
+the first with a growing mode: the first growing mode is still found to one sample, provided
+the loop does not change its verdict twice within K samples (the coarse samples say where it
+holds).
+
 A scenario file written out component by component (`file_linear_scan`) is scanned the same
 way over one of its ``[parameters]`` entries (the delay its connections or components use),
 every whole number of its step, in this process: each delay linearized about the rest state
@@ -46,6 +52,7 @@ class LinearScan:
     wall_time: float = 0.0
     name: str | None = None          # a scenario file's scan: the file's name
     parameter: str = "T_d"           # the delay varied
+    every: int = 1                   # samples between two coarse delays (then refined)
 
     @property
     def critical(self) -> float | None:
@@ -70,7 +77,9 @@ class LinearScan:
         name = self.name or self.placement or "wave loop"
         ms = lambda a, b: f"{a * 1e3:.1f}-{b * 1e3:.1f} ms" if a != b else f"{a * 1e3:.1f} ms"
         converge = ", ".join(ms(a, b) for a, b in self.intervals()) or "nowhere"
-        text = (f"{name} (linearized, every sample of {ms(self.delays[0], self.delays[-1])}, "
+        sampled = "every sample" if self.every == 1 else \
+            f"every {self.every} samples, then each sample of the bracket,"
+        text = (f"{name} (linearized, {sampled} of {ms(self.delays[0], self.delays[-1])}, "
                 f"{self.wall_time:.1f} s): converges over {converge}")
         if self.critical is not None:
             text += f"; first growing mode at {self.parameter} = {self.critical * 1e3:.1f} ms"
@@ -83,7 +92,7 @@ class LinearScan:
         out = {"placement": self.placement, "dt": self.dt, "critical": self.critical,
                "stable_intervals": self.intervals(), "unstable_intervals":
                self.intervals(stable=False), "delays": self.delays, "growing": self.growing,
-               "errors": self.errors, "wall_time": self.wall_time}
+               "errors": self.errors, "wall_time": self.wall_time, "every": self.every}
         if self.name is not None:
             out.update(name=self.name, parameter=self.parameter)
         return out
@@ -100,17 +109,17 @@ def _range(scenario: str, placement: str | None, lo: float, hi: float, fixed) ->
 
 
 def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
-               fixed: Mapping[str, Any] | None = None) -> dict:
-    """The counts of growing modes at ``n_from..n_to`` samples of delay: a task of
-    :func:`linear_scans` (plain arguments, a dict back: ``delays``, ``growing``, ``errors``,
-    ``wall_time``); each Newton starts at the previous delay's rest state. Never raises: a
-    delay that cannot be linearized is recorded in ``errors``."""
+               fixed: Mapping[str, Any] | None = None, ns: Sequence[int] | None = None) -> dict:
+    """The counts of growing modes at ``n_from..n_to`` samples of delay (or at the sample
+    counts ``ns``): a task of :func:`linear_scans` (plain arguments, a dict back: ``delays``,
+    ``growing``, ``errors``, ``wall_time``); each Newton starts at the previous delay's rest
+    state. Never raises: a delay that cannot be linearized is recorded in ``errors``."""
     import time
     t0 = time.perf_counter()
     scen, base, dt, _, _ = _range(scenario, placement, 0.0, 0.0, fixed)
     out: dict[str, Any] = {"delays": [], "growing": [], "errors": {}}
     near = None           # the previous delay's rest state: the next Newton starts there
-    for n in range(n_from, n_to + 1):
+    for n in (range(n_from, n_to + 1) if ns is None else ns):
         T_d = clean(n * dt)
         out["delays"].append(T_d)
         try:
@@ -125,48 +134,88 @@ def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
 
 def _lost_chunk(args: tuple, exc: BaseException) -> dict:
     """The result standing for a chunk whose worker was lost: every delay an error."""
-    scenario, placement, n_from, n_to, fixed = args
+    scenario, placement, n_from, n_to, fixed, *ns = args
     _, _, dt, _, _ = _range(scenario, placement, 0.0, 0.0, fixed)
-    delays = [clean(n * dt) for n in range(n_from, n_to + 1)]
+    delays = [clean(n * dt) for n in (ns[0] if ns and ns[0] is not None
+                                      else range(n_from, n_to + 1))]
     return {"delays": delays, "growing": [None] * len(delays), "wall_time": 0.0,
             "errors": {d: f"{type(exc).__name__}: {exc}" for d in delays}}
 
 
 def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
-                fixed: Mapping[str, Any] | None = None) -> LinearScan:
-    """Linearize ``scenario`` at every whole number of samples of delay in ``[lo, hi]``, in
-    this process."""
-    (scan,) = linear_scans(scenario, [placement], lo, hi, fixed=fixed, workers=0)
+                fixed: Mapping[str, Any] | None = None, every: int = 1) -> LinearScan:
+    """Linearize ``scenario`` at every whole number of samples of delay in ``[lo, hi]`` (or
+    every ``every``-th, the bracket of the first growing mode then sample by sample), in this
+    process."""
+    (scan,) = linear_scans(scenario, [placement], lo, hi, fixed=fixed, workers=0, every=every)
     return scan
 
 
 def linear_scans(scenario: str, placements: Sequence[str | None], lo: float, hi: float, *,
                  fixed: Mapping[str, Any] | None = None, workers: int | None = 0,
-                 scheduler: str | None = None, chunks: int = 8) -> list[LinearScan]:
+                 scheduler: str | None = None, chunks: int = 8,
+                 every: int = 1) -> list[LinearScan]:
     """The scans of several placements, each range cut into ``chunks`` runs of consecutive
-    delays, run on an executor (:mod:`.executors`: ``workers=0`` in this process)."""
+    delays, run on an executor (:mod:`.executors`: ``workers=0`` in this process). With
+    ``every`` > 1: every ``every``-th sample count from the range's first (and its last), then
+    a second pass over each sample between the last converging one and the first with a
+    growing mode."""
     from importlib import import_module
     from .executors import executor as make_executor
+    if int(every) != every or every < 1:
+        raise ValueError(f"every = {every}: expected a whole number of samples >= 1")
+    every = int(every)
     task = import_module(f"{__package__}.linear_scan").scan_chunk
-    scans, calls = [], []
-    for i, placement in enumerate(placements):
+    scans, counts = [], []
+    for placement in placements:
         _, _, dt, n_lo, n_hi = _range(scenario, placement, lo, hi, fixed)
-        scans.append(LinearScan(placement, dt))
-        k = max(1, min(chunks if workers != 0 or scheduler else 1, n_hi - n_lo + 1))
-        edges = [n_lo + round(j * (n_hi - n_lo + 1) / k) for j in range(k + 1)]
-        calls += [((i, j), (scenario, placement, edges[j], edges[j + 1] - 1, dict(fixed or {})))
+        scans.append(LinearScan(placement, dt, every=every))
+        counts.append(sorted(set(range(n_lo, n_hi + 1, every)) | {n_hi}))
+    serial = workers == 0 and not scheduler
+    with make_executor(workers, scheduler) as ex:
+        _scan_pass(ex, task, scenario, placements, scans, counts, fixed,
+                   1 if serial else chunks)
+        if every > 1:
+            _scan_pass(ex, task, scenario, placements, scans,
+                       [_bracket(scan) for scan in scans], fixed, 1 if serial else chunks)
+    return scans
+
+
+def _bracket(scan: LinearScan) -> list[int]:
+    """The sample counts strictly between the last converging delay before the first growing
+    mode of a coarse scan and that delay (none if the first delay already grows)."""
+    c = scan.critical
+    if c is None:
+        return []
+    k = scan.delays.index(c)
+    before = next((d for d, g in zip(scan.delays[k - 1::-1], scan.growing[k - 1::-1])
+                   if g == 0), None) if k else None
+    if before is None:
+        return []
+    return list(range(round(before / scan.dt) + 1, round(c / scan.dt)))
+
+
+def _scan_pass(ex, task, scenario, placements, scans, counts, fixed, chunks) -> None:
+    """Linearize each scan's sample ``counts`` (cut into ``chunks`` runs) and merge them into
+    the scans in order of delay."""
+    calls = []
+    for i, (placement, ns) in enumerate(zip(placements, counts)):
+        k = max(1, min(chunks, len(ns)))
+        edges = [round(j * len(ns) / k) for j in range(k + 1)]
+        calls += [((i, j), (scenario, placement, ns[edges[j]], ns[edges[j + 1] - 1],
+                            dict(fixed or {}), ns[edges[j]:edges[j + 1]]))
                   for j in range(k) if edges[j + 1] > edges[j]]
     parts: dict = {}
-    with make_executor(workers, scheduler) as ex:
-        for tag, part in ex.run(task, calls, _lost_chunk):
-            parts[tag] = part
+    for tag, part in ex.run(task, calls, _lost_chunk):
+        parts[tag] = part
     for (i, _), part in sorted(parts.items()):
         scan = scans[i]
-        scan.delays += part["delays"]
-        scan.growing += part["growing"]
+        merged = dict(zip(scan.delays, scan.growing))
+        merged.update(zip(part["delays"], part["growing"]))
+        scan.delays, scan.growing = map(list, zip(*sorted(merged.items()))) if merged else \
+            ([], [])
         scan.errors.update(part["errors"])
         scan.wall_time += part["wall_time"]
-    return scans
 
 
 def file_linear_scan(path, lo: float, hi: float, *, parameter: str = "T_d",

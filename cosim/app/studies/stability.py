@@ -74,6 +74,15 @@ def _guess_state(scenario: Scenario, overrides: dict, at: str, backend: str, fmu
 #: there: Newton from a guess that is not at rest fails on the wave loop's neutral mode.
 SETTLE = 2.0
 
+#: Where Newton from the guess fails (a wave loop whose rest is not at the target: the upper
+#: body's channel bends under gravity, its rest sits 0.09 rad below the guess, and the wave
+#: channel's neutral modes leave Newton's steps unbounded from that far), it starts again
+#: from the scenario's own state after this long (s): near the rest, so that the steps along
+#: the neutral directions stay small (measured on the upper body's wave loop at 6 ms: from
+#: 4 s the rest is found in a few steps; from 2 s it is found too, moved far along a neutral
+#: direction, an integral of the channel's waves).
+RETRY_SETTLE = 4.0
+
 
 def _settled_state(scenario: Scenario, overrides: dict, backend: str, fmu_dir, phi):
     """The state of the scenario's run after :data:`SETTLE` s if one macro step leaves it
@@ -91,13 +100,41 @@ def _settled_state(scenario: Scenario, overrides: dict, backend: str, fmu_dir, p
     return x if residual <= 1e-9 * max(1.0, float(np.max(np.abs(x)))) else None
 
 
+def _run_state(scenario: Scenario, overrides: dict, backend: str, fmu_dir, phi,
+               seconds: float):
+    """The state of the scenario's own run after ``seconds`` (None if the run stopped or is
+    not finite there)."""
+    ex = build(scenario, {**overrides, "stop": seconds + 1.0}, backend, fmu_dir).execution()
+    ex.prepare()
+    try:
+        status = ex.advance(round(seconds / phi.step))
+        x = np.array(ex.algorithm.state_vector(), dtype=float)
+    finally:
+        ex.finish()
+    return x if status is None and np.all(np.isfinite(x)) else None
+
+
+def _rest(phi, x0, retry) -> np.ndarray:
+    """The rest state by Newton from ``x0``; if that fails, from ``retry()`` (the scenario's
+    state after `RETRY_SETTLE` s) when it is a state."""
+    from ...linearize import LinearizationError
+    try:
+        return rest_state(phi, x0)
+    except LinearizationError:
+        x1 = retry()
+        if x1 is None:
+            raise
+        return rest_state(phi, x1)
+
+
 @contextmanager
 def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir, near=None):
     """``(map, guess of its rest state)`` for a linearization ``at``; the map's execution is
     finished on leaving. ``near`` = ``(rest state, layout)`` of a linearization of the same
     scenario with other delays: its rest state carried over is the guess (`carry_rest`: law
     (3)'s rest state does not depend on the delays, the wave loop's moves slightly), when the
-    layouts allow."""
+    layouts allow. The map carries ``retry``: a callable giving the guess to start Newton
+    again from where it fails from this one (`_rest`)."""
     scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
     overrides = _map_overrides(scenario, dict(overrides or {}), at)
     refuse_linearization(resolve_parameters(scenario, overrides))
@@ -109,6 +146,8 @@ def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir
             x0 = _settled_state(scenario, overrides, backend, fmu_dir, phi)
         if x0 is None:
             x0 = _guess_state(scenario, overrides, at, backend, fmu_dir)
+        phi.retry = lambda: _run_state(scenario, overrides, backend, fmu_dir, phi,
+                                       RETRY_SETTLE)
         yield phi, x0
     finally:
         phi.finish()
@@ -127,7 +166,7 @@ def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any
         If no rest state is found (the message says the residual).
     """
     with _at_rest(scenario, overrides, at, backend, fmu_dir) as (phi, x0):
-        return linearize(phi, x0)
+        return linearize(phi, _rest(phi, x0, phi.retry))
 
 
 def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
@@ -140,7 +179,7 @@ def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] |
     next delay (Newton then starts at it, see `_at_rest`).
     """
     with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
-        x = rest_state(phi, x0)
+        x = _rest(phi, x0, phi.retry)
         return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout))
 
 
