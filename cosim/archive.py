@@ -63,11 +63,19 @@ def open_checked(path: str | Path, what: str = "archive") -> zipfile.ZipFile:
     return z
 
 
+#: Members this large are worth linking to rather than inflating again (`safe_extract`'s
+#: ``reuse``): a spatial robot's FMUs each carry the same 7.7 MB libmujoco.
+REUSE_BYTES = 1 << 20
+
+
 def safe_extract(path: str | Path, target: str | Path, what: str = "archive",
-                 skip=None) -> Path:
+                 skip=None, reuse: dict | None = None) -> Path:
     """Extract a checked archive into ``target`` (which must exist); nothing lands outside.
     ``skip(name)`` true leaves that member out (an FMU's binaries for other platforms).
-    The archive is opened once and each folder made once (an FMU is unpacked at every run)."""
+    The archive is opened once and each folder made once (an FMU is unpacked at every run).
+    ``reuse``: a memo of large members (at least `REUSE_BYTES`) extracted before, by name,
+    CRC-32 and size: such a member found there, its file still present with that size, is
+    hard-linked from it instead of inflated again (else extracted, and remembered)."""
     target = Path(target).resolve()
     root = str(target)
     made = {root}
@@ -84,6 +92,24 @@ def safe_extract(path: str | Path, target: str | Path, what: str = "archive",
                 os.makedirs(folder, exist_ok=True)
                 made.add(folder)
             if not info.is_dir():
+                key = None
+                if reuse is not None and info.file_size >= REUSE_BYTES:
+                    key = (os.path.basename(info.filename), info.CRC, info.file_size)
+                    if _link(reuse.get(key), dest, info.file_size):
+                        continue
                 with z.open(info) as src, open(dest, "wb") as out:
                     shutil.copyfileobj(src, out, 1 << 20)
+                if key is not None:
+                    reuse[key] = dest
     return target
+
+
+def _link(source: str | None, dest: str, size: int) -> bool:
+    """Hard-link ``dest`` to ``source`` if that file is there with ``size`` bytes."""
+    try:
+        if source is None or os.path.getsize(source) != size:
+            return False
+        os.link(source, dest)
+        return True
+    except OSError:
+        return False

@@ -159,11 +159,18 @@ def take(path: Path, md, instance_name: str) -> FMU2SlaveTable | None:
     return fmu
 
 
+#: The large members unpacked in this process (`archive.safe_extract`'s ``reuse``): the FMUs
+#: of a spatial robot each carry libmujoco, linked to the copy of the first rather than
+#: inflated three times (about 50 ms each).
+_unpacked: dict = {}
+
+
 def unpack(path: Path, what: str) -> str:
-    """The FMU unpacked into a new folder of its own (this platform's binaries only)."""
+    """The FMU unpacked into a new folder of its own (this platform's binaries only; a large
+    member unpacked before by this process, and still there, hard-linked)."""
     folder = tempfile.mkdtemp(prefix="wavecosim_fmu_")
     try:
-        return str(safe_extract(path, folder, what, skip=_other_platform))
+        return str(safe_extract(path, folder, what, skip=_other_platform, reuse=_unpacked))
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise

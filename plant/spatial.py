@@ -90,6 +90,13 @@ floats into ``qpos[0..n)``; nothing else is written to mjData. ``site`` is the t
 - ``joint_positions(q)``: set ``d.qpos``; ``mj_kinematics(m, d)``; result ``xanchor[j]`` for every
   joint, then ``site_xpos[site]``.
 
+A C implementation may skip a call whose inputs in that ``mjData`` are unchanged since it last
+ran (the same bits of ``qpos``, ``qvel``), use ``dg`` for a position-only result at the
+configuration ``dg`` holds, and make of ``mj_fwdPosition``, ``mj_fwdVelocity`` the calls that
+reach ``qacc_smooth`` here (``mj_kinematics, mj_comPos, mj_makeM, mj_factorM; mj_comVel,
+mj_passive, mj_rne(m, d, 0, qfrc_bias)``; no tendon, no flex): the results are the same bits
+(``fmus/compiled/spatial.c`` does; tests/compiled/test_native_spatial.py compares them).
+
 The compiled model itself (every edit above applied) is written by :meth:`SpatialRobot.save_model`
 as an MJB file: a C implementation loads it with ``mj_loadModel``, makes ``m0`` with
 ``mj_copyModel`` and ``opt.gravity = 0``, and follows the calls above (the tests replay them from

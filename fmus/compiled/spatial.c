@@ -24,6 +24,13 @@
  *   gravity_and_pose    gravity's calls; the pose of dg
  *   gravity_jacobian    per joint k (in the order given): gravity(q+), gravity(q-), q+-[k] =
  *                       q[k] +- h; (g+[j] - g-[j]) / (2 h)
+ *
+ * with the same results from fewer calls (see "the stages" below): a stage whose inputs in
+ * that mjData (qpos, qvel: their bits) are unchanged since it ran is not run again (the plant's
+ * outputs and its next step's first forward dynamics are at one state; C#1's Jacobian may be
+ * at the configuration of its last gravity, in dg); a forward dynamics makes, of MuJoCo's three
+ * stages, the calls that reach qacc_smooth (no tendon, no flex). MuJoCo's profiling timer
+ * (mjcb_time; the Python bindings set it) is off during this file's calls.
  */
 #include "spatial.h"
 
@@ -94,10 +101,21 @@ void wc_spatial_forward_dynamics(wc_spatial *s, const double *q, const double *q
 
 #define MESSAGE 1024
 
+/* what of an mjData's stages is valid for its qpos (and qvel): MuJoCo's results are a function
+ * of their inputs alone, so a stage whose inputs are unchanged (the same bits) is not run again */
+enum { POS_NONE, POS_KINEMATICS, POS_COM, POS_INERTIA };    /* + mj_comPos; + mj_makeM, factorM */
+enum { VEL_NONE, VEL_COM, VEL_BIAS };                      /* mj_comVel; + mj_passive, mj_rne */
+
+typedef struct {
+    int pos, vel;
+} stages;
+
 struct wc_spatial {
     mjModel *m, *m0;
     mjData *d, *dg, *d0;
+    stages sd, sg;      /* of d and dg */
     int n;
+    int subset;         /* forward dynamics by its contributing calls (no tendon, no flex) */
     int site;           /* the tip is a site (else a body) */
     int id;             /* its id */
     /* MuJoCo's complaints during this robot's calls: the first since the last clear */
@@ -118,12 +136,15 @@ struct wc_spatial {
  * error returns (longjmp) to the start of the call it interrupted; any other message (another
  * thread's) goes on to the hook that was there before, or, when there was none, to MuJoCo's own
  * default (the hook cleared for that one message). Threads calling MuJoCo at once through two
- * such libraries may still see a message routed to the other's hooks for that call. */
+ * such libraries may still see a message routed to the other's hooks for that call. The
+ * profiling timer mjcb_time is cleared the same way for the call (its readings, about 20 a
+ * forward dynamics, fill mjData.timer only) and put back after, unless set again meanwhile. */
 
 static _Thread_local wc_spatial *current;
 static _Thread_local int forwarding;         /* a cycle of hooks would come back here */
 static _Thread_local void (*previous_warning)(const char *);
 static _Thread_local void (*previous_error)(const char *);
+static _Thread_local mjfTime previous_timer;
 
 static void record(wc_spatial *s, const char *what, const char *msg)
 {
@@ -176,12 +197,18 @@ static void hook(wc_spatial *s)
     previous_error = mju_user_error == on_error ? NULL : mju_user_error;
     mju_user_warning = on_warning;
     mju_user_error = on_error;
+    if (mjcb_time) {                    /* (a nested call finds it off: keeps what is kept) */
+        previous_timer = mjcb_time;
+        mjcb_time = NULL;
+    }
     current = s;
 }
 
 static void unhook(void)
 {
     current = NULL;
+    if (!mjcb_time) mjcb_time = previous_timer;
+    previous_timer = NULL;
     if (mju_user_warning == on_warning) mju_user_warning = previous_warning;
     if (mju_user_error == on_error) mju_user_error = previous_error;
 }
@@ -418,6 +445,7 @@ static int make_data(wc_spatial *s)
         mj_kinematics(s->m, s->dg);
         mj_comPos(s->m, s->dg);
         mj_comVel(s->m, s->dg);
+        s->sg.pos = POS_COM;            /* for dg's qpos (qpos0) */
     }
     LEAVE();
     return s->m0 && s->d && s->dg && s->d0 && !s->warned ? 0 : -1;
@@ -458,6 +486,7 @@ wc_spatial *wc_spatial_load(const char *path, const char *tip, double g0,
         return NULL;
     }
     int n = s->n = (int)m->njnt;
+    s->subset = m->ntendon == 0 && m->nflex == 0;
     m->opt.gravity[0] = 0.0;            /* SpatialRobot: (0, 0, -g0) whatever the file says */
     m->opt.gravity[1] = 0.0;
     m->opt.gravity[2] = -g0;
@@ -534,12 +563,79 @@ static void pose_of(const wc_spatial *s, const mjData *data, double pose[12])
     }
 }
 
+/* ---- the stages, each run once for the state it is valid for ----------------------------
+ *
+ * "set qpos = q" copies q into qpos only when its bits differ, and then forgets every stage of
+ * that mjData; "set qvel" forgets the velocity stages. Each method then runs the stages it
+ * needs that are not valid yet, in MuJoCo's order. The results are those of running every call
+ * each time (each stage's outputs are a function of qpos, qvel and the stages before, which
+ * nothing else writes). forward_dynamics runs, of mj_fwdPosition, mj_fwdVelocity and
+ * mj_fwdAcceleration, the calls that contribute to qacc_smooth with contacts, constraints,
+ * actuators, tendons and flexes off (mj_kinematics, mj_comPos, mj_makeM, mj_factorM; mj_comVel,
+ * mj_passive, mj_rne into qfrc_bias; mj_fwdAcceleration): the same bits (the tests compare them
+ * with MuJoCo's own three stages at random states). */
+
+static void set_qpos(const wc_spatial *s, mjData *data, stages *st, const double *q)
+{
+    size_t size = sizeof(double) * (size_t)s->n;
+    if (st->pos != POS_NONE && memcmp(data->qpos, q, size) == 0) return;
+    memcpy(data->qpos, q, size);
+    st->pos = POS_NONE;
+    st->vel = VEL_NONE;
+}
+
+static void set_qvel(const wc_spatial *s, mjData *data, stages *st, const double *qd)
+{
+    size_t size = sizeof(double) * (size_t)s->n;
+    if (st->vel != VEL_NONE && memcmp(data->qvel, qd, size) == 0) return;
+    memcpy(data->qvel, qd, size);
+    st->vel = VEL_NONE;
+}
+
+static void position(const wc_spatial *s, mjData *data, stages *st, int level)
+{
+    const mjModel *m = s->m;
+    if (st->pos < POS_KINEMATICS && level >= POS_KINEMATICS) mj_kinematics(m, data);
+    if (st->pos < POS_COM && level >= POS_COM) {
+        mj_comPos(m, data);
+        st->vel = VEL_NONE;
+    }
+    if (st->pos < POS_INERTIA && level >= POS_INERTIA) {
+        mj_makeM(m, data);
+        mj_factorM(m, data);
+    }
+    if (level > st->pos) st->pos = level;
+}
+
+/* d's velocity stages (its position stages at POS_COM at least) */
+static void velocity(wc_spatial *s, int level)
+{
+    const mjModel *m = s->m;
+    mjData *d = s->d;
+    stages *st = &s->sd;
+    if (st->vel < VEL_COM && level >= VEL_COM) mj_comVel(m, d);
+    if (st->vel < VEL_BIAS && level >= VEL_BIAS) {
+        mj_passive(m, d);
+        mj_rne(m, d, 0, d->qfrc_bias);
+    }
+    if (level > st->vel) st->vel = level;
+}
+
+/* d, or dg when it holds q with its position stages up to `level` (a position-only result is
+ * the same from either: the same model, the same qpos) */
+static mjData *for_position(wc_spatial *s, const double *q, int level)
+{
+    if (s->sg.pos >= level && memcmp(s->dg->qpos, q, sizeof(double) * (size_t)s->n) == 0)
+        return s->dg;
+    set_qpos(s, s->d, &s->sd, q);
+    position(s, s->d, &s->sd, level);
+    return s->d;
+}
+
 void wc_spatial_forward_kinematics(wc_spatial *s, const double *q, double pose[12])
 {
     ENTER(s);
-    COPY(s->d->qpos, q, s->n);
-    mj_kinematics(s->m, s->d);
-    pose_of(s, s->d, pose);
+    pose_of(s, for_position(s, q, POS_KINEMATICS), pose);
     LEAVE();
 }
 
@@ -547,15 +643,12 @@ void wc_spatial_kinematics(wc_spatial *s, const double *q, double pose[12], doub
 {
     ENTER(s);
     const mjModel *m = s->m;
-    mjData *d = s->d;
-    COPY(d->qpos, q, s->n);
-    mj_kinematics(m, d);
-    mj_comPos(m, d);
+    mjData *data = for_position(s, q, POS_COM);
     if (s->site)
-        mj_jacSite(m, d, J, J + 3 * s->n, s->id);
+        mj_jacSite(m, data, J, J + 3 * s->n, s->id);
     else
-        mj_jacBody(m, d, J, J + 3 * s->n, s->id);
-    pose_of(s, d, pose);
+        mj_jacBody(m, data, J, J + 3 * s->n, s->id);
+    pose_of(s, data, pose);
     LEAVE();
 }
 
@@ -566,11 +659,10 @@ void wc_spatial_pose_and_twist(wc_spatial *s, const double *q, const double *qd,
     const mjModel *m = s->m;
     mjData *d = s->d;
     mjtNum res[6];
-    COPY(d->qpos, q, s->n);
-    COPY(d->qvel, qd, s->n);
-    mj_kinematics(m, d);
-    mj_comPos(m, d);
-    mj_comVel(m, d);
+    set_qpos(s, d, &s->sd, q);
+    set_qvel(s, d, &s->sd, qd);
+    position(s, d, &s->sd, POS_COM);
+    velocity(s, VEL_COM);
     mj_objectVelocity(m, d, s->site ? mjOBJ_SITE : mjOBJ_XBODY, s->id, res, 0);
     pose_of(s, d, pose);
     COPY(twist, res + 3, 3);            /* MuJoCo gives the rotation first */
@@ -578,23 +670,25 @@ void wc_spatial_pose_and_twist(wc_spatial *s, const double *q, const double *qd,
     LEAVE();
 }
 
+/* dg's gravity at q (its qvel and so its cvel and cdof_dot zero for ever) */
+static void gravity_at(wc_spatial *s, const double *q, double *g)
+{
+    set_qpos(s, s->dg, &s->sg, q);
+    position(s, s->dg, &s->sg, POS_COM);
+    mj_rne(s->m, s->dg, 0, g);
+}
+
 void wc_spatial_gravity(wc_spatial *s, const double *q, double *g)
 {
     ENTER(s);
-    COPY(s->dg->qpos, q, s->n);
-    mj_kinematics(s->m, s->dg);
-    mj_comPos(s->m, s->dg);
-    mj_rne(s->m, s->dg, 0, g);
+    gravity_at(s, q, g);
     LEAVE();
 }
 
 void wc_spatial_gravity_and_pose(wc_spatial *s, const double *q, double *g, double pose[12])
 {
     ENTER(s);
-    COPY(s->dg->qpos, q, s->n);
-    mj_kinematics(s->m, s->dg);
-    mj_comPos(s->m, s->dg);
-    mj_rne(s->m, s->dg, 0, g);
+    gravity_at(s, q, g);
     pose_of(s, s->dg, pose);
     LEAVE();
 }
@@ -627,14 +721,20 @@ void wc_spatial_forward_dynamics(wc_spatial *s, const double *q, const double *q
                                  const double *tau, double *qdd)
 {
     ENTER(s);
-    const mjModel *m = s->m;
     mjData *d = s->d;
-    COPY(d->qpos, q, s->n);
-    COPY(d->qvel, qd, s->n);
+    set_qpos(s, d, &s->sd, q);
+    set_qvel(s, d, &s->sd, qd);
     COPY(d->qfrc_applied, tau, s->n);
-    mj_fwdPosition(m, d);
-    mj_fwdVelocity(m, d);
-    mj_fwdAcceleration(m, d);
+    if (s->subset) {
+        position(s, d, &s->sd, POS_INERTIA);
+        velocity(s, VEL_BIAS);
+    } else {                            /* MuJoCo's own stages */
+        mj_fwdPosition(s->m, d);
+        mj_fwdVelocity(s->m, d);
+        s->sd.pos = POS_INERTIA;
+        s->sd.vel = VEL_BIAS;
+    }
+    mj_fwdAcceleration(s->m, d);
     COPY(qdd, d->qacc_smooth, s->n);
     LEAVE();
 }

@@ -23,6 +23,7 @@ from __future__ import annotations
 import ctypes
 import math
 import random
+import struct
 import warnings
 from collections import deque
 from pathlib import Path
@@ -726,3 +727,63 @@ def test_planar_arm_model_is_the_arm(lib):
     assert list(g) == arm.gravity(q) and list(pose) == f and list(J) == flatten(Jp)
     assert list(qdd) == arm.forward_dynamics(q, qd, tau)
     lib.h_robot_free(r)
+
+
+# ---- the C's stages, kept for the state they were computed at ------------------------------
+
+def _bits(values) -> bytes:
+    return struct.pack(f"{len(values)}d", *values)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_kept_stages_give_the_bits_of_fresh_calls(lib, mjb, robot):
+    """spatial.c runs a stage of an mjData only when its inputs changed (qpos, qvel: their
+    bits) and makes, for a forward dynamics, the calls of MuJoCo's three stages that reach
+    qacc_smooth. Calls in the orders the loop makes them (the plant's outputs, then its next
+    forward dynamics at the same state; C#1's gravity, then its Jacobian at the same
+    configuration; a state repeated; RK4 from rest, whose second stage is at the first's
+    configuration; a zero of the other sign) give the bits of SpatialRobot's fresh calls; and
+    MuJoCo's own three stages give the bits of that subset of calls at random states."""
+    rng = random.Random(len(robot))
+    p = resolve({"robot": robot})
+    arm = list(p["armature"])
+    py = SpatialRobot(robot, armature=arm)
+    nat = NativeRobot(lib, mjb[robot], "tip", 9.81, arm)
+    count = 0
+    for _ in range(30):
+        q = [x + rng.uniform(-0.5, 0.5) for x in p["q0"]]
+        qd = [rng.uniform(-2.0, 2.0) for _ in q]
+        tau = [rng.uniform(-20.0, 20.0) for _ in q]
+        q[0], qd[1] = 0.0, -0.0
+        flipped = [-0.0] + q[1:]
+        calls = [("pose_and_twist", (q, qd)), ("forward_dynamics", (q, qd, tau)),
+                 ("forward_dynamics", (q, qd, [2.0 * x for x in tau])),
+                 ("rk4_step", (q, [0.0] * len(q), tau, 1e-4)),
+                 ("gravity_and_pose", (q,)), ("kinematics", (q,)), ("forward_kinematics", (q,)),
+                 ("kinematics", (flipped,)), ("pose_and_twist", (flipped, qd)),
+                 ("gravity", (flipped,)), ("kinematics", (q,)),
+                 ("forward_dynamics", (flipped, qd, tau))]
+        for name, args in calls:
+            a, b = flatten(getattr(py, name)(*args)), flatten(getattr(nat, name)(*args))
+            assert _bits(a) == _bits(b), (robot, name)
+            count += len(a)
+    nat.close()
+    m = mujoco.MjModel.from_binary_path(mjb[robot])
+    m.dof_armature[:] = arm
+    full, subset = mujoco.MjData(m), mujoco.MjData(m)
+    for _ in range(200):
+        for d in (full, subset):
+            d.qpos[:] = [x + rng.uniform(-1.0, 1.0) for x in p["q0"]] if d is full else full.qpos
+            d.qvel[:] = [rng.uniform(-3.0, 3.0) for _ in p["q0"]] if d is full else full.qvel
+            d.qfrc_applied[:] = ([rng.uniform(-50.0, 50.0) for _ in p["q0"]] if d is full
+                                 else full.qfrc_applied)
+        mujoco.mj_fwdPosition(m, full)
+        mujoco.mj_fwdVelocity(m, full)
+        mujoco.mj_fwdAcceleration(m, full)
+        for call in (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_makeM, mujoco.mj_factorM,
+                     mujoco.mj_comVel, mujoco.mj_passive):
+            call(m, subset)
+        mujoco.mj_rne(m, subset, 0, subset.qfrc_bias)
+        mujoco.mj_fwdAcceleration(m, subset)
+        assert full.qacc_smooth.tobytes() == subset.qacc_smooth.tobytes()
+    record("spatial.c's kept stages (call sequences)", 0.0, count)

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from wavecosim.cosim.app.bench import bench_spatial
 from wavecosim.cosim.app.bench.bench import ENGINES, TOLERANCE, format_report
 from wavecosim.cosim.app.bench.bench_sweep import SWEEP_FLAVOURS, SWEEP_TOLERANCE, sweep_agreement
 
@@ -31,11 +32,17 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     each engine's peak memory is reported (measured by its worker process; no bound on it is
     asserted either: a bare interpreter importing numpy peaks within 2 % of a worker). The
     JSON file is the printed report's source: the printed table
-    shows each engine's median as the file has it, and one MET/MISS line per target."""
+    shows each engine's median as the file has it, and one MET/MISS line per target.
+
+    The spatial section (the mobile manipulator's Section VI, here 0.05 s, on each flavour's
+    FMUs, and the MuJoCo calls its steps need, alone) has its three rows, the two flavours'
+    results were identical, its real-time factors and the ratio of the compiled step loop to
+    the calls alone are those of its medians, and its three targets their values."""
     import wavecosim.cosim.app.bench.bench as bench
     from wavecosim.cosim.app.cli.cli import main
     monkeypatch.setattr(bench, "SWEEP_GRID", SMALL_SWEEP[0])
     monkeypatch.setattr(bench, "SWEEP_STOP", SMALL_SWEEP[1])
+    monkeypatch.setattr(bench_spatial, "STOP", 0.05)
     monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "bench.json"
@@ -73,7 +80,7 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
         e for e, row in table.items() if "steps_median_s" in row}
 
     targets = {t["target"]: t for t in report["targets"]}
-    assert len(report["targets"]) == 11          # no long run: its two targets left out
+    assert len(report["targets"]) == 14          # no long run: its two targets left out
     ratios = {"ours-fmu at least 3x faster than libcosim": table["libcosim"]["median_s"] / ours,
               "ours-fmu at least 1.5x faster than fmpy.ssp": table["fmpy.ssp"]["median_s"] / ours,
               "ours-fmu no more than 1.25x the raw-FMI floor": ours / table["raw-fmi"]["median_s"],
@@ -100,7 +107,21 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
             assert flavour[times]["min"] == flavour[times]["median"] == flavour[times]["max"]
         assert flavour["work_s"]["median"] <= flavour["sweep_wall_s"]["median"] \
             <= flavour["command_wall_s"]["median"]
-    target = report["targets"][-1]
+    spatial = report["spatial"]
+    assert (spatial["simulated_s"], spatial["steps"]) == (0.05, 500)
+    assert set(spatial["engines"]) == set(bench_spatial.ENGINES) and spatial["flavours_identical"]
+    rows = spatial["engines"]
+    for row in rows.values():
+        assert row["min_s"] == row["median_s"] == row["max_s"]
+        assert row["real_time_factor"] == pytest.approx(0.05 / row["median_s"], rel=1e-12)
+        assert row["steps_median_s"] <= row["median_s"]
+    assert spatial["compiled_steps_to_floor"] == pytest.approx(
+        rows["spatial-compiled"]["steps_median_s"] / rows["spatial-mujoco"]["median_s"], rel=1e-12)
+    assert [t["value"] for t in report["targets"][-3:]] == [
+        rows["spatial-compiled"]["real_time_factor"], spatial["compiled_steps_to_floor"],
+        rows["spatial-python"]["real_time_factor"]]
+    assert "spatial: mobile-manipulator-wave-no-virtual-inertia, 0.05 s simulated" in printed.out
+    target = report["targets"][-4]
     assert target["target"].startswith("4-point sweep (fig13 b x K, stop 0.05 s, default executor)")
     assert target["limit"] == 10.0
     assert target["value"] == pytest.approx(python["sweep_wall_s"]["median"]
@@ -155,10 +176,12 @@ def test_sweep_agreement_refuses_a_disagreement():
 def test_bench_of_one_flavour_runs_its_engines_and_targets_only(tmp_path, monkeypatch):
     """``wavecosim bench --flavour compiled`` (0.05 s, one run each): exactly the engines on the
     compiled FMUs and the in-process run; their ratios and agreement against ours-compiled (1.0
-    for it; the in-process run bit for bit); only the four targets among those engines; no
-    sweep and no long run (they compare or use both flavours)."""
+    for it; the in-process run bit for bit); only the targets among those engines (three, and
+    the spatial section's two on the compiled FMUs: its Python FMUs are left out); no sweep and
+    no long run (they compare or use both flavours)."""
     from wavecosim.cosim.app.cli.cli import main
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench_spatial, "STOP", 0.05)
     out = tmp_path / "bench.json"
     assert main(["bench", "--flavour", "compiled", "--stop", "0.05", "--repeat", "1",
                  "--out", str(out), "--quiet"]) == 0
@@ -175,5 +198,10 @@ def test_bench_of_one_flavour_runs_its_engines_and_targets_only(tmp_path, monkey
         "ours-compiled at least 3x faster than libcosim on the compiled FMUs",
         "ours-compiled at least 3x faster than fmpy.ssp on the compiled FMUs",
         "ours-compiled's step loop (recording every output, derived signals, observers) no "
-        "more than 1.5x c_cosim.c's (the same FMI calls and delay lines, nothing else)"]
+        "more than 1.5x c_cosim.c's (the same FMI calls and delay lines, nothing else)",
+        ("the mobile manipulator's Section VI with compiled FMUs at least 3x faster than real "
+         "time (whole runs)"),
+        ("its compiled step loop no more than 2x the MuJoCo calls its steps need, timed alone "
+         "(4 forward dynamics, C#1's gravity and Jacobian)")]
+    assert list(report["spatial"]["engines"]) == ["spatial-compiled", "spatial-mujoco"]
     assert report["sweep"] is None and report["long_run"] is None

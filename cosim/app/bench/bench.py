@@ -2,7 +2,9 @@
 of raw FMI calls, on the same FMUs and the Section VI scenario; each FMU engine twice, on the
 Python FMUs and on the compiled ones (``-compiled``: `fmus.cbuild`, no Python at run time);
 and the floor of the compiled FMUs, ``c-floor-compiled``: the plain C master c_cosim.c making
-the same FMI calls with the same delay lines and nothing else (`bench_floor`). Then the sweep of
+the same FMI calls with the same delay lines and nothing else (`bench_floor`); and the spatial
+section (`bench_spatial`): the mobile manipulator's Section VI on each flavour's FMUs and the
+MuJoCo calls its steps need, alone. Then the sweep of
 issue 18's target, the README's ``wavecosim sweep`` command (:data:`SWEEP_GRID`), once on each
 flavour of FMUs.
 
@@ -37,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import bench_spatial
 from .bench_sweep import SWEEP_FLAVOURS, SWEEP_GRID, SWEEP_SPEEDUP, SWEEP_STOP, sweep_label
 from .bench_sweep import sweeps as time_sweeps
 from ..cli.options import add_bench_options
@@ -69,9 +72,16 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
     caller passes their folder and package)."""
     warnings.simplefilter("ignore")
     n = int(round(stop / 1e-4))
+    scenario = SCENARIO
+    if engine in ("spatial-compiled", "spatial-python"):     # the spatial section's runs
+        scenario, engine = bench_spatial.SCENARIO, "ours-fmu"
+        from ....plant import spatial as _spatial  # noqa: F401  (imported before the clock)
     engine = {"ours-compiled": "ours-fmu"}.get(engine, engine.removesuffix("-compiled"))
     loop_s, loop = math.nan, ""
-    if engine in ("ours-fmu", "ours-inprocess"):
+    if engine == "spatial-mujoco":
+        wall, last = bench_spatial.floor(stop, fmu_dir)
+        loop_s, qv, x = wall, last, last
+    elif engine in ("ours-fmu", "ours-inprocess"):
         # imported before the clock, as the other engines' are (fmpy.ssp's imports lxml too)
         import fmpy.fmi2  # noqa: F401
         import fmpy.model_description  # noqa: F401
@@ -82,7 +92,7 @@ def _worker(engine: str, stop: float, fmu_dir: str, ssp: str, out: str) -> None:
         from ..system.scenarios import build
         backend = "fmu" if engine == "ours-fmu" else "inprocess"
         t0 = time.perf_counter()
-        execution = build(SCENARIO, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution()
+        execution = build(scenario, {"stop": stop}, backend=backend, fmu_dir=fmu_dir).execution()
         execution.prepare()
         t1 = time.perf_counter()
         execution.advance(execution.n_steps)
@@ -174,7 +184,7 @@ def engines_of(flavour: str | None) -> tuple[str, ...]:
 def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
                   out: str | None = None, long_run: bool = True, quiet: bool = False,
                   sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None,
-                  flavour: str | None = None) -> dict:
+                  flavour: str | None = None, spatial: bool = True) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
 
@@ -183,7 +193,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     ``(grid strings, stop)`` in place of :data:`SWEEP_GRID` and :data:`SWEEP_STOP` (tests run a
     smaller one). ``flavour``: only the engines on that flavour's FMUs (:func:`engines_of`),
     their ratios to ours on those FMUs and the targets among them; the sweep and the long run,
-    which compare or use both flavours, are left out.
+    which compare or use both flavours, are left out. ``spatial``: also the spatial section
+    (`bench_spatial`: the mobile manipulator's Section VI on that flavour's FMUs, or both, and
+    with the compiled ones the MuJoCo calls alone), ``repeat`` times each, interleaved.
     """
     from ....fmus.build import build_fmus
 
@@ -209,6 +221,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
             build_fmus(native_dir, flavour="compiled")
             native_ssp = str(export_ssp(SCENARIO, {"stop": stop}, tmp / "compiled.ssp",
                                         scheme="jacobi", fmu_dir=native_dir))
+        spatial_engines = bench_spatial.engines_of(flavour) if spatial else ()
+        spatial_dirs = bench_spatial.prepare(tmp / "spatial", spatial_engines, say)
         runs: dict[str, list] = {e: [] for e in engines}
         loops: dict[str, str] = {}
         steps_s: dict[str, list] = {e: [] for e in engines}     # the step loop alone
@@ -230,6 +244,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                 series[engine] = (data["qv"], data["x"])
         reference = "ours-compiled" if flavour == "compiled" else "ours-fmu"
         agreement = _agreement(series, reference)
+        spatial_report = (_spatial_runs(spatial_engines, spatial_dirs, repeat, tmp, say)
+                          if spatial_engines else None)
         grid, sweep_stop = sweep_grid or (SWEEP_GRID, SWEEP_STOP)
         swept = (time_sweeps({"python": fmu_dir, "compiled": native_dir}, list(grid),
                              sweep_stop, repeat, tmp, say) if sweep else None)
@@ -251,13 +267,44 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
         "simulated_s": stop, "steps": steps, "repeat": repeat, "flavour": flavour or "both",
         "reference": reference, "engines": table,
-        "agreement": agreement, "targets": _targets(table, long, swept), "long_run": long,
-        "sweep": swept,
+        "agreement": agreement, "targets": _targets(table, long, swept, spatial_report),
+        "long_run": long, "sweep": swept, "spatial": spatial_report,
     }
     if out:
         from ...files import atomic_write
         atomic_write(out, lambda f: f.write(json.dumps(report, indent=2) + "\n"))
     return report
+
+
+def _spatial_runs(engines, folders, repeat: int, tmp: Path, say) -> dict:
+    """The spatial section (`bench_spatial`): each engine ``repeat`` times, interleaved, one
+    subprocess each; the two flavours' results identical before any time is reported."""
+    stop = bench_spatial.STOP
+    runs: dict[str, list] = {e: [] for e in engines}
+    steps_s: dict[str, list] = {e: [] for e in engines}
+    series = {}
+    for rep in range(repeat):
+        for engine in engines:
+            say(f"spatial run {rep + 1}/{repeat}: {engine}")
+            npz = tmp / f"{engine}-{rep}.npz"
+            cmd = [sys.executable, "-m", "wavecosim.cosim.app.bench.bench", "--worker", engine,
+                   "--stop", repr(stop), "--fmus", folders[engine], "--result", str(npz)]
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+            if proc.returncode != 0:
+                raise RuntimeError(f"benchmark engine {engine} failed:\n{proc.stderr[-3000:]}")
+            data = np.load(npz)
+            runs[engine].append((float(data["wall"]), float(data["rss"])))
+            steps_s[engine].append(float(data["loop_s"]))
+            series[engine] = (data["qv"], data["x"])
+    identical = "spatial-compiled" in series and "spatial-python" in series
+    if identical:
+        (a, x), (b, y) = series["spatial-compiled"], series["spatial-python"]
+        if not (np.array_equal(a, b) and np.array_equal(x, y)):
+            raise RuntimeError("the mobile manipulator's compiled and Python FMUs disagree "
+                               "(q_v, the tip's x): no time reported")
+    out = bench_spatial.section(runs, steps_s, stop)
+    out["flavours_identical"] = identical
+    return out
 
 
 def _agreement(series, reference: str = "ours-fmu") -> dict:
@@ -306,7 +353,7 @@ def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
             "reproduce_s": reproduce_s}
 
 
-def _targets(table, long, sweep=None) -> list[dict]:
+def _targets(table, long, sweep=None, spatial=None) -> list[dict]:
     """The targets whose engines ran (a one-flavour bench: those among its engines)."""
     rows = []
 
@@ -357,6 +404,7 @@ def _targets(table, long, sweep=None) -> list[dict]:
         add(f"{sweep['points']}-point sweep ({sweep_label(sweep)}) at least "
             f"{SWEEP_SPEEDUP:g}x faster with the compiled FMUs (the sweep's wall time)",
             lambda: walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
+    bench_spatial.targets(spatial, add)
     return rows
 
 
@@ -408,6 +456,26 @@ def format_report(r: dict) -> str:
                                               ("command", "command_wall_s"),
                                               ("work", "work_s")))
             lines.append(f"  {f + ' FMUs':14s} {span}; {t['where']}")
+    if r.get("spatial"):
+        sp = r["spatial"]
+        lines.append(f"spatial: {sp['scenario']}, {sp['simulated_s']:g} s simulated, "
+                     f"{sp['steps']} steps ({r['repeat']} interleaved runs each, median "
+                     f"[min-max])" + ("; the two flavours' results identical"
+                                      if sp.get("flavours_identical") else ""))
+        labels = {"spatial-compiled": "compiled FMUs", "spatial-mujoco": "MuJoCo calls alone",
+                  "spatial-python": "Python FMUs"}
+        for engine, t in sp["engines"].items():
+            span = f"{t['median_s']:.3f} [{t['min_s']:.3f}-{t['max_s']:.3f}]"
+            if engine == "spatial-mujoco":
+                extra = f"  ({1e6 * t['median_s'] / sp['steps']:.1f} us a step)"
+            else:
+                extra = (f"  (steps alone {t['steps_median_s']:.4f} s, "
+                         f"{1e6 * t['steps_median_s'] / sp['steps']:.1f} us a step)")
+            lines.append(f"  {labels.get(engine, engine):20s} {span:>22s} "
+                         f"real-time x {t['real_time_factor']:8.2f}{extra}")
+        if "compiled_steps_to_floor" in sp:
+            lines.append(f"  compiled step loop / MuJoCo calls alone: "
+                         f"{sp['compiled_steps_to_floor']:.2f}")
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
                      f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"
@@ -418,7 +486,8 @@ def format_report(r: dict) -> str:
 def run_from_args(args) -> int:
     report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
                            long_run=not args.skip_long, quiet=args.quiet,
-                           sweep=not args.skip_sweep, flavour=getattr(args, "flavour", None))
+                           sweep=not args.skip_sweep, flavour=getattr(args, "flavour", None),
+                           spatial=not getattr(args, "skip_spatial", False))
     print(format_report(report))
     return 0
 
