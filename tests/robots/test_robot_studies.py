@@ -59,17 +59,13 @@ def test_a_spatial_result_animates_to_a_gif_and_a_page(tmp_path):
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
-def test_a_spatial_sweep_gives_the_verdicts_of_direct_runs(tmp_path):
-    """`sweep` of the mobile manipulator through its compiled FMUs (built into the test's
-    folder), a 2 x 2 grid of T_d (2, 6 ms) and placement (law (3) on C#1, on C#2), 0.3 s: on
+def test_a_spatial_sweep_gives_the_verdicts_of_direct_runs(robot_fmus, tmp_path):
+    """`sweep` of the mobile manipulator through its compiled FMUs (the session's), a 2 x 2 grid of T_d (2, 6 ms) and placement (law (3) on C#1, on C#2), 0.3 s: on
     C#1 the run has not yet converged but its error envelope decays (at -3 to -10 1/s); on C#2 it
     diverges within 0.1 s. Each row equals the in-process run of its point: status, verdict,
     trend and t_end exactly, the envelope's rate to 1e-9 1/s (the backends agree bit for bit)."""
     from wavecosim.cosim.app.studies.sweep import read_rows, sweep
-    from wavecosim.fmus.build import build_fmus
-    folder = tmp_path / "fmus"
-    build_fmus(folder, robot="mobile-manipulator", c2_joints=("base_x", "base_y", "base_yaw"),
-               flavour="compiled")
+    folder = robot_fmus("mobile-manipulator", "compiled")
     name = "mobile-manipulator-reference-law-on-c1"
     summary = sweep(name, [("T_d", [0.002, 0.006]), ("placement", ["law_on_c1", "law_on_c2"])],
                     tmp_path / "sweep", fixed={"stop": 0.3}, workers=0, fmu_dir=folder,
