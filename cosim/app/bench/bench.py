@@ -327,7 +327,12 @@ def _agreement(series, reference: str = "ours-fmu") -> dict:
 def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
     """60 s simulated through FMUs, recording every millisecond: peak resident memory; and the
     wall time of ``wavecosim reproduce`` from built FMUs (``reproduce_fmus``: the compiled
-    ones, which reproduce builds for itself on linux64)."""
+    ones, which reproduce builds for itself on linux64; the spatial robots' built beside them
+    first, before any clock): the planar arm's scenarios alone (``--scenarios planar``), the
+    spatial robots' alone, and all of them (what ``reproduce`` runs)."""
+    from ....fmus.build import robot_fmus
+    from ....plant.robots import BUILTIN
+    from ..system.robots import ROBOT_SCENARIOS
     say("60 s run (memory)")
     code = ("import warnings, resource, time; warnings.simplefilter('ignore');"
             "from wavecosim.cosim.app.system.scenarios import build;"
@@ -340,17 +345,30 @@ def _long_run(fmu_dir, say, reproduce_fmus) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"60 s run failed:\n{proc.stderr[-3000:]}")
     status, rows, wall, rss = proc.stdout.split()
-    say("wavecosim reproduce with built (compiled) FMUs")
-    with tempfile.TemporaryDirectory(prefix="wavecosim_bench_reproduce_") as out:
-        t0 = time.perf_counter()
-        rep = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--out", out,
-                              "--fmus", str(reproduce_fmus), "--quiet"], capture_output=True,
-                             text=True, timeout=3600)
-        reproduce_s = time.perf_counter() - t0
-    if rep.returncode != 0:
-        raise RuntimeError(f"reproduce failed:\n{rep.stderr[-3000:]}")
+    for robot in ROBOT_SCENARIOS:      # built as reproduce lays them out, before the clocks
+        robot_fmus(str(reproduce_fmus), robot=robot, c2_joints=BUILTIN[robot].c2_joints)
+    times = {}
+    for group in REPRODUCE_GROUPS:
+        say(f"wavecosim reproduce --scenarios {group} with built (compiled) FMUs")
+        with tempfile.TemporaryDirectory(prefix="wavecosim_bench_reproduce_") as out:
+            t0 = time.perf_counter()
+            rep = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--out", out,
+                                  "--scenarios", group, "--fmus", str(reproduce_fmus),
+                                  "--quiet"], capture_output=True, text=True, timeout=3600)
+            times[group] = time.perf_counter() - t0
+        if rep.returncode != 0:
+            raise RuntimeError(f"reproduce --scenarios {group} failed:\n{rep.stderr[-3000:]}")
     return {"status": status, "rows": int(rows), "wall_s": float(wall), "peak_rss_mb": float(rss),
-            "reproduce_s": reproduce_s}
+            "reproduce_s": times["planar"], "reproduce_spatial_s": times["spatial"],
+            "reproduce_all_s": times["all"]}
+
+
+#: The ``reproduce --scenarios`` groups the long run times.
+REPRODUCE_GROUPS = ("planar", "spatial", "all")
+#: ``reproduce`` of every scenario may take this much longer than its planar and spatial
+#: parts one after the other (start-up and the report counted twice there: the margin is for
+#: the VM's noise).
+REPRODUCE_GROWTH = 1.1
 
 
 def _targets(table, long, sweep=None, spatial=None) -> list[dict]:
@@ -397,8 +415,13 @@ def _targets(table, long, sweep=None, spatial=None) -> list[dict]:
     if long is not None:
         add("60 s run recording every ms under 250 MB peak RSS", lambda: long["peak_rss_mb"],
             250.0, "lower")
-        add("wavecosim reproduce from built FMUs under 30 s", lambda: long["reproduce_s"], 30.0,
-            "lower")
+        add("wavecosim reproduce --scenarios planar (the paper's, the walls, the networks) "
+            "from built FMUs under 30 s", lambda: long["reproduce_s"], 30.0, "lower")
+        add("wavecosim reproduce grows only by the spatial robots' scenarios: every scenario "
+            f"within {REPRODUCE_GROWTH:g}x the planar and the spatial ones timed apart",
+            lambda: long["reproduce_all_s"] / (long["reproduce_s"]
+                                                + long["reproduce_spatial_s"]),
+            REPRODUCE_GROWTH, "lower")
     if sweep is not None:     # the sweep (its own wall time; the command's is reported)
         walls = {f: sweep["flavours"][f]["sweep_wall_s"]["median"] for f in SWEEP_FLAVOURS}
         add(f"{sweep['points']}-point sweep ({sweep_label(sweep)}) at least "
@@ -443,7 +466,9 @@ def format_report(r: dict) -> str:
         lg = r["long_run"]
         lines.append(f"60 s run, recording every ms: {lg['status']}, {lg['rows']} rows, "
                      f"{lg['wall_s']:.1f} s wall, peak RSS {lg['peak_rss_mb']:.0f} MB; "
-                     f"wavecosim reproduce: {lg['reproduce_s']:.1f} s")
+                     f"wavecosim reproduce: {lg['reproduce_all_s']:.1f} s (planar alone "
+                     f"{lg['reproduce_s']:.1f} s, spatial alone "
+                     f"{lg['reproduce_spatial_s']:.1f} s)")
     if r.get("sweep"):
         sw = r["sweep"]
         lines.append(f"sweep, {sw['points']} points ({sweep_label(sw)}; {sw['repeat']} "
