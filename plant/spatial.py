@@ -141,9 +141,12 @@ def _mujoco_warning(message: str) -> None:
 
 
 # MuJoCo's own handler prints and appends to MUJOCO_LOG.TXT in the working directory: its
-# warnings become Python warnings instead (one handler for the process; every copy of this
-# module installs the same behaviour)
-mujoco.set_mju_user_warning(_mujoco_warning)
+# warnings become Python warnings instead. One handler for the process, the first installed: a
+# private copy of this module that a Python FMU carries, loaded later in the same process, leaves
+# the host's in place (so that its warnings are the host's MujocoWarning, which a filter by class
+# catches), and so does a handler of the user's own set before.
+if mujoco.get_mju_user_warning() is None:
+    mujoco.set_mju_user_warning(_mujoco_warning)
 
 __all__ = ["GRAVITY_JACOBIAN_STEP", "SPATIAL_PARAMETERS", "SpatialRobot"]
 
