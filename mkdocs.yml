@@ -86,6 +86,7 @@ nav:
       - Building the FMUs: guide/build.md
       - Sweeps and maps: guide/sweep.md
       - Stability and critical delays: guide/stability.md
+      - The stability atlas: guide/atlas.md
       - Spatial robots: guide/robots.md
       - Contact with the world: guide/contact.md
       - Networks: guide/networks.md

@@ -8,7 +8,7 @@ problems it found.
 
 The sub-commands live in `commands` (scenarios, parameters, build, validate, export-ssp, bench,
 animate),
-`runs` (run, reproduce) and `sweep_commands` (sweep, critical-delay).
+`runs` (run, reproduce), `sweep_commands` (sweep, critical-delay) and `atlas_commands` (atlas).
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ EXAMPLES = """examples:
   wavecosim sweep fig13 --grid b=5,10,20 --grid T_d=0.002:0.02:10 --out sweep
   wavecosim stability fig8
   wavecosim critical-delay fig8 --between 0:0.05
+  wavecosim atlas fig13 --grid b=5:50:20 --grid K=300:3000:20
   wavecosim bench
   wavecosim animate out/fig8.csv --speed 0.1
 """
@@ -39,6 +40,7 @@ EXAMPLES = """examples:
 
 def build_parser() -> argparse.ArgumentParser:
     from . import commands, runs
+    from .atlas_commands import add_commands as add_atlas_commands
     from .sweep_commands import add_commands as add_sweep_commands
     ap = argparse.ArgumentParser(
         prog="wavecosim", formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -50,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (commands.add_scenarios, commands.add_build, commands.add_parameters,
                 runs.add_run, commands.add_export_ssp, runs.add_reproduce,
                 commands.add_validate, commands.add_stability, add_sweep_commands,
+                add_atlas_commands,
                 commands.add_bench, commands.add_animate):
         add(sub)
     return ap

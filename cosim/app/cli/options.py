@@ -153,4 +153,7 @@ def add_bench_options(ap) -> None:
     ap.add_argument("--skip-spatial", action="store_true",
                     help="skip the spatial section (the mobile manipulator's Section VI on "
                          "each flavour's FMUs and the MuJoCo calls its steps need, alone)")
+    ap.add_argument("--skip-atlas", action="store_true",
+                    help="skip the atlas of the Section VI loop (b x K over 0-50 ms; minutes "
+                         "long, part of the long stage: --skip-long skips it too)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
