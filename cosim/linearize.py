@@ -43,7 +43,9 @@ from .component import Component
 from .errors import CosimError, StateError
 
 __all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "LinearizationError",
-           "jacobian", "rest_state", "carry_rest", "spectrum", "linearize", "unstable_modes", "NEUTRAL_TOL",
+           "jacobian", "rest_state", "carry_rest", "spectrum", "linearize", "unstable_modes",
+           "LineBlocks", "line_blocks", "count_unstable", "count_unstable_many", "BAND",
+           "NEUTRAL_TOL",
            "DENSE_LIMIT", "check_state_access", "IdentifiedModel", "era", "identify",
            "LinearSurrogate", "IdentifiedMap", "identified_rest", "execution_map",
            "execution_linearization", "system_linearization"]
@@ -395,6 +397,70 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
     to a whole turn within one interval, which looks like none (2 growing modes counted where
     there are none).
     """
+    return count_unstable(line_blocks(A, layout), radius=radius, samples=samples)
+
+
+@dataclass
+class LineBlocks:
+    """The pieces of ``A`` the growing-mode count reads (`unstable_modes`): the core (every
+    entry that is no delay line) and, per delay line, the columns of its read entries and its
+    push row (the newest entry). The rest of ``A`` is the lines' shift, known. None of it
+    depends on the lines' lengths where the components do not (law (3): the delay only sets
+    how long the lines are), so one set of blocks counts the modes at every delay
+    (`count_unstable` with other ``sizes``).
+
+    Attributes
+    ----------
+    mu, V, Vinv : ndarray
+        The core's eigenvalues and eigenvectors (``A_cc = V diag(mu) V^-1``).
+    offsets : tuple of int
+        The read offsets present (oldest entry 0).
+    T : ndarray
+        ``(nc, R m m)``: per read offset r, the product of the core's part of read column
+        (r, k) in the eigenbasis and the push rows ``V^T A_pc^T`` (row i): the Schur
+        complement's core term is ``sum_r z^r (1/(z - mu)) T_r``.
+    c_push : ndarray
+        ``(R, m, m)``: the push rows (i) of read column (r, k).
+    sizes : ndarray
+        The lines' lengths of the layout the blocks were taken from.
+    n : int
+        The size of that ``A``.
+    """
+
+    mu: np.ndarray
+    V: np.ndarray
+    Vinv: np.ndarray
+    offsets: tuple
+    T: np.ndarray
+    c_push: np.ndarray
+    sizes: np.ndarray
+    n: int
+    reads: tuple = ()        #: per line, its read entries (as the layout says)
+    arrays: tuple = ()       #: (A_cc, A_pc, core rows of the read columns, c_push), real
+    #: What `count_unstable` evaluates: the core's distinct eigenvalues that act, the pairs
+    #: (offset r, line k) whose read column is not zero, ``Tg`` (poles x pairs m: the rows of
+    #: ``T`` of each pole added, the pairs' columns) and each pair's push rows.
+    poles: np.ndarray = field(default=None, repr=False)
+    Tg: np.ndarray = field(default=None, repr=False)
+    pairs: tuple = ()
+    pair_push: np.ndarray = field(default=None, repr=False)
+
+    def same(self, other: "LineBlocks", rtol: float = 1e-9) -> bool:
+        """The same blocks (to ``rtol`` of the largest entry of each), whatever the lines'
+        lengths."""
+        if self.reads != other.reads or len(self.arrays) != len(other.arrays):
+            return False
+        for a, b in zip(self.arrays, other.arrays):
+            if a.shape != b.shape:
+                return False
+            scale = max(float(np.max(np.abs(a))) if a.size else 0.0, 1e-300)
+            if a.size and float(np.max(np.abs(a - b))) > rtol * scale:
+                return False
+        return True
+
+
+def line_blocks(A, layout: Sequence[Segment]) -> LineBlocks:
+    """The blocks of ``A`` (laid out as ``layout``) that `count_unstable` reads."""
     A, core, lines = _blocks(A, layout)
     n = A.shape[0]
     Acc = A[core][:, core].toarray()
@@ -404,50 +470,119 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
     # the lines' columns by read offset r: core rows (as seen by the core's eigenbasis) and push
     # rows of the column of read entry r of line k; absent reads stay zero
     push = [idx[-1] for idx, _ in lines]
-    size = np.array([len(idx) for idx, _ in lines])
+    size = np.array([len(idx) for idx, _ in lines], dtype=int)
     A_pc = A[push][:, core].toarray()                                  # m x nc
     VtApc = V.T @ A_pc.T                                                 # nc x m
     offsets = sorted({r for idx, rd in lines for r in rd if r < len(idx)})
+    raw_core = np.zeros((len(offsets), m, len(core)))                   # [r, k, core]
     c_core = np.zeros((len(offsets), m, len(core)), dtype=complex)     # [r, k, core]
     c_push = np.zeros((len(offsets), m, m))                             # [r, push row i, k]
     for k, (idx, rd) in enumerate(lines):
         for r in rd:
             if r < len(idx):
                 i = offsets.index(r)
-                c_core[i, k] = A[core, idx[r]].toarray().ravel() @ Vinv.T
+                raw_core[i, k] = A[core, idx[r]].toarray().ravel()
+                c_core[i, k] = raw_core[i, k] @ Vinv.T
                 c_push[i, :, k] = A[push, idx[r]].toarray().ravel()
+    # T[c, (r, k, i)] = c_core[r, k, c] VtApc[c, i]
+    T = np.einsum("rkc,ci->crki", c_core, VtApc).reshape(len(core), -1) if m and len(core) \
+        else np.zeros((len(core), len(offsets) * m * m), dtype=complex)
+    reads = tuple(tuple(r for r in rd if r < len(idx)) for idx, rd in lines)
+    # what acts: the (offset, line) pairs whose read column is not zero, and the core's
+    # distinct eigenvalues (the core term is a sum over them: T's rows of one eigenvalue added)
+    Tr = T.reshape(len(core), len(offsets), m, m)
+    pairs = [(i, k) for i in range(len(offsets)) for k in range(m)
+             if np.any(Tr[:, i, k]) or np.any(c_push[i, :, k])]
+    Tp = np.stack([Tr[:, i, k] for i, k in pairs], axis=1).reshape(len(core), -1) if pairs \
+        else np.zeros((len(core), 0), dtype=complex)
+    poles, group = np.unique(mu, return_inverse=True)
+    Tg = np.zeros((len(poles), Tp.shape[1]), dtype=complex)
+    np.add.at(Tg, group.ravel(), Tp)
+    keep = np.any(Tg != 0, axis=1)
+    return LineBlocks(mu=mu, V=V, Vinv=Vinv, offsets=tuple(offsets), T=T, c_push=c_push,
+                      sizes=size, n=n, reads=reads, arrays=(Acc, A_pc, raw_core, c_push),
+                      poles=poles[keep], Tg=np.ascontiguousarray(Tg[keep]),
+                      pairs=tuple((offsets[i], k) for i, k in pairs),
+                      pair_push=np.array([c_push[i, :, k] for i, k in pairs]).reshape(
+                          len(pairs), m))
 
-    def det_s(z: np.ndarray) -> np.ndarray:
-        """`det_chunk` a chunk of points at a time (its arrays hold m x core per point)."""
-        chunk = max(1, 2 ** 22 // max(1, m * len(core)))
-        return np.concatenate([det_chunk(z[i:i + chunk]) for i in range(0, len(z), chunk)]) \
-            if len(z) else np.zeros(0, dtype=complex)
 
-    def det_chunk(z: np.ndarray) -> np.ndarray:
+def _compiled_count():
+    """`cosim.linear_count.det_along` where its C library is built, else None (NumPy)."""
+    from . import linear_count
+    return None if isinstance(linear_count.library(), str) else linear_count.det_along
+
+
+def count_unstable(blocks: LineBlocks, sizes: Sequence[int] | None = None, *,
+                   radius: float = 1.0 + 1e-5, samples: int | None = None) -> int:
+    """`unstable_modes` from the blocks of ``A`` (`line_blocks`), with the delay lines
+    ``sizes`` long (default: as in the ``A`` they were taken from): the count for the same
+    components with other delay-line lengths, without forming ``A``."""
+    mu, poles, Tg, pairs, pair_push = (blocks.mu, blocks.poles, blocks.Tg, blocks.pairs,
+                                       blocks.pair_push)
+    size = blocks.sizes if sizes is None else np.asarray(sizes, dtype=int)
+    if len(size) != len(blocks.sizes):
+        raise ValueError(f"{len(size)} delay-line lengths for {len(blocks.sizes)} lines")
+    m = len(size)
+    n = len(mu) + int(np.sum(size))
+    q = len(pairs)
+
+    compiled = _compiled_count() if m else None
+
+    def det_s(angles: np.ndarray) -> np.ndarray:
+        """`det_chunk` a chunk of points at a time (about 2^14 numbers of each array), or
+        the same determinant in C (`cosim.linear_count`)."""
+        if compiled is not None:
+            return compiled(blocks, angles, radius, size)
+        chunk = max(64, 2 ** 14 // max(1, q * m + len(poles), m * m))
+        return np.concatenate([det_chunk(angles[i:i + chunk])
+                               for i in range(0, len(angles), chunk)]) \
+            if len(angles) else np.zeros(0, dtype=complex)
+
+    def det_chunk(angles: np.ndarray) -> np.ndarray:
         """det of the lines' Schur complement S(z) = diag(z^S) - A_pp(z) - A_pc (zI - A_cc)^-1
-        A_cp(z), at every z of a vector."""
+        A_cp(z) at ``z = radius e^(i angle)`` for every angle of a vector, each column k
+        divided by z^S_k: the determinant loses the known winding sum(S) of the diagonal
+        (added back below), so its phase turns only where the loop acts."""
         if not m:
-            return np.ones(len(z), dtype=complex)
-        inv = 1.0 / (z[:, None] - mu[None, :])                          # N x nc
-        W = np.zeros((len(z), m, len(core)), dtype=complex)             # A_cp(z) by column k
-        S = np.zeros((len(z), m, m), dtype=complex)
-        for i, r in enumerate(offsets):
-            zr = (z ** r)[:, None, None]
-            W += zr * c_core[i][None]
-            S -= zr * c_push[i][None]
-        # one product for every z and column: (A_cp(z) column k) (zI - A_cc)^-1 A_pc^T
-        X = ((W * inv[:, None, :]).reshape(-1, len(core)) @ VtApc).reshape(len(z), m, m)
-        S -= X.transpose(0, 2, 1)
-        S[:, np.arange(m), np.arange(m)] += z[:, None] ** size[None, :]
-        # column k divided by z^S_k: the determinant loses the known winding sum(S) of the
-        # diagonal (added back below), so its phase turns only where the loop acts
-        return np.linalg.det(S * (z[:, None] ** -size[None, :])[:, None, :])
+            return np.ones(len(angles), dtype=complex)
+        z = radius * np.exp(1j * angles)
+        inv = 1.0 / (z[:, None] - poles[None, :])                       # N x poles
+        # per pair (r, k): z^r times its push rows, direct and through the core
+        Y = (inv @ Tg).reshape(len(z), q, m) + pair_push[None]         # [z, pair, i]
+        P = np.zeros((len(z), m, m), dtype=complex)                     # [z, i, k]
+        for j, (r, k) in enumerate(pairs):
+            P[:, :, k] += Y[:, j] if r == 0 else (z if r == 1 else z ** r)[:, None] * Y[:, j]
+        # z^-S_k, from the angle (no complex power)
+        scale = np.exp(-1j * angles[:, None] * size[None, :]) * (radius ** -size)[None, :]
+        M = -P * scale[:, None, :]
+        M[:, np.arange(m), np.arange(m)] += 1.0
+        if m == 1:
+            return M[:, 0, 0]
+        if m == 2:
+            return M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
+        if m == 3:
+            return (M[:, 0, 0] * (M[:, 1, 1] * M[:, 2, 2] - M[:, 1, 2] * M[:, 2, 1])
+                    - M[:, 0, 1] * (M[:, 1, 0] * M[:, 2, 2] - M[:, 1, 2] * M[:, 2, 0])
+                    + M[:, 0, 2] * (M[:, 1, 0] * M[:, 2, 1] - M[:, 1, 1] * M[:, 2, 0]))
+        return np.linalg.det(M)
 
     N = samples or max(256, 4 * n)
     a = _contour_angles(N, radius, mu)
-    fa = det_s(radius * np.exp(1j * a))
-    lo, hi, flo, fhi = a[:-1], a[1:], fa[:-1], fa[1:]
-    winding = 0.0
+    return _count_from(a, det_s(a), det_s, mu, size, n, radius)
+
+
+def _count_from(a: np.ndarray, fa, det_s, mu, size, n: int, radius: float, *,
+                start=None) -> int:
+    """The count from the determinant ``fa`` at the first samples ``a`` of the circle: the
+    winding number, each interval whose phase turns by more than pi/4 refined by ``det_s``.
+    ``start = (winding, lo, hi, flo, fhi)``: a first pass made already (the turn of the
+    intervals done, and those left)."""
+    if start is None:
+        lo, hi, flo, fhi = a[:-1], a[1:], fa[:-1], fa[1:]
+        winding = 0.0
+    else:
+        winding, lo, hi, flo, fhi = start
     # refine, level by level, every interval whose phase turns by more than pi/4 (a zero or a
     # pole of the complement nearby)
     while len(lo):
@@ -456,12 +591,67 @@ def unstable_modes(A, layout: Sequence[Segment], *, radius: float = 1.0 + 1e-5,
         winding += float(np.sum(step[done]))
         lo, hi, flo, fhi = lo[~done], hi[~done], flo[~done], fhi[~done]
         mid = 0.5 * (lo + hi)
-        fmid = det_s(radius * np.exp(1j * mid))
+        fmid = det_s(mid)
         lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
         flo, fhi = np.concatenate([flo, fmid]), np.concatenate([fmid, fhi])
     winding += 2 * np.pi * float(np.sum(size))
     inside = int(np.sum(np.abs(mu) < radius)) + int(round(winding / (2 * np.pi)))
     return n - inside
+
+
+#: `count_unstable_many` shares one set of first samples among delays whose states are within
+#: this factor of each other in size.
+BAND = 1.25
+
+
+def count_unstable_many(blocks: LineBlocks, sizes: Sequence[Sequence[int]], *,
+                        radius: float = 1.0 + 1e-5) -> list[int]:
+    """`count_unstable` for each delay-line lengths of ``sizes``: the counts of one set of
+    blocks at many delays (a scan of law (3)).
+
+    Where every line has one length S at each delay (the delay lines of one delay) and the C
+    determinant is built, the lines' Schur complement is ``det(I - w P(z))``, ``w = z^-S``, a
+    polynomial of degree m (the lines) in ``w`` whose coefficients depend on z only: they are
+    computed once on the first samples of the longest lines' count (`cosim.linear_count.
+    poly_along`), and each delay's determinant there is that polynomial at its own ``w``;
+    the intervals to refine are evaluated directly, as `count_unstable` does. These first
+    samples (``4 n`` uniform for the longest lines, and the graded ones) are at least as
+    dense as each delay's own: the same counts (tested against `count_unstable` at every
+    delay of the planar scans). Otherwise each is `count_unstable`.
+    """
+    sizes = [np.asarray(s, dtype=int) for s in sizes]
+    compiled = _compiled_count()
+    m = len(blocks.sizes)
+    if compiled is None or not m or not sizes or \
+            any(len(s) != m or np.any(s != s[0]) for s in sizes):
+        return [count_unstable(blocks, s, radius=radius) for s in sizes]
+    from .linear_count import FirstPass, poly_along
+    mu = blocks.mu
+    order = sorted(range(len(sizes)), key=lambda i: int(sizes[i][0]))
+    counts: list = [None] * len(sizes)
+    # the delays in bands of lengths within BAND of each other, each band's first samples
+    # those of its longest lines (at most BAND times as many as a delay's own)
+    i = 0
+    while i < len(order):
+        n_lo = len(mu) + int(np.sum(sizes[order[i]]))
+        j = i
+        while j + 1 < len(order) and \
+                len(mu) + int(np.sum(sizes[order[j + 1]])) <= BAND * n_lo:
+            j += 1
+        band = order[i:j + 1]
+        n_max = len(mu) + int(np.sum(sizes[band[-1]]))
+        a = _contour_angles(max(256, 4 * n_max), radius, mu)
+        first_pass = FirstPass(a, poly_along(blocks, a, radius), radius)
+        for k in band:
+            s = sizes[k]
+            winding, fa, todo = first_pass(int(s[0]))
+            idx = np.flatnonzero(todo)
+            n = len(mu) + int(np.sum(s))
+            counts[k] = _count_from(None, None, lambda x, s=s: compiled(blocks, x, radius, s),
+                                    mu, s, n, radius, start=(winding, a[idx], a[idx + 1],
+                                                             fa[idx], fa[idx + 1]))
+        i = j + 1
+    return counts
 
 
 # ==== components whose state the master cannot read: identified ===============================

@@ -150,6 +150,8 @@ def add_bench_options(ap) -> None:
     ap.add_argument("--skip-long", action="store_true", help="skip the 60 s memory run")
     ap.add_argument("--skip-sweep", action="store_true",
                     help="skip the 100-point sweep on both flavours of FMUs")
+    ap.add_argument("--skip-linear", action="store_true",
+                    help="skip the linearized scan of critical-delay fig8")
     ap.add_argument("--skip-spatial", action="store_true",
                     help="skip the spatial section (the mobile manipulator's Section VI on "
                          "each flavour's FMUs and the MuJoCo calls its steps need, alone)")

@@ -129,16 +129,19 @@ def _cmd_critical_delay(args) -> int:
     lo, hi = args.between
     if args.linear_only and args.runs_only:
         raise ValueError("--linear-only and --runs-only exclude each other")
-    scans, scan_time = [], 0.0
+    scans, scan_time, scan_where = [], 0.0, None
     if not args.runs_only:
+        from ..studies.linear_scan import default_scan_workers
         workers = args.workers
         if workers is None and args.scheduler is None:
-            workers = os.cpu_count() or 1
-            workers = 0 if workers == 1 else workers
+            workers = default_scan_workers(scen.name, checked, lo, hi, fixed)
         t0 = time.perf_counter()
         scans = linear_scans(scen.name, checked, lo, hi, fixed=fixed, workers=workers,
                              scheduler=args.scheduler, every=args.every)
         scan_time = time.perf_counter() - t0
+        scan_where = (f"scheduler {args.scheduler}" if args.scheduler else
+                      "serial (in this process)" if workers == 0 else
+                      f"local Dask cluster ({workers} worker processes)")
     searches, elapsed = [], 0.0
     if not args.linear_only:
         workers = args.workers
@@ -152,15 +155,25 @@ def _cmd_critical_delay(args) -> int:
         elapsed = time.perf_counter() - t0
     report = {"scenario": scen.name, "fixed": jsonable(fixed), "between": [lo, hi],
               "linearized": [s.as_dict() for s in scans], "linearized_wall_time": scan_time,
+              "linearized_executor": scan_where, "linearized_kernel": _count_kernel(),
               "runs": {"wall_time": elapsed,
                        "searches": [asdict(s) for s in searches]}}
     if _write_report(args, report):
         print("\n".join(s.describe() for s in scans))
         if scans:
-            print(f"  (linearized: {scan_time:.1f} s in all)")
+            print(f"  (linearized: {scan_time:.1f} s in all; "
+                  + "; ".join(f"{s.placement or 'wave loop'}: {s.describe_paths()}"
+                              for s in scans)
+                  + f"; growing modes counted in {_count_kernel()}; {scan_where})")
         if searches:
             print(describe_searches(scen.name, searches, fixed, elapsed))
     return 1 if any(s.outcome == "failed" for s in searches) else 0
+
+
+def _count_kernel() -> str:
+    """Where the growing modes are counted: "C" (`cosim.linear_count`) or "numpy"."""
+    from ...linear_count import kernel
+    return kernel()
 
 
 def _wrap(text: str) -> str:

@@ -18,6 +18,18 @@ way over one of its ``[parameters]`` entries (the delay its connections or compo
 every whole number of its step, in this process: each delay linearized about the rest state
 nearest the system's start (`.stability.system_unstable_mode_count`, components whose state
 cannot be read identified).
+
+Law (3) reuses one delay's linearization at the others (``path`` "blocks"): its wiring uses the
+delay only for how long the delay lines are, its rest state is the same at every delay, so the
+components' blocks of ``A`` (their Jacobian about that rest, with respect to their states and
+the lines' read entries) are the same at every delay, and the growing modes at another delay
+are counted from those blocks with the lines' other lengths
+(`cosim.linearize.count_unstable_many`), without a macro step. A chunk of delays linearizes its
+first two delays as every delay is otherwise (Newton, the Jacobian's macro steps) and reuses
+the blocks only if the two agree (to 1e-9: the same blocks, the same rest state, the lines
+one entry longer a sample) and, at its last delay, the system's lines have the lengths that
+says and the rest state carried there is at rest; else, and for the wave loop (whose C#1
+holds the delay's stiffness ``K_c``), each delay is linearized (``path`` "per delay").
 """
 
 from __future__ import annotations
@@ -33,7 +45,27 @@ from .grid import clean, sample_range
 from ..system.scenarios import find_scenario, resolve_parameters
 from .stability import unstable_mode_count
 
-__all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk", "file_linear_scan"]
+__all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk", "file_linear_scan",
+           "REUSE_FROM", "PATHS", "SERIAL_UP_TO", "default_scan_workers"]
+
+#: A scan that reuses blocks (law (3)) up to this many samples of delay runs in this process
+#: by default: its counts take milliseconds, and a local cluster's start-up (seconds) would
+#: cost more than its second core saves.
+SERIAL_UP_TO = 1000
+
+#: How a delay was linearized: its own rest state, Jacobian and count ("per delay"), or counted
+#: from the blocks of another delay's Jacobian ("blocks", law (3): see the module).
+PATHS = ("per delay", "blocks")
+
+#: The fewest samples of delay at which a scan reuses blocks: the delayed lines are then at
+#: least 3 entries long, their read entries (the two oldest) apart from the newest, which a
+#: step pushes; shorter lines are linearized per delay.
+REUSE_FROM = 2
+
+#: The agreement (relative) of the blocks and rest states at a chunk's first two delays, and
+#: of a macro step from the rest state carried to its last, required to reuse the first's
+#: blocks (they agree exactly where they carry).
+REUSE_RTOL = 1e-9
 
 
 @dataclass
@@ -53,6 +85,7 @@ class LinearScan:
     name: str | None = None          # a scenario file's scan: the file's name
     parameter: str = "T_d"           # the delay varied
     every: int = 1                   # samples between two coarse delays (then refined)
+    paths: dict = field(default_factory=dict)   # PATHS entry -> number of delays so linearized
 
     @property
     def critical(self) -> float | None:
@@ -88,11 +121,20 @@ class LinearScan:
                     f"{next(iter(self.errors.items()))})"
         return text
 
+    def describe_paths(self) -> str:
+        """How the delays were linearized: "every delay linearized", or how many were counted
+        from another delay's blocks."""
+        k = self.paths.get("blocks", 0)
+        if not k:
+            return "every delay linearized"
+        return f"{k} of {len(self.delays)} delays counted from another delay's blocks of A"
+
     def as_dict(self) -> dict:
         out = {"placement": self.placement, "dt": self.dt, "critical": self.critical,
                "stable_intervals": self.intervals(), "unstable_intervals":
                self.intervals(stable=False), "delays": self.delays, "growing": self.growing,
-               "errors": self.errors, "wall_time": self.wall_time, "every": self.every}
+               "errors": self.errors, "wall_time": self.wall_time, "every": self.every,
+               "paths": dict(self.paths)}
         if self.name is not None:
             out.update(name=self.name, parameter=self.parameter)
         return out
@@ -109,19 +151,39 @@ def _range(scenario: str, placement: str | None, lo: float, hi: float, fixed) ->
 
 
 def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
-               fixed: Mapping[str, Any] | None = None, ns: Sequence[int] | None = None) -> dict:
+               fixed: Mapping[str, Any] | None = None, ns: Sequence[int] | None = None,
+               reuse: bool = True) -> dict:
     """The counts of growing modes at ``n_from..n_to`` samples of delay (or at the sample
     counts ``ns``): a task of :func:`linear_scans` (plain arguments, a dict back: ``delays``,
-    ``growing``, ``errors``, ``wall_time``); each Newton starts at the previous delay's rest
-    state. Never raises: a delay that cannot be linearized is recorded in ``errors``."""
+    ``growing``, ``errors``, ``wall_time``, ``paths``); each Newton starts at the previous
+    delay's rest state. Law (3) counts the chunk's delays of at least `REUSE_FROM` samples
+    but its first two from the blocks of the first's Jacobian when the checks agree (the
+    module says which and why; ``reuse=False``: every delay linearized). Never raises: a delay that
+    cannot be linearized is recorded in ``errors``."""
     import time
     t0 = time.perf_counter()
     scen, base, dt, _, _ = _range(scenario, placement, 0.0, 0.0, fixed)
-    out: dict[str, Any] = {"delays": [], "growing": [], "errors": {}}
+    ns = list(range(n_from, n_to + 1) if ns is None else ns)
+    found: dict[int, Any] = {}
+    ns_long = [n for n in ns if n >= REUSE_FROM]
+    if reuse and _reusable(scen, base):
+        found = _blocks_scan(scen, base, dt, ns_long)
+    out: dict[str, Any] = {"delays": [], "growing": [], "errors": {},
+                           "paths": {"per delay": 0, "blocks": 0}}
     near = None           # the previous delay's rest state: the next Newton starts there
-    for n in (range(n_from, n_to + 1) if ns is None else ns):
+    for n in ns:
         T_d = clean(n * dt)
         out["delays"].append(T_d)
+        if n in found:
+            count = found[n]
+            if isinstance(count, str):
+                out["growing"].append(None)
+                out["errors"][T_d] = count
+            else:
+                out["growing"].append(count)
+            out["paths"]["per delay" if n in ns_long[:2] else "blocks"] += 1
+            continue
+        out["paths"]["per delay"] += 1
         try:
             count, near = unstable_mode_count(scen, {**base, "T_d": T_d}, near=near)
             out["growing"].append(count)
@@ -132,6 +194,113 @@ def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
     return out
 
 
+def default_scan_workers(scenario: str, placements: Sequence[str | None], lo: float, hi: float,
+                         fixed: Mapping[str, Any] | None = None) -> int:
+    """The workers of ``critical-delay``'s scan when none are given: 0 (this process) for a
+    scan that reuses blocks up to `SERIAL_UP_TO` samples or on one core, else one per core."""
+    import os
+    cores = os.cpu_count() or 1
+    if cores == 1:
+        return 0
+    for placement in placements:
+        scen, base, _, _, n_hi = _range(scenario, placement, lo, hi, fixed)
+        if not _reusable(scen, base) or n_hi > SERIAL_UP_TO:
+            return cores
+    return 0
+
+
+def _reusable(scen, base) -> bool:
+    """Whether the scenario's components are the same at every delay: law (3), whose wiring
+    uses T_d only for the delay lines (the wave loop's C#1 holds ``K_c``, which depends on
+    it)."""
+    return scen.kind == "reference"
+
+
+def _blocks_scan(scen, base, dt, ns: Sequence[int]) -> dict:
+    """``{n: count}`` for the sample counts ``ns``, counted from the blocks of the first's
+    Jacobian with the lines' lengths at ``n``, when the linearizations of the first and the
+    next agree (`_carries`) and, at the last, the system's delay lines have the lengths the
+    two say and the first's rest state is a rest state (`_rest_at`); the first two are
+    linearized here. Empty if they do not agree, or cannot be linearized (every delay is
+    then linearized on its own, with its errors). A delay whose T_d the scenario's
+    parameters refuse is its error message (the other parameters are those of the first
+    delay, which it accepted)."""
+    from ....parameters import ParameterError as _ParameterError
+    from ...linearize import count_unstable_many
+    from ..system.scenarios import SCENARIO_PARAMETERS
+    from .stability import unstable_mode_blocks
+    if len(ns) < 3:
+        return {}
+    first, second, last = ns[0], ns[1], ns[-1]
+    try:
+        c_first, near, b_first = unstable_mode_blocks(scen, {**base, "T_d": clean(first * dt)})
+        c_second, far, b_second = unstable_mode_blocks(
+            scen, {**base, "T_d": clean(second * dt)}, near=near)
+    except (ParameterError, CosimError, LinearizationError, ValueError):
+        return {}
+    growth = _carries(near, far, b_first, b_second, second - first)
+    if growth is None or not _rest_at(scen, base, clean(last * dt), near,
+                                      b_first.sizes + growth * (last - first)):
+        return {}
+    found: dict[int, Any] = {first: c_first, second: c_second}
+    between = []
+    check = SCENARIO_PARAMETERS["T_d"]
+    for n in ns[2:]:
+        try:
+            check.validate(clean(n * dt), "scenario")
+            between.append(n)
+        except (_ParameterError, ValueError) as exc:
+            found[n] = f"{type(exc).__name__}: {exc}"
+    counts = count_unstable_many(b_first, [b_first.sizes + growth * (n - first)
+                                           for n in between])
+    found.update(zip(between, counts))
+    return found
+
+
+def _rest_at(scen, base, T_d: float, near, sizes) -> bool:
+    """Whether the scenario at ``T_d`` has delay lines of ``sizes`` (in the layout's order)
+    and the rest state ``near = (x, layout)`` carried to it is at rest there (one macro step
+    moves it by at most `REUSE_RTOL`, relative)."""
+    import numpy as np
+    from ...linearize import ExecutionMap, carry_rest
+    from ..system.scenarios import build
+    try:
+        phi = ExecutionMap(build(scen, {**base, "T_d": T_d}, "inprocess", None).execution())
+    except (ParameterError, CosimError, ValueError):
+        return False
+    try:
+        lines = [seg.length for seg in phi.layout if seg.shift]
+        if lines != [int(k) for k in sizes]:
+            return False
+        x = carry_rest(near[0], near[1], phi.layout)
+        if x is None:
+            return False
+        moved = np.max(np.abs(phi.advance(x) - x), initial=0.0)
+        return bool(moved <= REUSE_RTOL * max(1.0, float(np.max(np.abs(x), initial=0.0))))
+    except (CosimError, LinearizationError, ValueError):
+        return False
+    finally:
+        phi.finish()
+
+
+def _carries(near, far, b_first, b_last, samples: int):
+    """The lines' growth per sample of delay (0 or 1 each) if the linearizations at two delays
+    ``samples`` apart (``(rest, layout)`` and blocks of each) have the same blocks and rest
+    state (`REUSE_RTOL`), else None."""
+    import numpy as np
+    from ...linearize import carry_rest
+    (x0, lay0), (x1, lay1) = near, far
+    if samples <= 0 or not b_first.same(b_last, REUSE_RTOL):
+        return None
+    growth = (b_last.sizes - b_first.sizes) / samples
+    if not np.all((growth == 0) | (growth == 1)):
+        return None
+    carried = carry_rest(x0, lay0, lay1)
+    if carried is None or not np.allclose(carried, x1, rtol=REUSE_RTOL, atol=REUSE_RTOL):
+        return None
+    return growth.astype(int)
+
+
 def _lost_chunk(args: tuple, exc: BaseException) -> dict:
     """The result standing for a chunk whose worker was lost: every delay an error."""
     scenario, placement, n_from, n_to, fixed, *ns = args
@@ -139,7 +308,7 @@ def _lost_chunk(args: tuple, exc: BaseException) -> dict:
     delays = [clean(n * dt) for n in (ns[0] if ns and ns[0] is not None
                                       else range(n_from, n_to + 1))]
     return {"delays": delays, "growing": [None] * len(delays), "wall_time": 0.0,
-            "errors": {d: f"{type(exc).__name__}: {exc}" for d in delays}}
+            "errors": {d: f"{type(exc).__name__}: {exc}" for d in delays}, "paths": {}}
 
 
 def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
@@ -154,12 +323,13 @@ def linear_scan(scenario: str, placement: str | None, lo: float, hi: float, *,
 def linear_scans(scenario: str, placements: Sequence[str | None], lo: float, hi: float, *,
                  fixed: Mapping[str, Any] | None = None, workers: int | None = 0,
                  scheduler: str | None = None, chunks: int = 8,
-                 every: int = 1) -> list[LinearScan]:
+                 every: int = 1, reuse: bool = True) -> list[LinearScan]:
     """The scans of several placements, each range cut into ``chunks`` runs of consecutive
     delays, run on an executor (:mod:`.executors`: ``workers=0`` in this process). With
     ``every`` > 1: every ``every``-th sample count from the range's first (and its last), then
     a second pass over each sample between the last converging one and the first with a
-    growing mode."""
+    growing mode. ``reuse``: law (3)'s delays counted from the blocks of a chunk's first delay
+    (`scan_chunk`; False: every delay linearized on its own)."""
     from importlib import import_module
     from .executors import executor as make_executor
     if int(every) != every or every < 1:
@@ -172,12 +342,15 @@ def linear_scans(scenario: str, placements: Sequence[str | None], lo: float, hi:
         scans.append(LinearScan(placement, dt, every=every))
         counts.append(sorted(set(range(n_lo, n_hi + 1, every)) | {n_hi}))
     serial = workers == 0 and not scheduler
+    if reuse and all(_reusable(*_range(scenario, p, lo, hi, fixed)[:2]) for p in placements):
+        chunks = min(chunks, 2)      # each chunk linearizes its first two delays itself
     with make_executor(workers, scheduler) as ex:
         _scan_pass(ex, task, scenario, placements, scans, counts, fixed,
-                   1 if serial else chunks)
+                   1 if serial else chunks, reuse)
         if every > 1:
             _scan_pass(ex, task, scenario, placements, scans,
-                       [_bracket(scan) for scan in scans], fixed, 1 if serial else chunks)
+                       [_bracket(scan) for scan in scans], fixed, 1 if serial else chunks,
+                       reuse)
     return scans
 
 
@@ -195,7 +368,8 @@ def _bracket(scan: LinearScan) -> list[int]:
     return list(range(round(before / scan.dt) + 1, round(c / scan.dt)))
 
 
-def _scan_pass(ex, task, scenario, placements, scans, counts, fixed, chunks) -> None:
+def _scan_pass(ex, task, scenario, placements, scans, counts, fixed, chunks,
+               reuse: bool = True) -> None:
     """Linearize each scan's sample ``counts`` (cut into ``chunks`` runs) and merge them into
     the scans in order of delay."""
     calls = []
@@ -203,7 +377,7 @@ def _scan_pass(ex, task, scenario, placements, scans, counts, fixed, chunks) -> 
         k = max(1, min(chunks, len(ns)))
         edges = [round(j * len(ns) / k) for j in range(k + 1)]
         calls += [((i, j), (scenario, placement, ns[edges[j]], ns[edges[j + 1] - 1],
-                            dict(fixed or {}), ns[edges[j]:edges[j + 1]]))
+                            dict(fixed or {}), ns[edges[j]:edges[j + 1]], reuse))
                   for j in range(k) if edges[j + 1] > edges[j]]
     parts: dict = {}
     for tag, part in ex.run(task, calls, _lost_chunk):
@@ -216,6 +390,8 @@ def _scan_pass(ex, task, scenario, placements, scans, counts, fixed, chunks) -> 
             ([], [])
         scan.errors.update(part["errors"])
         scan.wall_time += part["wall_time"]
+        for path, k in part.get("paths", {}).items():
+            scan.paths[path] = scan.paths.get(path, 0) + k
 
 
 def file_linear_scan(path, lo: float, hi: float, *, parameter: str = "T_d",

@@ -27,13 +27,14 @@ import numpy as np
 
 from ....controllers.task import inverse_kinematics, target_pose
 from ....plant.robot import robot_model
-from ...linearize import (ExecutionMap, Linearization, carry_rest, jacobian, linearize,
-                         rest_state, unstable_modes)
+from ...linearize import (ExecutionMap, Linearization, carry_rest, count_unstable, jacobian,
+                         line_blocks, linearize, rest_state, unstable_modes)
 from ..system.contact import has_environment, rest_pose
 from ..system.network import refuse_linearization
 from ..system.scenarios import Scenario, build, find_scenario, resolve_parameters
 
 __all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count",
+           "unstable_mode_blocks",
            "load_system_file", "file_linearization", "system_unstable_mode_count"]
 
 #: Where the linearization is taken: the rest state at the target, or at the start.
@@ -181,6 +182,19 @@ def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] |
     with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
         x = _rest(phi, x0, phi.retry)
         return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout))
+
+
+def unstable_mode_blocks(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
+                         *, at: str = "target", backend: str = "inprocess", fmu_dir=None,
+                         near=None) -> tuple[int, tuple, Any]:
+    """`unstable_mode_count`, and the blocks of ``A`` it counted from
+    (`cosim.linearize.line_blocks`): ``(count, (rest state, layout), blocks)``, the count the
+    same number. With the blocks, `cosim.linearize.count_unstable` counts the modes of the
+    same components with other delay-line lengths (a scan over the delay of law (3))."""
+    with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
+        x = _rest(phi, x0, phi.retry)
+        blocks = line_blocks(jacobian(phi, x), phi.layout)
+        return count_unstable(blocks), (x, list(phi.layout)), blocks
 
 
 def start_check(scenario: Scenario | str, parameters: Mapping[str, Any], *, limit: int) -> dict:
