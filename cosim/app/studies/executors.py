@@ -30,23 +30,41 @@ of a run go to the scheduler as one graph, so that it queues them and a worker h
 as many as it has threads: a dying worker takes no more with it. Each result comes back once:
 a task run twice (its first worker died) still has one future, and a future is released as soon
 as its result is in, so that the loss of the worker holding it does not run it again.
-:meth:`Dask.incidents` counts what happened, from the scheduler's events.
+:meth:`Dask.incidents` counts what happened, from the scheduler's events. A cluster left with
+no worker at all (every machine gone; a scheduler of its own keeps the tasks waiting for workers
+that may never come) is given :data:`NO_WORKERS_TIMEOUT_S`: then :meth:`Dask.run` cancels what
+is left and raises :class:`NoWorkers`, the results that came back kept by the caller (a sweep's
+``--resume`` runs the rest).
+
+A cluster of its own (``scheduler``). Its workers are checked when the executor connects: each
+must import this package and run the same code as this process (:func:`code_digest`, a hash of
+the package's sources as installed, the same for a source checkout and the wheel built from
+it); a worker that cannot, or runs other code, is refused in one error naming it, before any
+task runs (workers that join later are not checked).
+
+Any task. :func:`run_tasks` runs a module-level function of this package (a sweep's point, an
+atlas's point...) on any executor: on a worker, through :func:`on_worker`, which keeps the FMUs
+it loads loaded for the worker's life; the task finds its FMUs with :func:`fmu_folder`.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
+import queue
 import shutil
 import tempfile
+import time
 import uuid
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from ...errors import ConfigurationError
 
-__all__ = ["Serial", "Dask", "executor", "fmu_paths", "fmu_bundle", "local_fmu_dir", "Calls",
-           "Lost", "WorkerLost"]
+__all__ = ["Serial", "Dask", "executor", "fmu_paths", "fmu_bundle", "local_fmu_dir",
+           "fmu_folder", "run_tasks", "on_worker", "code_digest", "Calls", "Lost", "WorkerLost",
+           "NoWorkers", "NO_WORKERS_TIMEOUT_S"]
 
 #: ``(tag, args)`` pairs: the task is called as ``task(*args)``; its result comes back with tag.
 Calls = Sequence[tuple[Any, tuple]]
@@ -54,8 +72,23 @@ Calls = Sequence[tuple[Any, tuple]]
 Lost = Callable[[tuple, BaseException], dict]
 
 
+#: How long a cluster may have no worker at all before :meth:`Dask.run` stops (s).
+NO_WORKERS_TIMEOUT_S = 60.0
+#: How often :meth:`Dask.run`, while no result comes, asks whether the cluster has workers (s).
+_POLL_S = 1.0
+
+
 class WorkerLost(RuntimeError):
     """A task that Dask gave up on because its worker process kept dying while running it."""
+
+
+class NoWorkers(ConfigurationError):
+    """The cluster had no worker for :data:`NO_WORKERS_TIMEOUT_S`; the tasks left were cancelled
+    (``unfinished`` of them)."""
+
+    def __init__(self, message: str, unfinished: int = 0):
+        super().__init__(message)
+        self.unfinished = unfinished
 
 
 # -- FMUs on workers --------------------------------------------------------------------------
@@ -115,6 +148,74 @@ def local_fmu_dir(bundle: Mapping[str, Any]) -> Path:
     return folder
 
 
+def fmu_folder(fmus) -> Path:
+    """The FMU folder a task was given (:meth:`Serial.share`), or the worker-local folder of the
+    bundle it was given (:meth:`Dask.share`, written on first use by :func:`local_fmu_dir`)."""
+    return local_fmu_dir(fmus) if isinstance(fmus, Mapping) else Path(fmus)
+
+
+_CODE_DIGEST: list[str] = []
+
+
+def code_digest() -> str:
+    """A hash of this package's code as this process runs it: every ``.py``, ``.c`` and ``.h``
+    file of its packages (the folders with an ``__init__.py`` from the package's root down, so a
+    source checkout's tests and benchmarks are not part of it), by path and content. A source
+    checkout and the wheel built from it give the same; computed once per process."""
+    if not _CODE_DIGEST:
+        root = Path(__file__).resolve().parents[3]
+        h = hashlib.sha256()
+        for folder, dirs, files in os.walk(root):
+            dirs[:] = sorted(d for d in dirs if (Path(folder) / d / "__init__.py").is_file())
+            for name in sorted(files):
+                if name.endswith((".py", ".c", ".h")):
+                    path = Path(folder) / name
+                    h.update(path.relative_to(root).as_posix().encode() + b"\0")
+                    h.update(path.read_bytes() + b"\0")
+        _CODE_DIGEST.append(h.hexdigest()[:16])
+    return _CODE_DIGEST[0]
+
+
+def _identity() -> dict:
+    """What a worker says of itself when the executor connects (see :meth:`Dask._check`)."""
+    import sys
+    return {"code": code_digest(), "python": "%d.%d" % sys.version_info[:2],
+            "package": str(Path(__file__).resolve().parents[3])}
+
+
+def on_worker(task: Callable[..., Any], *args) -> Any:
+    """``task(*args)`` in a worker process, which keeps the FMUs it loads loaded for the rest of
+    its life (`cosim.fmu_library.keep_loaded`): its every task runs the same FMUs."""
+    from ...fmu_library import keep_loaded
+    keep_loaded()
+    return task(*args)
+
+
+def run_tasks(executor: "Serial | Dask", task: Callable[..., Any], calls: Calls, lost: Lost
+              ) -> Iterator[tuple[Any, Any]]:
+    """``(tag, task(*args))`` for each ``(tag, args)`` of ``calls`` on ``executor``, as they
+    finish (in order when serial), ``lost(args, exc)`` standing for a task whose worker was lost.
+
+    ``task`` is a module-level function of this package that never raises (workers look it up
+    by module and name: give the one of the module as imported under this package's name, e.g.
+    ``import_module(f"{__package__}.mymodule").task``), its FMUs an argument made by
+    ``executor.share(paths)`` and read with :func:`fmu_folder`. From one task to the next each
+    process keeps its FMUs loaded (`cosim.fmu_library`): this process while the iteration
+    lasts (serial), a worker for its life.
+    """
+    if isinstance(executor, Serial):
+        return _keeping_loaded(executor.run(task, calls, lost))
+    remote = functools.partial(on_worker, task)
+    remote.__name__ = getattr(task, "__name__", "task")      # the Dask keys' prefix
+    return executor.run(remote, calls, lost)
+
+
+def _keeping_loaded(results: Iterator) -> Iterator:
+    from ...fmu_library import keeping_loaded
+    with keeping_loaded():
+        yield from results
+
+
 def _the_bundle(bundle: dict) -> dict:
     """The task whose result is the FMU bundle on a worker (see the module notes)."""
     return bundle
@@ -156,8 +257,11 @@ class Dask:
     """Runs the tasks on a Dask cluster: an embedded local one, or one at ``scheduler``."""
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None,
-                 timeout: float = 30.0):
+                 timeout: float = 30.0, no_workers_timeout: float | None = None):
         self.n, self.scheduler, self.timeout = workers, scheduler, timeout
+        self.no_workers_timeout = (NO_WORKERS_TIMEOUT_S if no_workers_timeout is None
+                                   else no_workers_timeout)
+        self._no_workers_since: float | None = None
         self.cluster = self.client = None
         self._events: list[dict] = []      # remove-worker / add-worker events seen while running
         self._keys: set = set()            # keys of the tasks submitted by run()
@@ -187,8 +291,29 @@ class Dask:
                 f"Dask scheduler {self.scheduler} has no workers after "
                 f"{self.timeout:g} s (start some with `dask worker {self.scheduler}`)"
             ) from None
-        self.workers = len(self.client.scheduler_info()["workers"])
+        self._check()
+        self.workers = len(self.client.nthreads())
         self.where = f"Dask scheduler {self.scheduler} ({self.workers} workers)"
+
+    def _check(self) -> None:
+        """Refuse a cluster with a worker that cannot import this package or runs other code
+        than this process (see the module notes)."""
+        mine = _identity()
+        found = self.client.run(_identity, on_error="return")
+        bad = []
+        for address, them in sorted(found.items()):
+            if isinstance(them, BaseException):
+                text = (str(them).splitlines() or [""])[0]
+                bad.append(f"{address} cannot run this package's tasks "
+                           f"({type(them).__name__}: {text})")
+            elif them.get("code") != mine["code"]:
+                bad.append(f"{address} runs other wavecosim code (code digest {them.get('code')} "
+                           f"in {them.get('package')}, this process {mine['code']})")
+        if bad:
+            raise ConfigurationError(
+                f"Dask scheduler {self.scheduler}: worker " + "; worker ".join(bad)
+                + ": install this version's wheel on every worker machine "
+                  "(`pip wheel --no-deps .` here, then `pip install wavecosim-*.whl` there)")
 
     def _start_local(self) -> None:
         import logging
@@ -230,8 +355,9 @@ class Dask:
         """``(tag, result)`` for each call as it finishes, once each; ``lost(args, exc)`` stands
         for a task that did not come back (``exc`` a :class:`WorkerLost` when Dask gave up on
         it because its workers kept dying). Tasks not yet finished are cancelled when the caller
-        stops."""
-        from distributed import KilledWorker, as_completed
+        stops, and when the cluster has had no worker for ``no_workers_timeout`` seconds: then
+        :class:`NoWorkers` is raised."""
+        from distributed import KilledWorker
         if not calls:
             return
         if len({len(args) for _, args in calls}) != 1:
@@ -247,26 +373,67 @@ class Dask:
         futures = dict(zip(submitted, calls))
         del submitted
         self._keys.update(keys)
+        done: queue.SimpleQueue = queue.SimpleQueue()
+        for fut in futures:        # each future's callback comes once, when it is done
+            fut.add_done_callback(done.put)
         try:
-            for fut in as_completed(futures):
-                if fut not in futures:      # never twice (as_completed yields each once)
-                    continue
-                tag, args = futures.pop(fut)
+            while futures:
                 try:
-                    row = fut.result()
+                    fut = done.get(timeout=_POLL_S)
+                except queue.Empty:   # nothing for a while: has the cluster still workers?
+                    self._still_has_workers(len(futures))
+                    continue
+                if fut not in futures:      # never twice
+                    continue
+                tag, args = futures[fut]
+                try:
+                    row = self._result(fut, len(futures))
+                except NoWorkers:
+                    raise
                 except KilledWorker as exc:
                     self._given_up.add(fut.key)
                     self._allowed_failures = exc.allowed_failures
                     row = lost(args, _worker_lost(exc))
                 except Exception as exc:   # the task is lost, not failed: say so in its row
                     row = lost(args, exc)
+                del futures[fut]
                 self._received.add(fut.key)
                 fut.release()   # the result is in: losing its worker must not run it again
                 yield tag, row
-        finally:
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                self.client.cancel(pending)
+        finally:   # those not done, and those whose result was lost before it came back
+            if futures:
+                self.client.cancel(list(futures))
+
+    def _result(self, fut, unfinished: int):
+        """The result of a future that is done; a result lost with its worker before it came
+        back is computed again, and waited for as long as the cluster has workers."""
+        while True:
+            try:
+                return fut.result(timeout=_POLL_S)
+            except TimeoutError:
+                if fut.status == "error":     # the task's own TimeoutError
+                    raise
+                self._still_has_workers(unfinished)
+
+    def _still_has_workers(self, unfinished: int) -> None:
+        """Raise :class:`NoWorkers` once the cluster has had no worker (or the scheduler did not
+        answer) for ``no_workers_timeout`` seconds."""
+        try:
+            n = len(self.client.nthreads())
+        except Exception:     # the scheduler does not answer: no worker we can reach
+            n = 0
+        now = time.monotonic()
+        if n:
+            self._no_workers_since = None
+            return
+        if self._no_workers_since is None:
+            self._no_workers_since = now
+        if now - self._no_workers_since >= self.no_workers_timeout:
+            raise NoWorkers(
+                f"{self.where}: no worker left for {self.no_workers_timeout:g} s, "
+                f"{unfinished} tasks unfinished (cancelled; the results that came back are kept): "
+                f"start workers (`dask worker {self.scheduler or 'SCHEDULER'}`) and run again",
+                unfinished)
 
     def _watch(self) -> None:
         """Follow the scheduler's worker events (once per executor)."""

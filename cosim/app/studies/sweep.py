@@ -21,7 +21,6 @@ axes (line plots for a one-axis grid, :mod:`.maps`) show the main metrics.
 from __future__ import annotations
 
 import csv
-import functools
 import io
 import json
 import os
@@ -32,9 +31,10 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from ...errors import ConfigurationError
 from ...files import atomic_write
-from ...fmu_library import keep_loaded, keeping_loaded
+from ...fmu_library import keeping_loaded
 from ...result import strict_json
-from .executors import Calls, Dask, Serial, executor as make_executor, fmu_paths, local_fmu_dir
+from .executors import (Calls, Dask, NoWorkers, Serial, executor as make_executor, fmu_folder,
+                        fmu_paths, run_tasks)
 from .grid import check_axes, grid_points, point_key
 from .maps import draw_sweep
 from ..cli.progress import SweepProgress
@@ -105,7 +105,7 @@ def run_point(scenario: str, point: Mapping[str, Any], fmus, fixed: Mapping[str,
     row["error"] = ""
     try:
         from ..system.scenarios import build
-        folder = local_fmu_dir(fmus) if isinstance(fmus, Mapping) else fmus
+        folder = fmu_folder(fmus)
         built = build(scenario, {**(fixed or {}), **point}, backend="fmu", fmu_dir=folder)
         result = built.execution().run()
         m = built.metrics(result)
@@ -149,13 +149,6 @@ def _lost_row(args: tuple, exc: BaseException) -> dict:
     return row
 
 
-def _on_worker(task, *args) -> dict:
-    """``task(*args)`` in a worker process, which keeps the FMUs it loads loaded for the rest of
-    its life (`cosim.fmu_library.keep_loaded`): its every task runs the same FMUs."""
-    keep_loaded()
-    return task(*args)
-
-
 def run_points(executor: Serial | Dask, calls: Calls) -> Iterator[tuple[Any, dict]]:
     """``(tag, row)`` of :func:`run_point` for each ``(tag, args)`` of ``calls``, as they finish.
 
@@ -166,16 +159,7 @@ def run_points(executor: Serial | Dask, calls: Calls) -> Iterator[tuple[Any, dic
     package's name also where the module was loaded under another (``python -m``).
     """
     module = import_module(f"{__package__}.sweep")
-    if isinstance(executor, Serial):
-        return _keeping_loaded(executor.run(module.run_point, calls, _lost_row))
-    task = functools.partial(module._on_worker, module.run_point)
-    task.__name__ = "run_point"            # the Dask keys' prefix
-    return executor.run(task, calls, _lost_row)
-
-
-def _keeping_loaded(rows: Iterator) -> Iterator:
-    with keeping_loaded():
-        yield from rows
+    return run_tasks(executor, module.run_point, calls, _lost_row)
 
 
 # -- CSV --------------------------------------------------------------------------------------
@@ -326,6 +310,14 @@ def sweep(scenario: str, axes: Sequence[tuple[str, Sequence]], out: str | os.Pat
         state = "finished"
     except KeyboardInterrupt:
         state = "interrupted"
+        raise
+    except NoWorkers as exc:   # every worker gone: the rows in are kept, --resume runs the rest
+        summary["error"] = str(exc)
+        raise NoWorkers(f"{exc}; {csv_path} keeps the {len(rows)} rows finished, the same "
+                        f"command with --resume runs the {len(points) - len(rows)} missing",
+                        exc.unfinished) from None
+    except Exception as exc:
+        summary["error"] = f"{type(exc).__name__}: {exc}"
         raise
     finally:
         progress.finish()
