@@ -258,6 +258,30 @@ def test_sweep_on_a_cluster_of_wheel_workers_equals_the_serial_sweep(
                 (compiled_dir / spec.file).read_bytes(), spec.file
 
 
+def test_atlas_on_a_cluster_of_wheel_workers_equals_the_serial_atlas(shared_cluster, tmp_path):
+    """``wavecosim atlas ... --scheduler ADDRESS`` (law (3) on C#1, 2 x 2 scales of K_d and
+    D_d, 0-6 ms): its rows equal a serial atlas's (every column but the wall time: the
+    intervals, the critical delay, the growth rate and frequency at 6 ms, the linearizations
+    made), its summary names the cluster, and the workers ran it from the wheel's install."""
+    from distributed import Client
+    cluster = shared_cluster
+    args = ["atlas", "fig8", "--grid", "Kd*=0.5,1", "--grid", "Dd*=0.5,1", "--between",
+            "0:0.006", "--quiet"]
+    here, there = tmp_path / "serial", tmp_path / "cluster"
+    assert main([*args, "--workers", "0", "--out", str(here)]) == 0
+    assert main([*args, "--scheduler", cluster.address, "--out", str(there)]) == 0
+    rows = _comparable(_csv(there / "atlas.csv"))
+    assert rows == _comparable(_csv(here / "atlas.csv")) and len(rows) == 4
+    # and the grid spans the boundary: the paper's gains stop converging at 3.6 ms
+    assert [(r["status"], r["critical_delay"]) for r in rows] == [
+        ("complete", ""), ("complete", "0.0037"), ("complete", ""), ("complete", "0.0036")], rows
+    summary = json.loads((there / "atlas.json").read_text())
+    assert summary["where"] == f"Dask scheduler {cluster.address} (2 workers)"
+    with Client(cluster.address, timeout=SECONDS) as client:
+        where = client.run(lambda: __import__("wavecosim").__file__)
+    assert all(w.startswith(str(cluster.venv.parent)) for w in where.values()), where
+
+
 def _held_once(queue_name: str, folder: str):
     """A stand-in for `sw.run_point` (sent by value: it refers to nothing of this module) that
     holds the first point to start on its worker for good: it puts ``{"pid", "point"}`` in the
