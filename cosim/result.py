@@ -118,10 +118,12 @@ class Result:
         column as its type writes it: integers in full, booleans 0/1, strings quoted where
         CSV needs it, bytes in hexadecimal)."""
         if not self.typed:
-            def write(f: IO[str]) -> None:
-                f.write(",".join(self.columns) + "\n")
-                np.savetxt(f, self.data, fmt="%.17g", delimiter=",")
-            return atomic_write(path, write)
+            from .csv_format import write_rows
+
+            def write(f: IO[bytes]) -> None:
+                f.write((",".join(self.columns) + "\n").encode("utf-8"))
+                write_rows(f, self.data)
+            return atomic_write(path, write, binary=True)
         import csv
         from .variable_types import type_named
         cells = []
@@ -138,6 +140,33 @@ class Result:
             out.writerow(self.columns)
             out.writerows(zip(*cells))
         return atomic_write(path, write_typed)
+
+    def to_parquet(self, path: str | os.PathLike) -> Path:
+        """Write the columns as a Parquet file (pyarrow: the optional extra
+        ``wavecosim[parquet]``), for pandas, polars, pyarrow and other readers: the same column
+        names in the same order, float64 columns exact to the bit, a typed column in its own
+        type (int64, uint64, bool, string, binary); plain encoding, no compression (fig13's
+        columns: 3.1 MB; zstd would make 2.6 MB in three times the time).
+        ModuleNotFoundError naming the extra without pyarrow."""
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ModuleNotFoundError:
+            raise ModuleNotFoundError(
+                "writing Parquet needs pyarrow: pip install 'wavecosim[parquet]' (or pyarrow)"
+            ) from None
+        from .files import atomic_path
+        arrays = []
+        for j, name in enumerate(self.columns):
+            typed = self.typed.get(name)
+            if typed is None:
+                arrays.append(pa.array(np.ascontiguousarray(self.data[:, j]), type=pa.float64()))
+            else:
+                arrays.append(pa.array(list(typed) if typed.dtype == object else typed))
+        table = pa.Table.from_arrays(arrays, names=list(self.columns))
+        with atomic_path(path, suffix=".parquet") as tmp:
+            pq.write_table(table, tmp, compression="none", use_dictionary=False)
+        return Path(path)
 
     def summary(self) -> dict:
         """Everything but the data, as JSON-ready values."""

@@ -46,8 +46,8 @@ def test_bench_command_end_to_end_small(tmp_path, fmu_dir, monkeypatch, capsys):
     monkeypatch.setenv("WAVECOSIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "bench.json"
-    assert main(["bench", "--stop", "0.05", "--repeat", "1", "--skip-long", "--fmus",
-                 str(fmu_dir), "--out", str(out), "--quiet"]) == 0
+    assert main(["bench", "--stop", "0.05", "--repeat", "1", "--skip-long", "--skip-cli",
+                 "--fmus", str(fmu_dir), "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr()
     assert printed.err == ""                                        # --quiet: no progress lines
     report = json.loads(out.read_text())
@@ -184,7 +184,7 @@ def test_bench_of_one_flavour_runs_its_engines_and_targets_only(tmp_path, monkey
     monkeypatch.setattr(bench_spatial, "STOP", 0.05)
     out = tmp_path / "bench.json"
     assert main(["bench", "--flavour", "compiled", "--stop", "0.05", "--repeat", "1",
-                 "--out", str(out), "--quiet"]) == 0
+                 "--skip-cli", "--out", str(out), "--quiet"]) == 0
     report = json.loads(out.read_text())
     assert list(report["engines"]) == ["ours-inprocess", "ours-compiled", "libcosim-compiled",
                                        "fmpy.ssp-compiled", "raw-fmi-compiled",

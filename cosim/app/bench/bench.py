@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bench_spatial
+from . import bench_cli, bench_spatial
 from .bench_sweep import SWEEP_FLAVOURS, SWEEP_GRID, SWEEP_SPEEDUP, SWEEP_STOP, sweep_label
 from .bench_sweep import sweeps as time_sweeps
 from ..cli.options import add_bench_options
@@ -184,7 +184,7 @@ def engines_of(flavour: str | None) -> tuple[str, ...]:
 def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = None,
                   out: str | None = None, long_run: bool = True, quiet: bool = False,
                   sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None,
-                  flavour: str | None = None, spatial: bool = True) -> dict:
+                  flavour: str | None = None, spatial: bool = True, cli: bool = True) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
 
@@ -196,6 +196,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     which compare or use both flavours, are left out. ``spatial``: also the spatial section
     (`bench_spatial`: the mobile manipulator's Section VI on that flavour's FMUs, or both, and
     with the compiled ones the MuJoCo calls alone), ``repeat`` times each, interleaved.
+    ``cli``: also the command line's section (`bench_cli`: a run's phases on the compiled
+    FMUs; with the long run, reproduce in yardstick runs).
     """
     from ....fmus.build import build_fmus
 
@@ -250,6 +252,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         swept = (time_sweeps({"python": fmu_dir, "compiled": native_dir}, list(grid),
                              sweep_stop, repeat, tmp, say) if sweep else None)
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
+        cli_report = (bench_cli.phases(native_dir, repeat, tmp, say)
+                      if cli and flavour != "python" else None)
     steps = int(round(stop / 1e-4))
     ref = statistics.median(w for w, _ in runs[reference])
     table = {}
@@ -267,8 +271,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "date": time.strftime("%Y-%m-%d"), "machine": _machine(), "scenario": SCENARIO,
         "simulated_s": stop, "steps": steps, "repeat": repeat, "flavour": flavour or "both",
         "reference": reference, "engines": table,
-        "agreement": agreement, "targets": _targets(table, long, swept, spatial_report),
-        "long_run": long, "sweep": swept, "spatial": spatial_report,
+        "agreement": agreement,
+        "targets": _targets(table, long, swept, spatial_report, cli_report),
+        "long_run": long, "sweep": swept, "spatial": spatial_report, "cli": cli_report,
     }
     if out:
         from ...files import atomic_write
@@ -371,7 +376,12 @@ REPRODUCE_GROUPS = ("planar", "spatial", "all")
 REPRODUCE_GROWTH = 1.1
 
 
-def _targets(table, long, sweep=None, spatial=None) -> list[dict]:
+def _yardstick(table) -> float | None:
+    """The bench's yardstick: the compiled 2 s fig13 run's median (None if it did not run)."""
+    return table.get("ours-compiled", {}).get("median_s")
+
+
+def _targets(table, long, sweep=None, spatial=None, cli=None) -> list[dict]:
     """The targets whose engines ran (a one-flavour bench: those among its engines)."""
     rows = []
 
@@ -428,6 +438,7 @@ def _targets(table, long, sweep=None, spatial=None) -> list[dict]:
             f"{SWEEP_SPEEDUP:g}x faster with the compiled FMUs (the sweep's wall time)",
             lambda: walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
     bench_spatial.targets(spatial, add)
+    bench_cli.targets(cli, long if "ours-compiled" in table else None, _yardstick(table), add)
     return rows
 
 
@@ -501,6 +512,7 @@ def format_report(r: dict) -> str:
         if "compiled_steps_to_floor" in sp:
             lines.append(f"  compiled step loop / MuJoCo calls alone: "
                          f"{sp['compiled_steps_to_floor']:.2f}")
+    lines += bench_cli.report_lines(r.get("cli"), r.get("long_run"), _yardstick(r["engines"]))
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
                      f"(limit {t['limit']:g}; {'' if t['met'] else 'short by a factor '}"
@@ -512,7 +524,8 @@ def run_from_args(args) -> int:
     report = run_benchmark(stop=args.stop, repeat=args.repeat, fmu_dir=args.fmus, out=args.out,
                            long_run=not args.skip_long, quiet=args.quiet,
                            sweep=not args.skip_sweep, flavour=getattr(args, "flavour", None),
-                           spatial=not getattr(args, "skip_spatial", False))
+                           spatial=not getattr(args, "skip_spatial", False),
+                           cli=not getattr(args, "skip_cli", False))
     print(format_report(report))
     return 0
 

@@ -9,7 +9,8 @@ from collections.abc import Sequence
 
 __all__ = ["parse_value", "parse_overrides", "positive", "add_command", "add_run_options",
            "add_checkpoint_options", "add_bench_options", "add_flavour_option",
-           "add_old_flavour_spellings", "fmu_source"]
+           "add_old_flavour_spellings", "fmu_source", "add_figures_option", "add_results_option",
+           "FIGURES", "RESULT_FORMATS"]
 
 
 def parse_value(text: str):
@@ -136,6 +137,35 @@ def add_checkpoint_options(p: argparse.ArgumentParser) -> None:
                         "uninterrupted run's")
 
 
+#: ``--figures``: every figure and animation, or none.
+FIGURES = ("all", "none")
+#: ``--results``: the formats of each run's table.
+RESULT_FORMATS = ("csv", "parquet")
+
+
+def add_figures_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--figures all|none``; ``what`` says what ``none`` leaves out."""
+    p.add_argument("--figures", choices=FIGURES, default="all",
+                   help=f"all (default) or none: {what}; matplotlib is then not imported")
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    bad = [n for n in names if n not in RESULT_FORMATS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"expected a comma list of {', '.join(RESULT_FORMATS)}, got {text!r}")
+    return names
+
+
+def add_results_option(p: argparse.ArgumentParser) -> None:
+    """``--results csv[,parquet]``: the formats each run's table is written in."""
+    p.add_argument("--results", type=_formats, default=("csv",), metavar="FORMAT[,FORMAT]",
+                   help="the formats of each run's table: csv (default), parquet "
+                        "(DIR/<name>.parquet: the same columns, float64 exact; needs pyarrow, "
+                        "the optional extra wavecosim[parquet]) or csv,parquet")
+
+
 def add_bench_options(ap) -> None:
     """The benchmark's options (``wavecosim bench`` and ``benchmarks/compare.py``)."""
     ap.add_argument("--stop", type=float, default=2.0, help="simulated time (default 2 s)")
@@ -153,4 +183,7 @@ def add_bench_options(ap) -> None:
     ap.add_argument("--skip-spatial", action="store_true",
                     help="skip the spatial section (the mobile manipulator's Section VI on "
                          "each flavour's FMUs and the MuJoCo calls its steps need, alone)")
+    ap.add_argument("--skip-cli", action="store_true",
+                    help="skip the command line's timing (a run's phases in a fresh process, "
+                         "run --figures none, reproduce --scenarios planar)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")

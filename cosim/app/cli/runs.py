@@ -11,12 +11,44 @@ import os
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from .options import (add_checkpoint_options, add_command, add_run_options, parse_overrides,
-                      positive)
+from .options import (add_checkpoint_options, add_command, add_figures_option,
+                      add_results_option, add_run_options, parse_overrides, positive)
 
-__all__ = ["add_run", "add_reproduce", "versions"]
+__all__ = ["add_run", "add_reproduce", "versions", "PHASES"]
+
+#: When a dict (the bench's timing of a run's phases, `cosim.app.bench.bench_cli`): `_execute`
+#: puts the wall-clock time (``time.time()``) at the end of each phase in it: ``start``,
+#: ``setup``, ``steps``, ``results``, ``figures``.
+PHASES: dict | None = None
+
+
+def _listed(paths) -> str:
+    """``a, b and c``."""
+    names = [str(p) for p in paths]
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+
+
+def _check_results(args) -> None:
+    """Refuse ``--results parquet`` without pyarrow before anything runs (one line, exit 2)."""
+    if "parquet" not in (getattr(args, "results", None) or ()):
+        return
+    import importlib.util
+    from ...errors import ConfigurationError
+    try:
+        found = importlib.util.find_spec("pyarrow") is not None
+    except ValueError:              # a module entry without a spec: not usable either
+        found = False
+    if not found:
+        raise ConfigurationError("--results parquet needs pyarrow: pip install "
+                                 "'wavecosim[parquet]' (or pyarrow)")
+
+
+def _mark(phase: str) -> None:
+    if PHASES is not None:
+        PHASES[phase] = time.time()
 
 
 def versions() -> dict:
@@ -113,9 +145,13 @@ def _linear_check(name: str, built, args) -> dict | None:
 
 
 def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
-             linear_check: bool = True):
-    """Run one system, write CSV, JSON (and PNG); return (result, metrics or None).
-    ``linear_check``: the set-up check of ``run`` (`_linear_check`)."""
+             linear_check: bool = True, keep: dict | None = None):
+    """Run one system, write CSV (and Parquet), JSON (and PNG); return (result, metrics or
+    None). ``linear_check``: the set-up check of ``run`` (`_linear_check`); ``args.figures``
+    ``"none"`` draws nothing, ``args.results`` the tables' formats; ``keep``, when a dict,
+    gets the ``"motion"`` of the animation drawn (`_motion`; a spatial run's ``(motion,
+    walls)``)."""
+    _mark("start")
     from ...execution import Execution
     from .progress import Progress
     from ..report.report import describe_verdict
@@ -135,10 +171,15 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
                                   resume=args.resume, quiet=args.quiet)
     # after the checkpoint is accepted: a refused resume says only why
     check = _linear_check(name, built, args) if built is not None and linear_check else None
+    _mark("setup")
     t0 = time.perf_counter()
     result, interrupted = _run_interruptible(execution, checkpoints)
     wall = time.perf_counter() - t0
-    csv = result.to_csv(out / f"{name}.csv")
+    _mark("steps")
+    formats = getattr(args, "results", None) or ("csv",)
+    tables = [result.to_csv(out / f"{name}.csv")] if "csv" in formats else []
+    if "parquet" in formats:
+        tables.append(result.to_parquet(out / f"{name}.parquet"))
     extra = {"backend": args.backend, "wall_time": wall, "versions": versions()}
     metrics = None
     if built is not None:
@@ -151,12 +192,14 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     extra.update(verdict=verdict["verdict"], stable=verdict["stable"],
                  evidence=verdict["evidence"])
     result.to_json(out / f"{name}.json", extra=extra)
+    _mark("results")
     if checkpoints is not None:
         checkpoints.discard()
-    written = [csv, csv.with_suffix(".json")]
+    written = [*tables, out / f"{name}.json"]
+    figure = figure and getattr(args, "figures", "all") != "none"
     if figure and built is not None and len(result) and interrupted is None \
             and built.parameters.get("robot"):
-        written += _draw_spatial(name, built, result, out)
+        written += _draw_spatial(name, built, result, out, keep)
     elif figure and built is not None and len(result) and interrupted is None:
         from ..report.contact_report import draw_contact_run, is_contact_run
         from ..report.network_report import draw_network_run, is_network_run
@@ -165,14 +208,16 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
                 draw_contact_run if is_contact_run(result) else draw_run)
         written.append(draw(result, out / f"{name}.png", f"{name}: {built.scenario.title}"))
         from ..report.animate import write_html
-        written.append(write_html([_motion(name, built.parameters,
-                                           built.summary().get("environment"), result,
-                                           verdict["verdict"])],
-                                  out / f"{name}.arm.html",
+        motion = _motion(name, built.parameters, built.summary().get("environment"), result,
+                         verdict["verdict"])
+        if keep is not None:
+            keep["motion"] = motion
+        written.append(write_html([motion], out / f"{name}.arm.html",
                                   title=f"{name}: {built.scenario.title}"))
+    _mark("figures")
     if interrupted is not None:
         print(f"wavecosim: interrupted at t = {result.t_end:.6g} s after {result.steps} steps; "
-              f"results so far written to {csv} and {csv.with_suffix('.json')} (complete: "
+              f"results so far written to {_listed(written)} (complete: "
               f"false)", file=sys.stderr)
         raise interrupted
     if not args.quiet:
@@ -183,16 +228,18 @@ def _execute(name: str, built, loaded, args, out: Path, figure: bool = True,
     return result, metrics
 
 
-def _draw_spatial(name: str, built, result, out: Path) -> list[Path]:
-    """A spatial robot's run: its figure (`spatial_report`) and its 3-D animation."""
+def _draw_spatial(name: str, built, result, out: Path, keep: dict | None = None) -> list[Path]:
+    """A spatial robot's run: its figure (`spatial_report`) and its 3-D animation (its motion
+    and walls put in ``keep["motion"]``)."""
     from ..report.robot3d import write_robot_motion_html
     from ..report.spatial_report import draw_spatial_run, spatial_motion, spatial_walls
     title = f"{name}: {built.scenario.title}"
     png = draw_spatial_run(result, out / f"{name}.png", title, built.parameters)
     motion = spatial_motion(result, built.parameters, title=name, r_d=built.r_d)
-    page = write_robot_motion_html(out / f"{name}.arm.html", [motion],
-                                   spatial_walls(built.summary().get("environment")),
-                                   title=title)
+    walls = spatial_walls(built.summary().get("environment"))
+    if keep is not None:
+        keep["motion"] = (motion, walls)
+    page = write_robot_motion_html(out / f"{name}.arm.html", [motion], walls, title=title)
     return [png, Path(page)]
 
 
@@ -236,6 +283,7 @@ def _model_file_overrides(args, overrides: dict) -> dict:
 
 def cmd_run(args) -> int:
     from ...errors import ConfigurationError
+    _check_results(args)
     if args.scenario.endswith(".ssp"):
         return _run_ssp(args)
     overrides = parse_overrides(args.set)
@@ -315,6 +363,8 @@ def add_run(sub) -> None:
     run.add_argument("--out", default="out", help="output folder (default: out)")
     add_run_options(run, "override a parameter, e.g. --set T_d=0.02 --set Kd=500,500,50")
     add_checkpoint_options(run)
+    add_results_option(run)
+    add_figures_option(run, "no DIR/<name>.png and no .arm.html")
     run.add_argument("--no-linear-check", action="store_true",
                      help="skip the set-up check (the linearization about the start, which "
                           "warns if the loop has a growing mode; skipped anyway for states "
@@ -322,34 +372,61 @@ def add_run(sub) -> None:
     run.set_defaults(func=cmd_run)
 
 
-def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, quiet: bool):
-    """Run one scenario of ``reproduce`` and write its files; return ``(result, metrics,
-    parameters, environment, motion)`` (picklable: it may run in a worker process; ``motion``:
-    a spatial robot's 3-D motion and walls for the report, else None), or None when
-    interrupted (its results so far are written)."""
+@dataclass(frozen=True)
+class RunBrief:
+    """What ``reproduce`` keeps of a run once its worker has written its files and drawn its
+    figures: a few words, not the run's table (which would be pickled back from the worker).
+    ``figures``: the paper figures drawn from it, ``(number, path)``; ``cells``: a spatial
+    run's row of the report's table (`spatial_report.spatial_cells`)."""
+    status: str
+    message: str
+    rows: int
+    figures: tuple = ()
+    cells: tuple = ()
+
+    def __len__(self) -> int:
+        return self.rows
+
+
+def _reproduce_one(name: str, overrides: dict, backend: str, fmus, out: str, quiet: bool,
+                   figures: str = "all", results=("csv",)):
+    """Run one scenario of ``reproduce``, write its files and draw its figures (its own, and
+    the paper figures of its scenario); return ``(brief, metrics, parameters, environment,
+    motion)`` (small and picklable: it may run in a worker process; ``brief`` a `RunBrief`,
+    ``motion`` its animation's for the report: a planar run's `ArmMotion`, a spatial robot's
+    3-D motion and walls, None without figures), or None when interrupted (its results so
+    far are written)."""
     import argparse
     from ..system.scenarios import build
-    args = argparse.Namespace(quiet=quiet, backend=backend, checkpoint_every=None, resume=False)
+    args = argparse.Namespace(quiet=quiet, backend=backend, checkpoint_every=None, resume=False,
+                              figures=figures, results=results)
     built = build(name, overrides, backend, fmus)
+    keep: dict = {}
     try:
         # no set-up check: Figs. 8 and law (3) on C#2 are shown diverging on purpose
-        result, m = _execute(name, built, None, args, Path(out), linear_check=False)
+        result, m = _execute(name, built, None, args, Path(out), linear_check=False, keep=keep)
     except KeyboardInterrupt:
         return None
     environment = built.summary().get("environment")
-    motion = None
-    if built.parameters.get("robot") and len(result):
-        from ..report.spatial_report import spatial_motion, spatial_walls
-        motion = (spatial_motion(result, built.parameters, title=name, r_d=built.r_d),
-                  spatial_walls(environment))
-    return result, m, built.parameters, environment, motion
+    drawn, cells = (), ()
+    if figures != "none" and len(result):
+        from ..report.report import FIGURES, draw_paper_figure
+        drawn = tuple((fig.number, draw_paper_figure(fig, result,
+                                                     Path(out) / f"fig{fig.number}.png"))
+                      for fig in FIGURES if fig.scenario == name)
+    if built.parameters.get("robot"):
+        from ..report.spatial_report import spatial_cells
+        cells = spatial_cells(result, m or {})
+    brief = RunBrief(result.status, result.message, len(result), drawn, cells)
+    return brief, m, built.parameters, environment, keep.get("motion")
 
 
 def _reproduce_all(names, overrides, args, out: Path, jobs: int, fmus: dict) -> list:
     """``_reproduce_one`` of every scenario, in order (``fmus``: each one's FMU source); on
     ``jobs`` worker processes when more than one (the runs are independent; each writes its
     own files)."""
-    call = lambda name: (name, overrides, args.backend, fmus[name], str(out), args.quiet)
+    call = lambda name: (name, overrides, args.backend, fmus[name], str(out), args.quiet,
+                         args.figures, args.results)
     if jobs <= 1:
         done = []
         for n in names:                       # Ctrl-C ends the whole command, as in a worker
@@ -402,12 +479,9 @@ def _reproduce_fmus(scenarios, overrides: dict, args) -> dict:
 
 
 def cmd_reproduce(args) -> int:
-    from ..report.animate import report_section
-    from ..report.contact_report import contact_section
-    from ..report.network_report import network_section
-    from ..report.report import draw_paper_figures, write_metrics, write_report
-    from ..report.spatial_report import spatial_section
+    from ..report.report import write_metrics
     from ..system.scenarios import ALL_SCENARIOS, CATALOGUE, SPATIAL_SCENARIOS
+    _check_results(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = parse_overrides(args.set)
@@ -417,17 +491,40 @@ def cmd_reproduce(args) -> int:
     fmus = _reproduce_fmus(scenarios, overrides, args)
     names = [s.name for s in scenarios]
     done = _reproduce_all(names, overrides, args, out, args.jobs, fmus)
-    results = {n: d[0] for n, d in zip(names, done)}
+    briefs = {n: d[0] for n, d in zip(names, done)}
+    metrics = {n: d[1] for n, d in zip(names, done)}
+    failed = [b for b in briefs.values() if b.status == "failed"]
+    write_metrics(metrics, out)
+    if args.figures == "none":
+        if not args.quiet:
+            print("wrote metrics.csv and metrics.md (--figures none: no figures, no report)")
+    else:
+        report = _reproduce_report(out, scenarios, done, overrides, args, t0)
+        if not args.quiet:
+            print(f"wrote {report[0]} figures, metrics.csv, metrics.md and {report[1]}")
+    for brief in failed:
+        _failed(brief)
+    return 1 if failed else 0
+
+
+def _reproduce_report(out: Path, scenarios, done, overrides: dict, args, t0: float):
+    """``report.html`` from what the workers returned (their figures drawn and files
+    written); ``(number of paper figures, its path)``."""
+    from ..report.animate import report_section
+    from ..report.contact_report import contact_section
+    from ..report.network_report import network_section
+    from ..report.report import FIGURES, write_report
+    from ..report.spatial_report import spatial_section
+    names = [s.name for s in scenarios]
     metrics = {n: d[1] for n, d in zip(names, done)}
     spatial = {n for n, d in zip(names, done) if d[2].get("robot")}
-    failed = [r for r in results.values() if r.status == "failed"]
-    figures = draw_paper_figures(results, out)
-    write_metrics(metrics, out)
+    drawn = {number: path for d in done for number, path in d[0].figures}
+    figures = [(fig, drawn[fig.number]) for fig in FIGURES if fig.number in drawn]
     planar_metrics = {n: m for n, m in metrics.items() if n not in spatial}
-    motions = {n: _motion(n, p, env, r, m["verdict"])
-               for n, (r, m, p, env, _) in zip(names, done) if len(r) and n not in spatial}
+    motions = {n: d[4] for n, d in zip(names, done) if n not in spatial and d[4] is not None}
     arms = report_section(motions) if motions else ""
-    robots = spatial_section(out, {n: d for n, d in zip(names, done) if n in spatial},
+    robots = spatial_section(out, {n: (d[0].cells, *d[1:]) for n, d in zip(names, done)
+                                   if n in spatial},
                              {s.name: s.title for s in scenarios})
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
@@ -435,11 +532,7 @@ def cmd_reproduce(args) -> int:
     report = write_report(out, figures, {s.name: s.paper for s in scenarios}, metrics, meta,
                           sections=[contact_section(out, planar_metrics),
                                     network_section(out, planar_metrics), arms, robots])
-    if not args.quiet:
-        print(f"wrote {len(figures)} figures, metrics.csv, metrics.md and {report}")
-    for result in failed:
-        _failed(result)
-    return 1 if failed else 0
+    return len(figures), report
 
 
 def add_reproduce(sub) -> None:
@@ -465,4 +558,7 @@ def add_reproduce(sub) -> None:
                      help="run the scenarios on N worker processes (default: one per core; 1: "
                           "one after the other in this process)")
     add_run_options(rep, "override a parameter in every scenario")
+    add_results_option(rep)
+    add_figures_option(rep, "no figures, no animations and no report.html (each run's "
+                            "CSV and JSON and metrics.csv/.md only)")
     rep.set_defaults(func=cmd_reproduce)

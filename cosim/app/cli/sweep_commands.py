@@ -19,7 +19,7 @@ from pathlib import Path
 from ....controllers import LINK_PLACEMENTS as PLACEMENTS
 from ...files import atomic_write
 from ...result import strict_json
-from .options import add_flavour_option, parse_overrides
+from .options import add_figures_option, add_flavour_option, parse_overrides
 
 __all__ = ["add_commands"]
 
@@ -56,7 +56,7 @@ def _cmd_sweep(args) -> int:
     axes = [parse_grid(g) for g in args.grid]
     summary = sweep(args.scenario, axes, args.out, fixed=parse_overrides(args.set),
                     workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-                    fmu_dir=args.fmus, quiet=args.quiet)
+                    fmu_dir=args.fmus, quiet=args.quiet, plots=args.figures != "none")
     if not args.quiet:
         print(f"sweep {summary['scenario']}: {summary['rows']} of {summary['points']} points "
               f"({summary['run']} run now, {summary['skipped']} already done): "
@@ -193,6 +193,7 @@ def add_commands(subparsers) -> None:
     sw.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default: sweep)")
     sw.add_argument("--resume", action="store_true",
                     help="keep the rows of an existing DIR/sweep.csv, run only missing points")
+    add_figures_option(sw, "no map of the verdicts and no heat maps")
     _executor_options(sw, "the first points run here, the rest on one worker per core if "
                           "that is faster, its start-up included")
     sw.set_defaults(func=_cmd_sweep)

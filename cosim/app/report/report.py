@@ -96,6 +96,13 @@ def _c2_joint(result: Result) -> int:
 
 
 def _save(fig, path: Path) -> Path:
+    """The figure as a PNG at ``path`` (atomically). A figure laid out already (by
+    ``tight_layout``, which leaves a placeholder layout engine behind) is saved without that
+    engine: with it, ``savefig`` draws the whole figure once more before the drawing it writes
+    (the same pixels, a third of the time)."""
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        fig.set_layout_engine(None)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return atomic_write(path, lambda f: f.write(buf.getvalue()), binary=True)

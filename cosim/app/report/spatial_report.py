@@ -20,7 +20,7 @@ from ...result import Result
 from .robot3d import Plane, RobotMotion3D
 
 __all__ = ["is_spatial_run", "draw_spatial_run", "spatial_motion", "spatial_walls",
-           "spatial_section", "final_errors", "MOTION_SAMPLES"]
+           "spatial_section", "spatial_cells", "final_errors", "MOTION_SAMPLES"]
 
 #: Samples of a run kept for its 3-D motion (the page keeps at most its own frame count).
 MOTION_SAMPLES = 600
@@ -203,12 +203,19 @@ SPATIAL_COLUMNS = (
 )
 
 
+def spatial_cells(result: Result, metrics: Mapping) -> tuple[str, ...]:
+    """A spatial run's cells in the report's table (after its name and verdict), one for each
+    of `SPATIAL_COLUMNS`: what ``reproduce``'s worker returns instead of the run."""
+    return tuple(cell(result, metrics) for _, cell in SPATIAL_COLUMNS)
+
+
 def spatial_section(out: Path, runs: Mapping[str, tuple], titles: Mapping[str, str]) -> str:
     """The report's section on the spatial robots: per robot, a table of its runs (verdict,
     final true tip error, channel energy, contact force), then each run's figure
-    (``out/<name>.png``) beside its 3-D animation. ``runs``: name -> ``(result, metrics,
-    parameters, environment, (motion, walls) or None)`` as ``reproduce`` collects them;
-    ``titles``: each scenario's title. Empty when there is none."""
+    (``out/<name>.png``) beside its 3-D animation. ``runs``: name -> ``(cells, metrics,
+    parameters, environment, (motion, walls) or None)`` as ``reproduce`` collects them
+    (``cells``: `spatial_cells`, or the run's `Result`); ``titles``: each scenario's title.
+    Empty when there is none."""
     from .report import _img, verdict_cell
     from .robot3d import robot_motion_fragment, robot_player_script
     if not runs:
@@ -222,10 +229,12 @@ def spatial_section(out: Path, runs: Mapping[str, tuple], titles: Mapping[str, s
         info = robot_info(runs[names[0]][2])
         c2 = [info.joint_names[j] for j in _c2(runs[names[0]][2])]
         header = "".join(f"<th>{esc(label)}</th>" for label, _ in SPATIAL_COLUMNS)
+        cells = {name: (spatial_cells(runs[name][0], runs[name][1] or {})
+                        if isinstance(runs[name][0], Result) else runs[name][0])
+                 for name in names}
         rows = "".join(
             f"<tr><td>{esc(name)}</td><td>{esc(verdict_cell(runs[name][1] or {}))}</td>"
-            + "".join(f"<td>{esc(cell(runs[name][0], runs[name][1] or {}))}</td>"
-                      for _, cell in SPATIAL_COLUMNS) + "</tr>" for name in names)
+            + "".join(f"<td>{esc(c)}</td>" for c in cells[name]) + "</tr>" for name in names)
         cards = []
         for name in names:
             png = Path(out) / f"{name}.png"
