@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bench_spatial
+from . import bench_cli, bench_spatial
 from .bench_sweep import SWEEP_FLAVOURS, SWEEP_GRID, SWEEP_SPEEDUP, SWEEP_STOP, sweep_label
 from .bench_sweep import sweeps as time_sweeps
 from . import bench_atlas
@@ -187,7 +187,7 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
                   out: str | None = None, long_run: bool = True, quiet: bool = False,
                   sweep: bool = True, sweep_grid: tuple[Sequence[str], float] | None = None,
                   flavour: str | None = None, spatial: bool = True, atlas: bool = True,
-                  linear: bool = True) -> dict:
+                  linear: bool = True, cli: bool = True) -> dict:
     """Run every engine ``repeat`` times (interleaved, one subprocess each); check agreement;
     return (and optionally write as JSON) the timings, ratios, real-time factors and memory.
 
@@ -200,7 +200,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
     (`bench_spatial`: the mobile manipulator's Section VI on that flavour's FMUs, or both, and
     with the compiled ones the MuJoCo calls alone), ``repeat`` times each, interleaved.
     ``linear``: also the linearized scan of ``critical-delay fig8`` (`bench_linear`), when the
-    compiled run (its yardstick) is among the engines.
+    compiled run (its yardstick) is among the engines. ``cli``: also the command line's section
+    (`bench_cli`: a run's phases on the compiled FMUs; with the long run, reproduce in
+    yardstick runs).
     """
     from ....fmus.build import build_fmus
 
@@ -257,6 +259,8 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         long = _long_run(fmu_dir, say, native_dir) if long_run else None
         lin = bench_linear.linear_scans(repeat, say) \
             if linear and "ours-compiled" in engines else None
+        cli_report = (bench_cli.phases(native_dir, repeat, tmp, say)
+                      if cli and flavour != "python" else None)
         # minutes long: part of the long stage (--skip-long skips it too; not on one flavour)
         atlased = bench_atlas.time_atlas(tmp, say) if atlas and long_run else None
     steps = int(round(stop / 1e-4))
@@ -277,9 +281,9 @@ def run_benchmark(*, stop: float = 2.0, repeat: int = 3, fmu_dir: str | None = N
         "simulated_s": stop, "steps": steps, "repeat": repeat, "flavour": flavour or "both",
         "reference": reference, "engines": table,
         "agreement": agreement, "targets": _targets(table, long, swept, spatial_report,
-                                                       atlased, lin),
+                                                       atlased, lin, cli_report),
         "long_run": long, "sweep": swept, "spatial": spatial_report, "linear": lin,
-        "atlas": atlased,
+        "cli": cli_report, "atlas": atlased,
     }
     if out:
         from ...files import atomic_write
@@ -382,7 +386,13 @@ REPRODUCE_GROUPS = ("planar", "spatial", "all")
 REPRODUCE_GROWTH = 1.1
 
 
-def _targets(table, long, sweep=None, spatial=None, atlas=None, linear=None) -> list[dict]:
+def _yardstick(table) -> float | None:
+    """The bench's yardstick: the compiled 2 s fig13 run's median (None if it did not run)."""
+    return table.get("ours-compiled", {}).get("median_s")
+
+
+def _targets(table, long, sweep=None, spatial=None, atlas=None, linear=None,
+             cli=None) -> list[dict]:
     """The targets whose engines ran (a one-flavour bench: those among its engines)."""
     rows = []
 
@@ -440,6 +450,7 @@ def _targets(table, long, sweep=None, spatial=None, atlas=None, linear=None) -> 
             lambda: walls["python"] / walls["compiled"], SWEEP_SPEEDUP, "higher")
     bench_spatial.targets(spatial, add)
     bench_linear.target(linear, lambda: med("ours-compiled"), add)
+    bench_cli.targets(cli, long if "ours-compiled" in table else None, _yardstick(table), add)
     bench_atlas.targets(atlas, table, add)
     return rows
 
@@ -516,6 +527,7 @@ def format_report(r: dict) -> str:
                          f"{sp['compiled_steps_to_floor']:.2f}")
     if bench_linear.describe(r.get("linear")):
         lines.append(bench_linear.describe(r.get("linear")))
+    lines += bench_cli.report_lines(r.get("cli"), r.get("long_run"), _yardstick(r["engines"]))
     lines += bench_atlas.lines(r)
     for t in r["targets"]:
         lines.append(f"{'MET ' if t['met'] else 'MISS'} {t['target']}: {t['value']:.3g} "
@@ -530,7 +542,8 @@ def run_from_args(args) -> int:
                            sweep=not args.skip_sweep, flavour=getattr(args, "flavour", None),
                            spatial=not getattr(args, "skip_spatial", False),
                            atlas=not getattr(args, "skip_atlas", False),
-                           linear=not getattr(args, "skip_linear", False))
+                           linear=not getattr(args, "skip_linear", False),
+                           cli=not getattr(args, "skip_cli", False))
     print(format_report(report))
     return 0
 
