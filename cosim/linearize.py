@@ -43,7 +43,8 @@ from .component import Component
 from .errors import CosimError, StateError
 
 __all__ = ["Segment", "MacroStepMap", "ExecutionMap", "Linearization", "LinearizationError",
-           "jacobian", "rest_state", "carry_rest", "spectrum", "linearize", "unstable_modes",
+           "jacobian", "rest_state", "carry_rest", "stretch_lines", "spectrum", "linearize", "linearization_of",
+           "unstable_modes",
            "LineBlocks", "line_blocks", "count_unstable", "count_unstable_many", "BAND",
            "NEUTRAL_TOL",
            "DENSE_LIMIT", "check_state_access", "IdentifiedModel", "era", "identify",
@@ -184,6 +185,50 @@ def carry_rest(x: np.ndarray, layout: Sequence[Segment],
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
+def stretch_lines(A, layout: Sequence[Segment], to: Sequence[Segment]):
+    """``A`` (laid out as ``layout``) with the delay lines as long as in ``to`` (the same
+    segments otherwise): the Jacobian of the same components with other delay-line lengths.
+
+    A line only shifts: its differenced columns are those of its read entries (kept, their
+    line rows other than the push row are the shift into the entry before), its push row (the
+    newest entry) goes to the newest entry of the longer line, and every other column of a
+    line is the known shift. Each line must keep its read entries apart from its newest in
+    both layouts (ValueError otherwise, or if the segments differ)."""
+    from scipy import sparse
+    if len(layout) != len(to):
+        raise ValueError("the layouts have different segments")
+    A = sparse.coo_matrix(A)
+    index = np.zeros(sum(seg.length for seg in layout), dtype=int)
+    keep = np.zeros(len(index), dtype=bool)           # the columns taken from A
+    rows_shift, cols_shift = [], []
+    a = b = 0
+    for s, t in zip(layout, to):
+        if (s.owner, s.name, s.shift) != (t.owner, t.name, t.shift) or \
+                (not s.shift and s.length != t.length) or (s.shift and s.reads != t.reads):
+            raise ValueError(f"segment {s.owner} {s.name} differs")
+        if not s.shift:
+            index[a:a + s.length] = np.arange(b, b + s.length)
+            keep[a:a + s.length] = True
+        else:
+            reads = [r for r in s.reads if r < s.length]
+            if any(r >= min(s.length, t.length) - 1 for r in reads):
+                raise ValueError(f"line {s.owner}: read entries not apart from the newest")
+            index[a:a + s.length - 1] = np.arange(b, b + s.length - 1)
+            index[a + s.length - 1] = b + t.length - 1
+            keep[[a + r for r in reads]] = True
+            for i in range(1, t.length):
+                if i not in reads:
+                    rows_shift.append(b + i - 1)
+                    cols_shift.append(b + i)
+        a += s.length
+        b += t.length
+    take = keep[A.col]
+    rows = np.concatenate([index[A.row[take]], rows_shift]).astype(int)
+    cols = np.concatenate([index[A.col[take]], cols_shift]).astype(int)
+    vals = np.concatenate([A.data[take], np.ones(len(rows_shift))])
+    return sparse.csr_matrix((vals, (rows, cols)), shape=(b, b))
+
+
 #: Up to this size the spectrum is a dense solve (about 2 s for 2,000 entries here): ARPACK does
 #: not converge on the clustered spectra of long delay lines (hundreds of eigenvalues just
 #: inside the unit circle), so it is used only beyond.
@@ -272,11 +317,16 @@ def linearize(phi: MacroStepMap, x0: np.ndarray | None = None, *, k: int = 24,
     spectrum."""
     x0 = phi.state() if x0 is None else x0
     x = rest_state(phi, x0, tol=tol, eps=eps)
-    ev = spectrum(jacobian(phi, x, eps), k)
+    return linearization_of(jacobian(phi, x, eps), x, phi.step, k)
+
+
+def linearization_of(A, x: np.ndarray, h: float, k: int = 24) -> Linearization:
+    """The `Linearization` of the map whose Jacobian at its rest state ``x`` is ``A`` (step
+    ``h``): the spectrum's ``k`` largest eigenvalues and what they say."""
+    ev = spectrum(A, k)
     neutral = np.abs(np.abs(ev) - 1.0) <= NEUTRAL_TOL
     modes = ev[~neutral]
     lam = complex(modes[0]) if len(modes) else 0j
-    h = phi.step
     rho_modes = abs(lam)
     return Linearization(
         rho=float(abs(ev[0])) if len(ev) else 0.0, rho_modes=rho_modes,

@@ -47,7 +47,7 @@ def test_law3_blocks_are_the_same_at_every_delay(placement):
 
 def test_wave_loop_blocks_depend_on_the_delay():
     """The wave loop's C#1 holds K_c = (T_d/b + 1/K)^-1: its blocks at 2 ms and 30 ms differ,
-    so its scan linearizes every delay."""
+    so its scan reuses no other delay's blocks (each delay is counted from its own)."""
     _, _, b0 = _blocks("fig13", None, 20)
     _, _, b1 = _blocks("fig13", None, 300)
     assert not b0.same(b1)
@@ -125,11 +125,13 @@ def test_fig8_law_on_c1_threshold_over_the_whole_range_with_the_fast_path():
     assert scan.intervals(stable=False) == [(pytest.approx(0.0036), pytest.approx(0.05))]
 
 
-def test_wave_loop_scan_linearizes_every_delay():
-    """The wave loop's scan (its blocks depend on the delay) linearizes every delay, as before,
-    and counts none growing over 1-3 ms."""
+def test_wave_loop_scan_does_not_reuse_another_delays_blocks():
+    """The wave loop's scan (its blocks depend on the delay) reuses no other delay's blocks:
+    each delay is counted from its own (short lines, `test_wave_fast`), none growing over
+    1-3 ms."""
     scan, = linear_scans("fig13", [None], 0.001, 0.003)
-    assert scan.paths == {"per delay": len(scan.delays), "blocks": 0}
+    assert scan.paths["blocks"] == 0
+    assert scan.paths["per delay"] + scan.paths["short lines"] == len(scan.delays)
     assert scan.growing == [0] * len(scan.delays)
 
 

@@ -2,11 +2,12 @@
 loop (Fig. 13, ``b`` x ``K``, 20 x 20, delays 0-50 ms) as a ratio to the same bench's compiled
 2 s Fig. 13 run (its median), target at most :data:`ATLAS_LIMIT`.
 
-The full 20 x 20 grid (:data:`ATLAS_GRID`) takes a quarter of an hour or more while each
-linearization costs about 0.3 s (2026-12-20), longer than a bench should; by default the bench
-runs the sample :data:`ATLAS_SAMPLE` (8 points spread over the same ranges, the same delays, the
-same default executor) and extrapolates: the command's start (the process, its imports, the
-executor's start: its wall time less the atlas's own) plus the atlas's own time scaled by
+The full 20 x 20 grid (:data:`ATLAS_GRID`) took a quarter of an hour or more while each
+linearization cost about 0.3 s; with the wave loop's delays counted on short delay lines (about
+50 ms a delay, 2026-12-20) it takes a few minutes, still longer than a bench should; by default
+the bench runs the sample :data:`ATLAS_SAMPLE` (8 points spread over the same ranges, the same
+delays, the same default executor) and extrapolates: the command's start (the process, its
+imports, the executor's start: its wall time less the atlas's own) plus the atlas's own time scaled by
 400 / 8 points. The report says which (``"measured"`` or ``"extrapolated from N points"``).
 ``full=True`` runs the whole grid.
 """
@@ -65,6 +66,7 @@ def time_atlas(tmp: Path, say: Callable[..., None], *, full: bool = False) -> di
             "full_grid_s": wall if n == full_n else start + own * full_n / n,
             "how": "measured" if n == full_n else f"extrapolated from {n} points",
             "stable_throughout": summary.get("stable_throughout"),
+            "paths": summary.get("paths"),
             "failed": summary.get("failed")}
 
 
@@ -87,4 +89,5 @@ def lines(report: dict) -> list[str]:
             f"{a['every']} samples of {a['between']} s then bisected; {a['where']}): command "
             f"{a['command_wall_s']:.1f} s (atlas {a['atlas_wall_s']:.1f} s, start "
             f"{a['start_s']:.1f} s); the {a['full_points']}-point grid {a['full_grid_s']:.0f} s "
-            f"({a['how']})"]
+            f"({a['how']})" + (f"; delays linearized: " + ", ".join(
+                f"{k} {v}" for k, v in a["paths"].items()) if a.get("paths") else "")]

@@ -10,7 +10,12 @@ once), to one sample at each of its ends, provided the verdict does not change t
 coarse samples (``every = 1`` looks at every sample). The counts are those of
 :func:`.stability.unstable_mode_count` (growing modes by the argument principle), each Newton
 started at the previous sample's rest state; the growth rate and frequency at the scenario's own
-``T_d`` are those of :func:`.stability.scenario_linearization` (the spectrum).
+``T_d`` are those of :func:`.stability.scenario_linearization` (the spectrum, from its own
+guess: the wave loop's rest states are a family along its neutral mode, and a rest found from
+a scanned delay's would move the growth rate in its fourth or fifth digit). The wave loop's
+delays are linearized on its components with short delay lines
+(:func:`.stability.unstable_mode_count_path`, path "short lines"); the summary's ``paths``
+counts the delays of the points run now by path.
 
 An axis is ``NAME=VALUES`` as for a sweep (:func:`.grid.parse_grid`), of a parameter of the
 scenario other than ``T_d`` (the delay is what is scanned); for a vector parameter (``Kd``,
@@ -241,11 +246,11 @@ def atlas_point(scenario: str, overrides: Mapping[str, Any], labels: Mapping[str
         not linearized; for the summary, not the CSV).
     """
     from ..system.scenarios import find_scenario, resolve_parameters
-    from .stability import scenario_linearization, unstable_mode_count
+    from .stability import scenario_linearization, unstable_mode_count_path
     t0 = time.perf_counter()
     row: dict[str, Any] = dict(labels)
     row.update({c: None for c in COLUMNS})
-    row.update(error="", samples={})
+    row.update(error="", samples={}, paths={})
     try:
         scen = find_scenario(scenario)
         point = {**fixed, **overrides}
@@ -259,8 +264,9 @@ def atlas_point(scenario: str, overrides: Mapping[str, Any], labels: Mapping[str
             below = [k for k in rests if k < n]
             near = rests[max(below)] if below else (rests[min(rests)] if rests else None)
             try:
-                c, rests[n] = unstable_mode_count(scen, {**point, "T_d": clean(n * dt)},
-                                                  near=near)
+                c, rests[n], path = unstable_mode_count_path(
+                    scen, {**point, "T_d": clean(n * dt)}, near=near)
+                row["paths"][path] = row["paths"].get(path, 0) + 1
                 return c
             except _ERRORS as exc:
                 errors[clean(n * dt)] = f"{type(exc).__name__}: {exc}"
@@ -311,7 +317,8 @@ def _lost(args: tuple, exc: BaseException) -> dict:
     """The row of a point whose task was lost (its worker died)."""
     row = dict(args[2])
     row.update({c: None for c in COLUMNS})
-    row.update(status="failed", error=_one_line(f"{type(exc).__name__}: {exc}"), samples={})
+    row.update(status="failed", error=_one_line(f"{type(exc).__name__}: {exc}"), samples={},
+               paths={})
     return row
 
 
@@ -410,7 +417,8 @@ def atlas(scenario: str, axes: Sequence[Axis | str], out: str | os.PathLike, *,
     summary = {**settings, "dt": float(base["dt"]), "own_delay": float(base["T_d"]),
                "points": len(points), "skipped": len(points) - len(todo), "run": 0,
                "csv": str(csv_path), "state": "running", "interrupted": False,
-               "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "samples": samples}
+               "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "samples": samples,
+               "paths": {}}
     _write(csv_path, header, rows)
     _write_summary(summary_path, summary)
     progress = SweepProgress(f"atlas {scen.name}", len(todo), stream,
@@ -423,6 +431,8 @@ def atlas(scenario: str, axes: Sequence[Axis | str], out: str | os.PathLike, *,
 
     def took(row: dict, f) -> None:
         samples[_key(row, labels)] = {repr(d): c for d, c in row.pop("samples").items()}
+        for path, k in (row.pop("paths", None) or {}).items():
+            summary["paths"][path] = summary["paths"].get(path, 0) + k
         f.write(_line(row, header))
         f.flush()
         rows.append(row)

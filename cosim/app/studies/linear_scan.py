@@ -28,8 +28,15 @@ are counted from those blocks with the lines' other lengths
 first two delays as every delay is otherwise (Newton, the Jacobian's macro steps) and reuses
 the blocks only if the two agree (to 1e-9: the same blocks, the same rest state, the lines
 one entry longer a sample) and, at its last delay, the system's lines have the lengths that
-says and the rest state carried there is at rest; else, and for the wave loop (whose C#1
-holds the delay's stiffness ``K_c``), each delay is linearized (``path`` "per delay").
+says and the rest state carried there is at rest; else each delay is linearized (``path``
+"per delay").
+
+The wave loop (whose C#1 holds the delay's stiffness ``K_c``, so no other delay's blocks
+serve) counts each delay of more than `.stability.SHORT_LINES` samples from its own
+components linearized with short delay lines (``path`` "short lines",
+`.stability.unstable_mode_count_path`): the same blocks, macro steps of a small system, the
+next delay's rest found by chord steps with this one's Jacobian. ``reuse=False``: every delay
+linearized on its own, as before.
 """
 
 from __future__ import annotations
@@ -43,7 +50,7 @@ from ...errors import CosimError
 from ...linearize import LinearizationError
 from .grid import clean, sample_range
 from ..system.scenarios import find_scenario, resolve_parameters
-from .stability import unstable_mode_count
+from .stability import unstable_mode_count_path
 
 __all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk", "file_linear_scan",
            "REUSE_FROM", "PATHS", "SERIAL_UP_TO", "default_scan_workers"]
@@ -53,9 +60,11 @@ __all__ = ["LinearScan", "linear_scan", "linear_scans", "scan_chunk", "file_line
 #: cost more than its second core saves.
 SERIAL_UP_TO = 1000
 
-#: How a delay was linearized: its own rest state, Jacobian and count ("per delay"), or counted
-#: from the blocks of another delay's Jacobian ("blocks", law (3): see the module).
-PATHS = ("per delay", "blocks")
+#: How a delay was linearized: its own rest state, Jacobian and count ("per delay"), counted
+#: from the blocks of another delay's Jacobian ("blocks", law (3): see the module), or from the
+#: blocks of its own components linearized with short delay lines ("short lines", the wave
+#: loop: `.stability.unstable_mode_count_path`).
+PATHS = ("per delay", "blocks", "short lines")
 
 #: The fewest samples of delay at which a scan reuses blocks: the delayed lines are then at
 #: least 3 entries long, their read entries (the two oldest) apart from the newest, which a
@@ -125,6 +134,10 @@ class LinearScan:
         """How the delays were linearized: "every delay linearized", or how many were counted
         from another delay's blocks."""
         k = self.paths.get("blocks", 0)
+        short = self.paths.get("short lines", 0)
+        if short:
+            return (f"{short} of {len(self.delays)} delays counted from their components "
+                    f"linearized with short delay lines")
         if not k:
             return "every delay linearized"
         return f"{k} of {len(self.delays)} delays counted from another delay's blocks of A"
@@ -158,7 +171,8 @@ def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
     ``growing``, ``errors``, ``wall_time``, ``paths``); each Newton starts at the previous
     delay's rest state. Law (3) counts the chunk's delays of at least `REUSE_FROM` samples
     but its first two from the blocks of the first's Jacobian when the checks agree (the
-    module says which and why; ``reuse=False``: every delay linearized). Never raises: a delay that
+    module says which and why; the wave loop counts each delay from short lines; ``reuse=False``:
+    every delay linearized). Never raises: a delay that
     cannot be linearized is recorded in ``errors``."""
     import time
     t0 = time.perf_counter()
@@ -183,11 +197,13 @@ def scan_chunk(scenario: str, placement: str | None, n_from: int, n_to: int,
                 out["growing"].append(count)
             out["paths"]["per delay" if n in ns_long[:2] else "blocks"] += 1
             continue
-        out["paths"]["per delay"] += 1
         try:
-            count, near = unstable_mode_count(scen, {**base, "T_d": T_d}, near=near)
+            count, near, path = unstable_mode_count_path(scen, {**base, "T_d": T_d}, near=near,
+                                                         short=reuse)
             out["growing"].append(count)
+            out["paths"][path] = out["paths"].get(path, 0) + 1
         except (ParameterError, CosimError, LinearizationError, ValueError) as exc:
+            out["paths"]["per delay"] += 1
             out["growing"].append(None)
             out["errors"][T_d] = f"{type(exc).__name__}: {exc}"
     out["wall_time"] = time.perf_counter() - t0

@@ -28,13 +28,15 @@ import numpy as np
 from ....controllers.task import inverse_kinematics, target_pose
 from ....plant.robot import robot_model
 from ...linearize import (ExecutionMap, Linearization, carry_rest, count_unstable, jacobian,
-                         line_blocks, linearize, rest_state, unstable_modes)
+                         line_blocks, linearization_of, linearize, rest_state, stretch_lines,
+                         unstable_modes)
 from ..system.contact import has_environment, rest_pose
 from ..system.network import refuse_linearization
 from ..system.scenarios import Scenario, build, find_scenario, resolve_parameters
+from .grid import clean
 
 __all__ = ["AT", "scenario_linearization", "start_check", "unstable_mode_count",
-           "unstable_mode_blocks",
+           "unstable_mode_blocks", "unstable_mode_count_path", "COUNT_PATHS", "SHORT_LINES",
            "load_system_file", "file_linearization", "system_unstable_mode_count"]
 
 #: Where the linearization is taken: the rest state at the target, or at the start.
@@ -156,8 +158,15 @@ def _at_rest(scenario: Scenario | str, overrides, at: str, backend: str, fmu_dir
 
 def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
                            *, at: str = "target", backend: str = "inprocess",
-                           fmu_dir=None) -> Linearization:
+                           fmu_dir=None, near=None) -> Linearization:
     """The linearization of ``scenario`` (with ``overrides``) about its rest state ``at``.
+
+    ``near``: the rest of a scan's nearby delay as `unstable_mode_count` returns it. Where it
+    carries the Jacobian of the wave loop's short system (`ShortRest`, the short path of
+    `unstable_mode_count_path`), the rest state is found on the short system from there and
+    ``A`` is its Jacobian with the lines stretched to the system's lengths
+    (`cosim.linearize.stretch_lines`: the same entries as the system's own Jacobian at that
+    rest state); else, and without ``near``, the system itself is linearized from its guess.
 
     Raises
     ------
@@ -166,6 +175,16 @@ def scenario_linearization(scenario: Scenario | str, overrides: Mapping[str, Any
     cosim.linearize.LinearizationError
         If no rest state is found (the message says the residual).
     """
+    from ...linearize import LinearizationError
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    if getattr(near, "short_jacobian", None) is not None:
+        try:
+            found = _short_count(scenario, overrides, at, backend, fmu_dir, near,
+                                 spectrum=True)
+        except LinearizationError:
+            found = None
+        if found is not None:
+            return found
     with _at_rest(scenario, overrides, at, backend, fmu_dir) as (phi, x0):
         return linearize(phi, _rest(phi, x0, phi.retry))
 
@@ -179,9 +198,187 @@ def unstable_mode_count(scenario: Scenario | str, overrides: Mapping[str, Any] |
     Returns the count and ``(rest state, layout)``, which a scan passes on as ``near`` to the
     next delay (Newton then starts at it, see `_at_rest`).
     """
+    count, rest, _ = unstable_mode_count_path(scenario, overrides, at=at, backend=backend,
+                                              fmu_dir=fmu_dir, near=near)
+    return count, rest
+
+
+#: The short path's delayed lines (`unstable_mode_count_path`): this many samples of delay (the
+#: wave loop's lines are then 4 and 3 entries long: their read entries, the two oldest, apart
+#: from the newest, which a step pushes).
+SHORT_LINES = 3
+
+#: A macro step of the full system from the short system's rest state (carried) must move it
+#: by at most this (relative) for the short path's count to stand.
+SHORT_RTOL = 1e-9
+
+#: How `unstable_mode_count_path` linearized: the system itself ("per delay"), or the same
+#: components with short delayed lines, counted with the system's lengths ("short lines").
+COUNT_PATHS = ("per delay", "short lines")
+
+
+def unstable_mode_count_path(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
+                             *, at: str = "target", backend: str = "inprocess", fmu_dir=None,
+                             near=None, short: bool = True) -> tuple[int, tuple, str]:
+    """`unstable_mode_count` and the path it took (`COUNT_PATHS`).
+
+    The wave loop (``short``, a delay of more than `SHORT_LINES` samples, no environment):
+    a delay line only shifts, so the components' blocks of ``A`` (their Jacobian with respect
+    to their own states and the lines' read entries, and the lines' push rows) do not depend
+    on how long the lines are, and at rest a line holds one constant. So the system is built
+    a second time with its components as at ``T_d`` (``K_c`` of ``T_d``) and the ``T_d``
+    lines `SHORT_LINES` samples long; its rest state (Newton) and Jacobian cost macro steps of
+    that small system, and the modes are counted from its blocks with the system's own line
+    lengths (`cosim.linearize.count_unstable`). With ``near`` from the short path (a
+    `ShortRest`), the rest state is found by chord steps with that delay's Jacobian of the
+    short system (`_chord_rest`), Newton proper only where they do not get there. The rest
+    state carried to the system must be at rest there (one macro step, `SHORT_RTOL`) and the
+    layouts must differ only in the ``T_d`` lines' lengths; else the system is linearized
+    itself ("per delay", as ``short=False`` always does)."""
+    from ...linearize import LinearizationError
+    scenario = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    if short:
+        try:
+            found = _short_count(scenario, overrides, at, backend, fmu_dir, near)
+        except LinearizationError:
+            found = None
+        if found is not None:
+            return (*found, "short lines")
     with _at_rest(scenario, overrides, at, backend, fmu_dir, near) as (phi, x0):
         x = _rest(phi, x0, phi.retry)
-        return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout))
+        return unstable_modes(jacobian(phi, x), phi.layout), (x, list(phi.layout)), "per delay"
+
+
+class ShortRest(tuple):
+    """``(rest state, layout)`` as `unstable_mode_count` returns it, which the short path
+    (`unstable_mode_count_path`) also gives the Jacobian of its short system at that rest
+    (``short_jacobian``, laid out as ``short_layout``): the next delay's Newton iterates with
+    it (`_chord_rest`) instead of differencing a Jacobian each iteration."""
+
+    def __new__(cls, x, layout, jacobian=None, short_layout=None):
+        out = super().__new__(cls, (x, layout))
+        out.short_jacobian, out.short_layout = jacobian, short_layout
+        return out
+
+    def __reduce__(self):
+        return (ShortRest, (self[0], self[1], self.short_jacobian, self.short_layout))
+
+
+#: The chord iterations (`_chord_rest`) allowed before Newton proper takes over.
+CHORD_ITER = 12
+
+#: The chord method's stop (`_chord_rest`): ``max|Phi(x) - x| <= CHORD_TOL max(1, max|x|)``.
+#: Looser than Newton's 1e-11: the wave loop's neutral modes make ``J - I`` nearly singular,
+#: so steps with another delay's Jacobian stall at about 1e-10 along them; the rest so found
+#: is then checked on the system itself to `SHORT_RTOL`, the same bound.
+CHORD_TOL = 1e-9
+
+
+def _chord_rest(phi, x0, J_near):
+    """``(x, converged)``: the rest state by the chord method, Newton's steps with one
+    Jacobian ``J_near`` (the short system's at a nearby delay's rest), its LU factored once,
+    until ``max|Phi(x) - x| <= CHORD_TOL max(1, max|x|)``; else the iterate of smallest
+    residual, not converged (Newton proper goes on from there), or ``(x0, False)``."""
+    from scipy import sparse
+    from scipy.sparse.linalg import splu
+    x = np.asarray(x0, dtype=float).copy()
+    n = len(x)
+    if J_near.shape != (n, n):
+        return x, False
+    try:
+        lu = splu((J_near - sparse.identity(n, format="csr")).tocsc())
+    except RuntimeError:          # singular
+        return x, False
+    best, best_residual = x, np.inf
+    for _ in range(CHORD_ITER):
+        r = phi.advance(x) - x
+        residual = float(np.max(np.abs(r), initial=0.0))
+        if not np.isfinite(residual):
+            break
+        if residual <= CHORD_TOL * max(1.0, float(np.max(np.abs(x), initial=0.0))):
+            return x, True
+        if residual < best_residual:
+            best, best_residual = x, residual
+        elif residual > 10 * best_residual:
+            break
+        step = lu.solve(r)
+        if not np.all(np.isfinite(step)):
+            break
+        x = x - step
+    return best, False
+
+
+def _short_count(scenario: Scenario, overrides, at, backend, fmu_dir, near,
+                 spectrum: bool = False):
+    """``(count, (rest state, layout))`` by the short path of `unstable_mode_count_path`, or
+    None where it does not apply or its checks fail; ``spectrum``: the `Linearization` of the
+    system instead (its ``A`` the short system's with the lines stretched,
+    `cosim.linearize.stretch_lines`)."""
+    from ...connection import Connection
+    overrides = _map_overrides(scenario, dict(overrides or {}), at)
+    p = resolve_parameters(scenario, overrides)
+    refuse_linearization(p)
+    if scenario.kind != "wave" or has_environment(p):
+        return None
+    dt, T_d = float(p["dt"]), float(p["T_d"])
+    n = round(T_d / dt)
+    if n <= SHORT_LINES or T_d <= 0:
+        return None
+    short_built = build(scenario, overrides, backend, fmu_dir)
+    delay = clean(SHORT_LINES * dt)
+    conns = short_built.system.connections
+    if not any(c.delay == T_d for c in conns):
+        return None
+    short_built.system.connections = [Connection(c.source, c.target, delay)
+                                      if c.delay == T_d else c for c in conns]
+    phi_s = ExecutionMap(short_built.execution())
+    phi = ExecutionMap(build(scenario, overrides, backend, fmu_dir).execution())
+    try:
+        # the layouts: the same segments, the T_d lines longer by n - SHORT_LINES each
+        if len(phi.layout) != len(phi_s.layout):
+            return None
+        growth = []
+        for a, b in zip(phi_s.layout, phi.layout):
+            if (a.owner, a.name, a.shift) != (b.owner, b.name, b.shift):
+                return None
+            if a.shift:
+                growth.append(b.length - a.length)
+            elif a.length != b.length:
+                return None
+        if any(g not in (0, n - SHORT_LINES) for g in growth):
+            return None
+        x0 = None if near is None else carry_rest(near[0], near[1], phi_s.layout)
+        if x0 is None:
+            guess = _guess_state(scenario, overrides, at, backend, fmu_dir)
+            x0 = carry_rest(guess, phi.layout, phi_s.layout)
+        if x0 is None:
+            return None
+
+        def retry():
+            x1 = _run_state(scenario, overrides, backend, fmu_dir, phi, RETRY_SETTLE)
+            return None if x1 is None else carry_rest(x1, phi.layout, phi_s.layout)
+
+        J_near = getattr(near, "short_jacobian", None)
+        if J_near is None or getattr(near, "short_layout", None) != list(phi_s.layout):
+            J_near = jacobian(phi_s, x0)       # no nearby delay's: the guess's own
+        x1, done = _chord_rest(phi_s, x0, J_near)
+        x_s = x1 if done else _rest(phi_s, x1, retry)
+        x = carry_rest(x_s, phi_s.layout, phi.layout)
+        if x is None:
+            return None
+        moved = float(np.max(np.abs(phi.advance(x) - x), initial=0.0))
+        if not moved <= SHORT_RTOL * max(1.0, float(np.max(np.abs(x), initial=0.0))):
+            return None
+        J = jacobian(phi_s, x_s)
+        if spectrum:
+            return linearization_of(stretch_lines(J, phi_s.layout, phi.layout), x, phi.step)
+        blocks = line_blocks(J, phi_s.layout)
+        sizes = [seg.length for seg in phi.layout if seg.shift]
+        return count_unstable(blocks, sizes), ShortRest(x, list(phi.layout), J,
+                                                         list(phi_s.layout))
+    finally:
+        phi_s.finish()
+        phi.finish()
 
 
 def unstable_mode_blocks(scenario: Scenario | str, overrides: Mapping[str, Any] | None = None,
