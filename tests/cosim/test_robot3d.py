@@ -858,8 +858,9 @@ def test_unknown_video_format_is_refused(tmp_path):
 
 def test_reproduce_reports_each_spatial_robot_with_its_figures_and_3d_runs(robot_fmus, browser,
                                                                            tmp_path):
-    """reproduce --scenarios spatial through the compiled FMUs (0.05 s each, FMUs built beside
-    --fmus ROOT as reproduce lays them out): the 14 spatial runs in metrics.csv; the report's
+    """reproduce --scenarios spatial --atlas through the compiled FMUs (0.05 s each, FMUs built
+    beside --fmus ROOT as reproduce lays them out): the 14 spatial runs in metrics.csv; the
+    three stability atlases (3 x 3 each) with their maps embedded; the report's
     section per robot with a row per run whose final position and orientation errors are the
     CSV's last row (|e_true.x,y,z| in mm, |e_true.rx,ry,rz| in mrad, to the 4 digits shown),
     each run's figure embedded and its 3-D animation (its own element id, the run's recorded
@@ -870,7 +871,8 @@ def test_reproduce_reports_each_spatial_robot_with_its_figures_and_3d_runs(robot
     out = tmp_path / "out"
     done = subprocess.run([sys.executable, "-m", "wavecosim", "reproduce", "--scenarios",
                            "spatial", "--fmus", str(robot_fmus.root("compiled")), "--flavour",
-                           "compiled", "--set", "stop=0.05", "--out", str(out), "--quiet"],
+                           "compiled", "--set", "stop=0.05", "--atlas", "--out", str(out),
+                           "--quiet"],
                           capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr
     names = [s.name for s in SPATIAL_SCENARIOS]
@@ -879,6 +881,13 @@ def test_reproduce_reports_each_spatial_robot_with_its_figures_and_3d_runs(robot
     page = (out / "report.html").read_text()
     assert re.findall(r'<h3 id="robot-([^"]+)">', page) == ["mobile-manipulator", "upper-body"]
     assert "<h2>The arm, moving</h2>" not in page          # no planar run, no planar section
+    # --atlas: the three atlases, their two maps each embedded, their rows beside the report
+    atlas = page.split("<h2>Stability atlas</h2>")[1].split("<h2>")[0]
+    assert len(re.findall(r"<h3>", atlas)) == 3
+    assert len(re.findall(r'<img src="data:image/png;base64,', atlas)) == 6
+    for name in ("section-vi", "section-v", "law-on-c1"):
+        rows = (out / "atlas" / name / "atlas.csv").read_text().strip().splitlines()
+        assert len(rows) == 1 + 9, name                      # the 3 x 3 grids
     table = {name: (pos, rot) for name, pos, rot in re.findall(
         r"<tr><td>([a-z0-9-]+)</td><td>[^<]*</td><td>([^<]*)</td><td>([^<]*)</td>",
         page.split("<h2>Spatial robots</h2>")[1].split("<h2>")[0])}

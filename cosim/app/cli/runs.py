@@ -529,9 +529,14 @@ def _reproduce_report(out: Path, scenarios, done, overrides: dict, args, t0: flo
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "backend": args.backend,
             "overrides": overrides or "none", "wall time [s]": f"{time.perf_counter() - t0:.1f}",
             **{f"version of {k}": v for k, v in versions().items()}}
+    atlases = ""
+    if getattr(args, "atlas", False):   # the linearized atlases (into out/atlas/), resumed
+        from ..report.atlas_report import atlas_section
+        atlases = atlas_section(out, workers=0)     # serial: small grids, quiet
     report = write_report(out, figures, {s.name: s.paper for s in scenarios}, metrics, meta,
                           sections=[contact_section(out, planar_metrics),
-                                    network_section(out, planar_metrics), arms, robots])
+                                    network_section(out, planar_metrics), arms, robots,
+                                    atlases])
     return len(figures), report
 
 
@@ -553,6 +558,10 @@ def add_reproduce(sub) -> None:
     rep.add_argument("--scenarios", choices=REPRODUCE_GROUPS, default="all",
                      help="which scenarios: all (default), the planar arm's only (the paper's, "
                           "the walls, the networks) or the spatial robots' only")
+    rep.add_argument("--atlas", action="store_true",
+                     help="also the report's stability atlases (linearized, small grids: the "
+                          "wave loop's b x K and b x M_v, law (3) on C#1's K_d x D_d; "
+                          "their files in OUT/atlas/, resumed when there; about a minute)")
     rep.add_argument("--jobs", type=positive(int, "a number of processes"),
                      default=os.cpu_count() or 1, metavar="N",
                      help="run the scenarios on N worker processes (default: one per core; 1: "

@@ -12,6 +12,7 @@ default grids are small (3 x 3 for the wave loops, coarse delay samples: tens of
 
 from __future__ import annotations
 
+import base64
 import html
 from pathlib import Path
 from typing import Any, Mapping
@@ -70,9 +71,11 @@ def atlas_section(out: str | Path, *, full: bool = False, workers: int | None = 
                  f"{s['own_diverges']} grow at the scenario's own T_d = "
                  f"{s['own_delay'] * 1e3:g} ms; {s['failed']} not linearized "
                  f"({s['wall_time']:.0f} s, {html.escape(str(s.get('where')))})")
+        # embedded, as every figure of the report (a self-contained page)
         imgs = "\n".join(
-            f'<img src="atlas/{name}/{png}" alt="{html.escape(spec["title"])}: {what}" '
-            f'style="max-width:49%">'
+            f'<img src="data:image/png;base64,'
+            f'{base64.b64encode((folder / png).read_bytes()).decode("ascii")}" '
+            f'alt="{html.escape(spec["title"])}: {what}" style="max-width:49%">'
             for png, what in (("atlas_critical_delay.png", "critical delay"),
                               ("atlas_growth_rate.png", "growth rate at the scenario's delay")))
         parts.append(f"<h3>{html.escape(spec['title'])}</h3>\n<p>{facts}. Rows: "
