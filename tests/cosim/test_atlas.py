@@ -172,12 +172,15 @@ def test_the_bench_row_is_the_full_grid_over_the_compiled_run():
 
 def test_the_report_section_shows_each_atlas_with_its_maps(tmp_path):
     """`atlas_report.atlas_section` (here one small atlas): the section's heading, its maps
-    (files that exist, linked relative to the report's folder), the CSV and its numbers."""
+    (embedded as PNG data, each the file written beside the report), the CSV and its
+    numbers."""
     from wavecosim.cosim.app.report.atlas_report import ATLASES, atlas_section
     spec = dict(ATLASES["law-on-c1"], small=["Kd*=1,2"], between=(0.003, 0.004), every=5)
     text = atlas_section(tmp_path, workers=0, which={"law-on-c1": spec})
     assert text.startswith("<h2>Stability atlas</h2>") and "Law (3) on C#1" in text
+    import base64
     for png in ("atlas_critical_delay.png", "atlas_growth_rate.png"):
-        assert f'src="atlas/law-on-c1/{png}"' in text
-        assert (tmp_path / "atlas" / "law-on-c1" / png).stat().st_size > 1000
+        data = (tmp_path / "atlas" / "law-on-c1" / png).read_bytes()
+        assert len(data) > 1000 and data[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f'src="data:image/png;base64,{base64.b64encode(data).decode()}"' in text
     assert "2 points (Kd*=1,2)" in text and "critical delay 3.5 ms to 3.6 ms" in text
