@@ -9,12 +9,16 @@ everything works, only slower.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import hashlib
 import os
 import pickle
+import subprocess
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["cache_dir", "load_pickle", "store_pickle"]
+__all__ = ["cache_dir", "load_pickle", "store_pickle", "compiled_library"]
 
 #: At most this many entries are kept in one folder of the cache (the oldest go first).
 MAX_ENTRIES = 512
@@ -73,3 +77,43 @@ def _prune(where: Path) -> None:
     for old in sorted(entries, key=age)[: len(entries) - MAX_ENTRIES // 2]:
         with contextlib.suppress(OSError):
             old.unlink()
+
+
+def compiled_library(source: Path, what: str, flags: Sequence[str],
+                     libs: Sequence[str] = ()) -> ctypes.CDLL | str:
+    """The C file ``source`` compiled with ``flags`` into the cache (once: named by its stem
+    and a digest of the source and flags, written atomically, as a concurrent build writes the
+    same bytes) and loaded; or, when there is none, a str saying why (``what`` names it: "the
+    compiled loop"): no source, no C compiler (gcc, cc or $CC), the compiler failed, a
+    read-only cache, a file that cannot be loaded."""
+    from .. import ccompile
+    try:
+        text = source.read_bytes()
+    except OSError as exc:           # an install without the package data
+        return f"{what}'s source {source} cannot be read: {exc}"
+    digest = hashlib.sha256(text + " ".join(flags).encode()).hexdigest()[:16]
+    path = cache_dir() / f"{source.stem}-{digest}.so"
+    if not path.exists():
+        cc = ccompile.compiler()
+        if not cc:
+            return f"no C compiler (gcc, cc or $CC) to build {what}"
+        tmp = None
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=path.stem, suffix=".so", dir=path.parent)
+            os.close(fd)
+            done = subprocess.run([cc, *flags, "-o", tmp, str(source), *libs],
+                                  capture_output=True, text=True)
+            if done.returncode != 0:
+                return f"compiling {source.name} with {cc} failed: {done.stderr.strip()[:400]}"
+            os.replace(tmp, path)
+            tmp = None
+        except OSError as exc:       # no such compiler, a read-only cache...
+            return f"{what} could not be built into {path.parent}: {exc}"
+        finally:
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
+    try:
+        return ctypes.CDLL(str(path))
+    except OSError as exc:           # e.g. a damaged file in the cache
+        return f"{what} {path} could not be loaded: {exc}"

@@ -20,17 +20,13 @@ so: `cosim.errors.PerSampleLoopNote`).
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
 from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_void_p
 from pathlib import Path
 
 import numpy as np
 
 from .. import ccompile
-from .cache import cache_dir
+from .cache import compiled_library
 from .errors import ComponentError
 
 __all__ = ["CompiledLoop", "library", "STAGES"]
@@ -70,53 +66,16 @@ def library():
     there is none (no compiler, the compiler failed)."""
     if _library:
         return _library[0]
-    try:
-        source = SOURCE.read_bytes()
-    except OSError as exc:           # an install without the package data
-        _library.append(f"the compiled loop's source {SOURCE} cannot be read: {exc}")
-        return _library[0]
-    digest = hashlib.sha256(source + " ".join(CFLAGS).encode()).hexdigest()[:16]
-    path = cache_dir() / f"compiled_loop-{digest}.so"
-    if not path.exists():
-        reason = _compile(path)
-        if reason:
-            _library.append(reason)
-            return reason
-    try:
-        lib = ctypes.CDLL(str(path))
-    except OSError as exc:           # e.g. a damaged file in the cache: say so, run in Python
-        _library.append(f"the compiled loop {path} could not be loaded: {exc}")
-        return _library[0]
+    lib = compiled_library(SOURCE, "the compiled loop", CFLAGS)
+    if isinstance(lib, str):         # say why, run in Python
+        _library.append(lib)
+        return lib
     lib.wc_advance.restype = c_long
     lib.wc_advance.argtypes = [POINTER(_Unit), c_int, POINTER(_Line), c_int, c_double, c_double,
                                c_long, c_long, POINTER(c_double), c_int, c_void_p, c_long,
                                POINTER(_Failure)]
     _library.append(lib)
     return lib
-
-
-def _compile(path: Path) -> str | None:
-    """Compile the loop into ``path`` (atomically); the reason it could not, or None."""
-    cc = ccompile.compiler()
-    if not cc:
-        return "no C compiler (gcc, cc or $CC) to build the compiled loop"
-    tmp = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.stem, suffix=".so", dir=path.parent)
-        os.close(fd)
-        done = subprocess.run([cc, *CFLAGS, "-o", tmp, str(SOURCE)], capture_output=True,
-                              text=True)
-        if done.returncode != 0:
-            return f"compiling {SOURCE.name} with {cc} failed: {done.stderr.strip()[:400]}"
-        os.replace(tmp, path)        # atomic: a concurrent build writes the same bytes
-        tmp = None
-    except OSError as exc:           # no such compiler, a read-only cache...
-        return f"the compiled loop could not be built into {path.parent}: {exc}"
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
-    return None
 
 
 def _ints(pairs) -> ctypes.Array:

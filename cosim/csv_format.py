@@ -9,10 +9,6 @@ Python (the same text, slower).
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
 from ctypes import c_char_p, c_double, c_int, c_long, c_void_p
 from pathlib import Path
 from typing import IO
@@ -20,7 +16,7 @@ from typing import IO
 import numpy as np
 
 from .. import ccompile
-from .cache import cache_dir
+from .cache import compiled_library
 
 __all__ = ["library", "write_rows", "format_value"]
 
@@ -36,43 +32,17 @@ def library():
     none (no compiler, the compiler failed: the Python formatter writes the same text)."""
     if _library:
         return _library[0]
-    lib = None
-    try:
-        source = SOURCE.read_bytes()
-        digest = hashlib.sha256(source + " ".join(CFLAGS).encode()).hexdigest()[:16]
-        path = cache_dir() / f"csv_format-{digest}.so"
-        if path.exists() or _compile(path):
-            lib = ctypes.CDLL(str(path))
-            lib.wc_format_rows.restype = c_long
-            lib.wc_format_rows.argtypes = [c_void_p, c_long, c_long, c_long, c_long, c_long,
-                                           c_void_p, c_long]
-            lib.wc_format_value.restype = c_int
-            lib.wc_format_value.argtypes = [c_double, c_char_p]
-    except OSError:                  # no source, a read-only cache, a damaged file
+    lib = compiled_library(SOURCE, "the CSV formatter", CFLAGS, libs=("-lm",))
+    if isinstance(lib, str):          # the Python formatter writes the same text
         lib = None
+    else:
+        lib.wc_format_rows.restype = c_long
+        lib.wc_format_rows.argtypes = [c_void_p, c_long, c_long, c_long, c_long, c_long,
+                                       c_void_p, c_long]
+        lib.wc_format_value.restype = c_int
+        lib.wc_format_value.argtypes = [c_double, c_char_p]
     _library.append(lib)
     return lib
-
-
-def _compile(path: Path) -> bool:
-    """Compile the formatter into ``path`` (atomically); whether it could."""
-    cc = ccompile.compiler()
-    if not cc:
-        return False
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.stem, suffix=".so", dir=path.parent)
-    os.close(fd)
-    try:
-        done = subprocess.run([cc, *CFLAGS, "-o", tmp, str(SOURCE), "-lm"], capture_output=True,
-                              text=True)
-        if done.returncode != 0:
-            return False
-        os.replace(tmp, path)        # atomic: a concurrent build writes the same bytes
-        tmp = None
-        return True
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def format_value(x: float) -> str:

@@ -9,18 +9,14 @@ the count evaluates the same determinant with NumPy, which gives the same counts
 
 from __future__ import annotations
 
-import ctypes
-import hashlib
 import os
-import subprocess
-import tempfile
 from ctypes import POINTER, c_double, c_int, c_void_p
 from pathlib import Path
 
 import numpy as np
 
 from .. import ccompile
-from .cache import cache_dir
+from .cache import compiled_library
 
 __all__ = ["library", "kernel", "det_along", "poly_along", "FirstPass"]
 
@@ -40,23 +36,10 @@ def library():
     if os.environ.get("WAVECOSIM_COUNT", "") == "numpy":
         _library.append("WAVECOSIM_COUNT=numpy")
         return _library[0]
-    try:
-        source = SOURCE.read_bytes()
-    except OSError as exc:
-        _library.append(f"the count's source {SOURCE} cannot be read: {exc}")
-        return _library[0]
-    digest = hashlib.sha256(source + " ".join(CFLAGS).encode()).hexdigest()[:16]
-    path = cache_dir() / f"linear_count-{digest}.so"
-    if not path.exists():
-        reason = _compile(path)
-        if reason:
-            _library.append(reason)
-            return reason
-    try:
-        lib = ctypes.CDLL(str(path))
-    except OSError as exc:
-        _library.append(f"the count's library {path} could not be loaded: {exc}")
-        return _library[0]
+    lib = compiled_library(SOURCE, "the count", CFLAGS, libs=("-lm",))
+    if isinstance(lib, str):
+        _library.append(lib)
+        return lib
     D, I = POINTER(c_double), POINTER(c_int)
     lib.wc_count_det.restype = c_int
     V = c_void_p          # the hot call's arrays by address (no ctypes casts)
@@ -74,29 +57,6 @@ def library():
 def kernel() -> str:
     """``"C"`` where the compiled determinant runs, else ``"numpy"``."""
     return "numpy" if isinstance(library(), str) else "C"
-
-
-def _compile(path: Path) -> str | None:
-    cc = ccompile.compiler()
-    if not cc:
-        return "no C compiler (gcc, cc or $CC) to build the count"
-    tmp = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.stem, suffix=".so", dir=path.parent)
-        os.close(fd)
-        done = subprocess.run([cc, *CFLAGS, "-o", tmp, str(SOURCE), "-lm"],
-                              capture_output=True, text=True)
-        if done.returncode != 0:
-            return f"compiling {SOURCE.name} with {cc} failed: {done.stderr.strip()[:400]}"
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as exc:
-        return f"the count could not be built into {path.parent}: {exc}"
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
-    return None
 
 
 class _Prepared:
