@@ -32,8 +32,6 @@ first here, the rest on a local Dask cluster if that takes less time (as a sweep
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
@@ -46,10 +44,10 @@ from typing import Any, Callable, Mapping, Sequence
 
 from ....parameters import ParameterError
 from ...errors import ConfigurationError, CosimError
-from ...files import atomic_write
 from ...linearize import LinearizationError
 from ...result import strict_json
 from .grid import Linspace, clean, grid_points, parse_grid, point_key, sample_range
+from .sweep import _line, _write_all, _write_summary   # the sweep's rows, the same format
 
 __all__ = ["Axis", "parse_axis", "scan_intervals", "intervals", "atlas_point", "atlas",
            "read_atlas", "draw_atlas", "COLUMNS", "CSV_NAME", "SUMMARY_NAME", "COARSE_SAMPLES"]
@@ -209,16 +207,8 @@ def intervals(samples: Mapping[float, int | None], stable: bool = True
               ) -> list[tuple[float, float]]:
     """The intervals ``(first, last)`` of consecutive samples (in order of delay) where the loop
     converges (``stable=False``: where a mode grows)."""
-    out: list[list[float]] = []
-    previous = False
-    for d, g in sorted(samples.items()):
-        here = g is not None and (g == 0) == stable
-        if here and previous:
-            out[-1][1] = d
-        elif here:
-            out.append([d, d])
-        previous = here
-    return [tuple(i) for i in out]
+    from .linear_scan import delay_intervals
+    return delay_intervals(sorted(samples.items()), stable)
 
 
 def atlas_point(scenario: str, overrides: Mapping[str, Any], labels: Mapping[str, Any],
@@ -324,18 +314,6 @@ def _lost(args: tuple, exc: BaseException) -> dict:
 
 # -- the atlas --------------------------------------------------------------------------------
 
-def _cell(value) -> str:
-    if value is None:
-        return ""
-    return repr(value) if isinstance(value, float) else str(value)
-
-
-def _line(row: Mapping[str, Any], header: Sequence[str]) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow([_cell(row.get(c)) for c in header])
-    return buf.getvalue()
-
-
 def read_atlas(out: str | os.PathLike) -> tuple[list[dict], dict]:
     """The rows of ``out/atlas.csv`` (text) and the summary ``out/atlas.json``."""
     from .sweep import read_rows
@@ -419,7 +397,7 @@ def atlas(scenario: str, axes: Sequence[Axis | str], out: str | os.PathLike, *,
                "csv": str(csv_path), "state": "running", "interrupted": False,
                "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "samples": samples,
                "paths": {}}
-    _write(csv_path, header, rows)
+    _write_all(csv_path, header, rows)
     _write_summary(summary_path, summary)
     progress = SweepProgress(f"atlas {scen.name}", len(todo), stream,
                              enabled=False if quiet else None)
@@ -468,7 +446,7 @@ def atlas(scenario: str, axes: Sequence[Axis | str], out: str | os.PathLike, *,
         progress.finish()
         order = {point_key(p, labels): i for i, p in enumerate(points)}
         rows.sort(key=lambda r: order.get(point_key(r, labels), len(order)))
-        _write(csv_path, header, rows)
+        _write_all(csv_path, header, rows)
         summary.update(_counts(rows), state=state, interrupted=state == "interrupted",
                        wall_time=time.perf_counter() - t0)
         if plots and state == "complete" and rows:
@@ -499,18 +477,6 @@ def _key(row: Mapping[str, Any], labels: Sequence[str]) -> str:
 
 def _jsonable(values: Mapping[str, Any]) -> dict:
     return json.loads(json.dumps(dict(values), default=str))
-
-
-def _write(path: Path, header: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
-    def write(f):
-        f.write(_line({c: c for c in header}, header))
-        for r in rows:
-            f.write(_line(r, header))
-    atomic_write(path, write)
-
-
-def _write_summary(path: Path, summary: Mapping[str, Any]) -> None:
-    atomic_write(path, lambda f: json.dump(strict_json(summary), f, indent=1, allow_nan=False))
 
 
 def _previous(csv_path: Path, summary_path: Path, header: Sequence[str], resume: bool,

@@ -77,6 +77,22 @@ REUSE_FROM = 2
 REUSE_RTOL = 1e-9
 
 
+def delay_intervals(samples, stable: bool = True) -> list[tuple[float, float]]:
+    """The intervals ``(first, last)`` of consecutive ``(delay, growing modes)`` samples (in
+    order of delay; None: not linearized) where the loop converges (``stable=False``: where a
+    mode grows)."""
+    out: list[list[float]] = []
+    previous = False
+    for d, g in samples:
+        here = g is not None and (g == 0) == stable
+        if here and previous:
+            out[-1][1] = d
+        elif here:
+            out.append([d, d])
+        previous = here
+    return [tuple(i) for i in out]
+
+
 @dataclass
 class LinearScan:
     """The scan of one placement of law (3) (None: the wave-variable loop).
@@ -104,16 +120,7 @@ class LinearScan:
     def intervals(self, stable: bool = True) -> list[tuple[float, float]]:
         """The intervals (first, last delay, both included) where the loop converges (or,
         ``stable=False``, where a mode grows)."""
-        out: list[list[float]] = []
-        previous = None
-        for d, g in zip(self.delays, self.growing):
-            here = g is not None and (g == 0) == stable
-            if here and previous:
-                out[-1][1] = d
-            elif here:
-                out.append([d, d])
-            previous = here
-        return [tuple(i) for i in out]
+        return delay_intervals(zip(self.delays, self.growing), stable)
 
     def describe(self) -> str:
         name = self.name or self.placement or "wave loop"
